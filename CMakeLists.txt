@@ -1,0 +1,33 @@
+cmake_minimum_required(VERSION 3.25)
+project(rwbc VERSION 0.1.0 DESCRIPTION "Reactive whole-body control as a service" LANGUAGES C CXX)
+
+option(RWBC_BUILD_TESTS "Build the tests" ON)
+option(RWBC_BUILD_BENCHMARKS "Build the benchmarks" ON)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
+set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
+
+# One place for warnings: every target of ours links rwbc::warnings.
+add_library(rwbc_warnings INTERFACE)
+add_library(rwbc::warnings ALIAS rwbc_warnings)
+target_compile_options(rwbc_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor
+                                               -Wold-style-cast -Wcast-align -Woverloaded-virtual)
+
+# Paths the tests and tools use to find the shipped configuration.
+set(RWBC_CONFIG_DIR ${CMAKE_CURRENT_SOURCE_DIR}/config)
+set(RWBC_SHARED_DIR ${CMAKE_CURRENT_SOURCE_DIR}/../shared)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+
+add_subdirectory(service/core)
+add_subdirectory(service)
+
+if(RWBC_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
