@@ -1,0 +1,135 @@
+#pragma once
+/// \file
+/// Rigid-body algorithms on (Model, Workspace): forward kinematics, frame Jacobians, J̇q̇,
+/// CRBA, RNEA, gravity, Cholesky of M. None of them allocates.
+///
+/// Conventions: all quantities are expressed in world coordinates. A frame Jacobian J_WF
+/// (6 × nv) maps q̇ to [v; ω], v the velocity of the frame's origin and ω the angular velocity,
+/// both in world coordinates ("world-aligned", Pinocchio's LOCAL_WORLD_ALIGNED). Internally
+/// spatial vectors are Featherstone-ordered (angular first) at the world origin.
+
+#include <Eigen/Cholesky>
+#include <Eigen/Core>
+#include <vector>
+
+#include "rwbc/core/model.hpp"
+
+namespace rwbc::core {
+
+using Matrix6Xd = Eigen::Matrix<double, 6, Eigen::Dynamic>;
+using Vector6d = Eigen::Matrix<double, 6, 1>;
+
+/// Every buffer the algorithms write. Sized once from a model; one per thread.
+struct Workspace {
+  explicit Workspace(const Model& model);
+
+  // Tree-joint state (index = body), filled from q, q̇ by the algorithms.
+  Eigen::VectorXd q_tree;  ///< tree-joint positions
+  Eigen::VectorXd v_tree;  ///< tree-joint velocities
+
+  // Forward kinematics (ForwardKinematics).
+  std::vector<Eigen::Matrix3d> R_WB;  ///< body orientations
+  std::vector<Eigen::Vector3d> p_WB;  ///< body origins, m
+  std::vector<Eigen::Vector3d> z_W;   ///< tree-joint axes in world
+  std::vector<Eigen::Isometry3d> X_WF;  ///< frame placements
+
+  // Body inertias in world at the origin, and composites (mass m, first moment h = m c,
+  // rotational inertia about the world origin I_O).
+  std::vector<double> mass;
+  std::vector<Eigen::Vector3d> h_W;
+  std::vector<Eigen::Matrix3d> I_O;
+  std::vector<double> c_mass;
+  std::vector<Eigen::Vector3d> c_h_W;
+  std::vector<Eigen::Matrix3d> c_I_O;
+
+  // Motion subspace of each tree joint at the world origin: S = [ω; v_O].
+  std::vector<Vector6d> S;
+
+  // Velocity-dependent kinematics (ForwardVelocities): body spatial twists at the world origin
+  // and classical bias accelerations (q̈ = 0) of body origins.
+  std::vector<Vector6d> V;
+  std::vector<Eigen::Vector3d> omega_W;  ///< body angular velocities
+  std::vector<Eigen::Vector3d> vel_W;    ///< body origin velocities
+  std::vector<Eigen::Vector3d> alpha_bias_W;  ///< body angular accelerations at q̈ = 0
+  std::vector<Eigen::Vector3d> acc_bias_W;    ///< body origin accelerations at q̈ = 0
+
+  // RNEA buffers.
+  std::vector<Vector6d> A;  ///< spatial accelerations
+  std::vector<Vector6d> F;  ///< spatial forces
+  Eigen::VectorXd tau_tree;
+
+  // Results.
+  std::vector<Matrix6Xd> J_WF;  ///< all frame Jacobians (ComputeAllFrameJacobians)
+  Eigen::MatrixXd M;            ///< joint-space inertia matrix (ComputeMassMatrix)
+  Eigen::LLT<Eigen::MatrixXd> M_llt;  ///< Cholesky of M (FactorizeMassMatrix)
+  Eigen::VectorXd tau;          ///< RNEA result
+  Eigen::VectorXd g;            ///< gravity torques
+  Eigen::VectorXd nle;          ///< C(q, q̇) q̇ + g(q)
+};
+
+/// Forward kinematics: body and frame placements, joint axes, motion subspaces, and the
+/// world-frame body inertias. Every other algorithm below that takes no q needs this first.
+/// \param q generalised positions (nv)
+void ForwardKinematics(const Model& model, Workspace& ws, const Eigen::Ref<const Eigen::VectorXd>& q);
+
+/// Body twists and bias accelerations for J̇q̇. \warning call ForwardKinematics first.
+/// \param v generalised velocities (nv)
+void ForwardVelocities(const Model& model, Workspace& ws, const Eigen::Ref<const Eigen::VectorXd>& v);
+
+/// World-aligned Jacobian of frame f at its origin. \warning call ForwardKinematics first.
+/// \param J_WF output, 6 × nv, fully overwritten
+void ComputeFrameJacobian(const Model& model, const Workspace& ws, int f,
+                          Eigen::Ref<Matrix6Xd> J_WF);
+
+/// World-aligned Jacobian of a point p_W (world coordinates) rigidly attached to body b.
+/// \param J output, 6 × nv, fully overwritten ([v of the point; ω])
+void ComputePointJacobian(const Model& model, const Workspace& ws, int body,
+                          const Eigen::Vector3d& p_W, Eigen::Ref<Matrix6Xd> J);
+
+/// All frame Jacobians into ws.J_WF. \warning call ForwardKinematics first.
+void ComputeAllFrameJacobians(const Model& model, Workspace& ws);
+
+/// J̇q̇ of frame f: [a; α] of its origin at q̈ = 0, world coordinates.
+/// \warning call ForwardKinematics and ForwardVelocities first.
+Vector6d FrameJdotQdot(const Model& model, const Workspace& ws, int f);
+
+/// Joint-space inertia matrix M(q) by the composite-rigid-body algorithm into ws.M.
+/// \warning call ForwardKinematics first.
+const Eigen::MatrixXd& ComputeMassMatrix(const Model& model, Workspace& ws);
+
+/// ForwardKinematics + ComputeMassMatrix. \return ws.M
+const Eigen::MatrixXd& Crba(const Model& model, Workspace& ws, const Eigen::Ref<const Eigen::VectorXd>& q);
+
+/// Inverse dynamics τ = M q̈ + C q̇ + g by RNEA (runs ForwardKinematics). \return ws.tau
+const Eigen::VectorXd& Rnea(const Model& model, Workspace& ws, const Eigen::Ref<const Eigen::VectorXd>& q,
+                            const Eigen::Ref<const Eigen::VectorXd>& v,
+                            const Eigen::Ref<const Eigen::VectorXd>& a);
+
+/// Gravity torques g(q): the torques that hold the robot at rest. \warning call
+/// ForwardKinematics first. \return ws.g
+const Eigen::VectorXd& ComputeGravity(const Model& model, Workspace& ws);
+
+/// ForwardKinematics + ComputeGravity. \return ws.g
+const Eigen::VectorXd& Gravity(const Model& model, Workspace& ws, const Eigen::Ref<const Eigen::VectorXd>& q);
+
+/// C(q, q̇) q̇ + g(q) (runs ForwardKinematics). \return ws.nle
+const Eigen::VectorXd& NonlinearEffects(const Model& model, Workspace& ws,
+                                        const Eigen::Ref<const Eigen::VectorXd>& q,
+                                        const Eigen::Ref<const Eigen::VectorXd>& v);
+
+/// Cholesky factorisation of ws.M into ws.M_llt. \return false if M is not positive definite.
+bool FactorizeMassMatrix(Workspace& ws);
+
+/// Solves M X = B in place with ws.M_llt. \warning call FactorizeMassMatrix first.
+void SolveMassMatrix(const Workspace& ws, Eigen::Ref<Eigen::MatrixXd> B);
+
+/// Potential energy of gravity, J (zero at the world origin). \warning call ForwardKinematics first.
+double PotentialEnergy(const Model& model, const Workspace& ws);
+
+/// Kinetic energy ½ q̇ᵀ M q̇, J. \warning call ComputeMassMatrix first.
+double KineticEnergy(const Workspace& ws, const Eigen::Ref<const Eigen::VectorXd>& v);
+
+/// Centre of mass of the whole robot in world coordinates. \warning call ForwardKinematics first.
+Eigen::Vector3d CenterOfMass(const Model& model, const Workspace& ws);
+
+}  // namespace rwbc::core

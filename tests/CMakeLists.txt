@@ -1,0 +1,10 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# Paths every test may use.
+set(RWBC_TEST_DEFINITIONS
+  RWBC_CONFIG_DIR="${RWBC_CONFIG_DIR}"
+  RWBC_SHARED_DIR="${RWBC_SHARED_DIR}"
+  RWBC_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
+
+add_subdirectory(unit/core)
