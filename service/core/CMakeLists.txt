@@ -5,6 +5,7 @@ find_package(urdfdom REQUIRED)
 add_library(rwbc_core
   src/model.cpp
   src/algorithms.cpp
+  src/collision_model.cpp
 )
 add_library(rwbc::core ALIAS rwbc_core)
 target_include_directories(rwbc_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -1,0 +1,71 @@
+#pragma once
+/// \file
+/// Loaders for a robot's YAML configuration: `model.yaml` (couplings, locked and
+/// position-controlled joints, TCP and torso frames, wheel modules) and `collision.yaml` (the
+/// sphere-swept convex hulls of METHOD.md §5). Read once at start; every error names the file, the
+/// key path, the value and what was expected, e.g.
+/// `collision.yaml: hulls[3].radius = -0.1: expected a number >= 0`.
+
+#include <Eigen/Core>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "rwbc/core/collision_model.hpp"
+#include "rwbc/core/model.hpp"
+
+namespace rwbc::config {
+
+/// Thrown for unreadable, malformed or invalid configuration; the message says where and why.
+class ConfigError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// A named TCP (Cartesian impedance end point) and the model frame it is.
+struct TcpFrameConfig {
+  std::string name;   ///< e.g. "right"
+  std::string frame;  ///< URDF link name, e.g. "right_tcp"
+};
+
+/// One steered-wheel module of the mobile base.
+struct WheelModuleConfig {
+  std::string name;         ///< e.g. "fl"
+  std::string leg_joint;    ///< prismatic, moves the wheel radially (+ = outward)
+  std::string steer_joint;  ///< continuous, about the vertical
+  std::string wheel_joint;  ///< continuous, the drive
+  Eigen::Vector2d nominal_xy_B{Eigen::Vector2d::Zero()};  ///< contact point in base_link at q = 0, m
+  double wheel_radius{0.0};                               ///< m, > 0
+};
+
+/// The parts of model.yaml that are not model options.
+struct RobotDescriptionConfig {
+  std::vector<std::string> position_controlled_joints;  ///< joints commanded by position (neck)
+  std::vector<TcpFrameConfig> tcp_frames;               ///< in file order
+  std::string torso_frame;                              ///< frame of the torso posture task
+  std::vector<WheelModuleConfig> base_wheels;           ///< in file order
+};
+
+/// Reads the model options from model.yaml: the couplings and, if `for_controller`, the
+/// controller's locked joints (the plant simulates them). Gravity and mimic mode keep their
+/// defaults. Throws ConfigError.
+core::ModelOptions LoadModelOptions(const std::string& model_yaml_path, bool for_controller);
+
+/// Reads the rest of model.yaml. Throws ConfigError.
+RobotDescriptionConfig LoadRobotDescriptionConfig(const std::string& model_yaml_path);
+
+/// Checks that the description's frames and position-controlled joints exist in `model`
+/// (`source` names the file in messages). Wheel-module joints are not checked: the controller's
+/// model locks them. Throws ConfigError.
+void ValidateRobotDescription(const RobotDescriptionConfig& description, const core::Model& model,
+                              const std::string& source = "model.yaml");
+
+/// Reads collision.yaml and validates it against `model` (links resolved to frames, exclusions
+/// expanded to hull index pairs, same-body pairs excluded). Throws ConfigError.
+core::CollisionModel LoadCollisionModel(const std::string& path, const core::Model& model);
+
+/// As LoadCollisionModel, from YAML text; `source` names it in messages.
+core::CollisionModel ParseCollisionModel(const std::string& yaml_text, const std::string& source,
+                                         const core::Model& model);
+
+}  // namespace rwbc::config

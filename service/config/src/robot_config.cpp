@@ -1,0 +1,450 @@
+#include "rwbc/config/robot_config.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <cmath>
+#include <fstream>
+#include <initializer_list>
+#include <map>
+#include <set>
+#include <sstream>
+#include <string_view>
+#include <utility>
+
+namespace rwbc::config {
+namespace {
+
+// ----------------------------------------------------------------------------- YAML helpers
+
+/// A node together with where it sits: the file and the key path from the document root.
+struct Node {
+  YAML::Node node;
+  const std::string* file{nullptr};
+  std::string path;
+
+  [[nodiscard]] Node Key(const std::string& key) const {
+    return {node[key], file, path.empty() ? key : path + "." + key};
+  }
+  [[nodiscard]] Node Index(std::size_t i) const {
+    return {node[i], file, path + "[" + std::to_string(i) + "]"};
+  }
+  [[nodiscard]] bool Has(const std::string& key) const { return node.IsMap() && node[key]; }
+};
+
+bool IsNumber(const YAML::Node& node) {
+  if (!node.IsScalar()) {
+    return false;
+  }
+  double value = 0.0;
+  return YAML::convert<double>::decode(node, value);
+}
+
+/// The value as it reads in the file: numbers bare, strings quoted, collections in flow style.
+std::string Show(const YAML::Node& node) {
+  if (!node.IsDefined() || node.IsNull()) {
+    return "null";
+  }
+  if (node.IsScalar()) {
+    return IsNumber(node) ? node.Scalar() : "\"" + node.Scalar() + "\"";
+  }
+  YAML::Emitter out;
+  out.SetSeqFormat(YAML::Flow);
+  out.SetMapFormat(YAML::Flow);
+  out << node;
+  return out.c_str();
+}
+
+[[noreturn]] void Fail(const Node& n, const std::string& expected) {
+  std::ostringstream out;
+  out << *n.file << ": " << (n.path.empty() ? "<document>" : n.path) << " = " << Show(n.node)
+      << ": " << expected;
+  if (n.node.IsDefined() && n.node.Mark().line >= 0) {
+    out << " (line " << n.node.Mark().line + 1 << ")";
+  }
+  throw ConfigError(out.str());
+}
+
+[[noreturn]] void FailAt(const Node& n, const std::string& problem) {
+  std::ostringstream out;
+  out << *n.file << ": " << (n.path.empty() ? "<document>" : n.path) << ": " << problem;
+  if (n.node.IsDefined() && n.node.Mark().line >= 0) {
+    out << " (line " << n.node.Mark().line + 1 << ")";
+  }
+  throw ConfigError(out.str());
+}
+
+void ExpectMap(const Node& n, std::initializer_list<std::string_view> allowed) {
+  if (!n.node.IsMap()) {
+    Fail(n, "expected a map");
+  }
+  for (const auto& kv : n.node) {
+    const std::string key = kv.first.as<std::string>();
+    bool known = false;
+    std::string list;
+    for (const std::string_view a : allowed) {
+      known = known || key == a;
+      list += (list.empty() ? "" : ", ") + std::string(a);
+    }
+    if (!known) {
+      FailAt(n, "unknown key \"" + key + "\" (expected one of: " + list + ")");
+    }
+  }
+}
+
+Node Required(const Node& n, const std::string& key) {
+  if (!n.Has(key)) {
+    FailAt(n, "missing key \"" + key + "\"");
+  }
+  return n.Key(key);
+}
+
+void ExpectSequence(const Node& n) {
+  if (!n.node.IsSequence()) {
+    Fail(n, "expected a sequence");
+  }
+}
+
+double Number(const Node& n, const std::string& expected = "expected a number") {
+  double value = 0.0;
+  if (!n.node.IsScalar() || !YAML::convert<double>::decode(n.node, value) ||
+      !std::isfinite(value)) {
+    Fail(n, expected);
+  }
+  return value;
+}
+
+std::string String(const Node& n) {
+  if (!n.node.IsScalar() || n.node.Scalar().empty()) {
+    Fail(n, "expected a non-empty string");
+  }
+  return n.node.Scalar();
+}
+
+Eigen::Vector3d Vector3(const Node& n) {
+  if (!n.node.IsSequence() || n.node.size() != 3) {
+    Fail(n, "expected a sequence of 3 numbers [x, y, z]");
+  }
+  Eigen::Vector3d v;
+  for (std::size_t i = 0; i < 3; ++i) {
+    v[static_cast<Eigen::Index>(i)] = Number(n.Index(i));
+  }
+  return v;
+}
+
+Node LoadDocument(const std::string& text, const std::string& file) {
+  try {
+    return {YAML::Load(text), nullptr, ""};
+  } catch (const YAML::Exception& e) {
+    std::ostringstream out;
+    out << file << ": YAML syntax error at line " << e.mark.line + 1 << ", column "
+        << e.mark.column + 1 << ": " << e.msg;
+    throw ConfigError(out.str());
+  }
+}
+
+std::string ReadFile(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) {
+    throw ConfigError(path + ": cannot open file");
+  }
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+// ----------------------------------------------------------------------------- model.yaml
+
+struct ModelYaml {
+  std::vector<core::JointCoupling> couplings;
+  std::vector<core::LockedJoint> locked;
+  RobotDescriptionConfig description;
+};
+
+ModelYaml ParseModelYaml(const std::string& path) {
+  const std::string text = ReadFile(path);
+  Node root = LoadDocument(text, path);
+  root.file = &path;
+  ExpectMap(root, {"couplings", "controller_locked_joints", "position_controlled_joints",
+                   "tcp_frames", "torso_frame", "base_wheels"});
+  ModelYaml result;
+
+  if (root.Has("couplings")) {
+    const Node list = root.Key("couplings");
+    ExpectSequence(list);
+    std::set<std::string> joints;
+    for (std::size_t i = 0; i < list.node.size(); ++i) {
+      const Node c = list.Index(i);
+      ExpectMap(c, {"joint", "offset", "terms"});
+      core::JointCoupling coupling;
+      coupling.joint = String(Required(c, "joint"));
+      if (!joints.insert(coupling.joint).second) {
+        Fail(c.Key("joint"), "expected each joint to be coupled once");
+      }
+      if (c.Has("offset")) {
+        coupling.offset = Number(c.Key("offset"));
+      }
+      const Node terms = Required(c, "terms");
+      if (!terms.node.IsSequence() || terms.node.size() == 0) {
+        Fail(terms, "expected a non-empty sequence of {source, multiplier}");
+      }
+      for (std::size_t k = 0; k < terms.node.size(); ++k) {
+        const Node t = terms.Index(k);
+        ExpectMap(t, {"source", "multiplier"});
+        core::CouplingTerm term;
+        term.source = String(Required(t, "source"));
+        if (term.source == coupling.joint) {
+          Fail(t.Key("source"), "expected a joint other than the coupled joint itself");
+        }
+        term.multiplier = Number(Required(t, "multiplier"));
+        coupling.terms.push_back(term);
+      }
+      result.couplings.push_back(std::move(coupling));
+    }
+  }
+
+  if (root.Has("controller_locked_joints")) {
+    const Node list = root.Key("controller_locked_joints");
+    ExpectSequence(list);
+    std::set<std::string> joints;
+    for (std::size_t i = 0; i < list.node.size(); ++i) {
+      const Node l = list.Index(i);
+      ExpectMap(l, {"joint", "position"});
+      core::LockedJoint locked;
+      locked.joint = String(Required(l, "joint"));
+      if (!joints.insert(locked.joint).second) {
+        Fail(l.Key("joint"), "expected each joint to be locked once");
+      }
+      if (l.Has("position")) {
+        locked.position = Number(l.Key("position"));
+      }
+      result.locked.push_back(std::move(locked));
+    }
+  }
+
+  RobotDescriptionConfig& d = result.description;
+  if (root.Has("position_controlled_joints")) {
+    const Node list = root.Key("position_controlled_joints");
+    ExpectSequence(list);
+    for (std::size_t i = 0; i < list.node.size(); ++i) {
+      d.position_controlled_joints.push_back(String(list.Index(i)));
+    }
+  }
+  if (root.Has("tcp_frames")) {
+    const Node map = root.Key("tcp_frames");
+    if (!map.node.IsMap()) {
+      Fail(map, "expected a map {tcp name: frame}");
+    }
+    for (const auto& kv : map.node) {
+      const std::string name = kv.first.as<std::string>();
+      d.tcp_frames.push_back({name, String(map.Key(name))});
+    }
+  }
+  if (root.Has("torso_frame")) {
+    d.torso_frame = String(root.Key("torso_frame"));
+  }
+  if (root.Has("base_wheels")) {
+    const Node list = root.Key("base_wheels");
+    ExpectSequence(list);
+    for (std::size_t i = 0; i < list.node.size(); ++i) {
+      const Node w = list.Index(i);
+      ExpectMap(w, {"name", "leg_joint", "steer_joint", "wheel_joint", "nominal_xy",
+                    "wheel_radius"});
+      WheelModuleConfig wheel;
+      wheel.name = String(Required(w, "name"));
+      wheel.leg_joint = String(Required(w, "leg_joint"));
+      wheel.steer_joint = String(Required(w, "steer_joint"));
+      wheel.wheel_joint = String(Required(w, "wheel_joint"));
+      const Node xy = Required(w, "nominal_xy");
+      if (!xy.node.IsSequence() || xy.node.size() != 2) {
+        Fail(xy, "expected a sequence of 2 numbers [x, y]");
+      }
+      wheel.nominal_xy_B = {Number(xy.Index(0)), Number(xy.Index(1))};
+      const Node radius = Required(w, "wheel_radius");
+      wheel.wheel_radius = Number(radius, "expected a number > 0");
+      if (wheel.wheel_radius <= 0.0) {
+        Fail(radius, "expected a number > 0");
+      }
+      d.base_wheels.push_back(std::move(wheel));
+    }
+  }
+  return result;
+}
+
+// ----------------------------------------------------------------------------- collision.yaml
+
+core::CollisionHull::Shape ParseShape(const Node& n) {
+  const std::string s = n.node.IsScalar() ? n.node.Scalar() : "";
+  if (s == "point") {
+    return core::CollisionHull::Shape::kPoint;
+  }
+  if (s == "segment") {
+    return core::CollisionHull::Shape::kSegment;
+  }
+  if (s == "points") {
+    return core::CollisionHull::Shape::kConvex;
+  }
+  Fail(n, "expected one of point, segment, points");
+}
+
+core::CollisionHull ParseHull(const Node& h, const core::Model& model) {
+  ExpectMap(h, {"name", "link", "shape", "point", "points", "radius"});
+  core::CollisionHull hull;
+  hull.name = String(Required(h, "name"));
+  const Node link = Required(h, "link");
+  hull.link = String(link);
+  const auto frame = model.FindFrame(hull.link);
+  if (!frame) {
+    Fail(link, "unknown link (not a link of robot \"" + model.robot_name() + "\")");
+  }
+  hull.frame = *frame;
+  const Node shape = Required(h, "shape");
+  hull.shape = ParseShape(shape);
+  const Node radius = Required(h, "radius");
+  hull.radius = Number(radius, "expected a number >= 0");
+  if (hull.radius < 0.0) {
+    Fail(radius, "expected a number >= 0");
+  }
+  if (hull.shape == core::CollisionHull::Shape::kPoint) {
+    if (h.Has("points")) {
+      FailAt(h, "shape point takes key \"point: [x, y, z]\", not \"points\"");
+    }
+    hull.points_F.push_back(Vector3(Required(h, "point")));
+    return hull;
+  }
+  if (h.Has("point")) {
+    FailAt(h, "shape " + shape.node.Scalar() + " takes key \"points\", not \"point\"");
+  }
+  const Node points = Required(h, "points");
+  if (!points.node.IsSequence()) {
+    Fail(points, "expected a sequence of points [x, y, z]");
+  }
+  if (points.node.size() == 0) {
+    Fail(points, "expected at least one point (an empty hull)");
+  }
+  if (hull.shape == core::CollisionHull::Shape::kSegment && points.node.size() != 2) {
+    Fail(points, "expected exactly 2 points for a segment");
+  }
+  for (std::size_t k = 0; k < points.node.size(); ++k) {
+    hull.points_F.push_back(Vector3(points.Index(k)));
+  }
+  return hull;
+}
+
+}  // namespace
+
+core::ModelOptions LoadModelOptions(const std::string& model_yaml_path, bool for_controller) {
+  ModelYaml parsed = ParseModelYaml(model_yaml_path);
+  core::ModelOptions options;
+  options.couplings = std::move(parsed.couplings);
+  if (for_controller) {
+    options.locked_joints = std::move(parsed.locked);
+  }
+  return options;
+}
+
+RobotDescriptionConfig LoadRobotDescriptionConfig(const std::string& model_yaml_path) {
+  return ParseModelYaml(model_yaml_path).description;
+}
+
+void ValidateRobotDescription(const RobotDescriptionConfig& description, const core::Model& model,
+                              const std::string& source) {
+  const auto frame = [&](const std::string& key, const std::string& name) {
+    if (!model.FindFrame(name)) {
+      throw ConfigError(source + ": " + key + " = \"" + name + "\": unknown frame of robot \"" +
+                        model.robot_name() + "\"");
+    }
+  };
+  for (const TcpFrameConfig& tcp : description.tcp_frames) {
+    frame("tcp_frames." + tcp.name, tcp.frame);
+  }
+  if (!description.torso_frame.empty()) {
+    frame("torso_frame", description.torso_frame);
+  }
+  for (std::size_t i = 0; i < description.position_controlled_joints.size(); ++i) {
+    const std::string& joint = description.position_controlled_joints[i];
+    if (!model.FindCoordinate(joint)) {
+      throw ConfigError(source + ": position_controlled_joints[" + std::to_string(i) + "] = \"" +
+                        joint + "\": not an independent joint of the model");
+    }
+  }
+}
+
+core::CollisionModel ParseCollisionModel(const std::string& yaml_text, const std::string& source,
+                                         const core::Model& model) {
+  Node root = LoadDocument(yaml_text, source);
+  root.file = &source;
+  ExpectMap(root, {"activation_distance", "hulls", "excluded_pairs"});
+  core::CollisionModel collision;
+  if (root.Has("activation_distance")) {
+    const Node d0 = root.Key("activation_distance");
+    collision.activation_distance = Number(d0, "expected a number > 0");
+    if (collision.activation_distance <= 0.0) {
+      Fail(d0, "expected a number > 0");
+    }
+  }
+  const Node hulls = Required(root, "hulls");
+  ExpectSequence(hulls);
+  std::map<std::string, int> by_name;
+  std::map<std::string, std::vector<int>> by_link;
+  for (std::size_t i = 0; i < hulls.node.size(); ++i) {
+    const Node h = hulls.Index(i);
+    core::CollisionHull hull = ParseHull(h, model);
+    const int index = static_cast<int>(i);
+    if (!by_name.emplace(hull.name, index).second) {
+      Fail(h.Key("name"), "expected a unique hull name");
+    }
+    by_link[hull.link].push_back(index);
+    collision.hulls.push_back(std::move(hull));
+  }
+  for (const auto& [name, index] : by_name) {
+    const auto link = by_link.find(name);
+    if (link != by_link.end() && !(link->second.size() == 1 && link->second[0] == index)) {
+      FailAt(hulls.Index(static_cast<std::size_t>(index)),
+             "hull name \"" + name + "\" is also a link carrying other hulls: ambiguous in "
+             "excluded_pairs");
+    }
+  }
+
+  if (root.Has("excluded_pairs")) {
+    const Node pairs = root.Key("excluded_pairs");
+    ExpectSequence(pairs);
+    for (std::size_t i = 0; i < pairs.node.size(); ++i) {
+      const Node p = pairs.Index(i);
+      if (!p.node.IsSequence() || p.node.size() != 2) {
+        Fail(p, "expected a pair [hull or link, hull or link]");
+      }
+      std::vector<int> sides[2];
+      for (std::size_t k = 0; k < 2; ++k) {
+        const Node entry = p.Index(k);
+        const std::string name = String(entry);
+        if (const auto hull = by_name.find(name); hull != by_name.end()) {
+          sides[k] = {hull->second};
+        } else if (const auto link = by_link.find(name); link != by_link.end()) {
+          sides[k] = link->second;
+        } else {
+          Fail(entry, "expected a hull name or a link that carries hulls");
+        }
+      }
+      for (const int a : sides[0]) {
+        for (const int b : sides[1]) {
+          if (a != b) {
+            collision.excluded.emplace_back(a, b);
+          }
+        }
+      }
+    }
+  }
+
+  try {
+    core::ValidateCollisionModel(model, collision);
+  } catch (const std::invalid_argument& e) {
+    throw ConfigError(source + ": " + e.what());
+  }
+  return collision;
+}
+
+core::CollisionModel LoadCollisionModel(const std::string& path, const core::Model& model) {
+  return ParseCollisionModel(ReadFile(path), path, model);
+}
+
+}  // namespace rwbc::config
