@@ -8,3 +8,4 @@ set(RWBC_TEST_DEFINITIONS
   RWBC_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
 
 add_subdirectory(unit/core)
+add_subdirectory(unit/config)

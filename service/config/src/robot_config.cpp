@@ -247,8 +247,8 @@ ModelYaml ParseModelYaml(const std::string& path) {
     ExpectSequence(list);
     for (std::size_t i = 0; i < list.node.size(); ++i) {
       const Node w = list.Index(i);
-      ExpectMap(w, {"name", "leg_joint", "steer_joint", "wheel_joint", "nominal_xy",
-                    "wheel_radius"});
+      ExpectMap(w,
+                {"name", "leg_joint", "steer_joint", "wheel_joint", "nominal_xy", "wheel_radius"});
       WheelModuleConfig wheel;
       wheel.name = String(Required(w, "name"));
       wheel.leg_joint = String(Required(w, "leg_joint"));
@@ -400,8 +400,9 @@ core::CollisionModel ParseCollisionModel(const std::string& yaml_text, const std
     const auto link = by_link.find(name);
     if (link != by_link.end() && !(link->second.size() == 1 && link->second[0] == index)) {
       FailAt(hulls.Index(static_cast<std::size_t>(index)),
-             "hull name \"" + name + "\" is also a link carrying other hulls: ambiguous in "
-             "excluded_pairs");
+             "hull name \"" + name +
+                 "\" is also a link carrying other hulls: ambiguous in "
+                 "excluded_pairs");
     }
   }
 

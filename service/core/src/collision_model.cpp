@@ -77,8 +77,8 @@ void ValidateCollisionModel(const Model& model, CollisionModel& collision) {
     }
     const auto frame = model.FindFrame(hull.link);
     if (!frame) {
-      Fail(hull, i, "link \"" + hull.link + "\" is not a link of robot \"" + model.robot_name() +
-                        "\"");
+      Fail(hull, i,
+           "link \"" + hull.link + "\" is not a link of robot \"" + model.robot_name() + "\"");
     }
     hull.frame = *frame;
     if (!std::isfinite(hull.radius) || hull.radius < 0.0) {

@@ -34,8 +34,9 @@ struct WheelModuleConfig {
   std::string leg_joint;    ///< prismatic, moves the wheel radially (+ = outward)
   std::string steer_joint;  ///< continuous, about the vertical
   std::string wheel_joint;  ///< continuous, the drive
-  Eigen::Vector2d nominal_xy_B{Eigen::Vector2d::Zero()};  ///< contact point in base_link at q = 0, m
-  double wheel_radius{0.0};                               ///< m, > 0
+  Eigen::Vector2d nominal_xy_B{
+      Eigen::Vector2d::Zero()};  ///< contact point in base_link at q = 0, m
+  double wheel_radius{0.0};      ///< m, > 0
 };
 
 /// The parts of model.yaml that are not model options.

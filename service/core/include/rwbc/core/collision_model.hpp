@@ -20,9 +20,9 @@ struct CollisionHull {
     kConvex,   ///< the convex hull of one or more points
   };
 
-  std::string name;   ///< unique hull name
-  std::string link;   ///< URDF link (model frame) the hull is attached to
-  int frame{-1};      ///< index of `link` in Model::frames(); set by ValidateCollisionModel
+  std::string name;  ///< unique hull name
+  std::string link;  ///< URDF link (model frame) the hull is attached to
+  int frame{-1};     ///< index of `link` in Model::frames(); set by ValidateCollisionModel
   Shape shape{Shape::kConvex};
   std::vector<Eigen::Vector3d> points_F;  ///< core points in the frame's coordinates, m
   double radius{0.0};                     ///< sphere radius swept over the core, m (>= 0)
