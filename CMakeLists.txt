@@ -25,6 +25,7 @@ set(RWBC_SHARED_DIR ${CMAKE_CURRENT_SOURCE_DIR}/../shared)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 
 add_subdirectory(service/core)
+add_subdirectory(plant/sim)
 add_subdirectory(service/config)
 add_subdirectory(service)
 

@@ -1,0 +1,104 @@
+#pragma once
+/// \file
+/// Plain configuration of the ODE plant. Defaults live here; YAML loading lives elsewhere
+/// (the plant process), never inside the simulation library.
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <cstdint>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace rwbc::plant_sim {
+
+/// Which ODE stepper integrates the world.
+enum class Solver {
+  kWorldStep,  ///< dWorldStep: exact (Dantzig LCP) solve, O(n³), accurate static torques.
+  kQuickStep,  ///< dWorldQuickStep: iterative (SOR), O(n), approximate.
+};
+
+/// Shapes of static world objects.
+enum class ShapeKind { kBox, kSphere, kCapsule };
+
+/// A static object of the world (a table, a wall, a ball on a stand).
+struct WorldObject {
+  std::string name;
+  ShapeKind shape{ShapeKind::kBox};
+  Eigen::Vector3d box_size_m{0.1, 0.1, 0.1};  ///< full edge lengths (box only)
+  double radius_m{0.05};                       ///< sphere and capsule radius
+  double length_m{0.1};  ///< capsule: length of the cylindrical part along the object's z axis
+  Eigen::Isometry3d X_WO{Eigen::Isometry3d::Identity()};  ///< pose of the object in the world
+};
+
+/// A joint whose position is a linear function of others:
+/// q_joint = offset + Σ multiplier_k q_k. The plant realises it physically (an ODE angular motor
+/// acting as a rigid mechanical coupling); see PlantSim for the supported form.
+struct Coupling {
+  std::string joint;
+  std::vector<std::pair<std::string, double>> terms;  ///< (source joint, multiplier)
+  double offset{0.0};                                 ///< rad
+};
+
+/// A joint behind a position interface (Justin's neck), servoed by an ODE joint motor.
+struct PositionJoint {
+  std::string joint;
+  double servo_gain_per_s{40.0};  ///< motor velocity = gain · (q_cmd − q), 1/s
+};
+
+/// One steered, driven wheel on an extendable leg.
+struct WheelModule {
+  std::string leg_joint;    ///< prismatic
+  std::string steer_joint;  ///< revolute or continuous, about the platform's vertical
+  std::string wheel_joint;  ///< continuous, the drive
+  Eigen::Vector2d nominal_contact_xy_m{0.0, 0.0};  ///< in the platform frame, for a sanity check
+  double wheel_radius_m{0.06};
+  double steering_rate_limit_rad_per_s{5.0};
+  double wheel_speed_limit_m_per_s{2.0};
+  double steering_gain_per_s{30.0};  ///< steering motor velocity = gain · angle error (clipped)
+  double steering_hysteresis_rad{0.2};  ///< margin before switching to the other drive branch
+};
+
+/// The virtual joints world → base_x (slider) → base_y (slider) → base_theta (hinge) → platform.
+/// If none of the three exists in the URDF, the root link is welded to the world.
+struct BaseJoints {
+  std::string x_joint{"base_x_joint"};
+  std::string y_joint{"base_y_joint"};
+  std::string theta_joint{"base_theta_joint"};
+  double max_force_n{1.0e6};  ///< fmax of the virtual velocity motors (N, Nm): "rigid"
+};
+
+/// Everything the plant needs besides the URDF.
+struct PlantConfig {
+  double time_step_s{0.001};
+  Solver solver{Solver::kWorldStep};
+  int quickstep_iterations{50};
+  double erp{0.2};    ///< global error reduction parameter
+  double cfm{1e-10};  ///< global constraint force mixing
+  Eigen::Vector3d gravity_W{0.0, 0.0, -9.81};  ///< m/s²
+  bool floor{true};                            ///< plane z = 0
+  std::vector<WorldObject> world_objects;
+  std::vector<std::pair<std::string, double>> initial_positions;  ///< joint name → rad or m
+  std::vector<Coupling> couplings;
+  double coupling_gain_per_s{20.0};   ///< position-error correction of couplings, 1/s
+  double coupling_max_torque_nm{1.0e5};
+  std::vector<PositionJoint> position_joints;
+  std::vector<WheelModule> wheel_modules;
+  BaseJoints base;
+  std::uint32_t seed{1};  ///< ODE's random generator (used by its solver's row ordering)
+  /// Brake: every joint is held by an ODE velocity motor with target 0 and this fraction of
+  /// its URDF effort limit as maximum torque (an implicit, unconditionally stable brake).
+  double brake_torque_fraction{1.0};
+  /// Joints without a URDF effort limit (effort 0) get this limit, Nm or N.
+  double default_effort_limit{100.0};
+  /// Bodies whose merged mass is below this get this mass (ODE needs positive mass), kg.
+  double min_body_mass_kg{0.01};
+  bool self_collision{true};
+  double contact_mu{0.8};
+  int max_contacts_per_pair{4};
+  /// Links without URDF box/sphere/cylinder collisions get a capsule of this radius from the
+  /// link origin to its child joint (if it has exactly one child at a distance > radius).
+  double fallback_capsule_radius_m{0.04};
+};
+
+}  // namespace rwbc::plant_sim
