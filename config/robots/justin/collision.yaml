@@ -7,6 +7,8 @@
 #   shape: points   points: [[x, y, z], ...]          (the convex hull of >= 1 points)
 # Arm hulls were placed from the zero pose of generate_justin_urdf.py: shoulder, elbow and wrist
 # spheres/capsules lie on the joint axes (LWR links 3 and 5 rotate about the upper/fore-arm axis).
+# upper_arm_1 starts 0.08 m out of the shoulder, which the shoulder sphere covers: a capsule from
+# the shoulder point would keep a constant, always-active distance to the head.
 # The fingers are covered by one envelope on the palm (their extended workspace), not per phalanx.
 # The floor is a 20 m x 20 m rectangle at z = 0 with no thickness, on `world`.
 
@@ -15,7 +17,7 @@ activation_distance: 0.15  # m, d0 of METHOD.md §5
 hulls:
   # --- left arm (8)
   - {name: left_shoulder, link: left_arm_link_1, shape: point, point: [0, 0, 0], radius: 0.08}
-  - {name: left_upper_arm_1, link: left_arm_link_2, shape: segment, points: [[0, 0, 0], [0, -0.2, 0]], radius: 0.07}
+  - {name: left_upper_arm_1, link: left_arm_link_2, shape: segment, points: [[0, -0.08, 0], [0, -0.2, 0]], radius: 0.07}
   - {name: left_upper_arm_2, link: left_arm_link_3, shape: segment, points: [[0, 0, 0.2], [0, 0, 0]], radius: 0.07}
   - {name: left_forearm_1, link: left_arm_link_4, shape: segment, points: [[0, 0, 0], [0, -0.195, 0]], radius: 0.065}
   - {name: left_forearm_2, link: left_arm_link_5, shape: segment, points: [[0, 0, 0.195], [0, 0, 0]], radius: 0.06}
@@ -49,7 +51,7 @@ hulls:
       - [0.035, 0.02, 0.17]
   # --- right arm (8)
   - {name: right_shoulder, link: right_arm_link_1, shape: point, point: [0, 0, 0], radius: 0.08}
-  - {name: right_upper_arm_1, link: right_arm_link_2, shape: segment, points: [[0, 0, 0], [0, 0.2, 0]], radius: 0.07}
+  - {name: right_upper_arm_1, link: right_arm_link_2, shape: segment, points: [[0, 0.08, 0], [0, 0.2, 0]], radius: 0.07}
   - {name: right_upper_arm_2, link: right_arm_link_3, shape: segment, points: [[0, 0, -0.2], [0, 0, 0]], radius: 0.07}
   - {name: right_forearm_1, link: right_arm_link_4, shape: segment, points: [[0, 0, 0], [0, 0.195, 0]], radius: 0.065}
   - {name: right_forearm_2, link: right_arm_link_5, shape: segment, points: [[0, 0, -0.195], [0, 0, 0]], radius: 0.06}
@@ -181,6 +183,9 @@ excluded_pairs:
   - [neck_link_1, right_arm_link_1]
   - [head_link, left_arm_link_1]
   - [head_link, right_arm_link_1]
+  # the chest coupling (q3 = -q1 - q2) keeps the head above torso_link_3
+  - [torso_link_3, neck_link_1]
+  - [torso_link_3, head_link]
   # left arm chain (adj: neighbours and next-but-one links share a joint region)
   - [torso_link_4, left_arm_link_1]
   - [torso_link_4, left_arm_link_2]
@@ -195,6 +200,7 @@ excluded_pairs:
   - [left_arm_link_5, left_arm_link_6]
   - [left_arm_link_5, left_hand_link]
   - [left_arm_link_6, left_hand_link]
+  - [left_arm_link_4, left_hand_link]  # (const) joint 6 bends <= 80 deg: the hand cannot fold back
   # right arm chain (adj: neighbours and next-but-one links share a joint region)
   - [torso_link_4, right_arm_link_1]
   - [torso_link_4, right_arm_link_2]
@@ -209,3 +215,4 @@ excluded_pairs:
   - [right_arm_link_5, right_arm_link_6]
   - [right_arm_link_5, right_hand_link]
   - [right_arm_link_6, right_hand_link]
+  - [right_arm_link_4, right_hand_link]  # (const) joint 6 bends <= 80 deg: the hand cannot fold back
