@@ -9,3 +9,4 @@ set(RWBC_TEST_DEFINITIONS
 
 add_subdirectory(unit/core)
 add_subdirectory(unit/config)
+add_subdirectory(unit/plant)

@@ -2,6 +2,7 @@
 
 #include <ode/ode.h>
 #include <tinyxml2.h>
+#include <urdf_parser/urdf_parser.h>
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
@@ -13,7 +14,6 @@
 #include <map>
 #include <set>
 #include <sstream>
-#include <urdf_parser/urdf_parser.h>
 
 #include "ode_library.hpp"
 
@@ -27,8 +27,7 @@ double WrapAngle(double a) { return std::remainder(a, 2.0 * kPi); }
 
 Eigen::Isometry3d ToIsometry(const urdf::Pose& pose) {
   Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
-  const Eigen::Quaterniond quat(pose.rotation.w, pose.rotation.x, pose.rotation.y,
-                                pose.rotation.z);
+  const Eigen::Quaterniond quat(pose.rotation.w, pose.rotation.x, pose.rotation.y, pose.rotation.z);
   X.linear() = quat.normalized().toRotationMatrix();
   X.translation() = Eigen::Vector3d(pose.position.x, pose.position.y, pose.position.z);
   return X;
@@ -79,9 +78,9 @@ struct PlantSim::Impl {
     int principal_link{-1};
     int parent_body{-1};
     double mass{0.0};
-    Eigen::Vector3d com_P{Eigen::Vector3d::Zero()};            // in the principal link frame
-    Eigen::Matrix3d inertia_P{Eigen::Matrix3d::Zero()};        // about com, principal axes
-    bool no_floor{false};  // platform, wheel modules, virtual chain
+    Eigen::Vector3d com_P{Eigen::Vector3d::Zero()};      // in the principal link frame
+    Eigen::Matrix3d inertia_P{Eigen::Matrix3d::Zero()};  // about com, principal axes
+    bool no_floor{false};                                // platform, wheel modules, virtual chain
   };
   struct Joint {
     std::string name;
@@ -274,8 +273,8 @@ struct PlantSim::Impl {
     for (const Module& m : modules) {
       const double speed = m.radius * joints[m.wheel].qd;
       const Eigen::Vector2d u(speed * std::cos(m.heading), speed * std::sin(m.heading));
-      const Eigen::Vector2d pd = m.leg >= 0 ? Eigen::Vector2d(m.leg_axis * joints[m.leg].qd)
-                                            : Eigen::Vector2d::Zero();
+      const Eigen::Vector2d pd =
+          m.leg >= 0 ? Eigen::Vector2d(m.leg_axis * joints[m.leg].qd) : Eigen::Vector2d::Zero();
       Eigen::Matrix<double, 2, 3> A;
       A << 1.0, 0.0, -m.p.y(), 0.0, 1.0, m.p.x();
       AtA += A.transpose() * A;
@@ -318,8 +317,8 @@ struct PlantSim::Impl {
     const Geom& g1 = geoms[i1];
     const Geom& g2 = geoms[i2];
     if (!ShouldCollide(g1, g2)) return;
-    const int n = dCollide(o1, o2, static_cast<int>(contact_buffer.size()),
-                           &contact_buffer[0].geom, sizeof(dContact));
+    const int n = dCollide(o1, o2, static_cast<int>(contact_buffer.size()), &contact_buffer[0].geom,
+                           sizeof(dContact));
     for (int k = 0; k < n; ++k) {
       dContact& c = contact_buffer[k];
       c.surface.mode = dContactApprox1 | dContactSoftERP | dContactSoftCFM;
@@ -361,8 +360,7 @@ PlantSim::PlantSim(const std::string& urdf_xml, const PlantConfig& config)
     throw PlantError("time_step_s must be > 0, got " + Num(cfg.time_step_s));
   }
   if (cfg.quickstep_iterations < 1) {
-    throw PlantError("quickstep_iterations must be >= 1, got " +
-                     Num(cfg.quickstep_iterations));
+    throw PlantError("quickstep_iterations must be >= 1, got " + Num(cfg.quickstep_iterations));
   }
   if (cfg.max_contacts_per_pair < 1) {
     throw PlantError("max_contacts_per_pair must be >= 1");
@@ -590,8 +588,8 @@ PlantSim::PlantSim(const std::string& urdf_xml, const PlantConfig& config)
         warnings_.push_back("body of link '" + s.links[body.principal_link].name + "': mass " +
                             Num(mass) + " kg raised to " + Num(cfg.min_body_mass_kg) + " kg");
       }
-      const Eigen::Vector3d com = mass > 0.0 ? Eigen::Vector3d(first_moment / mass)
-                                             : Eigen::Vector3d::Zero();
+      const Eigen::Vector3d com =
+          mass > 0.0 ? Eigen::Vector3d(first_moment / mass) : Eigen::Vector3d::Zero();
       parts.clear();
       mass = cfg.min_body_mass_kg;
       parts.emplace_back(mass, com, Eigen::Matrix3d::Identity() * mass * 1e-3);
@@ -745,12 +743,11 @@ PlantSim::PlantSim(const std::string& urdf_xml, const PlantConfig& config)
     dJointSetAMotorParam(motor.id, dParamFMax, cfg.coupling_max_torque_nm);
     dJointSetAMotorParam(motor.id, dParamVel, 0.0);
     s.couplings.push_back(motor);
-    const double err = cj.q0 - motor.offset -
-                       [&] {
-                         double sum = 0.0;
-                         for (const auto& [k, m] : motor.terms) sum += m * s.joints[k].q0;
-                         return sum;
-                       }();
+    const double err = cj.q0 - motor.offset - [&] {
+      double sum = 0.0;
+      for (const auto& [k, m] : motor.terms) sum += m * s.joints[k].q0;
+      return sum;
+    }();
     if (std::abs(err) > 1e-6) {
       warnings_.push_back(where + ": initial positions violate the coupling by " + Num(err) +
                           " rad; the plant pulls them together");
@@ -814,8 +811,7 @@ PlantSim::PlantSim(const std::string& urdf_xml, const PlantConfig& config)
   for (std::size_t l = 0; l < s.links.size(); ++l) {
     const int body = s.links[l].body;
     // X_B (body frame) for geoms: offsets relative to the body; static bodies use the world.
-    const Eigen::Isometry3d X_BL =
-        body == kStaticBody ? X_WL[l] : s.links[l].X_BL;
+    const Eigen::Isometry3d X_BL = body == kStaticBody ? X_WL[l] : s.links[l].X_BL;
     int added = 0;
     for (const urdf::CollisionSharedPtr& col : urdf_links[l]->collision_array) {
       if (!col || !col->geometry) continue;
@@ -823,8 +819,8 @@ PlantSim::PlantSim(const std::string& urdf_xml, const PlantConfig& config)
       dGeomID id = nullptr;
       switch (col->geometry->type) {
         case urdf::Geometry::SPHERE:
-          id = dCreateSphere(
-              s.space, std::static_pointer_cast<urdf::Sphere>(col->geometry)->radius);
+          id =
+              dCreateSphere(s.space, std::static_pointer_cast<urdf::Sphere>(col->geometry)->radius);
           break;
         case urdf::Geometry::BOX: {
           const urdf::Vector3& d = std::static_pointer_cast<urdf::Box>(col->geometry)->dim;
@@ -881,8 +877,7 @@ PlantSim::PlantSim(const std::string& urdf_xml, const PlantConfig& config)
         if (dCollide(ga.id, gb.id, 1, probe, sizeof(dContactGeom)) > 0) {
           exclude(ga.body, gb.body);
           warnings_.push_back("collision pair '" + s.links[ga.link].name + "' / '" +
-                              s.links[gb.link].name +
-                              "' touches in the initial pose: not checked");
+                              s.links[gb.link].name + "' touches in the initial pose: not checked");
         }
       }
     }
@@ -1076,10 +1071,10 @@ StepStatus PlantSim::Step(const ActuatorInput& input) {
                      std::isfinite(j.lower) ? j.lower : -dInfinity,
                      std::isfinite(j.upper) ? j.upper : dInfinity);
     }
-    const double vel = brake ? 0.0
-                             : std::clamp(s.servos[i].gain *
-                                              (s.position_cmd[static_cast<Eigen::Index>(i)] - j.q),
-                                          -j.velocity_limit, j.velocity_limit);
+    const double vel =
+        brake ? 0.0
+              : std::clamp(s.servos[i].gain * (s.position_cmd[static_cast<Eigen::Index>(i)] - j.q),
+                           -j.velocity_limit, j.velocity_limit);
     s.SetMotor(j, vel, j.effort);
   }
   for (const Impl::CouplingMotor& c : s.couplings) {
@@ -1214,8 +1209,7 @@ StepStatus PlantSim::Step(const ActuatorInput& input) {
     const double st = std::sin(truth_.base_pose.z());
     const double vx = s.joints[s.base_joints[0]].qd;
     const double vy = s.joints[s.base_joints[1]].qd;
-    truth_.base_velocity = {ct * vx + st * vy, -st * vx + ct * vy,
-                            s.joints[s.base_joints[2]].qd};
+    truth_.base_velocity = {ct * vx + st * vy, -st * vx + ct * vy, s.joints[s.base_joints[2]].qd};
   }
   truth_.X_W_platform = s.LinkPose(s.platform_link);
   return status;

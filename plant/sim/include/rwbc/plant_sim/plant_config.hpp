@@ -26,7 +26,7 @@ struct WorldObject {
   std::string name;
   ShapeKind shape{ShapeKind::kBox};
   Eigen::Vector3d box_size_m{0.1, 0.1, 0.1};  ///< full edge lengths (box only)
-  double radius_m{0.05};                       ///< sphere and capsule radius
+  double radius_m{0.05};                      ///< sphere and capsule radius
   double length_m{0.1};  ///< capsule: length of the cylindrical part along the object's z axis
   Eigen::Isometry3d X_WO{Eigen::Isometry3d::Identity()};  ///< pose of the object in the world
 };
@@ -55,7 +55,7 @@ struct WheelModule {
   double wheel_radius_m{0.06};
   double steering_rate_limit_rad_per_s{5.0};
   double wheel_speed_limit_m_per_s{2.0};
-  double steering_gain_per_s{30.0};  ///< steering motor velocity = gain · angle error (clipped)
+  double steering_gain_per_s{30.0};     ///< steering motor velocity = gain · angle error (clipped)
   double steering_hysteresis_rad{0.2};  ///< margin before switching to the other drive branch
 };
 
@@ -73,14 +73,14 @@ struct PlantConfig {
   double time_step_s{0.001};
   Solver solver{Solver::kWorldStep};
   int quickstep_iterations{50};
-  double erp{0.2};    ///< global error reduction parameter
-  double cfm{1e-10};  ///< global constraint force mixing
+  double erp{0.2};                             ///< global error reduction parameter
+  double cfm{1e-10};                           ///< global constraint force mixing
   Eigen::Vector3d gravity_W{0.0, 0.0, -9.81};  ///< m/s²
   bool floor{true};                            ///< plane z = 0
   std::vector<WorldObject> world_objects;
   std::vector<std::pair<std::string, double>> initial_positions;  ///< joint name → rad or m
   std::vector<Coupling> couplings;
-  double coupling_gain_per_s{20.0};   ///< position-error correction of couplings, 1/s
+  double coupling_gain_per_s{20.0};  ///< position-error correction of couplings, 1/s
   double coupling_max_torque_nm{1.0e5};
   std::vector<PositionJoint> position_joints;
   std::vector<WheelModule> wheel_modules;

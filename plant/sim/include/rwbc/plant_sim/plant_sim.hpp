@@ -38,11 +38,11 @@ enum class JointKind {
 
 /// One actuator command, answering one sensor sample.
 struct ActuatorInput {
-  Eigen::VectorXd tau;  ///< size num_joints(), joint order; used for kTorque joints only, Nm/N
+  Eigen::VectorXd tau;       ///< size num_joints(), joint order; used for kTorque joints only, Nm/N
   Eigen::VectorXd position;  ///< size config.position_joints.size(), rad (clipped to limits)
   Eigen::Vector3d base_velocity{0.0, 0.0, 0.0};  ///< (v_x m/s, v_y m/s, ω rad/s), platform frame
-  Eigen::VectorXd leg_velocity;  ///< size config.wheel_modules.size(), m/s
-  bool brake{false};             ///< hold every joint and stop the base
+  Eigen::VectorXd leg_velocity;                  ///< size config.wheel_modules.size(), m/s
+  bool brake{false};                             ///< hold every joint and stop the base
 };
 
 /// What the robot's sensors report after a step. Joint order: movable URDF joints in the order of
@@ -61,11 +61,11 @@ struct SensorReadout {
   Eigen::VectorXd tau;
   Eigen::Vector3d odometry_pose{0.0, 0.0, 0.0};      ///< (x m, y m, θ rad) in the world
   Eigen::Vector3d odometry_velocity{0.0, 0.0, 0.0};  ///< (v_x, v_y, ω), platform frame
-  Eigen::VectorXd steering_angle;     ///< per wheel module: heading of rolling direction, rad
-  Eigen::VectorXd steering_rate;      ///< rad/s
-  Eigen::VectorXd wheel_speed;        ///< drive joint rate, rad/s
-  Eigen::VectorXd leg_length;         ///< leg joint position, m
-  bool braking{false};                ///< the last step was braked
+  Eigen::VectorXd steering_angle;  ///< per wheel module: heading of rolling direction, rad
+  Eigen::VectorXd steering_rate;   ///< rad/s
+  Eigen::VectorXd wheel_speed;     ///< drive joint rate, rad/s
+  Eigen::VectorXd leg_length;      ///< leg joint position, m
+  bool braking{false};             ///< the last step was braked
 };
 
 /// A contact found in the last step.
@@ -80,7 +80,7 @@ struct ContactInfo {
 /// What a real robot would not know.
 struct GroundTruth {
   Eigen::Isometry3d X_W_platform{Eigen::Isometry3d::Identity()};  ///< platform (base) link pose
-  Eigen::Vector3d base_pose{0.0, 0.0, 0.0};  ///< (x, y, θ) of the virtual joints
+  Eigen::Vector3d base_pose{0.0, 0.0, 0.0};      ///< (x, y, θ) of the virtual joints
   Eigen::Vector3d base_velocity{0.0, 0.0, 0.0};  ///< (v_x, v_y, ω), platform frame
   std::vector<ContactInfo> contacts;
 };

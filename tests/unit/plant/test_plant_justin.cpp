@@ -1,0 +1,140 @@
+// Unit tests of the ODE plant on the Justin model: steered-wheel base, torso coupling, neck.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <string>
+
+#include "rwbc/plant_sim/plant_sim.hpp"
+
+namespace rwbc::plant_sim {
+namespace {
+
+std::string JustinPath() { return std::string(RWBC_CONFIG_DIR) + "/robots/justin/justin.urdf"; }
+
+// The facts of config/robots/justin/model.yaml, written out (this library reads no YAML).
+PlantConfig JustinConfig() {
+  PlantConfig config;
+  config.couplings = {{"torso_joint_4", {{"torso_joint_2", -1.0}, {"torso_joint_3", -1.0}}, 0.0}};
+  config.position_joints = {{"neck_joint_1", 40.0}, {"neck_joint_2", 40.0}};
+  const double x = 0.343;
+  const double y = 0.257;
+  for (const auto& [name, px, py] : {std::tuple{"fl", x, y}, std::tuple{"fr", x, -y},
+                                     std::tuple{"rl", -x, y}, std::tuple{"rr", -x, -y}}) {
+    WheelModule m;
+    m.leg_joint = std::string("leg_") + name + "_joint";
+    m.steer_joint = std::string("steer_") + name + "_joint";
+    m.wheel_joint = std::string("wheel_") + name + "_joint";
+    m.nominal_contact_xy_m = {px, py};
+    m.wheel_radius_m = 0.08;
+    config.wheel_modules.push_back(m);
+  }
+  config.initial_positions = {{"torso_joint_2", 0.3},    {"torso_joint_3", 0.6},
+                              {"torso_joint_4", -0.9},   {"right_arm_joint_2", 0.5},
+                              {"left_arm_joint_2", 0.5}, {"right_arm_joint_4", 1.0},
+                              {"left_arm_joint_4", 1.0}};
+  return config;
+}
+
+class PlantJustin : public ::testing::Test {
+ protected:
+  static int Index(const PlantSim& plant, const std::string& name) {
+    const auto j = plant.FindJoint(name);
+    EXPECT_TRUE(j.has_value()) << name;
+    return j.value_or(0);
+  }
+};
+
+TEST_F(PlantJustin, BuildsWithTheExpectedJoints) {
+  const auto plant = PlantSim::FromUrdfFile(JustinPath(), JustinConfig());
+  EXPECT_EQ(plant->num_joints(), 3 + 12 + 4 + 2 * 7 + 2 * 12 + 2);
+  EXPECT_EQ(plant->joint_names()[0], "base_x_joint");
+  EXPECT_EQ(plant->joint_kind(Index(*plant, "torso_joint_4")), JointKind::kCoupled);
+  EXPECT_EQ(plant->joint_kind(Index(*plant, "neck_joint_1")), JointKind::kPosition);
+  EXPECT_EQ(plant->joint_kind(Index(*plant, "steer_fl_joint")), JointKind::kSteer);
+  for (const std::string& w : plant->warnings()) std::cout << "warning: " << w << "\n";
+}
+
+TEST_F(PlantJustin, BaseVelocityIsTrackedWithinTheSteeringRateLimit) {
+  PlantConfig config = JustinConfig();
+  config.gravity_W.setZero();  // the upper body floats; this test is about the base
+  const auto plant = PlantSim::FromUrdfFile(JustinPath(), config);
+  ActuatorInput in = plant->ZeroInput();
+  const Eigen::Vector3d commands[] = {{0.0, 0.3, 0.0}, {0.2, 0.1, 0.3}, {-0.3, 0.0, -0.2}};
+  double max_rate = 0.0;
+  for (const Eigen::Vector3d& nu : commands) {
+    in.base_velocity = nu;
+    for (int k = 0; k < 1500; ++k) {
+      ASSERT_TRUE(plant->Step(in).ok);
+      max_rate = std::max(max_rate, plant->sensors().steering_rate.cwiseAbs().maxCoeff());
+    }
+    // After the steering settled the platform moves as commanded.
+    EXPECT_LT((plant->ground_truth().base_velocity - nu).norm(), 1e-3)
+        << plant->ground_truth().base_velocity.transpose();
+    EXPECT_LT((plant->sensors().odometry_velocity - nu).norm(), 1e-3);
+  }
+  EXPECT_LE(max_rate, 5.0 + 1e-6);
+  EXPECT_GT(max_rate, 4.0);  // the first command needs a quarter turn: the limit is reached
+  // Odometry integrates the wheels; it stays close to ground truth.
+  EXPECT_LT((plant->sensors().odometry_pose - plant->ground_truth().base_pose).norm(), 5e-3);
+}
+
+TEST_F(PlantJustin, SteeringLagShowsAsTrackingError) {
+  PlantConfig config = JustinConfig();
+  config.gravity_W.setZero();
+  const auto plant = PlantSim::FromUrdfFile(JustinPath(), config);
+  ActuatorInput in = plant->ZeroInput();
+  in.base_velocity = {0.0, 0.3, 0.0};  // wheels point along x at start
+  ASSERT_TRUE(plant->Step(in).ok);
+  ASSERT_TRUE(plant->Step(in).ok);
+  EXPECT_GT((plant->ground_truth().base_velocity - in.base_velocity).norm(), 0.1);
+}
+
+TEST_F(PlantJustin, CoupledTorsoJointStaysAtMinusQ2MinusQ3) {
+  const auto plant = PlantSim::FromUrdfFile(JustinPath(), JustinConfig());
+  const int j2 = Index(*plant, "torso_joint_2");
+  const int j3 = Index(*plant, "torso_joint_3");
+  const int j4 = Index(*plant, "torso_joint_4");
+  ActuatorInput in = plant->ZeroInput();
+  double worst = 0.0;
+  for (int k = 0; k < 1000; ++k) {
+    // Shake the two independent joints; gravity acts on everything.
+    in.tau[j2] = 80.0 * std::sin(0.01 * k);
+    in.tau[j3] = -60.0 * std::cos(0.013 * k);
+    in.tau[j4] = 500.0;  // ignored: the coupled joint takes no command
+    ASSERT_TRUE(plant->Step(in).ok);
+    const Eigen::VectorXd& q = plant->sensors().q;
+    worst = std::max(worst, std::abs(q[j4] + q[j2] + q[j3]));
+  }
+  EXPECT_LT(worst, 1e-3);
+  EXPECT_GT(std::abs(plant->sensors().q[j2] - 0.3), 0.01);  // it did move
+}
+
+TEST_F(PlantJustin, NeckTracksItsPositionCommand) {
+  const auto plant = PlantSim::FromUrdfFile(JustinPath(), JustinConfig());
+  ActuatorInput in = plant->ZeroInput();
+  in.brake = false;
+  in.position << 0.3, -0.2;
+  const int n1 = Index(*plant, "neck_joint_1");
+  const int n2 = Index(*plant, "neck_joint_2");
+  for (int k = 0; k < 1000; ++k) {
+    in.tau.setZero();
+    ASSERT_TRUE(plant->Step(in).ok);
+  }
+  EXPECT_NEAR(plant->sensors().q[n1], 0.3, 2e-3);
+  EXPECT_NEAR(plant->sensors().q[n2], -0.2, 2e-3);
+}
+
+TEST_F(PlantJustin, LegsExtendOnCommand) {
+  PlantConfig config = JustinConfig();
+  config.gravity_W.setZero();
+  const auto plant = PlantSim::FromUrdfFile(JustinPath(), config);
+  ActuatorInput in = plant->ZeroInput();
+  in.leg_velocity.setConstant(0.05);
+  for (int k = 0; k < 500; ++k) ASSERT_TRUE(plant->Step(in).ok);
+  for (int i = 0; i < 4; ++i) EXPECT_NEAR(plant->sensors().leg_length[i], 0.025, 1e-3);
+  // Legs moving out while the base stands: the platform must not move.
+  EXPECT_LT(plant->ground_truth().base_velocity.norm(), 1e-3);
+}
+
+}  // namespace
+}  // namespace rwbc::plant_sim
