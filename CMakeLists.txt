@@ -23,6 +23,7 @@ set(RWBC_CONFIG_DIR ${CMAKE_CURRENT_SOURCE_DIR}/config)
 set(RWBC_SHARED_DIR ${CMAKE_CURRENT_SOURCE_DIR}/../shared)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+add_subdirectory(idl)
 
 add_subdirectory(service/core)
 add_subdirectory(plant/sim)

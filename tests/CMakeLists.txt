@@ -9,4 +9,5 @@ set(RWBC_TEST_DEFINITIONS
 
 add_subdirectory(unit/core)
 add_subdirectory(unit/config)
+add_subdirectory(unit/dds)
 add_subdirectory(unit/plant)

@@ -1,0 +1,87 @@
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+
+namespace eprosima::fastdds::dds {
+class DomainParticipant;
+class Publisher;
+class Subscriber;
+class Topic;
+class TopicDataType;
+}  // namespace eprosima::fastdds::dds
+
+namespace rwbc::dds {
+
+/// Name of the participant profile in config/dds/loopback.xml.
+inline constexpr const char* kLoopbackProfileName = "rwbc_loopback";
+
+/// \return the profile file a Participant loads when ParticipantOptions::profile_file is empty:
+/// $FASTRTPS_DEFAULT_PROFILES_FILE if set and non-empty, else config/dds/loopback.xml (its path
+/// is fixed at build time).
+std::string DefaultProfileFile();
+
+/// How a Participant finds its QoS.
+struct ParticipantOptions {
+  /// XML profiles file; "" = DefaultProfileFile().
+  std::string profile_file;
+  /// Participant profile inside the file; "" = kLoopbackProfileName for the built-in
+  /// loopback.xml, else the file's `is_default_profile` participant profile.
+  /// \warning Name it if one process loads several files with default profiles: Fast DDS keeps a
+  /// single, process-wide default.
+  std::string profile_name;
+  /// Participant name announced in discovery; "" keeps the profile's.
+  std::string name;
+};
+
+/// A DDS domain participant with one publisher and one subscriber, created from an XML profile.
+///
+/// Owns every topic it created and the types it registered (type object and type information
+/// are never sent: Cyclone DDS peers reject Fast DDS's). Writers and readers borrow it.
+/// \warning Destroy every Writer and Reader before their Participant (checked: aborts).
+class Participant {
+ public:
+  /// \param domain_id DDS domain, 0..232 (Fast DDS's UDP port mapping ends there); give every
+  ///   test its own.
+  /// \throws std::runtime_error naming the file and profile if loading or creation fails;
+  ///   std::invalid_argument for a bad domain id.
+  explicit Participant(std::uint32_t domain_id, const ParticipantOptions& options = {});
+  ~Participant();
+  Participant(const Participant&) = delete;
+  Participant& operator=(const Participant&) = delete;
+  Participant(Participant&&) = delete;
+  Participant& operator=(Participant&&) = delete;
+
+  /// \return the topic \p topic_name of \p type's type, created (and the type registered) on
+  ///   first use. Takes ownership of \p type. Call at configuration time, not per cycle.
+  /// \throws std::runtime_error if the topic exists with another type or creation fails.
+  eprosima::fastdds::dds::Topic& GetTopic(const std::string& topic_name,
+                                          std::unique_ptr<eprosima::fastdds::dds::TopicDataType> type);
+
+  eprosima::fastdds::dds::DomainParticipant& native() { return *participant_; }
+  eprosima::fastdds::dds::Publisher& publisher() { return *publisher_; }
+  eprosima::fastdds::dds::Subscriber& subscriber() { return *subscriber_; }
+  [[nodiscard]] std::uint32_t domain_id() const { return domain_id_; }
+  /// \return the profile file that was loaded.
+  [[nodiscard]] const std::string& profile_file() const { return profile_file_; }
+
+  /// Bookkeeping for Writer/Reader lifetimes; not for users.
+  void AddEndpoint() { endpoints_.fetch_add(1); }
+  void RemoveEndpoint() { endpoints_.fetch_sub(1); }
+
+ private:
+  std::uint32_t domain_id_{0};
+  std::string profile_file_;
+  eprosima::fastdds::dds::DomainParticipant* participant_{nullptr};
+  eprosima::fastdds::dds::Publisher* publisher_{nullptr};
+  eprosima::fastdds::dds::Subscriber* subscriber_{nullptr};
+  std::mutex topics_mutex_;
+  std::map<std::string, eprosima::fastdds::dds::Topic*> topics_;
+  std::atomic<int> endpoints_{0};
+};
+
+}  // namespace rwbc::dds

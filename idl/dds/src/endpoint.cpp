@@ -1,0 +1,142 @@
+#include "rwbc/dds/endpoint.hpp"
+
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/DataWriterListener.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/DataReaderListener.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/topic/Topic.hpp>
+#include <fastdds/dds/topic/TopicDataType.hpp>
+#include <stdexcept>
+#include <utility>
+
+namespace rwbc::dds::detail {
+
+namespace fdds = eprosima::fastdds::dds;
+using eprosima::fastrtps::types::ReturnCode_t;
+
+void MatchCounter::Set(std::int32_t count) {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    count_ = count;
+  }
+  changed_.notify_all();
+}
+
+std::int32_t MatchCounter::count() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return count_;
+}
+
+bool MatchCounter::WaitFor(std::int32_t at_least, std::chrono::milliseconds timeout) const {
+  std::unique_lock<std::mutex> lock(mutex_);
+  return changed_.wait_for(lock, timeout, [&] { return count_ >= at_least; });
+}
+
+// ---- writer ------------------------------------------------------------------------------------
+
+class WriterCore::Listener final : public fdds::DataWriterListener {
+ public:
+  explicit Listener(MatchCounter& matches) : matches_(matches) {}
+  void on_publication_matched(fdds::DataWriter* /*writer*/,
+                              const fdds::PublicationMatchedStatus& status) override {
+    matches_.Set(status.current_count);
+  }
+
+ private:
+  MatchCounter& matches_;
+};
+
+WriterCore::WriterCore(Participant& participant, const std::string& topic_name,
+                       std::unique_ptr<fdds::TopicDataType> type, const Qos& qos)
+    : participant_(participant), listener_(std::make_unique<Listener>(matches_)) {
+  fdds::Topic& topic = participant_.GetTopic(topic_name, std::move(type));
+  writer_ = participant_.publisher().create_datawriter(&topic, MakeWriterQos(qos), listener_.get(),
+                                                       fdds::StatusMask::publication_matched());
+  if (writer_ == nullptr) {
+    throw std::runtime_error("rwbc::dds::Writer: cannot create a writer on '" + topic_name + "'");
+  }
+  participant_.AddEndpoint();
+}
+
+WriterCore::~WriterCore() {
+  participant_.publisher().delete_datawriter(writer_);
+  participant_.RemoveEndpoint();
+}
+
+bool WriterCore::Write(const void* sample) {
+  // Fast DDS takes a non-const pointer but only reads the sample.
+  return writer_->write(const_cast<void*>(sample));
+}
+
+// ---- reader ------------------------------------------------------------------------------------
+
+class ReaderCore::Listener final : public fdds::DataReaderListener {
+ public:
+  Listener(MatchCounter& matches, void* buffer, std::function<void()> on_sample)
+      : matches_(matches), buffer_(buffer), on_sample_(std::move(on_sample)) {}
+
+  void on_subscription_matched(fdds::DataReader* /*reader*/,
+                               const fdds::SubscriptionMatchedStatus& status) override {
+    matches_.Set(status.current_count);
+  }
+
+  void on_data_available(fdds::DataReader* reader) override {
+    fdds::SampleInfo info;
+    while (reader->take_next_sample(buffer_, &info) == ReturnCode_t::RETCODE_OK) {
+      if (info.valid_data) {
+        on_sample_();
+      }
+    }
+  }
+
+ private:
+  MatchCounter& matches_;
+  void* buffer_{nullptr};
+  std::function<void()> on_sample_;
+};
+
+ReaderCore::ReaderCore(Participant& participant, const std::string& topic_name,
+                       std::unique_ptr<fdds::TopicDataType> type, const Qos& qos, void* buffer,
+                       std::function<void()> on_sample)
+    : participant_(participant),
+      listener_(std::make_unique<Listener>(matches_, buffer, std::move(on_sample))) {
+  fdds::Topic& topic = participant_.GetTopic(topic_name, std::move(type));
+  fdds::StatusMask mask = fdds::StatusMask::subscription_matched();
+  if (buffer != nullptr) {
+    mask << fdds::StatusMask::data_available();
+  }
+  reader_ = participant_.subscriber().create_datareader(&topic, MakeReaderQos(qos),
+                                                        listener_.get(), mask);
+  if (reader_ == nullptr) {
+    throw std::runtime_error("rwbc::dds::Reader: cannot create a reader on '" + topic_name + "'");
+  }
+  participant_.AddEndpoint();
+}
+
+ReaderCore::~ReaderCore() {
+  participant_.subscriber().delete_datareader(reader_);
+  participant_.RemoveEndpoint();
+}
+
+bool ReaderCore::Take(void* out) {
+  fdds::SampleInfo info;
+  while (reader_->take_next_sample(out, &info) == ReturnCode_t::RETCODE_OK) {
+    if (info.valid_data) {
+      return true;
+    }
+  }
+  return false;
+}
+
+bool ReaderCore::WaitForData(std::chrono::milliseconds timeout) {
+  const auto ms = timeout.count();
+  const eprosima::fastrtps::Duration_t duration(static_cast<std::int32_t>(ms / 1000),
+                                                static_cast<std::uint32_t>((ms % 1000) * 1'000'000));
+  return reader_->wait_for_unread_message(duration);
+}
+
+}  // namespace rwbc::dds::detail
