@@ -6,6 +6,12 @@ add_library(rwbc_core
   src/model.cpp
   src/algorithms.cpp
   src/collision_model.cpp
+  src/params.cpp
+  src/damping.cpp
+  src/trajectory.cpp
+  src/projection.cpp
+  src/tasks.cpp
+  src/controller.cpp
 )
 add_library(rwbc::core ALIAS rwbc_core)
 target_include_directories(rwbc_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -1,0 +1,239 @@
+#pragma once
+/// \file
+/// The whole-body controller (part 1): gravity compensation, Cartesian impedance of both TCPs,
+/// the task hierarchy with (continuous) null-space projection, posture tasks, end stops,
+/// manipulability avoidance, null-space damping, base and neck admittances, torque saturation.
+///
+/// Lifecycle: `Controller::Configure` (throws, allocates) → `Activate` (latches the measured
+/// state into the references and resets the admittances) → `Step` each cycle (noexcept,
+/// allocation-free). Before the first Activate, Step returns kNotActive and leaves the command
+/// untouched.
+
+#include <Eigen/Cholesky>
+#include <Eigen/Core>
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "rwbc/core/algorithms.hpp"
+#include "rwbc/core/model.hpp"
+#include "rwbc/core/params.hpp"
+#include "rwbc/core/projection.hpp"
+#include "rwbc/core/tasks.hpp"
+#include "rwbc/core/trajectory.hpp"
+
+namespace rwbc::core {
+
+/// The two TCPs.
+enum class Side : int { kRight = 0, kLeft = 1 };
+inline constexpr int kNumSides = 2;
+
+/// Tasks reported in the diagnostics, in this order.
+enum class TaskId : int {
+  kGravity,
+  kCartesianRight,
+  kCartesianLeft,
+  kTorso,
+  kBasePose,
+  kPosture,
+  kJointLimits,
+  kManipulabilityRight,
+  kManipulabilityLeft,
+  kNullspaceDamping,
+  kCount
+};
+inline constexpr int kNumTasks = static_cast<int>(TaskId::kCount);
+/// Stable lower-case name of a task (for diagnostics).
+[[nodiscard]] const char* TaskName(TaskId id) noexcept;
+
+/// A linear joint limit sum(coefficient · q[joint]) ∈ [lower, upper] beyond the per-joint ones.
+struct LinearLimitConfig {
+  std::vector<std::pair<std::string, double>> terms;  ///< (joint name, coefficient), ≤ 3
+  double lower{0.0};                                  ///< rad or m
+  double upper{0.0};                                  ///< rad or m
+};
+
+/// Configure-time structure of the controller (names are resolved once in Configure).
+/// The defaults describe the Justin-like robot of config/robots/justin/.
+struct ControllerConfig {
+  std::array<std::string, kNumSides> tcp_frames{"right_tcp", "left_tcp"};  ///< "" = no TCP
+  std::string torso_frame{"torso_frame"};                                  ///< "" = no torso task
+  /// Virtual base joints x, y (prismatic, world) and θ (about z); all "" = fixed base.
+  std::array<std::string, 3> base_joints{"base_x_joint", "base_y_joint", "base_theta_joint"};
+  /// Joints without torque control (torques → admittance → position command).
+  std::vector<std::string> position_controlled_joints{"neck_joint_1", "neck_joint_2"};
+  /// Arm joints from shoulder to wrist, per side (7 each, or empty: no manipulability task).
+  std::array<std::vector<std::string>, kNumSides> arm_joints{
+      std::vector<std::string>{"right_arm_joint_1", "right_arm_joint_2", "right_arm_joint_3",
+                               "right_arm_joint_4", "right_arm_joint_5", "right_arm_joint_6",
+                               "right_arm_joint_7"},
+      std::vector<std::string>{"left_arm_joint_1", "left_arm_joint_2", "left_arm_joint_3",
+                               "left_arm_joint_4", "left_arm_joint_5", "left_arm_joint_6",
+                               "left_arm_joint_7"}};
+  /// Joint-name prefixes of finger joints (own posture stiffness).
+  std::vector<std::string> hand_joint_prefixes{"right_hand_", "left_hand_"};
+  /// Extra row limits. Justin: torso_joint_2 + torso_joint_3 ∈ [0, 135°] (the coupled
+  /// torso_joint_4 = −q2 − q3 and its URDF limit [−135°, 0]).
+  std::vector<LinearLimitConfig> linear_limits{
+      LinearLimitConfig{{{"torso_joint_2", 1.0}, {"torso_joint_3", 1.0}}, 0.0, 2.356194490192345}};
+  ProjectorType projector{ProjectorType::kDynamicallyConsistent};
+  /// Level 2 split: end stops above the other level-2 tasks through the continuous projector.
+  bool continuous_limit_projection{true};
+};
+
+/// Measured robot state in the model's coordinate order.
+struct RobotState {
+  RobotState() = default;
+  explicit RobotState(int nv) : q(Eigen::VectorXd::Zero(nv)), v(Eigen::VectorXd::Zero(nv)) {}
+  double time{0.0};   ///< s (the plant's clock)
+  Eigen::VectorXd q;  ///< nv; base joints from odometry (world x, y, θ)
+  Eigen::VectorXd v;  ///< nv
+};
+
+/// What the controller tracks. Sized by Controller::MakeReferences; filled by Activate.
+struct References {
+  std::array<SE3Trajectory, kNumSides> tcp;              ///< desired TCP frames (world)
+  SE3Trajectory torso;                                   ///< desired torso frame (world)
+  Eigen::Vector3d base_pose_W{Eigen::Vector3d::Zero()};  ///< desired (x, y, θ), m and rad
+  Eigen::VectorXd q_posture;  ///< nv: joint posture; for position-controlled joints q_r (§8)
+};
+
+/// Per-step diagnostics.
+struct Diagnostics {
+  std::array<TaskReport, kNumTasks> tasks{};
+  std::array<double, kNumSides> tcp_position_error{};      ///< m
+  std::array<double, kNumSides> tcp_rotation_error{};      ///< rad
+  std::array<double, kNumSides> manipulability{};          ///< √det(J_s J_sᵀ)
+  Eigen::Vector3d base_wrench_P{Eigen::Vector3d::Zero()};  ///< τ_b in the platform frame
+  bool base_at_rest{true};                                 ///< virtual stiction holds the base
+  int saturated_joints{0};         ///< joints clipped at their effort limit this step
+  double max_effort_ratio{0.0};    ///< max |τ_i| / limit_i before clipping
+  int limit_rows_in_projector{0};  ///< rows of the continuous projector
+};
+
+/// Output of one step.
+struct Command {
+  Command() = default;
+  Command(int nv, int num_position_controlled)
+      : tau(Eigen::VectorXd::Zero(nv)),
+        position(Eigen::VectorXd::Zero(num_position_controlled)),
+        velocity(Eigen::VectorXd::Zero(num_position_controlled)) {}
+  /// nv torques, Nm or N; zero on the base joints and the position-controlled joints.
+  Eigen::VectorXd tau;
+  /// Base velocity (v_x, v_y, ω) in the platform frame, m/s and rad/s.
+  Eigen::Vector3d base_velocity_P{Eigen::Vector3d::Zero()};
+  /// Position commands of the position-controlled joints (config order), rad.
+  Eigen::VectorXd position;
+  /// Their velocities, rad/s.
+  Eigen::VectorXd velocity;
+  Diagnostics diagnostics;
+};
+
+/// Result of a step.
+enum class Status : std::uint8_t {
+  kOk,
+  kNotActive,         ///< Activate was not called; command untouched
+  kInvalidState,      ///< wrong size or non-finite q, q̇ or time
+  kNumericalFailure,  ///< M̃ not positive definite
+};
+// On kInvalidState and kNumericalFailure the command keeps its previous torques and position
+// commands and its base velocity is set to zero; the caller is expected to go to FAULT.
+[[nodiscard]] const char* ToString(Status status) noexcept;
+
+/// The whole-body controller. One instance per robot; not thread-safe (one control thread).
+class Controller {
+ public:
+  /// Resolves names, sizes every buffer. Throws ModelError naming any unknown joint or frame,
+  /// std::invalid_argument for inconsistent configuration.
+  static Controller Configure(const Model& model, const ControllerConfig& config);
+
+  [[nodiscard]] References MakeReferences() const;
+  [[nodiscard]] Command MakeCommand() const;
+  [[nodiscard]] RobotState MakeState() const { return RobotState(nv_); }
+
+  /// Latches the measured state: desired TCP and torso frames, base pose and posture become the
+  /// measured ones; base admittance at rest; neck position commands = measured; end-stop
+  /// activations set without rate limit. Allocation-free.
+  /// \return kInvalidState for a bad state (nothing changes), else kOk
+  Status Activate(const Model& model, const RobotState& state, const RampedParameters& params,
+                  Workspace& ws, References& references) noexcept;
+
+  /// One control cycle: τ = g + Σ level-1 + N (τ_limits + N_c Σ level-2) − N D_n Nᵀ q̇
+  /// (METHOD.md §3, §4, §11), then the admittances (§7, §8) and saturation.
+  /// \param ws rigid-body workspace of `model` (overwritten)
+  /// \param command output (sized by MakeCommand)
+  Status Step(const Model& model, const RobotState& state, const References& references,
+              const RampedParameters& params, Workspace& ws, Command& command) noexcept;
+
+  /// Current M̃ (after a Step), nv × nv; for tests and diagnostics.
+  [[nodiscard]] const Eigen::MatrixXd& Mt() const noexcept { return Mt_; }
+  /// The level-1 projector of the last Step.
+  [[nodiscard]] const TaskSpaceProjector& projector() const noexcept { return projector_; }
+  /// Stacked TCP Jacobian of the last Step (12 × nv, right rows 0–5, left 6–11).
+  [[nodiscard]] const Matrix12Xd& tcp_jacobian() const noexcept { return J_tcp_; }
+  /// Coordinate indices of the position-controlled joints (config order).
+  [[nodiscard]] const std::vector<int>& position_controlled() const noexcept { return pc_; }
+  /// True for a configured base.
+  [[nodiscard]] bool has_base() const noexcept { return has_base_; }
+  /// Mask (nv) of torque-controlled coordinates.
+  [[nodiscard]] const Eigen::VectorXd& torque_mask() const noexcept { return torque_mask_; }
+  [[nodiscard]] int nv() const noexcept { return nv_; }
+
+ private:
+  Controller() = default;
+  bool Kinematics(const Model& model, const RobotState& state, const ParameterSet& p,
+                  Workspace& ws) noexcept;
+  bool StateValid(const RobotState& state) const noexcept;
+
+  ControllerConfig config_;
+  int nv_{0};
+  std::array<int, kNumSides> tcp_frame_{-1, -1};
+  int torso_frame_{-1};
+  bool has_base_{false};
+  std::array<int, 3> base_{-1, -1, -1};
+  std::vector<int> pc_;
+  Eigen::VectorXd torque_mask_;
+
+  // Tasks.
+  GravityTask gravity_;
+  std::array<SpatialImpedanceTask, kNumSides> cartesian_;
+  std::array<bool, kNumSides> has_tcp_{false, false};
+  SpatialImpedanceTask torso_;
+  BasePoseTask base_pose_;
+  JointPostureTask posture_;
+  JointLimitTask limits_;
+  std::array<ManipulabilityTask, kNumSides> manipulability_;
+  std::array<bool, kNumSides> has_arm_{false, false};
+
+  // Projection.
+  TaskSpaceProjector projector_;
+  ContinuousProjector continuous_;
+
+  // Buffers.
+  ParameterSet p_;
+  Eigen::MatrixXd Mt_;
+  Eigen::LLT<Eigen::MatrixXd> Mt_llt_;
+  Matrix12Xd J_tcp_;
+  MatrixX12d Minv_JtcpT_;
+  Matrix12d G_tcp_{Matrix12d::Zero()};
+  Matrix6Xd J_torso_;
+  Eigen::Matrix<double, Eigen::Dynamic, 6> Minv_JtorsoT_;
+  Eigen::VectorXd tau_level1_;
+  Eigen::VectorXd tau_level2_;
+  Eigen::VectorXd tau_rest_;
+  Eigen::VectorXd tau_damping_;
+  Eigen::VectorXd tau_task_;
+  Eigen::VectorXd tau_cmd_;
+  Eigen::VectorXd scratch_;
+
+  // Internal state (persists across steps).
+  bool active_{false};
+  double last_time_{0.0};
+  bool have_last_time_{false};
+  Eigen::Vector3d base_velocity_W_{Eigen::Vector3d::Zero()};  ///< admittance state (world)
+  Eigen::VectorXd neck_q_;                                    ///< position-controlled joints' q_d
+  Eigen::VectorXd neck_qd_;                                   ///< their q̇_d
+};
+
+}  // namespace rwbc::core

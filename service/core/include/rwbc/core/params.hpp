@@ -1,0 +1,195 @@
+#pragma once
+/// \file
+/// The controller's typed parameter set: every gain and threshold with a dotted name, a unit, a
+/// range and a default; validation; and atomic, ramped switching between two sets.
+///
+/// Names are resolved to a ParamId once (FindParameter); the cyclic path indexes a flat array.
+
+#include <array>
+#include <cstddef>
+#include <optional>
+#include <string>
+#include <string_view>
+
+namespace rwbc::core {
+
+// X(id, name, unit, min, max, default, description). The order defines ParamId.
+// Defaults: METHOD.md §2 (paper experiment gains K_t = 500 N/m, K_r = 100 Nm/rad, ζ = 0.7),
+// §9 (q_a = 10°), the rest [chosen] and listed in config/robots/justin/controller.yaml.
+#define RWBC_CONTROLLER_PARAMETERS(X)                                                             \
+  X(kCartesianRightStiffnessTranslational, "cartesian.right.stiffness_translational", "N/m", 0.0, \
+    5000.0, 500.0, "right TCP translational stiffness (isotropic, desired frame)")                \
+  X(kCartesianRightStiffnessRotational, "cartesian.right.stiffness_rotational", "Nm/rad", 0.0,    \
+    500.0, 100.0, "right TCP rotational stiffness (quaternion spring)")                           \
+  X(kCartesianRightDampingRatio, "cartesian.right.damping_ratio", "1", 0.0, 2.0, 0.7,             \
+    "right TCP damping ratio (double diagonalisation)")                                           \
+  X(kCartesianRightMaxForce, "cartesian.right.max_force", "N", 1.0, 2000.0, 250.0,                \
+    "right TCP spring force saturation (goals far away)")                                         \
+  X(kCartesianRightWeight, "cartesian.right.weight", "1", 0.0, 1.0, 1.0,                          \
+    "right TCP impedance on (1) / off (0), ramped")                                               \
+  X(kCartesianLeftStiffnessTranslational, "cartesian.left.stiffness_translational", "N/m", 0.0,   \
+    5000.0, 500.0, "left TCP translational stiffness (isotropic, desired frame)")                 \
+  X(kCartesianLeftStiffnessRotational, "cartesian.left.stiffness_rotational", "Nm/rad", 0.0,      \
+    500.0, 100.0, "left TCP rotational stiffness (quaternion spring)")                            \
+  X(kCartesianLeftDampingRatio, "cartesian.left.damping_ratio", "1", 0.0, 2.0, 0.7,               \
+    "left TCP damping ratio (double diagonalisation)")                                            \
+  X(kCartesianLeftMaxForce, "cartesian.left.max_force", "N", 1.0, 2000.0, 250.0,                  \
+    "left TCP spring force saturation (goals far away)")                                          \
+  X(kCartesianLeftWeight, "cartesian.left.weight", "1", 0.0, 1.0, 1.0,                            \
+    "left TCP impedance on (1) / off (0), ramped")                                                \
+  X(kCartesianInverseInertiaRegularisation, "cartesian.inverse_inertia_regularisation", "1/kg",   \
+    0.0, 1.0, 1e-4, "eps^2 added to J M^-1 J^T before inverting (singularities)")                 \
+  X(kTorsoStiffnessTranslational, "torso.stiffness_translational", "N/m", 0.0, 5000.0, 100.0,     \
+    "torso frame translational stiffness (level 2)")                                              \
+  X(kTorsoStiffnessRotational, "torso.stiffness_rotational", "Nm/rad", 0.0, 500.0, 30.0,          \
+    "torso frame rotational stiffness (level 2)")                                                 \
+  X(kTorsoDampingRatio, "torso.damping_ratio", "1", 0.0, 2.0, 0.7, "torso frame damping ratio")   \
+  X(kTorsoWeight, "torso.weight", "1", 0.0, 1.0, 1.0, "torso impedance on / off, ramped")         \
+  X(kBasePoseStiffnessTranslational, "base_pose.stiffness_translational", "N/m", 0.0, 5000.0,     \
+    20.0, "base pose translational stiffness (level 2)")                                          \
+  X(kBasePoseStiffnessRotational, "base_pose.stiffness_rotational", "Nm/rad", 0.0, 1000.0, 10.0,  \
+    "base pose rotational stiffness (level 2)")                                                   \
+  X(kBasePoseDampingRatio, "base_pose.damping_ratio", "1", 0.0, 2.0, 0.7,                         \
+    "base pose damping ratio")                                                                    \
+  X(kBasePoseWeight, "base_pose.weight", "1", 0.0, 1.0, 1.0, "base pose impedance on / off")      \
+  X(kPostureStiffness, "posture.stiffness", "Nm/rad", 0.0, 1000.0, 10.0,                          \
+    "joint posture stiffness (torso, arms)")                                                      \
+  X(kPostureHandStiffness, "posture.hand_stiffness", "Nm/rad", 0.0, 100.0, 1.0,                   \
+    "joint posture stiffness of the finger joints")                                               \
+  X(kPostureDampingRatio, "posture.damping_ratio", "1", 0.0, 2.0, 0.7, "joint posture damping")   \
+  X(kPostureWeight, "posture.weight", "1", 0.0, 1.0, 1.0, "joint posture on / off")               \
+  X(kJointLimitsActivationBand, "joint_limits.activation_band", "rad", 0.01, 0.8,                 \
+    0.17453292519943, "end-stop band q_a inside each limit")                                      \
+  X(kJointLimitsMaxTorque, "joint_limits.max_torque", "Nm", 0.0, 300.0, 30.0,                     \
+    "end-stop torque at the limit (tau_max)")                                                     \
+  X(kJointLimitsDampingRatio, "joint_limits.damping_ratio", "1", 0.0, 2.0, 0.7,                   \
+    "end-stop damping ratio")                                                                     \
+  X(kJointLimitsActivationTime, "joint_limits.activation_time", "s", 0.01, 2.0, 0.2,              \
+    "continuous projector: activation rate limit, |da/dt| <= 1/T")                                \
+  X(kJointLimitsWeight, "joint_limits.weight", "1", 0.0, 1.0, 1.0, "end stops on / off")          \
+  X(kManipulabilityThreshold, "manipulability.threshold", "m^6", 1e-9, 10.0, 2e-3,                \
+    "activation threshold m0 of sqrt(det(J J^T)) (scaled arm Jacobian)")                          \
+  X(kManipulabilityGain, "manipulability.gain", "Nm", 0.0, 200.0, 10.0,                           \
+    "manipulability potential gain k_m")                                                          \
+  X(kManipulabilityLengthScale, "manipulability.length_scale", "m", 0.01, 5.0, 0.4,               \
+    "length that scales the angular rows of the arm Jacobian")                                    \
+  X(kManipulabilityDampingRatio, "manipulability.damping_ratio", "1", 0.0, 2.0, 0.7,              \
+    "manipulability damping ratio")                                                               \
+  X(kManipulabilityWeight, "manipulability.weight", "1", 0.0, 1.0, 1.0,                           \
+    "manipulability avoidance on / off")                                                          \
+  X(kNullspaceDampingGain, "nullspace_damping.gain", "Nms/rad", 0.0, 200.0, 2.0,                  \
+    "null-space damping D_n (upper body)")                                                        \
+  X(kHierarchyRegularisation, "hierarchy.regularisation", "1/kg", 0.0, 1.0, 1e-4,                 \
+    "eps^2 added to J M^-1 J^T (or J J^T) in the null-space projector")                           \
+  X(kBaseMassTranslational, "base.mass_translational", "kg", 1.0, 2000.0, 60.0,                   \
+    "base admittance virtual mass M_b (x, y)")                                                    \
+  X(kBaseInertiaRotational, "base.inertia_rotational", "kg m^2", 0.1, 1000.0, 15.0,               \
+    "base admittance virtual inertia (theta)")                                                    \
+  X(kBaseDampingTranslational, "base.damping_translational", "Ns/m", 1.0, 10000.0, 300.0,         \
+    "base admittance damping D_b (x, y)")                                                         \
+  X(kBaseDampingRotational, "base.damping_rotational", "Nms/rad", 0.1, 10000.0, 60.0,             \
+    "base admittance damping (theta)")                                                            \
+  X(kBaseForceThreshold, "base.force_threshold", "N", 0.0, 500.0, 10.0,                           \
+    "virtual stiction F_s: no motion while |tau_b,xy| < F_s")                                     \
+  X(kBaseMomentThreshold, "base.moment_threshold", "Nm", 0.0, 200.0, 3.0,                         \
+    "virtual stiction M_s: no rotation while |tau_b,theta| < M_s")                                \
+  X(kBaseMaxVelocityTranslational, "base.max_velocity_translational", "m/s", 0.0, 2.0, 1.0,       \
+    "base velocity command limit (x, y)")                                                         \
+  X(kBaseMaxVelocityRotational, "base.max_velocity_rotational", "rad/s", 0.0, 3.0, 1.0,           \
+    "base velocity command limit (theta)")                                                        \
+  X(kNeckInertia, "neck.inertia", "kg m^2", 1e-3, 10.0, 0.05, "neck admittance inertia M_n")      \
+  X(kNeckDamping, "neck.damping", "Nms/rad", 1e-3, 100.0, 1.0, "neck admittance damping D_n")     \
+  X(kNeckStiffness, "neck.stiffness", "Nm/rad", 0.0, 1000.0, 10.0,                                \
+    "neck admittance stiffness K_n towards q_r")                                                  \
+  X(kSaturationEffortFraction, "saturation.effort_fraction", "1", 0.05, 1.0, 1.0,                 \
+    "torques are clipped at this fraction of the URDF effort limits")                             \
+  X(kControlPeriod, "control.period", "s", 1e-4, 0.02, 1e-3,                                      \
+    "nominal control period (used when the state time does not advance)")
+
+/// Identifies one controller parameter; the index into ParameterSet::values.
+enum class ParamId : int {
+#define RWBC_PARAM_ENUM(id, name, unit, lo, hi, def, desc) id,
+  RWBC_CONTROLLER_PARAMETERS(RWBC_PARAM_ENUM)
+#undef RWBC_PARAM_ENUM
+};
+
+/// Number of controller parameters.
+inline constexpr std::size_t kNumParams = 0
+#define RWBC_PARAM_COUNT(id, name, unit, lo, hi, def, desc) +1
+    RWBC_CONTROLLER_PARAMETERS(RWBC_PARAM_COUNT)
+#undef RWBC_PARAM_COUNT
+    ;
+
+/// Static description of a parameter.
+struct ParamInfo {
+  ParamId id{};
+  std::string_view name;         ///< dotted name, e.g. "cartesian.right.stiffness_translational"
+  std::string_view unit;         ///< SI unit, "1" for dimensionless
+  double min{0.0};               ///< inclusive lower bound
+  double max{0.0};               ///< inclusive upper bound
+  double default_value{0.0};     ///< default in code (also listed in controller.yaml)
+  std::string_view description;  ///< one line
+};
+
+/// All parameters' descriptions, indexed by ParamId.
+[[nodiscard]] const std::array<ParamInfo, kNumParams>& ParameterTable() noexcept;
+/// Description of one parameter.
+[[nodiscard]] const ParamInfo& Info(ParamId id) noexcept;
+/// Resolves a dotted name (configure time). \return nullopt if unknown.
+[[nodiscard]] std::optional<ParamId> FindParameter(std::string_view name) noexcept;
+
+/// A complete set of parameter values (a flat array; copying it allocates nothing).
+struct ParameterSet {
+  std::array<double, kNumParams> values{};
+
+  /// The defaults in code.
+  [[nodiscard]] static ParameterSet Defaults() noexcept;
+  [[nodiscard]] double operator[](ParamId id) const noexcept {
+    return values[static_cast<std::size_t>(id)];
+  }
+  double& operator[](ParamId id) noexcept { return values[static_cast<std::size_t>(id)]; }
+};
+
+/// Why a parameter set or update was rejected.
+struct ParamError {
+  std::string field;   ///< dotted parameter name (or "" for the set as a whole)
+  std::string reason;  ///< with the offending value and the expected range
+};
+
+/// Checks every value: finite and inside its range. \return the first error, or nullopt.
+[[nodiscard]] std::optional<ParamError> Validate(const ParameterSet& set);
+
+/// Sets a parameter by name on `set` after checking name and range (configure / update time, not
+/// the cyclic path). \return an error naming the field, or nullopt (then `set` is changed).
+[[nodiscard]] std::optional<ParamError> SetByName(ParameterSet& set, std::string_view name,
+                                                  double value);
+
+/// Parameters switched atomically with a linear ramp: the values in force at time t are
+/// from + clamp((t − t0)/T, 0, 1) (to − from), so a gain change never makes the torque jump.
+class RampedParameters {
+ public:
+  RampedParameters() noexcept : RampedParameters(ParameterSet::Defaults()) {}
+  explicit RampedParameters(const ParameterSet& set) noexcept : from_(set), to_(set) {}
+
+  /// Starts a ramp from the values in force at `t_now` to `target` over `ramp_time` seconds
+  /// (0 = switch now). The target is validated first; on error nothing changes.
+  /// \return the validation error, or nullopt.
+  [[nodiscard]] std::optional<ParamError> Request(const ParameterSet& target, double t_now,
+                                                  double ramp_time);
+
+  /// The values in force at time t, written into `out`. Allocation-free.
+  void Evaluate(double t, ParameterSet& out) const noexcept;
+
+  /// The set the ramp ends at (what a status report calls "now in force").
+  [[nodiscard]] const ParameterSet& target() const noexcept { return to_; }
+  /// True while a ramp is in progress at time t.
+  [[nodiscard]] bool Ramping(double t) const noexcept { return t < t0_ + duration_; }
+
+ private:
+  ParameterSet from_;
+  ParameterSet to_;
+  double t0_{0.0};
+  double duration_{0.0};
+};
+
+}  // namespace rwbc::core

@@ -1,0 +1,239 @@
+#pragma once
+/// \file
+/// The controller's tasks (METHOD.md §2, §9, §10, §11). Each fills a preallocated torque vector
+/// (size nv) and reports its torque norm and whether it is active. None allocates in Compute.
+
+#include <Eigen/Cholesky>
+#include <Eigen/Core>
+#include <array>
+#include <vector>
+
+#include "rwbc/core/algorithms.hpp"
+#include "rwbc/core/damping.hpp"
+#include "rwbc/core/model.hpp"
+#include "rwbc/core/params.hpp"
+#include "rwbc/core/trajectory.hpp"
+
+namespace rwbc::core {
+
+/// Activity of one task in one step, for diagnostics.
+struct TaskReport {
+  double torque_norm{0.0};  ///< ‖τ_task‖₂ (before projection), Nm
+  bool active{false};
+};
+
+/// What every task reads in one step. The rigid-body workspace must hold ForwardKinematics,
+/// M(q) and g(q) of the current q; Mt_llt is the Cholesky factor of M̃ = blkdiag(M_b, M_ub).
+struct TaskContext {
+  const Model& model;
+  const Workspace& ws;
+  const Eigen::MatrixXd& Mt;                  ///< M̃, nv × nv
+  const Eigen::LLT<Eigen::MatrixXd>& Mt_llt;  ///< Cholesky of M̃
+  const Eigen::Ref<const Eigen::VectorXd> q;  ///< nv
+  const Eigen::Ref<const Eigen::VectorXd> v;  ///< nv
+  const ParameterSet& p;                      ///< parameters in force this step
+  double dt{1e-3};                            ///< s
+};
+
+/// Gravity compensation τ = g(q) on the torque-controlled joints.
+class GravityTask {
+ public:
+  GravityTask() = default;
+  /// \param torque_mask nv, 1 for torque-controlled coordinates, 0 otherwise
+  explicit GravityTask(const Eigen::VectorXd& torque_mask) : mask_(torque_mask), tau_(mask_) {}
+  void Compute(const TaskContext& ctx) noexcept;
+  [[nodiscard]] const Eigen::VectorXd& torque() const noexcept { return tau_; }
+  [[nodiscard]] const TaskReport& report() const noexcept { return report_; }
+
+ private:
+  Eigen::VectorXd mask_;
+  Eigen::VectorXd tau_;
+  TaskReport report_;
+};
+
+/// Parameter ids of one spatial impedance.
+struct SpatialGainIds {
+  ParamId stiffness_translational{};
+  ParamId stiffness_rotational{};
+  ParamId damping_ratio{};
+  ParamId weight{};
+  ParamId max_force{};
+  bool has_max_force{false};
+};
+
+/// Spatial impedance of a frame on SE(3) (METHOD.md §2): translational spring with stiffness
+/// fixed in the desired frame, f = −R_d K_t R_dᵀ (p − p_d) (isotropic gains here, so no extra
+/// moment); rotational quaternion spring with R_e = Rᵀ R_d = (η, ε),
+/// m_E = 2 (η I − [ε]×)ᵀ K_o ε in the TCP frame, m = R m_E in world; damping
+/// −Jᵀ D (J q̇ − ẋ_d) with D from §1 on Λ = (J M̃⁻¹ Jᵀ + ε² I)⁻¹ and
+/// K = blkdiag(R_d K_t R_dᵀ, R K_o Rᵀ). Used for both TCPs (level 1) and the torso frame (§11).
+class SpatialImpedanceTask {
+ public:
+  SpatialImpedanceTask() = default;
+  SpatialImpedanceTask(int nv, int frame, SpatialGainIds ids)
+      : frame_(frame), ids_(ids), tau_(Eigen::VectorXd::Zero(nv)) {}
+
+  /// \param J_WF frame Jacobian, 6 × nv, world-aligned at the frame origin
+  /// \param Lambda_inv J M̃⁻¹ Jᵀ, 6 × 6
+  /// \param desired desired frame and twist (world)
+  void Compute(const TaskContext& ctx, const Eigen::Ref<const Matrix6Xd>& J_WF,
+               const Matrix6d& Lambda_inv, const PoseSample& desired) noexcept;
+
+  [[nodiscard]] const Eigen::VectorXd& torque() const noexcept { return tau_; }
+  [[nodiscard]] const TaskReport& report() const noexcept { return report_; }
+  [[nodiscard]] int frame() const noexcept { return frame_; }
+  /// Spring wrench [f; m] in world of the last step (before damping), N and Nm.
+  [[nodiscard]] const Vector6d& spring_wrench_W() const noexcept { return wrench_; }
+  /// ‖p − p_d‖ of the last step, m.
+  [[nodiscard]] double position_error() const noexcept { return position_error_; }
+  /// Rotation angle of Rᵀ R_d of the last step, rad.
+  [[nodiscard]] double rotation_error() const noexcept { return rotation_error_; }
+
+ private:
+  int frame_{-1};
+  SpatialGainIds ids_{};
+  Eigen::VectorXd tau_;
+  Vector6d wrench_{Vector6d::Zero()};
+  DampingDesign6 damping_;
+  TaskReport report_;
+  double position_error_{0.0};
+  double rotation_error_{0.0};
+};
+
+/// Rotational quaternion spring moment in the frame F (METHOD.md §2):
+/// m_E = 2 (η I − [ε]×)ᵀ K_o ε with (η, ε) the unit quaternion of R_e = R_WFᵀ R_WD.
+[[nodiscard]] Eigen::Vector3d QuaternionSpringMoment(const Eigen::Matrix3d& R_WF,
+                                                     const Eigen::Matrix3d& R_WD,
+                                                     const Eigen::Matrix3d& K_o) noexcept;
+
+/// Base pose impedance on the virtual base joints (x, y, θ in world; METHOD.md §11):
+/// f = −k_t (p_xy − p_d), m = k_θ sin(wrap(θ_d − θ)) (the planar quaternion spring),
+/// damping 2ζ√(k m_b) per axis (Λ = M_b on the base block of M̃).
+class BasePoseTask {
+ public:
+  BasePoseTask() = default;
+  BasePoseTask(int nv, std::array<int, 3> base) : base_(base), tau_(Eigen::VectorXd::Zero(nv)) {}
+  /// \param desired (x, y, θ) desired base pose in world, m and rad
+  void Compute(const TaskContext& ctx, const Eigen::Vector3d& desired) noexcept;
+  [[nodiscard]] const Eigen::VectorXd& torque() const noexcept { return tau_; }
+  [[nodiscard]] const TaskReport& report() const noexcept { return report_; }
+
+ private:
+  std::array<int, 3> base_{-1, -1, -1};
+  Eigen::VectorXd tau_;
+  TaskReport report_;
+};
+
+/// Joint posture spring τ_i = −k_i (q_i − q_d,i) − D_i q̇_i with D_i = 2ζ√(k_i M̃_ii)
+/// ([chosen]: the diagonal of M̃ as effective inertia), on a mask of joints (METHOD.md §11).
+class JointPostureTask {
+ public:
+  JointPostureTask() = default;
+  /// \param mask nv, 1 where the posture acts
+  /// \param hand_mask nv, 1 for finger joints (their own stiffness)
+  JointPostureTask(const Eigen::VectorXd& mask, const Eigen::VectorXd& hand_mask)
+      : mask_(mask), hand_mask_(hand_mask), tau_(Eigen::VectorXd::Zero(mask.size())) {}
+  void Compute(const TaskContext& ctx, const Eigen::Ref<const Eigen::VectorXd>& q_desired) noexcept;
+  [[nodiscard]] const Eigen::VectorXd& torque() const noexcept { return tau_; }
+  [[nodiscard]] const TaskReport& report() const noexcept { return report_; }
+
+ private:
+  Eigen::VectorXd mask_;
+  Eigen::VectorXd hand_mask_;
+  Eigen::VectorXd tau_;
+  TaskReport report_;
+};
+
+/// A joint-limit row r·q ∈ [lower, upper] (a single joint: r = e_i; Justin's torso:
+/// q1 + q2 ∈ [0, 135°]).
+struct LimitRow {
+  std::array<int, 3> coordinate{-1, -1, -1};  ///< up to three terms
+  std::array<double, 3> coefficient{0.0, 0.0, 0.0};
+  int terms{0};
+  double lower{0.0};  ///< rad or m
+  double upper{0.0};  ///< rad or m
+};
+
+/// Joint end stops (METHOD.md §9): in the band q_a inside a limit, s = (q_min + q_a − r·q)/q_a,
+/// τ = +τ_max s² rᵀ (mirrored at the upper limit), s clipped to [0, 1]; damping from §1 with
+/// k = (2τ_max/q_a) s and λ = 1/(r M̃⁻¹ rᵀ). Also provides the rows and activations for the
+/// continuous projector (§4): activation s_a = clip((q_a − d)/(q_a/2), 0, 1) with d the distance
+/// to the limit, a = 6s⁵ − 15s⁴ + 10s³, rate-limited to |ȧ| ≤ 1/T.
+class JointLimitTask {
+ public:
+  JointLimitTask() = default;
+  JointLimitTask(int nv, std::vector<LimitRow> rows);
+
+  void Compute(const TaskContext& ctx) noexcept;
+  /// Sets the projector activations to their targets without rate limit (on activation).
+  void ResetActivations(const TaskContext& ctx) noexcept;
+
+  [[nodiscard]] const Eigen::VectorXd& torque() const noexcept { return tau_; }
+  [[nodiscard]] const TaskReport& report() const noexcept { return report_; }
+  /// Rows with a > 0 for the continuous projector: transposes (nv × k), M̃⁻¹ rᵀ (nv × k) and
+  /// activations (k), k = active_rows().
+  [[nodiscard]] Eigen::Ref<const Eigen::MatrixXd> active_JT() const noexcept {
+    return JT_.leftCols(k_);
+  }
+  [[nodiscard]] Eigen::Ref<const Eigen::MatrixXd> active_Minv_JT() const noexcept {
+    return Minv_JT_.leftCols(k_);
+  }
+  [[nodiscard]] Eigen::Ref<const Eigen::VectorXd> active_activation() const noexcept {
+    return a_active_.head(k_);
+  }
+  [[nodiscard]] int active_rows() const noexcept { return k_; }
+  [[nodiscard]] int num_rows() const noexcept { return static_cast<int>(rows_.size()); }
+
+ private:
+  double RowValue(const LimitRow& row, const Eigen::Ref<const Eigen::VectorXd>& x) const noexcept;
+  double TargetActivation(const LimitRow& row, double value, double band) const noexcept;
+
+  std::vector<LimitRow> rows_;
+  std::vector<double> activation_;  // per row, rate-limited
+  Eigen::VectorXd tau_;
+  Eigen::MatrixXd JT_;       // nv × rows
+  Eigen::MatrixXd Minv_JT_;  // nv × rows
+  Eigen::VectorXd a_active_;
+  Eigen::VectorXd col_;  // nv scratch
+  int k_{0};
+  TaskReport report_;
+};
+
+/// Arm manipulability avoidance (METHOD.md §10): m = √det(J_s J_sᵀ) of the arm's TCP Jacobian
+/// columns with the angular rows scaled by a length ℓ; analytic ∂m/∂q_k = m tr(∂J_s/∂q_k J_s⁺)
+/// from ∂J_i/∂q_k = [z_k × J_v,i; z_k × z_i] (k ≤ i), [z_i × J_v,k; 0] (k > i); potential
+/// V = (k_m/3)(1 − μ)³, μ = m/m₀ < 1 ([chosen], normalised), τ = k_m (1 − μ)² ∇μ, damped along
+/// j = ∇μ with the 1-D design of §1 (k = 2 k_m (1 − μ)).
+class ManipulabilityTask {
+ public:
+  static constexpr int kArmJoints = 7;
+  ManipulabilityTask() = default;
+  /// \param arm coordinates of the arm joints from shoulder to wrist
+  ManipulabilityTask(int nv, std::array<int, kArmJoints> arm)
+      : arm_(arm),
+        tau_(Eigen::VectorXd::Zero(nv)),
+        grad_(Eigen::VectorXd::Zero(nv)),
+        Minv_j_(Eigen::VectorXd::Zero(nv)) {}
+
+  /// \param J_WF TCP Jacobian of this arm, 6 × nv, world-aligned
+  void Compute(const TaskContext& ctx, const Eigen::Ref<const Matrix6Xd>& J_WF) noexcept;
+
+  /// m and ∂m/∂q (nv) of a Jacobian (exposed for tests). \param grad output, nv
+  static double Manipulability(const Eigen::Ref<const Matrix6Xd>& J_WF,
+                               const std::array<int, kArmJoints>& arm, double length_scale,
+                               Eigen::Ref<Eigen::VectorXd> grad) noexcept;
+
+  [[nodiscard]] const Eigen::VectorXd& torque() const noexcept { return tau_; }
+  [[nodiscard]] const TaskReport& report() const noexcept { return report_; }
+  [[nodiscard]] double manipulability() const noexcept { return m_; }
+
+ private:
+  std::array<int, kArmJoints> arm_{};
+  Eigen::VectorXd tau_;
+  Eigen::VectorXd grad_;
+  Eigen::VectorXd Minv_j_;
+  double m_{0.0};
+  TaskReport report_;
+};
+
+}  // namespace rwbc::core

@@ -1,0 +1,470 @@
+#include "rwbc/core/controller.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <utility>
+
+namespace rwbc::core {
+
+const char* TaskName(TaskId id) noexcept {
+  switch (id) {
+    case TaskId::kGravity:
+      return "gravity";
+    case TaskId::kCartesianRight:
+      return "cartesian.right";
+    case TaskId::kCartesianLeft:
+      return "cartesian.left";
+    case TaskId::kTorso:
+      return "torso";
+    case TaskId::kBasePose:
+      return "base_pose";
+    case TaskId::kPosture:
+      return "posture";
+    case TaskId::kJointLimits:
+      return "joint_limits";
+    case TaskId::kManipulabilityRight:
+      return "manipulability.right";
+    case TaskId::kManipulabilityLeft:
+      return "manipulability.left";
+    case TaskId::kNullspaceDamping:
+      return "nullspace_damping";
+    case TaskId::kCount:
+      break;
+  }
+  return "unknown";
+}
+
+const char* ToString(Status status) noexcept {
+  switch (status) {
+    case Status::kOk:
+      return "ok";
+    case Status::kNotActive:
+      return "not active";
+    case Status::kInvalidState:
+      return "invalid state (size or non-finite value)";
+    case Status::kNumericalFailure:
+      return "numerical failure (inertia not positive definite)";
+  }
+  return "unknown";
+}
+
+namespace {
+
+Pose PoseOf(const Eigen::Isometry3d& X) {
+  Pose pose;
+  pose.p_W = X.translation();
+  pose.q_WF = Eigen::Quaterniond(X.linear()).normalized();
+  return pose;
+}
+
+std::size_t Slot(TaskId id) { return static_cast<std::size_t>(id); }
+
+}  // namespace
+
+Controller Controller::Configure(const Model& model, const ControllerConfig& config) {
+  Controller c;
+  c.config_ = config;
+  const int n = model.nv();
+  c.nv_ = n;
+  for (int s = 0; s < kNumSides; ++s) {
+    if (config.tcp_frames[s].empty()) continue;
+    c.tcp_frame_[s] = model.FrameIndex(config.tcp_frames[s]);
+    c.has_tcp_[s] = true;
+  }
+  if (!config.torso_frame.empty()) c.torso_frame_ = model.FrameIndex(config.torso_frame);
+
+  const int named_base =
+      static_cast<int>(std::count_if(config.base_joints.begin(), config.base_joints.end(),
+                                     [](const std::string& name) { return !name.empty(); }));
+  if (named_base != 0 && named_base != 3) {
+    throw std::invalid_argument(
+        "controller config: base_joints must name all three virtual "
+        "base joints (x, y, theta) or none, got " +
+        std::to_string(named_base));
+  }
+  c.has_base_ = named_base == 3;
+  if (c.has_base_) {
+    for (int a = 0; a < 3; ++a) c.base_[a] = model.CoordinateIndex(config.base_joints[a]);
+  }
+  for (const std::string& name : config.position_controlled_joints) {
+    c.pc_.push_back(model.CoordinateIndex(name));
+  }
+
+  c.torque_mask_ = Eigen::VectorXd::Ones(n);
+  if (c.has_base_) {
+    for (int b : c.base_) c.torque_mask_(b) = 0.0;
+  }
+  for (int k : c.pc_) c.torque_mask_(k) = 0.0;
+  Eigen::VectorXd hand_mask = Eigen::VectorXd::Zero(n);
+  for (int k = 0; k < n; ++k) {
+    for (const std::string& prefix : config.hand_joint_prefixes) {
+      if (!prefix.empty() && model.coordinate_names()[k].starts_with(prefix)) hand_mask(k) = 1.0;
+    }
+  }
+
+  // End-stop rows: every torque-controlled coordinate with finite limits, plus the linear rows.
+  std::vector<LimitRow> rows;
+  for (int k = 0; k < n; ++k) {
+    if (c.torque_mask_(k) == 0.0) continue;
+    const double lo = model.lower_limits()(k);
+    const double hi = model.upper_limits()(k);
+    if (!std::isfinite(lo) || !std::isfinite(hi) || !(hi > lo)) continue;
+    LimitRow row;
+    row.coordinate[0] = k;
+    row.coefficient[0] = 1.0;
+    row.terms = 1;
+    row.lower = lo;
+    row.upper = hi;
+    rows.push_back(row);
+  }
+  for (std::size_t i = 0; i < config.linear_limits.size(); ++i) {
+    const LinearLimitConfig& limit = config.linear_limits[i];
+    if (limit.terms.empty() || limit.terms.size() > 3 || !(limit.upper > limit.lower)) {
+      throw std::invalid_argument("controller config: linear_limits[" + std::to_string(i) +
+                                  "] needs 1 to 3 terms and upper > lower");
+    }
+    LimitRow row;
+    for (const auto& [joint, coefficient] : limit.terms) {
+      row.coordinate[row.terms] = model.CoordinateIndex(joint);
+      row.coefficient[row.terms] = coefficient;
+      ++row.terms;
+    }
+    row.lower = limit.lower;
+    row.upper = limit.upper;
+    rows.push_back(row);
+  }
+  const int num_rows = static_cast<int>(rows.size());
+  c.limits_ = JointLimitTask(n, std::move(rows));
+
+  for (int s = 0; s < kNumSides; ++s) {
+    const std::vector<std::string>& names = config.arm_joints[s];
+    if (names.empty()) continue;
+    if (names.size() != ManipulabilityTask::kArmJoints || !c.has_tcp_[s]) {
+      throw std::invalid_argument("controller config: arm_joints[" + std::to_string(s) +
+                                  "] must list 7 joints (got " + std::to_string(names.size()) +
+                                  ") and the side needs a TCP frame");
+    }
+    std::array<int, ManipulabilityTask::kArmJoints> arm{};
+    for (int i = 0; i < ManipulabilityTask::kArmJoints; ++i)
+      arm[i] = model.CoordinateIndex(names[i]);
+    c.manipulability_[s] = ManipulabilityTask(n, arm);
+    c.has_arm_[s] = true;
+  }
+
+  const SpatialGainIds right{ParamId::kCartesianRightStiffnessTranslational,
+                             ParamId::kCartesianRightStiffnessRotational,
+                             ParamId::kCartesianRightDampingRatio,
+                             ParamId::kCartesianRightWeight,
+                             ParamId::kCartesianRightMaxForce,
+                             true};
+  const SpatialGainIds left{ParamId::kCartesianLeftStiffnessTranslational,
+                            ParamId::kCartesianLeftStiffnessRotational,
+                            ParamId::kCartesianLeftDampingRatio,
+                            ParamId::kCartesianLeftWeight,
+                            ParamId::kCartesianLeftMaxForce,
+                            true};
+  const SpatialGainIds torso{ParamId::kTorsoStiffnessTranslational,
+                             ParamId::kTorsoStiffnessRotational,
+                             ParamId::kTorsoDampingRatio,
+                             ParamId::kTorsoWeight,
+                             ParamId::kTorsoWeight,
+                             false};
+  c.cartesian_[0] = SpatialImpedanceTask(n, c.tcp_frame_[0], right);
+  c.cartesian_[1] = SpatialImpedanceTask(n, c.tcp_frame_[1], left);
+  c.torso_ = SpatialImpedanceTask(n, c.torso_frame_, torso);
+  c.gravity_ = GravityTask(c.torque_mask_);
+  if (c.has_base_) c.base_pose_ = BasePoseTask(n, c.base_);
+  c.posture_ = JointPostureTask(c.torque_mask_, hand_mask);
+
+  c.projector_ = TaskSpaceProjector(n);
+  c.continuous_ = ContinuousProjector(n, std::max(1, num_rows));
+  c.p_ = ParameterSet::Defaults();
+  c.Mt_ = Eigen::MatrixXd::Zero(n, n);
+  c.Mt_llt_ = Eigen::LLT<Eigen::MatrixXd>(n);
+  c.J_tcp_ = Matrix12Xd::Zero(kMaxTaskRows, n);
+  c.Minv_JtcpT_ = MatrixX12d::Zero(n, kMaxTaskRows);
+  c.J_torso_ = Matrix6Xd::Zero(6, n);
+  c.Minv_JtorsoT_ = Eigen::Matrix<double, Eigen::Dynamic, 6>::Zero(n, 6);
+  c.tau_level1_ = Eigen::VectorXd::Zero(n);
+  c.tau_level2_ = Eigen::VectorXd::Zero(n);
+  c.tau_rest_ = Eigen::VectorXd::Zero(n);
+  c.tau_damping_ = Eigen::VectorXd::Zero(n);
+  c.tau_task_ = Eigen::VectorXd::Zero(n);
+  c.tau_cmd_ = Eigen::VectorXd::Zero(n);
+  c.scratch_ = Eigen::VectorXd::Zero(n);
+  c.neck_q_ = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(c.pc_.size()));
+  c.neck_qd_ = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(c.pc_.size()));
+  return c;
+}
+
+References Controller::MakeReferences() const {
+  References refs;
+  refs.q_posture = Eigen::VectorXd::Zero(nv_);
+  return refs;
+}
+
+Command Controller::MakeCommand() const { return Command(nv_, static_cast<int>(pc_.size())); }
+
+bool Controller::StateValid(const RobotState& state) const noexcept {
+  return state.q.size() == nv_ && state.v.size() == nv_ && std::isfinite(state.time) &&
+         state.q.allFinite() && state.v.allFinite();
+}
+
+bool Controller::Kinematics(const Model& model, const RobotState& state, const ParameterSet& p,
+                            Workspace& ws) noexcept {
+  ForwardKinematics(model, ws, state.q);
+  ComputeMassMatrix(model, ws);
+  ComputeGravity(model, ws);
+  for (int s = 0; s < kNumSides; ++s) {
+    auto J = J_tcp_.middleRows<6>(6 * s);
+    if (has_tcp_[s]) {
+      ComputeFrameJacobian(model, ws, tcp_frame_[s], J);
+    } else {
+      J.setZero();
+    }
+  }
+  if (torso_frame_ >= 0) ComputeFrameJacobian(model, ws, torso_frame_, J_torso_);
+
+  // M̃ = blkdiag(M_b, M_ub) (METHOD.md §3): the base moves through its admittance.
+  Mt_ = ws.M;
+  if (has_base_) {
+    for (int b : base_) {
+      Mt_.row(b).setZero();
+      Mt_.col(b).setZero();
+    }
+    Mt_(base_[0], base_[0]) = p[ParamId::kBaseMassTranslational];
+    Mt_(base_[1], base_[1]) = p[ParamId::kBaseMassTranslational];
+    Mt_(base_[2], base_[2]) = p[ParamId::kBaseInertiaRotational];
+  }
+  Mt_llt_.compute(Mt_);
+  if (Mt_llt_.info() != Eigen::Success) return false;
+  Minv_JtcpT_ = J_tcp_.transpose();
+  Mt_llt_.solveInPlace(Minv_JtcpT_);
+  G_tcp_.noalias() = J_tcp_ * Minv_JtcpT_;
+  if (torso_frame_ >= 0) {
+    Minv_JtorsoT_ = J_torso_.transpose();
+    Mt_llt_.solveInPlace(Minv_JtorsoT_);
+  }
+  return true;
+}
+
+Status Controller::Activate(const Model& model, const RobotState& state,
+                            const RampedParameters& params, Workspace& ws,
+                            References& references) noexcept {
+  if (!StateValid(state)) return Status::kInvalidState;
+  params.Evaluate(state.time, p_);
+  if (!Kinematics(model, state, p_, ws)) return Status::kNumericalFailure;
+  for (int s = 0; s < kNumSides; ++s) {
+    if (has_tcp_[s]) references.tcp[s].SetPoint(PoseOf(ws.X_WF[tcp_frame_[s]]));
+  }
+  if (torso_frame_ >= 0) references.torso.SetPoint(PoseOf(ws.X_WF[torso_frame_]));
+  if (has_base_) {
+    for (int a = 0; a < 3; ++a) references.base_pose_W(a) = state.q(base_[a]);
+  }
+  references.q_posture = state.q;
+  base_velocity_W_.setZero();
+  for (std::size_t i = 0; i < pc_.size(); ++i) {
+    neck_q_(static_cast<Eigen::Index>(i)) = state.q(pc_[i]);
+    neck_qd_(static_cast<Eigen::Index>(i)) = 0.0;
+  }
+  const TaskContext ctx{model, ws, Mt_, Mt_llt_, state.q, state.v, p_, p_[ParamId::kControlPeriod]};
+  limits_.ResetActivations(ctx);
+  active_ = true;
+  last_time_ = state.time;
+  have_last_time_ = true;
+  return Status::kOk;
+}
+
+Status Controller::Step(const Model& model, const RobotState& state, const References& references,
+                        const RampedParameters& params, Workspace& ws, Command& command) noexcept {
+  if (!active_) return Status::kNotActive;
+  if (!StateValid(state) || references.q_posture.size() != nv_ || command.tau.size() != nv_ ||
+      command.position.size() != static_cast<Eigen::Index>(pc_.size())) {
+    command.base_velocity_P.setZero();
+    return Status::kInvalidState;
+  }
+  params.Evaluate(state.time, p_);
+  const double nominal_dt = p_[ParamId::kControlPeriod];
+  double dt = have_last_time_ ? state.time - last_time_ : nominal_dt;
+  if (!(dt > 0.0 && dt <= 0.1)) dt = nominal_dt;
+  last_time_ = state.time;
+  have_last_time_ = true;
+
+  if (!Kinematics(model, state, p_, ws)) {
+    command.base_velocity_P.setZero();
+    return Status::kNumericalFailure;
+  }
+  const TaskContext ctx{model, ws, Mt_, Mt_llt_, state.q, state.v, p_, dt};
+  Diagnostics& diag = command.diagnostics;
+
+  // Level-1 projector of the stacked TCP Jacobian (§3).
+  projector_.UpdateWithMinvJT(J_tcp_, Minv_JtcpT_, config_.projector,
+                              p_[ParamId::kHierarchyRegularisation]);
+
+  // Level 1: gravity and both Cartesian impedances (§2), superposed.
+  gravity_.Compute(ctx);
+  diag.tasks[Slot(TaskId::kGravity)] = gravity_.report();
+  tau_level1_.setZero();
+  for (int s = 0; s < kNumSides; ++s) {
+    const std::size_t slot = Slot(s == 0 ? TaskId::kCartesianRight : TaskId::kCartesianLeft);
+    diag.tasks[slot] = TaskReport{};
+    if (!has_tcp_[s]) continue;
+    const PoseSample desired = references.tcp[s].Sample(state.time);
+    const Matrix6d Lambda_inv = G_tcp_.block<6, 6>(6 * s, 6 * s);
+    cartesian_[s].Compute(ctx, J_tcp_.middleRows<6>(6 * s), Lambda_inv, desired);
+    tau_level1_ += cartesian_[s].torque();
+    diag.tasks[slot] = cartesian_[s].report();
+    diag.tcp_position_error[s] = cartesian_[s].position_error();
+    diag.tcp_rotation_error[s] = cartesian_[s].rotation_error();
+  }
+
+  // Level 2 (§9, §10, §11): end stops above the rest through the continuous projector (§4).
+  tau_rest_.setZero();
+  diag.tasks[Slot(TaskId::kTorso)] = TaskReport{};
+  if (torso_frame_ >= 0) {
+    const Matrix6d Lambda_inv = J_torso_ * Minv_JtorsoT_;
+    torso_.Compute(ctx, J_torso_, Lambda_inv, references.torso.Sample(state.time));
+    tau_rest_ += torso_.torque();
+    diag.tasks[Slot(TaskId::kTorso)] = torso_.report();
+  }
+  diag.tasks[Slot(TaskId::kBasePose)] = TaskReport{};
+  if (has_base_) {
+    base_pose_.Compute(ctx, references.base_pose_W);
+    tau_rest_ += base_pose_.torque();
+    diag.tasks[Slot(TaskId::kBasePose)] = base_pose_.report();
+  }
+  posture_.Compute(ctx, references.q_posture);
+  tau_rest_ += posture_.torque();
+  diag.tasks[Slot(TaskId::kPosture)] = posture_.report();
+  for (int s = 0; s < kNumSides; ++s) {
+    const std::size_t slot =
+        Slot(s == 0 ? TaskId::kManipulabilityRight : TaskId::kManipulabilityLeft);
+    diag.tasks[slot] = TaskReport{};
+    if (!has_arm_[s]) continue;
+    manipulability_[s].Compute(ctx, J_tcp_.middleRows<6>(6 * s));
+    tau_rest_ += manipulability_[s].torque();
+    diag.tasks[slot] = manipulability_[s].report();
+    diag.manipulability[s] = manipulability_[s].manipulability();
+  }
+  limits_.Compute(ctx);
+  diag.tasks[Slot(TaskId::kJointLimits)] = limits_.report();
+  diag.limit_rows_in_projector = 0;
+  if (config_.continuous_limit_projection && limits_.active_rows() > 0) {
+    const bool is_static = config_.projector == ProjectorType::kStatic;
+    continuous_.Update(limits_.active_JT(),
+                       is_static ? limits_.active_JT() : limits_.active_Minv_JT(),
+                       limits_.active_activation());
+    continuous_.Apply(tau_rest_);
+    diag.limit_rows_in_projector = continuous_.rows();
+  }
+  tau_level2_ = limits_.torque() + tau_rest_;
+  projector_.Apply(tau_level2_);
+
+  // Null-space damping −N D_n Nᵀ q̇ (§11), dissipative for any N.
+  scratch_ = state.v;
+  projector_.ApplyTranspose(scratch_);
+  tau_damping_ = (-p_[ParamId::kNullspaceDampingGain]) * torque_mask_.cwiseProduct(scratch_);
+  projector_.Apply(tau_damping_);
+  diag.tasks[Slot(TaskId::kNullspaceDamping)] =
+      TaskReport{tau_damping_.norm(), p_[ParamId::kNullspaceDampingGain] > 0.0};
+
+  tau_task_ = tau_level1_ + tau_level2_ + tau_damping_;
+
+  // Base admittance (§7): M_b v̇ + D_b v = τ_b in world with virtual stiction (implicit Coulomb
+  // friction: at rest while |τ| < F_s, and the friction never injects energy).
+  diag.base_at_rest = true;
+  diag.base_wrench_P.setZero();
+  command.base_velocity_P.setZero();
+  if (has_base_) {
+    const double theta = state.q(base_[2]);
+    const Eigen::Rotation2Dd R_WP(theta);
+    const Eigen::Vector2d f_W(tau_task_(base_[0]), tau_task_(base_[1]));
+    const double m_z = tau_task_(base_[2]);
+    diag.base_wrench_P << R_WP.inverse() * f_W, m_z;
+
+    const double mass = p_[ParamId::kBaseMassTranslational];
+    const double damping_t = p_[ParamId::kBaseDampingTranslational];
+    Eigen::Vector2d momentum = mass * base_velocity_W_.head<2>() + dt * f_W;
+    const double friction_t = dt * p_[ParamId::kBaseForceThreshold];
+    const double momentum_norm = momentum.norm();
+    bool rest_t = true;
+    if (momentum_norm > friction_t) {
+      momentum *= 1.0 - friction_t / momentum_norm;
+      rest_t = false;
+    } else {
+      momentum.setZero();
+    }
+    Eigen::Vector2d v_xy = momentum / (mass + dt * damping_t);
+    const double v_max = p_[ParamId::kBaseMaxVelocityTranslational];
+    if (v_xy.norm() > v_max) v_xy *= v_max / v_xy.norm();
+
+    const double inertia = p_[ParamId::kBaseInertiaRotational];
+    const double damping_r = p_[ParamId::kBaseDampingRotational];
+    double momentum_r = inertia * base_velocity_W_(2) + dt * m_z;
+    const double friction_r = dt * p_[ParamId::kBaseMomentThreshold];
+    bool rest_r = true;
+    if (std::abs(momentum_r) > friction_r) {
+      momentum_r -= std::copysign(friction_r, momentum_r);
+      rest_r = false;
+    } else {
+      momentum_r = 0.0;
+    }
+    const double w_max = p_[ParamId::kBaseMaxVelocityRotational];
+    const double omega = std::clamp(momentum_r / (inertia + dt * damping_r), -w_max, w_max);
+
+    base_velocity_W_ << v_xy, omega;
+    command.base_velocity_P << R_WP.inverse() * v_xy, omega;
+    diag.base_at_rest = rest_t && rest_r;
+  }
+
+  // Neck admittance (§8): M_n q̈_d + D_n q̇_d + K_n (q_d − q_r) = τ_pc, implicit in D_n and K_n;
+  // the torque on these joints excludes gravity (the position servo carries it).
+  {
+    const double m_n = p_[ParamId::kNeckInertia];
+    const double d_n = p_[ParamId::kNeckDamping];
+    const double k_n = p_[ParamId::kNeckStiffness];
+    for (std::size_t i = 0; i < pc_.size(); ++i) {
+      const auto ii = static_cast<Eigen::Index>(i);
+      const int k = pc_[i];
+      double q_d = neck_q_(ii);
+      double qd_d = neck_qd_(ii);
+      qd_d = (m_n * qd_d + dt * (tau_task_(k) - k_n * (q_d - references.q_posture(k)))) /
+             (m_n + dt * d_n + dt * dt * k_n);
+      q_d += dt * qd_d;
+      const double lo = model.lower_limits()(k);
+      const double hi = model.upper_limits()(k);
+      if (q_d < lo || q_d > hi) {
+        q_d = std::clamp(q_d, lo, hi);
+        qd_d = 0.0;
+      }
+      neck_q_(ii) = q_d;
+      neck_qd_(ii) = qd_d;
+      command.position(ii) = q_d;
+      command.velocity(ii) = qd_d;
+    }
+  }
+
+  // Torques on the torque-controlled joints, clipped at the effort limits.
+  tau_cmd_ = torque_mask_.cwiseProduct(gravity_.torque() + tau_task_);
+  const double fraction = p_[ParamId::kSaturationEffortFraction];
+  int saturated = 0;
+  double max_ratio = 0.0;
+  for (int k = 0; k < nv_; ++k) {
+    if (torque_mask_(k) == 0.0) continue;
+    const double limit = fraction * model.effort_limits()(k);
+    if (!(limit > 0.0) || !std::isfinite(limit)) continue;
+    const double ratio = std::abs(tau_cmd_(k)) / limit;
+    max_ratio = std::max(max_ratio, ratio);
+    if (ratio > 1.0) {
+      tau_cmd_(k) = std::clamp(tau_cmd_(k), -limit, limit);
+      ++saturated;
+    }
+  }
+  command.tau = tau_cmd_;
+  diag.saturated_joints = saturated;
+  diag.max_effort_ratio = max_ratio;
+  return Status::kOk;
+}
+
+}  // namespace rwbc::core
