@@ -8,7 +8,7 @@
 set -euo pipefail
 
 runtime_packages=(
-  libfastrtps2.9 libfastcdr1 fastdds-tools
+  libfastrtps2.9 libfastcdr1 libtinyxml2-9
   libfcl0.7 libccd2 liburdfdom-model3.0 liburdfdom-world3.0
   libode8 libyaml-cpp0.7 libspdlog1.10 libfmt9
   ca-certificates
@@ -19,9 +19,9 @@ build_packages=(
   clang-format clang-tidy
   libfastrtps-dev libfastcdr-dev fastddsgen fastdds-tools
   cyclonedds-dev cyclonedds-tools
-  libeigen3-dev libfcl-dev libccd-dev liburdfdom-dev liburdfdom-headers-dev
+  libeigen3-dev libfcl-dev libccd-dev liburdfdom-dev liburdfdom-headers-dev libtinyxml2-dev
   libode-dev libyaml-cpp-dev libcli11-dev libspdlog-dev nlohmann-json3-dev
-  libgtest-dev libgmock-dev libbenchmark-dev libmujoco-dev
+  libgtest-dev libgmock-dev libbenchmark-dev libmujoco-dev libqhull-dev
   python3 python3-matplotlib python3-numpy
   iproute2 procps
 )

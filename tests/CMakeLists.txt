@@ -7,6 +7,7 @@ set(RWBC_TEST_DEFINITIONS
   RWBC_SHARED_DIR="${RWBC_SHARED_DIR}"
   RWBC_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
 
+add_subdirectory(support)
 add_subdirectory(unit/core)
 add_subdirectory(unit/config)
 add_subdirectory(unit/dds)

@@ -1,6 +1,7 @@
 # rwbc::core — the controller as plain math. Never links Fast DDS, yaml-cpp or ODE
 # (tests/unit/core/check_core_deps.cmake fails the build if it does).
 find_package(urdfdom REQUIRED)
+find_package(tinyxml2 REQUIRED)
 
 add_library(rwbc_core
   src/model.cpp
@@ -18,5 +19,5 @@ target_include_directories(rwbc_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_compile_features(rwbc_core PUBLIC cxx_std_20)
 target_link_libraries(rwbc_core
   PUBLIC Eigen3::Eigen
-  PRIVATE urdfdom::urdfdom_model rwbc::warnings)
+  PRIVATE urdfdom::urdfdom_model tinyxml2::tinyxml2 rwbc::warnings)
 set_target_properties(rwbc_core PROPERTIES POSITION_INDEPENDENT_CODE ON)

@@ -10,7 +10,7 @@ inequality, and the zero-pose figures (shoulders, TCPs, total mass) are printed.
 
 Conventions and choices (others rely on them):
 - base_link (the platform) has its origin on the floor under the platform centre. The base
-  plate is at z = PLATE_Z = 0.1 m; the torso base sits 0.5884 m above the plate (z = 0.6884).
+  plate is at z = PLATE_Z = 0.1 m; the torso base sits at z = 0.5884 m above the floor.
 - Modified DH (Craig) rows [d, theta_offset, a, alpha]: joint i's origin in link i-1 is
   TransX(a) RotX(alpha) RotZ(theta_offset) TransZ(d); the joint axis is z.
 - The left arm base is the right arm base mirrored in the sagittal plane of torso_link_4
@@ -165,7 +165,9 @@ def mdh(d, theta, a, alpha):
 PI = math.pi
 DEG = PI / 180.0
 PLATE_Z = 0.1
-TORSO_BASE_Z = PLATE_Z + 0.5884
+# §14 gives the torso base 0.5884 m up; measured from the floor the shoulders come out at
+# z = 1.484 m, nearest the stated ≈ 1.47 m (from the plate they would be at 1.584 m).
+TORSO_BASE_Z = 0.5884
 WHEEL_RADIUS = 0.08
 WHEEL_WIDTH = 0.05
 VIRTUAL_MASS = 0.001

@@ -572,7 +572,7 @@
   <joint name="torso_base_joint" type="fixed">
     <parent link="base_link"/>
     <child link="torso_base_link"/>
-    <origin xyz="0 0 0.6884" rpy="0 0 0"/>
+    <origin xyz="0 0 0.5884" rpy="0 0 0"/>
   </joint>
   <joint name="torso_joint_1" type="revolute">
     <parent link="torso_base_link"/>

@@ -28,9 +28,9 @@ struct Workspace {
   Eigen::VectorXd v_tree;  ///< tree-joint velocities
 
   // Forward kinematics (ForwardKinematics).
-  std::vector<Eigen::Matrix3d> R_WB;  ///< body orientations
-  std::vector<Eigen::Vector3d> p_WB;  ///< body origins, m
-  std::vector<Eigen::Vector3d> z_W;   ///< tree-joint axes in world
+  std::vector<Eigen::Matrix3d> R_WB;    ///< body orientations
+  std::vector<Eigen::Vector3d> p_WB;    ///< body origins, m
+  std::vector<Eigen::Vector3d> z_W;     ///< tree-joint axes in world
   std::vector<Eigen::Isometry3d> X_WF;  ///< frame placements
 
   // Body inertias in world at the origin, and composites (mass m, first moment h = m c,
@@ -48,8 +48,8 @@ struct Workspace {
   // Velocity-dependent kinematics (ForwardVelocities): body spatial twists at the world origin
   // and classical bias accelerations (q̈ = 0) of body origins.
   std::vector<Vector6d> V;
-  std::vector<Eigen::Vector3d> omega_W;  ///< body angular velocities
-  std::vector<Eigen::Vector3d> vel_W;    ///< body origin velocities
+  std::vector<Eigen::Vector3d> omega_W;       ///< body angular velocities
+  std::vector<Eigen::Vector3d> vel_W;         ///< body origin velocities
   std::vector<Eigen::Vector3d> alpha_bias_W;  ///< body angular accelerations at q̈ = 0
   std::vector<Eigen::Vector3d> acc_bias_W;    ///< body origin accelerations at q̈ = 0
 
@@ -59,22 +59,24 @@ struct Workspace {
   Eigen::VectorXd tau_tree;
 
   // Results.
-  std::vector<Matrix6Xd> J_WF;  ///< all frame Jacobians (ComputeAllFrameJacobians)
-  Eigen::MatrixXd M;            ///< joint-space inertia matrix (ComputeMassMatrix)
+  std::vector<Matrix6Xd> J_WF;        ///< all frame Jacobians (ComputeAllFrameJacobians)
+  Eigen::MatrixXd M;                  ///< joint-space inertia matrix (ComputeMassMatrix)
   Eigen::LLT<Eigen::MatrixXd> M_llt;  ///< Cholesky of M (FactorizeMassMatrix)
-  Eigen::VectorXd tau;          ///< RNEA result
-  Eigen::VectorXd g;            ///< gravity torques
-  Eigen::VectorXd nle;          ///< C(q, q̇) q̇ + g(q)
+  Eigen::VectorXd tau;                ///< RNEA result
+  Eigen::VectorXd g;                  ///< gravity torques
+  Eigen::VectorXd nle;                ///< C(q, q̇) q̇ + g(q)
 };
 
 /// Forward kinematics: body and frame placements, joint axes, motion subspaces, and the
 /// world-frame body inertias. Every other algorithm below that takes no q needs this first.
 /// \param q generalised positions (nv)
-void ForwardKinematics(const Model& model, Workspace& ws, const Eigen::Ref<const Eigen::VectorXd>& q);
+void ForwardKinematics(const Model& model, Workspace& ws,
+                       const Eigen::Ref<const Eigen::VectorXd>& q);
 
 /// Body twists and bias accelerations for J̇q̇. \warning call ForwardKinematics first.
 /// \param v generalised velocities (nv)
-void ForwardVelocities(const Model& model, Workspace& ws, const Eigen::Ref<const Eigen::VectorXd>& v);
+void ForwardVelocities(const Model& model, Workspace& ws,
+                       const Eigen::Ref<const Eigen::VectorXd>& v);
 
 /// World-aligned Jacobian of frame f at its origin. \warning call ForwardKinematics first.
 /// \param J_WF output, 6 × nv, fully overwritten
@@ -98,10 +100,12 @@ Vector6d FrameJdotQdot(const Model& model, const Workspace& ws, int f);
 const Eigen::MatrixXd& ComputeMassMatrix(const Model& model, Workspace& ws);
 
 /// ForwardKinematics + ComputeMassMatrix. \return ws.M
-const Eigen::MatrixXd& Crba(const Model& model, Workspace& ws, const Eigen::Ref<const Eigen::VectorXd>& q);
+const Eigen::MatrixXd& Crba(const Model& model, Workspace& ws,
+                            const Eigen::Ref<const Eigen::VectorXd>& q);
 
 /// Inverse dynamics τ = M q̈ + C q̇ + g by RNEA (runs ForwardKinematics). \return ws.tau
-const Eigen::VectorXd& Rnea(const Model& model, Workspace& ws, const Eigen::Ref<const Eigen::VectorXd>& q,
+const Eigen::VectorXd& Rnea(const Model& model, Workspace& ws,
+                            const Eigen::Ref<const Eigen::VectorXd>& q,
                             const Eigen::Ref<const Eigen::VectorXd>& v,
                             const Eigen::Ref<const Eigen::VectorXd>& a);
 
@@ -110,7 +114,8 @@ const Eigen::VectorXd& Rnea(const Model& model, Workspace& ws, const Eigen::Ref<
 const Eigen::VectorXd& ComputeGravity(const Model& model, Workspace& ws);
 
 /// ForwardKinematics + ComputeGravity. \return ws.g
-const Eigen::VectorXd& Gravity(const Model& model, Workspace& ws, const Eigen::Ref<const Eigen::VectorXd>& q);
+const Eigen::VectorXd& Gravity(const Model& model, Workspace& ws,
+                               const Eigen::Ref<const Eigen::VectorXd>& q);
 
 /// C(q, q̇) q̇ + g(q) (runs ForwardKinematics). \return ws.nle
 const Eigen::VectorXd& NonlinearEffects(const Model& model, Workspace& ws,
@@ -123,7 +128,8 @@ bool FactorizeMassMatrix(Workspace& ws);
 /// Solves M X = B in place with ws.M_llt. \warning call FactorizeMassMatrix first.
 void SolveMassMatrix(const Workspace& ws, Eigen::Ref<Eigen::MatrixXd> B);
 
-/// Potential energy of gravity, J (zero at the world origin). \warning call ForwardKinematics first.
+/// Potential energy of gravity, J (zero at the world origin). \warning call ForwardKinematics
+/// first.
 double PotentialEnergy(const Model& model, const Workspace& ws);
 
 /// Kinetic energy ½ q̇ᵀ M q̇, J. \warning call ComputeMassMatrix first.

@@ -23,8 +23,8 @@ enum class MimicMode {
 
 /// One term of a linear coupling: `multiplier * q[source]`.
 struct CouplingTerm {
-  std::string source;       ///< name of an independent (uncoupled, unlocked) joint
-  double multiplier{1.0};   ///< dimensionless (rad/rad or m/m)
+  std::string source;      ///< name of an independent (uncoupled, unlocked) joint
+  double multiplier{1.0};  ///< dimensionless (rad/rad or m/m)
 };
 
 /// A joint whose position is a linear function of other joints:
@@ -46,8 +46,8 @@ struct LockedJoint {
 struct ModelOptions {
   Eigen::Vector3d gravity_W{0.0, 0.0, -9.81};  ///< gravity in world coordinates, m/s²
   MimicMode mimic{MimicMode::kCoupled};
-  std::vector<JointCoupling> couplings;        ///< couplings beyond URDF mimic
-  std::vector<LockedJoint> locked_joints;      ///< joints treated as fixed
+  std::vector<JointCoupling> couplings;    ///< couplings beyond URDF mimic
+  std::vector<LockedJoint> locked_joints;  ///< joints treated as fixed
 };
 
 /// Thrown when a URDF or model option cannot be modelled; the message names the link or joint.
@@ -68,8 +68,8 @@ class Model {
   /// A spatial inertia in compact form: mass, centre of mass and rotational inertia about the
   /// centre of mass, both in the body frame.
   struct Inertia {
-    double mass{0.0};                                       ///< kg
-    Eigen::Vector3d com_B{Eigen::Vector3d::Zero()};         ///< m
+    double mass{0.0};                                        ///< kg
+    Eigen::Vector3d com_B{Eigen::Vector3d::Zero()};          ///< m
     Eigen::Matrix3d inertia_com_B{Eigen::Matrix3d::Zero()};  ///< kg m² about the com
   };
 

@@ -1,0 +1,162 @@
+// rwbc-model: load a URDF with rwbc's model and print what the controller sees; with --json
+// write FK of every frame, M(q) and g(q) at a given q so other tools can cross-check them.
+
+#include <CLI/CLI.hpp>
+#include <cmath>
+#include <iomanip>
+#include <iostream>
+#include <nlohmann/json.hpp>
+
+#include "rwbc/core/algorithms.hpp"
+#include "rwbc/core/model.hpp"
+
+namespace {
+
+const char* TypeName(rwbc::core::JointType t) {
+  switch (t) {
+    case rwbc::core::JointType::kRevolute:
+      return "revolute";
+    case rwbc::core::JointType::kContinuous:
+      return "continuous";
+    case rwbc::core::JointType::kPrismatic:
+      return "prismatic";
+    case rwbc::core::JointType::kFixed:
+      return "fixed";
+  }
+  return "?";
+}
+
+std::vector<double> Row(const Eigen::Ref<const Eigen::MatrixXd>& m, int i) {
+  std::vector<double> r(static_cast<std::size_t>(m.cols()));
+  for (int j = 0; j < m.cols(); ++j) r[static_cast<std::size_t>(j)] = m(i, j);
+  return r;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"Inspect a URDF with rwbc's rigid-body model"};
+  std::string urdf;
+  std::vector<double> q_values;
+  std::vector<std::string> locked;
+  std::vector<std::string> couplings;
+  bool json = false;
+  bool independent_mimic = false;
+  app.add_option("urdf", urdf, "URDF file")->required()->check(CLI::ExistingFile);
+  app.add_option("--q", q_values, "joint positions, one per coordinate (default: zeros)");
+  app.add_option("--lock", locked, "treat this joint as fixed at 0 (repeatable)");
+  app.add_option("--couple", couplings,
+                 "JOINT=SRC:MULT[,SRC:MULT...] linear coupling, e.g. "
+                 "torso_joint_4=torso_joint_2:-1,torso_joint_3:-1 (repeatable)");
+  app.add_flag("--independent-mimic", independent_mimic, "treat URDF mimic joints as independent");
+  app.add_flag("--json", json, "print FK of every frame, M(q) and g(q) as JSON");
+  CLI11_PARSE(app, argc, argv);
+
+  rwbc::core::ModelOptions options;
+  if (independent_mimic) options.mimic = rwbc::core::MimicMode::kIndependent;
+  for (const std::string& l : locked) options.locked_joints.push_back({l, 0.0});
+  for (const std::string& c : couplings) {
+    const auto eq = c.find('=');
+    if (eq == std::string::npos) {
+      std::cerr << "rwbc-model: --couple '" << c << "': expected JOINT=SRC:MULT[,SRC:MULT...]\n";
+      return 2;
+    }
+    rwbc::core::JointCoupling jc{c.substr(0, eq), {}, 0.0};
+    std::stringstream terms(c.substr(eq + 1));
+    std::string term;
+    while (std::getline(terms, term, ',')) {
+      const auto colon = term.find(':');
+      try {
+        if (colon == std::string::npos) throw std::invalid_argument("no ':'");
+        jc.terms.push_back({term.substr(0, colon), std::stod(term.substr(colon + 1))});
+      } catch (const std::exception&) {
+        std::cerr << "rwbc-model: --couple term '" << term << "': expected SRC:MULT\n";
+        return 2;
+      }
+    }
+    options.couplings.push_back(jc);
+  }
+
+  try {
+    const rwbc::core::Model model = rwbc::core::Model::FromUrdfFile(urdf, options);
+    Eigen::VectorXd q = Eigen::VectorXd::Zero(model.nv());
+    if (!q_values.empty()) {
+      if (static_cast<int>(q_values.size()) != model.nv()) {
+        std::cerr << "rwbc-model: --q has " << q_values.size() << " values, the model has "
+                  << model.nv() << " coordinates\n";
+        return 2;
+      }
+      for (int k = 0; k < model.nv(); ++k) q(k) = q_values[static_cast<std::size_t>(k)];
+    }
+    rwbc::core::Workspace ws(model);
+    const Eigen::MatrixXd& M = rwbc::core::Crba(model, ws, q);
+    const Eigen::VectorXd g = rwbc::core::ComputeGravity(model, ws);
+
+    if (json) {
+      nlohmann::json out;
+      out["robot"] = model.robot_name();
+      out["dof"] = model.nv();
+      out["coordinates"] = model.coordinate_names();
+      out["q"] = std::vector<double>(q.data(), q.data() + q.size());
+      out["total_mass_kg"] = model.total_mass();
+      nlohmann::json frames = nlohmann::json::object();
+      for (int f = 0; f < model.num_frames(); ++f) {
+        const Eigen::Isometry3d& X = ws.X_WF[f];
+        const Eigen::Quaterniond quat(X.linear());
+        frames[model.frame(f).name] = {
+            {"position_m", {X.translation().x(), X.translation().y(), X.translation().z()}},
+            {"quaternion_xyzw", {quat.x(), quat.y(), quat.z(), quat.w()}}};
+      }
+      out["frames"] = frames;
+      nlohmann::json m = nlohmann::json::array();
+      for (int i = 0; i < model.nv(); ++i) m.push_back(Row(M, i));
+      out["mass_matrix"] = m;
+      out["gravity_torques"] = std::vector<double>(g.data(), g.data() + g.size());
+      std::cout << std::setprecision(17) << out.dump(2) << "\n";
+      return 0;
+    }
+
+    std::cout << "robot " << model.robot_name() << ": " << model.nv() << " DOF, "
+              << model.num_bodies() << " bodies, " << model.num_frames() << " frames, total mass "
+              << std::fixed << std::setprecision(3) << model.total_mass() << " kg\n\n";
+    std::cout << std::left << std::setw(4) << "#" << std::setw(34) << "joint" << std::setw(12)
+              << "type" << std::right << std::setw(10) << "lower" << std::setw(10) << "upper"
+              << std::setw(10) << "vel" << std::setw(10) << "effort"
+              << "\n";
+    for (int k = 0; k < model.nv(); ++k) {
+      std::cout << std::left << std::setw(4) << k << std::setw(34) << model.coordinate_names()[k]
+                << std::setw(12) << TypeName(model.coordinate_type(k)) << std::right
+                << std::setprecision(3) << std::setw(10) << model.lower_limits()(k) << std::setw(10)
+                << model.upper_limits()(k) << std::setw(10) << model.velocity_limits()(k)
+                << std::setw(10) << model.effort_limits()(k) << "\n";
+    }
+    std::cout << "\ncoupled or locked joints:";
+    bool any = false;
+    for (int b = 1; b < model.num_bodies(); ++b) {
+      const auto& terms = model.tree_terms(b);
+      if (terms.size() == 1 && terms[0].multiplier == 1.0 && model.tree_offset(b) == 0.0) continue;
+      any = true;
+      std::cout << "\n  " << model.tree_joint_name(b) << " = " << model.tree_offset(b);
+      for (const auto& t : terms) {
+        std::cout << " + " << t.multiplier << " * " << model.coordinate_names()[t.coordinate];
+      }
+    }
+    for (const auto& l : options.locked_joints) {
+      any = true;
+      std::cout << "\n  " << l.joint << " locked at " << l.position;
+    }
+    std::cout << (any ? "\n" : " none\n");
+    std::cout << "\nframes at q (world position, m):\n";
+    for (int f = 0; f < model.num_frames(); ++f) {
+      const Eigen::Vector3d p = ws.X_WF[f].translation();
+      std::cout << "  " << std::left << std::setw(40) << model.frame(f).name << std::right
+                << std::setw(9) << p.x() << std::setw(9) << p.y() << std::setw(9) << p.z() << "\n";
+    }
+    std::cout << "\n|g(q)| = " << g.norm() << " Nm, trace M(q) = " << M.trace() << "\n";
+    for (const std::string& w : model.warnings()) std::cout << "warning: " << w << "\n";
+  } catch (const rwbc::core::ModelError& e) {
+    std::cerr << "rwbc-model: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,5 @@
+# Shared test utilities. Linking rwbc_test_support makes every heap allocation of the test
+# binary countable (see alloc_guard.cpp for how, and the ASan caveat).
+add_library(rwbc_test_support STATIC alloc_guard.cpp)
+target_include_directories(rwbc_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(rwbc_test_support PRIVATE rwbc::warnings)

@@ -1,0 +1,222 @@
+// Consistency of the rigid-body algorithms: finite differences of every frame Jacobian and of
+// J̇q̇, M symmetric positive definite, CRBA = RNEA unit-acceleration columns, g = ∇V,
+// Ṁ − 2C skew-symmetric with C consistent with RNEA's C q̇, and no allocation on any of them.
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Eigenvalues>
+#include <random>
+
+#include "alloc_guard.hpp"
+#include "rwbc/core/algorithms.hpp"
+#include "test_util.hpp"
+
+namespace rwbc::core {
+namespace {
+
+using test::RandomConfiguration;
+using test::RandomVector;
+
+struct NamedModel {
+  std::string label;
+  std::string path;
+  ModelOptions options;
+};
+void PrintTo(const NamedModel& m, std::ostream* os) { *os << m.label; }
+
+std::vector<NamedModel> Models() {
+  std::vector<NamedModel> out;
+  out.push_back({"justin_controller", test::JustinUrdf(), test::JustinControllerOptions()});
+  out.push_back({"justin_full", test::JustinUrdf(), {}});
+  for (const std::string& f : test::SharedModelFiles()) {
+    out.push_back({f, test::SharedModel(f), {}});
+  }
+  return out;
+}
+
+class Dynamics : public ::testing::TestWithParam<NamedModel> {
+ protected:
+  void SetUp() override {
+    model_ = std::make_unique<Model>(Model::FromUrdfFile(GetParam().path, GetParam().options));
+    ws_ = std::make_unique<Workspace>(*model_);
+  }
+  std::unique_ptr<Model> model_;
+  std::unique_ptr<Workspace> ws_;
+  std::mt19937 rng_{20261212};
+};
+
+Eigen::Vector3d RotationLog(const Eigen::Matrix3d& R) {
+  const Eigen::AngleAxisd aa(R);
+  return aa.angle() * aa.axis();
+}
+
+TEST_P(Dynamics, FrameJacobiansMatchFiniteDifferences) {
+  const Model& m = *model_;
+  Workspace ws_plus(m), ws_minus(m);
+  const double h = 1e-6;
+  for (int trial = 0; trial < 5; ++trial) {
+    const Eigen::VectorXd q = RandomConfiguration(m, rng_);
+    ForwardKinematics(m, *ws_, q);
+    ComputeAllFrameJacobians(m, *ws_);
+    for (int k = 0; k < m.nv(); ++k) {
+      Eigen::VectorXd qp = q, qm = q;
+      qp(k) += h;
+      qm(k) -= h;
+      ForwardKinematics(m, ws_plus, qp);
+      ForwardKinematics(m, ws_minus, qm);
+      for (int f = 0; f < m.num_frames(); ++f) {
+        const Eigen::Vector3d dp =
+            (ws_plus.X_WF[f].translation() - ws_minus.X_WF[f].translation()) / (2 * h);
+        const Eigen::Vector3d dw =
+            RotationLog(ws_plus.X_WF[f].linear() * ws_minus.X_WF[f].linear().transpose()) / (2 * h);
+        ASSERT_LT((ws_->J_WF[f].col(k).head<3>() - dp).norm(), 1e-6)
+            << "frame " << m.frame(f).name << " coordinate " << m.coordinate_names()[k];
+        ASSERT_LT((ws_->J_WF[f].col(k).tail<3>() - dw).norm(), 1e-6)
+            << "frame " << m.frame(f).name << " coordinate " << m.coordinate_names()[k];
+      }
+    }
+  }
+}
+
+TEST_P(Dynamics, JdotQdotMatchesFiniteDifferences) {
+  const Model& m = *model_;
+  Workspace ws_plus(m), ws_minus(m);
+  Matrix6Xd Jp(6, m.nv()), Jm(6, m.nv());
+  const double h = 1e-6;
+  for (int trial = 0; trial < 10; ++trial) {
+    const Eigen::VectorXd q = RandomConfiguration(m, rng_);
+    const Eigen::VectorXd v = RandomVector(m.nv(), 1.0, rng_);
+    ForwardKinematics(m, *ws_, q);
+    ForwardVelocities(m, *ws_, v);
+    ForwardKinematics(m, ws_plus, q + h * v);
+    ForwardKinematics(m, ws_minus, q - h * v);
+    for (int f = 0; f < m.num_frames(); ++f) {
+      ComputeFrameJacobian(m, ws_plus, f, Jp);
+      ComputeFrameJacobian(m, ws_minus, f, Jm);
+      const Vector6d fd = (Jp - Jm) * v / (2 * h);
+      const Vector6d jdqd = FrameJdotQdot(m, *ws_, f);
+      ASSERT_LT((fd - jdqd).norm(), 1e-5 * std::max(1.0, fd.norm())) << "frame " << m.frame(f).name;
+    }
+  }
+}
+
+TEST_P(Dynamics, MassMatrixIsSymmetricPositiveDefiniteAndMatchesRneaColumns) {
+  const Model& m = *model_;
+  const Eigen::VectorXd zero = Eigen::VectorXd::Zero(m.nv());
+  for (int trial = 0; trial < 10; ++trial) {
+    const Eigen::VectorXd q = RandomConfiguration(m, rng_);
+    const Eigen::MatrixXd M = Crba(m, *ws_, q);
+    EXPECT_LT((M - M.transpose()).norm(), 1e-12 * M.norm());
+    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(M);
+    EXPECT_GT(eig.eigenvalues().minCoeff(), 0.0);
+    const Eigen::VectorXd g = Rnea(m, *ws_, q, zero, zero);
+    for (int k = 0; k < m.nv(); ++k) {
+      const Eigen::VectorXd col = Rnea(m, *ws_, q, zero, Eigen::VectorXd::Unit(m.nv(), k)) - g;
+      ASSERT_LT((col - M.col(k)).cwiseAbs().maxCoeff(), 1e-10 * std::max(1.0, M.norm()))
+          << "column " << m.coordinate_names()[k];
+    }
+  }
+}
+
+TEST_P(Dynamics, GravityIsTheGradientOfPotentialEnergyAndEqualsRneaAtRest) {
+  const Model& m = *model_;
+  const Eigen::VectorXd zero = Eigen::VectorXd::Zero(m.nv());
+  const double h = 1e-6;
+  for (int trial = 0; trial < 10; ++trial) {
+    const Eigen::VectorXd q = RandomConfiguration(m, rng_);
+    const Eigen::VectorXd g = Gravity(m, *ws_, q);
+    const Eigen::VectorXd rnea = Rnea(m, *ws_, q, zero, zero);
+    EXPECT_LT((g - rnea).norm(), 1e-10 * std::max(1.0, g.norm()));
+    for (int k = 0; k < m.nv(); ++k) {
+      Eigen::VectorXd qp = q, qm = q;
+      qp(k) += h;
+      qm(k) -= h;
+      ForwardKinematics(m, *ws_, qp);
+      const double Vp = PotentialEnergy(m, *ws_);
+      ForwardKinematics(m, *ws_, qm);
+      const double Vm = PotentialEnergy(m, *ws_);
+      ASSERT_NEAR((Vp - Vm) / (2 * h), g(k), 1e-5 * std::max(1.0, std::abs(g(k))))
+          << m.coordinate_names()[k];
+    }
+  }
+}
+
+// C from the Christoffel symbols of our CRBA by finite differences: C = ½(Ṁ + A − Aᵀ),
+// A = ∂(M q̇)/∂q. Then Ṁ − 2C is skew by construction; the real check is that this C times
+// q̇ equals RNEA's Coriolis/centrifugal term, an independent algorithm.
+TEST_P(Dynamics, CoriolisFromChristoffelMatchesRneaAndMdotMinus2CIsSkew) {
+  const Model& m = *model_;
+  const int n = m.nv();
+  const double h = 1e-6;
+  for (int trial = 0; trial < 3; ++trial) {
+    const Eigen::VectorXd q = RandomConfiguration(m, rng_);
+    const Eigen::VectorXd v = RandomVector(n, 1.0, rng_);
+    const Eigen::MatrixXd M_plus = Crba(m, *ws_, q + h * v);
+    const Eigen::MatrixXd M_minus = Crba(m, *ws_, q - h * v);
+    const Eigen::MatrixXd Mdot = (M_plus - M_minus) / (2 * h);
+    Eigen::MatrixXd A(n, n);
+    for (int k = 0; k < n; ++k) {
+      Eigen::VectorXd qp = q, qm = q;
+      qp(k) += h;
+      qm(k) -= h;
+      const Eigen::VectorXd Mvp = Crba(m, *ws_, qp) * v;
+      const Eigen::VectorXd Mvm = Crba(m, *ws_, qm) * v;
+      A.col(k) = (Mvp - Mvm) / (2 * h);
+    }
+    const Eigen::MatrixXd C = 0.5 * (Mdot + A - A.transpose());
+    const Eigen::MatrixXd S = Mdot - 2 * C;
+    EXPECT_LT((S + S.transpose()).norm(), 1e-6 * std::max(1.0, Mdot.norm()));
+    const Eigen::VectorXd g = Gravity(m, *ws_, q);
+    const Eigen::VectorXd Cv = NonlinearEffects(m, *ws_, q, v) - g;
+    EXPECT_LT((C * v - Cv).norm(), 1e-5 * std::max(1.0, Cv.norm()));
+  }
+}
+
+TEST_P(Dynamics, AlgorithmsAllocateNothing) {
+  const Model& m = *model_;
+  const Eigen::VectorXd q = RandomConfiguration(m, rng_);
+  const Eigen::VectorXd v = RandomVector(m.nv(), 1.0, rng_);
+  const Eigen::VectorXd a = RandomVector(m.nv(), 1.0, rng_);
+  Eigen::MatrixXd B = Eigen::MatrixXd::Identity(m.nv(), 3);
+  Matrix6Xd J(6, m.nv());
+  Crba(m, *ws_, q);  // warm up
+  test::CountAllocations guard;
+  ForwardKinematics(m, *ws_, q);
+  ForwardVelocities(m, *ws_, v);
+  ComputeAllFrameJacobians(m, *ws_);
+  ComputeFrameJacobian(m, *ws_, m.num_frames() - 1, J);
+  const Vector6d jd = FrameJdotQdot(m, *ws_, m.num_frames() - 1);
+  ComputeMassMatrix(m, *ws_);
+  ComputeGravity(m, *ws_);
+  Rnea(m, *ws_, q, v, a);
+  NonlinearEffects(m, *ws_, q, v);
+  Gravity(m, *ws_, q);
+  Crba(m, *ws_, q);
+  ASSERT_TRUE(FactorizeMassMatrix(*ws_));
+  SolveMassMatrix(*ws_, B);
+  const double V = PotentialEnergy(m, *ws_);
+  EXPECT_EQ(guard.count(), 0u);
+  EXPECT_TRUE(std::isfinite(V + jd.sum() + B.sum()));
+}
+
+TEST_P(Dynamics, CholeskySolvesWithM) {
+  const Model& m = *model_;
+  const Eigen::VectorXd q = RandomConfiguration(m, rng_);
+  Crba(m, *ws_, q);
+  ASSERT_TRUE(FactorizeMassMatrix(*ws_));
+  Eigen::MatrixXd B = Eigen::MatrixXd::Identity(m.nv(), m.nv());
+  SolveMassMatrix(*ws_, B);
+  EXPECT_LT((ws_->M * B - Eigen::MatrixXd::Identity(m.nv(), m.nv())).norm(), 1e-8);
+}
+
+INSTANTIATE_TEST_SUITE_P(Models, Dynamics, ::testing::ValuesIn(Models()),
+                         [](const ::testing::TestParamInfo<NamedModel>& param_info) {
+                           std::string s = param_info.param.label;
+                           for (char& c : s) {
+                             if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
+                           }
+                           return s;
+                         });
+
+}  // namespace
+}  // namespace rwbc::core
