@@ -20,6 +20,10 @@
       <transport_descriptor>
         <transport_id>rwbc_udp_loopback</transport_id>
         <type>UDPv4</type>
+        <!-- Unicast discovery probes participant ids 0..N-1 on 127.0.0.1. Fast DDS's default of 4
+             is too few: ids are never reused within a process, and service, plant and a few
+             clients on one domain easily exceed four. -->
+        <maxInitialPeersRange>32</maxInitialPeersRange>
         <interfaceWhiteList>
           <address>127.0.0.1</address>
         </interfaceWhiteList>

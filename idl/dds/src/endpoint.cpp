@@ -109,8 +109,8 @@ ReaderCore::ReaderCore(Participant& participant, const std::string& topic_name,
   if (buffer != nullptr) {
     mask << fdds::StatusMask::data_available();
   }
-  reader_ = participant_.subscriber().create_datareader(&topic, MakeReaderQos(qos),
-                                                        listener_.get(), mask);
+  reader_ = participant_.subscriber().create_datareader(&topic, MakeReaderQos(qos), listener_.get(),
+                                                        mask);
   if (reader_ == nullptr) {
     throw std::runtime_error("rwbc::dds::Reader: cannot create a reader on '" + topic_name + "'");
   }
@@ -134,8 +134,8 @@ bool ReaderCore::Take(void* out) {
 
 bool ReaderCore::WaitForData(std::chrono::milliseconds timeout) {
   const auto ms = timeout.count();
-  const eprosima::fastrtps::Duration_t duration(static_cast<std::int32_t>(ms / 1000),
-                                                static_cast<std::uint32_t>((ms % 1000) * 1'000'000));
+  const eprosima::fastrtps::Duration_t duration(
+      static_cast<std::int32_t>(ms / 1000), static_cast<std::uint32_t>((ms % 1000) * 1'000'000));
   return reader_->wait_for_unread_message(duration);
 }
 

@@ -9,9 +9,7 @@ namespace {
 
 constexpr std::size_t kMaxSegmentLength = 63;
 
-bool IsSegmentChar(char c) {
-  return std::isalnum(static_cast<unsigned char>(c)) != 0 || c == '_';
-}
+bool IsSegmentChar(char c) { return std::isalnum(static_cast<unsigned char>(c)) != 0 || c == '_'; }
 
 // "" if \p path is one or more valid segments separated by single '/', else the reason.
 std::string ValidatePath(std::string_view path, std::string_view what) {

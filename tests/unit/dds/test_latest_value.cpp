@@ -1,11 +1,11 @@
-#include "rwbc/dds/latest_value.hpp"
-
 #include <gtest/gtest.h>
 
 #include <atomic>
 #include <cstdint>
 #include <thread>
 #include <vector>
+
+#include "rwbc/dds/latest_value.hpp"
 
 namespace rwbc::dds {
 namespace {

@@ -1,15 +1,16 @@
 // The default profile keeps DDS on loopback: read back from the participant's QoS and from what a
 // peer discovers; and a destroyed Participant leaves no shared-memory files behind.
+#include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
+#include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
+#include <fastrtps/utils/IPLocator.h>
 #include <gtest/gtest.h>
 
 #include <chrono>
 #include <condition_variable>
+#include <cstdlib>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantListener.hpp>
 #include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
-#include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
-#include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
-#include <fastrtps/utils/IPLocator.h>
 #include <filesystem>
 #include <fstream>
 #include <mutex>
@@ -55,10 +56,11 @@ TEST(LoopbackProfile, ParticipantQosHasNoMulticastAndLoopbackWhitelist) {
   bool has_udp = false;
   bool has_shm = false;
   for (const auto& t : qos.transport().user_transports) {
-    if (const auto* udp = dynamic_cast<const eprosima::fastdds::rtps::UDPv4TransportDescriptor*>(
-            t.get())) {
+    if (const auto* udp =
+            dynamic_cast<const eprosima::fastdds::rtps::UDPv4TransportDescriptor*>(t.get())) {
       has_udp = true;
       EXPECT_EQ(udp->interfaceWhiteList, std::vector<std::string>{"127.0.0.1"});
+      EXPECT_GE(udp->maxInitialPeersRange, 32U) << "unicast discovery must reach many participants";
     } else if (dynamic_cast<const eprosima::fastdds::rtps::SharedMemTransportDescriptor*>(
                    t.get()) != nullptr) {
       has_shm = true;
@@ -70,11 +72,24 @@ TEST(LoopbackProfile, ParticipantQosHasNoMulticastAndLoopbackWhitelist) {
   EXPECT_TRUE(has_shm);
 }
 
+TEST(LoopbackProfile, DefaultFileHonoursEnvironment) {
+  const char* saved = std::getenv("FASTRTPS_DEFAULT_PROFILES_FILE");
+  const std::string saved_value = saved != nullptr ? saved : "";
+  ::setenv("FASTRTPS_DEFAULT_PROFILES_FILE", "/some/where/profiles.xml", 1);
+  EXPECT_EQ(DefaultProfileFile(), "/some/where/profiles.xml");
+  ::unsetenv("FASTRTPS_DEFAULT_PROFILES_FILE");
+  EXPECT_EQ(DefaultProfileFile(), LoopbackProfile());
+  if (saved != nullptr) {
+    ::setenv("FASTRTPS_DEFAULT_PROFILES_FILE", saved_value.c_str(), 1);
+  }
+}
+
 // What a peer learns in discovery is what the participant really announces.
 class DiscoveryRecorder : public fdds::DomainParticipantListener {
  public:
-  void on_participant_discovery(fdds::DomainParticipant* /*participant*/,
-                                eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) override {
+  void on_participant_discovery(
+      fdds::DomainParticipant* /*participant*/,
+      eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) override {
     if (info.status != eprosima::fastrtps::rtps::ParticipantDiscoveryInfo::DISCOVERED_PARTICIPANT ||
         info.info.m_participantName.to_string() != "announcer") {
       return;
@@ -198,14 +213,9 @@ TEST(LoopbackProfile, DestructionLeavesNoSharedMemoryFiles) {
     }
   }
   EXPECT_TRUE(left.empty()) << "left behind: " << ::testing::PrintToString(left);
-  EXPECT_TRUE(ShmFilesOfThisProcess().empty() ||
-              [] {
-                for (const auto& n : ShmFilesOfThisProcess()) {
-                  if (n.find("fastrtps_") != std::string::npos) return false;
-                }
-                return true;
-              }())
-      << "still mapped after destruction";
+  for (const std::string& name : ShmFilesOfThisProcess()) {
+    EXPECT_EQ(name.find("fastrtps_"), std::string::npos) << name << " still mapped or open";
+  }
 }
 
 }  // namespace

@@ -1,9 +1,9 @@
 // Every top-level type survives serialize -> deserialize through its generated PubSubType with all
 // fields equal, and a sample filled to its bounds fits the type's announced maximum size.
+#include <fastdds/rtps/common/SerializedPayload.h>
 #include <gtest/gtest.h>
 
 #include <cstdint>
-#include <fastdds/rtps/common/SerializedPayload.h>
 #include <string>
 #include <vector>
 

@@ -1,10 +1,9 @@
-#include "rwbc/dds/topic_name.hpp"
-
 #include <gtest/gtest.h>
 
 #include <stdexcept>
 #include <string>
 
+#include "rwbc/dds/topic_name.hpp"
 #include "rwbc/dds/topics.hpp"
 
 namespace rwbc::dds {
@@ -30,8 +29,8 @@ std::string ErrorOf(std::string_view ns, std::string_view suffix) {
 }
 
 TEST(TopicName, RejectsBadNamespaces) {
-  for (const char* bad : {"/justin", "justin/", "a//b", "jus tin", "justin-2", "2justin", "ü",
-                          "a.b", "rwbc*"}) {
+  for (const char* bad :
+       {"/justin", "justin/", "a//b", "jus tin", "justin-2", "2justin", "ü", "a.b", "rwbc*"}) {
     EXPECT_NE(ErrorOf(bad, "state"), "") << "accepted namespace '" << bad << "'";
     EXPECT_NE(ValidateNamespace(bad), "") << bad;
   }

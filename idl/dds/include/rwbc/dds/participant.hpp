@@ -59,8 +59,8 @@ class Participant {
   /// \return the topic \p topic_name of \p type's type, created (and the type registered) on
   ///   first use. Takes ownership of \p type. Call at configuration time, not per cycle.
   /// \throws std::runtime_error if the topic exists with another type or creation fails.
-  eprosima::fastdds::dds::Topic& GetTopic(const std::string& topic_name,
-                                          std::unique_ptr<eprosima::fastdds::dds::TopicDataType> type);
+  eprosima::fastdds::dds::Topic& GetTopic(
+      const std::string& topic_name, std::unique_ptr<eprosima::fastdds::dds::TopicDataType> type);
 
   eprosima::fastdds::dds::DomainParticipant& native() { return *participant_; }
   eprosima::fastdds::dds::Publisher& publisher() { return *publisher_; }

@@ -19,8 +19,8 @@ enum class QosKind : std::uint8_t {
 /// transient-local reader).
 struct Qos {
   QosKind kind{QosKind::kReliable};
-  std::int32_t depth{1};   ///< keep-last depth (>= 1); kLatched always keeps 1
-  bool lock_step{false};   ///< kSensor only: reliable keep-last `depth` instead of best-effort
+  std::int32_t depth{1};  ///< keep-last depth (>= 1); kLatched always keeps 1
+  bool lock_step{false};  ///< kSensor only: reliable keep-last `depth` instead of best-effort
 };
 
 /// \return the preset for the plant's sensor and command topics.

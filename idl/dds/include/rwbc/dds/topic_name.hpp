@@ -10,8 +10,8 @@ namespace rwbc::dds {
 /// Scheme: `rwbc/<suffix>` without a robot namespace, `<ns>/rwbc/<suffix>` with one, e.g.
 /// TopicName("", "plant/sensors") == "rwbc/plant/sensors" and
 /// TopicName("justin2", "state") == "justin2/rwbc/state". The namespace is one or more segments
-/// separated by '/'; the suffix likewise. A segment is 1..63 characters of [A-Za-z0-9_] that does not
-/// start with a digit (the ROS 2 rule, so names map onto ROS 2 topics unchanged); no leading,
+/// separated by '/'; the suffix likewise. A segment is 1..63 characters of [A-Za-z0-9_] that does
+/// not start with a digit (the ROS 2 rule, so names map onto ROS 2 topics unchanged); no leading,
 /// trailing or doubled '/'.
 /// \param robot_namespace topic prefix from the robot's configuration, "" for none.
 /// \param suffix topic within rwbc, e.g. one of rwbc::dds::topics.

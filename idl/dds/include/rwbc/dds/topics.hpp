@@ -9,23 +9,23 @@
 /// Topic suffixes of DESIGN.md's table (pass them to TopicName) and the C++ type of each topic.
 namespace rwbc::dds::topics {
 
-inline constexpr std::string_view kPlantSensors = "plant/sensors";          ///< SensorState
-inline constexpr std::string_view kPlantCommand = "plant/command";          ///< ActuatorCommand
-inline constexpr std::string_view kPlantDisturbance = "plant/disturbance";  ///< Disturbance
-inline constexpr std::string_view kPlantObstacles = "plant/obstacles";      ///< ObstacleArray
+inline constexpr std::string_view kPlantSensors = "plant/sensors";           ///< SensorState
+inline constexpr std::string_view kPlantCommand = "plant/command";           ///< ActuatorCommand
+inline constexpr std::string_view kPlantDisturbance = "plant/disturbance";   ///< Disturbance
+inline constexpr std::string_view kPlantObstacles = "plant/obstacles";       ///< ObstacleArray
 inline constexpr std::string_view kPlantGroundTruth = "plant/ground_truth";  ///< PlantGroundTruth
-inline constexpr std::string_view kPlantContacts = "plant/contacts";        ///< ContactArray
-inline constexpr std::string_view kObstacles = "obstacles";                 ///< ObstacleArray
-inline constexpr std::string_view kState = "state";                         ///< RobotState
-inline constexpr std::string_view kDiagnostics = "diagnostics";             ///< Diagnostics
-inline constexpr std::string_view kRobotDescription = "robot_description";  ///< RobotDescription
-inline constexpr std::string_view kGoalTcp = "goal/tcp";                    ///< TcpGoal
-inline constexpr std::string_view kGoalPosture = "goal/posture";            ///< PostureGoal
-inline constexpr std::string_view kGoalStatus = "goal/status";              ///< GoalStatus
-inline constexpr std::string_view kGainsUpdate = "gains/update";            ///< GainUpdate
-inline constexpr std::string_view kGainsStatus = "gains/status";            ///< GainStatus
-inline constexpr std::string_view kCommand = "command";                     ///< ServiceCommand
-inline constexpr std::string_view kStatus = "status";                       ///< ServiceStatus
+inline constexpr std::string_view kPlantContacts = "plant/contacts";         ///< ContactArray
+inline constexpr std::string_view kObstacles = "obstacles";                  ///< ObstacleArray
+inline constexpr std::string_view kState = "state";                          ///< RobotState
+inline constexpr std::string_view kDiagnostics = "diagnostics";              ///< Diagnostics
+inline constexpr std::string_view kRobotDescription = "robot_description";   ///< RobotDescription
+inline constexpr std::string_view kGoalTcp = "goal/tcp";                     ///< TcpGoal
+inline constexpr std::string_view kGoalPosture = "goal/posture";             ///< PostureGoal
+inline constexpr std::string_view kGoalStatus = "goal/status";               ///< GoalStatus
+inline constexpr std::string_view kGainsUpdate = "gains/update";             ///< GainUpdate
+inline constexpr std::string_view kGainsStatus = "gains/status";             ///< GainStatus
+inline constexpr std::string_view kCommand = "command";                      ///< ServiceCommand
+inline constexpr std::string_view kStatus = "status";                        ///< ServiceStatus
 
 }  // namespace rwbc::dds::topics
 
@@ -35,9 +35,9 @@ namespace rwbc::dds {
 template <class T>
 struct TopicTraits;
 
-#define RWBC_DDS_TOPIC_TRAITS(T)            \
-  template <>                               \
-  struct TopicTraits<::rwbc::T> {           \
+#define RWBC_DDS_TOPIC_TRAITS(T)              \
+  template <>                                 \
+  struct TopicTraits<::rwbc::T> {             \
     using PubSubType = ::rwbc::T##PubSubType; \
   }
 
