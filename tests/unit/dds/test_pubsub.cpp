@@ -3,6 +3,8 @@
 
 #include <chrono>
 #include <cstdint>
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
 #include <optional>
 #include <thread>
 
@@ -178,6 +180,18 @@ TEST(PubSub, TopicTypeMismatchThrows) {
   Writer<rwbc::RobotState> writer(p, TopicName("", topics::kState), BestEffortQos());
   EXPECT_THROW(Writer<rwbc::Diagnostics>(p, TopicName("", topics::kState), BestEffortQos()),
                std::runtime_error);
+}
+
+TEST(PubSub, SameFileUnderAnotherPathAndDefaultProfile) {
+  // The same file spelled differently (as FASTRTPS_DEFAULT_PROFILES_FILE might) must not be
+  // loaded twice, and with no profile name the file's default participant profile applies.
+  const std::string other_spelling = std::string(RWBC_CONFIG_DIR) + "/../config/dds/loopback.xml";
+  Participant a(TestDomain(7), {other_spelling, "", "a"});
+  Participant b(TestDomain(7), {other_spelling, kLoopbackProfileName, "b"});
+  EXPECT_FALSE(a.native().get_qos().transport().use_builtin_transports);
+  Writer<rwbc::GoalStatus> writer(a, TopicName("", topics::kGoalStatus), ReliableQos());
+  Reader<rwbc::GoalStatus> reader(b, TopicName("", topics::kGoalStatus), ReliableQos());
+  EXPECT_TRUE(writer.WaitForMatch(kMatchTimeout));
 }
 
 TEST(PubSub, BadDomainAndProfileThrow) {
