@@ -102,13 +102,17 @@ TEST(LatestValue, SeveralProducersOneConsumer) {
   Sample out;
   bool consistent = true;
   std::uint64_t takes = 0;
-  while (value.published_count() < 2 * kPerProducer || value.TryTake(out)) {
-    if (value.TryTake(out)) {
+  while (true) {
+    const bool finished = value.published_count() == 2 * kPerProducer;
+    while (value.TryTake(out)) {
       ++takes;
       consistent = consistent && out.data.size() == 4 + out.id % 5;
       for (std::uint64_t x : out.data) {
         consistent = consistent && x == out.id;
       }
+    }
+    if (finished) {
+      break;
     }
   }
   for (auto& t : producers) {

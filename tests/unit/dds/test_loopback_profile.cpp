@@ -5,6 +5,7 @@
 #include <fastrtps/utils/IPLocator.h>
 #include <gtest/gtest.h>
 
+#include <cctype>
 #include <chrono>
 #include <condition_variable>
 #include <cstdlib>
@@ -177,6 +178,24 @@ std::set<std::string> ShmFilesOfThisProcess() {
   return names;
 }
 
+// Fast DDS names shared-memory port files fastrtps_port<port>[_el|_mutex...]; the ports of domain d
+// are 7400 + 250 d .. 7400 + 250 d + 249, as for UDP.
+bool IsPortFileOfDomain(const std::string& name, std::uint32_t domain) {
+  const std::string tag = "fastrtps_port";
+  const auto pos = name.find(tag);
+  if (pos == std::string::npos) {
+    return false;
+  }
+  std::size_t end = pos + tag.size();
+  std::uint32_t port = 0;
+  while (end < name.size() && std::isdigit(static_cast<unsigned char>(name[end])) != 0) {
+    port = port * 10 + static_cast<std::uint32_t>(name[end] - '0');
+    ++end;
+  }
+  const std::uint32_t first = 7400 + 250 * domain;
+  return port >= first && port < first + 250;
+}
+
 TEST(LoopbackProfile, DestructionLeavesNoSharedMemoryFiles) {
   const std::set<std::string> before = FastrtpsShmFiles();
   std::set<std::string> ours;
@@ -197,9 +216,10 @@ TEST(LoopbackProfile, DestructionLeavesNoSharedMemoryFiles) {
         ours.insert(name);
       }
     }
-    // Port files are opened and closed on demand; those of our domain are ours too.
+    // Port files are opened and closed on demand; those of our domain's ports are ours too
+    // (other processes' files appear here as well, so only this domain's count).
     for (const std::string& name : FastrtpsShmFiles()) {
-      if (before.count(name) == 0) {
+      if (before.count(name) == 0 && IsPortFileOfDomain(name, TestDomain(8))) {
         ours.insert(name);
       }
     }
