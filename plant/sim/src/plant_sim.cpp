@@ -102,6 +102,11 @@ struct PlantSim::Impl {
     double q{0.0};
     double qd{0.0};
     double tau_applied{0.0};
+    double stop_lo{-dInfinity};  // ODE stops, in ODE's (q − q0) coordinates
+    double stop_hi{dInfinity};
+    double motor_vel{0.0};
+    double motor_fmax{0.0};
+    double motor_direct{0.0};  // motor torque ODE applies outside the feedback (see Step)
   };
   struct Geom {
     dGeomID id{nullptr};
@@ -204,7 +209,9 @@ struct PlantSim::Impl {
     return FromOde(a);
   }
 
-  void SetMotor(const Joint& j, double vel, double fmax) const {
+  void SetMotor(Joint& j, double vel, double fmax) {
+    j.motor_vel = vel;
+    j.motor_fmax = fmax;
     if (j.prismatic) {
       dJointSetSliderParam(j.id, dParamVel, vel);
       dJointSetSliderParam(j.id, dParamFMax, fmax);
@@ -672,8 +679,14 @@ PlantSim::PlantSim(const std::string& urdf_xml, const PlantConfig& config)
       j.id = dJointCreateSlider(s.world, nullptr);
       dJointAttach(j.id, child, parent);
       dJointSetSliderAxis(j.id, axis_W.x(), axis_W.y(), axis_W.z());
-      if (std::isfinite(j.lower)) dJointSetSliderParam(j.id, dParamLoStop, j.lower - j.q0);
-      if (std::isfinite(j.upper)) dJointSetSliderParam(j.id, dParamHiStop, j.upper - j.q0);
+      if (std::isfinite(j.lower)) {
+        j.stop_lo = j.lower - j.q0;
+        dJointSetSliderParam(j.id, dParamLoStop, j.stop_lo);
+      }
+      if (std::isfinite(j.upper)) {
+        j.stop_hi = j.upper - j.q0;
+        dJointSetSliderParam(j.id, dParamHiStop, j.stop_hi);
+      }
     } else {
       j.id = dJointCreateHinge(s.world, nullptr);
       dJointAttach(j.id, child, parent);
@@ -687,6 +700,8 @@ PlantSim::PlantSim(const std::string& urdf_xml, const PlantConfig& config)
           warnings_.push_back("joint '" + j.name +
                               "': range exceeds what ODE hinge stops represent; stops clipped");
         }
+        j.stop_lo = lo;
+        j.stop_hi = hi;
         dJointSetHingeParam(j.id, dParamLoStop, lo);
         dJointSetHingeParam(j.id, dParamHiStop, hi);
       }
@@ -1064,7 +1079,7 @@ StepStatus PlantSim::Step(const ActuatorInput& input) {
     }
   }
   for (std::size_t i = 0; i < s.servos.size(); ++i) {
-    const Impl::Joint& j = s.joints[s.servos[i].joint];
+    Impl::Joint& j = s.joints[s.servos[i].joint];
     if (!brake) {
       s.position_cmd[static_cast<Eigen::Index>(i)] =
           std::clamp(input.position[static_cast<Eigen::Index>(i)],
@@ -1089,7 +1104,7 @@ StepStatus PlantSim::Step(const ActuatorInput& input) {
     Impl::Module& m = s.modules[i];
     double leg_rate = 0.0;
     if (m.leg >= 0) {
-      const Impl::Joint& leg = s.joints[m.leg];
+      Impl::Joint& leg = s.joints[m.leg];
       leg_rate = brake ? 0.0
                        : std::clamp(input.leg_velocity[static_cast<Eigen::Index>(i)],
                                     -leg.velocity_limit, leg.velocity_limit);
@@ -1121,9 +1136,9 @@ StepStatus PlantSim::Step(const ActuatorInput& input) {
     Eigen::Vector3d nu = s.modules.empty() ? nu_cmd : s.FitPlatformVelocity();
     if (brake) nu.setZero();
     const Eigen::Isometry3d X_WP = s.LinkPose(s.platform_link);
-    const Impl::Joint& jx = s.joints[s.base_joints[0]];
-    const Impl::Joint& jy = s.joints[s.base_joints[1]];
-    const Impl::Joint& jt = s.joints[s.base_joints[2]];
+    Impl::Joint& jx = s.joints[s.base_joints[0]];
+    Impl::Joint& jy = s.joints[s.base_joints[1]];
+    Impl::Joint& jt = s.joints[s.base_joints[2]];
     const Eigen::Vector3d axis_t = s.JointAxisW(jt);
     const double sign_t = axis_t.z() >= 0.0 ? 1.0 : -1.0;
     dVector3 anchor;
@@ -1159,6 +1174,19 @@ StepStatus PlantSim::Step(const ActuatorInput& input) {
   s.contacts_out = &truth_.contacts;
   dSpaceCollide(s.space, &s, &Impl::NearCallback);
   s.contacts_out = nullptr;
+  // A powered joint sitting on a stop: ODE then lets the stop row carry the constraint and
+  // adds the motor's fmax directly to the bodies (joint.cpp, addLimot), which the feedback
+  // misses. Record it so the torque sensor sees the full axial torque.
+  for (Impl::Joint& j : s.joints) {
+    j.motor_direct = 0.0;
+    if (j.motor_fmax <= 0.0) continue;
+    const double raw = j.prismatic ? dJointGetSliderPosition(j.id) : dJointGetHingeAngle(j.id);
+    const int limit = raw <= j.stop_lo ? 1 : (raw >= j.stop_hi ? 2 : 0);
+    if (limit == 0 || j.stop_lo == j.stop_hi) continue;
+    double fm = j.motor_fmax;
+    if (j.motor_vel > 0.0 || (j.motor_vel == 0.0 && limit == 2)) fm = -fm;
+    j.motor_direct = -fm;
+  }
   if (config_.solver == Solver::kWorldStep) {
     dWorldStep(s.world, dt);
   } else {
@@ -1179,7 +1207,7 @@ StepStatus PlantSim::Step(const ActuatorInput& input) {
     sensors_.qd[e] = j.qd;
     const bool is_base = j.kind == JointKind::kBaseX || j.kind == JointKind::kBaseY ||
                          j.kind == JointKind::kBaseTheta;
-    sensors_.tau[e] = is_base ? 0.0 : j.tau_applied + s.ConstraintTorque(j);
+    sensors_.tau[e] = is_base ? 0.0 : j.tau_applied + j.motor_direct + s.ConstraintTorque(j);
   }
   for (std::size_t i = 0; i < s.modules.size(); ++i) {
     const Impl::Module& m = s.modules[i];

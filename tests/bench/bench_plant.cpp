@@ -1,0 +1,84 @@
+// Plant step time on Justin, per solver. Reports median, p99 and p99.9 of the thread CPU time
+// of one Step (CLOCK_THREAD_CPUTIME_ID), and the ratio QuickStep / WorldStep from the same run.
+#include <benchmark/benchmark.h>
+
+#include <algorithm>
+#include <ctime>
+#include <string>
+#include <tuple>
+#include <vector>
+
+#include "rwbc/plant_sim/plant_sim.hpp"
+
+namespace {
+
+using rwbc::plant_sim::ActuatorInput;
+using rwbc::plant_sim::PlantConfig;
+using rwbc::plant_sim::PlantSim;
+using rwbc::plant_sim::Solver;
+using rwbc::plant_sim::WheelModule;
+
+PlantConfig JustinConfig(Solver solver) {
+  PlantConfig config;
+  config.solver = solver;
+  config.couplings = {{"torso_joint_4", {{"torso_joint_2", -1.0}, {"torso_joint_3", -1.0}}, 0.0}};
+  config.position_joints = {{"neck_joint_1", 40.0}, {"neck_joint_2", 40.0}};
+  for (const auto& [name, x, y] :
+       {std::tuple{"fl", 0.343, 0.257}, std::tuple{"fr", 0.343, -0.257},
+        std::tuple{"rl", -0.343, 0.257}, std::tuple{"rr", -0.343, -0.257}}) {
+    WheelModule m;
+    m.leg_joint = std::string("leg_") + name + "_joint";
+    m.steer_joint = std::string("steer_") + name + "_joint";
+    m.wheel_joint = std::string("wheel_") + name + "_joint";
+    m.nominal_contact_xy_m = {x, y};
+    m.wheel_radius_m = 0.08;
+    config.wheel_modules.push_back(m);
+  }
+  config.initial_positions = {{"torso_joint_2", 0.3},    {"torso_joint_3", 0.6},
+                              {"torso_joint_4", -0.9},   {"right_arm_joint_2", 0.5},
+                              {"left_arm_joint_2", 0.5}, {"right_arm_joint_4", 1.0},
+                              {"left_arm_joint_4", 1.0}};
+  return config;
+}
+
+double ThreadSeconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+void BM_PlantStepJustin(benchmark::State& state) {
+  const auto solver = static_cast<Solver>(state.range(0));
+  const auto plant = PlantSim::FromUrdfFile(
+      std::string(RWBC_CONFIG_DIR) + "/robots/justin/justin.urdf", JustinConfig(solver));
+  ActuatorInput in = plant->ZeroInput();
+  in.base_velocity = {0.2, 0.05, 0.1};
+  // Gravity on, the robot braked every other 500 steps: both motor-free and motor-heavy steps.
+  std::vector<double> samples;
+  samples.reserve(20000);
+  std::size_t k = 0;
+  for (auto _ : state) {
+    in.brake = (k / 500) % 2 == 1;
+    const double t0 = ThreadSeconds();
+    benchmark::DoNotOptimize(plant->Step(in));
+    samples.push_back(ThreadSeconds() - t0);
+    ++k;
+  }
+  std::sort(samples.begin(), samples.end());
+  auto quantile = [&](double p) {
+    return samples[std::min(samples.size() - 1, static_cast<std::size_t>(p * samples.size()))];
+  };
+  state.counters["median_us"] = 1e6 * quantile(0.5);
+  state.counters["p99_us"] = 1e6 * quantile(0.99);
+  state.counters["p999_us"] = 1e6 * quantile(0.999);
+  state.SetLabel(solver == Solver::kWorldStep ? "dWorldStep" : "dWorldQuickStep(50)");
+}
+BENCHMARK(BM_PlantStepJustin)
+    ->Arg(static_cast<int>(Solver::kWorldStep))
+    ->Arg(static_cast<int>(Solver::kQuickStep))
+    ->Iterations(5000)
+    ->Unit(benchmark::kMicrosecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();

@@ -1,0 +1,126 @@
+// Closed loop, one process, no DDS: the core's gravity torques g(q) hold the ODE Justin still,
+// and the plant's measured torques at rest equal g(q). Together they show that the core's model
+// and the plant's physics agree (masses, com offsets, frames, the torso coupling).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <string>
+#include <tuple>
+#include <vector>
+
+#include "rwbc/core/algorithms.hpp"
+#include "rwbc/core/model.hpp"
+#include "rwbc/plant_sim/plant_sim.hpp"
+
+namespace {
+
+using rwbc::plant_sim::ActuatorInput;
+using rwbc::plant_sim::PlantConfig;
+using rwbc::plant_sim::PlantSim;
+
+const std::string kUrdf = std::string(RWBC_CONFIG_DIR) + "/robots/justin/justin.urdf";
+const char* const kModules[] = {"fl", "fr", "rl", "rr"};
+
+PlantConfig JustinPlantConfig() {
+  PlantConfig config;
+  config.couplings = {{"torso_joint_4", {{"torso_joint_2", -1.0}, {"torso_joint_3", -1.0}}, 0.0}};
+  config.position_joints = {{"neck_joint_1", 40.0}, {"neck_joint_2", 40.0}};
+  const double xy[4][2] = {{0.343, 0.257}, {0.343, -0.257}, {-0.343, 0.257}, {-0.343, -0.257}};
+  for (int i = 0; i < 4; ++i) {
+    rwbc::plant_sim::WheelModule m;
+    m.leg_joint = std::string("leg_") + kModules[i] + "_joint";
+    m.steer_joint = std::string("steer_") + kModules[i] + "_joint";
+    m.wheel_joint = std::string("wheel_") + kModules[i] + "_joint";
+    m.nominal_contact_xy_m = {xy[i][0], xy[i][1]};
+    m.wheel_radius_m = 0.08;
+    config.wheel_modules.push_back(m);
+  }
+  config.initial_positions = {{"torso_joint_1", 0.2},     {"torso_joint_2", 0.3},
+                              {"torso_joint_3", 0.6},     {"torso_joint_4", -0.9},
+                              {"right_arm_joint_1", 0.3}, {"right_arm_joint_2", 0.5},
+                              {"right_arm_joint_4", 1.0}, {"right_arm_joint_6", 0.4},
+                              {"left_arm_joint_1", -0.3}, {"left_arm_joint_2", 0.5},
+                              {"left_arm_joint_4", 1.0},  {"left_arm_joint_6", -0.4},
+                              {"neck_joint_2", 0.2},      {"right_hand_finger_1_joint_2", 0.3}};
+  return config;
+}
+
+rwbc::core::ModelOptions JustinModelOptions() {
+  rwbc::core::ModelOptions options;
+  options.couplings = {{"torso_joint_4", {{"torso_joint_2", -1.0}, {"torso_joint_3", -1.0}}, 0.0}};
+  for (const char* m : kModules) {
+    for (const char* kind : {"leg_", "steer_", "wheel_"}) {
+      options.locked_joints.push_back({std::string(kind) + m + "_joint", 0.0});
+    }
+  }
+  return options;
+}
+
+class GravityHold : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    plant_ = PlantSim::FromUrdfFile(kUrdf, JustinPlantConfig());
+    model_ = std::make_unique<rwbc::core::Model>(
+        rwbc::core::Model::FromUrdfFile(kUrdf, JustinModelOptions()));
+    ws_ = std::make_unique<rwbc::core::Workspace>(*model_);
+    for (int k = 0; k < model_->nv(); ++k) {
+      const auto j = plant_->FindJoint(model_->coordinate_names()[k]);
+      ASSERT_TRUE(j.has_value()) << model_->coordinate_names()[k];
+      plant_index_.push_back(*j);
+    }
+    q_.resize(model_->nv());
+  }
+
+  const Eigen::VectorXd& CoreGravity() {
+    for (int k = 0; k < model_->nv(); ++k) q_[k] = plant_->sensors().q[plant_index_[k]];
+    return rwbc::core::Gravity(*model_, *ws_, q_);
+  }
+
+  std::unique_ptr<PlantSim> plant_;
+  std::unique_ptr<rwbc::core::Model> model_;
+  std::unique_ptr<rwbc::core::Workspace> ws_;
+  std::vector<int> plant_index_;  // core coordinate → plant joint
+  Eigen::VectorXd q_;
+};
+
+TEST_F(GravityHold, CommandingGravityKeepsJustinStillFor10s) {
+  ASSERT_EQ(model_->nv(), 46);
+  const Eigen::VectorXd q0 = plant_->sensors().q;
+  ActuatorInput in = plant_->ZeroInput();
+  double drift = 0.0;
+  int worst = 0;
+  for (int step = 0; step < 10000; ++step) {
+    const Eigen::VectorXd& g = CoreGravity();
+    for (int k = 0; k < model_->nv(); ++k) in.tau[plant_index_[k]] = g[k];
+    ASSERT_TRUE(plant_->Step(in).ok);
+    for (int k = 0; k < model_->nv(); ++k) {
+      const int j = plant_index_[k];
+      const double d = std::abs(plant_->sensors().q[j] - q0[j]);
+      if (d > drift) {
+        drift = d;
+        worst = j;
+      }
+    }
+  }
+  EXPECT_LE(drift, 1e-3) << "worst joint " << plant_->joint_names()[worst];
+  EXPECT_TRUE(plant_->ground_truth().contacts.empty());
+}
+
+TEST_F(GravityHold, MeasuredTorquesAtRestEqualGravity) {
+  // Braked with zero command: every joint is held by its own ODE motor, so the torque sensors
+  // read what ODE's constraint solver needs to hold the robot — independent of the core.
+  ActuatorInput in = plant_->ZeroInput();
+  in.brake = true;
+  for (int step = 0; step < 500; ++step) ASSERT_TRUE(plant_->Step(in).ok);
+  const Eigen::VectorXd& g = CoreGravity();
+  int checked = 0;
+  for (int k = 3; k < model_->nv(); ++k) {  // the virtual base joints have no torque sensor
+    const int j = plant_index_[k];
+    const double measured = plant_->sensors().tau[j];
+    EXPECT_NEAR(measured, g[k], 0.01 * std::abs(g[k]) + 1e-3) << model_->coordinate_names()[k];
+    checked += std::abs(g[k]) > 1.0 ? 1 : 0;
+  }
+  EXPECT_GT(checked, 10);
+}
+
+}  // namespace
