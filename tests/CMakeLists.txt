@@ -9,10 +9,12 @@ set(RWBC_TEST_DEFINITIONS
 
 add_subdirectory(support)
 add_subdirectory(unit/core)
+add_subdirectory(unit/controller)
 add_subdirectory(unit/config)
 add_subdirectory(unit/dds)
 add_subdirectory(unit/plant)
-add_subdirectory(closed_loop)
+
 if(RWBC_BUILD_BENCHMARKS)
   add_subdirectory(bench)
 endif()
+add_subdirectory(closed_loop)

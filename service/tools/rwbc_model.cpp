@@ -89,7 +89,8 @@ int main(int argc, char** argv) {
       for (int k = 0; k < model.nv(); ++k) q(k) = q_values[static_cast<std::size_t>(k)];
     }
     rwbc::core::Workspace ws(model);
-    const Eigen::MatrixXd& M = rwbc::core::Crba(model, ws, q);
+    rwbc::core::ForwardKinematics(model, ws, q);
+    const Eigen::MatrixXd& M = rwbc::core::ComputeMassMatrix(model, ws);
     const Eigen::VectorXd g = rwbc::core::ComputeGravity(model, ws);
 
     if (json) {

@@ -94,14 +94,17 @@ Workspace::Workspace(const Model& model) {
   tau_tree = Eigen::VectorXd::Zero(nb);
   J_WF.assign(model.num_frames(), Matrix6Xd::Zero(6, nv));
   M = Eigen::MatrixXd::Zero(nv, nv);
+  M_ltdl = Eigen::MatrixXd::Zero(nv, nv);
   M_llt = Eigen::LLT<Eigen::MatrixXd>(nv);
   tau = Eigen::VectorXd::Zero(nv);
   g = Eigen::VectorXd::Zero(nv);
   nle = Eigen::VectorXd::Zero(nv);
 }
 
-void ForwardKinematics(const Model& model, Workspace& ws,
-                       const Eigen::Ref<const Eigen::VectorXd>& q) {
+namespace {
+
+// Body placements, joint axes, motion subspaces and world-frame inertias (no frames).
+void BodyKinematics(const Model& model, Workspace& ws, const Eigen::Ref<const Eigen::VectorXd>& q) {
   ToTree(model, q, true, ws.q_tree);
   const int nb = model.num_bodies();
   // Root: fixed to the world at the identity.
@@ -117,11 +120,23 @@ void ForwardKinematics(const Model& model, Workspace& ws,
       ws.p_WB[b] = ws.p_WB[p] + ws.R_WB[p] * X_PJ.translation();
       if (model.tree_joint_type(b) == JointType::kPrismatic) {
         ws.R_WB[b] = R_WJ;
-        ws.S[b] << Vector3d::Zero(), ws.z_W[b];
+        ws.S[b].head<3>().setZero();
+        ws.S[b].tail<3>() = ws.z_W[b];
         ws.p_WB[b] += ws.z_W[b] * ws.q_tree(b);
+      } else if (axis.x() == 0.0 && axis.y() == 0.0 && axis.z() == 1.0) {
+        // The common case (DH-style URDFs): rotate about the joint frame's z in closed form.
+        const double s = std::sin(ws.q_tree(b));
+        const double c = std::cos(ws.q_tree(b));
+        Matrix3d& R = ws.R_WB[b];
+        R.col(0) = c * R_WJ.col(0) + s * R_WJ.col(1);
+        R.col(1) = c * R_WJ.col(1) - s * R_WJ.col(0);
+        R.col(2) = R_WJ.col(2);
+        ws.S[b].head<3>() = ws.z_W[b];
+        ws.S[b].tail<3>() = ws.p_WB[b].cross(ws.z_W[b]);
       } else {
         ws.R_WB[b] = R_WJ * AxisRotation(axis, ws.q_tree(b));
-        ws.S[b] << ws.z_W[b], ws.p_WB[b].cross(ws.z_W[b]);
+        ws.S[b].head<3>() = ws.z_W[b];
+        ws.S[b].tail<3>() = ws.p_WB[b].cross(ws.z_W[b]);
       }
     }
     // World-frame inertia of body b at the world origin.
@@ -132,6 +147,13 @@ void ForwardKinematics(const Model& model, Workspace& ws,
     ws.I_O[b] = ws.R_WB[b] * in.inertia_com_B * ws.R_WB[b].transpose() +
                 in.mass * (c.squaredNorm() * Matrix3d::Identity() - c * c.transpose());
   }
+}
+
+}  // namespace
+
+void ForwardKinematics(const Model& model, Workspace& ws,
+                       const Eigen::Ref<const Eigen::VectorXd>& q) {
+  BodyKinematics(model, ws, q);
   for (int f = 0; f < model.num_frames(); ++f) {
     const Model::Frame& fr = model.frame(f);
     Eigen::Isometry3d& X = ws.X_WF[f];
@@ -219,9 +241,18 @@ const Eigen::MatrixXd& ComputeMassMatrix(const Model& model, Workspace& ws) {
   for (int i = 1; i < nb; ++i) {
     const Vector6d Fi = InertiaTimes(ws.c_mass[i], ws.c_h_W[i], ws.c_I_O[i], ws.S[i]);
     const auto& terms_i = model.tree_terms(i);
+    const bool simple_i = terms_i.size() == 1 && terms_i[0].multiplier == 1.0;
     for (int j = i; j > 0; j = model.parent(j)) {
       const double m_ij = ws.S[j].dot(Fi);
       const auto& terms_j = model.tree_terms(j);
+      if (simple_i && terms_j.size() == 1 && terms_j[0].multiplier == 1.0) {
+        // Fast path: both tree joints are plain coordinates.
+        const int a = terms_i[0].coordinate;
+        const int c = terms_j[0].coordinate;
+        ws.M(a, c) += m_ij;
+        if (j != i) ws.M(c, a) += m_ij;
+        continue;
+      }
       for (const Model::TreeTerm& ti : terms_i) {
         for (const Model::TreeTerm& tj : terms_j) {
           const double value = ti.multiplier * tj.multiplier * m_ij;
@@ -236,7 +267,7 @@ const Eigen::MatrixXd& ComputeMassMatrix(const Model& model, Workspace& ws) {
 
 const Eigen::MatrixXd& Crba(const Model& model, Workspace& ws,
                             const Eigen::Ref<const Eigen::VectorXd>& q) {
-  ForwardKinematics(model, ws, q);
+  BodyKinematics(model, ws, q);
   return ComputeMassMatrix(model, ws);
 }
 
@@ -244,7 +275,7 @@ const Eigen::VectorXd& Rnea(const Model& model, Workspace& ws,
                             const Eigen::Ref<const Eigen::VectorXd>& q,
                             const Eigen::Ref<const Eigen::VectorXd>& v,
                             const Eigen::Ref<const Eigen::VectorXd>& a) {
-  ForwardKinematics(model, ws, q);
+  BodyKinematics(model, ws, q);
   ToTree(model, v, false, ws.v_tree);
   // The tree accelerations reuse tau_tree as scratch until the backward pass.
   Eigen::VectorXd& a_tree = ws.tau_tree;
@@ -296,7 +327,7 @@ const Eigen::VectorXd& ComputeGravity(const Model& model, Workspace& ws) {
 
 const Eigen::VectorXd& Gravity(const Model& model, Workspace& ws,
                                const Eigen::Ref<const Eigen::VectorXd>& q) {
-  ForwardKinematics(model, ws, q);
+  BodyKinematics(model, ws, q);
   return ComputeGravity(model, ws);
 }
 
@@ -310,13 +341,48 @@ const Eigen::VectorXd& NonlinearEffects(const Model& model, Workspace& ws,
   return ws.nle;
 }
 
-bool FactorizeMassMatrix(Workspace& ws) {
-  ws.M_llt.compute(ws.M);
-  return ws.M_llt.info() == Eigen::Success;
+bool FactorizeMassMatrix(const Model& model, Workspace& ws) {
+  if (!model.has_tree_sparse_mass_matrix()) {
+    ws.M_llt.compute(ws.M);
+    return ws.M_llt.info() == Eigen::Success;
+  }
+  // Featherstone, RBDA §6.5: M = Lᵀ D L with L unit lower triangular on the tree pattern.
+  Eigen::MatrixXd& H = ws.M_ltdl;
+  H = ws.M;
+  for (int k = model.nv() - 1; k >= 0; --k) {
+    const double d = H(k, k);
+    if (!(d > 0.0)) return false;
+    for (int a = model.coordinate_parent(k); a >= 0; a = model.coordinate_parent(a)) {
+      const double t = H(k, a) / d;
+      for (int i = a; i >= 0; i = model.coordinate_parent(i)) H(a, i) -= H(k, i) * t;
+      H(k, a) = t;
+    }
+  }
+  return true;
 }
 
-void SolveMassMatrix(const Workspace& ws, Eigen::Ref<Eigen::MatrixXd> B) {
-  ws.M_llt.solveInPlace(B);
+void SolveMassMatrix(const Model& model, const Workspace& ws, Eigen::Ref<Eigen::MatrixXd> B) {
+  if (!model.has_tree_sparse_mass_matrix()) {
+    ws.M_llt.solveInPlace(B);
+    return;
+  }
+  const Eigen::MatrixXd& H = ws.M_ltdl;
+  const int n = model.nv();
+  for (int c = 0; c < B.cols(); ++c) {
+    auto x = B.col(c);
+    // Lᵀ y = b (leaves to root), then D z = y, then L x = z (root to leaves).
+    for (int k = n - 1; k >= 0; --k) {
+      for (int i = model.coordinate_parent(k); i >= 0; i = model.coordinate_parent(i)) {
+        x(i) -= H(k, i) * x(k);
+      }
+    }
+    for (int k = 0; k < n; ++k) x(k) /= H(k, k);
+    for (int k = 0; k < n; ++k) {
+      for (int i = model.coordinate_parent(k); i >= 0; i = model.coordinate_parent(i)) {
+        x(k) -= H(k, i) * x(i);
+      }
+    }
+  }
 }
 
 double PotentialEnergy(const Model& model, const Workspace& ws) {

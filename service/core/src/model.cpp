@@ -377,6 +377,26 @@ class ModelBuilder {
       while (e < nb && m_.IsAncestor(b, e)) ++e;
       m_.subtree_end_[b] = e;
     }
+    // Coordinate tree for the sparse factorisation of M: parent = nearest ancestor body that
+    // carries an independent coordinate. Couplings to non-ancestors break the pattern.
+    std::vector<int> coord_of_body(nb, -1);
+    for (int k = 0; k < nv; ++k) coord_of_body[m_.coordinate_bodies_[k]] = k;
+    m_.coordinate_parent_.assign(nv, -1);
+    for (int k = 0; k < nv; ++k) {
+      for (int a = m_.parent_[m_.coordinate_bodies_[k]]; a > 0; a = m_.parent_[a]) {
+        if (coord_of_body[a] >= 0) {
+          m_.coordinate_parent_[k] = coord_of_body[a];
+          break;
+        }
+      }
+    }
+    m_.tree_sparse_ = true;
+    for (int b = 1; b < nb; ++b) {
+      if (coord_of_body[b] >= 0) continue;
+      for (const Model::TreeTerm& t : m_.tree_terms_[b]) {
+        if (!m_.IsAncestor(m_.coordinate_bodies_[t.coordinate], b)) m_.tree_sparse_ = false;
+      }
+    }
   }
 
   void FinishInertias() {

@@ -192,8 +192,8 @@ TEST_P(Dynamics, AlgorithmsAllocateNothing) {
   NonlinearEffects(m, *ws_, q, v);
   Gravity(m, *ws_, q);
   Crba(m, *ws_, q);
-  ASSERT_TRUE(FactorizeMassMatrix(*ws_));
-  SolveMassMatrix(*ws_, B);
+  ASSERT_TRUE(FactorizeMassMatrix(m, *ws_));
+  SolveMassMatrix(m, *ws_, B);
   const double V = PotentialEnergy(m, *ws_);
   EXPECT_EQ(guard.count(), 0u);
   EXPECT_TRUE(std::isfinite(V + jd.sum() + B.sum()));
@@ -203,9 +203,9 @@ TEST_P(Dynamics, CholeskySolvesWithM) {
   const Model& m = *model_;
   const Eigen::VectorXd q = RandomConfiguration(m, rng_);
   Crba(m, *ws_, q);
-  ASSERT_TRUE(FactorizeMassMatrix(*ws_));
+  ASSERT_TRUE(FactorizeMassMatrix(m, *ws_));
   Eigen::MatrixXd B = Eigen::MatrixXd::Identity(m.nv(), m.nv());
-  SolveMassMatrix(*ws_, B);
+  SolveMassMatrix(m, *ws_, B);
   EXPECT_LT((ws_->M * B - Eigen::MatrixXd::Identity(m.nv(), m.nv())).norm(), 1e-8);
 }
 

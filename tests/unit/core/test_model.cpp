@@ -170,6 +170,7 @@ TEST(ModelConventions, PendulumGravityAndJacobianByHand) {
   const Eigen::VectorXd q = Eigen::VectorXd::Zero(1);
   // Gravity's moment about +y of a bob at +x is +m g l; holding it needs −m g l.
   EXPECT_NEAR(Gravity(m, ws, q)(0), -2.0 * 9.81 * 0.5, 1e-12);
+  ForwardKinematics(m, ws, q);
   ComputeAllFrameJacobians(m, ws);
   const Matrix6Xd& J = ws.J_WF[m.FrameIndex("tip")];
   // Rotating about +y moves a point at +x towards −z.

@@ -59,9 +59,10 @@ struct Workspace {
   Eigen::VectorXd tau_tree;
 
   // Results.
-  std::vector<Matrix6Xd> J_WF;        ///< all frame Jacobians (ComputeAllFrameJacobians)
-  Eigen::MatrixXd M;                  ///< joint-space inertia matrix (ComputeMassMatrix)
-  Eigen::LLT<Eigen::MatrixXd> M_llt;  ///< Cholesky of M (FactorizeMassMatrix)
+  std::vector<Matrix6Xd> J_WF;  ///< all frame Jacobians (ComputeAllFrameJacobians)
+  Eigen::MatrixXd M;            ///< joint-space inertia matrix (ComputeMassMatrix)
+  Eigen::MatrixXd M_ltdl;       ///< tree factorisation M = Lᵀ D L: D on the diagonal, L below
+  Eigen::LLT<Eigen::MatrixXd> M_llt;  ///< dense Cholesky, used when M is not tree-sparse
   Eigen::VectorXd tau;                ///< RNEA result
   Eigen::VectorXd g;                  ///< gravity torques
   Eigen::VectorXd nle;                ///< C(q, q̇) q̇ + g(q)
@@ -122,11 +123,14 @@ const Eigen::VectorXd& NonlinearEffects(const Model& model, Workspace& ws,
                                         const Eigen::Ref<const Eigen::VectorXd>& q,
                                         const Eigen::Ref<const Eigen::VectorXd>& v);
 
-/// Cholesky factorisation of ws.M into ws.M_llt. \return false if M is not positive definite.
-bool FactorizeMassMatrix(Workspace& ws);
+/// Factorises ws.M: M = Lᵀ D L exploiting the tree's sparsity (Featherstone's LTDL, O(n·d²)
+/// for depth d) into ws.M_ltdl, or a dense Cholesky into ws.M_llt when couplings break the
+/// tree pattern. \return false if M is not positive definite.
+bool FactorizeMassMatrix(const Model& model, Workspace& ws);
 
-/// Solves M X = B in place with ws.M_llt. \warning call FactorizeMassMatrix first.
-void SolveMassMatrix(const Workspace& ws, Eigen::Ref<Eigen::MatrixXd> B);
+/// Solves M X = B in place, column by column. \warning call FactorizeMassMatrix first.
+/// \param B nv × k right-hand sides, overwritten with M⁻¹ B
+void SolveMassMatrix(const Model& model, const Workspace& ws, Eigen::Ref<Eigen::MatrixXd> B);
 
 /// Potential energy of gravity, J (zero at the world origin). \warning call ForwardKinematics
 /// first.

@@ -136,6 +136,12 @@ class Model {
   /// Terms mapping coordinates to tree joint b: q_tree[b] = offset + Σ multiplier q[coordinate].
   [[nodiscard]] const std::vector<TreeTerm>& tree_terms(int b) const { return tree_terms_[b]; }
   [[nodiscard]] double tree_offset(int b) const { return tree_offset_[b]; }
+  /// Nearest ancestor coordinate of coordinate k in the tree (−1 at the root): the sparsity
+  /// pattern of M(q) that the tree factorisation uses.
+  [[nodiscard]] int coordinate_parent(int k) const { return coordinate_parent_[k]; }
+  /// True if M(q) has the tree's sparsity pattern (every coupling refers only to ancestors of the
+  /// coupled joint), so FactorizeMassMatrix can use the O(n·depth²) tree factorisation.
+  [[nodiscard]] bool has_tree_sparse_mass_matrix() const { return tree_sparse_; }
   /// True if body a is b or an ancestor of b.
   [[nodiscard]] bool IsAncestor(int a, int b) const;
 
@@ -164,6 +170,8 @@ class Model {
   std::vector<std::string> coordinate_names_;
   std::vector<JointType> coordinate_types_;
   std::vector<int> coordinate_bodies_;
+  std::vector<int> coordinate_parent_;
+  bool tree_sparse_{true};
   Eigen::VectorXd lower_, upper_, velocity_limit_, effort_limit_;
   // Frames.
   std::vector<Frame> frames_;
