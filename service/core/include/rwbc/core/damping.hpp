@@ -13,6 +13,14 @@ using Matrix6d = Eigen::Matrix<double, 6, 6>;
 /// 6-D damping design. Holds its fixed-size eigen-solvers so Compute allocates nothing.
 class DampingDesign6 {
  public:
+  DampingDesign6() = default;
+  // The solvers are scratch space: a copy starts with fresh ones.
+  DampingDesign6(const DampingDesign6& /*other*/) noexcept {}
+  DampingDesign6& operator=(const DampingDesign6& /*other*/) noexcept { return *this; }
+  DampingDesign6(DampingDesign6&&) noexcept = default;
+  DampingDesign6& operator=(DampingDesign6&& /*other*/) noexcept { return *this; }
+  ~DampingDesign6() = default;
+
   /// D = Λ X diag(2 ζ √λ_i) Xᵀ Λ with K X = Λ X diag(λ), Xᵀ Λ X = I (METHOD.md §1).
   /// \param K stiffness, symmetric positive semi-definite (lower triangle read after symmetrising)
   /// \param Lambda inertia, symmetric positive definite

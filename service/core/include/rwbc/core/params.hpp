@@ -79,7 +79,7 @@ namespace rwbc::core {
     "manipulability avoidance on / off")                                                          \
   X(kNullspaceDampingGain, "nullspace_damping.gain", "Nms/rad", 0.0, 200.0, 2.0,                  \
     "null-space damping D_n (upper body)")                                                        \
-  X(kHierarchyRegularisation, "hierarchy.regularisation", "1/kg", 0.0, 1.0, 1e-4,                 \
+  X(kHierarchyRegularisation, "hierarchy.regularisation", "1/kg", 0.0, 1.0, 1e-8,                 \
     "eps^2 added to J M^-1 J^T (or J J^T) in the null-space projector")                           \
   X(kBaseMassTranslational, "base.mass_translational", "kg", 1.0, 2000.0, 60.0,                   \
     "base admittance virtual mass M_b (x, y)")                                                    \

@@ -1,0 +1,79 @@
+# Controller parameters of the Justin-like robot: every gain and threshold of rwbc::core's
+# ParameterSet (service/core/include/rwbc/core/params.hpp), with the same dotted names
+# (section.subsection.name), units and ranges. The defaults in code equal the values here;
+# tests/unit/controller checks that this file lists exactly those names and values.
+# Parsed outside the core (rwbc-service); live updates go through the same validation.
+
+cartesian:
+  right:
+    stiffness_translational: 500.0  # N/m, [0.0, 5000.0]: right TCP translational stiffness (isotropic, desired frame)
+    stiffness_rotational: 100.0  # Nm/rad, [0.0, 500.0]: right TCP rotational stiffness (quaternion spring)
+    damping_ratio: 0.7  # 1, [0.0, 2.0]: right TCP damping ratio (double diagonalisation)
+    max_force: 250.0  # N, [1.0, 2000.0]: right TCP spring force saturation (goals far away)
+    weight: 1.0  # 1, [0.0, 1.0]: right TCP impedance on (1) / off (0), ramped
+  left:
+    stiffness_translational: 500.0  # N/m, [0.0, 5000.0]: left TCP translational stiffness (isotropic, desired frame)
+    stiffness_rotational: 100.0  # Nm/rad, [0.0, 500.0]: left TCP rotational stiffness (quaternion spring)
+    damping_ratio: 0.7  # 1, [0.0, 2.0]: left TCP damping ratio (double diagonalisation)
+    max_force: 250.0  # N, [1.0, 2000.0]: left TCP spring force saturation (goals far away)
+    weight: 1.0  # 1, [0.0, 1.0]: left TCP impedance on (1) / off (0), ramped
+  inverse_inertia_regularisation: 0.0001  # 1/kg, [0.0, 1.0]: eps^2 added to J M^-1 J^T before inverting (singularities)
+
+torso:
+  stiffness_translational: 100.0  # N/m, [0.0, 5000.0]: torso frame translational stiffness (level 2)
+  stiffness_rotational: 30.0  # Nm/rad, [0.0, 500.0]: torso frame rotational stiffness (level 2)
+  damping_ratio: 0.7  # 1, [0.0, 2.0]: torso frame damping ratio
+  weight: 1.0  # 1, [0.0, 1.0]: torso impedance on / off, ramped
+
+base_pose:
+  stiffness_translational: 20.0  # N/m, [0.0, 5000.0]: base pose translational stiffness (level 2)
+  stiffness_rotational: 10.0  # Nm/rad, [0.0, 1000.0]: base pose rotational stiffness (level 2)
+  damping_ratio: 0.7  # 1, [0.0, 2.0]: base pose damping ratio
+  weight: 1.0  # 1, [0.0, 1.0]: base pose impedance on / off
+
+posture:
+  stiffness: 10.0  # Nm/rad, [0.0, 1000.0]: joint posture stiffness (torso, arms)
+  hand_stiffness: 1.0  # Nm/rad, [0.0, 100.0]: joint posture stiffness of the finger joints
+  damping_ratio: 0.7  # 1, [0.0, 2.0]: joint posture damping
+  weight: 1.0  # 1, [0.0, 1.0]: joint posture on / off
+
+joint_limits:
+  activation_band: 0.17453292519943  # rad, [0.01, 0.8]: end-stop band q_a inside each limit
+  max_torque: 30.0  # Nm, [0.0, 300.0]: end-stop torque at the limit (tau_max)
+  damping_ratio: 0.7  # 1, [0.0, 2.0]: end-stop damping ratio
+  activation_time: 0.2  # s, [0.01, 2.0]: continuous projector: activation rate limit, |da/dt| <= 1/T
+  weight: 1.0  # 1, [0.0, 1.0]: end stops on / off
+
+manipulability:
+  threshold: 0.002  # m^6, [1e-9, 10.0]: activation threshold m0 of sqrt(det(J J^T)) (scaled arm Jacobian)
+  gain: 10.0  # Nm, [0.0, 200.0]: manipulability potential gain k_m
+  length_scale: 0.4  # m, [0.01, 5.0]: length that scales the angular rows of the arm Jacobian
+  damping_ratio: 0.7  # 1, [0.0, 2.0]: manipulability damping ratio
+  weight: 1.0  # 1, [0.0, 1.0]: manipulability avoidance on / off
+
+nullspace_damping:
+  gain: 2.0  # Nms/rad, [0.0, 200.0]: null-space damping D_n (upper body)
+
+hierarchy:
+  regularisation: 1e-08  # 1/kg, [0.0, 1.0]: eps^2 added to J M^-1 J^T (or J J^T) in the null-space projector
+
+base:
+  mass_translational: 60.0  # kg, [1.0, 2000.0]: base admittance virtual mass M_b (x, y)
+  inertia_rotational: 15.0  # kg m^2, [0.1, 1000.0]: base admittance virtual inertia (theta)
+  damping_translational: 300.0  # Ns/m, [1.0, 10000.0]: base admittance damping D_b (x, y)
+  damping_rotational: 60.0  # Nms/rad, [0.1, 10000.0]: base admittance damping (theta)
+  force_threshold: 10.0  # N, [0.0, 500.0]: virtual stiction F_s: no motion while |tau_b,xy| < F_s
+  moment_threshold: 3.0  # Nm, [0.0, 200.0]: virtual stiction M_s: no rotation while |tau_b,theta| < M_s
+  max_velocity_translational: 1.0  # m/s, [0.0, 2.0]: base velocity command limit (x, y)
+  max_velocity_rotational: 1.0  # rad/s, [0.0, 3.0]: base velocity command limit (theta)
+
+neck:
+  inertia: 0.05  # kg m^2, [1e-3, 10.0]: neck admittance inertia M_n
+  damping: 1.0  # Nms/rad, [1e-3, 100.0]: neck admittance damping D_n
+  stiffness: 10.0  # Nm/rad, [0.0, 1000.0]: neck admittance stiffness K_n towards q_r
+
+saturation:
+  effort_fraction: 1.0  # 1, [0.05, 1.0]: torques are clipped at this fraction of the URDF effort limits
+
+control:
+  period: 0.001  # s, [1e-4, 0.02]: nominal control period (used when the state time does not advance)

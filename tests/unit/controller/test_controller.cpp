@@ -1,0 +1,341 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+#include <string>
+#include <type_traits>
+
+#include "alloc_guard.hpp"
+#include "rwbc/core/algorithms.hpp"
+#include "rwbc/core/controller.hpp"
+#include "rwbc/core/model.hpp"
+
+namespace rwbc::core {
+namespace {
+
+ModelOptions JustinControllerOptions() {
+  ModelOptions options;
+  options.couplings.push_back(
+      JointCoupling{"torso_joint_4", {{"torso_joint_2", -1.0}, {"torso_joint_3", -1.0}}, 0.0});
+  for (const char* wheel : {"fl", "fr", "rl", "rr"}) {
+    for (const char* kind : {"leg", "steer", "wheel"}) {
+      options.locked_joints.push_back(LockedJoint{std::string(kind) + "_" + wheel + "_joint", 0.0});
+    }
+  }
+  return options;
+}
+
+const Model& Justin() {
+  static const Model model = Model::FromUrdfFile(
+      std::string(RWBC_CONFIG_DIR) + "/robots/justin/justin.urdf", JustinControllerOptions());
+  return model;
+}
+
+// A bent, well-conditioned pose away from all limits.
+Eigen::VectorXd BentPose(const Model& model) {
+  Eigen::VectorXd q = Eigen::VectorXd::Zero(model.nv());
+  const auto set = [&](const std::string& name, double value) {
+    q(model.CoordinateIndex(name)) = value;
+  };
+  set("torso_joint_2", 0.2);
+  set("torso_joint_3", 0.6);
+  for (const std::string side : {"right", "left"}) {
+    const double sign = side == "right" ? 1.0 : -1.0;
+    set(side + "_arm_joint_1", 0.3 * sign);
+    set(side + "_arm_joint_2", 0.6);
+    set(side + "_arm_joint_3", 0.2 * sign);
+    set(side + "_arm_joint_4", 1.3);
+    set(side + "_arm_joint_5", 0.3);
+    set(side + "_arm_joint_6", 0.4);
+    set(side + "_arm_joint_7", 0.3);
+  }
+  for (int k = 0; k < model.nv(); ++k) {
+    const double lo = model.lower_limits()(k);
+    const double hi = model.upper_limits()(k);
+    if (std::isfinite(lo) && std::isfinite(hi) && (q(k) < lo + 0.3 || q(k) > hi - 0.3)) {
+      q(k) = 0.5 * (lo + hi);  // fingers etc.: mid-range
+    }
+  }
+  return q;
+}
+
+struct Fixture {
+  const Model& model = Justin();
+  Controller controller = Controller::Configure(model, ControllerConfig{});
+  Workspace ws{model};
+  RampedParameters params;
+  RobotState state = controller.MakeState();
+  References refs = controller.MakeReferences();
+  Command command = controller.MakeCommand();
+
+  Fixture() {
+    state.q = BentPose(model);
+    EXPECT_EQ(controller.Activate(model, state, params, ws, refs), Status::kOk);
+  }
+  Status Step() { return controller.Step(model, state, refs, params, ws, command); }
+};
+
+TEST(Controller, JustinHas46Coordinates) { EXPECT_EQ(Justin().nv(), 46); }
+
+TEST(Controller, StepIsNoexcept) {
+  static_assert(noexcept(std::declval<Controller&>().Step(
+      std::declval<const Model&>(), std::declval<const RobotState&>(),
+      std::declval<const References&>(), std::declval<const RampedParameters&>(),
+      std::declval<Workspace&>(), std::declval<Command&>())));
+}
+
+TEST(Controller, NotActiveBeforeActivate) {
+  const Model& model = Justin();
+  Controller controller = Controller::Configure(model, ControllerConfig{});
+  Workspace ws(model);
+  RampedParameters params;
+  RobotState state = controller.MakeState();
+  References refs = controller.MakeReferences();
+  Command command = controller.MakeCommand();
+  EXPECT_EQ(controller.Step(model, state, refs, params, ws, command), Status::kNotActive);
+}
+
+TEST(Controller, UnknownNamesThrowAtConfigure) {
+  ControllerConfig config;
+  config.tcp_frames[0] = "right_tcpx";
+  EXPECT_THROW((void)Controller::Configure(Justin(), config), ModelError);
+  config = ControllerConfig{};
+  config.base_joints[1] = "";
+  EXPECT_THROW((void)Controller::Configure(Justin(), config), std::invalid_argument);
+}
+
+TEST(Controller, AtTheLatchedPoseTorqueIsGravity) {
+  Fixture f;
+  ASSERT_EQ(f.Step(), Status::kOk);
+  const Eigen::VectorXd expected = f.controller.torque_mask().cwiseProduct(f.ws.g);
+  EXPECT_LT((f.command.tau - expected).norm(), 1e-6 * expected.norm());
+  EXPECT_LT(f.command.base_velocity_P.norm(), 1e-12);
+  EXPECT_EQ(f.command.diagnostics.saturated_joints, 0);
+  EXPECT_LT(f.command.diagnostics.tcp_position_error[0], 1e-12);
+  // Neck held where it was.
+  for (std::size_t i = 0; i < f.controller.position_controlled().size(); ++i) {
+    EXPECT_NEAR(f.command.position(static_cast<Eigen::Index>(i)),
+                f.state.q(f.controller.position_controlled()[i]), 1e-9);
+  }
+}
+
+TEST(Controller, StepAllocatesNothing) {
+  Fixture f;
+  // Warm up with a moving goal, a ramp in progress and velocities.
+  Pose goal = f.refs.tcp[0].target();
+  goal.p_W.x() += 0.2;
+  f.refs.tcp[0].Start(f.refs.tcp[0].target(), goal, 0.0, 1.0, TimeLaw::kCubic);
+  ParameterSet target = ParameterSet::Defaults();
+  target[ParamId::kPostureStiffness] = 20.0;
+  ASSERT_FALSE(f.params.Request(target, 0.0, 0.5).has_value());
+  f.state.v.setConstant(0.05);
+  ASSERT_EQ(f.Step(), Status::kOk);
+  test::CountAllocations guard;
+  for (int i = 0; i < 50; ++i) {
+    f.state.time += 1e-3;
+    f.state.q += 1e-3 * f.state.v;
+    ASSERT_EQ(f.Step(), Status::kOk);
+  }
+  EXPECT_EQ(guard.count(), 0u);
+}
+
+TEST(Controller, Level2TorqueProducesNoTcpAcceleration) {
+  Fixture f;
+  f.state.v.setConstant(0.1);
+  ASSERT_EQ(f.Step(), Status::kOk);
+  const int n = f.model.nv();
+  Eigen::VectorXd tau0 = Eigen::VectorXd::LinSpaced(n, -5.0, 5.0);
+  const double before = tau0.norm();
+  f.controller.projector().Apply(tau0);
+  Eigen::LLT<Eigen::MatrixXd> llt(f.controller.Mt());
+  const Eigen::VectorXd xdd = f.controller.tcp_jacobian() * llt.solve(tau0);
+  EXPECT_LT(xdd.norm(), 1e-6 * before) << "regularised by hierarchy.regularisation";
+  EXPECT_GT(tau0.norm(), 0.1 * before);  // not everything is removed
+
+  // Without regularisation the leak is at round-off level.
+  ParameterSet exact = ParameterSet::Defaults();
+  exact[ParamId::kHierarchyRegularisation] = 0.0;
+  ASSERT_FALSE(f.params.Request(exact, f.state.time, 0.0).has_value());
+  ASSERT_EQ(f.Step(), Status::kOk);
+  Eigen::VectorXd tau1 = Eigen::VectorXd::LinSpaced(n, -5.0, 5.0);
+  f.controller.projector().Apply(tau1);
+  const Eigen::VectorXd xdd1 = f.controller.tcp_jacobian() * llt.solve(tau1);
+  EXPECT_LT(xdd1.norm(), 1e-9 * before);
+}
+
+TEST(Controller, TranslationalSpringPullsTowardTheGoal) {
+  Fixture f;
+  Pose goal = f.refs.tcp[0].target();
+  const Eigen::Vector3d offset(0.05, -0.02, 0.03);
+  goal.p_W += offset;
+  f.refs.tcp[0].SetPoint(goal);
+  ASSERT_EQ(f.Step(), Status::kOk);
+  // Task-space acceleration caused by the torque beyond gravity points to the goal.
+  const Eigen::VectorXd tau_task = f.command.tau - f.controller.torque_mask().cwiseProduct(f.ws.g);
+  Eigen::LLT<Eigen::MatrixXd> llt(f.controller.Mt());
+  const Eigen::Vector3d a = (f.controller.tcp_jacobian() * llt.solve(tau_task)).head<3>();
+  EXPECT_GT(a.dot(offset), 0.9 * a.norm() * offset.norm() * 0.5);
+  EXPECT_NEAR(f.command.diagnostics.tcp_position_error[0], offset.norm(), 1e-9);
+}
+
+TEST(Controller, RotationalMomentSign) {
+  // Desired frame rotated +0.3 rad about world z relative to the TCP: the moment is +z,
+  // magnitude k sin θ (quaternion spring, METHOD.md §2).
+  const Eigen::Matrix3d R =
+      Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix();
+  const Eigen::Matrix3d R_d =
+      Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitZ()).toRotationMatrix() * R;
+  const Eigen::Vector3d m_W =
+      R * QuaternionSpringMoment(R, R_d, 100.0 * Eigen::Matrix3d::Identity());
+  EXPECT_NEAR(m_W.x(), 0.0, 1e-12);
+  EXPECT_NEAR(m_W.y(), 0.0, 1e-12);
+  EXPECT_NEAR(m_W.z(), 100.0 * std::sin(0.3), 1e-12);
+  // Sign of the quaternion does not matter; a 180° error still gives a finite, bounded moment.
+  const Eigen::Matrix3d R_flip =
+      Eigen::AngleAxisd(std::numbers::pi, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  const Eigen::Vector3d m_flip = QuaternionSpringMoment(Eigen::Matrix3d::Identity(), R_flip,
+                                                        100.0 * Eigen::Matrix3d::Identity());
+  EXPECT_TRUE(m_flip.allFinite());
+  EXPECT_LE(m_flip.norm(), 200.0);
+}
+
+TEST(Controller, ManipulabilityGradientMatchesFiniteDifferences) {
+  const Model& model = Justin();
+  Workspace ws(model);
+  const Eigen::VectorXd q = BentPose(model);
+  std::array<int, 7> arm{};
+  for (int i = 0; i < 7; ++i)
+    arm[i] = model.CoordinateIndex("right_arm_joint_" + std::to_string(i + 1));
+  const int tcp = model.FrameIndex("right_tcp");
+  Matrix6Xd J(6, model.nv());
+  const auto m_of = [&](const Eigen::VectorXd& x, Eigen::VectorXd& grad) {
+    ForwardKinematics(model, ws, x);
+    ComputeFrameJacobian(model, ws, tcp, J);
+    return ManipulabilityTask::Manipulability(J, arm, 0.4, grad);
+  };
+  Eigen::VectorXd grad(model.nv());
+  Eigen::VectorXd scratch(model.nv());
+  const double m = m_of(q, grad);
+  ASSERT_GT(m, 0.0);
+  const double h = 1e-6;
+  for (int k = 0; k < model.nv(); ++k) {
+    Eigen::VectorXd qp = q;
+    Eigen::VectorXd qm = q;
+    qp(k) += h;
+    qm(k) -= h;
+    const double fd = (m_of(qp, scratch) - m_of(qm, scratch)) / (2 * h);
+    EXPECT_NEAR(grad(k), fd, 1e-6 * std::max(1.0, std::abs(fd)) + 1e-7 * m)
+        << model.coordinate_names()[k];
+  }
+  std::printf("right-arm manipulability at the bent pose: %.4g\n", m);
+}
+
+TEST(Controller, GoalsOutsideTheWorkspaceStayFiniteAndWithinLimits) {
+  Fixture f;
+  Pose far = f.refs.tcp[0].target();
+  far.p_W += Eigen::Vector3d(5.0, -3.0, 4.0);
+  far.q_WF =
+      far.q_WF * Eigen::Quaterniond(Eigen::AngleAxisd(std::numbers::pi, Eigen::Vector3d::UnitY()));
+  f.refs.tcp[0].SetPoint(far);
+  f.refs.tcp[1].SetPoint(far);
+  ParameterSet stiff = ParameterSet::Defaults();
+  stiff[ParamId::kCartesianRightStiffnessTranslational] = 5000.0;
+  stiff[ParamId::kCartesianRightMaxForce] = 2000.0;
+  ASSERT_FALSE(f.params.Request(stiff, 0.0, 0.0).has_value());
+  f.state.v.setConstant(1.0);
+  ASSERT_EQ(f.Step(), Status::kOk);
+  EXPECT_TRUE(f.command.tau.allFinite());
+  EXPECT_TRUE(f.command.base_velocity_P.allFinite());
+  EXPECT_TRUE(f.command.position.allFinite());
+  EXPECT_GT(f.command.diagnostics.saturated_joints, 0);
+  for (int k = 0; k < f.model.nv(); ++k) {
+    EXPECT_LE(std::abs(f.command.tau(k)), f.model.effort_limits()(k) + 1e-9) << k;
+  }
+  EXPECT_LE(std::hypot(f.command.base_velocity_P.x(), f.command.base_velocity_P.y()), 1.0 + 1e-12);
+}
+
+TEST(Controller, SingularArmStaysFinite) {
+  Fixture f;
+  f.state.q = Eigen::VectorXd::Zero(f.model.nv());  // arms stretched: singular
+  for (int k = 0; k < f.model.nv(); ++k) {
+    const double lo = f.model.lower_limits()(k);
+    if (std::isfinite(lo) && lo > 0.0) f.state.q(k) = lo;
+  }
+  Pose goal = f.refs.tcp[0].target();
+  f.refs.tcp[0].SetPoint(goal);
+  ASSERT_EQ(f.Step(), Status::kOk);
+  EXPECT_TRUE(f.command.tau.allFinite());
+  EXPECT_TRUE(f.command.diagnostics.tasks[static_cast<int>(TaskId::kManipulabilityRight)].active);
+}
+
+TEST(Controller, InvalidStateIsRejected) {
+  Fixture f;
+  f.state.v(5) = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_EQ(f.Step(), Status::kInvalidState);
+  EXPECT_EQ(f.command.base_velocity_P, Eigen::Vector3d::Zero());
+  RobotState wrong(3);
+  EXPECT_EQ(f.controller.Step(f.model, wrong, f.refs, f.params, f.ws, f.command),
+            Status::kInvalidState);
+}
+
+TEST(Controller, BaseAdmittanceHasAForceThreshold) {
+  Fixture f;
+  // A small TCP offset: the base torque stays below the stiction threshold → base at rest.
+  Pose goal = f.refs.tcp[0].target();
+  goal.p_W.x() += 0.005;
+  f.refs.tcp[0].SetPoint(goal);
+  ASSERT_EQ(f.Step(), Status::kOk);
+  EXPECT_TRUE(f.command.diagnostics.base_at_rest);
+  EXPECT_EQ(f.command.base_velocity_P, Eigen::Vector3d::Zero());
+  // A large one moves the base forward (platform x) within a few steps.
+  goal.p_W.x() += 0.3;
+  f.refs.tcp[0].SetPoint(goal);
+  for (int i = 0; i < 20; ++i) {
+    f.state.time += 1e-3;
+    ASSERT_EQ(f.Step(), Status::kOk);
+  }
+  EXPECT_FALSE(f.command.diagnostics.base_at_rest);
+  EXPECT_GT(f.command.base_velocity_P.x(), 0.0);
+}
+
+TEST(Controller, GainRampKeepsTorqueContinuous) {
+  Fixture f;
+  Pose goal = f.refs.tcp[0].target();
+  goal.p_W.y() += 0.1;
+  f.refs.tcp[0].SetPoint(goal);
+  ASSERT_EQ(f.Step(), Status::kOk);
+  ParameterSet target = ParameterSet::Defaults();
+  target[ParamId::kCartesianRightStiffnessTranslational] = 2000.0;
+  ASSERT_FALSE(f.params.Request(target, f.state.time, 0.5).has_value());
+  Eigen::VectorXd previous = f.command.tau;
+  double max_jump = 0.0;
+  for (int i = 0; i < 600; ++i) {
+    f.state.time += 1e-3;
+    ASSERT_EQ(f.Step(), Status::kOk);
+    max_jump = std::max(max_jump, (f.command.tau - previous).cwiseAbs().maxCoeff());
+    previous = f.command.tau;
+  }
+  EXPECT_LT(max_jump, 0.5);  // Nm per ms; an instant switch would jump by ~150 N × lever
+}
+
+TEST(Controller, EndStopPushesAwayFromTheLimit) {
+  Fixture f;
+  const int k = f.model.CoordinateIndex("right_arm_joint_4");
+  f.state.q(k) = f.model.upper_limits()(k) - 0.02;
+  f.refs.q_posture(k) = f.state.q(k);
+  ASSERT_EQ(f.Step(), Status::kOk);
+  EXPECT_TRUE(f.command.diagnostics.tasks[static_cast<int>(TaskId::kJointLimits)].active);
+  EXPECT_GT(f.command.diagnostics.limit_rows_in_projector, 0);
+  // The coupled torso row: q2 + q3 near 135°.
+  Fixture g;
+  const int q2 = g.model.CoordinateIndex("torso_joint_2");
+  const int q3 = g.model.CoordinateIndex("torso_joint_3");
+  g.state.q(q2) = 1.0;
+  g.state.q(q3) = 2.356194490192345 - 1.0 - 0.02;
+  g.refs.q_posture = g.state.q;
+  ASSERT_EQ(g.Step(), Status::kOk);
+  EXPECT_TRUE(g.command.diagnostics.tasks[static_cast<int>(TaskId::kJointLimits)].active);
+}
+
+}  // namespace
+}  // namespace rwbc::core

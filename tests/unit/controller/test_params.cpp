@@ -1,0 +1,141 @@
+#include <gtest/gtest.h>
+
+#include <set>
+#include <string>
+
+#include "rwbc/core/params.hpp"
+
+namespace rwbc::core {
+namespace {
+
+TEST(Params, DefaultsAreValidAndNamesUnique) {
+  EXPECT_FALSE(Validate(ParameterSet::Defaults()).has_value());
+  std::set<std::string> names;
+  for (const ParamInfo& info : ParameterTable()) {
+    EXPECT_TRUE(names.insert(std::string(info.name)).second) << info.name;
+    EXPECT_NE(info.name.find('.'), std::string_view::npos) << info.name;
+    EXPECT_FALSE(info.unit.empty()) << info.name;
+    EXPECT_LE(info.min, info.default_value) << info.name;
+    EXPECT_GE(info.max, info.default_value) << info.name;
+    EXPECT_EQ(&Info(info.id), &info);
+  }
+  EXPECT_EQ(names.size(), kNumParams);
+}
+
+TEST(Params, PaperGainsAreTheDefaults) {
+  const ParameterSet p = ParameterSet::Defaults();
+  EXPECT_EQ(p[ParamId::kCartesianRightStiffnessTranslational], 500.0);
+  EXPECT_EQ(p[ParamId::kCartesianRightStiffnessRotational], 100.0);
+  EXPECT_EQ(p[ParamId::kCartesianRightDampingRatio], 0.7);
+}
+
+TEST(Params, LookupByName) {
+  const auto id = FindParameter("cartesian.right.stiffness_translational");
+  ASSERT_TRUE(id.has_value());
+  EXPECT_EQ(*id, ParamId::kCartesianRightStiffnessTranslational);
+  EXPECT_FALSE(FindParameter("cartesian.middle.stiffness").has_value());
+}
+
+TEST(Params, ValidationNamesFieldAndReason) {
+  ParameterSet p = ParameterSet::Defaults();
+  p[ParamId::kCartesianLeftDampingRatio] = 3.0;
+  const auto error = Validate(p);
+  ASSERT_TRUE(error.has_value());
+  EXPECT_EQ(error->field, "cartesian.left.damping_ratio");
+  EXPECT_NE(error->reason.find("outside [0, 2]"), std::string::npos) << error->reason;
+
+  p = ParameterSet::Defaults();
+  p[ParamId::kBaseMassTranslational] = std::numeric_limits<double>::quiet_NaN();
+  const auto nan_error = Validate(p);
+  ASSERT_TRUE(nan_error.has_value());
+  EXPECT_EQ(nan_error->field, "base.mass_translational");
+  EXPECT_NE(nan_error->reason.find("not finite"), std::string::npos);
+}
+
+TEST(Params, SetByName) {
+  ParameterSet p = ParameterSet::Defaults();
+  EXPECT_FALSE(SetByName(p, "posture.stiffness", 42.0).has_value());
+  EXPECT_EQ(p[ParamId::kPostureStiffness], 42.0);
+  const auto unknown = SetByName(p, "posture.stifness", 1.0);
+  ASSERT_TRUE(unknown.has_value());
+  EXPECT_EQ(unknown->field, "posture.stifness");
+  EXPECT_EQ(unknown->reason, "unknown parameter name");
+  const auto range = SetByName(p, "posture.stiffness", -1.0);
+  ASSERT_TRUE(range.has_value());
+  EXPECT_EQ(p[ParamId::kPostureStiffness], 42.0);
+}
+
+TEST(Params, RampInterpolatesAndRejectsAtomically) {
+  RampedParameters ramp;
+  ParameterSet target = ParameterSet::Defaults();
+  target[ParamId::kCartesianRightStiffnessTranslational] = 1000.0;
+  ASSERT_FALSE(ramp.Request(target, 1.0, 2.0).has_value());
+  ParameterSet now;
+  ramp.Evaluate(1.0, now);
+  EXPECT_DOUBLE_EQ(now[ParamId::kCartesianRightStiffnessTranslational], 500.0);
+  ramp.Evaluate(2.0, now);
+  EXPECT_DOUBLE_EQ(now[ParamId::kCartesianRightStiffnessTranslational], 750.0);
+  EXPECT_TRUE(ramp.Ramping(2.0));
+  ramp.Evaluate(3.5, now);
+  EXPECT_DOUBLE_EQ(now[ParamId::kCartesianRightStiffnessTranslational], 1000.0);
+  EXPECT_FALSE(ramp.Ramping(3.5));
+
+  // A new request mid-ramp starts from the values in force; an invalid one changes nothing.
+  ParameterSet bad = target;
+  bad[ParamId::kCartesianRightStiffnessRotational] = 1e6;
+  ASSERT_TRUE(ramp.Request(bad, 2.0, 1.0).has_value());
+  ramp.Evaluate(2.0, now);
+  EXPECT_DOUBLE_EQ(now[ParamId::kCartesianRightStiffnessTranslational], 750.0);
+  ASSERT_FALSE(ramp.Request(ParameterSet::Defaults(), 2.0, 1.0).has_value());
+  ramp.Evaluate(2.5, now);
+  EXPECT_DOUBLE_EQ(now[ParamId::kCartesianRightStiffnessTranslational], 625.0);
+  EXPECT_TRUE(ramp.Request(target, 2.0, -1.0).has_value());
+}
+
+}  // namespace
+}  // namespace rwbc::core
+
+#include <fstream>
+#include <map>
+#include <vector>
+
+namespace rwbc::core {
+namespace {
+
+// controller.yaml lists exactly the parameters of the code, with the defaults of the code
+// (nested maps, two-space indentation; read here without a YAML library).
+TEST(Params, ControllerYamlMatchesDefaults) {
+  std::ifstream in(std::string(RWBC_CONFIG_DIR) + "/robots/justin/controller.yaml");
+  ASSERT_TRUE(in.good());
+  std::map<std::string, double> values;
+  std::vector<std::string> path;
+  std::string line;
+  while (std::getline(in, line)) {
+    const std::string content = line.substr(0, line.find('#'));
+    const auto first = content.find_first_not_of(' ');
+    if (first == std::string::npos) continue;
+    const std::size_t depth = first / 2;
+    const auto colon = content.find(':');
+    ASSERT_NE(colon, std::string::npos) << line;
+    const std::string key = content.substr(first, colon - first);
+    const std::string rest = content.substr(colon + 1);
+    path.resize(depth);
+    if (rest.find_first_not_of(' ') == std::string::npos) {
+      path.push_back(key);
+      continue;
+    }
+    std::string name;
+    for (const std::string& part : path) name += part + ".";
+    values[name + key] = std::stod(rest);
+  }
+  EXPECT_EQ(values.size(), kNumParams);
+  const ParameterSet defaults = ParameterSet::Defaults();
+  for (const ParamInfo& info : ParameterTable()) {
+    const auto it = values.find(std::string(info.name));
+    ASSERT_NE(it, values.end()) << info.name << " missing in controller.yaml";
+    EXPECT_DOUBLE_EQ(it->second, defaults[info.id]) << info.name;
+  }
+}
+
+}  // namespace
+}  // namespace rwbc::core
