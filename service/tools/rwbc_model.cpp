@@ -7,6 +7,7 @@
 #include <iostream>
 #include <nlohmann/json.hpp>
 
+#include "rwbc/config/robot_config.hpp"
 #include "rwbc/core/algorithms.hpp"
 #include "rwbc/core/model.hpp"
 
@@ -48,11 +49,26 @@ int main(int argc, char** argv) {
   app.add_option("--couple", couplings,
                  "JOINT=SRC:MULT[,SRC:MULT...] linear coupling, e.g. "
                  "torso_joint_4=torso_joint_2:-1,torso_joint_3:-1 (repeatable)");
+  std::string model_yaml;
+  std::string collision_yaml;
+  app.add_option("--model", model_yaml,
+                 "model.yaml: the controller's couplings and locked joints (as rwbc-service)")
+      ->check(CLI::ExistingFile);
+  app.add_option("--collision", collision_yaml, "collision.yaml: load and summarise the hulls")
+      ->check(CLI::ExistingFile);
   app.add_flag("--independent-mimic", independent_mimic, "treat URDF mimic joints as independent");
   app.add_flag("--json", json, "print FK of every frame, M(q) and g(q) as JSON");
   CLI11_PARSE(app, argc, argv);
 
   rwbc::core::ModelOptions options;
+  if (!model_yaml.empty()) {
+    try {
+      options = rwbc::config::LoadModelOptions(model_yaml, /*for_controller=*/true);
+    } catch (const std::exception& e) {
+      std::cerr << "rwbc-model: " << e.what() << "\n";
+      return 1;
+    }
+  }
   if (independent_mimic) options.mimic = rwbc::core::MimicMode::kIndependent;
   for (const std::string& l : locked) options.locked_joints.push_back({l, 0.0});
   for (const std::string& c : couplings) {
@@ -153,9 +169,16 @@ int main(int argc, char** argv) {
       std::cout << "  " << std::left << std::setw(40) << model.frame(f).name << std::right
                 << std::setw(9) << p.x() << std::setw(9) << p.y() << std::setw(9) << p.z() << "\n";
     }
+    if (!collision_yaml.empty()) {
+      const rwbc::core::CollisionModel collision =
+          rwbc::config::LoadCollisionModel(collision_yaml, model);
+      std::cout << "\ncollision model: " << collision.hulls.size() << " sphere-swept hulls, "
+                << collision.CandidatePairs().size() << " candidate pairs, activation distance "
+                << collision.activation_distance << " m\n";
+    }
     std::cout << "\n|g(q)| = " << g.norm() << " Nm, trace M(q) = " << M.trace() << "\n";
     for (const std::string& w : model.warnings()) std::cout << "warning: " << w << "\n";
-  } catch (const rwbc::core::ModelError& e) {
+  } catch (const std::exception& e) {
     std::cerr << "rwbc-model: " << e.what() << "\n";
     return 1;
   }
