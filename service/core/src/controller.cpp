@@ -103,10 +103,14 @@ Controller Controller::Configure(const Model& model, const ControllerConfig& con
     }
   }
 
+  c.damping_mask_ = c.torque_mask_ - hand_mask.cwiseProduct(c.torque_mask_);
+
   // End-stop rows: every torque-controlled coordinate with finite limits, plus the linear rows.
   std::vector<LimitRow> rows;
   for (int k = 0; k < n; ++k) {
-    if (c.torque_mask_(k) == 0.0) continue;
+    // Finger joints are left to the posture spring: their inertia (~1e-5 kg m²) makes an
+    // end-stop stiffness of 2τ_max/q_a unstable at 1 kHz.
+    if (c.torque_mask_(k) == 0.0 || hand_mask(k) != 0.0) continue;
     const double lo = model.lower_limits()(k);
     const double hi = model.upper_limits()(k);
     if (!std::isfinite(lo) || !std::isfinite(hi) || !(hi > lo)) continue;
@@ -364,7 +368,7 @@ Status Controller::Step(const Model& model, const RobotState& state, const Refer
   // Null-space damping −N D_n Nᵀ q̇ (§11), dissipative for any N.
   scratch_ = state.v;
   projector_.ApplyTranspose(scratch_);
-  tau_damping_ = (-p_[ParamId::kNullspaceDampingGain]) * torque_mask_.cwiseProduct(scratch_);
+  tau_damping_ = (-p_[ParamId::kNullspaceDampingGain]) * damping_mask_.cwiseProduct(scratch_);
   projector_.Apply(tau_damping_);
   diag.tasks[Slot(TaskId::kNullspaceDamping)] =
       TaskReport{tau_damping_.norm(), p_[ParamId::kNullspaceDampingGain] > 0.0};

@@ -194,6 +194,7 @@ class Controller {
   std::array<int, 3> base_{-1, -1, -1};
   std::vector<int> pc_;
   Eigen::VectorXd torque_mask_;
+  Eigen::VectorXd damping_mask_;  ///< null-space damping: torque joints without fingers
 
   // Tasks.
   GravityTask gravity_;
