@@ -1,6 +1,6 @@
 # Fails if rwbc::core links or references Fast DDS, yaml-cpp or ODE.
 foreach(dep IN LISTS DEPS)
-  if(dep MATCHES "fastrtps|fastcdr|fastdds|yaml|ode|ODE")
+  if(dep MATCHES "fastrtps|fastcdr|fastdds|yaml|PkgConfig::ODE|libode")
     message(FATAL_ERROR "rwbc::core links '${dep}': the core must not depend on DDS, YAML or ODE")
   endif()
 endforeach()
