@@ -27,6 +27,7 @@ add_subdirectory(idl)
 
 add_subdirectory(service/core)
 add_subdirectory(plant/sim)
+add_subdirectory(plant)
 add_subdirectory(service/config)
 add_subdirectory(service)
 

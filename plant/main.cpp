@@ -1,0 +1,146 @@
+// rwbc-plant: the ODE stand-in for the robot, served over DDS. See plant/src/plant_node.hpp for
+// the topics, plant/src/bridge.hpp for the joint order, config/robots/justin/plant.yaml for the
+// configuration.
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+
+#include <CLI/CLI.hpp>
+#include <algorithm>
+#include <atomic>
+#include <csignal>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "plant_node.hpp"
+#include "plant_yaml.hpp"
+#include "rwbc/dds/topic_name.hpp"
+#include "rwbc/plant_sim/plant_sim.hpp"
+
+namespace {
+
+// Set by the signal handler, read by the plant loop. A signal handler can reach nothing else.
+std::atomic<bool> g_stop{false};
+static_assert(std::atomic<bool>::is_always_lock_free);
+
+extern "C" void OnStopSignal(int /*signal*/) { g_stop.store(true); }
+
+void InstallSignalHandlers() {
+  struct sigaction action {};
+  action.sa_handler = OnStopSignal;
+  sigemptyset(&action.sa_mask);
+  action.sa_flags = 0;  // no SA_RESTART: a blocking sleep returns and the loop sees the flag
+  sigaction(SIGINT, &action, nullptr);
+  sigaction(SIGTERM, &action, nullptr);
+}
+
+std::string ReadText(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error(path + ": cannot open the file");
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+double Percentile(std::vector<double> v, double p) {
+  if (v.empty()) return 0.0;
+  const auto i = static_cast<std::size_t>(p * static_cast<double>(v.size() - 1));
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(i), v.end());
+  return v[i];
+}
+
+void WriteStats(const rwbc::plant::RunStats& s, const std::string& path) {
+  std::ofstream out(path);
+  if (!out) throw std::runtime_error(path + ": cannot write the statistics file");
+  out << "steps " << s.steps << "\n"
+      << "sim_time_s " << s.sim_time_s << "\n"
+      << "wall_time_s " << s.wall_time_s << "\n"
+      << "real_time_factor " << (s.wall_time_s > 0 ? s.sim_time_s / s.wall_time_s : 0.0) << "\n"
+      << "braked_steps " << s.braked_steps << "\n"
+      << "rejected_commands " << s.rejected_commands << "\n"
+      << "lockstep_timeouts " << s.lockstep_timeouts << "\n"
+      << "realtime_overruns " << s.realtime_overruns << "\n"
+      << "round_trip_samples " << s.round_trip_s.size() << "\n"
+      << "round_trip_median_s " << Percentile(s.round_trip_s, 0.5) << "\n"
+      << "round_trip_p99_s " << Percentile(s.round_trip_s, 0.99) << "\n"
+      << "round_trip_p999_s " << Percentile(s.round_trip_s, 0.999) << "\n"
+      << "step_cpu_median_s " << Percentile(s.step_cpu_s, 0.5) << "\n"
+      << "step_cpu_p99_s " << Percentile(s.step_cpu_s, 0.99) << "\n"
+      << "step_cpu_p999_s " << Percentile(s.step_cpu_s, 0.999) << "\n";
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const std::string config_dir = RWBC_CONFIG_DIR;
+  std::string urdf_path = config_dir + "/robots/justin/justin.urdf";
+  std::string model_path = config_dir + "/robots/justin/model.yaml";
+  std::string plant_path = config_dir + "/robots/justin/plant.yaml";
+  std::string stats_path;
+  rwbc::plant::NodeOptions options;
+  std::int64_t lockstep_timeout_ms = 0;
+
+  CLI::App app{
+      "rwbc-plant: ODE simulation of the robot behind its hardware interface over DDS.\n"
+      "Publishes rwbc/plant/sensors (one SensorState per step), rwbc/plant/description (latched:\n"
+      "joint order), rwbc/plant/obstacles, and the debug topics rwbc/plant/ground_truth and\n"
+      "rwbc/plant/contacts; reads rwbc/plant/command and rwbc/plant/disturbance. The DDS profile\n"
+      "is $FASTRTPS_DEFAULT_PROFILES_FILE, else config/dds/loopback.xml. Brakes whenever valid,\n"
+      "timely commands are missing. SIGINT/SIGTERM end it cleanly (exit code 0).",
+      "rwbc-plant"};
+  app.add_option("--urdf", urdf_path, "robot URDF")->capture_default_str();
+  app.add_option("--model", model_path, "model.yaml (couplings, position joints, wheel modules)")
+      ->capture_default_str();
+  app.add_option("--config", plant_path, "plant.yaml (physics, world, initial pose, clock)")
+      ->capture_default_str();
+  app.add_option("--domain", options.domain_id, "DDS domain id (0..232)")
+      ->check(CLI::Range(0, 232))
+      ->capture_default_str();
+  app.add_option("--namespace", options.robot_namespace, "robot namespace (topic prefix)");
+  app.add_flag("--lockstep", options.lockstep,
+               "step only when the command answering the last sensor sample arrived");
+  app.add_option("--lockstep-timeout-ms", lockstep_timeout_ms,
+                 "lock-step: brake and step after this long without the command "
+                 "(default: plant.yaml lockstep.timeout_ms)")
+      ->check(CLI::Range(std::int64_t{1}, std::int64_t{600000}));
+  app.add_option("--steps", options.max_steps, "stop after N steps (0 = run until stopped)")
+      ->capture_default_str();
+  app.add_option("--stats-file", stats_path,
+                 "write run statistics (steps, real-time factor, round trip, step time) here");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+
+  spdlog::set_default_logger(spdlog::stderr_color_mt("rwbc-plant"));
+  spdlog::set_pattern("[%H:%M:%S.%e] [rwbc-plant] [%l] %v");
+  InstallSignalHandlers();
+
+  try {
+    const std::string ns_error = rwbc::dds::ValidateNamespace(options.robot_namespace);
+    if (!ns_error.empty()) throw std::runtime_error("--namespace: " + ns_error);
+    const rwbc::plant::PlantProcessConfig config =
+        rwbc::plant::LoadPlantProcessConfig(plant_path, model_path);
+    options.lockstep_timeout_ms =
+        lockstep_timeout_ms > 0 ? lockstep_timeout_ms : config.lockstep_timeout_ms;
+    options.urdf_text = ReadText(urdf_path);
+    const auto sim = rwbc::plant_sim::PlantSim::FromUrdfFile(urdf_path, config.sim);
+    for (const std::string& w : sim->warnings()) spdlog::debug("plant: {}", w);
+
+    const rwbc::plant::RunStats stats = rwbc::plant::RunPlant(*sim, config, options, g_stop);
+    spdlog::info(
+        "stopped after {} steps: sim {:.3f} s in {:.3f} s wall (x{:.2f}), {} braked, {} "
+        "commands rejected, {} lock-step timeouts, {} real-time overruns",
+        stats.steps, stats.sim_time_s, stats.wall_time_s,
+        stats.wall_time_s > 0 ? stats.sim_time_s / stats.wall_time_s : 0.0, stats.braked_steps,
+        stats.rejected_commands, stats.lockstep_timeouts, stats.realtime_overruns);
+    if (!stats_path.empty()) WriteStats(stats, stats_path);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "rwbc-plant: error: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,53 @@
+#pragma once
+/// \file
+/// plant.yaml (+ the parts of model.yaml the plant needs) → the typed configuration of the
+/// rwbc-plant process. Read once at start; every error names the file, the key path, the value
+/// and what was expected, e.g. `plant.yaml: solver.iterations = -3: expected an integer >= 1`.
+
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "rwbc/plant_sim/plant_config.hpp"
+
+namespace rwbc::plant {
+
+/// Thrown for unreadable, malformed or invalid configuration; the message says where and why.
+class ConfigError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// Everything the plant process reads from its YAML files.
+struct PlantProcessConfig {
+  /// The simulation: plant.yaml's physics and world plus model.yaml's couplings, position
+  /// joints and wheel modules.
+  plant_sim::PlantConfig sim;
+  std::string robot_name{"robot"};
+  /// Wheel module names from model.yaml (`base_wheels[i].name`), order of every per-wheel field.
+  std::vector<std::string> wheel_module_names;
+  double tof_range_m{2.0};                  ///< world objects this close to the base are published
+  double command_max_age_s{0.02};           ///< real-time: older commands brake the plant
+  std::int64_t lockstep_timeout_ms{100};    ///< lock-step: no command this long → brake, step
+  std::int64_t obstacles_every_steps{100};  ///< publication decimation of plant/obstacles
+  std::int64_t ground_truth_every_steps{10};    ///< ... of plant/ground_truth
+  std::int64_t contacts_every_steps{10};        ///< ... of plant/contacts
+  std::vector<std::string> ground_truth_links;  ///< link poses on plant/ground_truth
+  double invalid_command_log_period_s{1.0};     ///< rate limit of "command rejected" logs
+};
+
+/// Reads \p plant_yaml_path and \p model_yaml_path. Unknown keys of plant.yaml are errors;
+/// model.yaml keys the plant does not use are skipped (the controller reads them).
+/// \throws ConfigError naming the file, key path, value and expectation.
+PlantProcessConfig LoadPlantProcessConfig(const std::string& plant_yaml_path,
+                                          const std::string& model_yaml_path);
+
+/// As LoadPlantProcessConfig, from YAML text; \p plant_source and \p model_source name the texts
+/// in messages.
+PlantProcessConfig ParsePlantProcessConfig(const std::string& plant_yaml,
+                                           const std::string& plant_source,
+                                           const std::string& model_yaml,
+                                           const std::string& model_source);
+
+}  // namespace rwbc::plant
