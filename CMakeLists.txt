@@ -35,3 +35,5 @@ if(RWBC_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
 endif()
+
+include(cmake/install.cmake)  # install rules: rwbc-* programs to bin/, config/ to share/rwbc/config

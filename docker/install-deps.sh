@@ -24,6 +24,8 @@ build_packages=(
   libgtest-dev libgmock-dev libbenchmark-dev libmujoco-dev libqhull-dev
   python3 python3-matplotlib python3-numpy
   iproute2 procps
+  # container system test (tests/system): podman with runc (crun fails on these hosts' cgroups)
+  podman buildah runc debootstrap
 )
 
 mode=${1:-all}
