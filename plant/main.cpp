@@ -10,6 +10,7 @@
 #include <csignal>
 #include <cstdio>
 #include <fstream>
+#include <memory>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -127,7 +128,13 @@ int main(int argc, char** argv) {
     options.lockstep_timeout_ms =
         lockstep_timeout_ms > 0 ? lockstep_timeout_ms : config.lockstep_timeout_ms;
     options.urdf_text = ReadText(urdf_path);
-    const auto sim = rwbc::plant_sim::PlantSim::FromUrdfFile(urdf_path, config.sim);
+    std::unique_ptr<rwbc::plant_sim::PlantSim> sim;
+    try {
+      sim = rwbc::plant_sim::PlantSim::FromUrdfFile(urdf_path, config.sim);
+    } catch (const rwbc::plant_sim::PlantError& e) {
+      throw std::runtime_error("cannot build the plant from " + urdf_path + " with " + plant_path +
+                               " and " + model_path + ": " + e.what());
+    }
     for (const std::string& w : sim->warnings()) spdlog::debug("plant: {}", w);
 
     const rwbc::plant::RunStats stats = rwbc::plant::RunPlant(*sim, config, options, g_stop);
