@@ -25,7 +25,7 @@ build_packages=(
   python3 python3-matplotlib python3-numpy
   iproute2 procps
   # container system test (tests/system): podman with runc (crun fails on these hosts' cgroups)
-  podman buildah runc debootstrap
+  podman buildah runc debootstrap python3-yaml
 )
 
 mode=${1:-all}
