@@ -291,6 +291,52 @@ struct PlantSim::Impl {
     return AtA.ldlt().solve(Atb);
   }
 
+  // Kinematic platform: sets the velocities of the (kinematic) child bodies of the three
+  // virtual joints from the joint rates, walking the chain from the world outwards; ODE then
+  // moves them rigidly by these velocities during the step. The virtual joints stay as ODE
+  // joints between kinematic bodies: they belong to no island (no rows), but their getters
+  // still read positions and rates from the body states (ground truth, as before).
+  void SetKinematicBaseVelocity(const Eigen::Vector3d& rates) {
+    std::array<bool, 3> done{false, false, false};
+    for (int pass = 0; pass < 3; ++pass) {
+      for (int k = 0; k < 3; ++k) {
+        if (done[k]) continue;
+        const Joint& j = joints[base_joints[k]];
+        Eigen::Vector3d v_parent = Eigen::Vector3d::Zero();
+        Eigen::Vector3d w_parent = Eigen::Vector3d::Zero();
+        Eigen::Vector3d c_parent = Eigen::Vector3d::Zero();
+        if (j.parent_body != kStaticBody) {
+          int parent_k = -1;
+          for (int i = 0; i < 3; ++i) {
+            if (joints[base_joints[i]].child_body == j.parent_body) parent_k = i;
+          }
+          if (parent_k < 0 || !done[parent_k]) continue;  // parent first
+          const dBodyID p = bodies[j.parent_body].id;
+          v_parent = FromOde(dBodyGetLinearVel(p));
+          w_parent = FromOde(dBodyGetAngularVel(p));
+          c_parent = FromOde(dBodyGetPosition(p));
+        }
+        const dBodyID c = bodies[j.child_body].id;
+        const Eigen::Vector3d c_child = FromOde(dBodyGetPosition(c));
+        const Eigen::Vector3d axis = JointAxisW(j);
+        Eigen::Vector3d v = v_parent + w_parent.cross(c_child - c_parent);
+        Eigen::Vector3d w = w_parent;
+        if (j.prismatic) {
+          v += axis * rates[k];
+        } else {
+          dVector3 a;
+          dJointGetHingeAnchor(j.id, a);
+          const Eigen::Vector3d anchor = FromOde(a);
+          w += axis * rates[k];
+          v = v_parent + w_parent.cross(anchor - c_parent) + w.cross(c_child - anchor);
+        }
+        dBodySetLinearVel(c, v.x(), v.y(), v.z());
+        dBodySetAngularVel(c, w.x(), w.y(), w.z());
+        done[k] = true;
+      }
+    }
+  }
+
   static void NearCallback(void* data, dGeomID o1, dGeomID o2) {
     static_cast<Impl*>(data)->Collide(o1, o2);
   }
@@ -775,6 +821,10 @@ PlantSim::PlantSim(const std::string& urdf_xml, const PlantConfig& config)
     s.platform_body = theta.child_body;
     s.platform_link = theta.child_link;
     for (int k : s.base_joints) s.bodies[s.joints[k].child_body].no_floor = true;
+    if (cfg.base.kinematic_platform) {
+      // After dBodySetMass: kinematic bodies have infinite mass (ODE zeroes their inverse).
+      for (int k : s.base_joints) dBodySetKinematic(s.bodies[s.joints[k].child_body].id);
+    }
     for (const Impl::Module& m : s.modules) {
       for (int k : {m.leg, m.steer, m.wheel}) {
         if (k >= 0) s.bodies[s.joints[k].child_body].no_floor = true;
@@ -1152,10 +1202,14 @@ StepStatus PlantSim::Step(const ActuatorInput& input) {
     A.col(0) = s.JointAxisW(jx).head<2>();
     A.col(1) = s.JointAxisW(jy).head<2>();
     const Eigen::Vector2d rates = A.colPivHouseholderQr().solve(v_anchor_W.head<2>());
-    const double fmax = config_.base.max_force_n;
-    s.SetMotor(jx, rates.x(), fmax);
-    s.SetMotor(jy, rates.y(), fmax);
-    s.SetMotor(jt, sign_t * nu.z(), fmax);
+    if (config_.base.kinematic_platform) {
+      s.SetKinematicBaseVelocity({rates.x(), rates.y(), sign_t * nu.z()});
+    } else {
+      const double fmax = config_.base.max_force_n;
+      s.SetMotor(jx, rates.x(), fmax);
+      s.SetMotor(jy, rates.y(), fmax);
+      s.SetMotor(jt, sign_t * nu.z(), fmax);
+    }
   }
 
   // Disturbances.

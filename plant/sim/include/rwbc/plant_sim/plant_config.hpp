@@ -66,6 +66,14 @@ struct BaseJoints {
   std::string y_joint{"base_y_joint"};
   std::string theta_joint{"base_theta_joint"};
   double max_force_n{1.0e6};  ///< fmax of the virtual velocity motors (N, Nm): "rigid"
+  /// true (default): the platform and the two virtual links are ODE *kinematic* bodies whose
+  /// velocity the plant sets every step (the base velocity logic is exact and rigid), so the
+  /// three virtual joints produce no constraint rows and the upper body and each wheel module
+  /// form their own ODE islands (ODE treats a joint to a kinematic body like one to the world,
+  /// with that body's velocity). The upper body still feels the base's accelerations through
+  /// its joint to the moving platform. false: the old model, the virtual joints as ODE
+  /// slider/slider/hinge velocity motors with max_force_n, everything one island (slow).
+  bool kinematic_platform{true};
 };
 
 /// Everything the plant needs besides the URDF.
