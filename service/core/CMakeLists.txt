@@ -13,6 +13,7 @@ add_library(rwbc_core
   src/projection.cpp
   src/tasks.cpp
   src/controller.cpp
+  src/mobile_base.cpp
 )
 add_library(rwbc::core ALIAS rwbc_core)
 target_include_directories(rwbc_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -77,3 +77,20 @@ saturation:
 
 control:
   period: 0.001  # s, [1e-4, 0.02]: nominal control period (used when the state time does not advance)
+
+icr:
+  weight: 1.0  # 1, [0.0, 1.0]: ICR singularity avoidance on / off (METHOD.md 7)
+  gain: 600.0  # Ns/m, [0.0, 20000.0]: kappa: f_ICR = -kappa |nu|_L^2 grad_nu W (workless)
+  length_scale: 0.4  # m, [0.05, 5.0]: L of the ICR sphere h = (-v_y, v_x, L w)/|.|
+  extent_fraction: 0.9  # 1, [0.0, 1.0]: field radius / half the angular gap to the nearest wheel (<= 1: no overlap)
+  max_extent: 0.5  # rad, [0.01, 0.785]: cap on the ICR field radius on the sphere
+
+legs:
+  weight: 1.0  # 1, [0.0, 1.0]: leg repulsion on (1) / legs held (0)
+  gain: 150.0  # N, [0.0, 2000.0]: leg repulsion force at the ICR (along the leg)
+  mass: 5.0  # kg, [0.1, 500.0]: leg admittance virtual mass
+  damping: 300.0  # Ns/m, [1.0, 10000.0]: leg admittance damping
+  stiffness: 1000.0  # N/m, [0.0, 100000.0]: leg admittance spring towards leg length 0
+  max_velocity: 0.2  # m/s, [0.0, 1.0]: leg velocity command limit (URDF 0.2 m/s)
+  tracking_gain: 10.0  # 1/s, [0.0, 100.0]: leg command correction towards the desired length
+  limit_margin: 0.005  # m, [0.0, 0.05]: desired leg lengths stay this far inside the URDF limits

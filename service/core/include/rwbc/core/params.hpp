@@ -104,7 +104,30 @@ namespace rwbc::core {
   X(kSaturationEffortFraction, "saturation.effort_fraction", "1", 0.05, 1.0, 1.0,                 \
     "torques are clipped at this fraction of the URDF effort limits")                             \
   X(kControlPeriod, "control.period", "s", 1e-4, 0.02, 1e-3,                                      \
-    "nominal control period (used when the state time does not advance)")
+    "nominal control period (used when the state time does not advance)")                         \
+  X(kIcrWeight, "icr.weight", "1", 0.0, 1.0, 1.0,                                                 \
+    "ICR singularity avoidance on / off (METHOD.md 7)")                                           \
+  X(kIcrGain, "icr.gain", "Ns/m", 0.0, 20000.0, 600.0,                                            \
+    "kappa: f_ICR = -kappa |nu|_L^2 grad_nu W (workless)")                                        \
+  X(kIcrLengthScale, "icr.length_scale", "m", 0.05, 5.0, 0.4,                                     \
+    "L of the ICR sphere h = (-v_y, v_x, L w)/|.|")                                               \
+  X(kIcrExtentFraction, "icr.extent_fraction", "1", 0.0, 1.0, 0.9,                                \
+    "field radius / half the angular gap to the nearest wheel (<= 1: no overlap)")                \
+  X(kIcrMaxExtent, "icr.max_extent", "rad", 0.01, 0.785, 0.5,                                     \
+    "cap on the ICR field radius on the sphere")                                                  \
+  X(kLegsWeight, "legs.weight", "1", 0.0, 1.0, 1.0, "leg repulsion on (1) / legs held (0)")       \
+  X(kLegsGain, "legs.gain", "N", 0.0, 2000.0, 150.0,                                              \
+    "leg repulsion force at the ICR (along the leg)")                                             \
+  X(kLegsMass, "legs.mass", "kg", 0.1, 500.0, 5.0, "leg admittance virtual mass")                 \
+  X(kLegsDamping, "legs.damping", "Ns/m", 1.0, 10000.0, 300.0, "leg admittance damping")          \
+  X(kLegsStiffness, "legs.stiffness", "N/m", 0.0, 100000.0, 1000.0,                               \
+    "leg admittance spring towards leg length 0")                                                 \
+  X(kLegsMaxVelocity, "legs.max_velocity", "m/s", 0.0, 1.0, 0.2,                                  \
+    "leg velocity command limit (URDF 0.2 m/s)")                                                  \
+  X(kLegsTrackingGain, "legs.tracking_gain", "1/s", 0.0, 100.0, 10.0,                             \
+    "leg command correction towards the desired length")                                          \
+  X(kLegsLimitMargin, "legs.limit_margin", "m", 0.0, 0.05, 0.005,                                 \
+    "desired leg lengths stay this far inside the URDF limits")
 
 /// Identifies one controller parameter; the index into ParameterSet::values.
 enum class ParamId : int {
