@@ -31,21 +31,33 @@ constexpr auto kSampleTimeout = 10s;
 
 /// The test side of the hardware interface: reads sensors and the plant's description, writes
 /// commands.
+///
+/// Start-up order matters in lock-step: the plant takes its first step once it sees a command
+/// writer, so the command writer is created only after the sensor reader has matched the plant's
+/// sensor writer. Otherwise sample 0 could reach a reader that does not know the writer yet
+/// (reliable + volatile drops it) and the run would start with a lock-step timeout.
 class Commander {
  public:
   Commander(std::uint32_t domain, bool lockstep)
-      : participant_(domain, {LoopbackProfile(), "", "test_commander"}),
+      : lockstep_(lockstep),
+        participant_(domain, {LoopbackProfile(), "", "test_commander"}),
         description_(participant_, dds::TopicName("", "plant/description"), dds::LatchedQos()),
         sensors(participant_, dds::TopicName("", dds::topics::kPlantSensors),
-                dds::SensorQos(lockstep)),
-        commands(participant_, dds::TopicName("", dds::topics::kPlantCommand),
-                 dds::SensorQos(lockstep)) {}
+                dds::SensorQos(lockstep)) {}
 
-  /// Waits for the latched description. \return false on timeout.
-  bool ReadDescription() {
-    if (!description_.WaitForData(kDiscoveryTimeout)) return false;
-    return description_.Take(description);
+  /// Waits for the plant's sensor writer and its latched description, then creates the command
+  /// writer. \return false on timeout.
+  bool Connect() {
+    if (!sensors.WaitForMatch(kDiscoveryTimeout)) return false;
+    if (!description_.WaitForData(kDiscoveryTimeout) || !description_.Take(description)) {
+      return false;
+    }
+    commands_ = std::make_unique<dds::Writer<rwbc::ActuatorCommand>>(
+        participant_, dds::TopicName("", dds::topics::kPlantCommand), dds::SensorQos(lockstep_));
+    return true;
   }
+
+  bool Send(const rwbc::ActuatorCommand& c) { return commands_ && commands_->Write(c); }
 
   /// A valid command answering \p s: hold the measured torques and positions, base still.
   [[nodiscard]] rwbc::ActuatorCommand Hold(const rwbc::SensorState& s) const {
@@ -60,13 +72,16 @@ class Commander {
   }
 
  private:
+  bool lockstep_{false};
   dds::Participant participant_;
   dds::Reader<rwbc::RobotDescription> description_;
 
  public:
   rwbc::RobotDescription description;
   dds::Reader<rwbc::SensorState> sensors;
-  dds::Writer<rwbc::ActuatorCommand> commands;
+
+ private:
+  std::unique_ptr<dds::Writer<rwbc::ActuatorCommand>> commands_;
 };
 
 std::map<std::string, double> ReadStats(const std::string& path) {
@@ -98,7 +113,7 @@ TEST_F(PlantProcess, LockStepDeliversOneSamplePerCommandOver10000Steps) {
                               "--lockstep-timeout-ms", "5000", "--stats-file", stats});
   {
     Commander commander(domain, /*lockstep=*/true);
-    ASSERT_TRUE(commander.ReadDescription()) << Stderr();
+    ASSERT_TRUE(commander.Connect()) << Stderr();
     ASSERT_EQ(commander.description.joint_names().size(), 43U);
 
     rwbc::SensorState s;
@@ -118,7 +133,7 @@ TEST_F(PlantProcess, LockStepDeliversOneSamplePerCommandOver10000Steps) {
       if (s.step() == kSteps) break;
       // Exactly one sample per command: nothing else may be waiting before we answer.
       ASSERT_FALSE(commander.sensors.Take(extra)) << "extra sample at step " << extra.step();
-      ASSERT_TRUE(commander.commands.Write(commander.Hold(s)));
+      ASSERT_TRUE(commander.Send(commander.Hold(s)));
     }
     EXPECT_EQ(received, kSteps + 1);
     EXPECT_EQ(braked, 0U) << "valid commands were not applied";
@@ -136,7 +151,7 @@ TEST_F(PlantProcess, RealTimeBrakesWithin50msWhenCommandsStop) {
   const std::uint32_t domain = IntegrationDomain(2);
   auto plant = Start(domain, {});
   Commander commander(domain, /*lockstep=*/false);
-  ASSERT_TRUE(commander.ReadDescription()) << Stderr();
+  ASSERT_TRUE(commander.Connect()) << Stderr();
 
   // Command until the plant has applied our commands for a while (it brakes before the first).
   rwbc::SensorState s;
@@ -150,7 +165,7 @@ TEST_F(PlantProcess, RealTimeBrakesWithin50msWhenCommandsStop) {
     while (commander.sensors.Take(s)) got = true;  // best-effort: answer the newest
     if (!got) continue;
     applied += s.braking() ? 0 : 1;
-    ASSERT_TRUE(commander.commands.Write(commander.Hold(s)));
+    ASSERT_TRUE(commander.Send(commander.Hold(s)));
     last_answered = s.step();
   }
 
@@ -204,7 +219,9 @@ TEST_P(PlantBadInput, ExitsNonZeroWithTheMessage) {
   EXPECT_NE(*code, 0);
   EXPECT_NE(Stderr().find(p.expected), std::string::npos) << "expected '" << p.expected << "' in:\n"
                                                           << Stderr();
-  if (p.urdf != nullptr) EXPECT_NE(Stderr().find(urdf), std::string::npos) << "names the file";
+  if (p.urdf != nullptr) {
+    EXPECT_NE(Stderr().find(urdf), std::string::npos) << "names the file";
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(
@@ -249,7 +266,7 @@ TEST_F(PlantProcess, MalformedCommandsAreRejectedAndTheRobotBrakes) {
                               "--config", dir_.Write("plant.yaml", yaml), "--stats-file", stats});
   {
     Commander commander(domain, /*lockstep=*/true);
-    ASSERT_TRUE(commander.ReadDescription()) << Stderr();
+    ASSERT_TRUE(commander.Connect()) << Stderr();
     const std::set<std::uint64_t> malformed{10, 20, 30};
     rwbc::SensorState s;
     for (std::uint64_t k = 0; k <= 40; ++k) {
@@ -264,7 +281,7 @@ TEST_F(PlantProcess, MalformedCommandsAreRejectedAndTheRobotBrakes) {
       if (k == 10) c.torques_nm(std::vector<double>(3, 0.0));
       if (k == 20) c.torques_nm()[5] = std::numeric_limits<double>::quiet_NaN();
       if (k == 30) c.modes()[0] = rwbc::JOINT_MODE_POSITION;
-      ASSERT_TRUE(commander.commands.Write(c));
+      ASSERT_TRUE(commander.Send(c));
     }
   }
   ASSERT_EQ(plant->Wait(30s), 0) << Stderr();

@@ -1,0 +1,305 @@
+#!/usr/bin/env python3
+"""Integration tests of the rwbc command-line clients against the real processes.
+
+One test per invocation: `client_tests.py TEST --bin BUILD/bin --config CONFIG_DIR --domain N`.
+Every child runs with the loopback profile on the test's own domain; every wait is bounded and
+on a condition; every process started is stopped (SIGINT, then SIGKILL) and shared memory of a
+killed one cleaned. Exit 0 = pass, 77 = skipped (ctest SKIP_RETURN_CODE), else fail.
+"""
+
+import argparse
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+
+SKIP = 77
+TOOLS = ["rwbc-goal", "rwbc-gains", "rwbc-cmd", "rwbc-echo", "rwbc-record", "rwbc-push",
+         "rwbc-cyclone-goal"]
+
+
+class Failure(Exception):
+    pass
+
+
+class Skip(Exception):
+    pass
+
+
+def check(condition, message):
+    if not condition:
+        raise Failure(message)
+
+
+class Env:
+    def __init__(self, args, tmp):
+        self.bin = args.bin
+        self.config = args.config
+        self.domain = args.domain
+        self.tmp = tmp
+        self.env = dict(os.environ)
+        self.env["FASTRTPS_DEFAULT_PROFILES_FILE"] = os.path.join(args.config, "dds",
+                                                                   "loopback.xml")
+        self.env["CYCLONEDDS_URI"] = "file://" + os.path.join(args.config, "dds",
+                                                              "cyclone-loopback.xml")
+        self.children = []
+
+    def exe(self, name):
+        return os.path.join(self.bin, name)
+
+    def run(self, name, *argv, timeout=60):
+        r = subprocess.run([self.exe(name), *argv], env=self.env, capture_output=True, text=True,
+                           timeout=timeout)
+        print(f"$ {name} {' '.join(argv)}\n{r.stdout}{r.stderr}(exit {r.returncode})", flush=True)
+        return r
+
+    def start(self, name, *argv):
+        log = open(os.path.join(self.tmp, f"{name}.{len(self.children)}.log"), "wb")
+        p = subprocess.Popen([self.exe(name), *argv], env=self.env, stdout=log,
+                             stderr=subprocess.STDOUT, start_new_session=True)
+        self.children.append((name, p, log))
+        return p
+
+    def start_plant(self, lockstep=False):
+        if not os.access(self.exe("rwbc-plant"), os.X_OK):
+            raise Skip("rwbc-plant is not built")
+        args = ["--domain", str(self.domain)]
+        if lockstep:
+            args.append("--lockstep")
+        return self.start("rwbc-plant", *args)
+
+    def start_service(self):
+        if not os.access(self.exe("rwbc-service"), os.X_OK):
+            raise Skip("rwbc-service is not built yet")
+        self.start_plant(lockstep=True)
+        self.start("rwbc-service", "--domain", str(self.domain))
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline:
+            r = self.run("rwbc-cmd", "status", "--json", *self.dom(), "--timeout", "2")
+            if r.returncode == 0 and json.loads(r.stdout.splitlines()[-1])["plant_link_ok"]:
+                break
+        else:
+            raise Failure("rwbc-service did not report a plant link within 60 s")
+        r = self.run("rwbc-cmd", "activate", *self.dom(), "--timeout", "20")
+        check(r.returncode == 0, "activate failed")
+
+    def dom(self):
+        return ["--domain", str(self.domain)]
+
+    def stop_all(self):
+        killed = False
+        for name, p, log in reversed(self.children):
+            if p.poll() is None:
+                p.send_signal(signal.SIGINT)
+                try:
+                    p.wait(timeout=10)
+                except subprocess.TimeoutExpired:
+                    p.kill()
+                    p.wait(timeout=10)
+                    killed = True
+            log.close()
+            with open(log.name, errors="replace") as f:
+                tail = f.readlines()[-8:]
+            print(f"--- {name} (exit {p.returncode}) log tail:\n{''.join(tail)}", flush=True)
+        if killed:
+            subprocess.run(["fastdds", "shm", "clean"], capture_output=True)
+
+
+def truth_link(env, link, timeout="20"):
+    r = env.run("rwbc-echo", "plant/ground_truth", "--count", "1", *env.dom(), "--timeout",
+                timeout)
+    check(r.returncode == 0, "no ground truth from the plant")
+    sample = json.loads(r.stdout.splitlines()[-1])
+    for l in sample["links"]:
+        if l["name"] == link:
+            p = l["pose"]["position_m"]
+            return sample["sim_time_s"], (p["x"], p["y"], p["z"])
+    raise Failure(f"{link} not in the ground truth links")
+
+
+# ---- tests -----------------------------------------------------------------------------------
+
+def test_help(env):
+    for tool in TOOLS:
+        r = env.run(tool, "--help", timeout=20)
+        check(r.returncode == 0, f"{tool} --help exited {r.returncode}")
+        check("usage" in r.stdout.lower() or "options" in r.stdout.lower(),
+              f"{tool} --help printed no usage")
+
+
+def test_bad_args(env):
+    cases = [
+        ("rwbc-goal", ["tcp", "--position", "1", "2"], "position"),
+        ("rwbc-goal", ["tcp", "--position", "0", "0", "0", "--interp", "linear"], "interp"),
+        ("rwbc-goal", ["tcp", "--position", "nan", "0", "0"], "finite"),
+        ("rwbc-goal", ["posture", "--joint", "torso_joint_1"], "NAME=VALUE"),
+        ("rwbc-goal", [], "subcommand"),
+        ("rwbc-gains", ["set", "cartesian.right.stiffness_translational"], "NAME=VALUE"),
+        ("rwbc-gains", ["set", "a=1,x"], "not a number"),
+        ("rwbc-cmd", ["fly"], "unknown command"),
+        ("rwbc-cmd", ["enable-task"], "task"),
+        ("rwbc-echo", ["no/such/topic"], "unknown topic"),
+        ("rwbc-echo", ["state", "--domain", "999"], "domain"),
+        ("rwbc-record", ["--count", "-3"], "count"),
+        ("rwbc-push", ["--force", "1", "0", "0"], "link"),
+        ("rwbc-push", ["--link", "right_tcp", "--force", "inf", "0", "0"], "finite"),
+        ("rwbc-cyclone-goal", ["--position", "1", "x", "0"], "position"),
+        ("rwbc-cyclone-goal", ["--bogus"], "option"),
+        ("rwbc-echo", ["state", "--namespace", "9bad"], "namespace"),
+    ]
+    for tool, argv, word in cases:
+        r = env.run(tool, *argv, "--timeout", "1", timeout=30) if tool == "rwbc-echo" and \
+            "--namespace" in argv else env.run(tool, *argv, timeout=30)
+        check(r.returncode != 0, f"{tool} {argv}: exit 0 on bad arguments")
+        text = (r.stderr + r.stdout).lower()
+        check(word.lower() in text, f"{tool} {argv}: the reason does not mention '{word}'")
+    # Nobody on the domain: a client times out with a reason instead of hanging.
+    r = env.run("rwbc-cmd", "activate", *env.dom(), "--timeout", "1", timeout=30)
+    check(r.returncode == 4 and "not found" in r.stderr, "rwbc-cmd without a service: exit 4")
+    r = env.run("rwbc-push", "--link", "right_tcp", *env.dom(), "--timeout", "1", timeout=30)
+    check(r.returncode == 4 and "no plant" in r.stderr, "rwbc-push without a plant: exit 4")
+
+
+def test_push_moves_link(env):
+    env.start_plant(lockstep=False)  # real time, braking: no commander needed
+    t0, p0 = truth_link(env, "right_tcp")
+    r = env.run("rwbc-push", "--link", "right_tcp", "--force", "0", "0", "-2000",
+                "--duration", "0.3", *env.dom(), "--timeout", "20")
+    check(r.returncode == 0, "rwbc-push failed")
+    deadline = time.monotonic() + 20
+    moved = 0.0
+    while time.monotonic() < deadline and moved < 0.005:
+        _, p = truth_link(env, "right_tcp")
+        moved = math.dist(p, p0)
+    print(f"right_tcp moved {1000 * moved:.1f} mm under the push", flush=True)
+    check(moved >= 0.005, f"right_tcp moved only {1000 * moved:.2f} mm")
+    # A record of the ground truth passes its count check (best-effort, same host).
+    r = env.run("rwbc-record", "--no-diagnostics", "--ground-truth", "--duration", "1",
+                "--out-dir", env.tmp, *env.dom(), "--timeout", "10", timeout=60)
+    check(r.returncode in (0, 4), "rwbc-record of the plant failed")
+
+
+def test_cyclone_to_fastdds(env):
+    """A TcpGoal written by the Cyclone C client arrives intact at a Fast DDS reader (rwbc-echo):
+    discovery over UDP on loopback, matching QoS, identical type names and XCDR1 layout."""
+    echo = subprocess.Popen([env.exe("rwbc-echo"), "goal/tcp", "--count", "1", *env.dom(),
+                             "--timeout", "60"], env=env.env, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    try:
+        r = env.run("rwbc-cyclone-goal", "--send-only", "--tcp", "left", "--position", "0.1",
+                    "0.2", "0.3", "--quaternion", "0", "0", "0.6", "0.8", "--duration", "2.5",
+                    "--interp", "quintic", *env.dom(), "--timeout", "30", timeout=60)
+        check(r.returncode == 0, "the Cyclone client could not deliver its goal")
+        out, err = echo.communicate(timeout=30)
+        print(out, err, flush=True)
+        check(echo.returncode == 0, "rwbc-echo received no goal")
+        g = json.loads(out.splitlines()[-1])
+        p, q = g["target_pose"]["position_m"], g["target_pose"]["orientation"]
+        check(g["tcp_name"] == "left_tcp" and g["reference_frame"] == "world", f"names {g}")
+        check((p["x"], p["y"], p["z"]) == (0.1, 0.2, 0.3), f"position {p}")
+        check((q["x"], q["y"], q["z"], q["w"]) == (0, 0, 0.6, 0.8), f"orientation {q}")
+        check(g["duration_s"] == 2.5 and g["interpolation"] == "quintic", f"timing {g}")
+        check(g["goal_id"] > 0, "goal id 0")
+        # Without a service the full client times out with a reason (exit 4), it does not hang.
+        r = env.run("rwbc-cyclone-goal", "--position", "0.1", "0.2", "0.3", *env.dom(),
+                    "--timeout", "2", timeout=30)
+        check(r.returncode == 4 and "not found" in r.stderr, "no service: exit 4 with a reason")
+    finally:
+        if echo.poll() is None:
+            echo.kill()
+            echo.wait()
+
+
+def test_goal(env):
+    env.start_service()
+    r = env.run("rwbc-goal", "tcp", "--tcp", "right", "--position", "0.1", "0", "0.05",
+                "--relative", "--duration", "1.5", "--json", *env.dom(), "--timeout", "60",
+                timeout=180)
+    check(r.returncode == 0, "the TCP goal was not reached")
+    last = json.loads(r.stdout.splitlines()[-1])
+    check(last["status"] == "SUCCEEDED", f"last status {last['status']}")
+    r = env.run("rwbc-gains", "get", *env.dom())
+    check(r.returncode == 0, "rwbc-gains get failed")
+    r = env.run("rwbc-gains", "set", "no.such.parameter=1", *env.dom())
+    check(r.returncode == 2, "an unknown parameter must be rejected (exit 2)")
+
+
+def test_cyclone_goal(env):
+    env.start_service()
+    r = env.run("rwbc-cyclone-goal", "--tcp", "right", "--position", "0.1", "0", "0.05",
+                "--relative", "--duration", "1.5", *env.dom(), "--timeout", "60", timeout=180)
+    check(r.returncode == 0, "the Cyclone client's goal was not reached")
+    check("SUCCEEDED" in r.stdout, "no SUCCEEDED status printed")
+
+
+def test_record(env):
+    env.start_service()
+    summary = os.path.join(env.tmp, "summary.json")
+    r = env.run("rwbc-record", "--count", "500", "--check", "--out-dir", env.tmp, "--summary",
+                summary, *env.dom(), "--timeout", "30", timeout=180)
+    check(r.returncode == 0, "rwbc-record's count check failed")
+    with open(summary) as f:
+        s = json.load(f)
+    check(s["state"]["received"] >= 500 and s["state"]["missing"] == 0, f"summary {s}")
+    with open(os.path.join(env.tmp, "state.csv")) as f:
+        check(sum(1 for _ in f) == s["state"]["received"] + 1, "CSV rows != samples received")
+
+
+def test_scenario(env):
+    if not os.access(env.exe("rwbc-service"), os.X_OK):
+        raise Skip("rwbc-service is not built yet")
+    out = os.path.join(env.tmp, "scenario")
+    script = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "..",
+                          "clients", "scenarios", "run_scenario.py")
+    r = subprocess.run([sys.executable, script, "reach-and-return", "--build-dir",
+                        os.path.dirname(env.bin), "--out", out, "--domain", str(env.domain)],
+                       env=env.env, capture_output=True, text=True, timeout=600)
+    print(r.stdout, r.stderr, flush=True)
+    check(r.returncode == 0, f"run_scenario.py exited {r.returncode}")
+    for png in ("tcp_error.png", "task_torques.png", "base_motion.png"):
+        path = os.path.join(out, "reach-and-return", png)
+        check(os.path.getsize(path) > 1000, f"{png} missing or empty")
+    check("all goals reached" in r.stdout, "the summary does not report the goals reached")
+
+
+TESTS = {
+    "help": test_help,
+    "bad_args": test_bad_args,
+    "push_moves_link": test_push_moves_link,
+    "cyclone_to_fastdds": test_cyclone_to_fastdds,
+    "goal": test_goal,
+    "cyclone_goal": test_cyclone_goal,
+    "record": test_record,
+    "scenario": test_scenario,
+}
+
+
+def main():
+    parser = argparse.ArgumentParser()
+    parser.add_argument("test", choices=sorted(TESTS))
+    parser.add_argument("--bin", required=True)
+    parser.add_argument("--config", required=True)
+    parser.add_argument("--domain", type=int, required=True)
+    args = parser.parse_args()
+    with tempfile.TemporaryDirectory(prefix="rwbc_clients_") as tmp:
+        env = Env(args, tmp)
+        try:
+            TESTS[args.test](env)
+        except Skip as e:
+            print(f"SKIPPED: {e}")
+            return SKIP
+        except (Failure, subprocess.TimeoutExpired) as e:
+            print(f"FAILED: {e}")
+            return 1
+        finally:
+            env.stop_all()
+    print("PASSED")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
