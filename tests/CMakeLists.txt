@@ -14,6 +14,7 @@ add_subdirectory(unit/base)
 add_subdirectory(unit/config)
 add_subdirectory(unit/dds)
 add_subdirectory(unit/plant)
+add_subdirectory(unit/collision)
 
 if(RWBC_BUILD_BENCHMARKS)
   add_subdirectory(bench)
