@@ -16,3 +16,8 @@ target_link_libraries(bench_plant_dds PRIVATE rwbc::dds rwbc::warnings)
 target_compile_definitions(bench_plant_dds PRIVATE ${RWBC_TEST_DEFINITIONS}
   RWBC_PLANT_EXE="$<TARGET_FILE:rwbc-plant>")
 add_dependencies(bench_plant_dds rwbc-plant)
+
+# Self-collision stage vs a brute-force FCL sweep (issue 5).
+add_executable(bench_collision bench_collision.cpp)
+target_link_libraries(bench_collision PRIVATE rwbc::core rwbc::config rwbc::warnings)
+target_compile_definitions(bench_collision PRIVATE ${RWBC_TEST_DEFINITIONS})
