@@ -213,11 +213,7 @@ RunStats RunPlant(plant_sim::PlantSim& sim, const PlantProcessConfig& config,
     const std::uint64_t k = sim.sensors().step;
     const std::uint64_t stamp = SimTimeNs(sim.sensors().time_s);
 
-    FillSensorState(sim, map, sensors);
-    sensors.header().seq(seq_sensors++);
-    sensors.header().stamp_ns(stamp);
-    const auto t_published = Clock::now();
-    sensor_writer.Write(sensors);
+    // Debug topics first: the lock-step round trip starts when the sensors are written.
     if (k % static_cast<std::uint64_t>(config.ground_truth_every_steps) == 0) {
       FillGroundTruth(sim, config.ground_truth_links, truth);
       truth.header().seq(seq_truth++);
@@ -236,6 +232,11 @@ RunStats RunPlant(plant_sim::PlantSim& sim, const PlantProcessConfig& config,
       obstacles.header().stamp_ns(stamp);
       obstacle_writer.Write(obstacles);
     }
+    FillSensorState(sim, map, sensors);
+    sensors.header().seq(seq_sensors++);
+    sensors.header().stamp_ns(stamp);
+    const auto t_published = Clock::now();
+    sensor_writer.Write(sensors);
     if (stop.load() || (options.max_steps > 0 && k >= options.max_steps)) break;
 
     // The command for this step.

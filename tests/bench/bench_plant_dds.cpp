@@ -301,13 +301,15 @@ struct PlantRun {
   bool ok{false};
 };
 
-PlantRun LockStepPlant(std::uint32_t domain, const std::string& dir) {
+PlantRun LockStepPlant(std::uint32_t domain, const std::string& dir,
+                       const std::string& plant_config) {
   PlantRun run;
   const std::string stats_file = dir + "/plant_stats.txt";
-  Child plant(RWBC_PLANT_EXE,
-              {"--lockstep", "--steps", std::to_string(kPlantSteps), "--domain",
-               std::to_string(domain), "--stats-file", stats_file},
-              dir + "/plant_stderr.txt");
+  std::vector<std::string> args{
+      "--lockstep",   "--steps", std::to_string(kPlantSteps), "--domain", std::to_string(domain),
+      "--stats-file", stats_file};
+  if (!plant_config.empty()) args.insert(args.end(), {"--config", plant_config});
+  Child plant(RWBC_PLANT_EXE, args, dir + "/plant_stderr.txt");
   {
     rwbc::dds::Participant participant(domain, {Profile(), "", "bench_echo"});
     rwbc::ActuatorCommand answer = MakeCommand();
@@ -354,6 +356,13 @@ int main(int argc, char** argv) {
   if (argc == 3 && std::string(argv[1]) == "--echo-child") {
     return EchoChild(static_cast<std::uint32_t>(std::stoul(argv[2])));
   }
+  // Optional: --config PLANT_YAML (default: the shipped config/robots/justin/plant.yaml).
+  const std::string plant_config =
+      argc == 3 && std::string(argv[1]) == "--config" ? std::string(argv[2]) : std::string();
+  if (argc > 1 && plant_config.empty()) {
+    std::fprintf(stderr, "usage: bench_plant_dds [--config plant.yaml]\n");
+    return 2;
+  }
   ::setenv("FASTRTPS_DEFAULT_PROFILES_FILE", Profile().c_str(), 1);
   const std::uint32_t domain = 10U + 10U * (static_cast<std::uint32_t>(::getpid()) % 22U) + 9U;
   const std::string self = std::filesystem::read_symlink("/proc/self/exe").string();
@@ -363,7 +372,7 @@ int main(int argc, char** argv) {
   std::printf("bench_plant_dds: Justin, %zu joints, DDS domain %u (loopback.xml)\n", kJoints,
               domain);
   const std::vector<double> bare_before = BareEchoRoundTrips(domain, self, dir + "/echo1.txt");
-  const PlantRun plant = LockStepPlant(domain, dir);
+  const PlantRun plant = LockStepPlant(domain, dir, plant_config);
   const std::vector<double> bare_after = BareEchoRoundTrips(domain, self, dir + "/echo2.txt");
   if (bare_before.empty() || bare_after.empty() || !plant.ok) {
     std::fprintf(stderr, "bench_plant_dds: a run failed (see %s)\n", dir.c_str());

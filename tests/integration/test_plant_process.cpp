@@ -29,6 +29,10 @@ const std::string kJustinDir = std::string(RWBC_CONFIG_DIR) + "/robots/justin";
 constexpr auto kDiscoveryTimeout = 20s;
 constexpr auto kSampleTimeout = 10s;
 
+/// A robot namespace of this test process: even if another test process happens to use the same
+/// domain id, its topics do not match ours.
+std::string TestNamespace() { return "plant_it_" + std::to_string(::getpid()); }
+
 /// The test side of the hardware interface: reads sensors and the plant's description, writes
 /// commands.
 ///
@@ -41,8 +45,9 @@ class Commander {
   Commander(std::uint32_t domain, bool lockstep)
       : lockstep_(lockstep),
         participant_(domain, {LoopbackProfile(), "", "test_commander"}),
-        description_(participant_, dds::TopicName("", "plant/description"), dds::LatchedQos()),
-        sensors(participant_, dds::TopicName("", dds::topics::kPlantSensors),
+        description_(participant_, dds::TopicName(TestNamespace(), "plant/description"),
+                     dds::LatchedQos()),
+        sensors(participant_, dds::TopicName(TestNamespace(), dds::topics::kPlantSensors),
                 dds::SensorQos(lockstep)) {}
 
   /// Waits for the plant's sensor writer and its latched description, then creates the command
@@ -53,7 +58,8 @@ class Commander {
       return false;
     }
     commands_ = std::make_unique<dds::Writer<rwbc::ActuatorCommand>>(
-        participant_, dds::TopicName("", dds::topics::kPlantCommand), dds::SensorQos(lockstep_));
+        participant_, dds::TopicName(TestNamespace(), dds::topics::kPlantCommand),
+        dds::SensorQos(lockstep_));
     return true;
   }
 
@@ -96,7 +102,7 @@ std::map<std::string, double> ReadStats(const std::string& path) {
 class PlantProcess : public ::testing::Test {
  protected:
   std::unique_ptr<ChildProcess> Start(std::uint32_t domain, std::vector<std::string> args) {
-    args.insert(args.end(), {"--domain", std::to_string(domain)});
+    args.insert(args.end(), {"--domain", std::to_string(domain), "--namespace", TestNamespace()});
     return std::make_unique<ChildProcess>(kPlantExe, args, dir_.File("stdout.txt"),
                                           dir_.File("stderr.txt"));
   }
