@@ -18,9 +18,10 @@ using rwbc::plant_sim::PlantSim;
 using rwbc::plant_sim::Solver;
 using rwbc::plant_sim::WheelModule;
 
-PlantConfig JustinConfig(Solver solver) {
+PlantConfig JustinConfig(Solver solver, bool kinematic_platform) {
   PlantConfig config;
   config.solver = solver;
+  config.base.kinematic_platform = kinematic_platform;
   config.couplings = {{"torso_joint_4", {{"torso_joint_2", -1.0}, {"torso_joint_3", -1.0}}, 0.0}};
   config.position_joints = {{"neck_joint_1", 40.0}, {"neck_joint_2", 40.0}};
   for (const auto& [name, x, y] :
@@ -49,8 +50,10 @@ double ThreadSeconds() {
 
 void BM_PlantStepJustin(benchmark::State& state) {
   const auto solver = static_cast<Solver>(state.range(0));
+  const int mode = static_cast<int>(state.range(1));  // 0 moving, 1 braked, 2 alternating
+  const bool kinematic = state.range(2) != 0;
   const auto plant = PlantSim::FromUrdfFile(
-      std::string(RWBC_CONFIG_DIR) + "/robots/justin/justin.urdf", JustinConfig(solver));
+      std::string(RWBC_CONFIG_DIR) + "/robots/justin/justin.urdf", JustinConfig(solver, kinematic));
   ActuatorInput in = plant->ZeroInput();
   in.base_velocity = {0.2, 0.05, 0.1};
   // Gravity on, the robot braked every other 500 steps: both motor-free and motor-heavy steps.
@@ -58,7 +61,7 @@ void BM_PlantStepJustin(benchmark::State& state) {
   samples.reserve(20000);
   std::size_t k = 0;
   for (auto _ : state) {
-    in.brake = (k / 500) % 2 == 1;
+    in.brake = mode == 1 || (mode == 2 && (k / 500) % 2 == 1);
     const double t0 = ThreadSeconds();
     benchmark::DoNotOptimize(plant->Step(in));
     samples.push_back(ThreadSeconds() - t0);
@@ -74,8 +77,9 @@ void BM_PlantStepJustin(benchmark::State& state) {
   state.SetLabel(solver == Solver::kWorldStep ? "dWorldStep" : "dWorldQuickStep(50)");
 }
 BENCHMARK(BM_PlantStepJustin)
-    ->Arg(static_cast<int>(Solver::kWorldStep))
-    ->Arg(static_cast<int>(Solver::kQuickStep))
+    ->ArgsProduct({{static_cast<int>(Solver::kWorldStep), static_cast<int>(Solver::kQuickStep)},
+                   {0, 1, 2},
+                   {1, 0}})
     ->Iterations(5000)
     ->Unit(benchmark::kMicrosecond);
 

@@ -136,5 +136,64 @@ TEST_F(PlantJustin, LegsExtendOnCommand) {
   EXPECT_LT(plant->ground_truth().base_velocity.norm(), 1e-3);
 }
 
+// The upper body feels the base's accelerations physically (d'Alembert): in the platform frame
+// a base acceleration a acts like an extra gravity −a. Every upper-body joint is held by its
+// position servo (ODE motor, so the torque sensors read the holding torque); plant A has no
+// gravity and ramps the base velocity at a; plant B stands still under gravity −a. Their holding
+// torques must agree. Run for the kinematic platform and for the old virtual-joint base.
+class BaseAcceleration : public PlantJustin, public ::testing::WithParamInterface<bool> {};
+
+TEST_P(BaseAcceleration, ReactionOnTheUpperBodyEqualsPseudoGravity) {
+  constexpr double kAccel = 2.0;  // m/s², platform x
+  auto make = [&](const Eigen::Vector3d& gravity) {
+    PlantConfig config = JustinConfig();
+    config.base.kinematic_platform = GetParam();
+    config.gravity_W = gravity;
+    config.position_joints.clear();
+    const auto probe = PlantSim::FromUrdfFile(JustinPath(), JustinConfig());
+    for (int j = 0; j < probe->num_joints(); ++j) {
+      const JointKind kind = probe->joint_kind(j);
+      if (kind == JointKind::kTorque || kind == JointKind::kPosition) {
+        config.position_joints.push_back({probe->joint_names()[j], 40.0});
+      }
+    }
+    return PlantSim::FromUrdfFile(JustinPath(), config);
+  };
+  const auto moving = make(Eigen::Vector3d::Zero());
+  const auto pseudo = make(Eigen::Vector3d(-kAccel, 0.0, 0.0));
+  const ActuatorInput hold_moving = moving->ZeroInput();
+  const ActuatorInput hold_pseudo = pseudo->ZeroInput();
+  ActuatorInput in = hold_moving;
+  const int steps = 300;
+  Eigen::VectorXd tau_moving = Eigen::VectorXd::Zero(moving->num_joints());
+  Eigen::VectorXd tau_pseudo = Eigen::VectorXd::Zero(pseudo->num_joints());
+  const int averaged = 50;
+  for (int k = 0; k < steps; ++k) {
+    in.base_velocity = {kAccel * moving->time_step() * (k + 1), 0.0, 0.0};
+    ASSERT_TRUE(moving->Step(in).ok);
+    ASSERT_TRUE(pseudo->Step(hold_pseudo).ok);
+    if (k >= steps - averaged) {
+      tau_moving += moving->sensors().tau / averaged;
+      tau_pseudo += pseudo->sensors().tau / averaged;
+    }
+  }
+  // The base did accelerate as commanded.
+  EXPECT_NEAR(moving->ground_truth().base_velocity.x(), kAccel * moving->time_step() * steps, 0.01);
+  for (const char* name : {"torso_joint_2", "torso_joint_3"}) {
+    const int j = Index(*moving, name);
+    EXPECT_GT(std::abs(tau_pseudo[j]), 2.0) << name;  // a real load, not noise
+    EXPECT_NEAR(tau_moving[j], tau_pseudo[j], 0.05 * std::abs(tau_pseudo[j])) << name;
+  }
+  // And every other joint: same reaction within 5 % of the largest torque.
+  EXPECT_LT((tau_moving - tau_pseudo).cwiseAbs().maxCoeff(),
+            0.05 * tau_pseudo.cwiseAbs().maxCoeff());
+}
+
+INSTANTIATE_TEST_SUITE_P(Base, BaseAcceleration, ::testing::Values(true, false),
+                         [](const ::testing::TestParamInfo<bool>& p) {
+                           return p.param ? std::string("KinematicPlatform")
+                                          : std::string("VirtualJoints");
+                         });
+
 }  // namespace
 }  // namespace rwbc::plant_sim
