@@ -4,3 +4,23 @@ find_package(nlohmann_json REQUIRED)
 
 add_executable(rwbc-model tools/rwbc_model.cpp)
 target_link_libraries(rwbc-model PRIVATE rwbc::core rwbc::config CLI11::CLI11 nlohmann_json::nlohmann_json rwbc::warnings)
+
+# rwbc-service: config loading, msg <-> core converters, the control loop (library for the unit
+# tests), and the process.
+find_package(yaml-cpp REQUIRED)
+find_package(spdlog REQUIRED)
+
+add_library(rwbc_service STATIC
+  src/config.cpp
+  src/convert.cpp
+  src/service.cpp)
+add_library(rwbc::service ALIAS rwbc_service)
+target_include_directories(rwbc_service PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_compile_features(rwbc_service PUBLIC cxx_std_20)
+target_link_libraries(rwbc_service
+  PUBLIC rwbc::core rwbc::config rwbc::dds
+  PRIVATE yaml-cpp spdlog::spdlog rwbc::warnings)
+
+add_executable(rwbc-service main.cpp)
+target_link_libraries(rwbc-service PRIVATE rwbc::service spdlog::spdlog CLI11::CLI11 rwbc::warnings)
+target_compile_definitions(rwbc-service PRIVATE RWBC_CONFIG_DIR="${RWBC_CONFIG_DIR}")

@@ -1,0 +1,35 @@
+# rwbc-service configuration for the Justin-like robot (service/src/config.cpp; every key except the
+# four paths is optional, defaults in rwbc::service::ServiceConfig; unknown keys are errors).
+# Paths are relative to this file. --domain and --namespace on the command line override.
+
+urdf: justin.urdf
+model: model.yaml
+collision: collision.yaml
+controller: controller.yaml
+
+robot_namespace: ""        # topic prefix: "<ns>/rwbc/..." (two robots on one domain)
+domain: 0
+
+rates:                     # decimated from the control rate (one step per plant sample)
+  state_hz: 100            # rwbc/state
+  diagnostics_hz: 10       # rwbc/diagnostics
+  status_hz: 2             # rwbc/status, besides every mode change
+
+watchdog:
+  timeout_ms: 30           # no sensor sample for this long -> FAULT (stop commanding)
+  resume_on_recovery: false  # false: re-latch and wait for ACTIVATE when sensors return
+
+ramps:
+  mode_s: 0.5              # Cartesian/posture stiffness into / out of GRAVITY_COMPENSATION
+  task_s: 0.2              # task weight on ENABLE_TASK / DISABLE_TASK
+  max_gain_s: 30.0         # longest GainUpdate.ramp_time_s accepted
+
+goals:
+  max_distance_m: 2.5      # a TCP target farther than this from reach_frame is rejected
+  reach_frame: base_link
+  min_duration_s: 0.05     # cubic / quintic goals
+  max_duration_s: 60.0
+  position_tolerance_m: 0.01       # SUCCEEDED: trajectory ended and error below these
+  orientation_tolerance_rad: 0.05
+  joint_tolerance_rad: 0.05
+  settle_timeout_s: 3.0            # ABORTED if not within tolerance this long after the end

@@ -1,0 +1,140 @@
+#pragma once
+/// \file
+/// Converters between the public messages (rwbc::*, generated from idl/rwbc.idl) and the core's
+/// types (rwbc::core). Free functions, no DDS entities: the control loop calls them, unit tests
+/// call them directly. Functions used every control step are allocation-free once their outputs
+/// are sized; goal and gain conversions run when a sample arrives and report the first problem
+/// as a reason naming the field and the value.
+
+#include <array>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "rwbc.h"  // generated from idl/rwbc.idl
+#include "rwbc/core/controller.hpp"
+#include "rwbc/core/model.hpp"
+#include "rwbc/core/params.hpp"
+#include "rwbc/service/config.hpp"
+
+namespace rwbc::service {
+
+/// Plant joint order (rwbc/plant/description) ↔ the controller model's coordinates, resolved
+/// once by name.
+struct JointMapping {
+  std::vector<std::string> plant_names;          ///< plant joint i (command order)
+  std::vector<rwbc::JointMode> plant_modes;      ///< plant joint i
+  std::vector<int> coordinate_of_plant;          ///< plant joint i → model coordinate
+  std::vector<int> position_slot_of_plant;       ///< plant joint i → Command::position index or -1
+  std::array<int, 3> base_coordinates{-1, -1, -1};  ///< model coordinates of base x, y, θ
+  std::size_t num_wheels{0};                      ///< wheel modules (leg velocity entries)
+
+  /// Resolves \p names (with \p modes) against \p model and \p controller: every plant joint must
+  /// be a model coordinate and every non-base coordinate a plant joint; a joint is POSITION for
+  /// the plant exactly when the controller treats it as position-controlled.
+  /// \throws std::invalid_argument naming the first mismatch.
+  static JointMapping Resolve(const core::Model& model, const core::Controller& controller,
+                              const core::ControllerConfig& config,
+                              const std::vector<std::string>& names,
+                              const std::vector<rwbc::JointMode>& modes, std::size_t num_wheels);
+
+  /// The order a plant built from the same URDF publishes (model coordinates without the base),
+  /// for the robot description before the plant's own has arrived.
+  static JointMapping FromModel(const core::Model& model, const core::Controller& controller,
+                                const core::ControllerConfig& config, std::size_t num_wheels);
+
+  [[nodiscard]] std::size_t size() const { return plant_names.size(); }
+  bool operator==(const JointMapping& other) const = default;
+};
+
+/// Base odometry (x, y, θ) and base-frame twist → the base coordinates of \p state.
+void OdometryToBase(const rwbc::Pose2D& odometry, const rwbc::Twist2D& twist_B,
+                    const std::array<int, 3>& base_coordinates, core::RobotState& state) noexcept;
+
+/// Sensor sample → measured state (model order). Allocation-free.
+/// \return "" or the first problem: a sequence of the wrong length or a non-finite value, e.g.
+///   "positions_rad[3] (torso_joint_4) is nan".
+std::string SensorsToState(const rwbc::SensorState& sensors, const JointMapping& map,
+                           core::RobotState& state);
+
+/// Controller command → actuator command answering plant step \p step: torques for torque
+/// joints, positions for position-controlled joints, base velocity, zero leg velocities.
+/// Allocation-free once \p out is sized (by a first call).
+void CommandToActuator(const core::Command& command, const JointMapping& map, std::uint64_t step,
+                       rwbc::ActuatorCommand& out);
+
+/// A braking actuator command answering \p step (the service does not command).
+void BrakeActuator(const JointMapping& map, std::uint64_t step, rwbc::ActuatorCommand& out);
+
+/// Message pose → core pose. Does not validate.
+core::Pose ToCorePose(const rwbc::Pose& pose);
+/// Core pose → message pose.
+rwbc::Pose ToMsgPose(const core::Pose& pose);
+
+/// \return "" if \p q is a finite unit quaternion (| |q| − 1 | ≤ 1e-3), else why not, with
+///   \p field as prefix.
+std::string CheckQuaternion(const rwbc::Quaternion& q, const std::string& field);
+
+/// What a TcpGoal is checked against.
+struct TcpGoalContext {
+  const core::Model* model{nullptr};
+  const std::vector<Eigen::Isometry3d>* X_WF{nullptr};  ///< current frame poses (world)
+  std::array<std::string, core::kNumSides> tcp_names;   ///< e.g. "right", "left" ("" = none)
+  std::array<std::string, core::kNumSides> tcp_frames;  ///< e.g. "right_tcp"
+  int reach_frame{-1};                                  ///< model frame of the reach check
+  GoalLimits limits;
+};
+
+/// A validated TCP goal in world coordinates.
+struct TcpTarget {
+  core::Side side{core::Side::kRight};
+  core::Pose X_W;               ///< target pose, world
+  double duration_s{0.0};
+  bool streamed{false};
+  core::TimeLaw law{core::TimeLaw::kCubic};
+};
+
+/// Validates \p goal: goal id, finite numbers, unit quaternion, known TCP (config name or frame),
+/// known reference frame ("world" or a model frame), duration in [min, max] unless STREAMED, the
+/// target within the reach limit. \return the rejection reason, or nullopt (then \p out is set).
+std::optional<std::string> ToTcpTarget(const rwbc::TcpGoal& goal, const TcpGoalContext& context,
+                                       TcpTarget& out);
+
+/// A validated posture goal.
+struct PostureTarget {
+  bool use_torso{false};
+  core::Pose torso_W;
+  bool use_base{false};
+  Eigen::Vector3d base_W{Eigen::Vector3d::Zero()};  ///< x, y, θ
+  std::vector<int> coordinates;                     ///< model coordinates of the joints
+  std::vector<double> positions;                    ///< their targets, rad or m
+  double duration_s{0.0};
+  bool streamed{false};
+  core::TimeLaw law{core::TimeLaw::kCubic};
+};
+
+/// Validates \p goal against \p model (joints must be controlled, non-base coordinates inside
+/// their limits; lengths equal; finite numbers; unit quaternion; no duplicates); gaze points are
+/// not supported yet (rejected). \return the rejection reason, or nullopt.
+std::optional<std::string> ToPostureTarget(const rwbc::PostureGoal& goal, const core::Model& model,
+                                           const std::array<int, 3>& base_coordinates,
+                                           bool has_torso, const GoalLimits& limits,
+                                           PostureTarget& out);
+
+/// Applies \p update to a copy of \p current, all or nothing: 1..MAX_PARAMS parameters, each
+/// known by name, not repeated, exactly one finite value inside its range; the ramp time finite
+/// and in [0, max_ramp_s]; the whole set valid. \return the reason naming the field, or nullopt
+/// (then \p out holds the new set).
+std::optional<std::string> ToParameterSet(const rwbc::GainUpdate& update,
+                                          const core::ParameterSet& current, double max_ramp_s,
+                                          core::ParameterSet& out);
+
+/// Every parameter of \p set (table order, at most MAX_PARAMS) as messages.
+std::vector<rwbc::Parameter> ToMsgParameters(const core::ParameterSet& set);
+
+/// The weight parameter that switches task \p task_name on and off: "<name>.weight", else
+/// "<parent>.weight" ("manipulability.right" → "manipulability.weight"). nullopt if none.
+std::optional<core::ParamId> TaskWeightParameter(const std::string& task_name);
+
+}  // namespace rwbc::service

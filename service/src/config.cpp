@@ -1,0 +1,229 @@
+#include "rwbc/service/config.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include "rwbc/dds/topic_name.hpp"
+
+namespace rwbc::service {
+namespace {
+
+/// A node with the file and the key path from the document root, for error messages.
+struct Node {
+  YAML::Node node;
+  const std::string* file{nullptr};
+  std::string path;
+
+  [[nodiscard]] Node Key(const std::string& key) const {
+    return {node[key], file, path.empty() ? key : path + "." + key};
+  }
+  [[nodiscard]] bool Has(const std::string& key) const { return node.IsMap() && node[key]; }
+};
+
+std::string Show(const YAML::Node& node) {
+  if (!node.IsDefined() || node.IsNull()) return "null";
+  if (node.IsScalar()) return node.Scalar();
+  YAML::Emitter out;
+  out.SetSeqFormat(YAML::Flow);
+  out.SetMapFormat(YAML::Flow);
+  out << node;
+  return out.c_str();
+}
+
+[[noreturn]] void Fail(const Node& n, const std::string& expected) {
+  throw ServiceConfigError(*n.file + ": " + (n.path.empty() ? "<document>" : n.path) + " = " +
+                           Show(n.node) + ": " + expected);
+}
+
+void RejectUnknownKeys(const Node& n, const std::set<std::string>& known) {
+  if (!n.node.IsMap()) Fail(n, "expected a map");
+  for (const auto& entry : n.node) {
+    const std::string key = entry.first.as<std::string>();
+    if (known.count(key) == 0) {
+      std::string list;
+      for (const std::string& k : known) list += (list.empty() ? "" : ", ") + k;
+      Fail(n.Key(key), "unknown key (expected one of: " + list + ")");
+    }
+  }
+}
+
+double Number(const Node& n) {
+  double value = 0.0;
+  if (!n.node.IsScalar() || !YAML::convert<double>::decode(n.node, value) || !std::isfinite(value)) {
+    Fail(n, "expected a finite number");
+  }
+  return value;
+}
+
+void ReadPositive(const Node& parent, const std::string& key, double& value) {
+  if (!parent.Has(key)) return;
+  const Node n = parent.Key(key);
+  const double v = Number(n);
+  if (!(v > 0.0)) Fail(n, "expected a number > 0");
+  value = v;
+}
+
+void ReadNonNegative(const Node& parent, const std::string& key, double& value) {
+  if (!parent.Has(key)) return;
+  const Node n = parent.Key(key);
+  const double v = Number(n);
+  if (v < 0.0) Fail(n, "expected a number >= 0");
+  value = v;
+}
+
+void ReadBool(const Node& parent, const std::string& key, bool& value) {
+  if (!parent.Has(key)) return;
+  const Node n = parent.Key(key);
+  bool v = false;
+  if (!n.node.IsScalar() || !YAML::convert<bool>::decode(n.node, v)) Fail(n, "expected true or false");
+  value = v;
+}
+
+void ReadString(const Node& parent, const std::string& key, std::string& value) {
+  if (!parent.Has(key)) return;
+  const Node n = parent.Key(key);
+  if (!n.node.IsScalar()) Fail(n, "expected a string");
+  value = n.node.Scalar();
+}
+
+/// A required path relative to the config file's folder; it must exist.
+std::string ReadPath(const Node& parent, const std::string& key,
+                     const std::filesystem::path& base) {
+  if (!parent.Has(key)) {
+    throw ServiceConfigError(*parent.file + ": " + key + ": missing (expected a file path)");
+  }
+  const Node n = parent.Key(key);
+  if (!n.node.IsScalar() || n.node.Scalar().empty()) Fail(n, "expected a file path");
+  std::filesystem::path p(n.node.Scalar());
+  if (p.is_relative()) p = base / p;
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(p, ec)) {
+    Fail(n, "no such file: " + p.string());
+  }
+  return p.lexically_normal().string();
+}
+
+YAML::Node LoadYaml(const std::string& path) {
+  try {
+    return YAML::LoadFile(path);
+  } catch (const YAML::BadFile&) {
+    throw ServiceConfigError(path + ": cannot open the file");
+  } catch (const YAML::Exception& e) {
+    throw ServiceConfigError(path + ": malformed YAML: " + e.what());
+  }
+}
+
+void CollectParameters(const Node& n, core::ParameterSet& set) {
+  if (n.node.IsMap()) {
+    for (const auto& entry : n.node) {
+      CollectParameters(n.Key(entry.first.as<std::string>()), set);
+    }
+    return;
+  }
+  if (n.path.empty()) Fail(n, "expected a map of parameter sections");
+  const double value = Number(n);
+  if (!core::FindParameter(n.path)) {
+    Fail(n, "unknown parameter '" + n.path + "' (see rwbc/core/params.hpp for the names)");
+  }
+  if (const auto error = core::SetByName(set, n.path, value)) Fail(n, error->reason);
+}
+
+}  // namespace
+
+ServiceConfig LoadServiceConfig(const std::string& path) {
+  ServiceConfig config;
+  config.source = path;
+  const Node root{LoadYaml(path), &path, ""};
+  RejectUnknownKeys(root, {"robot_namespace", "domain", "urdf", "model", "collision", "controller",
+                           "rates", "watchdog", "goals", "ramps"});
+  const std::filesystem::path base = std::filesystem::path(path).parent_path();
+  config.urdf_path = ReadPath(root, "urdf", base);
+  config.model_path = ReadPath(root, "model", base);
+  config.collision_path = ReadPath(root, "collision", base);
+  config.controller_path = ReadPath(root, "controller", base);
+  ReadString(root, "robot_namespace", config.robot_namespace);
+  if (const std::string why = dds::ValidateNamespace(config.robot_namespace); !why.empty()) {
+    Fail(root.Key("robot_namespace"), why);
+  }
+  if (root.Has("domain")) {
+    const Node n = root.Key("domain");
+    const double d = Number(n);
+    if (d < 0 || d > 232 || d != std::floor(d)) Fail(n, "expected an integer in [0, 232]");
+    config.domain_id = static_cast<std::uint32_t>(d);
+  }
+  if (root.Has("rates")) {
+    const Node r = root.Key("rates");
+    RejectUnknownKeys(r, {"state_hz", "diagnostics_hz", "status_hz"});
+    ReadPositive(r, "state_hz", config.state_rate_hz);
+    ReadPositive(r, "diagnostics_hz", config.diagnostics_rate_hz);
+    ReadPositive(r, "status_hz", config.status_rate_hz);
+  }
+  if (root.Has("watchdog")) {
+    const Node w = root.Key("watchdog");
+    RejectUnknownKeys(w, {"timeout_ms", "resume_on_recovery"});
+    double ms = config.watchdog_timeout_s * 1e3;
+    ReadPositive(w, "timeout_ms", ms);
+    config.watchdog_timeout_s = ms * 1e-3;
+    ReadBool(w, "resume_on_recovery", config.resume_on_recovery);
+  }
+  if (root.Has("ramps")) {
+    const Node r = root.Key("ramps");
+    RejectUnknownKeys(r, {"mode_s", "task_s", "max_gain_s"});
+    ReadNonNegative(r, "mode_s", config.mode_ramp_s);
+    ReadNonNegative(r, "task_s", config.task_ramp_s);
+    ReadNonNegative(r, "max_gain_s", config.max_gain_ramp_s);
+  }
+  if (root.Has("goals")) {
+    const Node g = root.Key("goals");
+    RejectUnknownKeys(g, {"max_distance_m", "reach_frame", "min_duration_s", "max_duration_s",
+                          "position_tolerance_m", "orientation_tolerance_rad",
+                          "joint_tolerance_rad", "settle_timeout_s"});
+    GoalLimits& l = config.goals;
+    ReadPositive(g, "max_distance_m", l.max_distance_m);
+    ReadString(g, "reach_frame", l.reach_frame);
+    ReadPositive(g, "min_duration_s", l.min_duration_s);
+    ReadPositive(g, "max_duration_s", l.max_duration_s);
+    ReadPositive(g, "position_tolerance_m", l.position_tolerance_m);
+    ReadPositive(g, "orientation_tolerance_rad", l.orientation_tolerance_rad);
+    ReadPositive(g, "joint_tolerance_rad", l.joint_tolerance_rad);
+    ReadNonNegative(g, "settle_timeout_s", l.settle_timeout_s);
+    if (l.min_duration_s > l.max_duration_s) {
+      Fail(g.Key("min_duration_s"),
+           "expected <= goals.max_duration_s = " + std::to_string(l.max_duration_s));
+    }
+  }
+  return config;
+}
+
+core::ParameterSet ParseControllerParameters(const std::string& yaml_text,
+                                             const std::string& source) {
+  YAML::Node doc;
+  try {
+    doc = YAML::Load(yaml_text);
+  } catch (const YAML::Exception& e) {
+    throw ServiceConfigError(source + ": malformed YAML: " + e.what());
+  }
+  core::ParameterSet set = core::ParameterSet::Defaults();
+  const Node root{doc, &source, ""};
+  if (!doc.IsMap()) Fail(root, "expected a map of parameter sections");
+  CollectParameters(root, set);
+  if (const auto error = core::Validate(set)) {
+    throw ServiceConfigError(source + ": " + error->field + ": " + error->reason);
+  }
+  return set;
+}
+
+core::ParameterSet LoadControllerParameters(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw ServiceConfigError(path + ": cannot open the file");
+  std::stringstream text;
+  text << in.rdbuf();
+  return ParseControllerParameters(text.str(), path);
+}
+
+}  // namespace rwbc::service

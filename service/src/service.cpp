@@ -1,0 +1,1049 @@
+#include "rwbc/service/service.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <ctime>
+#include <fstream>
+#include <optional>
+#include <semaphore>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "rwbc/config/robot_config.hpp"
+#include "rwbc/core/algorithms.hpp"
+#include "rwbc/core/controller.hpp"
+#include "rwbc/core/model.hpp"
+#include "rwbc/dds/participant.hpp"
+#include "rwbc/dds/reader.hpp"
+#include "rwbc/dds/topic_name.hpp"
+#include "rwbc/dds/writer.hpp"
+#include "rwbc/service/convert.hpp"
+#include "rwbc/service/mailbox.hpp"
+
+namespace rwbc::service {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+/// The plant's latched description (not in rwbc::dds::topics: a plant-side topic).
+constexpr std::string_view kPlantDescription = "plant/description";
+constexpr std::size_t kMailboxCapacity = 64;
+constexpr std::size_t kStatWindow = 1024;
+constexpr auto kPollPeriod = std::chrono::milliseconds(2);
+
+std::string ReadText(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw ServiceConfigError(path + ": cannot open the file");
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+double ThreadCpuSeconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+std::uint64_t RealtimeNs() {
+  return static_cast<std::uint64_t>(std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                        std::chrono::system_clock::now().time_since_epoch())
+                                        .count());
+}
+
+const char* ModeName(rwbc::ServiceMode mode) {
+  switch (mode) {
+    case rwbc::SERVICE_MODE_INACTIVE:
+      return "INACTIVE";
+    case rwbc::SERVICE_MODE_ACTIVE:
+      return "ACTIVE";
+    case rwbc::SERVICE_MODE_GRAVITY_COMPENSATION:
+      return "GRAVITY_COMPENSATION";
+    case rwbc::SERVICE_MODE_FAULT:
+      return "FAULT";
+  }
+  return "?";
+}
+
+std::string Truncate(std::string s, std::size_t n) {
+  if (s.size() > n) s.resize(n);
+  return s;
+}
+
+/// The controller's configure-time structure from model.yaml (TCPs named "right" / "left").
+core::ControllerConfig MakeControllerConfig(const config::RobotDescriptionConfig& description,
+                                            const std::string& source) {
+  core::ControllerConfig c;
+  c.tcp_frames = {"", ""};
+  for (const config::TcpFrameConfig& tcp : description.tcp_frames) {
+    if (tcp.name == "right") {
+      c.tcp_frames[static_cast<std::size_t>(core::Side::kRight)] = tcp.frame;
+    } else if (tcp.name == "left") {
+      c.tcp_frames[static_cast<std::size_t>(core::Side::kLeft)] = tcp.frame;
+    } else {
+      throw ServiceConfigError(source + ": tcp_frames." + tcp.name + ": expected the TCP names " +
+                               "right and left (the controller has two arms)");
+    }
+  }
+  c.torso_frame = description.torso_frame;
+  c.position_controlled_joints = description.position_controlled_joints;
+  return c;
+}
+
+double Wrap(double angle) { return std::remainder(angle, 2.0 * M_PI); }
+
+struct TcpGoalSlot {
+  bool active{false};
+  std::uint64_t id{0};
+  double t0{0.0};
+  double t_end{0.0};
+};
+
+struct PostureGoalSlot {
+  bool active{false};
+  std::uint64_t id{0};
+  double t0{0.0};
+  double duration{0.0};
+  core::TimeLaw law{core::TimeLaw::kCubic};
+  PostureTarget target;
+  Eigen::Vector3d base_from{Eigen::Vector3d::Zero()};
+  std::vector<double> q_from;
+};
+
+enum class FaultKind { kNone, kWatchdog, kOther };
+
+}  // namespace
+
+class Service::Impl {
+ public:
+  explicit Impl(const ServiceConfig& config)
+      : config_(config),
+        model_options_(config::LoadModelOptions(config.model_path, true)),
+        description_config_(config::LoadRobotDescriptionConfig(config.model_path)),
+        urdf_text_(ReadText(config.urdf_path)),
+        model_(core::Model::FromUrdfString(urdf_text_, model_options_)),
+        controller_config_(MakeControllerConfig(description_config_, config.model_path)),
+        controller_(Configure()),
+        collision_(config::LoadCollisionModel(config.collision_path, model_)),
+        ws_(model_),
+        state_(controller_.MakeState()),
+        refs_(controller_.MakeReferences()),
+        command_(controller_.MakeCommand()),
+        user_params_(LoadControllerParameters(config.controller_path)),
+        params_(user_params_),
+        participant_(config.domain_id, {"", "", "rwbc-service"}),
+        sensor_reader_(participant_, Topic(dds::topics::kPlantSensors), dds::SensorQos(true),
+                       [this](const rwbc::SensorState& s) {
+                         sensors_.Publish(s);
+                         sensor_signal_.release();
+                       }),
+        plant_description_reader_(participant_, Topic(kPlantDescription), dds::LatchedQos(),
+                                  plant_description_),
+        command_reader_(participant_, Topic(dds::topics::kCommand), dds::ReliableQos(16),
+                        [this](const rwbc::ServiceCommand& c) { commands_.Push(c); }),
+        tcp_goal_reader_(participant_, Topic(dds::topics::kGoalTcp), dds::ReliableQos(32),
+                         [this](const rwbc::TcpGoal& g) { tcp_goals_.Push(g); }),
+        posture_goal_reader_(participant_, Topic(dds::topics::kGoalPosture), dds::ReliableQos(16),
+                             [this](const rwbc::PostureGoal& g) { posture_goals_.Push(g); }),
+        gains_reader_(participant_, Topic(dds::topics::kGainsUpdate), dds::ReliableQos(16),
+                      [this](const rwbc::GainUpdate& g) { gain_updates_.Push(g); }),
+        actuator_writer_(participant_, Topic(dds::topics::kPlantCommand), dds::SensorQos(true)),
+        state_writer_(participant_, Topic(dds::topics::kState), dds::BestEffortQos()),
+        diagnostics_writer_(participant_, Topic(dds::topics::kDiagnostics), dds::BestEffortQos()),
+        goal_status_writer_(participant_, Topic(dds::topics::kGoalStatus), dds::ReliableQos(64)),
+        status_writer_(participant_, Topic(dds::topics::kStatus), dds::LatchedQos()),
+        gains_status_writer_(participant_, Topic(dds::topics::kGainsStatus), dds::LatchedQos()),
+        description_writer_(participant_, Topic(dds::topics::kRobotDescription),
+                            dds::LatchedQos()) {
+    for (const std::string& w : model_.warnings()) spdlog::warn("{}: {}", config_.urdf_path, w);
+    config::ValidateRobotDescription(description_config_, model_, config_.model_path);
+    for (int s = 0; s < core::kNumSides; ++s) {
+      const auto i = static_cast<std::size_t>(s);
+      tcp_frame_[i] = controller_config_.tcp_frames[i].empty()
+                          ? -1
+                          : model_.FrameIndex(controller_config_.tcp_frames[i]);
+      goal_context_.tcp_frames[i] = controller_config_.tcp_frames[i];
+      goal_context_.tcp_names[i] =
+          controller_config_.tcp_frames[i].empty() ? "" : (s == 0 ? "right" : "left");
+    }
+    torso_frame_ = controller_config_.torso_frame.empty()
+                       ? -1
+                       : model_.FrameIndex(controller_config_.torso_frame);
+    const auto reach = model_.FindFrame(config_.goals.reach_frame);
+    if (!reach) {
+      throw ServiceConfigError(config_.source + ": goals.reach_frame = " +
+                               config_.goals.reach_frame + ": not a frame of " +
+                               config_.urdf_path);
+    }
+    goal_context_.model = &model_;
+    goal_context_.X_WF = &ws_.X_WF;
+    goal_context_.reach_frame = *reach;
+    goal_context_.limits = config_.goals;
+    for (const char* name :
+         {"cartesian.right.stiffness_translational", "cartesian.right.stiffness_rotational",
+          "cartesian.left.stiffness_translational", "cartesian.left.stiffness_rotational",
+          "torso.stiffness_translational", "torso.stiffness_rotational",
+          "base_pose.stiffness_translational", "base_pose.stiffness_rotational",
+          "posture.stiffness", "posture.hand_stiffness"}) {
+      if (const auto id = core::FindParameter(name)) gravity_compensation_zero_.push_back(*id);
+    }
+    for (int t = 0; t < core::kNumTasks; ++t) {
+      task_weight_[static_cast<std::size_t>(t)] =
+          TaskWeightParameter(core::TaskName(static_cast<core::TaskId>(t)));
+    }
+    const double period = user_params_[core::ParamId::kControlPeriod];
+    state_every_ = std::max<std::uint64_t>(
+        1, static_cast<std::uint64_t>(std::llround(1.0 / (period * config_.state_rate_hz))));
+    diagnostics_every_ = std::max<std::uint64_t>(
+        1, static_cast<std::uint64_t>(std::llround(1.0 / (period * config_.diagnostics_rate_hz))));
+    mapping_ = JointMapping::FromModel(model_, controller_, controller_config_,
+                                       description_config_.base_wheels.size());
+    posture_.q_from.reserve(static_cast<std::size_t>(model_.nv()));
+    spdlog::info("model '{}': {} coordinates, {} collision hulls; domain {}, namespace '{}'",
+                 model_.robot_name(), model_.nv(), collision_.hulls.size(), config_.domain_id,
+                 config_.robot_namespace);
+  }
+
+  ~Impl() = default;
+  Impl(const Impl&) = delete;
+  Impl& operator=(const Impl&) = delete;
+  Impl(Impl&&) = delete;
+  Impl& operator=(Impl&&) = delete;
+
+  void Run(const std::atomic<bool>& stop);
+
+ private:
+  std::string Topic(std::string_view suffix) const {
+    return dds::TopicName(config_.robot_namespace, suffix);
+  }
+  core::Controller Configure() { return core::Controller::Configure(model_, controller_config_); }
+
+  // Lifecycle.
+  void HandleCommand(const rwbc::ServiceCommand& c);
+  void SetMode(rwbc::ServiceMode mode, const std::string& reason);
+  void EnterFault(FaultKind kind, const std::string& reason);
+  bool Latch();
+  core::ParameterSet Effective(rwbc::ServiceMode mode) const;
+  void RequestEffective(double ramp_s);
+
+  // Goals and gains.
+  void HandleTcpGoal(const rwbc::TcpGoal& goal);
+  void HandlePostureGoal(const rwbc::PostureGoal& goal);
+  void HandleGains(const rwbc::GainUpdate& update);
+  void UpdatePostureReferences(double t);
+  void TrackGoals(double t);
+  void AbortGoals(const std::string& reason);
+  void SendGoalStatus(std::uint64_t id, rwbc::GoalKind kind, rwbc::GoalState state,
+                      const std::string& reason, double progress = 0.0, double position_error = 0.0,
+                      double orientation_error = 0.0, std::uint64_t preempted_by = 0);
+
+  // Sensors and outputs.
+  void HandleDescription(const rwbc::RobotDescription& d);
+  void ControlStep(const rwbc::SensorState& sensors);
+  void PublishDescription();
+  void PublishState(const rwbc::SensorState& sensors);
+  void PublishDiagnostics(std::uint64_t step);
+  void PublishStatus();
+  void PublishGainStatus(std::uint64_t request_id, bool accepted, const std::string& reason);
+  bool Commanding() const {
+    return mode_ == rwbc::SERVICE_MODE_ACTIVE || mode_ == rwbc::SERVICE_MODE_GRAVITY_COMPENSATION;
+  }
+
+  ServiceConfig config_;
+  core::ModelOptions model_options_;
+  config::RobotDescriptionConfig description_config_;
+  std::string urdf_text_;
+  core::Model model_;
+  core::ControllerConfig controller_config_;
+  core::Controller controller_;
+  core::CollisionModel collision_;  // validated at start; the collision tasks will consume it
+  core::Workspace ws_;
+  core::RobotState state_;
+  core::References refs_;
+  core::Command command_;
+  core::ParameterSet user_params_;  // configured + accepted gain updates ("now in force")
+  core::RampedParameters params_;   // what the controller evaluates (mode and tasks applied)
+  JointMapping mapping_;
+  bool plant_mapping_{false};  // mapping_ comes from the plant's own description
+
+  std::array<int, core::kNumSides> tcp_frame_{-1, -1};
+  int torso_frame_{-1};
+  TcpGoalContext goal_context_;
+  std::vector<core::ParamId> gravity_compensation_zero_;
+  std::array<std::optional<core::ParamId>, core::kNumTasks> task_weight_{};
+  std::array<bool, core::kNumTasks> task_disabled_{};
+
+  // Hand-off from DDS threads (declared before the readers that fill them).
+  dds::LatestValue<rwbc::SensorState> sensors_;
+  std::counting_semaphore<> sensor_signal_{0};
+  dds::LatestValue<rwbc::RobotDescription> plant_description_;
+  Mailbox<rwbc::ServiceCommand> commands_{kMailboxCapacity};
+  Mailbox<rwbc::TcpGoal> tcp_goals_{kMailboxCapacity};
+  Mailbox<rwbc::PostureGoal> posture_goals_{kMailboxCapacity};
+  Mailbox<rwbc::GainUpdate> gain_updates_{kMailboxCapacity};
+
+  dds::Participant participant_;
+  dds::Reader<rwbc::SensorState> sensor_reader_;
+  dds::Reader<rwbc::RobotDescription> plant_description_reader_;
+  dds::Reader<rwbc::ServiceCommand> command_reader_;
+  dds::Reader<rwbc::TcpGoal> tcp_goal_reader_;
+  dds::Reader<rwbc::PostureGoal> posture_goal_reader_;
+  dds::Reader<rwbc::GainUpdate> gains_reader_;
+  dds::Writer<rwbc::ActuatorCommand> actuator_writer_;
+  dds::Writer<rwbc::RobotState> state_writer_;
+  dds::Writer<rwbc::Diagnostics> diagnostics_writer_;
+  dds::Writer<rwbc::GoalStatus> goal_status_writer_;
+  dds::Writer<rwbc::ServiceStatus> status_writer_;
+  dds::Writer<rwbc::GainStatus> gains_status_writer_;
+  dds::Writer<rwbc::RobotDescription> description_writer_;
+
+  // Control-thread state.
+  rwbc::ServiceMode mode_{rwbc::SERVICE_MODE_INACTIVE};
+  FaultKind fault_kind_{FaultKind::kNone};
+  std::string fault_reason_;
+  std::string transition_reason_{"started"};
+  std::uint64_t last_request_id_{0};
+  rwbc::CommandResult last_command_result_{rwbc::COMMAND_RESULT_NONE};
+  bool link_ok_{false};
+  bool have_state_{false};
+  Clock::time_point last_sensor_wall_{Clock::now()};
+  Clock::time_point link_lost_wall_{Clock::now()};
+  std::uint64_t last_step_{0};
+  bool have_last_step_{false};
+  std::uint64_t steps_{0};
+  std::uint64_t missed_{0};
+  std::uint64_t bad_samples_{0};
+  std::array<double, kStatWindow> compute_ring_{};
+  std::array<double, kStatWindow> compute_scratch_{};
+  std::size_t compute_count_{0};
+  double compute_time_s_{0.0};
+  double compute_max_since_diag_{0.0};
+  std::uint64_t state_every_{10};
+  std::uint64_t diagnostics_every_{100};
+  std::array<TcpGoalSlot, core::kNumSides> tcp_goal_{};
+  PostureGoalSlot posture_;
+
+  // Message buffers (reused: no allocation per step once sized).
+  rwbc::SensorState sensor_msg_;
+  rwbc::ActuatorCommand actuator_msg_;
+  rwbc::RobotState state_msg_;
+  rwbc::Diagnostics diagnostics_msg_;
+  std::uint64_t seq_actuator_{0};
+  std::uint64_t seq_state_{0};
+  std::uint64_t seq_diagnostics_{0};
+  std::uint64_t seq_goal_status_{0};
+  std::uint64_t seq_status_{0};
+  std::uint64_t seq_gains_{0};
+};
+
+// ----------------------------------------------------------------------------------- loop
+
+void Service::Impl::Run(const std::atomic<bool>& stop) {
+  PublishDescription();
+  PublishGainStatus(0, true, "start-up values from " + config_.controller_path);
+  PublishStatus();
+  rwbc::RobotDescription description;
+  const auto status_period = std::chrono::duration_cast<Clock::duration>(
+      std::chrono::duration<double>(1.0 / config_.status_rate_hz));
+  const auto watchdog = std::chrono::duration_cast<Clock::duration>(
+      std::chrono::duration<double>(config_.watchdog_timeout_s));
+  auto next_status = Clock::now() + status_period;
+  rwbc::ServiceCommand command;
+  rwbc::TcpGoal tcp_goal;
+  rwbc::PostureGoal posture_goal;
+  rwbc::GainUpdate gains;
+
+  while (!stop.load()) {
+    const bool signalled = sensor_signal_.try_acquire_for(kPollPeriod);
+    if (signalled) {
+      while (sensor_signal_.try_acquire()) {
+      }
+    }
+    if (plant_description_.TryTake(description)) HandleDescription(description);
+    // Lifecycle commands first (an ACTIVATE latches the state of the previous sample), then gains
+    // and goals, then the step for the newest sample.
+    while (commands_.TryPop(command)) HandleCommand(command);
+    while (gain_updates_.TryPop(gains)) HandleGains(gains);
+    while (tcp_goals_.TryPop(tcp_goal)) HandleTcpGoal(tcp_goal);
+    while (posture_goals_.TryPop(posture_goal)) HandlePostureGoal(posture_goal);
+
+    const auto now = Clock::now();
+    if (signalled && sensors_.TryTake(sensor_msg_)) {
+      ControlStep(sensor_msg_);
+    } else if (link_ok_ && now - last_sensor_wall_ > watchdog) {
+      link_ok_ = false;
+      link_lost_wall_ = now;
+      const double ms = std::chrono::duration<double, std::milli>(now - last_sensor_wall_).count();
+      char text[160];
+      std::snprintf(text, sizeof text, "watchdog: no sensor sample for %.1f ms (limit %.1f ms)",
+                    ms, config_.watchdog_timeout_s * 1e3);
+      if (Commanding()) {
+        EnterFault(FaultKind::kWatchdog, text);
+      } else {
+        spdlog::warn("{}", text);
+        PublishStatus();
+      }
+    }
+    if (Clock::now() >= next_status) {
+      next_status += status_period;
+      if (Clock::now() > next_status) next_status = Clock::now() + status_period;
+      PublishStatus();
+    }
+  }
+  // Leave the plant braking rather than on the last torques.
+  if (plant_mapping_ && have_last_step_) {
+    BrakeActuator(mapping_, last_step_, actuator_msg_);
+    actuator_writer_.Write(actuator_msg_);
+  }
+  spdlog::info("control thread stopped after {} steps", steps_);
+}
+
+void Service::Impl::HandleDescription(const rwbc::RobotDescription& d) {
+  std::vector<std::string> names;
+  for (const auto& n : d.joint_names()) names.push_back(n.to_string());
+  try {
+    JointMapping map = JointMapping::Resolve(model_, controller_, controller_config_, names,
+                                             d.joint_modes(), d.wheel_module_names().size());
+    const bool changed = !(map == mapping_);
+    if (changed && Commanding()) {
+      EnterFault(FaultKind::kOther, "the plant's joint order changed while commanding");
+    }
+    mapping_ = std::move(map);
+    if (changed || !plant_mapping_) {
+      plant_mapping_ = true;
+      PublishDescription();
+      spdlog::info("plant description: {} joints, {} wheel modules", mapping_.size(),
+                   mapping_.num_wheels);
+    }
+    plant_mapping_ = true;
+  } catch (const std::exception& e) {
+    plant_mapping_ = false;
+    EnterFault(FaultKind::kOther, std::string("plant description rejected: ") + e.what());
+  }
+}
+
+void Service::Impl::ControlStep(const rwbc::SensorState& sensors) {
+  if (!plant_mapping_) return;  // the joint order is not known yet
+  if (const std::string why = SensorsToState(sensors, mapping_, state_); !why.empty()) {
+    ++bad_samples_;
+    if (bad_samples_ < 10 || bad_samples_ % 1000 == 0) {
+      spdlog::warn("sensor sample {} rejected: {}", sensors.step(), why);
+    }
+    return;  // counts as missing: the watchdog decides
+  }
+  const auto now = Clock::now();
+  last_sensor_wall_ = now;
+  if (have_last_step_ && sensors.step() > last_step_ + 1) missed_ += sensors.step() - last_step_ - 1;
+  if (have_last_step_ && sensors.step() < last_step_) {
+    spdlog::info("plant step went back from {} to {} (plant restarted)", last_step_,
+                 sensors.step());
+  }
+  last_step_ = sensors.step();
+  have_last_step_ = true;
+  have_state_ = true;
+  if (!link_ok_) {
+    link_ok_ = true;
+    const double ms = std::chrono::duration<double, std::milli>(now - link_lost_wall_).count();
+    if (mode_ == rwbc::SERVICE_MODE_FAULT && fault_kind_ == FaultKind::kWatchdog) {
+      // Re-latch: references = measured, ramps restarted in the plant's (possibly new) clock.
+      params_ = core::RampedParameters(Effective(rwbc::SERVICE_MODE_ACTIVE));
+      const bool latched = Latch();
+      fault_kind_ = FaultKind::kNone;
+      fault_reason_.clear();
+      char text[200];
+      if (latched && config_.resume_on_recovery) {
+        std::snprintf(text, sizeof text,
+                      "sensors back after %.0f ms: desired poses re-latched to the measured ones, "
+                      "resumed (resume_on_recovery)",
+                      ms);
+        SetMode(rwbc::SERVICE_MODE_ACTIVE, text);
+      } else {
+        std::snprintf(text, sizeof text,
+                      "sensors back after %.0f ms: desired poses re-latched; send ACTIVATE", ms);
+        SetMode(rwbc::SERVICE_MODE_INACTIVE, text);
+      }
+    } else {
+      spdlog::info("sensor link up (step {})", sensors.step());
+      PublishStatus();
+    }
+  }
+
+  const double t = state_.time;
+  bool commanded = false;
+  if (Commanding()) {
+    UpdatePostureReferences(t);
+    const double cpu0 = ThreadCpuSeconds();
+    const core::Status status = controller_.Step(model_, state_, refs_, params_, ws_, command_);
+    compute_time_s_ = ThreadCpuSeconds() - cpu0;
+    compute_ring_[compute_count_ % kStatWindow] = compute_time_s_;
+    ++compute_count_;
+    compute_max_since_diag_ = std::max(compute_max_since_diag_, compute_time_s_);
+    ++steps_;
+    if (status == core::Status::kOk) {
+      CommandToActuator(command_, mapping_, sensors.step(), actuator_msg_);
+      commanded = true;
+    } else {
+      EnterFault(FaultKind::kOther, std::string("controller step failed: ") + core::ToString(status));
+    }
+  }
+  if (!commanded) BrakeActuator(mapping_, sensors.step(), actuator_msg_);
+  actuator_msg_.header().seq(seq_actuator_++);
+  actuator_msg_.header().stamp_ns(sensors.header().stamp_ns());
+  actuator_writer_.Write(actuator_msg_);
+
+  if (commanded) TrackGoals(t);
+  if (sensors.step() % state_every_ == 0) PublishState(sensors);
+  if (commanded && sensors.step() % diagnostics_every_ == 0) PublishDiagnostics(sensors.step());
+}
+
+// ----------------------------------------------------------------------------------- lifecycle
+
+bool Service::Impl::Latch() {
+  if (!have_state_) return false;
+  const core::Status s = controller_.Activate(model_, state_, params_, ws_, refs_);
+  if (s != core::Status::kOk) {
+    EnterFault(FaultKind::kOther, std::string("latching failed: ") + core::ToString(s));
+    return false;
+  }
+  return true;
+}
+
+core::ParameterSet Service::Impl::Effective(rwbc::ServiceMode mode) const {
+  core::ParameterSet p = user_params_;
+  for (int t = 0; t < core::kNumTasks; ++t) {
+    const auto i = static_cast<std::size_t>(t);
+    if (task_disabled_[i] && task_weight_[i]) p[*task_weight_[i]] = 0.0;
+  }
+  if (mode == rwbc::SERVICE_MODE_GRAVITY_COMPENSATION) {
+    for (core::ParamId id : gravity_compensation_zero_) p[id] = 0.0;
+  }
+  return p;
+}
+
+void Service::Impl::RequestEffective(double ramp_s) {
+  if (const auto error = params_.Request(Effective(mode_), state_.time, ramp_s)) {
+    spdlog::error("internal: effective parameter set rejected: {}: {}", error->field,
+                  error->reason);
+  }
+}
+
+void Service::Impl::SetMode(rwbc::ServiceMode mode, const std::string& reason) {
+  if (mode != mode_) spdlog::info("{} -> {}: {}", ModeName(mode_), ModeName(mode), reason);
+  mode_ = mode;
+  transition_reason_ = reason;
+  PublishStatus();
+}
+
+void Service::Impl::EnterFault(FaultKind kind, const std::string& reason) {
+  spdlog::error("FAULT: {}", reason);
+  fault_kind_ = kind;
+  fault_reason_ = reason;
+  AbortGoals("service FAULT: " + reason);
+  SetMode(rwbc::SERVICE_MODE_FAULT, reason);
+}
+
+void Service::Impl::HandleCommand(const rwbc::ServiceCommand& c) {
+  last_request_id_ = c.request_id();
+  bool accepted = true;
+  std::string reason;
+  const rwbc::ServiceMode before = mode_;
+  switch (c.command()) {
+    case rwbc::COMMAND_KIND_ACTIVATE:
+      if (mode_ == rwbc::SERVICE_MODE_FAULT) {
+        accepted = false;
+        reason = "ACTIVATE rejected: in FAULT (" + fault_reason_ + "); CLEAR_FAULT first";
+      } else if (!link_ok_ || !plant_mapping_) {
+        accepted = false;
+        reason = "ACTIVATE rejected: no sensor data from the plant";
+      } else if (mode_ == rwbc::SERVICE_MODE_ACTIVE) {
+        reason = "ACTIVATE: already ACTIVE";
+      } else {
+        const rwbc::ServiceMode from = mode_;
+        mode_ = rwbc::SERVICE_MODE_ACTIVE;
+        if (from == rwbc::SERVICE_MODE_INACTIVE) {
+          params_ = core::RampedParameters(Effective(mode_));
+        } else {
+          RequestEffective(config_.mode_ramp_s);  // stiffness back up from 0: no jump
+        }
+        if (!Latch()) {
+          accepted = false;
+          reason = "ACTIVATE failed: " + fault_reason_;
+        } else {
+          reason = std::string("ACTIVATE: desired poses latched to the measured ones (from ") +
+                   ModeName(from) + ")";
+        }
+      }
+      break;
+    case rwbc::COMMAND_KIND_DEACTIVATE:
+      if (mode_ == rwbc::SERVICE_MODE_FAULT) {
+        accepted = false;
+        reason = "DEACTIVATE rejected: in FAULT; CLEAR_FAULT first";
+      } else {
+        AbortGoals("service deactivated");
+        mode_ = rwbc::SERVICE_MODE_INACTIVE;
+        reason = "DEACTIVATE: not commanding, the plant brakes";
+      }
+      break;
+    case rwbc::COMMAND_KIND_GRAVITY_COMPENSATION:
+      if (mode_ == rwbc::SERVICE_MODE_FAULT) {
+        accepted = false;
+        reason = "GRAVITY_COMPENSATION rejected: in FAULT; CLEAR_FAULT first";
+      } else if (!link_ok_ || !plant_mapping_) {
+        accepted = false;
+        reason = "GRAVITY_COMPENSATION rejected: no sensor data from the plant";
+      } else if (mode_ == rwbc::SERVICE_MODE_GRAVITY_COMPENSATION) {
+        reason = "GRAVITY_COMPENSATION: already in it";
+      } else {
+        const rwbc::ServiceMode from = mode_;
+        AbortGoals("mode changed to GRAVITY_COMPENSATION");
+        if (from == rwbc::SERVICE_MODE_INACTIVE) {
+          params_ = core::RampedParameters(Effective(rwbc::SERVICE_MODE_ACTIVE));
+          if (!Latch()) {
+            accepted = false;
+            reason = "GRAVITY_COMPENSATION failed: " + fault_reason_;
+            break;
+          }
+        }
+        mode_ = rwbc::SERVICE_MODE_GRAVITY_COMPENSATION;
+        RequestEffective(config_.mode_ramp_s);
+        reason = "GRAVITY_COMPENSATION: Cartesian and posture stiffness ramp to 0 in " +
+                 std::to_string(config_.mode_ramp_s) + " s, safety tasks on";
+      }
+      break;
+    case rwbc::COMMAND_KIND_HOLD:
+      if (!Commanding()) {
+        accepted = false;
+        reason = std::string("HOLD rejected: the service is ") + ModeName(mode_);
+      } else {
+        AbortGoals("HOLD: desired poses re-latched");
+        Latch();
+        reason = "HOLD: desired poses re-latched to the measured ones";
+      }
+      break;
+    case rwbc::COMMAND_KIND_ENABLE_TASK:
+    case rwbc::COMMAND_KIND_DISABLE_TASK: {
+      const bool enable = c.command() == rwbc::COMMAND_KIND_ENABLE_TASK;
+      const std::string task_name = c.task_name().to_string();
+      int found = -1;
+      std::string known;
+      for (int t = 0; t < core::kNumTasks; ++t) {
+        const char* name = core::TaskName(static_cast<core::TaskId>(t));
+        if (task_weight_[static_cast<std::size_t>(t)]) {
+          known += (known.empty() ? "" : ", ") + std::string(name);
+        }
+        if (task_name == name) found = t;
+      }
+      if (found < 0 || !task_weight_[static_cast<std::size_t>(found)]) {
+        accepted = false;
+        reason = "task_name = '" + task_name + "': " +
+                 (found < 0 ? "unknown task" : "this task cannot be switched") +
+                 " (switchable: " + known + ")";
+      } else {
+        task_disabled_[static_cast<std::size_t>(found)] = !enable;
+        RequestEffective(config_.task_ramp_s);
+        reason = std::string(enable ? "ENABLE_TASK " : "DISABLE_TASK ") + task_name +
+                 ": weight ramped over " + std::to_string(config_.task_ramp_s) + " s";
+      }
+      break;
+    }
+    case rwbc::COMMAND_KIND_CLEAR_FAULT:
+      if (mode_ != rwbc::SERVICE_MODE_FAULT) {
+        reason = "CLEAR_FAULT: no fault";
+      } else if (!link_ok_ || !plant_mapping_) {
+        accepted = false;
+        reason = "CLEAR_FAULT rejected: no sensor data from the plant";
+      } else {
+        fault_kind_ = FaultKind::kNone;
+        fault_reason_.clear();
+        mode_ = rwbc::SERVICE_MODE_INACTIVE;
+        reason = "CLEAR_FAULT: INACTIVE, send ACTIVATE";
+      }
+      break;
+    default:
+      accepted = false;
+      reason = "command = " + std::to_string(static_cast<int>(c.command())) + ": unknown command";
+  }
+  last_command_result_ = accepted ? rwbc::COMMAND_RESULT_ACCEPTED : rwbc::COMMAND_RESULT_REJECTED;
+  if (before != mode_) spdlog::info("{} -> {}: {}", ModeName(before), ModeName(mode_), reason);
+  else spdlog::info("command {}: {}", c.request_id(), reason);
+  transition_reason_ = reason;
+  PublishStatus();
+}
+
+// ----------------------------------------------------------------------------------- goals
+
+void Service::Impl::SendGoalStatus(std::uint64_t id, rwbc::GoalKind kind, rwbc::GoalState state,
+                                   const std::string& reason, double progress,
+                                   double position_error, double orientation_error,
+                                   std::uint64_t preempted_by) {
+  rwbc::GoalStatus s;
+  s.header().seq(seq_goal_status_++);
+  s.header().stamp_ns(RealtimeNs());
+  s.goal_id(id);
+  s.kind(kind);
+  s.status(state);
+  s.reason(Truncate(reason, static_cast<std::size_t>(rwbc::MAX_MESSAGE_LENGTH)));
+  s.progress(progress);
+  s.position_error_m(position_error);
+  s.orientation_error_rad(orientation_error);
+  s.preempted_by(preempted_by);
+  goal_status_writer_.Write(s);
+}
+
+void Service::Impl::HandleTcpGoal(const rwbc::TcpGoal& goal) {
+  if (mode_ != rwbc::SERVICE_MODE_ACTIVE) {
+    SendGoalStatus(goal.goal_id(), rwbc::GOAL_KIND_TCP, rwbc::GOAL_STATE_REJECTED,
+                   std::string("mode: the service is ") + ModeName(mode_) +
+                       ", TCP goals need ACTIVE");
+    return;
+  }
+  TcpTarget target;
+  if (const auto why = ToTcpTarget(goal, goal_context_, target)) {
+    spdlog::warn("TCP goal {} rejected: {}", goal.goal_id(), *why);
+    SendGoalStatus(goal.goal_id(), rwbc::GOAL_KIND_TCP, rwbc::GOAL_STATE_REJECTED, *why);
+    return;
+  }
+  const auto side = static_cast<std::size_t>(target.side);
+  const double t = state_.time;
+  TcpGoalSlot& slot = tcp_goal_[side];
+  if (slot.active) {
+    SendGoalStatus(slot.id, rwbc::GOAL_KIND_TCP, rwbc::GOAL_STATE_PREEMPTED,
+                   "preempted by goal " + std::to_string(goal.goal_id()), 0.0, 0.0, 0.0,
+                   goal.goal_id());
+  }
+  // Start from the desired pose in force now: the set-point does not jump.
+  const core::Pose from = refs_.tcp[side].Sample(t).pose;
+  if (target.streamed) {
+    refs_.tcp[side].SetPoint(target.X_W);
+  } else {
+    refs_.tcp[side].Start(from, target.X_W, t, target.duration_s, target.law);
+  }
+  slot = {true, goal.goal_id(), t, t + target.duration_s};
+  SendGoalStatus(goal.goal_id(), rwbc::GOAL_KIND_TCP, rwbc::GOAL_STATE_ACCEPTED, "");
+  SendGoalStatus(goal.goal_id(), rwbc::GOAL_KIND_TCP, rwbc::GOAL_STATE_ACTIVE, "");
+  spdlog::info("TCP goal {} for {} accepted: {:.3f} s", goal.goal_id(),
+               goal_context_.tcp_names[side], target.duration_s);
+}
+
+void Service::Impl::HandlePostureGoal(const rwbc::PostureGoal& goal) {
+  if (mode_ != rwbc::SERVICE_MODE_ACTIVE) {
+    SendGoalStatus(goal.goal_id(), rwbc::GOAL_KIND_POSTURE, rwbc::GOAL_STATE_REJECTED,
+                   std::string("mode: the service is ") + ModeName(mode_) +
+                       ", posture goals need ACTIVE");
+    return;
+  }
+  PostureTarget target;
+  if (const auto why = ToPostureTarget(goal, model_, mapping_.base_coordinates, torso_frame_ >= 0,
+                                       config_.goals, target)) {
+    spdlog::warn("posture goal {} rejected: {}", goal.goal_id(), *why);
+    SendGoalStatus(goal.goal_id(), rwbc::GOAL_KIND_POSTURE, rwbc::GOAL_STATE_REJECTED, *why);
+    return;
+  }
+  const double t = state_.time;
+  if (posture_.active) {
+    SendGoalStatus(posture_.id, rwbc::GOAL_KIND_POSTURE, rwbc::GOAL_STATE_PREEMPTED,
+                   "preempted by goal " + std::to_string(goal.goal_id()), 0.0, 0.0, 0.0,
+                   goal.goal_id());
+  }
+  posture_.active = true;
+  posture_.id = goal.goal_id();
+  posture_.t0 = t;
+  posture_.duration = target.duration_s;
+  posture_.law = target.law;
+  posture_.base_from = refs_.base_pose_W;
+  posture_.q_from.clear();
+  for (int k : target.coordinates) posture_.q_from.push_back(refs_.q_posture(k));
+  if (target.use_torso) {
+    const core::Pose from = refs_.torso.Sample(t).pose;
+    if (target.streamed) {
+      refs_.torso.SetPoint(target.torso_W);
+    } else {
+      refs_.torso.Start(from, target.torso_W, t, target.duration_s, target.law);
+    }
+  }
+  posture_.target = std::move(target);
+  SendGoalStatus(goal.goal_id(), rwbc::GOAL_KIND_POSTURE, rwbc::GOAL_STATE_ACCEPTED, "");
+  SendGoalStatus(goal.goal_id(), rwbc::GOAL_KIND_POSTURE, rwbc::GOAL_STATE_ACTIVE, "");
+}
+
+void Service::Impl::UpdatePostureReferences(double t) {
+  if (!posture_.active) return;
+  const double tau = posture_.duration > 0.0 ? (t - posture_.t0) / posture_.duration : 1.0;
+  const double s = core::EvaluateTimeLaw(posture_.law, tau).s;
+  const PostureTarget& target = posture_.target;
+  for (std::size_t i = 0; i < target.coordinates.size(); ++i) {
+    refs_.q_posture(target.coordinates[i]) =
+        posture_.q_from[i] + s * (target.positions[i] - posture_.q_from[i]);
+  }
+  if (target.use_base) {
+    Eigen::Vector3d delta = target.base_W - posture_.base_from;
+    delta.z() = Wrap(delta.z());
+    refs_.base_pose_W = posture_.base_from + s * delta;
+  }
+}
+
+void Service::Impl::TrackGoals(double t) {
+  const core::Diagnostics& d = command_.diagnostics;
+  const GoalLimits& limits = config_.goals;
+  for (int s = 0; s < core::kNumSides; ++s) {
+    TcpGoalSlot& slot = tcp_goal_[static_cast<std::size_t>(s)];
+    if (!slot.active || t < slot.t_end) continue;
+    const double pe = d.tcp_position_error[static_cast<std::size_t>(s)];
+    const double oe = d.tcp_rotation_error[static_cast<std::size_t>(s)];
+    if (pe <= limits.position_tolerance_m && oe <= limits.orientation_tolerance_rad) {
+      slot.active = false;
+      SendGoalStatus(slot.id, rwbc::GOAL_KIND_TCP, rwbc::GOAL_STATE_SUCCEEDED, "", 1.0, pe, oe);
+    } else if (t > slot.t_end + limits.settle_timeout_s) {
+      slot.active = false;
+      char text[200];
+      std::snprintf(text, sizeof text,
+                    "not within tolerance %.3f s after the trajectory ended: position error "
+                    "%.4f m (tolerance %.4f), orientation error %.4f rad (tolerance %.4f)",
+                    limits.settle_timeout_s, pe, limits.position_tolerance_m, oe,
+                    limits.orientation_tolerance_rad);
+      SendGoalStatus(slot.id, rwbc::GOAL_KIND_TCP, rwbc::GOAL_STATE_ABORTED, text, 1.0, pe, oe);
+    }
+  }
+  if (posture_.active && t >= posture_.t0 + posture_.duration) {
+    const PostureTarget& target = posture_.target;
+    double joint_error = 0.0;
+    std::string worst;
+    for (std::size_t i = 0; i < target.coordinates.size(); ++i) {
+      const double e = std::abs(state_.q(target.coordinates[i]) - target.positions[i]);
+      if (e > joint_error) {
+        joint_error = e;
+        worst = model_.coordinate_names()[static_cast<std::size_t>(target.coordinates[i])];
+      }
+    }
+    double torso_error = 0.0;
+    if (target.use_torso && torso_frame_ >= 0) {
+      torso_error = (ws_.X_WF[static_cast<std::size_t>(torso_frame_)].translation() -
+                     target.torso_W.p_W)
+                        .norm();
+    }
+    double base_error = 0.0;
+    if (target.use_base) {
+      base_error = std::hypot(state_.q(mapping_.base_coordinates[0]) - target.base_W.x(),
+                              state_.q(mapping_.base_coordinates[1]) - target.base_W.y());
+    }
+    const bool ok = joint_error <= limits.joint_tolerance_rad &&
+                    torso_error <= limits.position_tolerance_m &&
+                    base_error <= limits.position_tolerance_m;
+    if (ok) {
+      posture_.active = false;
+      SendGoalStatus(posture_.id, rwbc::GOAL_KIND_POSTURE, rwbc::GOAL_STATE_SUCCEEDED, "", 1.0,
+                     std::max(torso_error, base_error), joint_error);
+    } else if (t > posture_.t0 + posture_.duration + limits.settle_timeout_s) {
+      posture_.active = false;
+      char text[220];
+      std::snprintf(text, sizeof text,
+                    "not within tolerance after the trajectory ended: joint error %.4f (%s), "
+                    "torso %.4f m, base %.4f m",
+                    joint_error, worst.c_str(), torso_error, base_error);
+      SendGoalStatus(posture_.id, rwbc::GOAL_KIND_POSTURE, rwbc::GOAL_STATE_ABORTED, text, 1.0,
+                     std::max(torso_error, base_error), joint_error);
+    }
+  }
+}
+
+void Service::Impl::AbortGoals(const std::string& reason) {
+  for (TcpGoalSlot& slot : tcp_goal_) {
+    if (slot.active) {
+      slot.active = false;
+      SendGoalStatus(slot.id, rwbc::GOAL_KIND_TCP, rwbc::GOAL_STATE_ABORTED, reason);
+    }
+  }
+  if (posture_.active) {
+    posture_.active = false;
+    SendGoalStatus(posture_.id, rwbc::GOAL_KIND_POSTURE, rwbc::GOAL_STATE_ABORTED, reason);
+  }
+}
+
+// ----------------------------------------------------------------------------------- gains
+
+void Service::Impl::HandleGains(const rwbc::GainUpdate& update) {
+  core::ParameterSet next;
+  if (const auto why =
+          ToParameterSet(update, user_params_, config_.max_gain_ramp_s, next)) {
+    spdlog::warn("gain update {} rejected: {}", update.request_id(), *why);
+    PublishGainStatus(update.request_id(), false, *why);
+    return;
+  }
+  const core::ParameterSet previous = user_params_;
+  user_params_ = next;
+  if (const auto error = params_.Request(Effective(mode_), state_.time, update.ramp_time_s())) {
+    user_params_ = previous;
+    PublishGainStatus(update.request_id(), false, error->field + ": " + error->reason);
+    return;
+  }
+  spdlog::info("gain update {} accepted: {} parameters, ramp {} s", update.request_id(),
+               update.parameters().size(), update.ramp_time_s());
+  PublishGainStatus(update.request_id(), true, "");
+}
+
+void Service::Impl::PublishGainStatus(std::uint64_t request_id, bool accepted,
+                                      const std::string& reason) {
+  rwbc::GainStatus s;
+  s.header().seq(seq_gains_++);
+  s.header().stamp_ns(RealtimeNs());
+  s.request_id(request_id);
+  s.accepted(accepted);
+  s.reason(Truncate(reason, static_cast<std::size_t>(rwbc::MAX_MESSAGE_LENGTH)));
+  s.parameters(ToMsgParameters(user_params_));
+  gains_status_writer_.Write(s);
+}
+
+// ----------------------------------------------------------------------------------- outputs
+
+void Service::Impl::PublishDescription() {
+  rwbc::RobotDescription d;
+  d.header().stamp_ns(RealtimeNs());
+  d.robot_name(Truncate(model_.robot_name(), static_cast<std::size_t>(rwbc::MAX_NAME_LENGTH)));
+  d.robot_namespace(config_.robot_namespace);
+  d.urdf_utf8(std::vector<std::uint8_t>(urdf_text_.begin(), urdf_text_.end()));
+  for (const std::string& n : mapping_.plant_names) d.joint_names().push_back(n);
+  d.joint_modes(mapping_.plant_modes);
+  for (const auto& w : description_config_.base_wheels) d.wheel_module_names().push_back(w.name);
+  for (const std::string& n : goal_context_.tcp_names) {
+    if (!n.empty()) d.tcp_names().push_back(n);
+  }
+  for (int t = 0; t < core::kNumTasks; ++t) {
+    d.task_names().push_back(core::TaskName(static_cast<core::TaskId>(t)));
+  }
+  for (const auto& f : model_.frames()) {
+    if (d.frame_names().size() >= static_cast<std::size_t>(rwbc::MAX_FRAMES)) break;
+    d.frame_names().push_back(Truncate(f.name, static_cast<std::size_t>(rwbc::MAX_NAME_LENGTH)));
+  }
+  description_writer_.Write(d);
+}
+
+void Service::Impl::PublishState(const rwbc::SensorState& sensors) {
+  rwbc::RobotState& m = state_msg_;
+  m.header().seq(seq_state_++);
+  m.header().stamp_ns(sensors.header().stamp_ns());
+  m.step(sensors.step());
+  m.mode(mode_);
+  m.positions_rad(sensors.positions_rad());
+  m.velocities_rad_per_s(sensors.velocities_rad_per_s());
+  m.measured_torques_nm(sensors.torques_nm());
+  m.commanded_torques_nm(actuator_msg_.torques_nm());
+  m.base_pose(sensors.base_odometry());
+  m.base_twist(sensors.base_twist());
+  const bool commanding = Commanding();
+  m.tcps().resize(0);
+  for (int s = 0; s < core::kNumSides; ++s) {
+    const auto i = static_cast<std::size_t>(s);
+    if (tcp_frame_[i] < 0) continue;
+    rwbc::TcpState tcp;
+    tcp.name(goal_context_.tcp_names[i]);
+    if (!commanding) ForwardKinematics(model_, ws_, state_.q);
+    const Eigen::Isometry3d& X = ws_.X_WF[static_cast<std::size_t>(tcp_frame_[i])];
+    core::Pose actual;
+    actual.p_W = X.translation();
+    actual.q_WF = Eigen::Quaterniond(X.linear()).normalized();
+    const core::Pose desired = commanding ? refs_.tcp[i].Sample(state_.time).pose : actual;
+    tcp.actual_pose(ToMsgPose(actual));
+    tcp.desired_pose(ToMsgPose(desired));
+    const Eigen::Vector3d e = desired.p_W - actual.p_W;
+    tcp.position_error_m().x(e.x());
+    tcp.position_error_m().y(e.y());
+    tcp.position_error_m().z(e.z());
+    const Eigen::AngleAxisd r(desired.q_WF * actual.q_WF.conjugate());
+    const Eigen::Vector3d w = r.angle() * r.axis();
+    tcp.orientation_error_rad().x(w.x());
+    tcp.orientation_error_rad().y(w.y());
+    tcp.orientation_error_rad().z(w.z());
+    tcp.goal_id(tcp_goal_[i].active ? tcp_goal_[i].id : 0);
+    m.tcps().push_back(tcp);
+  }
+  state_writer_.Write(m);
+}
+
+void Service::Impl::PublishDiagnostics(std::uint64_t step) {
+  rwbc::Diagnostics& m = diagnostics_msg_;
+  const core::Diagnostics& d = command_.diagnostics;
+  m.header().seq(seq_diagnostics_++);
+  m.header().stamp_ns(RealtimeNs());
+  m.step(step);
+  m.tasks().resize(static_cast<std::size_t>(core::kNumTasks));
+  for (int t = 0; t < core::kNumTasks; ++t) {
+    const auto i = static_cast<std::size_t>(t);
+    rwbc::TaskDiagnostics& task = m.tasks()[i];
+    task.name(core::TaskName(static_cast<core::TaskId>(t)));
+    const auto level = static_cast<core::TaskId>(t);
+    task.priority_level(level == core::TaskId::kCartesianRight ||
+                                level == core::TaskId::kCartesianLeft ||
+                                level == core::TaskId::kGravity
+                            ? 1
+                            : 2);
+    task.torque_norm_nm(d.tasks[i].torque_norm);
+    task.active(d.tasks[i].active);
+    task.enabled(!task_disabled_[i]);
+  }
+  m.min_self_collision_distance_m(std::numeric_limits<double>::infinity());
+  m.min_obstacle_distance_m(std::numeric_limits<double>::infinity());
+  m.manipulability({d.manipulability[0], d.manipulability[1]});
+  m.compute_time_s(compute_time_s_);
+  m.compute_time_max_s(compute_max_since_diag_);
+  compute_max_since_diag_ = 0.0;
+  diagnostics_writer_.Write(m);
+}
+
+void Service::Impl::PublishStatus() {
+  rwbc::ServiceStatus s;
+  s.header().seq(seq_status_++);
+  s.header().stamp_ns(RealtimeNs());
+  s.mode(mode_);
+  s.fault_reason(Truncate(mode_ == rwbc::SERVICE_MODE_FAULT ? fault_reason_ : "",
+                          static_cast<std::size_t>(rwbc::MAX_MESSAGE_LENGTH)));
+  s.last_request_id(last_request_id_);
+  s.last_command_result(last_command_result_);
+  // The reason of the last transition or command (the IDL has one field for both).
+  s.last_command_reason(
+      Truncate(transition_reason_, static_cast<std::size_t>(rwbc::MAX_MESSAGE_LENGTH)));
+  s.plant_link_ok(link_ok_);
+  rwbc::LoopStatistics loop;
+  loop.steps(steps_);
+  loop.sensor_samples_missed(missed_);
+  const std::size_t n = std::min(compute_count_, kStatWindow);
+  if (n > 0) {
+    std::copy_n(compute_ring_.begin(), n, compute_scratch_.begin());
+    auto* b = compute_scratch_.data();
+    std::nth_element(b, b + n / 2, b + n);
+    loop.compute_time_median_s(b[n / 2]);
+    const std::size_t p99 = std::min(n - 1, (n * 99) / 100);
+    std::nth_element(b, b + p99, b + n);
+    loop.compute_time_p99_s(b[p99]);
+    loop.compute_time_max_s(*std::max_element(b, b + n));
+  }
+  loop.sensor_age_s(std::chrono::duration<double>(Clock::now() - last_sensor_wall_).count());
+  s.loop(loop);
+  for (int t = 0; t < core::kNumTasks; ++t) {
+    if (task_disabled_[static_cast<std::size_t>(t)]) {
+      s.disabled_tasks().push_back(core::TaskName(static_cast<core::TaskId>(t)));
+    }
+  }
+  status_writer_.Write(s);
+}
+
+// ----------------------------------------------------------------------------------- Service
+
+Service::Service(const ServiceConfig& config) : impl_(std::make_unique<Impl>(config)) {}
+
+Service::~Service() { Stop(); }
+
+void Service::Start() {
+  thread_ = std::thread([this] { impl_->Run(stop_); });
+}
+
+void Service::Stop() {
+  stop_.store(true);
+  if (thread_.joinable()) thread_.join();
+}
+
+}  // namespace rwbc::service
