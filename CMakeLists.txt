@@ -30,6 +30,7 @@ add_subdirectory(plant/sim)
 add_subdirectory(plant)
 add_subdirectory(service/config)
 add_subdirectory(service)
+add_subdirectory(clients)
 
 if(RWBC_BUILD_TESTS)
   enable_testing()

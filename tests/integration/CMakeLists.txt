@@ -6,3 +6,6 @@ target_compile_definitions(test_plant_process PRIVATE ${RWBC_TEST_DEFINITIONS}
 add_dependencies(test_plant_process rwbc-plant)
 gtest_discover_tests(test_plant_process DISCOVERY_TIMEOUT 30
   PROPERTIES TIMEOUT 120 LABELS integration)
+
+# The command-line clients (clients/).
+add_subdirectory(clients)

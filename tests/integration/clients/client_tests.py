@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Integration tests of the rwbc command-line clients against the real processes.
 
-One test per invocation: `client_tests.py TEST --bin BUILD/bin --config CONFIG_DIR --domain N`.
+One test per invocation: `client_tests.py TEST --bin BUILD/bin --config CONFIG_DIR --domain-offset N`.
 Every child runs with the loopback profile on the test's own domain; every wait is bounded and
 on a condition; every process started is stopped (SIGINT, then SIGKILL) and shared memory of a
 killed one cleaned. Exit 0 = pass, 77 = skipped (ctest SKIP_RETURN_CODE), else fail.
@@ -283,8 +283,10 @@ def main():
     parser.add_argument("test", choices=sorted(TESTS))
     parser.add_argument("--bin", required=True)
     parser.add_argument("--config", required=True)
-    parser.add_argument("--domain", type=int, required=True)
+    parser.add_argument("--domain-offset", type=int, required=True)
     args = parser.parse_args()
+    # pid-spread in 10..229 like tests/integration/child_process.hpp's IntegrationDomain.
+    args.domain = 10 + 10 * (os.getpid() % 22) + args.domain_offset % 10
     with tempfile.TemporaryDirectory(prefix="rwbc_clients_") as tmp:
         env = Env(args, tmp)
         try:

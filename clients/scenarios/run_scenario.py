@@ -1,0 +1,563 @@
+#!/usr/bin/env python3
+"""Re-run the paper's experiments through the real rwbc processes and plot them.
+
+Starts rwbc-plant (lock-step) and rwbc-service on one DDS domain with the loopback profile, drives
+them with the command-line clients (rwbc-cmd, rwbc-goal, rwbc-push), records rwbc/state,
+rwbc/diagnostics and the plant's ground truth with rwbc-record, draws PNG plots (TCP error over
+time, per-task torque norms, base motion) and prints a summary. Every process it starts is
+stopped at the end: SIGINT, then SIGKILL after a timeout, then `fastdds shm clean`.
+
+Scenarios (Dietrich et al. 2012):
+  reach-and-return  right TCP 0.25 m forward and 0.15 m up, then back to the start pose (the demo)
+  fig14             right TCP set-point step of 0.2 m (streamed), the impedance's step response
+  fig16             right TCP 1 m forward and back (the base has to move)
+  fig17             hold, pushes on the right TCP at t = 1 s and 5 s (rwbc-push)
+
+Python standard library plus Debian's python3-matplotlib only.
+"""
+
+import argparse
+import csv
+import json
+import math
+import os
+import shlex
+import signal
+import subprocess
+import sys
+import time
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+SOURCE_DIR = os.path.normpath(os.path.join(HERE, "..", ".."))
+CONFIG_DIR = os.path.join(SOURCE_DIR, "config")
+SCENARIOS = ("reach-and-return", "fig14", "fig16", "fig17")
+
+
+class ScenarioError(RuntimeError):
+    """A step of a scenario failed; the message says which and why."""
+
+
+class Log:
+    """Progress lines with the time since the start of the run."""
+
+    def __init__(self):
+        self.start = time.monotonic()
+
+    def __call__(self, message):
+        print(f"[{time.monotonic() - self.start:7.1f} s] {message}", flush=True)
+
+
+class Process:
+    """A started child with its output in a log file; stopped with SIGINT, then SIGKILL."""
+
+    def __init__(self, name, argv, log_path, env):
+        self.name = name
+        self.argv = argv
+        self.log_path = log_path
+        self._log = open(log_path, "wb")
+        self.proc = subprocess.Popen(argv, stdout=self._log, stderr=subprocess.STDOUT, env=env,
+                                     start_new_session=True)
+        self.killed = False
+
+    def running(self):
+        return self.proc.poll() is None
+
+    def stop(self, timeout_s):
+        """SIGINT, wait up to timeout_s, then SIGKILL. Returns the exit code."""
+        if self.running():
+            self.proc.send_signal(signal.SIGINT)
+            try:
+                self.proc.wait(timeout=timeout_s)
+            except subprocess.TimeoutExpired:
+                self.killed = True
+                self.proc.kill()
+                self.proc.wait(timeout=10)
+        self._log.close()
+        return self.proc.returncode
+
+    def tail(self, lines=15):
+        try:
+            with open(self.log_path, "r", errors="replace") as f:
+                return "".join(f.readlines()[-lines:])
+        except OSError:
+            return ""
+
+
+class Run:
+    """One scenario: the processes, the clients and the output folder."""
+
+    def __init__(self, args, scenario, out_dir, log):
+        self.args = args
+        self.scenario = scenario
+        self.out_dir = out_dir
+        self.log = log
+        self.bin = os.path.join(args.build_dir, "bin")
+        self.env = dict(os.environ)
+        self.env["FASTRTPS_DEFAULT_PROFILES_FILE"] = args.profile
+        self.env.setdefault("CYCLONEDDS_URI",
+                            "file://" + os.path.join(CONFIG_DIR, "dds", "cyclone-loopback.xml"))
+        self.processes = []
+        self.goal_results = []
+        os.makedirs(out_dir, exist_ok=True)
+
+    def exe(self, name):
+        path = os.path.join(self.bin, name)
+        if not os.access(path, os.X_OK):
+            raise ScenarioError(f"{path} not found: build it first (cmake --build ...)")
+        return path
+
+    def connection(self):
+        return ["--domain", str(self.args.domain)]
+
+    def start(self, name, argv):
+        p = Process(name, argv, os.path.join(self.out_dir, name + ".log"), self.env)
+        self.processes.append(p)
+        self.log(f"started {name} (pid {p.proc.pid}): {' '.join(argv[1:])}")
+        return p
+
+    def client(self, name, *argv, timeout_s=60.0, check=True):
+        """Runs a client to its end. Returns (exit code, stdout)."""
+        cmd = [self.exe(name), *argv]
+        try:
+            r = subprocess.run(cmd, env=self.env, capture_output=True, text=True,
+                               timeout=timeout_s)
+        except subprocess.TimeoutExpired:
+            raise ScenarioError(f"{name} did not finish within {timeout_s:.0f} s")
+        with open(os.path.join(self.out_dir, "clients.log"), "a") as f:
+            f.write(f"$ {' '.join(shlex.quote(c) for c in cmd)}\n{r.stdout}{r.stderr}"
+                    f"(exit {r.returncode})\n")
+        if check and r.returncode != 0:
+            raise ScenarioError(f"{name} {' '.join(argv)} failed (exit {r.returncode}): "
+                                f"{r.stderr.strip() or r.stdout.strip()}")
+        return r.returncode, r.stdout
+
+    def check_alive(self):
+        for p in self.processes:
+            if p.name in ("rwbc-plant", "rwbc-service") and not p.running():
+                raise ScenarioError(f"{p.name} exited (code {p.proc.returncode}):\n{p.tail()}")
+
+    # ---- the pieces a scenario is built from -------------------------------------------------
+
+    def bring_up(self):
+        plant_args = [self.exe("rwbc-plant"), *self.connection(), "--lockstep",
+                      "--stats-file", os.path.join(self.out_dir, "plant_stats.txt")]
+        self.start("rwbc-plant", plant_args)
+        service_args = [self.exe("rwbc-service"), *self.connection(),
+                        *shlex.split(self.args.service_args)]
+        self.start("rwbc-service", service_args)
+        deadline = time.monotonic() + self.args.startup_timeout
+        while True:
+            self.check_alive()
+            code, out = self.client("rwbc-cmd", "status", "--json", *self.connection(),
+                                    "--timeout", "2", check=False)
+            if code == 0:
+                status = json.loads(out.splitlines()[-1])
+                self.log(f"service up: mode {status['mode']}, plant link "
+                         f"{'ok' if status['plant_link_ok'] else 'down'}")
+                if status["plant_link_ok"]:
+                    break
+            if time.monotonic() > deadline:
+                raise ScenarioError(f"rwbc-service not ready within {self.args.startup_timeout} s")
+        self.recorder = self.start("rwbc-record", [
+            self.exe("rwbc-record"), *self.connection(), "--out-dir", self.out_dir,
+            "--ground-truth", "--summary", os.path.join(self.out_dir, "record_summary.json"),
+            "--timeout", "30"])
+        # The recorder is there when its first state sample is written.
+        self.wait_for_file(os.path.join(self.out_dir, "state.csv"), min_lines=2)
+        self.command("activate")
+
+    def wait_for_file(self, path, min_lines, timeout_s=30.0):
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            self.check_alive()
+            try:
+                with open(path) as f:
+                    if sum(1 for _ in f) >= min_lines:
+                        return
+            except OSError:
+                pass
+            time.sleep(0.1)
+        raise ScenarioError(f"{path}: fewer than {min_lines} lines after {timeout_s:.0f} s")
+
+    def command(self, name, *extra):
+        _, out = self.client("rwbc-cmd", name, *extra, *self.connection(), "--timeout", "20")
+        self.log(f"rwbc-cmd {name}: {out.strip()}")
+
+    def state(self):
+        _, out = self.client("rwbc-echo", "state", "--count", "1", *self.connection(),
+                             "--timeout", "20")
+        return json.loads(out.splitlines()[-1])
+
+    def sim_time(self):
+        _, out = self.client("rwbc-echo", "plant/ground_truth", "--count", "1",
+                             *self.connection(), "--timeout", "20")
+        return json.loads(out.splitlines()[-1])["sim_time_s"]
+
+    def tcp_goal(self, label, position, relative, duration_s, interp="cubic", orientation=None,
+                 tcp="right", must_succeed=True):
+        argv = ["tcp", "--tcp", tcp, "--position", *map(str, position), "--duration",
+                str(duration_s), "--interp", interp, "--json", "--timeout",
+                str(self.args.goal_timeout), *self.connection()]
+        if relative:
+            argv.append("--relative")
+        if orientation is not None:
+            argv += ["--quaternion", *map(str, orientation)]
+        self.log(f"goal '{label}': {tcp} TCP {'by' if relative else 'to'} {position} "
+                 f"({interp}, {duration_s} s)")
+        code, out = self.client("rwbc-goal", *argv,
+                                timeout_s=duration_s + self.args.goal_timeout + 30, check=False)
+        statuses = [json.loads(l) for l in out.splitlines() if l.startswith("{")]
+        last = next((s for s in reversed(statuses) if "status" in s), None)
+        result = {"label": label, "exit_code": code, "reached": code == 0,
+                  "status": last["status"] if last else "NO ANSWER",
+                  "reason": last["reason"] if last else "",
+                  "position_error_m": last["position_error_m"] if last else math.nan,
+                  "orientation_error_rad": last["orientation_error_rad"] if last else math.nan}
+        self.goal_results.append(result)
+        self.log(f"goal '{label}': {result['status']} position error "
+                 f"{result['position_error_m']:.4f} m, orientation error "
+                 f"{result['orientation_error_rad']:.4f} rad"
+                 + (f" ({result['reason']})" if result["reason"] else ""))
+        if must_succeed and code != 0 and not self.args.keep_going:
+            raise ScenarioError(f"goal '{label}' not reached (exit {code})")
+        return result
+
+    def push(self, label, at_sim_time, force, duration_s, link="right_tcp"):
+        self.log(f"push '{label}': {force} N on {link} at sim t = {at_sim_time:.2f} s "
+                 f"for {duration_s} s")
+        self.client("rwbc-push", "--link", link, "--force", *map(str, force), "--duration",
+                    str(duration_s), "--at-time", str(at_sim_time), *self.connection(),
+                    "--timeout", "60", timeout_s=300)
+
+    def wait_sim(self, seconds):
+        """Lets the simulation run for `seconds` of plant time (lock-step may be slower)."""
+        t_end = self.sim_time() + seconds
+        deadline = time.monotonic() + 60 + 20 * seconds
+        while self.sim_time() < t_end:
+            self.check_alive()
+            if time.monotonic() > deadline:
+                raise ScenarioError(f"the plant did not advance {seconds} s of sim time")
+            time.sleep(0.2)
+
+    def stop_all(self):
+        killed = False
+        for p in reversed(self.processes):
+            if p.running():
+                self.log(f"stopping {p.name} (SIGINT)")
+            code = p.stop(self.args.stop_timeout)
+            killed = killed or p.killed
+            if p.killed:
+                self.log(f"{p.name} ignored SIGINT for {self.args.stop_timeout} s: killed")
+            elif code not in (0, None):
+                self.log(f"{p.name} exited with code {code}")
+        if killed:
+            subprocess.run(["fastdds", "shm", "clean"], capture_output=True, env=self.env)
+            self.log("cleaned the shared memory of killed processes (fastdds shm clean)")
+
+
+# ---- scenarios -------------------------------------------------------------------------------
+
+def scenario_reach_and_return(run):
+    start = run.state()
+    tcp = next(t for t in start["tcps"] if t["name"].startswith("right"))
+    p0 = tcp["actual_pose"]["position_m"]
+    q0 = tcp["actual_pose"]["orientation"]
+    run.log(f"right TCP starts at [{p0['x']:.3f} {p0['y']:.3f} {p0['z']:.3f}]")
+    run.tcp_goal("reach", [0.25, 0.0, 0.15], True, 3.0)
+    run.wait_sim(0.5)
+    run.tcp_goal("return", [p0["x"], p0["y"], p0["z"]], False, 3.0,
+                 orientation=[q0["x"], q0["y"], q0["z"], q0["w"]])
+    run.wait_sim(0.5)
+
+
+def scenario_fig14(run):
+    run.wait_sim(0.5)
+    run.tcp_goal("step 0.2 m", [0.0, 0.2, 0.0], True, 0.0, interp="streamed")
+    run.wait_sim(2.0)
+
+
+def scenario_fig16(run):
+    start = run.state()
+    tcp = next(t for t in start["tcps"] if t["name"].startswith("right"))
+    p0 = tcp["actual_pose"]["position_m"]
+    q0 = tcp["actual_pose"]["orientation"]
+    run.tcp_goal("1 m forward", [1.0, 0.0, 0.0], True, 6.0)
+    run.wait_sim(1.0)
+    run.tcp_goal("back", [p0["x"], p0["y"], p0["z"]], False, 6.0,
+                 orientation=[q0["x"], q0["y"], q0["z"], q0["w"]])
+    run.wait_sim(1.0)
+
+
+def scenario_fig17(run):
+    t0 = run.sim_time()
+    run.push("t = 1 s", t0 + 1.0, [0.0, 40.0, 0.0], 0.5)
+    run.push("t = 5 s", t0 + 5.0, [40.0, 0.0, -20.0], 0.5)
+    run.wait_sim(3.0)
+
+
+SCENARIO_FUNCTIONS = {
+    "reach-and-return": scenario_reach_and_return,
+    "fig14": scenario_fig14,
+    "fig16": scenario_fig16,
+    "fig17": scenario_fig17,
+}
+
+
+# ---- data and plots --------------------------------------------------------------------------
+
+def read_csv(path):
+    """Returns {column: [float]} (empty if the file is missing or has no rows)."""
+    if not os.path.exists(path):
+        return {}
+    with open(path, newline="") as f:
+        reader = csv.reader(f)
+        header = next(reader, None)
+        if header is None:
+            return {}
+        cols = {h: [] for h in header}
+        for row in reader:
+            if len(row) != len(header):
+                continue
+            for h, v in zip(header, row):
+                try:
+                    cols[h].append(float(v))
+                except ValueError:
+                    cols[h].append(math.nan)
+    return cols
+
+
+def percentile(values, p):
+    v = sorted(x for x in values if not math.isnan(x))
+    if not v:
+        return math.nan
+    return v[min(len(v) - 1, int(p * (len(v) - 1) + 0.5))]
+
+
+def plot(run, dt_s):
+    """Writes tcp_error.png, task_torques.png, base_motion.png. Returns the files written."""
+    try:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        run.log("python3-matplotlib missing: no plots (apt-get install python3-matplotlib)")
+        return []
+    written = []
+    state = read_csv(os.path.join(run.out_dir, "state.csv"))
+    diag = read_csv(os.path.join(run.out_dir, "diagnostics.csv"))
+    truth = read_csv(os.path.join(run.out_dir, "ground_truth.csv"))
+
+    def time_axis(cols):
+        steps = cols.get("step", [])
+        return [(s - steps[0]) * dt_s for s in steps] if steps else []
+
+    title = f"rwbc {run.scenario}"
+    if state:
+        t = time_axis(state)
+        fig, (ax1, ax2) = plt.subplots(2, 1, sharex=True, figsize=(9, 6))
+        for col in sorted(c for c in state if c.endswith("_pos_err")):
+            ax1.plot(t, [1000 * v for v in state[col]], label=col[:-len("_pos_err")])
+        for col in sorted(c for c in state if c.endswith("_rot_err")):
+            ax2.plot(t, state[col], label=col[:-len("_rot_err")])
+        ax1.set_ylabel("position error [mm]")
+        ax2.set_ylabel("orientation error [rad]")
+        ax2.set_xlabel("time [s]")
+        ax1.legend()
+        ax1.set_title(f"{title}: TCP error (desired - actual)")
+        for ax in (ax1, ax2):
+            ax.grid(True)
+        written.append(save(fig, run.out_dir, "tcp_error.png", plt))
+
+    if diag:
+        t = time_axis(diag)
+        fig, ax = plt.subplots(figsize=(9, 5))
+        for col in sorted(c for c in diag if c.startswith("task_") and c.endswith("_torque_nm")):
+            ax.plot(t, diag[col], label=col[len("task_"):-len("_torque_nm")])
+        ax.set_xlabel("time [s]")
+        ax.set_ylabel("|tau_task| [Nm]")
+        ax.set_title(f"{title}: per-task torque norms")
+        ax.grid(True)
+        ax.legend(fontsize="small", ncol=2)
+        written.append(save(fig, run.out_dir, "task_torques.png", plt))
+
+    if state or truth:
+        fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4.5))
+        if state:
+            t = time_axis(state)
+            ax1.plot(t, state["base_x"], label="x (odometry)")
+            ax1.plot(t, state["base_y"], label="y (odometry)")
+            ax1.plot(t, state["base_theta"], label="theta [rad] (odometry)")
+            ax2.plot(state["base_x"], state["base_y"], label="odometry")
+        if truth:
+            tt = [v - truth["t_s"][0] for v in truth["t_s"]]
+            ax1.plot(tt, truth["base_x"], "--", label="x (ground truth)")
+            ax1.plot(tt, truth["base_y"], "--", label="y (ground truth)")
+            ax2.plot(truth["base_x"], truth["base_y"], "--", label="ground truth")
+        ax1.set_xlabel("time [s]")
+        ax1.set_ylabel("[m], [rad]")
+        ax1.set_title(f"{title}: base pose")
+        ax1.grid(True)
+        ax1.legend(fontsize="small")
+        ax2.set_xlabel("x [m]")
+        ax2.set_ylabel("y [m]")
+        ax2.set_title("base path")
+        ax2.axis("equal")
+        ax2.grid(True)
+        ax2.legend(fontsize="small")
+        written.append(save(fig, run.out_dir, "base_motion.png", plt))
+    return written
+
+
+def save(fig, out_dir, name, plt):
+    path = os.path.join(out_dir, name)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def summarize(run, wall_s, plots):
+    """Prints the summary and writes summary.json. Returns True if every goal was reached."""
+    state = read_csv(os.path.join(run.out_dir, "state.csv"))
+    diag = read_csv(os.path.join(run.out_dir, "diagnostics.csv"))
+    record = {}
+    try:
+        with open(os.path.join(run.out_dir, "record_summary.json")) as f:
+            record = json.load(f)
+    except (OSError, ValueError):
+        pass
+    plant = {}
+    try:
+        with open(os.path.join(run.out_dir, "plant_stats.txt")) as f:
+            plant = {k: float(v) for k, v in (line.split() for line in f if line.strip())}
+    except (OSError, ValueError):
+        pass
+    s = {"scenario": run.scenario, "domain": run.args.domain, "output": run.out_dir,
+         "goals": run.goal_results, "plots": plots, "wall_time_s": wall_s}
+    if state.get("step"):
+        steps = state["step"][-1] - state["step"][0]
+        s["state_samples"] = len(state["step"])
+        s["control_steps"] = int(steps)
+        s["sim_time_s"] = steps * run.args.dt
+        s["steps_per_wall_s"] = steps / wall_s if wall_s > 0 else math.nan
+        s["final_errors"] = {c[:-len("_pos_err")]: {
+            "position_m": state[c][-1],
+            "orientation_rad": state[c[:-len("_pos_err")] + "_rot_err"][-1]}
+            for c in state if c.endswith("_pos_err")}
+    if diag.get("compute_time_s"):
+        ct = diag["compute_time_s"]
+        s["compute_time_s"] = {"median": percentile(ct, 0.5), "p99": percentile(ct, 0.99),
+                               "max": max(diag.get("compute_time_max_s", ct))}
+    if record:
+        s["record"] = {k: {"received": v["received"], "expected": v["expected"],
+                           "missing": v["missing"]} for k, v in record.items()}
+    if plant:
+        s["plant"] = plant
+    with open(os.path.join(run.out_dir, "summary.json"), "w") as f:
+        json.dump(s, f, indent=2, default=str)
+
+    ok = all(g["reached"] for g in run.goal_results)
+    print(f"\n==== summary: {run.scenario} ====")
+    for g in run.goal_results:
+        print(f"  goal {g['label']:<14} {'REACHED' if g['reached'] else 'NOT REACHED':<12} "
+              f"{g['status']:<10} position error {1000 * g['position_error_m']:8.2f} mm, "
+              f"orientation error {g['orientation_error_rad']:.4f} rad"
+              + (f"  ({g['reason']})" if g["reason"] else ""))
+    for name, e in s.get("final_errors", {}).items():
+        print(f"  final {name}: position error {1000 * e['position_m']:.2f} mm, "
+              f"orientation error {e['orientation_rad']:.4f} rad")
+    if "control_steps" in s:
+        print(f"  loop: {s['control_steps']} steps ({s['sim_time_s']:.2f} s sim) in "
+              f"{wall_s:.1f} s wall = {s['steps_per_wall_s']:.0f} steps/s")
+    if "compute_time_s" in s:
+        c = s["compute_time_s"]
+        print(f"  controller compute time: median {1e3 * c['median']:.3f} ms, "
+              f"p99 {1e3 * c['p99']:.3f} ms, max {1e3 * c['max']:.3f} ms")
+    if "round_trip_median_s" in plant:
+        print(f"  plant->service->plant round trip: median "
+              f"{1e3 * plant['round_trip_median_s']:.3f} ms, p99 "
+              f"{1e3 * plant['round_trip_p99_s']:.3f} ms; plant step median "
+              f"{1e3 * plant.get('step_cpu_median_s', math.nan):.3f} ms")
+    for topic, r in s.get("record", {}).items():
+        print(f"  recorded {topic}: {r['received']} of {r['expected']} samples "
+              f"({r['missing']} missing)")
+    print(f"  plots and data in {run.out_dir}")
+    for p in plots:
+        print(f"    {p}")
+    print(f"  result: {'all goals reached' if ok else 'NOT all goals reached'}")
+    return ok
+
+
+def run_one(args, scenario, log):
+    out_dir = os.path.join(args.out, scenario)
+    run = Run(args, scenario, out_dir, log)
+    log(f"==== scenario {scenario}: domain {args.domain}, output {out_dir}")
+    t0 = time.monotonic()
+    error = None
+    try:
+        run.bring_up()
+        SCENARIO_FUNCTIONS[scenario](run)
+    except ScenarioError as e:
+        error = str(e)
+        log(f"scenario {scenario} failed: {error}")
+    except KeyboardInterrupt:
+        error = "interrupted"
+        log("interrupted")
+    finally:
+        run.stop_all()
+    wall_s = time.monotonic() - t0
+    plots = plot(run, args.dt)
+    ok = summarize(run, wall_s, plots) and error is None
+    if error:
+        print(f"  error: {error}")
+    return ok
+
+
+def main():
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("scenarios", nargs="*", default=["reach-and-return"],
+                        help=f"any of {', '.join(SCENARIOS)}, or all (default reach-and-return)")
+    parser.add_argument("--build-dir", default=os.path.join(SOURCE_DIR, "build", "release"),
+                        help="CMake build folder holding bin/ (default build/release)")
+    parser.add_argument("--out", default=None,
+                        help="output folder (default <build-dir>/scenarios/<date-time>)")
+    parser.add_argument("--domain", type=int, default=100 + os.getpid() % 100,
+                        help="DDS domain id (default 100 + pid %% 100)")
+    parser.add_argument("--profile", default=os.path.join(CONFIG_DIR, "dds", "loopback.xml"),
+                        help="Fast DDS profile file (default config/dds/loopback.xml)")
+    parser.add_argument("--service-args", default="",
+                        help="extra arguments for rwbc-service (one string)")
+    parser.add_argument("--dt", type=float, default=0.001, help="plant time step, s")
+    parser.add_argument("--startup-timeout", type=float, default=60.0)
+    parser.add_argument("--goal-timeout", type=float, default=30.0,
+                        help="seconds beyond a goal's duration to wait for SUCCEEDED")
+    parser.add_argument("--stop-timeout", type=float, default=10.0,
+                        help="seconds between SIGINT and SIGKILL")
+    parser.add_argument("--keep-going", action="store_true",
+                        help="continue a scenario after a goal that was not reached")
+    args = parser.parse_args()
+
+    names = list(SCENARIOS) if "all" in args.scenarios else args.scenarios
+    unknown = [n for n in names if n not in SCENARIOS]
+    if unknown:
+        parser.error(f"unknown scenario(s) {', '.join(unknown)}; choose from {', '.join(SCENARIOS)}")
+    if not 0 <= args.domain <= 232:
+        parser.error("--domain must be 0..232")
+    args.build_dir = os.path.abspath(args.build_dir)
+    if args.out is None:
+        args.out = os.path.join(args.build_dir, "scenarios", time.strftime("%Y%m%d-%H%M%S"))
+    args.out = os.path.abspath(args.out)
+
+    log = Log()
+    # SIGTERM ends the run like SIGINT: the processes are still stopped cleanly.
+    signal.signal(signal.SIGTERM, lambda *_: (_ for _ in ()).throw(KeyboardInterrupt()))
+    results = {n: run_one(args, n, log) for n in names}
+    print("\n==== scenarios: " + ", ".join(f"{n} {'OK' if ok else 'FAILED'}"
+                                          for n, ok in results.items()))
+    print(f"output folder: {args.out}")
+    return 0 if all(results.values()) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

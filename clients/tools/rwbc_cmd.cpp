@@ -1,0 +1,161 @@
+// rwbc-cmd: lifecycle commands to rwbc-service (rwbc/command), answered on rwbc/status.
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <iostream>
+#include <map>
+
+#include "rwbc/clients/common.hpp"
+#include "rwbc/dds/reader.hpp"
+#include "rwbc/dds/writer.hpp"
+
+namespace {
+constexpr const char* kTool = "rwbc-cmd";
+using namespace rwbc::clients;
+
+const std::map<std::string, rwbc::CommandKind>& Commands() {
+  static const std::map<std::string, rwbc::CommandKind> m{
+      {"activate", rwbc::COMMAND_KIND_ACTIVATE},
+      {"deactivate", rwbc::COMMAND_KIND_DEACTIVATE},
+      {"gravity-compensation", rwbc::COMMAND_KIND_GRAVITY_COMPENSATION},
+      {"hold", rwbc::COMMAND_KIND_HOLD},
+      {"enable-task", rwbc::COMMAND_KIND_ENABLE_TASK},
+      {"disable-task", rwbc::COMMAND_KIND_DISABLE_TASK},
+      {"clear-fault", rwbc::COMMAND_KIND_CLEAR_FAULT},
+  };
+  return m;
+}
+
+// The mode a command should end in, if it names one.
+std::optional<rwbc::ServiceMode> ExpectedMode(rwbc::CommandKind kind) {
+  switch (kind) {
+    case rwbc::COMMAND_KIND_ACTIVATE:
+      return rwbc::SERVICE_MODE_ACTIVE;
+    case rwbc::COMMAND_KIND_DEACTIVATE:
+      return rwbc::SERVICE_MODE_INACTIVE;
+    case rwbc::COMMAND_KIND_GRAVITY_COMPENSATION:
+      return rwbc::SERVICE_MODE_GRAVITY_COMPENSATION;
+    default:
+      return std::nullopt;
+  }
+}
+
+void Print(const rwbc::ServiceStatus& s, bool json) {
+  if (json) {
+    std::cout << ToJson(s).dump() << std::endl;
+  } else {
+    std::cout << Describe(s) << std::endl;
+  }
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  ConnectionOptions connection;
+  std::string command;
+  std::string task;
+  bool json = false;
+
+  CLI::App app{
+      "rwbc-cmd: send a lifecycle command to rwbc-service and wait until rwbc/status answers it.\n"
+      "COMMAND: activate, deactivate, gravity-compensation, hold, clear-fault,\n"
+      "         enable-task NAME, disable-task NAME, or status (print the current status only).\n"
+      "Exits 2 if the service rejects the command (the reason is printed).",
+      kTool};
+  app.add_option("command", command, "the command")->required();
+  app.add_option("task", task, "task name for enable-task / disable-task");
+  app.add_flag("--json", json, "print the ServiceStatus as JSON");
+  AddConnectionOptions(app, connection);
+  app.footer(HelpFooter());
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+  const bool status_only = command == "status";
+  const auto it = Commands().find(command);
+  if (!status_only && it == Commands().end()) {
+    return Fail(kTool, "unknown command '" + command +
+                           "' (activate, deactivate, gravity-compensation, hold, clear-fault, "
+                           "enable-task NAME, disable-task NAME, status)");
+  }
+  const bool needs_task = !status_only && (it->second == rwbc::COMMAND_KIND_ENABLE_TASK ||
+                                           it->second == rwbc::COMMAND_KIND_DISABLE_TASK);
+  if (needs_task && task.empty()) return Fail(kTool, command + " needs a task NAME");
+  if (!needs_task && !task.empty()) return Fail(kTool, command + " takes no task name");
+  if (task.size() > 64) return Fail(kTool, "task name longer than 64 characters");
+
+  InstallStopHandlers();
+  try {
+    auto participant = MakeParticipant(connection, kTool);
+    rwbc::dds::Reader<rwbc::ServiceStatus> status_reader(
+        *participant, Topic(connection, rwbc::dds::topics::kStatus), rwbc::dds::LatchedQos());
+    rwbc::ServiceStatus status;
+    if (status_only) {
+      const Deadline deadline(connection.timeout_s);
+      while (!StopRequested() && !deadline.expired()) {
+        if (status_reader.Take(status)) {
+          Print(status, json);
+          return kExitOk;
+        }
+        status_reader.WaitForData(deadline.Remaining());
+      }
+      return Fail(kTool, "no ServiceStatus within " + std::to_string(connection.timeout_s) + " s",
+                  kExitTimeout);
+    }
+
+    rwbc::dds::Writer<rwbc::ServiceCommand> writer(
+        *participant, Topic(connection, rwbc::dds::topics::kCommand), rwbc::dds::ReliableQos(16));
+    const Deadline match(connection.timeout_s);
+    while (!StopRequested() && !match.expired() &&
+           !(writer.matched_count() > 0 && status_reader.matched_count() > 0)) {
+      writer.WaitForMatch(match.Remaining(std::chrono::milliseconds(20)));
+    }
+    if (writer.matched_count() == 0 || status_reader.matched_count() == 0) {
+      return Fail(kTool,
+                  "rwbc-service not found on domain " + std::to_string(connection.domain_id) +
+                      " within " + std::to_string(connection.timeout_s) + " s",
+                  kExitTimeout);
+    }
+    rwbc::ServiceCommand cmd;
+    cmd.header().stamp_ns(RealtimeNs());
+    cmd.header().seq(0);
+    cmd.request_id(NewRequestId());
+    cmd.command(it->second);
+    cmd.task_name(task.c_str());
+    if (!writer.Write(cmd)) return Fail(kTool, "Fast DDS refused the ServiceCommand sample");
+
+    const std::optional<rwbc::ServiceMode> expected = ExpectedMode(it->second);
+    const Deadline deadline(connection.timeout_s);
+    bool answered = false;
+    while (!StopRequested() && !deadline.expired()) {
+      if (!status_reader.Take(status)) {
+        status_reader.WaitForData(deadline.Remaining());
+        continue;
+      }
+      if (status.last_request_id() != cmd.request_id()) continue;
+      answered = true;
+      if (status.last_command_result() == rwbc::COMMAND_RESULT_REJECTED) {
+        Print(status, json);
+        return Fail(kTool, command + " rejected: " + status.last_command_reason().to_string(),
+                    kExitRejected);
+      }
+      // Accepted: a mode change may be published a sample later; wait for it.
+      if (!expected || status.mode() == *expected) {
+        Print(status, json);
+        return kExitOk;
+      }
+    }
+    if (answered) {
+      Print(status, json);
+      return Fail(kTool,
+                  command + " accepted but the mode is " + std::string(ModeName(status.mode())) +
+                      " after " + std::to_string(connection.timeout_s) + " s",
+                  kExitFailed);
+    }
+    return Fail(kTool,
+                "no answer to " + command + " (request " + std::to_string(cmd.request_id()) +
+                    ") within " + std::to_string(connection.timeout_s) + " s",
+                kExitTimeout);
+  } catch (const std::exception& e) {
+    return Fail(kTool, e.what());
+  }
+}

@@ -1,0 +1,179 @@
+// rwbc-gains: reads the controller parameters in force (get) or changes them (set).
+#include <CLI/CLI.hpp>
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+
+#include "rwbc/clients/common.hpp"
+#include "rwbc/dds/reader.hpp"
+#include "rwbc/dds/writer.hpp"
+
+namespace {
+
+constexpr const char* kTool = "rwbc-gains";
+using namespace rwbc::clients;
+
+// "NAME=V1,V2,..." → a Parameter. \return "" or why not.
+std::string ParseAssignment(const std::string& text, rwbc::Parameter& out) {
+  const auto eq = text.find('=');
+  if (eq == std::string::npos || eq == 0)
+    return "expected NAME=VALUE[,VALUE...], got '" + text + "'";
+  const std::string name = text.substr(0, eq);
+  if (name.size() > 64) return "parameter name longer than 64 characters: " + name;
+  out.name(name.c_str());
+  out.values().clear();
+  std::string rest = text.substr(eq + 1);
+  if (rest.empty()) return name + ": no value";
+  std::size_t start = 0;
+  while (start <= rest.size()) {
+    const auto comma = rest.find(',', start);
+    const std::string item =
+        rest.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
+    try {
+      std::size_t used = 0;
+      // nan/inf are passed on: the service validates values, and says why it rejects them.
+      const double v = std::stod(item, &used);
+      if (used != item.size()) throw std::invalid_argument("trailing");
+      out.values().push_back(v);
+    } catch (const std::exception&) {
+      return name + ": '" + item + "' is not a number";
+    }
+    if (comma == std::string::npos) break;
+    start = comma + 1;
+  }
+  if (out.values().size() > 16) return name + ": more than 16 values";
+  return "";
+}
+
+void Print(const rwbc::GainStatus& s, bool json) {
+  if (json) {
+    std::cout << ToJson(s).dump() << std::endl;
+    return;
+  }
+  std::printf("request %llu %s%s%s\n", static_cast<unsigned long long>(s.request_id()),
+              s.accepted() ? "ACCEPTED" : "REJECTED", s.reason().size() > 0 ? ": " : "",
+              s.reason().c_str());
+  for (const rwbc::Parameter& p : s.parameters()) {
+    std::printf("  %-48s", p.name().c_str());
+    for (std::size_t i = 0; i < p.values().size(); ++i) {
+      std::printf("%s%.10g", i == 0 ? " " : ", ", p.values()[i]);
+    }
+    std::printf("\n");
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  ConnectionOptions connection;
+  std::vector<std::string> assignments;
+  double ramp_s = 0.0;
+  bool json = false;
+  std::string filter;
+
+  CLI::App app{
+      "rwbc-gains: controller parameters of rwbc-service.\n"
+      "  get: print the parameters in force (rwbc/gains/status, latched)\n"
+      "  set NAME=VALUE[,VALUE...] ...: one atomic GainUpdate (all or nothing), ramped over "
+      "--ramp\n"
+      "      seconds; waits for the service's answer and exits 2 if it rejects the set.\n"
+      "Names as in controller.yaml, e.g. cartesian.right.stiffness_translational.",
+      kTool};
+  app.require_subcommand(1);
+  app.footer(HelpFooter());
+  CLI::App* get = app.add_subcommand("get", "print the parameters in force");
+  get->add_option("--filter", filter, "print only parameters whose name contains this");
+  CLI::App* set = app.add_subcommand("set", "change parameters");
+  set->add_option("assignments", assignments, "NAME=VALUE[,VALUE...]")->required();
+  set->add_option("--ramp", ramp_s, "ramp time, s")
+      ->check(CLI::Range(0.0, 600.0))
+      ->capture_default_str();
+  for (CLI::App* sub : {get, set}) {
+    sub->add_flag("--json", json, "print the GainStatus as JSON");
+    AddConnectionOptions(*sub, connection);
+  }
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+
+  rwbc::GainUpdate update;
+  if (set->parsed()) {
+    if (assignments.size() > 64) return Fail(kTool, "more than 64 parameters in one update");
+    for (const std::string& a : assignments) {
+      rwbc::Parameter p;
+      const std::string error = ParseAssignment(a, p);
+      if (!error.empty()) return Fail(kTool, error);
+      update.parameters().push_back(p);
+    }
+  }
+
+  InstallStopHandlers();
+  try {
+    auto participant = MakeParticipant(connection, kTool);
+    rwbc::dds::Reader<rwbc::GainStatus> status_reader(
+        *participant, Topic(connection, rwbc::dds::topics::kGainsStatus), rwbc::dds::LatchedQos());
+    rwbc::GainStatus status;
+
+    if (get->parsed()) {
+      const Deadline deadline(connection.timeout_s);
+      while (!StopRequested() && !deadline.expired()) {
+        if (status_reader.Take(status)) {
+          if (!filter.empty()) {
+            auto& ps = status.parameters();
+            std::erase_if(ps, [&](const rwbc::Parameter& p) {
+              return p.name().to_string().find(filter) == std::string::npos;
+            });
+          }
+          Print(status, json);
+          return kExitOk;
+        }
+        status_reader.WaitForData(deadline.Remaining());
+      }
+      return Fail(kTool,
+                  "no GainStatus on " + Topic(connection, rwbc::dds::topics::kGainsStatus) +
+                      " within " + std::to_string(connection.timeout_s) + " s",
+                  kExitTimeout);
+    }
+
+    rwbc::dds::Writer<rwbc::GainUpdate> writer(*participant,
+                                               Topic(connection, rwbc::dds::topics::kGainsUpdate),
+                                               rwbc::dds::ReliableQos(16));
+    const Deadline match(connection.timeout_s);
+    while (!StopRequested() && !match.expired() &&
+           !(writer.matched_count() > 0 && status_reader.matched_count() > 0)) {
+      writer.WaitForMatch(match.Remaining(std::chrono::milliseconds(20)));
+    }
+    if (writer.matched_count() == 0 || status_reader.matched_count() == 0) {
+      return Fail(kTool,
+                  "rwbc-service not found on domain " + std::to_string(connection.domain_id) +
+                      " within " + std::to_string(connection.timeout_s) + " s",
+                  kExitTimeout);
+    }
+    update.header().stamp_ns(RealtimeNs());
+    update.header().seq(0);
+    update.request_id(NewRequestId());
+    update.ramp_time_s(ramp_s);
+    if (!writer.Write(update)) return Fail(kTool, "Fast DDS refused the GainUpdate sample");
+    const Deadline deadline(connection.timeout_s);
+    while (!StopRequested() && !deadline.expired()) {
+      if (!status_reader.Take(status)) {
+        status_reader.WaitForData(deadline.Remaining());
+        continue;
+      }
+      if (status.request_id() != update.request_id()) continue;  // the latched previous answer
+      Print(status, json);
+      if (!status.accepted()) {
+        return Fail(kTool, "update rejected: " + status.reason().to_string(), kExitRejected);
+      }
+      return kExitOk;
+    }
+    return Fail(kTool,
+                "no answer to gain update " + std::to_string(update.request_id()) + " within " +
+                    std::to_string(connection.timeout_s) + " s",
+                kExitTimeout);
+  } catch (const std::exception& e) {
+    return Fail(kTool, e.what());
+  }
+}

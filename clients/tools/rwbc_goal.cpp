@@ -1,0 +1,362 @@
+// rwbc-goal: sends a TCP or posture goal to rwbc-service and follows its GoalStatus.
+#include <CLI/CLI.hpp>
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <iostream>
+#include <map>
+#include <optional>
+
+#include "rwbc/clients/common.hpp"
+#include "rwbc/dds/reader.hpp"
+#include "rwbc/dds/writer.hpp"
+
+namespace {
+
+constexpr const char* kTool = "rwbc-goal";
+using namespace rwbc::clients;
+
+enum class WaitFor : std::uint8_t { kNone, kAccepted, kSucceeded };
+
+struct Options {
+  ConnectionOptions connection;
+  std::uint64_t goal_id{0};
+  double duration_s{2.0};
+  std::string interpolation{"cubic"};
+  std::string wait{"succeeded"};
+  bool json{false};
+  // tcp
+  std::string tcp{"right"};
+  std::vector<double> position;
+  std::vector<double> quaternion;
+  std::vector<double> rpy;
+  std::string frame{"world"};
+  bool relative{false};
+  // posture
+  std::vector<std::string> joints;  // NAME=VALUE
+  std::vector<double> base;         // x y theta
+  std::vector<double> torso_position;
+  std::vector<double> torso_quaternion;
+  std::vector<double> gaze;
+};
+
+bool Finite(const std::vector<double>& v) {
+  for (double x : v) {
+    if (!std::isfinite(x)) return false;
+  }
+  return true;
+}
+
+rwbc::Vector3 Vec(const std::vector<double>& v) {
+  rwbc::Vector3 r;
+  r.x(v[0]);
+  r.y(v[1]);
+  r.z(v[2]);
+  return r;
+}
+
+rwbc::Quaternion Quat(const std::vector<double>& v) {
+  rwbc::Quaternion q;
+  q.x(v[0]);
+  q.y(v[1]);
+  q.z(v[2]);
+  q.w(v[3]);
+  return q;
+}
+
+rwbc::Interpolation ParseInterpolation(const std::string& s) {
+  if (s == "cubic") return rwbc::INTERPOLATION_CUBIC;
+  if (s == "quintic") return rwbc::INTERPOLATION_QUINTIC;
+  return rwbc::INTERPOLATION_STREAMED;
+}
+
+// Reads one RobotState (the current TCP pose for --relative or a missing orientation).
+std::optional<rwbc::RobotState> ReadState(rwbc::dds::Participant& participant,
+                                          const ConnectionOptions& c, std::string& error) {
+  rwbc::dds::Reader<rwbc::RobotState> reader(participant, Topic(c, rwbc::dds::topics::kState),
+                                             rwbc::dds::BestEffortQos());
+  rwbc::RobotState state;
+  const Deadline deadline(c.timeout_s);
+  while (!StopRequested() && !deadline.expired()) {
+    if (reader.Take(state)) return state;
+    reader.WaitForData(deadline.Remaining());
+  }
+  error = "no RobotState on " + Topic(c, rwbc::dds::topics::kState) + " within " +
+          std::to_string(c.timeout_s) + " s (is rwbc-service running on domain " +
+          std::to_string(c.domain_id) + "?)";
+  return std::nullopt;
+}
+
+int Follow(rwbc::dds::Reader<rwbc::GoalStatus>& status_reader, std::uint64_t goal_id,
+           WaitFor wait_for, const Options& o, double timeout_s) {
+  rwbc::GoalStatus status;
+  const Deadline deadline(timeout_s);
+  bool accepted = false;
+  while (!StopRequested() && !deadline.expired()) {
+    if (!status_reader.Take(status)) {
+      status_reader.WaitForData(deadline.Remaining());
+      continue;
+    }
+    if (status.goal_id() != goal_id) continue;
+    if (o.json) {
+      std::cout << ToJson(status).dump() << std::endl;
+    } else {
+      std::cout << Describe(status) << std::endl;
+    }
+    switch (status.status()) {
+      case rwbc::GOAL_STATE_REJECTED:
+        return Fail(kTool,
+                    "goal " + std::to_string(goal_id) + " rejected: " + status.reason().to_string(),
+                    kExitRejected);
+      case rwbc::GOAL_STATE_ABORTED:
+        return Fail(kTool,
+                    "goal " + std::to_string(goal_id) + " aborted: " + status.reason().to_string(),
+                    kExitFailed);
+      case rwbc::GOAL_STATE_PREEMPTED:
+        return Fail(kTool,
+                    "goal " + std::to_string(goal_id) + " preempted by goal " +
+                        std::to_string(status.preempted_by()),
+                    kExitFailed);
+      case rwbc::GOAL_STATE_SUCCEEDED:
+        return kExitOk;
+      case rwbc::GOAL_STATE_ACCEPTED:
+      case rwbc::GOAL_STATE_ACTIVE:
+        accepted = true;
+        if (wait_for == WaitFor::kAccepted) return kExitOk;
+        break;
+    }
+  }
+  if (StopRequested()) return Fail(kTool, "interrupted");
+  return Fail(kTool,
+              std::string(accepted ? "goal accepted but not succeeded" : "no answer to goal") +
+                  " " + std::to_string(goal_id) + " within " + std::to_string(timeout_s) + " s (" +
+                  std::to_string(status_reader.matched_count()) + " goal status writer(s) matched)",
+              kExitTimeout);
+}
+
+template <class Goal>
+int SendAndFollow(rwbc::dds::Participant& participant, const Options& o, std::string_view suffix,
+                  const Goal& goal) {
+  const ConnectionOptions& c = o.connection;
+  rwbc::dds::Reader<rwbc::GoalStatus> status_reader(
+      participant, Topic(c, rwbc::dds::topics::kGoalStatus), rwbc::dds::ReliableQos(64));
+  rwbc::dds::Writer<Goal> writer(participant, Topic(c, suffix), rwbc::dds::ReliableQos(16));
+  const WaitFor wait_for = o.wait == "none"       ? WaitFor::kNone
+                           : o.wait == "accepted" ? WaitFor::kAccepted
+                                                  : WaitFor::kSucceeded;
+  // Reliable + volatile: write only once both directions are matched, or the goal (or its
+  // answer) can be lost.
+  const Deadline match(c.timeout_s);
+  while (!StopRequested() && !match.expired() &&
+         !(writer.matched_count() > 0 &&
+           (wait_for == WaitFor::kNone || status_reader.matched_count() > 0))) {
+    writer.WaitForMatch(match.Remaining(std::chrono::milliseconds(20)));
+  }
+  if (writer.matched_count() == 0 ||
+      (wait_for != WaitFor::kNone && status_reader.matched_count() == 0)) {
+    return Fail(kTool,
+                "rwbc-service not found on domain " + std::to_string(c.domain_id) + " within " +
+                    std::to_string(c.timeout_s) + " s (" + Topic(c, suffix) +
+                    " readers: " + std::to_string(writer.matched_count()) + ", " +
+                    Topic(c, rwbc::dds::topics::kGoalStatus) +
+                    " writers: " + std::to_string(status_reader.matched_count()) + ")",
+                kExitTimeout);
+  }
+  if (o.json) {
+    std::cout << nlohmann::json{{"sent", ToJson(goal)}}.dump() << std::endl;
+  } else {
+    std::cout << "sent goal " << goal.goal_id() << " on " << Topic(c, suffix) << std::endl;
+  }
+  if (!writer.Write(goal)) return Fail(kTool, "Fast DDS refused the goal sample");
+  if (wait_for == WaitFor::kNone) {
+    const eprosima::fastrtps::Duration_t ack(c.timeout_s);
+    if (writer.native().wait_for_acknowledgments(ack) != ReturnCode_t::RETCODE_OK) {
+      return Fail(kTool, "the service did not acknowledge the goal", kExitTimeout);
+    }
+    return kExitOk;
+  }
+  // The goal's own duration plus the time to settle.
+  const double timeout_s = o.duration_s + c.timeout_s;
+  return Follow(status_reader, goal.goal_id(), wait_for, o, timeout_s);
+}
+
+int RunTcp(const Options& o) {
+  if (o.position.size() != 3) return Fail(kTool, "tcp: --position x y z is required");
+  if (!o.quaternion.empty() && !o.rpy.empty()) {
+    return Fail(kTool, "tcp: give --quaternion or --rpy, not both");
+  }
+  if (!Finite(o.position) || !Finite(o.quaternion) || !Finite(o.rpy)) {
+    return Fail(kTool, "tcp: --position, --quaternion and --rpy must be finite numbers");
+  }
+  if (o.relative && o.frame != "world") {
+    return Fail(kTool, "tcp: --relative offsets are in the world frame; drop --frame " + o.frame);
+  }
+  const std::string tcp = TcpName(o.tcp);
+  if (tcp.size() > 64 || o.frame.size() > 64) {
+    return Fail(kTool, "tcp: --tcp and --frame take at most 64 characters");
+  }
+  std::optional<rwbc::Quaternion> orientation;
+  if (!o.quaternion.empty()) {
+    // Sent as given: the service, not the client, judges a non-unit quaternion (and says why).
+    orientation = Quat(o.quaternion);
+  } else if (!o.rpy.empty()) {
+    orientation = QuaternionFromRpy(o.rpy[0], o.rpy[1], o.rpy[2]);
+  }
+
+  auto participant = MakeParticipant(o.connection, kTool);
+  rwbc::TcpGoal goal;
+  goal.header().stamp_ns(RealtimeNs());
+  goal.header().seq(0);
+  goal.goal_id(o.goal_id != 0 ? o.goal_id : NewRequestId());
+  goal.tcp_name(tcp.c_str());
+  goal.reference_frame(o.frame.c_str());
+  goal.duration_s(o.duration_s);
+  goal.interpolation(ParseInterpolation(o.interpolation));
+  goal.target_pose().position_m(Vec(o.position));
+
+  if (o.relative || !orientation) {
+    std::string error;
+    const std::optional<rwbc::RobotState> state = ReadState(*participant, o.connection, error);
+    if (!state) return Fail(kTool, error, kExitTimeout);
+    const int index = FindTcp(*state, tcp);
+    if (index < 0) {
+      std::string names;
+      for (const auto& t : state->tcps()) names += " " + t.name().to_string();
+      return Fail(kTool, "tcp: '" + tcp + "' is not in rwbc/state (TCPs:" + names + ")");
+    }
+    const rwbc::Pose& actual = state->tcps()[static_cast<std::size_t>(index)].actual_pose();
+    if (o.relative) {
+      rwbc::Vector3 p = actual.position_m();
+      p.x(p.x() + o.position[0]);
+      p.y(p.y() + o.position[1]);
+      p.z(p.z() + o.position[2]);
+      goal.target_pose().position_m(p);
+      goal.target_pose().orientation(orientation ? Multiply(*orientation, actual.orientation())
+                                                 : actual.orientation());
+    } else {
+      goal.target_pose().orientation(actual.orientation());
+    }
+  } else {
+    goal.target_pose().orientation(*orientation);
+  }
+  return SendAndFollow(*participant, o, rwbc::dds::topics::kGoalTcp, goal);
+}
+
+int RunPosture(const Options& o) {
+  rwbc::PostureGoal goal;
+  goal.header().stamp_ns(RealtimeNs());
+  goal.header().seq(0);
+  goal.goal_id(o.goal_id != 0 ? o.goal_id : NewRequestId());
+  goal.duration_s(o.duration_s);
+  goal.interpolation(ParseInterpolation(o.interpolation));
+  for (const std::string& j : o.joints) {
+    const auto eq = j.find('=');
+    if (eq == std::string::npos || eq == 0 || eq > 64) {
+      return Fail(kTool, "posture: --joint takes NAME=VALUE, got '" + j + "'");
+    }
+    double value = 0.0;
+    try {
+      std::size_t used = 0;
+      value = std::stod(j.substr(eq + 1), &used);
+      if (used != j.size() - eq - 1) throw std::invalid_argument("trailing characters");
+    } catch (const std::exception&) {
+      return Fail(kTool, "posture: --joint " + j + ": the value is not a number");
+    }
+    goal.joint_names().emplace_back(j.substr(0, eq).c_str());
+    goal.joint_positions_rad().push_back(value);
+  }
+  if (!Finite(o.base) || !Finite(o.torso_position) || !Finite(o.torso_quaternion) ||
+      !Finite(o.gaze)) {
+    return Fail(kTool, "posture: every number must be finite");
+  }
+  if (!o.base.empty()) {
+    goal.use_base_pose(true);
+    goal.base_pose().x_m(o.base[0]);
+    goal.base_pose().y_m(o.base[1]);
+    goal.base_pose().theta_rad(o.base[2]);
+  }
+  if (!o.torso_position.empty()) {
+    if (o.torso_quaternion.empty()) {
+      return Fail(kTool, "posture: --torso-position needs --torso-quaternion");
+    }
+    goal.use_torso_pose(true);
+    goal.torso_pose().position_m(Vec(o.torso_position));
+    goal.torso_pose().orientation(Quat(o.torso_quaternion));
+  }
+  if (!o.gaze.empty()) {
+    goal.use_gaze_point(true);
+    goal.gaze_point_m(Vec(o.gaze));
+  }
+  if (goal.joint_names().empty() && !goal.use_base_pose() && !goal.use_torso_pose() &&
+      !goal.use_gaze_point()) {
+    return Fail(kTool, "posture: give at least one of --joint, --base, --torso-position, --gaze");
+  }
+  auto participant = MakeParticipant(o.connection, kTool);
+  return SendAndFollow(*participant, o, rwbc::dds::topics::kGoalPosture, goal);
+}
+
+void AddGoalOptions(CLI::App& app, Options& o) {
+  app.add_option("--duration", o.duration_s, "trajectory duration, s (ignored when streamed)")
+      ->capture_default_str();
+  app.add_option("--interp", o.interpolation, "interpolation")
+      ->check(CLI::IsMember({"cubic", "quintic", "streamed"}))
+      ->capture_default_str();
+  app.add_option("--wait", o.wait, "wait for: none (delivery only), accepted, succeeded (default)")
+      ->check(CLI::IsMember({"none", "accepted", "succeeded"}))
+      ->capture_default_str();
+  app.add_option("--id", o.goal_id, "goal id (> 0; default: time based)")
+      ->check(CLI::PositiveNumber);
+  app.add_flag("--json", o.json, "print the goal and every GoalStatus as JSON lines");
+  AddConnectionOptions(app, o.connection);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Options o;
+  CLI::App app{
+      "rwbc-goal: send a goal to rwbc-service and follow its rwbc/goal/status until it succeeds\n"
+      "(or is accepted, --wait accepted). The timeout counts from sending: --duration + --timeout.",
+      kTool};
+  app.require_subcommand(1);
+  app.footer(HelpFooter());
+
+  CLI::App* tcp = app.add_subcommand("tcp", "a TCP pose goal (rwbc/goal/tcp)");
+  tcp->add_option("--tcp", o.tcp, "TCP: right, left or a TCP name")->capture_default_str();
+  tcp->add_option("--position", o.position, "target position x y z, m (offset if --relative)")
+      ->expected(3)
+      ->required();
+  tcp->add_option("--quaternion", o.quaternion,
+                  "target orientation x y z w (rotation applied to the current one if "
+                  "--relative); default: keep the current orientation")
+      ->expected(4);
+  tcp->add_option("--rpy", o.rpy, "target orientation as roll pitch yaw, rad")->expected(3);
+  tcp->add_option("--frame", o.frame, "reference frame: world or a robot frame")
+      ->capture_default_str();
+  tcp->add_flag("--relative", o.relative,
+                "position (and orientation) relative to the TCP's current pose from rwbc/state");
+  AddGoalOptions(*tcp, o);
+
+  CLI::App* posture = app.add_subcommand("posture", "a posture goal (rwbc/goal/posture)");
+  posture->add_option("--joint", o.joints, "NAME=VALUE joint position, rad (repeatable)");
+  posture->add_option("--base", o.base, "base pose x y theta (odometry frame)")->expected(3);
+  posture->add_option("--torso-position", o.torso_position, "torso frame position x y z, m")
+      ->expected(3);
+  posture->add_option("--torso-quaternion", o.torso_quaternion, "torso frame orientation x y z w")
+      ->expected(4);
+  posture->add_option("--gaze", o.gaze, "gaze point x y z, m, world frame")->expected(3);
+  AddGoalOptions(*posture, o);
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+  InstallStopHandlers();
+  try {
+    return tcp->parsed() ? RunTcp(o) : RunPosture(o);
+  } catch (const std::exception& e) {
+    return Fail(kTool, e.what());
+  }
+}

@@ -1,0 +1,138 @@
+// rwbc-push: applies an external wrench to a link of the plant (rwbc/plant/disturbance).
+#include <CLI/CLI.hpp>
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <fastdds/dds/publisher/DataWriter.hpp>
+
+#include "rwbc/clients/common.hpp"
+#include "rwbc/dds/reader.hpp"
+#include "rwbc/dds/writer.hpp"
+
+namespace {
+constexpr const char* kTool = "rwbc-push";
+
+rwbc::Vector3 ToVector(const std::array<double, 3>& a) {
+  rwbc::Vector3 v;
+  v.x(a[0]);
+  v.y(a[1]);
+  v.z(a[2]);
+  return v;
+}
+
+bool AllFinite(const std::array<double, 3>& a) {
+  return std::isfinite(a[0]) && std::isfinite(a[1]) && std::isfinite(a[2]);
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace rwbc::clients;
+  ConnectionOptions connection;
+  std::string link;
+  std::array<double, 3> force{0.0, 0.0, 0.0};
+  std::array<double, 3> torque{0.0, 0.0, 0.0};
+  std::array<double, 3> point{0.0, 0.0, 0.0};
+  double duration_s = 0.5;
+  double at_time_s = -1.0;
+
+  CLI::App app{
+      "rwbc-push: apply an external wrench (world frame) to a link of rwbc-plant for a duration,\n"
+      "like a human pushing the robot. Waits for the plant's disturbance reader, writes one\n"
+      "Disturbance and waits until the plant acknowledged it. --at-time waits first until the\n"
+      "plant's simulated time (rwbc/plant/ground_truth) reaches T.",
+      kTool};
+  app.add_option("--link", link, "URDF link the wrench acts on (e.g. right_tcp)")->required();
+  app.add_option("--force", force, "force fx fy fz, N, world frame")->expected(3);
+  app.add_option("--torque", torque, "torque tx ty tz, N m, world frame")->expected(3);
+  app.add_option("--point", point, "application point in the link frame, m")->expected(3);
+  app.add_option("--duration", duration_s, "seconds of plant time the wrench lasts (0 = one step)")
+      ->check(CLI::Range(0.0, 3600.0))
+      ->capture_default_str();
+  app.add_option("--at-time", at_time_s, "apply when the plant's sim time reaches T seconds")
+      ->check(CLI::NonNegativeNumber);
+  AddConnectionOptions(app, connection);
+  app.footer(HelpFooter());
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+  if (!AllFinite(force) || !AllFinite(torque) || !AllFinite(point)) {
+    return Fail(kTool, "--force, --torque and --point must be finite numbers");
+  }
+  if (link.empty() || link.size() > 64) {
+    return Fail(kTool, "--link must have 1..64 characters, got " + std::to_string(link.size()));
+  }
+
+  InstallStopHandlers();
+  try {
+    auto participant = MakeParticipant(connection, kTool);
+    rwbc::dds::Writer<rwbc::Disturbance> writer(
+        *participant, Topic(connection, rwbc::dds::topics::kPlantDisturbance),
+        rwbc::dds::ReliableQos(16));
+    const Deadline match_deadline(connection.timeout_s);
+    while (!StopRequested() && !writer.WaitForMatch(match_deadline.Remaining())) {
+      if (match_deadline.expired()) {
+        return Fail(kTool,
+                    "no plant reads " + Topic(connection, rwbc::dds::topics::kPlantDisturbance) +
+                        " on domain " + std::to_string(connection.domain_id) + " within " +
+                        std::to_string(connection.timeout_s) + " s",
+                    kExitTimeout);
+      }
+    }
+    if (StopRequested()) return kExitError;
+
+    if (at_time_s >= 0.0) {
+      rwbc::dds::Reader<rwbc::PlantGroundTruth> truth(
+          *participant, Topic(connection, rwbc::dds::topics::kPlantGroundTruth),
+          rwbc::dds::Qos{rwbc::dds::QosKind::kBestEffort, 16, false});
+      rwbc::PlantGroundTruth sample;
+      double sim_time = -1.0;
+      Deadline silence(connection.timeout_s);
+      while (!StopRequested() && sim_time < at_time_s) {
+        if (truth.Take(sample)) {
+          sim_time = sample.sim_time_s();
+          silence = Deadline(connection.timeout_s);
+          continue;
+        }
+        if (silence.expired()) {
+          return Fail(kTool,
+                      "waiting for sim time " + std::to_string(at_time_s) +
+                          " s: no ground truth from the plant for " +
+                          std::to_string(connection.timeout_s) + " s (last sim time " +
+                          std::to_string(sim_time) + " s)",
+                      kExitTimeout);
+        }
+        truth.WaitForData(silence.Remaining(std::chrono::milliseconds(50)));
+      }
+      if (StopRequested()) return kExitError;
+      std::printf("sim time %.3f s reached\n", sim_time);
+    }
+
+    rwbc::Disturbance d;
+    d.header().stamp_ns(RealtimeNs());
+    d.header().seq(0);
+    d.link_name(link.c_str());
+    d.wrench_world().force_n(ToVector(force));
+    d.wrench_world().torque_nm(ToVector(torque));
+    d.point_on_link_m(ToVector(point));
+    d.duration_s(duration_s);
+    if (!writer.Write(d)) return Fail(kTool, "Fast DDS refused the Disturbance sample");
+    const double wait_s = std::max(connection.timeout_s, 0.1);
+    const eprosima::fastrtps::Duration_t ack_timeout(wait_s);
+    if (writer.native().wait_for_acknowledgments(ack_timeout) != ReturnCode_t::RETCODE_OK) {
+      return Fail(
+          kTool,
+          "the plant did not acknowledge the disturbance within " + std::to_string(wait_s) + " s",
+          kExitTimeout);
+    }
+    std::printf(
+        "pushed %s: force [%.3f %.3f %.3f] N, torque [%.3f %.3f %.3f] N m, point [%.3f %.3f "
+        "%.3f] m, %.3f s\n",
+        link.c_str(), force[0], force[1], force[2], torque[0], torque[1], torque[2], point[0],
+        point[1], point[2], duration_s);
+  } catch (const std::exception& e) {
+    return Fail(kTool, e.what());
+  }
+  return kExitOk;
+}

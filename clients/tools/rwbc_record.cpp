@@ -1,0 +1,393 @@
+// rwbc-record: records rwbc/state and rwbc/diagnostics (optionally the plant's ground truth) to
+// CSV, every sample, and checks by sequence numbers that none was lost.
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <deque>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <iostream>
+#include <mutex>
+#include <thread>
+
+#include "rwbc/clients/common.hpp"
+#include "rwbc/dds/reader.hpp"
+
+namespace {
+
+constexpr const char* kTool = "rwbc-record";
+using namespace rwbc::clients;
+
+// Samples received / expected from the header sequence numbers of one writer.
+struct SeqCount {
+  std::uint64_t received{0};
+  std::uint64_t first{0};
+  std::uint64_t last{0};
+  std::uint64_t out_of_order{0};  // duplicates or older than the newest (best-effort reordering)
+
+  void Add(std::uint64_t seq) {
+    if (received == 0) {
+      first = last = seq;
+    } else if (seq > last) {
+      last = seq;
+    } else {
+      ++out_of_order;
+    }
+    ++received;
+  }
+  [[nodiscard]] std::uint64_t expected() const { return received == 0 ? 0 : last - first + 1; }
+  [[nodiscard]] std::uint64_t missing() const {
+    const std::uint64_t in_order = received - out_of_order;
+    return expected() > in_order ? expected() - in_order : 0;
+  }
+};
+
+// A topic recorded to one CSV file: the DDS thread queues, the main thread writes.
+template <class T>
+class Recorder {
+ public:
+  using HeaderFn = std::function<std::vector<std::string>(const T&)>;
+  using RowFn = std::function<void(const T&, std::vector<double>&)>;
+
+  Recorder(rwbc::dds::Participant& participant, const std::string& topic, const std::string& path,
+           HeaderFn header, RowFn row)
+      : topic_(topic),
+        path_(path),
+        header_(std::move(header)),
+        row_(std::move(row)),
+        reader_(participant, topic, rwbc::dds::Qos{rwbc::dds::QosKind::kBestEffort, 64, false},
+                [this](const T& sample) {
+                  const std::lock_guard lock(mutex_);
+                  queue_.push_back(sample);
+                }) {
+    out_.open(path_);
+    if (!out_) throw std::runtime_error(path_ + ": cannot open for writing");
+  }
+
+  /// Writes the queued samples. \return how many.
+  std::size_t Drain() {
+    std::deque<T> batch;
+    {
+      const std::lock_guard lock(mutex_);
+      batch.swap(queue_);
+    }
+    for (const T& s : batch) Write(s);
+    out_.flush();
+    if (!out_) throw std::runtime_error(path_ + ": write failed");
+    return batch.size();
+  }
+
+  [[nodiscard]] const SeqCount& count() const { return count_; }
+  [[nodiscard]] const std::string& topic() const { return topic_; }
+  [[nodiscard]] const std::string& path() const { return path_; }
+  [[nodiscard]] std::uint64_t shape_changes() const { return shape_changes_; }
+
+ private:
+  void Write(const T& s) {
+    count_.Add(s.header().seq());
+    if (columns_ == 0) {
+      const std::vector<std::string> names = header_(s);
+      columns_ = names.size();
+      for (std::size_t i = 0; i < names.size(); ++i) out_ << (i ? "," : "") << names[i];
+      out_ << '\n';
+    }
+    values_.clear();
+    row_(s, values_);
+    // The header is fixed by the first sample; a sample of another shape is padded / cut.
+    if (values_.size() != columns_) ++shape_changes_;
+    values_.resize(columns_, std::numeric_limits<double>::quiet_NaN());
+    char buf[32];
+    for (std::size_t i = 0; i < values_.size(); ++i) {
+      std::snprintf(buf, sizeof buf, "%.17g", values_[i]);
+      out_ << (i ? "," : "") << buf;
+    }
+    out_ << '\n';
+  }
+
+  std::string topic_;
+  std::string path_;
+  HeaderFn header_;
+  RowFn row_;
+  std::ofstream out_;
+  std::size_t columns_{0};
+  std::vector<double> values_;
+  SeqCount count_;
+  std::uint64_t shape_changes_{0};
+  std::mutex mutex_;
+  std::deque<T> queue_;
+  rwbc::dds::Reader<T> reader_;  // last: destroyed first, so no callback sees a dead member
+};
+
+void PushPose(const rwbc::Pose& p, std::vector<double>& v) {
+  v.insert(v.end(),
+           {p.position_m().x(), p.position_m().y(), p.position_m().z(), p.orientation().x(),
+            p.orientation().y(), p.orientation().z(), p.orientation().w()});
+}
+
+void PoseNames(const std::string& prefix, std::vector<std::string>& n) {
+  for (const char* c : {"x", "y", "z", "qx", "qy", "qz", "qw"}) n.push_back(prefix + c);
+}
+
+std::string Sanitize(std::string s) {
+  for (char& c : s) {
+    if (c == ',' || c == ' ' || c == '\n' || c == '"') c = '_';
+  }
+  return s;
+}
+
+std::vector<std::string> StateHeader(const rwbc::RobotState& s,
+                                     const std::vector<std::string>& joint_names) {
+  std::vector<std::string> n{"t_s",    "stamp_ns",   "seq",     "step",    "mode",       "base_x",
+                             "base_y", "base_theta", "base_vx", "base_vy", "base_vtheta"};
+  for (const rwbc::TcpState& t : s.tcps()) {
+    const std::string p = Sanitize(t.name().to_string()) + "_";
+    PoseNames(p, n);
+    PoseNames(p + "des_", n);
+    for (const char* c : {"ex", "ey", "ez", "erx", "ery", "erz", "pos_err", "rot_err", "goal_id"}) {
+      n.push_back(p + c);
+    }
+  }
+  const std::size_t joints = s.positions_rad().size();
+  for (const char* kind : {"q_", "tau_cmd_", "tau_meas_"}) {
+    for (std::size_t i = 0; i < joints; ++i) {
+      n.push_back(kind +
+                  (joint_names.size() == joints ? Sanitize(joint_names[i]) : std::to_string(i)));
+    }
+  }
+  return n;
+}
+
+void StateRow(const rwbc::RobotState& s, std::vector<double>& v) {
+  v.insert(v.end(),
+           {static_cast<double>(s.header().stamp_ns()) * 1e-9,
+            static_cast<double>(s.header().stamp_ns()), static_cast<double>(s.header().seq()),
+            static_cast<double>(s.step()), static_cast<double>(s.mode()), s.base_pose().x_m(),
+            s.base_pose().y_m(), s.base_pose().theta_rad(), s.base_twist().vx_m_per_s(),
+            s.base_twist().vy_m_per_s(), s.base_twist().vtheta_rad_per_s()});
+  for (const rwbc::TcpState& t : s.tcps()) {
+    PushPose(t.actual_pose(), v);
+    PushPose(t.desired_pose(), v);
+    const rwbc::Vector3& e = t.position_error_m();
+    const rwbc::Vector3& r = t.orientation_error_rad();
+    v.insert(v.end(), {e.x(), e.y(), e.z(), r.x(), r.y(), r.z(),
+                       std::sqrt(e.x() * e.x() + e.y() * e.y() + e.z() * e.z()),
+                       std::sqrt(r.x() * r.x() + r.y() * r.y() + r.z() * r.z()),
+                       static_cast<double>(t.goal_id())});
+  }
+  // Sequences of another length than the first sample's are padded or cut by the recorder.
+  v.insert(v.end(), s.positions_rad().begin(), s.positions_rad().end());
+  std::vector<double> tau = s.commanded_torques_nm();
+  tau.resize(s.positions_rad().size(), std::numeric_limits<double>::quiet_NaN());
+  v.insert(v.end(), tau.begin(), tau.end());
+  tau = s.measured_torques_nm();
+  tau.resize(s.positions_rad().size(), std::numeric_limits<double>::quiet_NaN());
+  v.insert(v.end(), tau.begin(), tau.end());
+}
+
+std::vector<std::string> DiagnosticsHeader(const rwbc::Diagnostics& d) {
+  std::vector<std::string> n{"t_s",
+                             "stamp_ns",
+                             "seq",
+                             "step",
+                             "compute_time_s",
+                             "compute_time_max_s",
+                             "min_self_collision_distance_m",
+                             "min_obstacle_distance_m",
+                             "icr_x",
+                             "icr_y",
+                             "icr_z",
+                             "icr_singularity_distance",
+                             "active_collision_pairs"};
+  for (std::size_t i = 0; i < d.manipulability().size(); ++i) {
+    n.push_back("manipulability_" + std::to_string(i));
+  }
+  for (const rwbc::TaskDiagnostics& t : d.tasks()) {
+    const std::string name = Sanitize(t.name().to_string());
+    n.push_back("task_" + name + "_torque_nm");
+    n.push_back("task_" + name + "_active");
+    n.push_back("task_" + name + "_level");
+  }
+  return n;
+}
+
+void DiagnosticsRow(const rwbc::Diagnostics& d, std::vector<double>& v) {
+  v.insert(v.end(),
+           {static_cast<double>(d.header().stamp_ns()) * 1e-9,
+            static_cast<double>(d.header().stamp_ns()), static_cast<double>(d.header().seq()),
+            static_cast<double>(d.step()), d.compute_time_s(), d.compute_time_max_s(),
+            d.min_self_collision_distance_m(), d.min_obstacle_distance_m(), d.icr_sphere().x(),
+            d.icr_sphere().y(), d.icr_sphere().z(), d.icr_singularity_distance(),
+            static_cast<double>(d.active_collision_pairs().size())});
+  v.insert(v.end(), d.manipulability().begin(), d.manipulability().end());
+  for (const rwbc::TaskDiagnostics& t : d.tasks()) {
+    v.insert(v.end(),
+             {t.torque_norm_nm(), t.active() ? 1.0 : 0.0, static_cast<double>(t.priority_level())});
+  }
+}
+
+std::vector<std::string> TruthHeader(const rwbc::PlantGroundTruth& g) {
+  std::vector<std::string> n{"t_s", "stamp_ns", "seq", "step"};
+  PoseNames("base_", n);
+  for (const rwbc::NamedPose& l : g.links()) PoseNames(Sanitize(l.name().to_string()) + "_", n);
+  return n;
+}
+
+void TruthRow(const rwbc::PlantGroundTruth& g, std::vector<double>& v) {
+  v.insert(v.end(), {g.sim_time_s(), static_cast<double>(g.header().stamp_ns()),
+                     static_cast<double>(g.header().seq()), static_cast<double>(g.step())});
+  PushPose(g.base_pose(), v);
+  for (const rwbc::NamedPose& l : g.links()) PushPose(l.pose(), v);
+}
+
+template <class T>
+nlohmann::json Summary(const Recorder<T>& r) {
+  const SeqCount& c = r.count();
+  return {
+      {"topic", r.topic()},       {"file", r.path()},       {"received", c.received},
+      {"expected", c.expected()}, {"missing", c.missing()}, {"out_of_order", c.out_of_order},
+      {"first_seq", c.first},     {"last_seq", c.last},     {"shape_changes", r.shape_changes()}};
+}
+
+template <class T>
+void PrintSummary(const Recorder<T>& r) {
+  const SeqCount& c = r.count();
+  std::printf(
+      "%s: received %llu of %llu expected (seq %llu..%llu), %llu missing, %llu out of "
+      "order -> %s\n",
+      r.topic().c_str(), static_cast<unsigned long long>(c.received),
+      static_cast<unsigned long long>(c.expected()), static_cast<unsigned long long>(c.first),
+      static_cast<unsigned long long>(c.last), static_cast<unsigned long long>(c.missing()),
+      static_cast<unsigned long long>(c.out_of_order), r.path().c_str());
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  ConnectionOptions connection;
+  std::string out_dir = ".";
+  std::string prefix;
+  std::uint64_t count = 0;
+  double duration_s = 0.0;
+  bool check = false;
+  bool no_diagnostics = false;
+  bool ground_truth = false;
+  std::string summary_path;
+
+  CLI::App app{
+      "rwbc-record: record every sample of rwbc/state and rwbc/diagnostics (and, with\n"
+      "--ground-truth, rwbc/plant/ground_truth) to CSV files <out-dir>/<prefix>state.csv,\n"
+      "diagnostics.csv, ground_truth.csv. Stops after --count state samples, after --duration\n"
+      "seconds, or at SIGINT/SIGTERM, then reports received vs expected samples by sequence\n"
+      "number; with --check, exits 3 if any sample is missing. --timeout bounds the wait for the\n"
+      "first state sample (exit 4).",
+      kTool};
+  app.add_option("--out-dir,-o", out_dir, "output folder (created)")->capture_default_str();
+  app.add_option("--prefix", prefix, "file name prefix");
+  app.add_option("--count,-n", count, "stop after N state samples (0 = no limit)");
+  app.add_option("--duration", duration_s, "stop after this many seconds (0 = no limit)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_flag("--check", check, "exit 3 if a sample is missing (sequence gaps)");
+  app.add_flag("--no-diagnostics", no_diagnostics, "do not record rwbc/diagnostics");
+  app.add_flag("--ground-truth", ground_truth, "also record rwbc/plant/ground_truth");
+  app.add_option("--summary", summary_path, "write the counts as JSON to this file");
+  AddConnectionOptions(app, connection);
+  app.footer(HelpFooter());
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+
+  InstallStopHandlers();
+  try {
+    std::filesystem::create_directories(out_dir);
+    const auto file = [&](const char* name) {
+      return (std::filesystem::path(out_dir) / (prefix + name)).string();
+    };
+    auto participant = MakeParticipant(connection, kTool);
+    namespace t = rwbc::dds::topics;
+
+    // Joint names for the column headers, if the latched description is there in time.
+    rwbc::dds::Reader<rwbc::RobotDescription> description(
+        *participant, Topic(connection, t::kRobotDescription), rwbc::dds::LatchedQos());
+    std::vector<std::string> joint_names;
+    bool have_description = false;
+    const auto poll_description = [&] {
+      rwbc::RobotDescription d;
+      if (have_description || !description.Take(d)) return;
+      have_description = true;
+      for (const auto& n : d.joint_names()) joint_names.push_back(n.to_string());
+    };
+
+    Recorder<rwbc::RobotState> state(
+        *participant, Topic(connection, t::kState), file("state.csv"),
+        [&](const rwbc::RobotState& s) {
+          poll_description();
+          return StateHeader(s, joint_names);
+        },
+        StateRow);
+    std::unique_ptr<Recorder<rwbc::Diagnostics>> diagnostics;
+    if (!no_diagnostics) {
+      diagnostics = std::make_unique<Recorder<rwbc::Diagnostics>>(
+          *participant, Topic(connection, t::kDiagnostics), file("diagnostics.csv"),
+          DiagnosticsHeader, DiagnosticsRow);
+    }
+    std::unique_ptr<Recorder<rwbc::PlantGroundTruth>> truth;
+    if (ground_truth) {
+      truth = std::make_unique<Recorder<rwbc::PlantGroundTruth>>(
+          *participant, Topic(connection, t::kPlantGroundTruth), file("ground_truth.csv"),
+          TruthHeader, TruthRow);
+    }
+
+    std::printf("recording %s%s%s into %s\n", state.topic().c_str(),
+                diagnostics ? (", " + diagnostics->topic()).c_str() : "",
+                truth ? (", " + truth->topic()).c_str() : "", out_dir.c_str());
+    std::fflush(stdout);
+    const Deadline first_sample(connection.timeout_s);
+    const Deadline end(duration_s > 0 ? duration_s : 1e9);
+    while (!StopRequested() && !end.expired() && (count == 0 || state.count().received < count)) {
+      poll_description();
+      state.Drain();
+      if (diagnostics) diagnostics->Drain();
+      if (truth) truth->Drain();
+      const bool any = state.count().received > 0 || (truth && truth->count().received > 0);
+      if (!any && first_sample.expired()) {
+        return Fail(kTool,
+                    "no sample on " + state.topic() + " within " +
+                        std::to_string(connection.timeout_s) + " s (domain " +
+                        std::to_string(connection.domain_id) + ")",
+                    kExitTimeout);
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));  // batch the file writes
+    }
+    // Samples in flight at the stop are still written and counted.
+    state.Drain();
+    if (diagnostics) diagnostics->Drain();
+    if (truth) truth->Drain();
+
+    PrintSummary(state);
+    nlohmann::json summary{{"state", Summary(state)}};
+    std::uint64_t missing = state.count().missing();
+    if (diagnostics) {
+      PrintSummary(*diagnostics);
+      summary["diagnostics"] = Summary(*diagnostics);
+      missing += diagnostics->count().missing();
+    }
+    if (truth) {
+      PrintSummary(*truth);
+      summary["ground_truth"] = Summary(*truth);
+      missing += truth->count().missing();
+    }
+    if (!summary_path.empty()) {
+      std::ofstream(summary_path) << summary.dump(2) << '\n';
+    }
+    if (check && missing > 0) {
+      return Fail(kTool, "count check failed: " + std::to_string(missing) + " sample(s) missing",
+                  kExitFailed);
+    }
+    if (check) std::printf("count check passed: no sample missing\n");
+  } catch (const std::exception& e) {
+    return Fail(kTool, e.what());
+  }
+  return kExitOk;
+}
