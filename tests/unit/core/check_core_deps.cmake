@@ -8,7 +8,7 @@ execute_process(COMMAND nm -C ${CORE_LIB} OUTPUT_VARIABLE symbols RESULT_VARIABL
 if(NOT rc EQUAL 0)
   message(FATAL_ERROR "nm failed on ${CORE_LIB}")
 endif()
-if(symbols MATCHES "eprosima|YAML::|dWorld|dBody")
+if(symbols MATCHES "eprosima::|YAML::| U d(World|Body|Joint)[A-Z]")
   message(FATAL_ERROR "rwbc::core references DDS, YAML or ODE symbols")
 endif()
 message(STATUS "rwbc::core dependencies: ${DEPS} (no middleware)")
