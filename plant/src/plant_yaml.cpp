@@ -20,14 +20,22 @@ struct Node {
   const std::string* file{nullptr};
   std::string path;
 
+  // yaml-cpp returns an invalid "zombie" node for a missing key, which throws on every use but
+  // IsDefined(); replace it with a valid, undefined node (reported as "null").
+  static YAML::Node Defined(const YAML::Node& n) {
+    return n.IsDefined() ? n : YAML::Node(YAML::NodeType::Undefined);
+  }
   [[nodiscard]] Node Key(const std::string& key) const {
-    return {node[key], file, path.empty() ? key : path + "." + key};
+    const YAML::Node& n = node;
+    return {Defined(n[key]), file, path.empty() ? key : path + "." + key};
   }
   [[nodiscard]] Node Index(std::size_t i) const {
-    return {node[i], file, path + "[" + std::to_string(i) + "]"};
+    const YAML::Node& n = node;
+    return {Defined(n[i]), file, path + "[" + std::to_string(i) + "]"};
   }
   [[nodiscard]] bool Has(const std::string& key) const {
-    return node.IsMap() && node[key].IsDefined();
+    const YAML::Node& n = node;
+    return n.IsMap() && n[key].IsDefined();
   }
 };
 
