@@ -1,5 +1,7 @@
 #include "rwbc/core/controller.hpp"
 
+#include <time.h>
+
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
@@ -29,7 +31,45 @@ const char* TaskName(TaskId id) noexcept {
       return "manipulability.left";
     case TaskId::kNullspaceDamping:
       return "nullspace_damping";
+    case TaskId::kIcr:
+      return "icr";
+    case TaskId::kLegs:
+      return "legs";
+    case TaskId::kSelfCollision:
+      return "self_collision";
+    case TaskId::kObstacles:
+      return "obstacles";
     case TaskId::kCount:
+      break;
+  }
+  return "unknown";
+}
+
+const char* StageName(Stage stage) noexcept {
+  switch (stage) {
+    case Stage::kDynamics:
+      return "dynamics";
+    case Stage::kFactorisation:
+      return "factorisation";
+    case Stage::kProjector:
+      return "projector";
+    case Stage::kCartesian:
+      return "cartesian";
+    case Stage::kTorso:
+      return "torso";
+    case Stage::kBasePose:
+      return "base_pose";
+    case Stage::kPosture:
+      return "posture";
+    case Stage::kManipulability:
+      return "manipulability";
+    case Stage::kJointLimits:
+      return "joint_limits";
+    case Stage::kProjection:
+      return "projection";
+    case Stage::kAdmittance:
+      return "admittance";
+    case Stage::kCount:
       break;
   }
   return "unknown";
@@ -60,7 +100,34 @@ Pose PoseOf(const Eigen::Isometry3d& X) {
 
 std::size_t Slot(TaskId id) { return static_cast<std::size_t>(id); }
 
+double ThreadCpuNs() noexcept {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return 1e9 * static_cast<double>(ts.tv_sec) + static_cast<double>(ts.tv_nsec);
+}
+
 }  // namespace
+
+// Attributes the thread-CPU time since the last mark to a stage; does nothing without a timer.
+class StageClock {
+ public:
+  explicit StageClock(StageTimer* timer) noexcept : timer_(timer) {
+    if (timer_ != nullptr) {
+      timer_->ns.fill(0.0);
+      last_ = ThreadCpuNs();
+    }
+  }
+  void Mark(Stage stage) noexcept {
+    if (timer_ == nullptr) return;
+    const double now = ThreadCpuNs();
+    timer_->ns[static_cast<std::size_t>(stage)] += now - last_;
+    last_ = now;
+  }
+
+ private:
+  StageTimer* timer_{nullptr};
+  double last_{0.0};
+};
 
 Controller Controller::Configure(const Model& model, const ControllerConfig& config) {
   Controller c;
@@ -179,13 +246,20 @@ Controller Controller::Configure(const Model& model, const ControllerConfig& con
   c.torso_ = SpatialImpedanceTask(n, c.torso_frame_, torso);
   c.gravity_ = GravityTask(c.torque_mask_);
   if (c.has_base_) c.base_pose_ = BasePoseTask(n, c.base_);
+  if (c.has_base_) c.mobile_base_ = MobileBase::Configure(config.wheels);
   c.posture_ = JointPostureTask(c.torque_mask_, hand_mask);
+  if (!config.collision.hulls.empty()) {
+    c.hulls_ = HullSet(model, config.collision);
+    c.self_collision_ = SelfCollisionTask(model, config.collision);
+    c.obstacles_ =
+        ObstacleTask(model, c.hulls_, config.obstacle_base_hulls, config.obstacle_arm_hulls);
+    c.has_collision_ = true;
+  }
 
   c.projector_ = TaskSpaceProjector(n);
   c.continuous_ = ContinuousProjector(n, std::max(1, num_rows));
   c.p_ = ParameterSet::Defaults();
-  c.Mt_ = Eigen::MatrixXd::Zero(n, n);
-  c.Mt_llt_ = Eigen::LLT<Eigen::MatrixXd>(n);
+  c.mt_ws_.emplace(model);
   c.J_tcp_ = Matrix12Xd::Zero(kMaxTaskRows, n);
   c.Minv_JtcpT_ = MatrixX12d::Zero(n, kMaxTaskRows);
   c.J_torso_ = Matrix6Xd::Zero(6, n);
@@ -208,7 +282,9 @@ References Controller::MakeReferences() const {
   return refs;
 }
 
-Command Controller::MakeCommand() const { return Command(nv_, static_cast<int>(pc_.size())); }
+Command Controller::MakeCommand() const {
+  return Command(nv_, static_cast<int>(pc_.size()), mobile_base_.num_wheels());
+}
 
 bool Controller::StateValid(const RobotState& state) const noexcept {
   return state.q.size() == nv_ && state.v.size() == nv_ && std::isfinite(state.time) &&
@@ -216,7 +292,7 @@ bool Controller::StateValid(const RobotState& state) const noexcept {
 }
 
 bool Controller::Kinematics(const Model& model, const RobotState& state, const ParameterSet& p,
-                            Workspace& ws) noexcept {
+                            Workspace& ws, StageClock* clock) noexcept {
   ForwardKinematics(model, ws, state.q);
   ComputeMassMatrix(model, ws);
   ComputeGravity(model, ws);
@@ -230,27 +306,43 @@ bool Controller::Kinematics(const Model& model, const RobotState& state, const P
   }
   if (torso_frame_ >= 0) ComputeFrameJacobian(model, ws, torso_frame_, J_torso_);
 
-  // M̃ = blkdiag(M_b, M_ub) (METHOD.md §3): the base moves through its admittance.
-  Mt_ = ws.M;
+  if (clock != nullptr) clock->Mark(Stage::kDynamics);
+
+  // M̃ = blkdiag(M_b, M_ub) (METHOD.md §3): the base moves through its admittance. Zeroing the
+  // base rows keeps the tree pattern (the base joints are the roots), so the tree LᵀDL applies.
+  Eigen::MatrixXd& Mt = mt_ws_->M;
+  Mt = ws.M;
   if (has_base_) {
     for (int b : base_) {
-      Mt_.row(b).setZero();
-      Mt_.col(b).setZero();
+      Mt.row(b).setZero();
+      Mt.col(b).setZero();
     }
-    Mt_(base_[0], base_[0]) = p[ParamId::kBaseMassTranslational];
-    Mt_(base_[1], base_[1]) = p[ParamId::kBaseMassTranslational];
-    Mt_(base_[2], base_[2]) = p[ParamId::kBaseInertiaRotational];
+    Mt(base_[0], base_[0]) = p[ParamId::kBaseMassTranslational];
+    Mt(base_[1], base_[1]) = p[ParamId::kBaseMassTranslational];
+    Mt(base_[2], base_[2]) = p[ParamId::kBaseInertiaRotational];
   }
-  Mt_llt_.compute(Mt_);
-  if (Mt_llt_.info() != Eigen::Success) return false;
+  Mt_factor_.Bind(model, *mt_ws_);
+  if (!FactorizeMassMatrix(model, *mt_ws_)) return false;
   Minv_JtcpT_ = J_tcp_.transpose();
-  Mt_llt_.solveInPlace(Minv_JtcpT_);
+  Mt_factor_.solveInPlace(Minv_JtcpT_);
   G_tcp_.noalias() = J_tcp_ * Minv_JtcpT_;
   if (torso_frame_ >= 0) {
     Minv_JtorsoT_ = J_torso_.transpose();
-    Mt_llt_.solveInPlace(Minv_JtorsoT_);
+    Mt_factor_.solveInPlace(Minv_JtorsoT_);
   }
+  if (clock != nullptr) clock->Mark(Stage::kFactorisation);
   return true;
+}
+
+double Controller::PotentialEnergy() const noexcept {
+  double energy = 0.0;
+  for (int s = 0; s < kNumSides; ++s) {
+    if (has_tcp_[s]) energy += cartesian_[s].Energy();
+    if (has_arm_[s]) energy += manipulability_[s].Energy();
+  }
+  if (torso_frame_ >= 0) energy += torso_.Energy();
+  if (has_base_) energy += base_pose_.Energy();
+  return energy + posture_.Energy() + limits_.Energy();
 }
 
 Status Controller::Activate(const Model& model, const RobotState& state,
@@ -268,11 +360,13 @@ Status Controller::Activate(const Model& model, const RobotState& state,
   }
   references.q_posture = state.q;
   base_velocity_W_.setZero();
+  mobile_base_.Reset(state.leg_length);
   for (std::size_t i = 0; i < pc_.size(); ++i) {
     neck_q_(static_cast<Eigen::Index>(i)) = state.q(pc_[i]);
     neck_qd_(static_cast<Eigen::Index>(i)) = 0.0;
   }
-  const TaskContext ctx{model, ws, Mt_, Mt_llt_, state.q, state.v, p_, p_[ParamId::kControlPeriod]};
+  const TaskContext ctx{model,   ws,      mt_ws_->M, Mt_factor_,
+                        state.q, state.v, p_,        p_[ParamId::kControlPeriod]};
   limits_.ResetActivations(ctx);
   active_ = true;
   last_time_ = state.time;
@@ -295,16 +389,18 @@ Status Controller::Step(const Model& model, const RobotState& state, const Refer
   last_time_ = state.time;
   have_last_time_ = true;
 
-  if (!Kinematics(model, state, p_, ws)) {
+  StageClock clock(timer_);
+  if (!Kinematics(model, state, p_, ws, &clock)) {
     command.base_velocity_P.setZero();
     return Status::kNumericalFailure;
   }
-  const TaskContext ctx{model, ws, Mt_, Mt_llt_, state.q, state.v, p_, dt};
+  const TaskContext ctx{model, ws, mt_ws_->M, Mt_factor_, state.q, state.v, p_, dt};
   Diagnostics& diag = command.diagnostics;
 
   // Level-1 projector of the stacked TCP Jacobian (§3).
   projector_.UpdateWithMinvJT(J_tcp_, Minv_JtcpT_, config_.projector,
                               p_[ParamId::kHierarchyRegularisation]);
+  clock.Mark(Stage::kProjector);
 
   // Level 1: gravity and both Cartesian impedances (§2), superposed.
   gravity_.Compute(ctx);
@@ -323,6 +419,8 @@ Status Controller::Step(const Model& model, const RobotState& state, const Refer
     diag.tcp_rotation_error[s] = cartesian_[s].rotation_error();
   }
 
+  clock.Mark(Stage::kCartesian);
+
   // Level 2 (§9, §10, §11): end stops above the rest through the continuous projector (§4).
   tau_rest_.setZero();
   diag.tasks[Slot(TaskId::kTorso)] = TaskReport{};
@@ -332,15 +430,18 @@ Status Controller::Step(const Model& model, const RobotState& state, const Refer
     tau_rest_ += torso_.torque();
     diag.tasks[Slot(TaskId::kTorso)] = torso_.report();
   }
+  clock.Mark(Stage::kTorso);
   diag.tasks[Slot(TaskId::kBasePose)] = TaskReport{};
   if (has_base_) {
     base_pose_.Compute(ctx, references.base_pose_W);
     tau_rest_ += base_pose_.torque();
     diag.tasks[Slot(TaskId::kBasePose)] = base_pose_.report();
   }
+  clock.Mark(Stage::kBasePose);
   posture_.Compute(ctx, references.q_posture);
   tau_rest_ += posture_.torque();
   diag.tasks[Slot(TaskId::kPosture)] = posture_.report();
+  clock.Mark(Stage::kPosture);
   for (int s = 0; s < kNumSides; ++s) {
     const std::size_t slot =
         Slot(s == 0 ? TaskId::kManipulabilityRight : TaskId::kManipulabilityLeft);
@@ -351,6 +452,7 @@ Status Controller::Step(const Model& model, const RobotState& state, const Refer
     diag.tasks[slot] = manipulability_[s].report();
     diag.manipulability[s] = manipulability_[s].manipulability();
   }
+  clock.Mark(Stage::kManipulability);
   limits_.Compute(ctx);
   diag.tasks[Slot(TaskId::kJointLimits)] = limits_.report();
   diag.limit_rows_in_projector = 0;
@@ -362,6 +464,7 @@ Status Controller::Step(const Model& model, const RobotState& state, const Refer
     continuous_.Apply(tau_rest_);
     diag.limit_rows_in_projector = continuous_.rows();
   }
+  clock.Mark(Stage::kJointLimits);
   tau_level2_ = limits_.torque() + tau_rest_;
   projector_.Apply(tau_level2_);
 
@@ -375,17 +478,52 @@ Status Controller::Step(const Model& model, const RobotState& state, const Refer
 
   tau_task_ = tau_level1_ + tau_level2_ + tau_damping_;
 
+  // Safety tasks (§5, §6) above the hierarchy, superposed unprojected; their base and neck
+  // components reach the admittances below with the rest of tau_task_.
+  diag.tasks[Slot(TaskId::kSelfCollision)] = TaskReport{};
+  diag.tasks[Slot(TaskId::kObstacles)] = TaskReport{};
+  if (has_collision_) {
+    hulls_.Update(ws);
+    const CollisionGains self{
+        p_[ParamId::kSelfCollisionMaxForce], p_[ParamId::kSelfCollisionActivationDistance],
+        p_[ParamId::kSelfCollisionDampingRatio], p_[ParamId::kSelfCollisionWeight]};
+    self_collision_.Compute(ctx, hulls_, self);
+    const CollisionGains external{
+        p_[ParamId::kObstaclesMaxForce], p_[ParamId::kObstaclesActivationDistance],
+        p_[ParamId::kObstaclesDampingRatio], p_[ParamId::kObstaclesWeight]};
+    obstacles_.Compute(ctx, hulls_, references.obstacles, external,
+                       p_[ParamId::kObstaclesArms] > 0.5);
+    tau_task_ += self_collision_.torque();
+    tau_task_ += obstacles_.torque();
+    diag.tasks[Slot(TaskId::kSelfCollision)] = self_collision_.report();
+    diag.tasks[Slot(TaskId::kObstacles)] = obstacles_.report();
+    diag.self_collision = self_collision_.diagnostics();
+    diag.obstacles = obstacles_.diagnostics();
+  }
+  clock.Mark(Stage::kProjection);
+
   // Base admittance (§7): M_b v̇ + D_b v = τ_b in world with virtual stiction (implicit Coulomb
   // friction: at rest while |τ| < F_s, and the friction never injects energy).
   diag.base_at_rest = true;
   diag.base_wrench_P.setZero();
   command.base_velocity_P.setZero();
+  command.leg_velocity.setZero();
+  diag.tasks[Slot(TaskId::kIcr)] = TaskReport{};
+  diag.tasks[Slot(TaskId::kLegs)] = TaskReport{};
   if (has_base_) {
     const double theta = state.q(base_[2]);
     const Eigen::Rotation2Dd R_WP(theta);
-    const Eigen::Vector2d f_W(tau_task_(base_[0]), tau_task_(base_[1]));
-    const double m_z = tau_task_(base_[2]);
-    diag.base_wrench_P << R_WP.inverse() * f_W, m_z;
+    // ICR repulsion (§7) on the admittance's own velocity: it turns ν without doing work.
+    const Eigen::Vector2d v_P = R_WP.inverse() * base_velocity_W_.head<2>();
+    const Eigen::Vector3d nu_P(v_P.x(), v_P.y(), base_velocity_W_(2));
+    const Eigen::Vector3d& f_icr_P = mobile_base_.ComputeIcrForce(nu_P, p_);
+    diag.tasks[Slot(TaskId::kIcr)] = TaskReport{f_icr_P.norm(), f_icr_P.squaredNorm() > 0.0};
+    const Eigen::Vector2d f_W =
+        Eigen::Vector2d(tau_task_(base_[0]), tau_task_(base_[1])) + R_WP * f_icr_P.head<2>();
+    const double m_z = tau_task_(base_[2]) + f_icr_P.z();
+    diag.base_wrench_P << R_WP.inverse() *
+                              Eigen::Vector2d(tau_task_(base_[0]), tau_task_(base_[1])),
+        tau_task_(base_[2]);
 
     const double mass = p_[ParamId::kBaseMassTranslational];
     const double damping_t = p_[ParamId::kBaseDampingTranslational];
@@ -420,6 +558,15 @@ Status Controller::Step(const Model& model, const RobotState& state, const Refer
     base_velocity_W_ << v_xy, omega;
     command.base_velocity_P << R_WP.inverse() * v_xy, omega;
     diag.base_at_rest = rest_t && rest_r;
+
+    // Leg repulsion (§7): the leg admittance moves each wheel away from the new ICR.
+    mobile_base_.UpdateLegs(command.base_velocity_P, state.leg_length, p_, dt, command.leg_velocity,
+                            diag.base);
+    double leg_force = 0.0;
+    for (int i = 0; i < mobile_base_.num_wheels(); ++i) {
+      leg_force += diag.base.leg_force[i] * diag.base.leg_force[i];
+    }
+    diag.tasks[Slot(TaskId::kLegs)] = TaskReport{std::sqrt(leg_force), leg_force > 0.0};
   }
 
   // Neck admittance (§8): M_n q̈_d + D_n q̇_d + K_n (q_d − q_r) = τ_pc, implicit in D_n and K_n;
@@ -468,6 +615,7 @@ Status Controller::Step(const Model& model, const RobotState& state, const Refer
   command.tau = tau_cmd_;
   diag.saturated_joints = saturated;
   diag.max_effort_ratio = max_ratio;
+  clock.Mark(Stage::kAdmittance);
   return Status::kOk;
 }
 

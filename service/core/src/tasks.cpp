@@ -54,10 +54,15 @@ void SpatialImpedanceTask::Compute(const TaskContext& ctx, const Eigen::Ref<cons
   // (a potential with bounded gradient, still passive).
   const Eigen::Vector3d dp = X_WF.translation() - desired.pose.p_W;
   Eigen::Vector3d f = -k_t * dp;
+  const double dp_norm = dp.norm();
+  double v_t = 0.5 * k_t * dp_norm * dp_norm;
   if (ids_.has_max_force) {
     const double f_max = p[ids_.max_force];
     const double f_norm = f.norm();
-    if (f_norm > f_max) f *= f_max / f_norm;
+    if (f_norm > f_max) {
+      f *= f_max / f_norm;
+      v_t = f_max * dp_norm - 0.5 * f_max * f_max / k_t;  // linear beyond r = f_max / k_t
+    }
   }
   // Rotational quaternion spring, m = R m_E in world.
   const Eigen::Vector3d m =
@@ -75,7 +80,9 @@ void SpatialImpedanceTask::Compute(const TaskContext& ctx, const Eigen::Ref<cons
   tau_.noalias() = J_WF.transpose() * F;
 
   Eigen::Quaterniond q_e(R_WF.transpose() * R_WD);
-  position_error_ = dp.norm();
+  q_e.normalize();
+  energy_ = weight * (v_t + 2.0 * k_r * q_e.vec().squaredNorm());
+  position_error_ = dp_norm;
   rotation_error_ = 2.0 * std::atan2(q_e.vec().norm(), std::abs(q_e.w()));
   report_.torque_norm = tau_.norm();
   report_.active = weight > 0.0 && (k_t > 0.0 || k_r > 0.0);
@@ -96,7 +103,10 @@ void BasePoseTask::Compute(const TaskContext& ctx, const Eigen::Vector3d& desire
     tau_(i) = weight * (-k_t * (ctx.q(i) - desired(a)) - d_t * ctx.v(i));
   }
   const int i = base_[2];
-  tau_(i) = weight * (k_r * std::sin(WrapAngle(desired(2) - ctx.q(i))) - d_r * ctx.v(i));
+  const double dtheta = WrapAngle(desired(2) - ctx.q(i));
+  tau_(i) = weight * (k_r * std::sin(dtheta) - d_r * ctx.v(i));
+  const Eigen::Vector2d dxy(ctx.q(base_[0]) - desired(0), ctx.q(base_[1]) - desired(1));
+  energy_ = weight * (0.5 * k_t * dxy.squaredNorm() + k_r * (1.0 - std::cos(dtheta)));
   report_.torque_norm = tau_.norm();
   report_.active = weight > 0.0 && (k_t > 0.0 || k_r > 0.0);
 }
@@ -109,6 +119,7 @@ void JointPostureTask::Compute(const TaskContext& ctx,
   const double k_arm = p[ParamId::kPostureStiffness];
   const double k_hand = p[ParamId::kPostureHandStiffness];
   const double zeta = p[ParamId::kPostureDampingRatio];
+  double energy = 0.0;
   for (Eigen::Index i = 0; i < tau_.size(); ++i) {
     if (mask_(i) == 0.0) {
       tau_(i) = 0.0;
@@ -116,8 +127,11 @@ void JointPostureTask::Compute(const TaskContext& ctx,
     }
     const double k = hand_mask_(i) != 0.0 ? k_hand : k_arm;
     const double d = 2.0 * zeta * std::sqrt(k * std::max(0.0, ctx.Mt(i, i)));
-    tau_(i) = weight * (-k * (ctx.q(i) - q_desired(i)) - d * ctx.v(i));
+    const double e = ctx.q(i) - q_desired(i);
+    tau_(i) = weight * (-k * e - d * ctx.v(i));
+    energy += 0.5 * k * e * e;
   }
+  energy_ = weight * energy;
   report_.torque_norm = tau_.norm();
   report_.active = weight > 0.0 && (k_arm > 0.0 || k_hand > 0.0);
 }
@@ -162,14 +176,24 @@ void JointLimitTask::Compute(const TaskContext& ctx) noexcept {
   tau_.setZero();
   k_ = 0;
   bool any = false;
+  double energy = 0.0;
+  // V(s) = τ_max q_a s³/3, continued with slope τ_max beyond s = 1 (the clipped force).
+  const auto potential = [&](double s_raw) {
+    if (s_raw <= 0.0) return 0.0;
+    if (s_raw <= 1.0) return tau_max * band * s_raw * s_raw * s_raw / 3.0;
+    return tau_max * band * (1.0 / 3.0 + (s_raw - 1.0));
+  };
   for (std::size_t r = 0; r < rows_.size(); ++r) {
     const LimitRow& row = rows_[r];
     const double x = RowValue(row, ctx.q);
     // METHOD.md §9: unilateral potential in the band, τ = ±τ_max s², k = (2τ_max/q_a) s.
     double force = 0.0;
     double stiffness = 0.0;
-    const double s_lo = std::min(1.0, (row.lower + band - x) / band);
-    const double s_hi = std::min(1.0, (x - (row.upper - band)) / band);
+    const double s_lo_raw = (row.lower + band - x) / band;
+    const double s_hi_raw = (x - (row.upper - band)) / band;
+    energy += potential(s_lo_raw) + potential(s_hi_raw);
+    const double s_lo = std::min(1.0, s_lo_raw);
+    const double s_hi = std::min(1.0, s_hi_raw);
     if (s_lo > 0.0) {
       force += tau_max * s_lo * s_lo;
       stiffness += 2.0 * tau_max / band * s_lo;
@@ -202,6 +226,7 @@ void JointLimitTask::Compute(const TaskContext& ctx) noexcept {
       ++k_;
     }
   }
+  energy_ = weight * energy;
   report_.torque_norm = tau_.norm();
   report_.active = any && weight > 0.0;
 }
@@ -255,7 +280,9 @@ void ManipulabilityTask::Compute(const TaskContext& ctx,
   const double mu = m_ / m0;
   tau_.setZero();
   report_.active = false;
+  energy_ = 0.0;
   if (mu < 1.0 && weight > 0.0 && k_m > 0.0) {
+    energy_ = weight * k_m / 3.0 * (1.0 - mu) * (1.0 - mu) * (1.0 - mu);
     // ∇μ = ∇m / m₀; τ = k_m (1 − μ)² ∇μ − ∇μ D (∇μ · q̇).
     grad_ /= m0;
     Minv_j_ = grad_;

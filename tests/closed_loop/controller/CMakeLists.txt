@@ -1,7 +1,8 @@
 # Paper figures with the whole-body controller on the ODE plant (one process, no DDS).
-add_executable(test_controller_closed_loop test_fig14_step.cpp)
+add_executable(test_controller_closed_loop test_fig14_step.cpp test_paper_figures.cpp)
 target_link_libraries(test_controller_closed_loop
   PRIVATE rwbc::plant_sim rwbc::core GTest::gtest_main rwbc::warnings)
-target_compile_definitions(test_controller_closed_loop PRIVATE ${RWBC_TEST_DEFINITIONS})
+target_compile_definitions(test_controller_closed_loop PRIVATE ${RWBC_TEST_DEFINITIONS}
+  RWBC_TEST_OUTPUT_DIR="${CMAKE_BINARY_DIR}/test_output")
 gtest_discover_tests(test_controller_closed_loop DISCOVERY_TIMEOUT 60
   PROPERTIES TIMEOUT 600 LABELS "closed_loop;controller")

@@ -13,10 +13,13 @@
 #include <Eigen/Core>
 #include <array>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "rwbc/core/algorithms.hpp"
+#include "rwbc/core/collision.hpp"
+#include "rwbc/core/mobile_base.hpp"
 #include "rwbc/core/model.hpp"
 #include "rwbc/core/params.hpp"
 #include "rwbc/core/projection.hpp"
@@ -41,6 +44,10 @@ enum class TaskId : int {
   kManipulabilityRight,
   kManipulabilityLeft,
   kNullspaceDamping,
+  kIcr,            ///< ICR singularity avoidance on the base admittance (§7)
+  kLegs,           ///< leg repulsion (§7)
+  kSelfCollision,  ///< self-collision avoidance (§5), above the hierarchy
+  kObstacles,      ///< external collision avoidance (§6), above the hierarchy
   kCount
 };
 inline constexpr int kNumTasks = static_cast<int>(TaskId::kCount);
@@ -80,6 +87,21 @@ struct ControllerConfig {
   ProjectorType projector{ProjectorType::kDynamicallyConsistent};
   /// Level 2 split: end stops above the other level-2 tasks through the continuous projector.
   bool continuous_limit_projection{true};
+  /// Sphere-swept hulls (validated by ValidateCollisionModel, e.g. from LoadCollisionModel);
+  /// no hulls = no self-collision and no obstacle avoidance.
+  CollisionModel collision;
+  /// Hulls repelled from References::obstacles (§6): always these base hulls ...
+  std::vector<std::string> obstacle_base_hulls{"base_platform", "base_wheel_fl", "base_wheel_fr",
+                                               "base_wheel_rl", "base_wheel_rr"};
+  /// ... and these arm hulls while obstacles.arms > 0.5.
+  std::vector<std::string> obstacle_arm_hulls{
+      "left_upper_arm_1",  "left_upper_arm_2", "left_forearm_1",  "left_forearm_2",
+      "left_wrist",        "left_palm",        "left_fingers",    "right_upper_arm_1",
+      "right_upper_arm_2", "right_forearm_1",  "right_forearm_2", "right_wrist",
+      "right_palm",        "right_fingers"};
+  /// Wheel modules of the base, in the plant's order (ICR and leg repulsion, §7); empty or no
+  /// base joints = neither.
+  std::vector<WheelConfig> wheels{JustinWheels()};
 };
 
 /// Measured robot state in the model's coordinate order.
@@ -89,6 +111,9 @@ struct RobotState {
   double time{0.0};   ///< s (the plant's clock)
   Eigen::VectorXd q;  ///< nv; base joints from odometry (world x, y, θ)
   Eigen::VectorXd v;  ///< nv
+  /// Measured leg lengths, m, in ControllerConfig::wheels order; empty = not measured (the leg
+  /// admittance then runs open loop on its own desired lengths).
+  Eigen::VectorXd leg_length;
 };
 
 /// What the controller tracks. Sized by Controller::MakeReferences; filled by Activate.
@@ -97,6 +122,7 @@ struct References {
   SE3Trajectory torso;                                   ///< desired torso frame (world)
   Eigen::Vector3d base_pose_W{Eigen::Vector3d::Zero()};  ///< desired (x, y, θ), m and rad
   Eigen::VectorXd q_posture;  ///< nv: joint posture; for position-controlled joints q_r (§8)
+  Obstacles obstacles;        ///< world obstacles to avoid (§6); count = 0: none
 };
 
 /// Per-step diagnostics.
@@ -107,18 +133,22 @@ struct Diagnostics {
   std::array<double, kNumSides> manipulability{};          ///< √det(J_s J_sᵀ)
   Eigen::Vector3d base_wrench_P{Eigen::Vector3d::Zero()};  ///< τ_b in the platform frame
   bool base_at_rest{true};                                 ///< virtual stiction holds the base
-  int saturated_joints{0};         ///< joints clipped at their effort limit this step
-  double max_effort_ratio{0.0};    ///< max |τ_i| / limit_i before clipping
-  int limit_rows_in_projector{0};  ///< rows of the continuous projector
+  int saturated_joints{0};              ///< joints clipped at their effort limit this step
+  double max_effort_ratio{0.0};         ///< max |τ_i| / limit_i before clipping
+  int limit_rows_in_projector{0};       ///< rows of the continuous projector
+  CollisionDiagnostics self_collision;  ///< hull pairs (HullSet indices), min distance (§5)
+  CollisionDiagnostics obstacles;       ///< (hull, obstacle index) pairs (§6)
+  MobileBaseDiagnostics base;           ///< ICR, implied steering rates, leg lengths (§7)
 };
 
 /// Output of one step.
 struct Command {
   Command() = default;
-  Command(int nv, int num_position_controlled)
+  Command(int nv, int num_position_controlled, int num_wheels = 0)
       : tau(Eigen::VectorXd::Zero(nv)),
         position(Eigen::VectorXd::Zero(num_position_controlled)),
-        velocity(Eigen::VectorXd::Zero(num_position_controlled)) {}
+        velocity(Eigen::VectorXd::Zero(num_position_controlled)),
+        leg_velocity(Eigen::VectorXd::Zero(num_wheels)) {}
   /// nv torques, Nm or N; zero on the base joints and the position-controlled joints.
   Eigen::VectorXd tau;
   /// Base velocity (v_x, v_y, ω) in the platform frame, m/s and rad/s.
@@ -127,7 +157,35 @@ struct Command {
   Eigen::VectorXd position;
   /// Their velocities, rad/s.
   Eigen::VectorXd velocity;
+  /// Leg velocity commands (ControllerConfig::wheels order, + = outward), m/s; zero without
+  /// wheels or with legs.weight = 0.
+  Eigen::VectorXd leg_velocity;
   Diagnostics diagnostics;
+};
+
+/// Stages of Step that the optional stage timer separates (for the benchmark).
+enum class Stage : int {
+  kDynamics,        ///< FK, M, g, TCP and torso Jacobians
+  kFactorisation,   ///< M̃ and its tree LᵀDL, M̃⁻¹ Jᵀ, J M̃⁻¹ Jᵀ
+  kProjector,       ///< level-1 projector (12 × 12 factorisation)
+  kCartesian,       ///< both TCP impedances incl. damping design
+  kTorso,           ///< torso-frame impedance incl. damping design
+  kBasePose,        ///< base pose impedance
+  kPosture,         ///< joint posture
+  kManipulability,  ///< both arms
+  kJointLimits,     ///< end stops and their continuous projector
+  kProjection,      ///< N applied to level 2 and the null-space damping
+  kAdmittance,      ///< base and neck admittances, saturation
+  kCount
+};
+inline constexpr int kNumStages = static_cast<int>(Stage::kCount);
+/// Stable lower-case name of a stage.
+[[nodiscard]] const char* StageName(Stage stage) noexcept;
+
+/// Per-stage thread-CPU time of the last Step, filled only when a timer is attached
+/// (Controller::SetStageTimer); with none attached the hooks cost one null test per stage.
+struct StageTimer {
+  std::array<double, kNumStages> ns{};  ///< thread-CPU time of each stage in the last Step, ns
 };
 
 /// Result of a step.
@@ -140,6 +198,8 @@ enum class Status : std::uint8_t {
 // On kInvalidState and kNumericalFailure the command keeps its previous torques and position
 // commands and its base velocity is set to zero; the caller is expected to go to FAULT.
 [[nodiscard]] const char* ToString(Status status) noexcept;
+
+class StageClock;  // controller.cpp: fills a StageTimer
 
 /// The whole-body controller. One instance per robot; not thread-safe (one control thread).
 class Controller {
@@ -167,11 +227,21 @@ class Controller {
               const RampedParameters& params, Workspace& ws, Command& command) noexcept;
 
   /// Current M̃ (after a Step), nv × nv; for tests and diagnostics.
-  [[nodiscard]] const Eigen::MatrixXd& Mt() const noexcept { return Mt_; }
+  [[nodiscard]] const Eigen::MatrixXd& Mt() const noexcept { return mt_ws_->M; }
+  /// Sum of the potentials of every task of the last Step (Cartesian, torso, base pose, posture,
+  /// end stops, manipulability), J. With ½ q̇ᵀ M q̇ it is the storage function of the closed
+  /// loop under gravity compensation (passivity test).
+  [[nodiscard]] double PotentialEnergy() const noexcept;
+  /// Attaches a stage timer (nullptr detaches; the default). Not owned; must outlive its use.
+  void SetStageTimer(StageTimer* timer) noexcept { timer_ = timer; }
   /// The level-1 projector of the last Step.
   [[nodiscard]] const TaskSpaceProjector& projector() const noexcept { return projector_; }
   /// Stacked TCP Jacobian of the last Step (12 × nv, right rows 0–5, left 6–11).
   [[nodiscard]] const Matrix12Xd& tcp_jacobian() const noexcept { return J_tcp_; }
+  /// The Cartesian impedance of one TCP (its spring wrench and energy of the last Step).
+  [[nodiscard]] const SpatialImpedanceTask& cartesian(Side side) const noexcept {
+    return cartesian_[static_cast<std::size_t>(side)];
+  }
   /// Coordinate indices of the position-controlled joints (config order).
   [[nodiscard]] const std::vector<int>& position_controlled() const noexcept { return pc_; }
   /// True for a configured base.
@@ -179,11 +249,13 @@ class Controller {
   /// Mask (nv) of torque-controlled coordinates.
   [[nodiscard]] const Eigen::VectorXd& torque_mask() const noexcept { return torque_mask_; }
   [[nodiscard]] int nv() const noexcept { return nv_; }
+  /// The robot's hulls as placed in the last Step (empty without a collision model).
+  [[nodiscard]] const HullSet& hulls() const noexcept { return hulls_; }
 
  private:
   Controller() = default;
-  bool Kinematics(const Model& model, const RobotState& state, const ParameterSet& p,
-                  Workspace& ws) noexcept;
+  bool Kinematics(const Model& model, const RobotState& state, const ParameterSet& p, Workspace& ws,
+                  StageClock* clock = nullptr) noexcept;
   bool StateValid(const RobotState& state) const noexcept;
 
   ControllerConfig config_;
@@ -206,15 +278,21 @@ class Controller {
   JointLimitTask limits_;
   std::array<ManipulabilityTask, kNumSides> manipulability_;
   std::array<bool, kNumSides> has_arm_{false, false};
+  HullSet hulls_;
+  SelfCollisionTask self_collision_;
+  ObstacleTask obstacles_;
+  bool has_collision_{false};
+  MobileBase mobile_base_;  ///< ICR and leg repulsion (no wheels = inactive)
 
   // Projection.
   TaskSpaceProjector projector_;
   ContinuousProjector continuous_;
 
-  // Buffers.
+  // Buffers. M̃ lives in mt_ws_->M and is factorised there by the tree LᵀDL (only M, M_ltdl
+  // and M_llt of that workspace are used).
   ParameterSet p_;
-  Eigen::MatrixXd Mt_;
-  Eigen::LLT<Eigen::MatrixXd> Mt_llt_;
+  std::optional<Workspace> mt_ws_;
+  MassMatrixFactor Mt_factor_;
   Matrix12Xd J_tcp_;
   MatrixX12d Minv_JtcpT_;
   Matrix12d G_tcp_{Matrix12d::Zero()};
@@ -235,6 +313,8 @@ class Controller {
   Eigen::Vector3d base_velocity_W_{Eigen::Vector3d::Zero()};  ///< admittance state (world)
   Eigen::VectorXd neck_q_;                                    ///< position-controlled joints' q_d
   Eigen::VectorXd neck_qd_;                                   ///< their q̇_d
+
+  StageTimer* timer_{nullptr};  ///< not owned; null: no timing
 };
 
 }  // namespace rwbc::core

@@ -22,13 +22,36 @@ struct TaskReport {
   bool active{false};
 };
 
+/// Factorisation of M̃ = blkdiag(M_b, M_ub) (METHOD.md §3). M̃ keeps the kinematic tree's
+/// sparsity pattern, so it is factorised with the tree LᵀDL of FactorizeMassMatrix on a
+/// workspace of its own whose M holds M̃. Solves allocate nothing.
+class MassMatrixFactor {
+ public:
+  MassMatrixFactor() = default;
+  /// Binds the model and the workspace whose M_ltdl (or M_llt) holds the factor of M̃.
+  void Bind(const Model& model, const Workspace& ws) noexcept {
+    model_ = &model;
+    ws_ = &ws;
+  }
+  /// B ← M̃⁻¹ B, B nv × k (a vector, a matrix or a column block of one).
+  /// \warning the bound workspace must hold the factor of the current M̃.
+  void solveInPlace(Eigen::Ref<Eigen::MatrixXd> B) const noexcept {
+    SolveMassMatrix(*model_, *ws_, B);
+  }
+
+ private:
+  const Model* model_{nullptr};
+  const Workspace* ws_{nullptr};
+};
+
 /// What every task reads in one step. The rigid-body workspace must hold ForwardKinematics,
-/// M(q) and g(q) of the current q; Mt_llt is the Cholesky factor of M̃ = blkdiag(M_b, M_ub).
+/// M(q) and g(q) of the current q; Mt_llt is the factor of M̃ = blkdiag(M_b, M_ub) (the name
+/// is kept from the dense-Cholesky version: `ctx.Mt_llt.solveInPlace(x)` gives M̃⁻¹ x).
 struct TaskContext {
   const Model& model;
   const Workspace& ws;
   const Eigen::MatrixXd& Mt;                  ///< M̃, nv × nv
-  const Eigen::LLT<Eigen::MatrixXd>& Mt_llt;  ///< Cholesky of M̃
+  const MassMatrixFactor& Mt_llt;             ///< factor of M̃
   const Eigen::Ref<const Eigen::VectorXd> q;  ///< nv
   const Eigen::Ref<const Eigen::VectorXd> v;  ///< nv
   const ParameterSet& p;                      ///< parameters in force this step
@@ -88,6 +111,9 @@ class SpatialImpedanceTask {
   [[nodiscard]] double position_error() const noexcept { return position_error_; }
   /// Rotation angle of Rᵀ R_d of the last step, rad.
   [[nodiscard]] double rotation_error() const noexcept { return rotation_error_; }
+  /// Spring potential of the last step, J: w (V_t + 2 k_r ‖ε‖²), V_t = ½ k_t ‖Δp‖², continued
+  /// linearly beyond the force saturation (so that −∂V/∂p is the saturated force).
+  [[nodiscard]] double Energy() const noexcept { return energy_; }
 
  private:
   int frame_{-1};
@@ -98,6 +124,7 @@ class SpatialImpedanceTask {
   TaskReport report_;
   double position_error_{0.0};
   double rotation_error_{0.0};
+  double energy_{0.0};
 };
 
 /// Rotational quaternion spring moment in the frame F (METHOD.md §2):
@@ -117,11 +144,14 @@ class BasePoseTask {
   void Compute(const TaskContext& ctx, const Eigen::Vector3d& desired) noexcept;
   [[nodiscard]] const Eigen::VectorXd& torque() const noexcept { return tau_; }
   [[nodiscard]] const TaskReport& report() const noexcept { return report_; }
+  /// w (½ k_t ‖Δp_xy‖² + k_θ (1 − cos Δθ)) of the last step, J.
+  [[nodiscard]] double Energy() const noexcept { return energy_; }
 
  private:
   std::array<int, 3> base_{-1, -1, -1};
   Eigen::VectorXd tau_;
   TaskReport report_;
+  double energy_{0.0};
 };
 
 /// Joint posture spring τ_i = −k_i (q_i − q_d,i) − D_i q̇_i with D_i = 2ζ√(k_i M̃_ii)
@@ -136,12 +166,15 @@ class JointPostureTask {
   void Compute(const TaskContext& ctx, const Eigen::Ref<const Eigen::VectorXd>& q_desired) noexcept;
   [[nodiscard]] const Eigen::VectorXd& torque() const noexcept { return tau_; }
   [[nodiscard]] const TaskReport& report() const noexcept { return report_; }
+  /// w Σ ½ k_i (q_i − q_d,i)² of the last step, J.
+  [[nodiscard]] double Energy() const noexcept { return energy_; }
 
  private:
   Eigen::VectorXd mask_;
   Eigen::VectorXd hand_mask_;
   Eigen::VectorXd tau_;
   TaskReport report_;
+  double energy_{0.0};
 };
 
 /// A joint-limit row r·q ∈ [lower, upper] (a single joint: r = e_i; Justin's torso:
@@ -183,6 +216,8 @@ class JointLimitTask {
   }
   [[nodiscard]] int active_rows() const noexcept { return k_; }
   [[nodiscard]] int num_rows() const noexcept { return static_cast<int>(rows_.size()); }
+  /// w Σ τ_max q_a s³/3 of the last step (continued linearly for s > 1), J.
+  [[nodiscard]] double Energy() const noexcept { return energy_; }
 
  private:
   double RowValue(const LimitRow& row, const Eigen::Ref<const Eigen::VectorXd>& x) const noexcept;
@@ -197,6 +232,7 @@ class JointLimitTask {
   Eigen::VectorXd col_;  // nv scratch
   int k_{0};
   TaskReport report_;
+  double energy_{0.0};
 };
 
 /// Arm manipulability avoidance (METHOD.md §10): m = √det(J_s J_sᵀ) of the arm's TCP Jacobian
@@ -226,6 +262,8 @@ class ManipulabilityTask {
   [[nodiscard]] const Eigen::VectorXd& torque() const noexcept { return tau_; }
   [[nodiscard]] const TaskReport& report() const noexcept { return report_; }
   [[nodiscard]] double manipulability() const noexcept { return m_; }
+  /// w (k_m/3)(1 − μ)³ for μ < 1 of the last step, J.
+  [[nodiscard]] double Energy() const noexcept { return energy_; }
 
  private:
   std::array<int, kArmJoints> arm_{};
@@ -234,6 +272,7 @@ class ManipulabilityTask {
   Eigen::VectorXd Minv_j_;
   double m_{0.0};
   TaskReport report_;
+  double energy_{0.0};
 };
 
 }  // namespace rwbc::core
