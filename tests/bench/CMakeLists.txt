@@ -21,3 +21,7 @@ add_dependencies(bench_plant_dds rwbc-plant)
 add_executable(bench_collision bench_collision.cpp)
 target_link_libraries(bench_collision PRIVATE rwbc::core rwbc::config rwbc::warnings)
 target_compile_definitions(bench_collision PRIVATE ${RWBC_TEST_DEFINITIONS})
+
+add_executable(bench_controller bench_controller.cpp)
+target_link_libraries(bench_controller PRIVATE rwbc::core mujoco::mujoco tinyxml2::tinyxml2 rwbc::warnings)
+target_compile_definitions(bench_controller PRIVATE ${RWBC_TEST_DEFINITIONS})

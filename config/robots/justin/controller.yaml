@@ -45,7 +45,10 @@ joint_limits:
   weight: 1.0  # 1, [0.0, 1.0]: end stops on / off
 
 manipulability:
-  threshold: 0.002  # m^6, [1e-9, 10.0]: activation threshold m0 of sqrt(det(J J^T)) (scaled arm Jacobian)
+  # m0 = 15 % quantile of the right arm's manipulability over 4000 uniform samples inside the
+  # torso and arm limits (tests/unit/controller/test_passivity.cpp, ThresholdIsTheFifteenPercentQuantile:
+  # 0.001205; median 0.0039).
+  threshold: 0.0012  # m^6, [1e-9, 10.0]: activation threshold m0 of sqrt(det(J J^T)) (scaled arm Jacobian)
   gain: 10.0  # Nm, [0.0, 200.0]: manipulability potential gain k_m
   length_scale: 0.4  # m, [0.01, 5.0]: length that scales the angular rows of the arm Jacobian
   damping_ratio: 0.7  # 1, [0.0, 2.0]: manipulability damping ratio

@@ -67,7 +67,7 @@ namespace rwbc::core {
   X(kJointLimitsActivationTime, "joint_limits.activation_time", "s", 0.01, 2.0, 0.2,              \
     "continuous projector: activation rate limit, |da/dt| <= 1/T")                                \
   X(kJointLimitsWeight, "joint_limits.weight", "1", 0.0, 1.0, 1.0, "end stops on / off")          \
-  X(kManipulabilityThreshold, "manipulability.threshold", "m^6", 1e-9, 10.0, 2e-3,                \
+  X(kManipulabilityThreshold, "manipulability.threshold", "m^6", 1e-9, 10.0, 1.2e-3,              \
     "activation threshold m0 of sqrt(det(J J^T)) (scaled arm Jacobian)")                          \
   X(kManipulabilityGain, "manipulability.gain", "Nm", 0.0, 200.0, 10.0,                           \
     "manipulability potential gain k_m")                                                          \
