@@ -9,3 +9,6 @@ gtest_discover_tests(test_plant_process DISCOVERY_TIMEOUT 30
 
 # The command-line clients (clients/).
 add_subdirectory(clients)
+
+# rwbc-service with the real plant (tests/integration/service).
+add_subdirectory(service)

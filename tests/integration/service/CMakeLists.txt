@@ -1,0 +1,10 @@
+# rwbc-service against the real rwbc-plant, both as child processes over DDS (loopback).
+add_executable(test_service_integration test_service.cpp)
+target_link_libraries(test_service_integration PRIVATE rwbc::dds GTest::gtest_main rwbc::warnings)
+target_compile_definitions(test_service_integration PRIVATE ${RWBC_TEST_DEFINITIONS}
+  RWBC_PLANT_EXE="$<TARGET_FILE:rwbc-plant>"
+  RWBC_SERVICE_EXE="$<TARGET_FILE:rwbc-service>")
+add_dependencies(test_service_integration rwbc-plant rwbc-service)
+gtest_discover_tests(test_service_integration
+  PROPERTIES LABELS integration TIMEOUT 240
+  DISCOVERY_TIMEOUT 30)

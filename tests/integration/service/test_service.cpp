@@ -1,0 +1,455 @@
+// rwbc-service against the real rwbc-plant (lock-step), both as child processes, over DDS on
+// loopback with a domain of its own per test. Every wait is on a condition with a timeout.
+#include <gtest/gtest.h>
+#include <signal.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <limits>
+#include <memory>
+#include <set>
+#include <string>
+
+#include "service_fixture.hpp"
+
+namespace rwbc::test {
+namespace {
+
+constexpr auto kLong = 90s;  // generous: the lock-step plant runs at ~0.2-0.5x real time here
+
+class ServiceTest : public ::testing::Test {
+ protected:
+  void Start(std::uint32_t offset) {
+    domain_ = IntegrationDomain(offset);
+    processes_ = std::make_unique<Processes>(domain_);
+    participant_ = std::make_unique<rwbc::dds::Participant>(
+        domain_, rwbc::dds::ParticipantOptions{LoopbackProfile(), "", "rwbc-service-test"});
+  }
+  void TearDown() override {
+    clients_.clear();
+    participant_.reset();
+    processes_.reset();
+  }
+  RobotClient& Client(const std::string& ns) {
+    clients_.push_back(std::make_unique<RobotClient>(*participant_, ns));
+    return *clients_.back();
+  }
+
+  /// Actual pose of TCP \p i from the newest state.
+  static rwbc::Pose TcpPose(RobotClient& c, std::size_t i = 0) {
+    c.WaitFor([i](const Observed& o) { return o.states > 0 && o.state.tcps().size() > i; }, kLong);
+    return c.With([i](Observed& o) { return o.state.tcps().at(i).actual_pose(); });
+  }
+
+  static rwbc::TcpGoal Goal(std::uint64_t id, const rwbc::Pose& target, double duration,
+                            const std::string& tcp = "right") {
+    rwbc::TcpGoal g;
+    g.goal_id(id);
+    g.tcp_name(tcp);
+    g.target_pose(target);
+    g.reference_frame("world");
+    g.duration_s(duration);
+    g.interpolation(rwbc::INTERPOLATION_CUBIC);
+    return g;
+  }
+
+  std::uint32_t domain_{0};
+  std::unique_ptr<Processes> processes_;
+  std::unique_ptr<rwbc::dds::Participant> participant_;
+  std::vector<std::unique_ptr<RobotClient>> clients_;
+};
+
+TEST_F(ServiceTest, TcpGoalIsReachedAndSigtermExitsCleanly) {
+  Start(0);
+  processes_->StartPlant("", "plant");
+  ChildProcess& service = processes_->StartService("", "service");
+  RobotClient& c = Client("");
+  ASSERT_TRUE(c.Activate()) << processes_->Log("service");
+  ASSERT_TRUE(c.WaitFor([](const Observed& o) { return o.have_description; }, 10s));
+  EXPECT_EQ(c.With([](Observed& o) { return o.description.joint_names().size(); }), 43U);
+
+  const rwbc::Pose start = TcpPose(c);
+  ASSERT_TRUE(c.SendTcpGoal(Goal(1, Offset(start, 0.10, 0.0, 0.05), 1.0)));
+  const rwbc::GoalStatus done =
+      c.WaitForGoal(1, {rwbc::GOAL_STATE_SUCCEEDED, rwbc::GOAL_STATE_ABORTED,
+                        rwbc::GOAL_STATE_REJECTED}, kLong);
+  ASSERT_EQ(done.status(), rwbc::GOAL_STATE_SUCCEEDED) << done.reason();
+  std::printf("TCP goal: succeeded with final error %.4f m, %.4f rad\n", done.position_error_m(),
+              done.orientation_error_rad());
+  EXPECT_LT(done.position_error_m(), 0.01);
+  const rwbc::Pose end = TcpPose(c);
+  EXPECT_NEAR(end.position_m().x() - start.position_m().x(), 0.10, 0.015);
+
+  service.Signal(SIGTERM);
+  const auto rc = service.Wait(20s);
+  ASSERT_TRUE(rc.has_value());
+  EXPECT_EQ(*rc, 0) << processes_->Log("service");
+}
+
+TEST_F(ServiceTest, PostureGoalIsReached) {
+  Start(1);
+  processes_->StartPlant("", "plant");
+  processes_->StartService("", "service");
+  RobotClient& c = Client("");
+  ASSERT_TRUE(c.Activate()) << processes_->Log("service");
+  rwbc::PostureGoal g;
+  g.goal_id(7);
+  g.joint_names({"neck_joint_1", "neck_joint_2"});
+  g.joint_positions_rad({0.3, 0.0});
+  g.duration_s(0.8);
+  g.interpolation(rwbc::INTERPOLATION_QUINTIC);
+  ASSERT_TRUE(c.SendPostureGoal(g));
+  const rwbc::GoalStatus done =
+      c.WaitForGoal(7, {rwbc::GOAL_STATE_SUCCEEDED, rwbc::GOAL_STATE_ABORTED,
+                        rwbc::GOAL_STATE_REJECTED}, kLong);
+  ASSERT_EQ(done.status(), rwbc::GOAL_STATE_SUCCEEDED) << done.reason();
+  std::printf("posture goal: succeeded, largest joint error %.4f rad\n",
+              done.orientation_error_rad());
+}
+
+TEST_F(ServiceTest, PreemptingGoalTakesOverWithoutAJump) {
+  Start(2);
+  processes_->StartPlant("", "plant");
+  processes_->StartService("", "service");
+  RobotClient& c = Client("");
+  ASSERT_TRUE(c.Activate()) << processes_->Log("service");
+  const rwbc::Pose start = TcpPose(c);
+  ASSERT_TRUE(c.WaitSteps(100, kLong));
+  c.ResetDtau();
+  // Baseline: the same kind of motion without preemption, for scale.
+  ASSERT_TRUE(c.SendTcpGoal(Goal(1, Offset(start, 0.0, -0.08, 0.0), 0.6)));
+  ASSERT_EQ(c.WaitForGoal(1, {rwbc::GOAL_STATE_SUCCEEDED}, kLong).status(),
+            rwbc::GOAL_STATE_SUCCEEDED);
+  const double baseline = c.With([](Observed& o) { return o.max_dtau; });
+
+  const rwbc::Pose mid = TcpPose(c);
+  c.ResetDtau();
+  ASSERT_TRUE(c.SendTcpGoal(Goal(2, Offset(mid, 0.12, 0.0, 0.0), 1.2)));
+  ASSERT_EQ(c.WaitForGoal(2, {rwbc::GOAL_STATE_ACTIVE}, kLong).status(), rwbc::GOAL_STATE_ACTIVE);
+  ASSERT_TRUE(c.WaitSteps(500, kLong));  // mid-motion
+  ASSERT_TRUE(c.SendTcpGoal(Goal(3, Offset(mid, 0.0, 0.0, 0.10), 1.0)));
+  const rwbc::GoalStatus preempted = c.WaitForGoal(2, {rwbc::GOAL_STATE_PREEMPTED}, kLong);
+  ASSERT_EQ(preempted.status(), rwbc::GOAL_STATE_PREEMPTED);
+  EXPECT_EQ(preempted.preempted_by(), 3U);
+  const rwbc::GoalStatus done =
+      c.WaitForGoal(3, {rwbc::GOAL_STATE_SUCCEEDED, rwbc::GOAL_STATE_ABORTED}, kLong);
+  ASSERT_EQ(done.status(), rwbc::GOAL_STATE_SUCCEEDED) << done.reason();
+  const double dtau = c.With([](Observed& o) { return o.max_dtau; });
+  std::printf("preemption: max |dtau| between consecutive commands %.3f Nm (plain goal: %.3f Nm)\n",
+              dtau, baseline);
+  EXPECT_LT(dtau, 5.0);
+  EXPECT_LT(dtau, 3.0 * baseline + 1.0);
+}
+
+TEST_F(ServiceTest, MalformedGoalsAreRejectedAndControlGoesOn) {
+  Start(3);
+  processes_->StartPlant("", "plant");
+  processes_->StartService("", "service");
+  RobotClient& c = Client("");
+  ASSERT_TRUE(c.Activate()) << processes_->Log("service");
+  const rwbc::Pose start = TcpPose(c);
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const double inf = std::numeric_limits<double>::infinity();
+
+  struct Case {
+    std::string what;
+    rwbc::TcpGoal goal;
+    std::string field;  // the reason must name it
+  };
+  std::vector<Case> cases;
+  auto add = [&](const std::string& what, rwbc::TcpGoal g, const std::string& field) {
+    g.goal_id(100 + cases.size());
+    cases.push_back({what, g, field});
+  };
+  rwbc::TcpGoal g = Goal(0, Offset(start, 0.05, 0, 0), 1.0);
+  rwbc::TcpGoal x = g;
+  x.target_pose().position_m().x(nan);
+  add("NaN position", x, "target_pose.position_m");
+  x = g;
+  x.target_pose().position_m().z(inf);
+  add("inf position", x, "target_pose.position_m");
+  x = g;
+  x.target_pose().orientation().w(nan);
+  add("NaN quaternion", x, "target_pose.orientation");
+  x = g;
+  x.target_pose().orientation(rwbc::Quaternion{});
+  x.target_pose().orientation().w(1.2);
+  add("non-unit quaternion", x, "target_pose.orientation");
+  x = g;
+  x.tcp_name("middle");
+  add("unknown TCP", x, "tcp_name");
+  x = g;
+  x.duration_s(0.0);
+  add("zero duration", x, "duration_s");
+  x = g;
+  x.duration_s(-1.0);
+  add("negative duration", x, "duration_s");
+  x = g;
+  x.duration_s(nan);
+  add("NaN duration", x, "duration_s");
+  x = Goal(0, Offset(start, 25.0, 0, 0), 1.0);
+  add("far outside the workspace", x, "target_pose.position_m");
+  x = g;
+  x.reference_frame("no_such_frame");
+  add("unknown frame", x, "reference_frame");
+
+  const std::uint64_t commands_before = c.With([](Observed& o) { return o.torque_commands; });
+  for (const Case& k : cases) ASSERT_TRUE(c.SendTcpGoal(k.goal));
+  for (const Case& k : cases) {
+    const rwbc::GoalStatus s =
+        c.WaitForGoal(k.goal.goal_id(), {rwbc::GOAL_STATE_REJECTED, rwbc::GOAL_STATE_ACCEPTED}, 30s);
+    EXPECT_EQ(s.status(), rwbc::GOAL_STATE_REJECTED) << k.what;
+    EXPECT_NE(s.reason().to_string().find(k.field), std::string::npos)
+        << k.what << ": reason '" << s.reason().to_string() << "' does not name " << k.field;
+    std::printf("  %-26s -> REJECTED: %s\n", k.what.c_str(), s.reason().c_str());
+  }
+  // Still controlling: ACTIVE, torque commands flowing, TCP where it was.
+  ASSERT_TRUE(c.WaitFor([&](const Observed& o) { return o.torque_commands > commands_before + 200; },
+                        kLong));
+  EXPECT_EQ(c.With([](Observed& o) { return o.status.mode(); }), rwbc::SERVICE_MODE_ACTIVE);
+  const rwbc::Pose now = TcpPose(c);
+  EXPECT_NEAR(now.position_m().x(), start.position_m().x(), 0.01);
+  // A valid goal is still served.
+  ASSERT_TRUE(c.SendTcpGoal(Goal(999, Offset(start, 0.03, 0, 0), 0.5)));
+  EXPECT_EQ(c.WaitForGoal(999, {rwbc::GOAL_STATE_SUCCEEDED, rwbc::GOAL_STATE_ABORTED}, kLong).status(),
+            rwbc::GOAL_STATE_SUCCEEDED);
+}
+
+rwbc::Parameter Param(const std::string& name, std::vector<double> values) {
+  rwbc::Parameter p;
+  p.name(name);
+  p.values(values);
+  return p;
+}
+
+double ParamValue(const rwbc::GainStatus& s, const std::string& name) {
+  for (const auto& p : s.parameters()) {
+    if (p.name().to_string() == name && !p.values().empty()) return p.values()[0];
+  }
+  return std::numeric_limits<double>::quiet_NaN();
+}
+
+/// Mean TCP deflection |desired − actual| over the last part of a push of \p force_n along y.
+double PushAndMeasure(RobotClient& c, double force_n) {
+  rwbc::Disturbance d;
+  d.link_name("right_tcp");
+  d.wrench_world().force_n().y(force_n);
+  d.duration_s(1.5);
+  const std::uint64_t s0 = c.StateStep();
+  EXPECT_TRUE(c.Push(d));
+  // Settled part of the push: 0.9 .. 1.4 s after it started (sampled from rwbc/state).
+  EXPECT_TRUE(c.WaitFor([&](const Observed& o) { return o.state.step() >= s0 + 900; }, kLong));
+  double sum = 0.0;
+  int n = 0;
+  std::uint64_t last = 0;
+  while (c.StateStep() < s0 + 1400) {
+    c.WaitFor([&](const Observed& o) { return o.state.step() != last; }, 5s);
+    const auto [step, e] = c.With([](Observed& o) {
+      return std::make_pair(o.state.step(), o.state.tcps().at(0).position_error_m().y());
+    });
+    if (step == last) break;
+    last = step;
+    sum += std::abs(e);
+    ++n;
+  }
+  // Let go and settle.
+  c.WaitFor([&](const Observed& o) { return o.state.step() >= s0 + 2200; }, kLong);
+  return n > 0 ? sum / n : std::numeric_limits<double>::quiet_NaN();
+}
+
+TEST_F(ServiceTest, GainUpdatesInvalidSetsRejectedWholeDoubledStiffnessHalvesDeflection) {
+  Start(4);
+  processes_->StartPlant("", "plant");
+  processes_->StartService("", "service");
+  RobotClient& c = Client("");
+  ASSERT_TRUE(c.Activate()) << processes_->Log("service");
+  const std::string kt = "cartesian.right.stiffness_translational";
+  ASSERT_TRUE(c.WaitFor([](const Observed& o) { return !o.gain_statuses.empty(); }, 10s));
+  const double k0 = c.With([&](Observed& o) { return ParamValue(o.gain_statuses.back(), kt); });
+  const double kr0 = c.With([](Observed& o) {
+    return ParamValue(o.gain_statuses.back(), "cartesian.left.stiffness_translational");
+  });
+  ASSERT_GT(k0, 0.0);
+
+  struct Bad {
+    std::string what;
+    std::vector<rwbc::Parameter> params;
+    std::string field;
+  };
+  // Each set also holds a valid change of the left TCP: it must not be applied either.
+  const rwbc::Parameter valid = Param("cartesian.left.stiffness_translational", {800.0});
+  const std::vector<Bad> bad = {
+      {"negative stiffness", {valid, Param(kt, {-10.0})}, kt},
+      {"unknown name", {valid, Param("cartesian.right.stiffnes", {600.0})}, "stiffnes"},
+      {"NaN", {valid, Param(kt, {std::nan("")})}, kt},
+      {"wrong length", {valid, Param(kt, {600.0, 600.0})}, kt},
+  };
+  std::uint64_t id = 10;
+  for (const Bad& b : bad) {
+    rwbc::GainUpdate u;
+    u.request_id(++id);
+    u.parameters(b.params);
+    u.ramp_time_s(0.1);
+    ASSERT_TRUE(c.SendGains(u));
+    ASSERT_TRUE(c.WaitFor(
+        [&](const Observed& o) {
+          return !o.gain_statuses.empty() && o.gain_statuses.back().request_id() == id;
+        },
+        30s))
+        << b.what;
+    const rwbc::GainStatus s = c.With([](Observed& o) { return o.gain_statuses.back(); });
+    EXPECT_FALSE(s.accepted()) << b.what;
+    EXPECT_NE(s.reason().to_string().find(b.field), std::string::npos)
+        << b.what << ": " << s.reason().to_string();
+    EXPECT_EQ(ParamValue(s, kt), k0) << b.what;
+    EXPECT_EQ(ParamValue(s, "cartesian.left.stiffness_translational"), kr0) << b.what;
+    std::printf("  %-20s -> rejected: %s\n", b.what.c_str(), s.reason().c_str());
+  }
+
+  ASSERT_TRUE(c.WaitSteps(200, kLong));
+  const double d1 = PushAndMeasure(c, 15.0);
+  rwbc::GainUpdate u;
+  u.request_id(++id);
+  u.parameters({Param(kt, {2.0 * k0})});
+  u.ramp_time_s(0.2);
+  ASSERT_TRUE(c.SendGains(u));
+  ASSERT_TRUE(c.WaitFor(
+      [&](const Observed& o) {
+        return !o.gain_statuses.empty() && o.gain_statuses.back().request_id() == id;
+      },
+      30s));
+  const rwbc::GainStatus s = c.With([](Observed& o) { return o.gain_statuses.back(); });
+  ASSERT_TRUE(s.accepted()) << s.reason();
+  EXPECT_EQ(ParamValue(s, kt), 2.0 * k0);
+  ASSERT_TRUE(c.WaitSteps(400, kLong));  // ramp done and settled
+  const double d2 = PushAndMeasure(c, 15.0);
+  std::printf("deflection under 15 N: K = %.0f N/m -> %.4f m, K = %.0f N/m -> %.4f m, ratio %.3f\n",
+              k0, d1, 2.0 * k0, d2, d2 / d1);
+  EXPECT_GT(d1, 0.005);
+  EXPECT_NEAR(d2 / d1, 0.5, 0.1);
+}
+
+TEST_F(ServiceTest, PlantKilledFaultThenRecoveryWithoutTorqueJump) {
+  Start(5);
+  ChildProcess* plant = &processes_->StartPlant("", "plant");
+  processes_->StartService("", "service", 30.0);
+  RobotClient& c = Client("");
+  ASSERT_TRUE(c.Activate()) << processes_->Log("service");
+  ASSERT_TRUE(c.WaitSteps(200, kLong));
+
+  const auto t_kill = std::chrono::steady_clock::now();
+  ::kill(plant->pid(), SIGKILL);
+  ASSERT_TRUE(c.WaitForMode(rwbc::SERVICE_MODE_FAULT, 10s)) << processes_->Log("service");
+  const double fault_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_kill).count();
+  const std::string reason = c.With([](Observed& o) { return o.status.fault_reason().to_string(); });
+  std::printf("plant kill -9 -> service FAULT after %.1f ms (%s)\n", fault_ms, reason.c_str());
+  EXPECT_NE(reason.find("watchdog"), std::string::npos);
+  EXPECT_LT(fault_ms, 50.0 + 200.0);  // 30 ms watchdog; VM stalls of up to ~160 ms happen here
+  plant->Wait(5s);
+  ASSERT_EQ(std::system("fastdds shm clean > /dev/null 2>&1"), 0);
+
+  // Restart: the service re-latches and waits for ACTIVATE (resume_on_recovery: false).
+  c.ResetDtau();
+  plant = &processes_->StartPlant("", "plant2");
+  ASSERT_TRUE(c.WaitFor(
+      [](const Observed& o) {
+        return o.status.mode() == rwbc::SERVICE_MODE_INACTIVE && o.status.plant_link_ok();
+      },
+      kLong))
+      << processes_->Log("service");
+  const std::uint64_t torque_before = c.With([](Observed& o) { return o.torque_commands; });
+  EXPECT_EQ(torque_before, 0U) << "the service commanded torques before ACTIVATE";
+  c.SendCommand(rwbc::COMMAND_KIND_ACTIVATE);
+  ASSERT_TRUE(c.WaitForMode(rwbc::SERVICE_MODE_ACTIVE, kLong));
+  ASSERT_TRUE(c.WaitSteps(500, kLong));
+  const double dtau = c.With([](Observed& o) { return o.max_dtau; });
+  std::printf("recovery: largest |dtau| in one step after re-activation %.3f Nm\n", dtau);
+  EXPECT_LT(dtau, 5.0);
+  const rwbc::Pose p = TcpPose(c);
+  EXPECT_TRUE(std::isfinite(p.position_m().x()));
+}
+
+TEST_F(ServiceTest, ServiceKilledPlantBrakes) {
+  Start(6);
+  processes_->StartPlant("", "plant");
+  ChildProcess& service = processes_->StartService("", "service");
+  RobotClient& c = Client("");
+  std::mutex m;
+  std::condition_variable cv;
+  std::uint64_t braking = 0;
+  std::uint64_t not_braking = 0;
+  rwbc::dds::Reader<rwbc::SensorState> sensors(
+      *participant_, rwbc::dds::TopicName("", topics::kPlantSensors), rwbc::dds::SensorQos(true),
+      [&](const rwbc::SensorState& s) {
+        {
+          std::lock_guard<std::mutex> lock(m);
+          (s.braking() ? braking : not_braking)++;
+        }
+        cv.notify_all();
+      });
+  ASSERT_TRUE(c.Activate()) << processes_->Log("service");
+  {
+    std::unique_lock<std::mutex> lock(m);
+    ASSERT_TRUE(cv.wait_for(lock, kLong, [&] { return not_braking > 100; }));
+  }
+  ::kill(service.pid(), SIGKILL);
+  service.Wait(5s);
+  std::uint64_t braking_at_kill = 0;
+  {
+    std::lock_guard<std::mutex> lock(m);
+    braking_at_kill = braking;
+  }
+  {
+    std::unique_lock<std::mutex> lock(m);
+    EXPECT_TRUE(cv.wait_for(lock, 30s, [&] { return braking > braking_at_kill + 5; }))
+        << "the plant did not brake after the service was killed";
+  }
+  ASSERT_EQ(std::system("fastdds shm clean > /dev/null 2>&1"), 0);
+}
+
+TEST_F(ServiceTest, TwoRobotsInTwoNamespacesDoNotInterfere) {
+  Start(7);
+  processes_->StartPlant("robot_a", "plant_a");
+  processes_->StartService("robot_a", "service_a");
+  processes_->StartPlant("robot_b", "plant_b");
+  processes_->StartService("robot_b", "service_b");
+  RobotClient& a = Client("robot_a");
+  RobotClient& b = Client("robot_b");
+  ASSERT_TRUE(a.Activate()) << processes_->Log("service_a");
+  ASSERT_TRUE(b.Activate()) << processes_->Log("service_b");
+  const rwbc::Pose a0 = TcpPose(a);
+  const rwbc::Pose b0 = TcpPose(b);
+  ASSERT_TRUE(a.SendTcpGoal(Goal(1, Offset(a0, 0.1, 0.0, 0.0), 0.8)));
+  const rwbc::GoalStatus done = a.WaitForGoal(1, {rwbc::GOAL_STATE_SUCCEEDED}, kLong);
+  EXPECT_EQ(done.status(), rwbc::GOAL_STATE_SUCCEEDED);
+  ASSERT_TRUE(b.WaitSteps(100, kLong));
+  const rwbc::Pose a1 = TcpPose(a);
+  const rwbc::Pose b1 = TcpPose(b);
+  std::printf("two robots: A moved %.4f m, B moved %.4f m\n",
+              std::abs(a1.position_m().x() - a0.position_m().x()),
+              std::abs(b1.position_m().x() - b0.position_m().x()));
+  EXPECT_NEAR(a1.position_m().x() - a0.position_m().x(), 0.1, 0.015);
+  EXPECT_NEAR(b1.position_m().x(), b0.position_m().x(), 0.005);
+  EXPECT_TRUE(b.With([](Observed& o) {
+    for (const auto& s : o.goal_statuses) {
+      if (s.goal_id() == 1) return false;
+    }
+    return true;
+  })) << "robot B answered robot A's goal";
+}
+
+TEST(ServiceProcess, BadConfigExitsNonZeroWithTheReason) {
+  TempDir dir;
+  const std::string bad = dir.Write("service.yaml", "urdf: nowhere.urdf\n");
+  ChildProcess p(RWBC_SERVICE_EXE, {"--config", bad}, dir.File("out"), dir.File("err"));
+  const auto rc = p.Wait(20s);
+  ASSERT_TRUE(rc.has_value());
+  EXPECT_EQ(*rc, 2);
+  EXPECT_NE(ReadFile(dir.File("err")).find("urdf"), std::string::npos) << ReadFile(dir.File("err"));
+}
+
+}  // namespace
+}  // namespace rwbc::test
