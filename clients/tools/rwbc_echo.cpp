@@ -26,6 +26,7 @@ int main(int argc, char** argv) {
       kTool};
   app.add_option("topic", topic_name, "topic to print");
   app.add_option("--count,-n", count, "stop after N samples (0 = until SIGINT)")
+      ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   app.add_flag("--pretty", pretty, "indent the JSON");
   app.add_flag("--urdf", with_urdf, "include the URDF text of robot_description samples");

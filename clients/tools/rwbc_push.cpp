@@ -1,6 +1,6 @@
 // rwbc-push: applies an external wrench to a link of the plant (rwbc/plant/disturbance).
 #include <CLI/CLI.hpp>
-#include <array>
+#include <vector>
 #include <cmath>
 #include <cstdio>
 #include <fastdds/dds/publisher/DataWriter.hpp>
@@ -12,7 +12,7 @@
 namespace {
 constexpr const char* kTool = "rwbc-push";
 
-rwbc::Vector3 ToVector(const std::array<double, 3>& a) {
+rwbc::Vector3 ToVector(const std::vector<double>& a) {
   rwbc::Vector3 v;
   v.x(a[0]);
   v.y(a[1]);
@@ -20,8 +20,8 @@ rwbc::Vector3 ToVector(const std::array<double, 3>& a) {
   return v;
 }
 
-bool AllFinite(const std::array<double, 3>& a) {
-  return std::isfinite(a[0]) && std::isfinite(a[1]) && std::isfinite(a[2]);
+bool AllFinite(const std::vector<double>& a) {
+  return a.size() == 3 && std::isfinite(a[0]) && std::isfinite(a[1]) && std::isfinite(a[2]);
 }
 }  // namespace
 
@@ -29,9 +29,9 @@ int main(int argc, char** argv) {
   using namespace rwbc::clients;
   ConnectionOptions connection;
   std::string link;
-  std::array<double, 3> force{0.0, 0.0, 0.0};
-  std::array<double, 3> torque{0.0, 0.0, 0.0};
-  std::array<double, 3> point{0.0, 0.0, 0.0};
+  std::vector<double> force{0.0, 0.0, 0.0};
+  std::vector<double> torque{0.0, 0.0, 0.0};
+  std::vector<double> point{0.0, 0.0, 0.0};
   double duration_s = 0.5;
   double at_time_s = -1.0;
 

@@ -283,7 +283,8 @@ int main(int argc, char** argv) {
       kTool};
   app.add_option("--out-dir,-o", out_dir, "output folder (created)")->capture_default_str();
   app.add_option("--prefix", prefix, "file name prefix");
-  app.add_option("--count,-n", count, "stop after N state samples (0 = no limit)");
+  app.add_option("--count,-n", count, "stop after N state samples (0 = no limit)")
+      ->check(CLI::NonNegativeNumber);
   app.add_option("--duration", duration_s, "stop after this many seconds (0 = no limit)")
       ->check(CLI::NonNegativeNumber);
   app.add_flag("--check", check, "exit 3 if a sample is missing (sequence gaps)");

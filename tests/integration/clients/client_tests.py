@@ -167,8 +167,8 @@ def test_bad_args(env):
 def test_push_moves_link(env):
     env.start_plant(lockstep=False)  # real time, braking: no commander needed
     t0, p0 = truth_link(env, "right_tcp")
-    r = env.run("rwbc-push", "--link", "right_tcp", "--force", "0", "0", "-2000",
-                "--duration", "0.3", *env.dom(), "--timeout", "20")
+    r = env.run("rwbc-push", "--link", "right_tcp", "--force", "0", "0", "-300",
+                "--duration", "0.2", *env.dom(), "--timeout", "20")
     check(r.returncode == 0, "rwbc-push failed")
     deadline = time.monotonic() + 20
     moved = 0.0
