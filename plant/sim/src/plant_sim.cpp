@@ -680,6 +680,7 @@ PlantSim::PlantSim(const std::string& urdf_xml, const PlantConfig& config)
   dWorldSetERP(s.world, cfg.erp);
   dWorldSetCFM(s.world, cfg.cfm);
   dWorldSetQuickStepNumIterations(s.world, cfg.quickstep_iterations);
+  dWorldSetQuickStepW(s.world, cfg.quickstep_sor_w);
   dWorldSetContactSurfaceLayer(s.world, 0.0005);
   dWorldSetContactMaxCorrectingVel(s.world, 1.0);
   dWorldSetAutoDisableFlag(s.world, 0);

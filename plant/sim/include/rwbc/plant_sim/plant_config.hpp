@@ -13,6 +13,15 @@
 namespace rwbc::plant_sim {
 
 /// Which ODE stepper integrates the world.
+///
+/// Measured on Justin (tests/bench/bench_plant.cpp, thread CPU time, loaded 2-core machine):
+/// dWorldStep ~1.9 ms median moving / ~2.5 ms braked with the kinematic platform, ~2.3 / 3.0 ms
+/// with the old virtual-joint base; QuickStep(50) ~0.3 ms. dWorldStep's cost is ODE's dense
+/// LDLᵀ of the island's constraint matrix (O(rows³), >80 % of the step in perf): the upper body
+/// alone is one island of 44 hinges (220 rows, 120 of them the 24 finger bodies), so only
+/// splitting that island would reach ~0.5 ms. QuickStep is not accurate enough for the plant's
+/// tests even at 100 iterations (torso coupling 11 mrad, gravity-hold drift 0.19 rad, servo and
+/// stop torques off): kWorldStep stays the default.
 enum class Solver {
   kWorldStep,  ///< dWorldStep: exact (Dantzig LCP) solve, O(n³), accurate static torques.
   kQuickStep,  ///< dWorldQuickStep: iterative (SOR), O(n), approximate.
@@ -81,6 +90,7 @@ struct PlantConfig {
   double time_step_s{0.001};
   Solver solver{Solver::kWorldStep};
   int quickstep_iterations{50};
+  double quickstep_sor_w{1.3};                 ///< QuickStep over-relaxation (ODE's default 1.3)
   double erp{0.2};                             ///< global error reduction parameter
   double cfm{1e-10};                           ///< global constraint force mixing
   Eigen::Vector3d gravity_W{0.0, 0.0, -9.81};  ///< m/s²
