@@ -21,4 +21,7 @@ for exe in rwbc-plant rwbc-service rwbc-cmd rwbc-goal rwbc-echo rwbc-record rwbc
 done
 export FASTRTPS_DEFAULT_PROFILES_FILE="$root/config/dds/loopback.xml"
 if [ $# -eq 0 ]; then set -- reach-and-return; fi
-exec python3 "$here/run_scenario.py" --build-dir "$build" "$@"
+# Debian's interpreter carries python3-matplotlib; a pyenv/venv python3 first on PATH may not.
+python=python3
+[ -x /usr/bin/python3 ] && python=/usr/bin/python3
+exec "$python" "$here/run_scenario.py" --build-dir "$build" "$@"

@@ -204,10 +204,20 @@ class Run:
             argv += ["--quaternion", *map(str, orientation)]
         self.log(f"goal '{label}': {tcp} TCP {'by' if relative else 'to'} {position} "
                  f"({interp}, {duration_s} s)")
-        code, out = self.client("rwbc-goal", *argv,
-                                timeout_s=duration_s + self.args.goal_timeout + 30, check=False)
-        statuses = [json.loads(l) for l in out.splitlines() if l.startswith("{")]
-        last = next((s for s in reversed(statuses) if "status" in s), None)
+        for attempt in (1, 2):
+            code, out = self.client("rwbc-goal", *argv,
+                                    timeout_s=duration_s + self.args.goal_timeout + 30,
+                                    check=False)
+            statuses = [json.loads(l) for l in out.splitlines() if l.startswith("{")]
+            last = next((s for s in reversed(statuses) if "status" in s), None)
+            if attempt == 1 and last and last["status"] == "ABORTED" and "FAULT" in last["reason"]:
+                # A host stall tripped the service's watchdog: recover and send the goal again.
+                self.log(f"goal '{label}' aborted by a service fault ({last['reason']}): "
+                         "clear-fault, activate, retry")
+                self.command("clear-fault")
+                self.command("activate")
+                continue
+            break
         result = {"label": label, "exit_code": code, "reached": code == 0,
                   "status": last["status"] if last else "NO ANSWER",
                   "reason": last["reason"] if last else "",
@@ -340,6 +350,16 @@ def plot(run, dt_s):
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
     except ImportError:
+        # A python3 of its own (pyenv, venv) lacks Debian's python3-matplotlib: plot with the
+        # system interpreter instead.
+        system_python = "/usr/bin/python3"
+        if os.path.realpath(sys.executable) != os.path.realpath(system_python) and \
+                os.access(system_python, os.X_OK):
+            r = subprocess.run([system_python, os.path.abspath(__file__), "--plot-only",
+                                run.out_dir, "--dt", str(dt_s)], capture_output=True, text=True)
+            if r.returncode == 0:
+                return [l for l in r.stdout.splitlines() if l.endswith(".png")]
+            run.log(f"plotting with {system_python} failed: {r.stderr.strip()}")
         run.log("python3-matplotlib missing: no plots (apt-get install python3-matplotlib)")
         return []
     written = []
@@ -526,8 +546,10 @@ def main():
                         help="DDS domain id (default 100 + pid %% 100)")
     parser.add_argument("--profile", default=os.path.join(CONFIG_DIR, "dds", "loopback.xml"),
                         help="Fast DDS profile file (default config/dds/loopback.xml)")
-    parser.add_argument("--service-args", default="",
-                        help="extra arguments for rwbc-service (one string)")
+    parser.add_argument("--service-args", default="--watchdog-ms 500",
+                        help="extra arguments for rwbc-service (one string; default "
+                             "'--watchdog-ms 500': these shared hosts stall for tens of ms, and "
+                             "in lock-step a stall costs time, not accuracy)")
     parser.add_argument("--dt", type=float, default=0.001, help="plant time step, s")
     parser.add_argument("--startup-timeout", type=float, default=60.0)
     parser.add_argument("--goal-timeout", type=float, default=30.0,
@@ -536,7 +558,18 @@ def main():
                         help="seconds between SIGINT and SIGKILL")
     parser.add_argument("--keep-going", action="store_true",
                         help="continue a scenario after a goal that was not reached")
+    parser.add_argument("--plot-only", metavar="DIR",
+                        help="only draw the plots of a finished scenario folder")
     args = parser.parse_args()
+
+    if args.plot_only:
+        class PlotRun:
+            out_dir = os.path.abspath(args.plot_only)
+            scenario = os.path.basename(out_dir)
+            log = staticmethod(lambda m: print(m, file=sys.stderr))
+        for path in plot(PlotRun(), args.dt):
+            print(path)
+        return 0
 
     names = list(SCENARIOS) if "all" in args.scenarios else args.scenarios
     unknown = [n for n in names if n not in SCENARIOS]

@@ -255,7 +255,8 @@ def test_scenario(env):
     out = os.path.join(env.tmp, "scenario")
     script = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "..",
                           "clients", "scenarios", "run_scenario.py")
-    r = subprocess.run([sys.executable, script, "reach-and-return", "--build-dir",
+    python = "/usr/bin/python3" if os.access("/usr/bin/python3", os.X_OK) else sys.executable
+    r = subprocess.run([python, script, "reach-and-return", "--build-dir",
                         os.path.dirname(env.bin), "--out", out, "--domain", str(env.domain)],
                        env=env.env, capture_output=True, text=True, timeout=600)
     print(r.stdout, r.stderr, flush=True)
