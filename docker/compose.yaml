@@ -47,11 +47,13 @@ services:
       plant:
         condition: service_started
     healthcheck:
-      # Healthy while rwbc/status (latched) is published and its mode is not FAULT.
+      # Healthy while rwbc/status (latched) says the plant (or robot) link is up and the mode is
+      # not FAULT.
       test:
         - CMD-SHELL
         - >-
           s=$$(rwbc-echo status --count 1 --timeout 5 --domain ${RWBC_DOMAIN:-0}) &&
+          printf '%s' "$$s" | grep -q '"plant_link_ok":true' &&
           ! printf '%s' "$$s" | grep -q '"mode":"FAULT"'
       interval: 10s
       timeout: 15s

@@ -227,9 +227,11 @@ for p in plant echo; do
 done
 
 # ---------------------------------------------------------------------------------------------
-step "5/7 plant container (real-time clock, domain $DOMAIN)"
+# Lock-step, as the integration tests run it: deterministic on a loaded machine (without the
+# service it still steps, braked, every lockstep.timeout_ms).
+step "5/7 plant container (lock-step, domain $DOMAIN)"
 plant="$NAME_PREFIX-plant"
-"${PODMAN[@]}" run -d --name "$plant" "${RUN_FLAGS[@]}" "$IMAGE" plant --domain "$DOMAIN" >/dev/null ||
+"${PODMAN[@]}" run -d --name "$plant" "${RUN_FLAGS[@]}" "$IMAGE" plant --lockstep --domain "$DOMAIN" >/dev/null ||
   fail "could not start the plant container"
 CONTAINERS+=("$plant")
 # A client container sees the plant's sensor samples: DDS between containers over loopback/SHM.
@@ -276,16 +278,38 @@ if ! client status echo status --count 1 --timeout 60 --domain "$DOMAIN" >"$WORK
   fail "no rwbc/status sample from the service container within 60 s"
 fi
 echo "rwbc/status: $(head -c 300 "$WORK/status.log")"
-# The compose file's health check, run inside the service container as the engine would.
+# The compose file's health check, run inside the service container as the engine would: it
+# passes once the service sees the plant (plant_link_ok) and is not in FAULT.
 health=$(compose_sh health) || fail "could not read the health check from docker/compose.yaml"
-"${PODMAN[@]}" exec "$service" /bin/sh -c "$health" >"$WORK/health.log" 2>&1 ||
-  { show_log "$WORK/health.log"; fail "the compose health check fails against the running service: $health"; }
-echo "compose health check passes: $health"
+healthy=no
+for _ in $(seq 1 30); do
+  if "${PODMAN[@]}" exec "$service" /bin/sh -c "$health" >"$WORK/health.log" 2>&1; then
+    healthy=yes
+    break
+  fi
+  running "$service" || break
+  sleep 2
+done
+if [ "$healthy" = no ]; then
+  client last-status cmd status --json --timeout 5 --domain "$DOMAIN" >>"$WORK/health.log" 2>&1
+  show_log "$WORK/health.log"
+  running "$service" || fail "the service container exited (its log is below)"
+  fail "the compose health check did not pass within about 2 minutes (no plant link, or FAULT): $health"
+fi
+echo "compose health check passes (plant link up, not FAULT)"
 if ! client activate cmd activate --timeout 60 --domain "$DOMAIN" >"$WORK/activate.log" 2>&1; then
   show_log "$WORK/activate.log"
   fail "rwbc-cmd activate failed (the service did not reach ACTIVE)"
 fi
 echo "activate: $(tail -n 1 "$WORK/activate.log")"
+# The compose file's demo client (activate, 10 cm up and back), in a third container.
+demo_cmd=$(compose_sh demo) || fail "could not read the demo command from docker/compose.yaml"
+if ! "${PODMAN[@]}" run --rm --name "$NAME_PREFIX-client-demo" "${RUN_FLAGS[@]}" --entrypoint /bin/sh \
+    "$IMAGE" -ec "$demo_cmd" >"$WORK/demo.log" 2>&1; then
+  show_log "$WORK/demo.log"
+  fail "the compose demo client failed: $demo_cmd"
+fi
+echo "compose demo client succeeded"
 # 5 cm up with the right TCP in 1 s, relative to its current pose from rwbc/state.
 if ! client goal goal tcp --tcp right --position 0 0 0.05 --relative --duration 1 --timeout 60 \
     --json --domain "$DOMAIN" >"$WORK/goal.log" 2>&1; then
@@ -295,14 +319,6 @@ fi
 grep -q '"status":"SUCCEEDED"' "$WORK/goal.log" ||
   { show_log "$WORK/goal.log"; fail "rwbc-goal exited 0 but printed no SUCCEEDED GoalStatus"; }
 echo "goal: $(grep '"status":"SUCCEEDED"' "$WORK/goal.log" | tail -n 1 | head -c 300)"
-# The compose file's demo client (activate, 10 cm up and back), in a third container.
-demo_cmd=$(compose_sh demo) || fail "could not read the demo command from docker/compose.yaml"
-if ! "${PODMAN[@]}" run --rm --name "$NAME_PREFIX-client-demo" "${RUN_FLAGS[@]}" --entrypoint /bin/sh \
-    "$IMAGE" -ec "$demo_cmd" >"$WORK/demo.log" 2>&1; then
-  show_log "$WORK/demo.log"
-  fail "the compose demo client failed: $demo_cmd"
-fi
-echo "compose demo client succeeded"
 running "$plant" || fail "the plant container died during the goal"
 running "$service" || fail "the service container died during the goal"
 
