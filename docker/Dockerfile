@@ -1,7 +1,7 @@
 # rwbc image: rwbc-service, rwbc-plant and the command-line clients in one runtime image.
 #
 #   docker build -f docker/Dockerfile -t rwbc .                       (public debian:bookworm)
-#   podman --runtime runc build --network=host \
+#   podman --runtime runc build --network=host --format docker \
 #     --build-arg BASE=localhost/rwbc-base:bookworm -f docker/Dockerfile -t rwbc .
 #
 #   docker run --rm --network=host --ipc=host rwbc plant --lockstep

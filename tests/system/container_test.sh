@@ -76,12 +76,9 @@ cleanup() {
     IMAGE_SIZE=$("${PODMAN[@]}" image inspect --format '{{.Size}}' "$IMAGE" 2>/dev/null)
     "${PODMAN[@]}" rmi -f "$IMAGE" >/dev/null 2>&1 || echo "warning: could not remove $IMAGE" >&2
   fi
-  if [ "$KEEP" != 1 ]; then
-    # Layers of the build stage this run cached (podman build --layers): dangling now.
-    "${PODMAN[@]}" image prune -f --filter "label=org.rwbc.test-run=$RUN_ID" >/dev/null 2>&1
-    if [ "$BASE_CREATED" = 1 ]; then
-      "${PODMAN[@]}" rmi -f "$BASE_IMAGE" >/dev/null 2>&1 || echo "warning: could not remove $BASE_IMAGE" >&2
-    fi
+  # Without RWBC_CONTAINER_KEEP the build ran with --layers=false: no cached layers to remove.
+  if [ "$KEEP" != 1 ] && [ "$BASE_CREATED" = 1 ]; then
+    "${PODMAN[@]}" rmi -f "$BASE_IMAGE" >/dev/null 2>&1 || echo "warning: could not remove $BASE_IMAGE" >&2
   fi
   rm -rf "$WORK"
   echo "--- report"
@@ -195,12 +192,13 @@ b0=$(date +%s)
 layers=false
 [ "$KEEP" = 1 ] && layers=true
 if ! timeout "$BUILD_TIMEOUT" "${PODMAN[@]}" build --network=host "${ULIMITS[@]}" --layers="$layers" \
-    --build-arg "BASE=$BASE_IMAGE" --label "org.rwbc.test-run=$RUN_ID" \
+    --format docker --build-arg "BASE=$BASE_IMAGE" \
     -f "$SRC/docker/Dockerfile" -t "$IMAGE" "$SRC" >"$WORK/build.log" 2>&1; then
   show_log "$WORK/build.log" 60
   fail "podman build failed or took more than $BUILD_TIMEOUT s (last lines of the build log above)"
 fi
 IMAGE_BUILT=1
+"${PODMAN[@]}" image exists "$IMAGE" || { show_log "$WORK/build.log" 30; fail "podman build ended without the image $IMAGE"; }
 BUILD_SECONDS=$(($(date +%s) - b0))
 echo "built in $((BUILD_SECONDS / 60)) min $((BUILD_SECONDS % 60)) s"
 
