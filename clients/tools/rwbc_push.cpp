@@ -1,9 +1,9 @@
 // rwbc-push: applies an external wrench to a link of the plant (rwbc/plant/disturbance).
 #include <CLI/CLI.hpp>
-#include <vector>
 #include <cmath>
 #include <cstdio>
 #include <fastdds/dds/publisher/DataWriter.hpp>
+#include <vector>
 
 #include "rwbc/clients/common.hpp"
 #include "rwbc/dds/reader.hpp"
