@@ -106,6 +106,27 @@ double ThreadCpuNs() noexcept {
   return 1e9 * static_cast<double>(ts.tv_sec) + static_cast<double>(ts.tv_nsec);
 }
 
+// X ← Y M̃⁻¹ for the rows Y (R × nv) with M̃ = Lᵀ D L factorised on the tree pattern
+// (ws.M_ltdl, FactorizeMassMatrix). Since M̃ is symmetric, Xᵀ = M̃⁻¹ Yᵀ: the recurrences of
+// SolveMassMatrix run on whole columns of Y (R contiguous doubles per coordinate), so the
+// parent chain is walked once for all right-hand sides instead of once per column.
+template <int R>
+void SolveRowsOnTree(const Model& model, const Eigen::MatrixXd& H,
+                     Eigen::Matrix<double, R, Eigen::Dynamic>& Y) noexcept {
+  const int n = model.nv();
+  for (int k = n - 1; k >= 0; --k) {
+    for (int i = model.coordinate_parent(k); i >= 0; i = model.coordinate_parent(i)) {
+      Y.col(i) -= H(k, i) * Y.col(k);
+    }
+  }
+  for (int k = 0; k < n; ++k) Y.col(k) /= H(k, k);
+  for (int k = 0; k < n; ++k) {
+    for (int i = model.coordinate_parent(k); i >= 0; i = model.coordinate_parent(i)) {
+      Y.col(k) -= H(k, i) * Y.col(i);
+    }
+  }
+}
+
 }  // namespace
 
 // Attributes the thread-CPU time since the last mark to a stage; does nothing without a timer.
@@ -264,6 +285,7 @@ Controller Controller::Configure(const Model& model, const ControllerConfig& con
   c.Minv_JtcpT_ = MatrixX12d::Zero(n, kMaxTaskRows);
   c.J_torso_ = Matrix6Xd::Zero(6, n);
   c.Minv_JtorsoT_ = Eigen::Matrix<double, Eigen::Dynamic, 6>::Zero(n, 6);
+  c.rows_ = Eigen::Matrix<double, kMaxTaskRows + 6, Eigen::Dynamic>::Zero(kMaxTaskRows + 6, n);
   c.tau_level1_ = Eigen::VectorXd::Zero(n);
   c.tau_level2_ = Eigen::VectorXd::Zero(n);
   c.tau_rest_ = Eigen::VectorXd::Zero(n);
@@ -323,13 +345,21 @@ bool Controller::Kinematics(const Model& model, const RobotState& state, const P
   }
   Mt_factor_.Bind(model, *mt_ws_);
   if (!FactorizeMassMatrix(model, *mt_ws_)) return false;
-  Minv_JtcpT_ = J_tcp_.transpose();
-  Mt_factor_.solveInPlace(Minv_JtcpT_);
-  G_tcp_.noalias() = J_tcp_ * Minv_JtcpT_;
-  if (torso_frame_ >= 0) {
-    Minv_JtorsoT_ = J_torso_.transpose();
-    Mt_factor_.solveInPlace(Minv_JtorsoT_);
+  if (model.has_tree_sparse_mass_matrix()) {
+    rows_.topRows<kMaxTaskRows>() = J_tcp_;
+    rows_.bottomRows<6>() = J_torso_;  // zero without a torso task
+    SolveRowsOnTree(model, mt_ws_->M_ltdl, rows_);
+    Minv_JtcpT_ = rows_.topRows<kMaxTaskRows>().transpose();
+    if (torso_frame_ >= 0) Minv_JtorsoT_ = rows_.bottomRows<6>().transpose();
+  } else {
+    Minv_JtcpT_ = J_tcp_.transpose();
+    Mt_factor_.solveInPlace(Minv_JtcpT_);
+    if (torso_frame_ >= 0) {
+      Minv_JtorsoT_ = J_torso_.transpose();
+      Mt_factor_.solveInPlace(Minv_JtorsoT_);
+    }
   }
+  G_tcp_.noalias() = J_tcp_ * Minv_JtcpT_;
   if (clock != nullptr) clock->Mark(Stage::kFactorisation);
   return true;
 }

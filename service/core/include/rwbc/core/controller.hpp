@@ -298,6 +298,7 @@ class Controller {
   Matrix12d G_tcp_{Matrix12d::Zero()};
   Matrix6Xd J_torso_;
   Eigen::Matrix<double, Eigen::Dynamic, 6> Minv_JtorsoT_;
+  Eigen::Matrix<double, kMaxTaskRows + 6, Eigen::Dynamic> rows_;  ///< [J_tcp; J_torso] M̃⁻¹
   Eigen::VectorXd tau_level1_;
   Eigen::VectorXd tau_level2_;
   Eigen::VectorXd tau_rest_;
