@@ -98,6 +98,7 @@ class Run:
                             "file://" + os.path.join(CONFIG_DIR, "dds", "cyclone-loopback.xml"))
         self.processes = []
         self.goal_results = []
+        self.events = []  # pushes: drawn as vertical lines in the plots
         os.makedirs(out_dir, exist_ok=True)
 
     def exe(self, name):
@@ -193,8 +194,22 @@ class Run:
                              *self.connection(), "--timeout", "20")
         return json.loads(out.splitlines()[-1])["sim_time_s"]
 
+    def tcp_pose(self, tcp):
+        """The current actual pose (world) of the TCP whose name starts with `tcp`."""
+        for t in self.state()["tcps"]:
+            if t["name"].startswith(tcp):
+                return t["actual_pose"]
+        raise ScenarioError(f"no TCP '{tcp}' in rwbc/state")
+
     def tcp_goal(self, label, position, relative, duration_s, interp="cubic", orientation=None,
                  tcp="right", must_succeed=True):
+        if relative:
+            # Resolve the offset here, once: a retry after a fault must aim at the same target.
+            pose = self.tcp_pose(tcp)
+            p, q = pose["position_m"], pose["orientation"]
+            position = [p["x"] + position[0], p["y"] + position[1], p["z"] + position[2]]
+            orientation = orientation or [q["x"], q["y"], q["z"], q["w"]]
+            relative = False
         argv = ["tcp", "--tcp", tcp, "--position", *map(str, position), "--duration",
                 str(duration_s), "--interp", interp, "--json", "--timeout",
                 str(self.args.goal_timeout), *self.connection()]
@@ -202,7 +217,7 @@ class Run:
             argv.append("--relative")
         if orientation is not None:
             argv += ["--quaternion", *map(str, orientation)]
-        self.log(f"goal '{label}': {tcp} TCP {'by' if relative else 'to'} {position} "
+        self.log(f"goal '{label}': {tcp} TCP to [{', '.join(f'{v:.3f}' for v in position)}] "
                  f"({interp}, {duration_s} s)")
         for attempt in (1, 2):
             code, out = self.client("rwbc-goal", *argv,
@@ -235,6 +250,9 @@ class Run:
     def push(self, label, at_sim_time, force, duration_s, link="right_tcp"):
         self.log(f"push '{label}': {force} N on {link} at sim t = {at_sim_time:.2f} s "
                  f"for {duration_s} s")
+        self.events.append({"label": f"push {label}", "sim_time_s": at_sim_time})
+        with open(os.path.join(self.out_dir, "events.json"), "w") as f:
+            json.dump(self.events, f)
         self.client("rwbc-push", "--link", link, "--force", *map(str, force), "--duration",
                     str(duration_s), "--at-time", str(at_sim_time), *self.connection(),
                     "--timeout", "60", timeout_s=300)
@@ -291,7 +309,8 @@ def scenario_fig16(run):
     tcp = next(t for t in start["tcps"] if t["name"].startswith("right"))
     p0 = tcp["actual_pose"]["position_m"]
     q0 = tcp["actual_pose"]["orientation"]
-    run.tcp_goal("1 m forward", [1.0, 0.0, 0.0], True, 6.0)
+    # 1 m forward; 0.4 m lower keeps the target inside the service's 2.5 m workspace bound.
+    run.tcp_goal("1 m forward", [1.0, 0.0, -0.4], True, 6.0)
     run.wait_sim(1.0)
     run.tcp_goal("back", [p0["x"], p0["y"], p0["z"]], False, 6.0,
                  orientation=[q0["x"], q0["y"], q0["z"], q0["w"]])
@@ -367,9 +386,25 @@ def plot(run, dt_s):
     diag = read_csv(os.path.join(run.out_dir, "diagnostics.csv"))
     truth = read_csv(os.path.join(run.out_dir, "ground_truth.csv"))
 
+    # One time origin for every plot: the first recorded control step (plant time).
+    firsts = [c["step"][0] for c in (state, diag) if c.get("step")]
+    step0 = min(firsts) if firsts else 0.0
+
     def time_axis(cols):
-        steps = cols.get("step", [])
-        return [(s - steps[0]) * dt_s for s in steps] if steps else []
+        return [(s - step0) * dt_s for s in cols.get("step", [])]
+
+    events = []
+    try:
+        with open(os.path.join(run.out_dir, "events.json")) as f:
+            events = json.load(f)
+    except (OSError, ValueError):
+        pass
+
+    def mark_events(ax, cols):
+        for e in events:
+            ax.axvline(e["sim_time_s"] - step0 * dt_s, color="grey", linestyle=":")
+            ax.text(e["sim_time_s"] - step0 * dt_s, ax.get_ylim()[1], e["label"],
+                    fontsize="small", va="top", ha="left", color="grey")
 
     title = f"rwbc {run.scenario}"
     if state:
@@ -386,17 +421,20 @@ def plot(run, dt_s):
         ax1.set_title(f"{title}: TCP error (desired - actual)")
         for ax in (ax1, ax2):
             ax.grid(True)
+            mark_events(ax, state)
         written.append(save(fig, run.out_dir, "tcp_error.png", plt))
 
     if diag:
         t = time_axis(diag)
         fig, ax = plt.subplots(figsize=(9, 5))
         for col in sorted(c for c in diag if c.startswith("task_") and c.endswith("_torque_nm")):
-            ax.plot(t, diag[col], label=col[len("task_"):-len("_torque_nm")])
+            name = col[len("task_"):-len("_torque_nm")]
+            ax.plot(t, diag[col], "--" if name == "gravity" else "-", label=name)
         ax.set_xlabel("time [s]")
         ax.set_ylabel("|tau_task| [Nm]")
         ax.set_title(f"{title}: per-task torque norms")
         ax.grid(True)
+        mark_events(ax, diag)
         ax.legend(fontsize="small", ncol=2)
         written.append(save(fig, run.out_dir, "task_torques.png", plt))
 
@@ -409,7 +447,7 @@ def plot(run, dt_s):
             ax1.plot(t, state["base_theta"], label="theta [rad] (odometry)")
             ax2.plot(state["base_x"], state["base_y"], label="odometry")
         if truth:
-            tt = [v - truth["t_s"][0] for v in truth["t_s"]]
+            tt = [v - step0 * dt_s for v in truth["t_s"]]
             ax1.plot(tt, truth["base_x"], "--", label="x (ground truth)")
             ax1.plot(tt, truth["base_y"], "--", label="y (ground truth)")
             ax2.plot(truth["base_x"], truth["base_y"], "--", label="ground truth")
@@ -546,9 +584,9 @@ def main():
                         help="DDS domain id (default 100 + pid %% 100)")
     parser.add_argument("--profile", default=os.path.join(CONFIG_DIR, "dds", "loopback.xml"),
                         help="Fast DDS profile file (default config/dds/loopback.xml)")
-    parser.add_argument("--service-args", default="--watchdog-ms 500",
+    parser.add_argument("--service-args", default="--watchdog-ms 2000",
                         help="extra arguments for rwbc-service (one string; default "
-                             "'--watchdog-ms 500': these shared hosts stall for tens of ms, and "
+                             "'--watchdog-ms 2000': these shared hosts stall for tens of ms, and "
                              "in lock-step a stall costs time, not accuracy)")
     parser.add_argument("--dt", type=float, default=0.001, help="plant time step, s")
     parser.add_argument("--startup-timeout", type=float, default=60.0)
