@@ -143,6 +143,12 @@ class Run:
         plant_args = [self.exe("rwbc-plant"), *self.connection(), "--lockstep",
                       "--stats-file", os.path.join(self.out_dir, "plant_stats.txt")]
         self.start("rwbc-plant", plant_args)
+        # The recorder starts before the service, so it has discovered everything by the time
+        # the service activates (the plant brakes, and the arms sag, until ACTIVATE).
+        self.recorder = self.start("rwbc-record", [
+            self.exe("rwbc-record"), *self.connection(), "--out-dir", self.out_dir,
+            "--ground-truth", "--summary", os.path.join(self.out_dir, "record_summary.json"),
+            "--timeout", str(self.args.startup_timeout + 30)])
         service_args = [self.exe("rwbc-service"), *self.connection(),
                         *shlex.split(self.args.service_args)]
         self.start("rwbc-service", service_args)
@@ -159,13 +165,9 @@ class Run:
                     break
             if time.monotonic() > deadline:
                 raise ScenarioError(f"rwbc-service not ready within {self.args.startup_timeout} s")
-        self.recorder = self.start("rwbc-record", [
-            self.exe("rwbc-record"), *self.connection(), "--out-dir", self.out_dir,
-            "--ground-truth", "--summary", os.path.join(self.out_dir, "record_summary.json"),
-            "--timeout", "30"])
-        # The recorder is there when its first state sample is written.
-        self.wait_for_file(os.path.join(self.out_dir, "state.csv"), min_lines=2)
         self.command("activate")
+        # The recorder joined before the service: its first state sample is written soon.
+        self.wait_for_file(os.path.join(self.out_dir, "state.csv"), min_lines=2)
 
     def wait_for_file(self, path, min_lines, timeout_s=30.0):
         deadline = time.monotonic() + timeout_s
@@ -474,8 +476,9 @@ def save(fig, out_dir, name, plt):
     return path
 
 
-def summarize(run, wall_s, plots):
-    """Prints the summary and writes summary.json. Returns True if every goal was reached."""
+def summarize(run, wall_s, plots, error):
+    """Prints the summary and writes summary.json. Returns True if the scenario ran to its end
+    and every goal was reached."""
     state = read_csv(os.path.join(run.out_dir, "state.csv"))
     diag = read_csv(os.path.join(run.out_dir, "diagnostics.csv"))
     record = {}
@@ -511,10 +514,8 @@ def summarize(run, wall_s, plots):
                            "missing": v["missing"]} for k, v in record.items()}
     if plant:
         s["plant"] = plant
-    with open(os.path.join(run.out_dir, "summary.json"), "w") as f:
-        json.dump(s, f, indent=2, default=str)
-
-    ok = all(g["reached"] for g in run.goal_results)
+    ok = error is None and all(g["reached"] for g in run.goal_results)
+    s["error"] = error
     print(f"\n==== summary: {run.scenario} ====")
     for g in run.goal_results:
         print(f"  goal {g['label']:<14} {'REACHED' if g['reached'] else 'NOT REACHED':<12} "
@@ -542,7 +543,15 @@ def summarize(run, wall_s, plots):
     print(f"  plots and data in {run.out_dir}")
     for p in plots:
         print(f"    {p}")
-    print(f"  result: {'all goals reached' if ok else 'NOT all goals reached'}")
+    with open(os.path.join(run.out_dir, "summary.json"), "w") as f:
+        json.dump(s, f, indent=2, default=str)
+    if error:
+        print(f"  error: {error}")
+    if ok:
+        print("  result: OK, all goals reached" if run.goal_results else "  result: OK")
+    else:
+        print("  result: FAILED" + ("" if all(g["reached"] for g in run.goal_results)
+                                   else ", NOT all goals reached"))
     return ok
 
 
@@ -565,10 +574,7 @@ def run_one(args, scenario, log):
         run.stop_all()
     wall_s = time.monotonic() - t0
     plots = plot(run, args.dt)
-    ok = summarize(run, wall_s, plots) and error is None
-    if error:
-        print(f"  error: {error}")
-    return ok
+    return summarize(run, wall_s, plots, error)
 
 
 def main():

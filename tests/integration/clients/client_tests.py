@@ -264,7 +264,7 @@ def test_scenario(env):
     for png in ("tcp_error.png", "task_torques.png", "base_motion.png"):
         path = os.path.join(out, "reach-and-return", png)
         check(os.path.getsize(path) > 1000, f"{png} missing or empty")
-    check("all goals reached" in r.stdout, "the summary does not report the goals reached")
+    check("result: OK, all goals reached" in r.stdout, "the summary does not report the goals reached")
 
 
 TESTS = {
