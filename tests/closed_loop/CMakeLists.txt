@@ -5,3 +5,4 @@ target_link_libraries(test_plant_gravity_hold
 target_compile_definitions(test_plant_gravity_hold PRIVATE ${RWBC_TEST_DEFINITIONS})
 gtest_discover_tests(test_plant_gravity_hold DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 add_subdirectory(controller)
+add_subdirectory(base)
