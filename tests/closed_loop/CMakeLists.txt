@@ -6,3 +6,4 @@ target_compile_definitions(test_plant_gravity_hold PRIVATE ${RWBC_TEST_DEFINITIO
 gtest_discover_tests(test_plant_gravity_hold DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 add_subdirectory(controller)
 add_subdirectory(base)
+add_subdirectory(collision)

@@ -75,6 +75,19 @@ neck:
   damping: 1.0  # Nms/rad, [1e-3, 100.0]: neck admittance damping D_n
   stiffness: 10.0  # Nm/rad, [0.0, 1000.0]: neck admittance stiffness K_n towards q_r
 
+self_collision:
+  max_force: 100.0  # N, [0.0, 1000.0]: self-collision repulsion F_max at contact (F = F_max (1 - d/d0)^2)
+  activation_distance: 0.15  # m, [0.01, 0.5]: self-collision activation distance d0
+  damping_ratio: 0.7  # 1, [0.0, 2.0]: self-collision damping ratio per pair
+  weight: 1.0  # 1, [0.0, 1.0]: self-collision avoidance on / off, ramped
+
+obstacles:
+  max_force: 100.0  # N, [0.0, 1000.0]: obstacle repulsion F_max at contact
+  activation_distance: 0.2  # m, [0.01, 1.0]: obstacle activation distance d0
+  damping_ratio: 0.7  # 1, [0.0, 2.0]: obstacle repulsion damping ratio
+  arms: 1.0  # 1, [0.0, 1.0]: also repel the arm hulls from obstacles (> 0.5), else the base hulls only
+  weight: 1.0  # 1, [0.0, 1.0]: obstacle avoidance on / off, ramped
+
 saturation:
   effort_fraction: 1.0  # 1, [0.05, 1.0]: torques are clipped at this fraction of the URDF effort limits
 

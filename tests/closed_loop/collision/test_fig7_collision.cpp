@@ -1,0 +1,212 @@
+// Paper Fig. 7 (METHOD.md §5, §13): gravity-compensation mode (all impedances off) with the
+// safety tasks on; the left forearm is pushed onto the right one for ζ ∈ {0, 0.3, 0.7, 1.0, 1.3}
+// → every hull distance stays > 0; the peak repulsive force and the rebound speed fall as ζ
+// rises.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "justin_collision.hpp"
+#include "rwbc/core/algorithms.hpp"
+#include "rwbc/core/controller.hpp"
+#include "rwbc/plant_sim/plant_sim.hpp"
+
+namespace {
+
+using rwbc::plant_sim::ActuatorInput;
+using rwbc::plant_sim::PlantConfig;
+using rwbc::plant_sim::PlantSim;
+namespace core = rwbc::core;
+
+const std::string kUrdf = std::string(RWBC_CONFIG_DIR) + "/robots/justin/justin.urdf";
+const char* const kModules[] = {"fl", "fr", "rl", "rr"};
+constexpr double kPushForce = 80.0;    // N, on the left forearm towards the right one
+constexpr double kPushDuration = 0.1;  // s
+
+// Arms crossed in front of the body: forearm hulls 0.28 m apart, every other pair > 0.12 m
+// (found by a seeded search over the collision model).
+const std::vector<std::pair<std::string, double>> kInitial = {
+    {"right_arm_joint_1", 0.319}, {"right_arm_joint_2", 0.518}, {"right_arm_joint_3", 1.189},
+    {"right_arm_joint_4", 1.505}, {"right_arm_joint_5", 0.939}, {"right_arm_joint_6", -0.217},
+    {"right_arm_joint_7", 0.656}, {"left_arm_joint_1", -0.259}, {"left_arm_joint_2", -0.405},
+    {"left_arm_joint_3", -0.785}, {"left_arm_joint_4", 1.718},  {"left_arm_joint_5", -0.975},
+    {"left_arm_joint_6", 0.680},  {"left_arm_joint_7", -0.617}};
+
+PlantConfig PlantFor() {
+  PlantConfig config;
+  config.couplings = {{"torso_joint_4", {{"torso_joint_2", -1.0}, {"torso_joint_3", -1.0}}, 0.0}};
+  config.position_joints = {{"neck_joint_1", 40.0}, {"neck_joint_2", 40.0}};
+  const double xy[4][2] = {{0.343, 0.257}, {0.343, -0.257}, {-0.343, 0.257}, {-0.343, -0.257}};
+  for (int i = 0; i < 4; ++i) {
+    rwbc::plant_sim::WheelModule m;
+    m.leg_joint = std::string("leg_") + kModules[i] + "_joint";
+    m.steer_joint = std::string("steer_") + kModules[i] + "_joint";
+    m.wheel_joint = std::string("wheel_") + kModules[i] + "_joint";
+    m.nominal_contact_xy_m = {xy[i][0], xy[i][1]};
+    m.wheel_radius_m = 0.08;
+    config.wheel_modules.push_back(m);
+  }
+  for (const auto& [name, value] : kInitial) config.initial_positions.push_back({name, value});
+  return config;
+}
+
+struct ThrowResult {
+  double zeta{0.0};
+  double min_distance{1e9};    // over all computed pairs and all steps, m
+  double min_forearms{1e9};    // closest forearm pair, m
+  double peak_force{0.0};      // largest repulsive force of a forearm pair, N
+  double approach_speed{0.0};  // −ḋ of the forearm pair when it enters d0, m/s
+  double rebound_speed{0.0};   // largest +ḋ after the closest approach, m/s
+  bool penetration{false};
+  bool ok{true};
+};
+
+ThrowResult Throw(double zeta) {
+  rwbc::test::JustinCollision j;
+  auto plant = PlantSim::FromUrdfFile(kUrdf, PlantFor());
+  core::ControllerConfig config;
+  config.collision = j.collision;
+  auto controller =
+      std::make_unique<core::Controller>(core::Controller::Configure(j.model, config));
+  core::Workspace ws(j.model);
+  std::vector<int> index;
+  for (int k = 0; k < j.model.nv(); ++k)
+    index.push_back(*plant->FindJoint(j.model.coordinate_names()[k]));
+
+  // Gravity-compensation mode: every impedance and the null-space damping off; end stops and
+  // the safety tasks stay on.
+  core::ParameterSet p = core::ParameterSet::Defaults();
+  for (core::ParamId id :
+       {core::ParamId::kCartesianRightWeight, core::ParamId::kCartesianLeftWeight,
+        core::ParamId::kTorsoWeight, core::ParamId::kBasePoseWeight, core::ParamId::kPostureWeight,
+        core::ParamId::kManipulabilityWeight}) {
+    p[id] = 0.0;
+  }
+  p[core::ParamId::kNullspaceDampingGain] = 0.0;
+  p[core::ParamId::kSelfCollisionDampingRatio] = zeta;
+  const core::RampedParameters params(p);
+
+  core::RobotState state = controller->MakeState();
+  core::References refs = controller->MakeReferences();
+  core::Command command = controller->MakeCommand();
+  ActuatorInput input = plant->ZeroInput();
+  auto read = [&] {
+    const auto& s = plant->sensors();
+    state.time = s.time_s;
+    for (int k = 0; k < j.model.nv(); ++k) {
+      state.q(k) = s.q[static_cast<std::size_t>(index[static_cast<std::size_t>(k)])];
+      state.v(k) = s.qd[static_cast<std::size_t>(index[static_cast<std::size_t>(k)])];
+    }
+  };
+  read();
+  ThrowResult run;
+  run.zeta = zeta;
+  if (controller->Activate(j.model, state, params, ws, refs) != core::Status::kOk) {
+    run.ok = false;
+    return run;
+  }
+  // Forearm hulls and the push direction (from the right forearm towards the left one).
+  const std::vector<int> left = {j.hulls.Find("left_forearm_1"), j.hulls.Find("left_forearm_2")};
+  const std::vector<int> right = {j.hulls.Find("right_forearm_1"), j.hulls.Find("right_forearm_2")};
+  int pair_a = left[0];
+  int pair_b = right[0];
+  auto forearms = [&](const core::HullSet& h) { return h.Distance(pair_a, pair_b); };
+  core::ForwardKinematics(j.model, ws, state.q);
+  j.hulls.Update(ws);
+  // Track the closest forearm pair of the start pose (a fixed pair: the minimum over several
+  // pairs would jump when the closest pair changes).
+  double closest = 1e9;
+  for (int a : left) {
+    for (int b : right) {
+      const double d = j.hulls.Distance(a, b).distance;
+      if (d < closest) {
+        closest = d;
+        pair_a = a;
+        pair_b = b;
+      }
+    }
+  }
+  const core::HullDistance d_start = forearms(j.hulls);
+  rwbc::plant_sim::Disturbance push;
+  push.link = "left_arm_link_4";
+  push.force_W = -kPushForce * d_start.normal_W;
+  push.point_L = Eigen::Vector3d(0.0, -0.15, 0.0);  // along the forearm, near the wrist
+  push.duration_s = kPushDuration;
+  plant->ApplyDisturbance(push);
+
+  const double dt = plant->time_step();
+  double d_prev = d_start.distance;
+  double t_min = -1.0;
+  bool entered = false;
+  for (int i = 0; i < static_cast<int>(1.2 / dt); ++i) {
+    if (controller->Step(j.model, state, refs, params, ws, command) != core::Status::kOk) {
+      run.ok = false;
+      break;
+    }
+    for (int k = 0; k < j.model.nv(); ++k) {
+      input.tau[static_cast<std::size_t>(index[static_cast<std::size_t>(k)])] = command.tau(k);
+    }
+    input.position = command.position;
+    input.base_velocity = command.base_velocity_P;
+    if (!plant->Step(input).ok) {
+      run.ok = false;
+      break;
+    }
+    const core::CollisionDiagnostics& diag = command.diagnostics.self_collision;
+    run.min_distance = std::min(run.min_distance, diag.min_distance);
+    run.penetration = run.penetration || diag.penetration;
+    const core::HullSet& hulls = controller->hulls();
+    const double d = forearms(hulls).distance;
+    for (int k = 0; k < std::min(diag.active_pairs, core::kMaxReportedPairs); ++k) {
+      const core::ActivePair& pair = diag.pairs[static_cast<std::size_t>(k)];
+      if (std::min(pair.hull_a, pair.hull_b) == std::min(pair_a, pair_b) &&
+          std::max(pair.hull_a, pair.hull_b) == std::max(pair_a, pair_b)) {
+        run.peak_force = std::max(run.peak_force, pair.force);
+      }
+    }
+    const double speed = (d - d_prev) / dt;
+    if (!entered && d < 0.15) {
+      entered = true;
+      run.approach_speed = -speed;
+    }
+    if (d < run.min_forearms) {
+      run.min_forearms = d;
+      t_min = state.time;
+    } else if (t_min > 0.0) {
+      run.rebound_speed = std::max(run.rebound_speed, speed);
+    }
+    d_prev = d;
+    read();
+  }
+  return run;
+}
+
+TEST(Fig7, ForearmThrownOntoForearmNeverTouches) {
+  std::vector<ThrowResult> runs;
+  for (double zeta : {0.0, 0.3, 0.7, 1.0, 1.3}) runs.push_back(Throw(zeta));
+  std::printf(
+      "Fig. 7: left forearm pushed onto the right (%.0f N for %.2f s), F_max 100 N, d0 0.15 m\n",
+      kPushForce, kPushDuration);
+  std::printf(
+      "   zeta | approach m/s | min d forearms m | min d all m | peak force N | rebound m/s\n");
+  for (const ThrowResult& r : runs) {
+    std::printf("  %5.2f | %12.3f | %16.4f | %11.4f | %12.1f | %11.3f\n", r.zeta, r.approach_speed,
+                r.min_forearms, r.min_distance, r.peak_force, r.rebound_speed);
+  }
+  for (const ThrowResult& r : runs) {
+    EXPECT_TRUE(r.ok) << "zeta " << r.zeta;
+    EXPECT_FALSE(r.penetration) << "zeta " << r.zeta;
+    EXPECT_GT(r.min_distance, 0.0) << "zeta " << r.zeta;
+    EXPECT_LT(r.min_forearms, 0.15) << "the push must reach the activation zone, zeta " << r.zeta;
+  }
+  // Loose trend: the most damped run rebounds slower and more gently than the undamped one.
+  EXPECT_LT(runs.back().rebound_speed, runs.front().rebound_speed);
+  EXPECT_LE(runs.back().rebound_speed, 0.7 * runs.front().rebound_speed);
+}
+
+}  // namespace
