@@ -271,11 +271,13 @@ class Run:
 
     def stop_all(self):
         killed = False
+        self.exit_codes = {}
         for p in reversed(self.processes):
             if p.running():
                 self.log(f"stopping {p.name} (SIGINT)")
             code = p.stop(self.args.stop_timeout)
             killed = killed or p.killed
+            self.exit_codes[p.name] = "killed" if p.killed else code
             if p.killed:
                 self.log(f"{p.name} ignored SIGINT for {self.args.stop_timeout} s: killed")
             elif code not in (0, None):
@@ -312,7 +314,7 @@ def scenario_fig16(run):
     p0 = tcp["actual_pose"]["position_m"]
     q0 = tcp["actual_pose"]["orientation"]
     # 1 m forward; 0.4 m lower keeps the target inside the service's 2.5 m workspace bound.
-    run.tcp_goal("1 m forward", [1.0, 0.0, -0.4], True, 6.0)
+    run.tcp_goal("1 m forward", [1.0, 0.0, -0.4], True, 6.0, must_succeed=False)
     run.wait_sim(1.0)
     run.tcp_goal("back", [p0["x"], p0["y"], p0["z"]], False, 6.0,
                  orientation=[q0["x"], q0["y"], q0["z"], q0["w"]])
@@ -516,6 +518,7 @@ def summarize(run, wall_s, plots, error):
         s["plant"] = plant
     ok = error is None and all(g["reached"] for g in run.goal_results)
     s["error"] = error
+    s["exit_codes"] = getattr(run, "exit_codes", {})
     print(f"\n==== summary: {run.scenario} ====")
     for g in run.goal_results:
         print(f"  goal {g['label']:<14} {'REACHED' if g['reached'] else 'NOT REACHED':<12} "
@@ -540,6 +543,12 @@ def summarize(run, wall_s, plots, error):
     for topic, r in s.get("record", {}).items():
         print(f"  recorded {topic}: {r['received']} of {r['expected']} samples "
               f"({r['missing']} missing)")
+    codes = getattr(run, "exit_codes", {})
+    if codes:
+        s_codes = ", ".join(f"{n} {c if isinstance(c, str) or c >= 0 else signal.Signals(-c).name}"
+                            for n, c in codes.items())
+        clean = all(c == 0 for c in codes.values())
+        print(f"  processes stopped {'cleanly' if clean else 'NOT cleanly'}: {s_codes}")
     print(f"  plots and data in {run.out_dir}")
     for p in plots:
         print(f"    {p}")

@@ -76,7 +76,8 @@ class Env:
         if not os.access(self.exe("rwbc-service"), os.X_OK):
             raise Skip("rwbc-service is not built yet")
         self.start_plant(lockstep=True)
-        self.start("rwbc-service", "--domain", str(self.domain))
+        # A generous watchdog: host stalls of tens of ms must not FAULT a test of the clients.
+        self.start("rwbc-service", "--domain", str(self.domain), "--watchdog-ms", "2000")
         deadline = time.monotonic() + 60
         while time.monotonic() < deadline:
             r = self.run("rwbc-cmd", "status", "--json", *self.dom(), "--timeout", "2")
