@@ -53,7 +53,8 @@ int main(int argc, char** argv) {
   std::mt19937_64 rng(2012);
   std::normal_distribution<double> g(0.0, 0.5);
   Eigen::MatrixXd M(n, n);
-  Eigen::LLT<Eigen::MatrixXd> llt(n);
+  core::Workspace ws_m(j.model);  // holds M̃'s factor, as in the controller
+  core::MassMatrixFactor llt;
   Eigen::VectorXd v(n);
   std::vector<double> t_stage;
   std::vector<double> t_fcl;
@@ -68,7 +69,9 @@ int main(int argc, char** argv) {
     core::ForwardKinematics(j.model, ws, q);
     core::ComputeMassMatrix(j.model, ws);
     M = ws.M + Eigen::MatrixXd::Identity(n, n);  // stands in for M̃ (its factor is the controller's)
-    llt.compute(M);
+    ws_m.M = M;
+    core::FactorizeMassMatrix(j.model, ws_m);
+    llt.Bind(j.model, ws_m);
     const core::TaskContext ctx{j.model, ws, M, llt, q, v, p, 1e-3};
     const double t0 = ThreadSeconds();
     j.hulls.Update(ws);

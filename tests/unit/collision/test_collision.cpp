@@ -26,6 +26,19 @@ using rwbc::core::CoreDistanceResult;
 using Points = std::vector<Vector3d>;
 namespace core = rwbc::core;
 
+// M̃ stand-in for the tasks: any SPD matrix with the tree's sparsity, factorised as the
+// controller does (MassMatrixFactor on a workspace of its own).
+struct Factor {
+  explicit Factor(const core::Model& model) : ws(model) {}
+  void Set(const core::Model& model, const Eigen::MatrixXd& M) {
+    ws.M = M;
+    core::FactorizeMassMatrix(model, ws);
+    f.Bind(model, ws);
+  }
+  core::Workspace ws;
+  core::MassMatrixFactor f;
+};
+
 // --- independent references ------------------------------------------------------------------
 
 // Exact distance of two segments by a different method than the library's: the minimum of the
@@ -385,7 +398,9 @@ TEST_F(Justin, SelfCollisionTorqueIsTheNegativePotentialGradient) {
     core::ForwardKinematics(j.model, ws, q);
     core::ComputeMassMatrix(j.model, ws);
     const Eigen::MatrixXd M = ws.M + Eigen::MatrixXd::Identity(n, n);  // any SPD M̃ will do
-    const Eigen::LLT<Eigen::MatrixXd> llt(M);
+    Factor factor(j.model);
+    factor.Set(j.model, M);
+    const core::MassMatrixFactor& llt = factor.f;
     j.hulls.Update(ws);
     const core::TaskContext ctx{j.model, ws, M, llt, q, v, p, 1e-3};
     task.Compute(ctx, j.hulls, gains);
@@ -412,7 +427,9 @@ TEST_F(Justin, DampingOpposesApproachAndPenetrationIsFlagged) {
   core::ForwardKinematics(j.model, ws, q);
   core::ComputeMassMatrix(j.model, ws);
   const Eigen::MatrixXd M = ws.M + Eigen::MatrixXd::Identity(n, n);
-  const Eigen::LLT<Eigen::MatrixXd> llt(M);
+  Factor factor(j.model);
+  factor.Set(j.model, M);
+  const core::MassMatrixFactor& llt = factor.f;
   j.hulls.Update(ws);
   const core::ParameterSet p = core::ParameterSet::Defaults();
   core::SelfCollisionTask task(j.model, j.collision);
@@ -424,7 +441,8 @@ TEST_F(Justin, DampingOpposesApproachAndPenetrationIsFlagged) {
   const Eigen::VectorXd tau_static = task.torque();
   // Moving along the static repulsion (apart): damping must take power out, −τ_dᵀ q̇ ≥ 0... i.e.
   // the damping torque τ − τ_static does negative work on q̇.
-  v = llt.solve(tau_static);
+  v = tau_static;
+  llt.solveInPlace(v);
   {
     const core::TaskContext ctx{j.model, ws, M, llt, q, v, p, 1e-3};
     task.Compute(ctx, j.hulls, {100.0, 0.15, 1.0, 1.0});
@@ -470,13 +488,14 @@ TEST_F(Justin, CyclicPathAllocatesNothing) {
   const core::ParameterSet p = core::ParameterSet::Defaults();
   const Eigen::VectorXd v = Eigen::VectorXd::Ones(n);
   Eigen::MatrixXd M = Eigen::MatrixXd::Identity(n, n);
-  Eigen::LLT<Eigen::MatrixXd> llt(n);
+  Factor factor(j.model);
+  const core::MassMatrixFactor& llt = factor.f;
   int active = 0;
   for (const Eigen::VectorXd& q : configs) {
     core::ForwardKinematics(j.model, ws, q);
     core::ComputeMassMatrix(j.model, ws);
     M = ws.M + Eigen::MatrixXd::Identity(n, n);
-    llt.compute(M);
+    factor.Set(j.model, M);
     const core::TaskContext ctx{j.model, ws, M, llt, q, v, p, 1e-3};
     rwbc::test::CountAllocations guard;
     j.hulls.Update(ws);
@@ -503,7 +522,9 @@ TEST(ObstacleTask, BoxRepelsABaseHull) {
   core::ForwardKinematics(j.model, ws, q);
   core::ComputeMassMatrix(j.model, ws);
   const Eigen::MatrixXd M = ws.M + Eigen::MatrixXd::Identity(n, n);
-  const Eigen::LLT<Eigen::MatrixXd> llt(M);
+  Factor factor(j.model);
+  factor.Set(j.model, M);
+  const core::MassMatrixFactor& llt = factor.f;
   j.hulls.Update(ws);
   core::ObstacleTask task(j.model, j.hulls, {"base_platform"}, {});
   core::Obstacles obstacles;
