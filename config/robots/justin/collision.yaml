@@ -157,6 +157,8 @@ excluded_pairs:
   - [floor, leg_fr_link]
   - [floor, leg_rl_link]
   - [floor, leg_rr_link]
+  # the torso column turns about the vertical only: its height above the floor never changes
+  - [floor, torso_link_1]
   # wheel modules (adj / const)
   - [base_link, leg_fl_link]
   - [base_link, leg_fr_link]
