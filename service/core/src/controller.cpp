@@ -67,6 +67,8 @@ const char* StageName(Stage stage) noexcept {
       return "joint_limits";
     case Stage::kProjection:
       return "projection";
+    case Stage::kCollision:
+      return "collision";
     case Stage::kAdmittance:
       return "admittance";
     case Stage::kCount:
@@ -491,12 +493,24 @@ Status Controller::Step(const Model& model, const RobotState& state, const Refer
     continuous_.Update(limits_.active_JT(),
                        is_static ? limits_.active_JT() : limits_.active_Minv_JT(),
                        limits_.active_activation());
-    continuous_.Apply(tau_rest_);
     diag.limit_rows_in_projector = continuous_.rows();
   }
+  const bool use_continuous = diag.limit_rows_in_projector > 0;
   clock.Mark(Stage::kJointLimits);
-  tau_level2_ = limits_.torque() + tau_rest_;
-  projector_.Apply(tau_level2_);
+  if (config_.limits_above_tcp) {
+    // τ_limits + N_c (τ_level1 + N τ_rest): an active end stop is not pushed through by the
+    // TCP impedances (goals outside the workspace). tau_level2_ carries everything but
+    // level 1 so that the sum below is unchanged.
+    projector_.Apply(tau_rest_);
+    tau_level2_ = tau_level1_ + tau_rest_;
+    if (use_continuous) continuous_.Apply(tau_level2_);
+    tau_level2_ += limits_.torque() - tau_level1_;
+  } else {
+    // N (τ_limits + N_c τ_rest): end stops above the other level-2 tasks only.
+    if (use_continuous) continuous_.Apply(tau_rest_);
+    tau_level2_ = limits_.torque() + tau_rest_;
+    projector_.Apply(tau_level2_);
+  }
 
   // Null-space damping −N D_n Nᵀ q̇ (§11), dissipative for any N.
   scratch_ = state.v;
@@ -507,6 +521,7 @@ Status Controller::Step(const Model& model, const RobotState& state, const Refer
       TaskReport{tau_damping_.norm(), p_[ParamId::kNullspaceDampingGain] > 0.0};
 
   tau_task_ = tau_level1_ + tau_level2_ + tau_damping_;
+  clock.Mark(Stage::kProjection);
 
   // Safety tasks (§5, §6) above the hierarchy, superposed unprojected; their base and neck
   // components reach the admittances below with the rest of tau_task_.
@@ -530,7 +545,7 @@ Status Controller::Step(const Model& model, const RobotState& state, const Refer
     diag.self_collision = self_collision_.diagnostics();
     diag.obstacles = obstacles_.diagnostics();
   }
-  clock.Mark(Stage::kProjection);
+  clock.Mark(Stage::kCollision);
 
   // Base admittance (§7): M_b v̇ + D_b v = τ_b in world with virtual stiction (implicit Coulomb
   // friction: at rest while |τ| < F_s, and the friction never injects energy).

@@ -87,6 +87,10 @@ struct ControllerConfig {
   ProjectorType projector{ProjectorType::kDynamicallyConsistent};
   /// Level 2 split: end stops above the other level-2 tasks through the continuous projector.
   bool continuous_limit_projection{true};
+  /// End stops above the TCP impedances too: τ = g + τ_limits + N_c (τ_tcp + N τ_rest) + τ_damping
+  /// (the continuous projector N_c fades an end stop into the hierarchy, METHOD.md §4); false:
+  /// τ = g + τ_tcp + N (τ_limits + N_c τ_rest) + τ_damping.
+  bool limits_above_tcp{true};
   /// Sphere-swept hulls (validated by ValidateCollisionModel, e.g. from LoadCollisionModel);
   /// no hulls = no self-collision and no obstacle avoidance.
   CollisionModel collision;
@@ -175,7 +179,8 @@ enum class Stage : int {
   kManipulability,  ///< both arms
   kJointLimits,     ///< end stops and their continuous projector
   kProjection,      ///< N applied to level 2 and the null-space damping
-  kAdmittance,      ///< base and neck admittances, saturation
+  kCollision,       ///< self-collision and obstacle avoidance (when configured)
+  kAdmittance,      ///< base and neck admittances (incl. ICR and legs), saturation
   kCount
 };
 inline constexpr int kNumStages = static_cast<int>(Stage::kCount);
