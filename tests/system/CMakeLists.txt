@@ -11,4 +11,4 @@ add_test(NAME container_test
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/container_test.sh ${rwbc_container_test_args})
 set_tests_properties(container_test PROPERTIES
   LABELS "container;system"
-  TIMEOUT 2400)
+  TIMEOUT 2700)

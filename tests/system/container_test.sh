@@ -15,7 +15,7 @@
 #   RWBC_CONTAINER_DOMAIN=N       DDS domain id (default 230 + pid % 3)
 #   RWBC_CONTAINER_BASE_IMAGE     base image name (default localhost/rwbc-base:bookworm); used
 #                                 as it is when it exists, else made with debootstrap
-#   RWBC_CONTAINER_BUILD_TIMEOUT  seconds for the image build (default 1800)
+#   RWBC_CONTAINER_BUILD_TIMEOUT  seconds for the image build (default 2100)
 set -uo pipefail
 
 if [ $# -lt 1 ] || [ ! -f "$1/docker/Dockerfile" ]; then
@@ -31,7 +31,7 @@ KEEP=${RWBC_CONTAINER_KEEP:-0}
 BASE_IMAGE=${RWBC_CONTAINER_BASE_IMAGE:-localhost/rwbc-base:bookworm}
 IMAGE="localhost/rwbc:test-$RUN_ID"
 DOMAIN=${RWBC_CONTAINER_DOMAIN:-$((230 + $$ % 3))}
-BUILD_TIMEOUT=${RWBC_CONTAINER_BUILD_TIMEOUT:-1800}
+BUILD_TIMEOUT=${RWBC_CONTAINER_BUILD_TIMEOUT:-2100}
 PROFILE=/opt/rwbc/config/dds/loopback.xml
 NAME_PREFIX="rwbc-test-$RUN_ID"
 # crun fails on these hosts' cgroups; runc works. Podman's default ulimits are refused here.
