@@ -34,8 +34,9 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--domain", domain, "DDS domain id (0..232), overrides service.yaml")
       ->check(CLI::Range(0, 232));
-  app.add_option("--namespace", robot_namespace, "robot namespace (topic prefix), overrides "
-                                                 "service.yaml");
+  app.add_option("--namespace", robot_namespace,
+                 "robot namespace (topic prefix), overrides "
+                 "service.yaml");
   app.add_option("--watchdog-ms", watchdog_ms, "sensor watchdog in ms, overrides service.yaml")
       ->check(CLI::Range(1.0, 60000.0));
   try {

@@ -13,6 +13,7 @@ add_subdirectory(unit/controller)
 add_subdirectory(unit/base)
 add_subdirectory(unit/config)
 add_subdirectory(unit/dds)
+add_subdirectory(unit/service)
 add_subdirectory(unit/plant)
 add_subdirectory(unit/collision)
 

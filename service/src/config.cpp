@@ -54,7 +54,8 @@ void RejectUnknownKeys(const Node& n, const std::set<std::string>& known) {
 
 double Number(const Node& n) {
   double value = 0.0;
-  if (!n.node.IsScalar() || !YAML::convert<double>::decode(n.node, value) || !std::isfinite(value)) {
+  if (!n.node.IsScalar() || !YAML::convert<double>::decode(n.node, value) ||
+      !std::isfinite(value)) {
     Fail(n, "expected a finite number");
   }
   return value;
@@ -80,7 +81,8 @@ void ReadBool(const Node& parent, const std::string& key, bool& value) {
   if (!parent.Has(key)) return;
   const Node n = parent.Key(key);
   bool v = false;
-  if (!n.node.IsScalar() || !YAML::convert<bool>::decode(n.node, v)) Fail(n, "expected true or false");
+  if (!n.node.IsScalar() || !YAML::convert<bool>::decode(n.node, v))
+    Fail(n, "expected true or false");
   value = v;
 }
 

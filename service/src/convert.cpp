@@ -35,8 +35,8 @@ std::string CheckDuration(double duration, rwbc::Interpolation interpolation,
     return "duration_s = " + Num(duration) + ": expected a finite number > 0";
   }
   if (duration < limits.min_duration_s || duration > limits.max_duration_s) {
-    return "duration_s = " + Num(duration) + ": expected in [" + Num(limits.min_duration_s) +
-           ", " + Num(limits.max_duration_s) + "] s";
+    return "duration_s = " + Num(duration) + ": expected in [" + Num(limits.min_duration_s) + ", " +
+           Num(limits.max_duration_s) + "] s";
   }
   return "";
 }
@@ -81,7 +81,8 @@ JointMapping JointMapping::Resolve(const core::Model& model, const core::Control
                                   "' is not a coordinate of the controller's model");
     }
     if (covered[static_cast<std::size_t>(*k)]) {
-      throw std::invalid_argument("plant joint '" + names[i] + "' appears twice or is a base joint");
+      throw std::invalid_argument("plant joint '" + names[i] +
+                                  "' appears twice or is a base joint");
     }
     covered[static_cast<std::size_t>(*k)] = true;
     int slot = -1;
@@ -90,11 +91,10 @@ JointMapping JointMapping::Resolve(const core::Model& model, const core::Control
     }
     const bool plant_position = modes[i] == rwbc::JOINT_MODE_POSITION;
     if (plant_position != (slot >= 0)) {
-      throw std::invalid_argument("plant joint '" + names[i] + "' is " +
-                                  (plant_position ? "position" : "torque") +
-                                  "-controlled by the plant but " +
-                                  (slot >= 0 ? "position" : "torque") +
-                                  "-controlled by the controller (model.yaml)");
+      throw std::invalid_argument(
+          "plant joint '" + names[i] + "' is " + (plant_position ? "position" : "torque") +
+          "-controlled by the plant but " + (slot >= 0 ? "position" : "torque") +
+          "-controlled by the controller (model.yaml)");
     }
     map.coordinate_of_plant.push_back(*k);
     map.position_slot_of_plant.push_back(slot);
@@ -172,8 +172,8 @@ std::string SensorsToState(const rwbc::SensorState& sensors, const JointMapping&
   }
   const auto& o = sensors.base_odometry();
   const auto& t = sensors.base_twist();
-  for (double x : {o.x_m(), o.y_m(), o.theta_rad(), t.vx_m_per_s(), t.vy_m_per_s(),
-                   t.vtheta_rad_per_s()}) {
+  for (double x :
+       {o.x_m(), o.y_m(), o.theta_rad(), t.vx_m_per_s(), t.vy_m_per_s(), t.vtheta_rad_per_s()}) {
     if (!std::isfinite(x)) return "base_odometry / base_twist holds " + Num(x);
   }
   OdometryToBase(o, t, map.base_coordinates, state);
@@ -410,8 +410,7 @@ std::optional<std::string> ToParameterSet(const rwbc::GainUpdate& update,
     }
     if (!seen.insert(name).second) return field + ": repeated";
     if (params[i].values().size() != 1) {
-      return field + ": " + std::to_string(params[i].values().size()) +
-             " values, expected 1";
+      return field + ": " + std::to_string(params[i].values().size()) + " values, expected 1";
     }
     const double v = params[i].values()[0];
     if (!std::isfinite(v)) return field + " = " + Num(v) + ": expected a finite number";

@@ -177,8 +177,7 @@ class Service::Impl {
     const auto reach = model_.FindFrame(config_.goals.reach_frame);
     if (!reach) {
       throw ServiceConfigError(config_.source + ": goals.reach_frame = " +
-                               config_.goals.reach_frame + ": not a frame of " +
-                               config_.urdf_path);
+                               config_.goals.reach_frame + ": not a frame of " + config_.urdf_path);
     }
     goal_context_.model = &model_;
     goal_context_.X_WF = &ws_.X_WF;
@@ -380,8 +379,8 @@ void Service::Impl::Run(const std::atomic<bool>& stop) {
       link_lost_wall_ = now;
       const double ms = std::chrono::duration<double, std::milli>(now - last_sensor_wall_).count();
       char text[160];
-      std::snprintf(text, sizeof text, "watchdog: no sensor sample for %.1f ms (limit %.1f ms)",
-                    ms, config_.watchdog_timeout_s * 1e3);
+      std::snprintf(text, sizeof text, "watchdog: no sensor sample for %.1f ms (limit %.1f ms)", ms,
+                    config_.watchdog_timeout_s * 1e3);
       if (Commanding()) {
         EnterFault(FaultKind::kWatchdog, text);
       } else {
@@ -438,7 +437,8 @@ void Service::Impl::ControlStep(const rwbc::SensorState& sensors) {
   }
   const auto now = Clock::now();
   last_sensor_wall_ = now;
-  if (have_last_step_ && sensors.step() > last_step_ + 1) missed_ += sensors.step() - last_step_ - 1;
+  if (have_last_step_ && sensors.step() > last_step_ + 1)
+    missed_ += sensors.step() - last_step_ - 1;
   if (have_last_step_ && sensors.step() < last_step_) {
     spdlog::info("plant step went back from {} to {} (plant restarted)", last_step_,
                  sensors.step());
@@ -488,7 +488,8 @@ void Service::Impl::ControlStep(const rwbc::SensorState& sensors) {
       CommandToActuator(command_, mapping_, sensors.step(), actuator_msg_);
       commanded = true;
     } else {
-      EnterFault(FaultKind::kOther, std::string("controller step failed: ") + core::ToString(status));
+      EnterFault(FaultKind::kOther,
+                 std::string("controller step failed: ") + core::ToString(status));
     }
   }
   if (!commanded) BrakeActuator(mapping_, sensors.step(), actuator_msg_);
@@ -640,8 +641,8 @@ void Service::Impl::HandleCommand(const rwbc::ServiceCommand& c) {
       }
       if (found < 0 || !task_weight_[static_cast<std::size_t>(found)]) {
         accepted = false;
-        reason = "task_name = '" + task_name + "': " +
-                 (found < 0 ? "unknown task" : "this task cannot be switched") +
+        reason = "task_name = '" + task_name +
+                 "': " + (found < 0 ? "unknown task" : "this task cannot be switched") +
                  " (switchable: " + known + ")";
       } else {
         task_disabled_[static_cast<std::size_t>(found)] = !enable;
@@ -669,8 +670,10 @@ void Service::Impl::HandleCommand(const rwbc::ServiceCommand& c) {
       reason = "command = " + std::to_string(static_cast<int>(c.command())) + ": unknown command";
   }
   last_command_result_ = accepted ? rwbc::COMMAND_RESULT_ACCEPTED : rwbc::COMMAND_RESULT_REJECTED;
-  if (before != mode_) spdlog::info("{} -> {}: {}", ModeName(before), ModeName(mode_), reason);
-  else spdlog::info("command {}: {}", c.request_id(), reason);
+  if (before != mode_)
+    spdlog::info("{} -> {}: {}", ModeName(before), ModeName(mode_), reason);
+  else
+    spdlog::info("command {}: {}", c.request_id(), reason);
   transition_reason_ = reason;
   PublishStatus();
 }
@@ -697,9 +700,9 @@ void Service::Impl::SendGoalStatus(std::uint64_t id, rwbc::GoalKind kind, rwbc::
 
 void Service::Impl::HandleTcpGoal(const rwbc::TcpGoal& goal) {
   if (mode_ != rwbc::SERVICE_MODE_ACTIVE) {
-    SendGoalStatus(goal.goal_id(), rwbc::GOAL_KIND_TCP, rwbc::GOAL_STATE_REJECTED,
-                   std::string("mode: the service is ") + ModeName(mode_) +
-                       ", TCP goals need ACTIVE");
+    SendGoalStatus(
+        goal.goal_id(), rwbc::GOAL_KIND_TCP, rwbc::GOAL_STATE_REJECTED,
+        std::string("mode: the service is ") + ModeName(mode_) + ", TCP goals need ACTIVE");
     return;
   }
   TcpTarget target;
@@ -732,9 +735,9 @@ void Service::Impl::HandleTcpGoal(const rwbc::TcpGoal& goal) {
 
 void Service::Impl::HandlePostureGoal(const rwbc::PostureGoal& goal) {
   if (mode_ != rwbc::SERVICE_MODE_ACTIVE) {
-    SendGoalStatus(goal.goal_id(), rwbc::GOAL_KIND_POSTURE, rwbc::GOAL_STATE_REJECTED,
-                   std::string("mode: the service is ") + ModeName(mode_) +
-                       ", posture goals need ACTIVE");
+    SendGoalStatus(
+        goal.goal_id(), rwbc::GOAL_KIND_POSTURE, rwbc::GOAL_STATE_REJECTED,
+        std::string("mode: the service is ") + ModeName(mode_) + ", posture goals need ACTIVE");
     return;
   }
   PostureTarget target;
@@ -822,9 +825,9 @@ void Service::Impl::TrackGoals(double t) {
     }
     double torso_error = 0.0;
     if (target.use_torso && torso_frame_ >= 0) {
-      torso_error = (ws_.X_WF[static_cast<std::size_t>(torso_frame_)].translation() -
-                     target.torso_W.p_W)
-                        .norm();
+      torso_error =
+          (ws_.X_WF[static_cast<std::size_t>(torso_frame_)].translation() - target.torso_W.p_W)
+              .norm();
     }
     double base_error = 0.0;
     if (target.use_base) {
@@ -868,8 +871,7 @@ void Service::Impl::AbortGoals(const std::string& reason) {
 
 void Service::Impl::HandleGains(const rwbc::GainUpdate& update) {
   core::ParameterSet next;
-  if (const auto why =
-          ToParameterSet(update, user_params_, config_.max_gain_ramp_s, next)) {
+  if (const auto why = ToParameterSet(update, user_params_, config_.max_gain_ramp_s, next)) {
     spdlog::warn("gain update {} rejected: {}", update.request_id(), *why);
     PublishGainStatus(update.request_id(), false, *why);
     return;

@@ -40,8 +40,13 @@ struct Observed {
   std::uint64_t torque_commands{0};  // not braking
   rwbc::ActuatorCommand last_command;
   bool have_last_command{false};
-  double max_dtau{0.0};          // max |Δτ| between commands answering consecutive steps
+  double max_dtau{0.0};  // max |Δτ| between commands answering consecutive steps
   std::uint64_t max_dtau_step{0};
+  std::size_t max_dtau_joint{0};
+  std::uint64_t first_torque_step{0};
+  double handover_dtau{0.0};  // max |Δτ| between the 1st and 2nd torque command after a reset
+  std::size_t handover_joint{0};
+  double max_dtau_after_handover{0.0};
   std::vector<double> first_torques;  // the first non-braking command after ResetDtau()
 };
 
@@ -172,6 +177,8 @@ class RobotClient {
     With([](Observed& o) {
       o.max_dtau = 0.0;
       o.max_dtau_step = 0;
+      o.handover_dtau = 0.0;
+      o.max_dtau_after_handover = 0.0;
       o.have_last_command = false;
       o.first_torques.clear();
       return 0;
@@ -186,8 +193,9 @@ class RobotClient {
   /// Waits until the state has advanced by \p steps plant steps.
   bool WaitSteps(std::uint64_t steps, std::chrono::milliseconds timeout) {
     const std::uint64_t start = StateStep();
-    return WaitFor([&](const Observed& o) { return o.states > 0 && o.state.step() >= start + steps; },
-                   timeout);
+    return WaitFor(
+        [&](const Observed& o) { return o.states > 0 && o.state.step() >= start + steps; },
+        timeout);
   }
 
  private:
@@ -207,13 +215,23 @@ class RobotClient {
       return;
     }
     ++o.torque_commands;
-    if (o.first_torques.empty()) o.first_torques = c.torques_nm();
+    if (o.first_torques.empty()) {
+      o.first_torques = c.torques_nm();
+      o.first_torque_step = c.step();
+    }
     if (o.have_last_command && c.step() == o.last_command.step() + 1 &&
         c.torques_nm().size() == o.last_command.torques_nm().size()) {
+      const bool handover = c.step() == o.first_torque_step + 1;
       for (std::size_t i = 0; i < c.torques_nm().size(); ++i) {
         const double d = std::abs(c.torques_nm()[i] - o.last_command.torques_nm()[i]);
+        if (handover && d > o.handover_dtau) {
+          o.handover_dtau = d;
+          o.handover_joint = i;
+        }
+        if (!handover) o.max_dtau_after_handover = std::max(o.max_dtau_after_handover, d);
         if (d > o.max_dtau) {
           o.max_dtau = d;
+          o.max_dtau_joint = i;
           o.max_dtau_step = c.step();
         }
       }

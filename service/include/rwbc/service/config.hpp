@@ -22,33 +22,33 @@ class ServiceConfigError : public std::runtime_error {
 
 /// Limits a goal must respect to be accepted.
 struct GoalLimits {
-  double max_distance_m{2.5};         ///< TCP target to the reach frame's origin, m
+  double max_distance_m{2.5};            ///< TCP target to the reach frame's origin, m
   std::string reach_frame{"base_link"};  ///< model frame the distance is measured from
-  double min_duration_s{0.05};        ///< interpolated goals, s
-  double max_duration_s{60.0};        ///< s
-  double position_tolerance_m{0.01};  ///< SUCCEEDED when the final error is below, m
+  double min_duration_s{0.05};           ///< interpolated goals, s
+  double max_duration_s{60.0};           ///< s
+  double position_tolerance_m{0.01};     ///< SUCCEEDED when the final error is below, m
   double orientation_tolerance_rad{0.05};
-  double joint_tolerance_rad{0.05};   ///< posture goals, rad (m for prismatic joints)
-  double settle_timeout_s{3.0};       ///< after the trajectory ends: ABORTED if not within
+  double joint_tolerance_rad{0.05};  ///< posture goals, rad (m for prismatic joints)
+  double settle_timeout_s{3.0};      ///< after the trajectory ends: ABORTED if not within
 };
 
 /// Everything in service.yaml, paths made absolute (relative to the file's folder).
 struct ServiceConfig {
-  std::string source;           ///< the file it was read from
-  std::string urdf_path;        ///< robot URDF
-  std::string model_path;       ///< model.yaml
-  std::string collision_path;   ///< collision.yaml
-  std::string controller_path;  ///< controller.yaml
-  std::string robot_namespace;  ///< topic prefix, "" for none
-  std::uint32_t domain_id{0};   ///< DDS domain, 0..232
-  double state_rate_hz{100.0};        ///< rwbc/state, decimated from the control rate
-  double diagnostics_rate_hz{10.0};   ///< rwbc/diagnostics
-  double status_rate_hz{2.0};         ///< periodic rwbc/status (it is also sent on every change)
-  double watchdog_timeout_s{0.03};    ///< no sensor sample for this long → FAULT
-  bool resume_on_recovery{false};     ///< after a watchdog fault: ACTIVE again when sensors return
-  double mode_ramp_s{0.5};            ///< stiffness ramp into / out of GRAVITY_COMPENSATION, s
-  double task_ramp_s{0.2};            ///< weight ramp of ENABLE_TASK / DISABLE_TASK, s
-  double max_gain_ramp_s{30.0};       ///< longest GainUpdate.ramp_time_s accepted
+  std::string source;                ///< the file it was read from
+  std::string urdf_path;             ///< robot URDF
+  std::string model_path;            ///< model.yaml
+  std::string collision_path;        ///< collision.yaml
+  std::string controller_path;       ///< controller.yaml
+  std::string robot_namespace;       ///< topic prefix, "" for none
+  std::uint32_t domain_id{0};        ///< DDS domain, 0..232
+  double state_rate_hz{100.0};       ///< rwbc/state, decimated from the control rate
+  double diagnostics_rate_hz{10.0};  ///< rwbc/diagnostics
+  double status_rate_hz{2.0};        ///< periodic rwbc/status (it is also sent on every change)
+  double watchdog_timeout_s{0.03};   ///< no sensor sample for this long → FAULT
+  bool resume_on_recovery{false};    ///< after a watchdog fault: ACTIVE again when sensors return
+  double mode_ramp_s{0.5};           ///< stiffness ramp into / out of GRAVITY_COMPENSATION, s
+  double task_ramp_s{0.2};           ///< weight ramp of ENABLE_TASK / DISABLE_TASK, s
+  double max_gain_ramp_s{30.0};      ///< longest GainUpdate.ramp_time_s accepted
   GoalLimits goals;
 };
 
@@ -56,9 +56,10 @@ struct ServiceConfig {
 ServiceConfig LoadServiceConfig(const std::string& path);
 
 /// Reads controller.yaml: nested maps whose leaf paths are parameter names
-/// (`cartesian: {right: {stiffness_translational: 500}}` → "cartesian.right.stiffness_translational"),
-/// starting from the defaults in code. \throws ServiceConfigError naming the file and key for an
-/// unknown name, a non-number or a value out of range.
+/// (`cartesian: {right: {stiffness_translational: 500}}` →
+/// "cartesian.right.stiffness_translational"), starting from the defaults in code. \throws
+/// ServiceConfigError naming the file and key for an unknown name, a non-number or a value out of
+/// range.
 core::ParameterSet LoadControllerParameters(const std::string& path);
 
 /// As LoadControllerParameters, from YAML text; \p source names it in messages.

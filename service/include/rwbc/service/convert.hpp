@@ -23,12 +23,12 @@ namespace rwbc::service {
 /// Plant joint order (rwbc/plant/description) ↔ the controller model's coordinates, resolved
 /// once by name.
 struct JointMapping {
-  std::vector<std::string> plant_names;          ///< plant joint i (command order)
-  std::vector<rwbc::JointMode> plant_modes;      ///< plant joint i
-  std::vector<int> coordinate_of_plant;          ///< plant joint i → model coordinate
-  std::vector<int> position_slot_of_plant;       ///< plant joint i → Command::position index or -1
+  std::vector<std::string> plant_names;      ///< plant joint i (command order)
+  std::vector<rwbc::JointMode> plant_modes;  ///< plant joint i
+  std::vector<int> coordinate_of_plant;      ///< plant joint i → model coordinate
+  std::vector<int> position_slot_of_plant;   ///< plant joint i → Command::position index or -1
   std::array<int, 3> base_coordinates{-1, -1, -1};  ///< model coordinates of base x, y, θ
-  std::size_t num_wheels{0};                      ///< wheel modules (leg velocity entries)
+  std::size_t num_wheels{0};                        ///< wheel modules (leg velocity entries)
 
   /// Resolves \p names (with \p modes) against \p model and \p controller: every plant joint must
   /// be a model coordinate and every non-base coordinate a plant joint; a joint is POSITION for
@@ -89,7 +89,7 @@ struct TcpGoalContext {
 /// A validated TCP goal in world coordinates.
 struct TcpTarget {
   core::Side side{core::Side::kRight};
-  core::Pose X_W;               ///< target pose, world
+  core::Pose X_W;  ///< target pose, world
   double duration_s{0.0};
   bool streamed{false};
   core::TimeLaw law{core::TimeLaw::kCubic};

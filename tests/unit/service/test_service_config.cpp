@@ -1,0 +1,120 @@
+// service.yaml and controller.yaml loaders: the shipped files load; errors name file, key, value.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include "rwbc/service/config.hpp"
+
+namespace {
+
+using rwbc::service::LoadServiceConfig;
+using rwbc::service::ParseControllerParameters;
+using rwbc::service::ServiceConfigError;
+
+const std::string kDir = std::string(RWBC_CONFIG_DIR) + "/robots/justin";
+
+std::string ErrorOf(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const ServiceConfigError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+/// A service.yaml next to the shipped robot files (paths relative to it work).
+class TempServiceYaml {
+ public:
+  explicit TempServiceYaml(const std::string& extra) {
+    path_ = (std::filesystem::temp_directory_path() /
+             ("rwbc_service_yaml_" + std::to_string(::getpid()) + ".yaml"))
+                .string();
+    std::ofstream(path_) << "urdf: " << kDir << "/justin.urdf\nmodel: " << kDir
+                         << "/model.yaml\ncollision: " << kDir
+                         << "/collision.yaml\ncontroller: " << kDir << "/controller.yaml\n"
+                         << extra;
+  }
+  ~TempServiceYaml() { std::filesystem::remove(path_); }
+  TempServiceYaml(const TempServiceYaml&) = delete;
+  TempServiceYaml& operator=(const TempServiceYaml&) = delete;
+  TempServiceYaml(TempServiceYaml&&) = delete;
+  TempServiceYaml& operator=(TempServiceYaml&&) = delete;
+  [[nodiscard]] const std::string& path() const { return path_; }
+
+ private:
+  std::string path_;
+};
+
+TEST(ServiceConfig, ShippedFileLoads) {
+  const auto c = LoadServiceConfig(kDir + "/service.yaml");
+  EXPECT_EQ(c.urdf_path, kDir + "/justin.urdf");
+  EXPECT_DOUBLE_EQ(c.watchdog_timeout_s, 0.03);
+  EXPECT_FALSE(c.resume_on_recovery);
+  EXPECT_DOUBLE_EQ(c.state_rate_hz, 100.0);
+  EXPECT_DOUBLE_EQ(c.goals.max_distance_m, 2.5);
+}
+
+TEST(ServiceConfig, ErrorsNameFileKeyAndValue) {
+  {
+    TempServiceYaml y("watchdog: {timeout_ms: -3}\n");
+    const std::string e = ErrorOf([&] { LoadServiceConfig(y.path()); });
+    EXPECT_NE(e.find("watchdog.timeout_ms = -3"), std::string::npos) << e;
+    EXPECT_NE(e.find(y.path()), std::string::npos) << e;
+  }
+  {
+    TempServiceYaml y("rates: {state_hz: 10, bogus: 1}\n");
+    const std::string e = ErrorOf([&] { LoadServiceConfig(y.path()); });
+    EXPECT_NE(e.find("rates.bogus"), std::string::npos) << e;
+  }
+  {
+    TempServiceYaml y("robot_namespace: \"9bad\"\n");
+    EXPECT_NE(ErrorOf([&] { LoadServiceConfig(y.path()); }).find("robot_namespace"),
+              std::string::npos);
+  }
+  {
+    TempServiceYaml y("goals: {min_duration_s: 5, max_duration_s: 1}\n");
+    EXPECT_NE(ErrorOf([&] { LoadServiceConfig(y.path()); }).find("goals.min_duration_s"),
+              std::string::npos);
+  }
+  const std::string missing = ErrorOf([] { LoadServiceConfig("/nonexistent/service.yaml"); });
+  EXPECT_NE(missing.find("/nonexistent/service.yaml"), std::string::npos) << missing;
+}
+
+TEST(ServiceConfig, MissingRobotFileIsNamed) {
+  const std::string path =
+      (std::filesystem::temp_directory_path() / "rwbc_bad_paths.yaml").string();
+  std::ofstream(path) << "urdf: nowhere.urdf\n";
+  const std::string e = ErrorOf([&] { LoadServiceConfig(path); });
+  std::filesystem::remove(path);
+  EXPECT_NE(e.find("urdf = nowhere.urdf"), std::string::npos) << e;
+  EXPECT_NE(e.find("no such file"), std::string::npos) << e;
+}
+
+TEST(ControllerParameters, ShippedFileEqualsDefaults) {
+  const auto set = rwbc::service::LoadControllerParameters(kDir + "/controller.yaml");
+  EXPECT_EQ(set.values, rwbc::core::ParameterSet::Defaults().values);
+}
+
+TEST(ControllerParameters, ValuesAreApplied) {
+  const auto set =
+      ParseControllerParameters("cartesian:\n  right:\n    stiffness_translational: 800\n", "x");
+  EXPECT_EQ(set[rwbc::core::ParamId::kCartesianRightStiffnessTranslational], 800.0);
+}
+
+TEST(ControllerParameters, UnknownNameOutOfRangeAndNonNumberAreErrors) {
+  std::string e = ErrorOf([] {
+    ParseControllerParameters("cartesian:\n  right:\n    stifness: 800\n", "controller.yaml");
+  });
+  EXPECT_NE(e.find("controller.yaml: cartesian.right.stifness"), std::string::npos) << e;
+  EXPECT_NE(e.find("unknown parameter"), std::string::npos) << e;
+  e = ErrorOf([] { ParseControllerParameters("posture: {stiffness: -1}\n", "c.yaml"); });
+  EXPECT_NE(e.find("posture.stiffness = -1"), std::string::npos) << e;
+  e = ErrorOf([] { ParseControllerParameters("posture: {stiffness: soft}\n", "c.yaml"); });
+  EXPECT_NE(e.find("expected a finite number"), std::string::npos) << e;
+  e = ErrorOf([] { ParseControllerParameters("posture: [1, 2\n", "c.yaml"); });
+  EXPECT_NE(e.find("malformed YAML"), std::string::npos) << e;
+}
+
+}  // namespace
