@@ -127,9 +127,10 @@ class Service::Impl {
         description_config_(config::LoadRobotDescriptionConfig(config.model_path)),
         urdf_text_(ReadText(config.urdf_path)),
         model_(core::Model::FromUrdfString(urdf_text_, model_options_)),
-        controller_config_(MakeControllerConfig(description_config_, config.model_path)),
-        controller_(Configure()),
         collision_(config::LoadCollisionModel(config.collision_path, model_)),
+        controller_config_(WithCollision(
+            MakeControllerConfig(description_config_, config.model_path), collision_)),
+        controller_(Configure()),
         ws_(model_),
         state_(controller_.MakeState()),
         refs_(controller_.MakeReferences()),
@@ -221,6 +222,11 @@ class Service::Impl {
     return dds::TopicName(config_.robot_namespace, suffix);
   }
   core::Controller Configure() { return core::Controller::Configure(model_, controller_config_); }
+  static core::ControllerConfig WithCollision(core::ControllerConfig c,
+                                              const core::CollisionModel& collision) {
+    c.collision = collision;
+    return c;
+  }
 
   // Lifecycle.
   void HandleCommand(const rwbc::ServiceCommand& c);
@@ -258,9 +264,9 @@ class Service::Impl {
   config::RobotDescriptionConfig description_config_;
   std::string urdf_text_;
   core::Model model_;
+  core::CollisionModel collision_;  // validated at start; self-collision and obstacle tasks
   core::ControllerConfig controller_config_;
   core::Controller controller_;
-  core::CollisionModel collision_;  // validated at start; the collision tasks will consume it
   core::Workspace ws_;
   core::RobotState state_;
   core::References refs_;
@@ -987,8 +993,8 @@ void Service::Impl::PublishDiagnostics(std::uint64_t step) {
     task.active(d.tasks[i].active);
     task.enabled(!task_disabled_[i]);
   }
-  m.min_self_collision_distance_m(std::numeric_limits<double>::infinity());
-  m.min_obstacle_distance_m(std::numeric_limits<double>::infinity());
+  m.min_self_collision_distance_m(d.self_collision.min_distance);
+  m.min_obstacle_distance_m(d.obstacles.min_distance);
   m.manipulability({d.manipulability[0], d.manipulability[1]});
   m.compute_time_s(compute_time_s_);
   m.compute_time_max_s(compute_max_since_diag_);

@@ -23,5 +23,5 @@ target_link_libraries(bench_collision PRIVATE rwbc::core rwbc::config rwbc::warn
 target_compile_definitions(bench_collision PRIVATE ${RWBC_TEST_DEFINITIONS})
 
 add_executable(bench_controller bench_controller.cpp)
-target_link_libraries(bench_controller PRIVATE rwbc::core mujoco::mujoco tinyxml2::tinyxml2 rwbc::warnings)
+target_link_libraries(bench_controller PRIVATE rwbc::core rwbc::config mujoco::mujoco tinyxml2::tinyxml2 rwbc::warnings)
 target_compile_definitions(bench_controller PRIVATE ${RWBC_TEST_DEFINITIONS})

@@ -23,6 +23,7 @@
 #include <string>
 #include <vector>
 
+#include "rwbc/config/robot_config.hpp"
 #include "rwbc/core/algorithms.hpp"
 #include "rwbc/core/controller.hpp"
 #include "rwbc/core/model.hpp"
@@ -30,6 +31,7 @@
 namespace {
 
 namespace core = rwbc::core;
+namespace config = rwbc::config;
 
 double ThreadNs() {
   timespec ts{};
@@ -125,7 +127,17 @@ int main(int argc, char** argv) {
   const int steps = argc > 1 ? std::max(1000, std::atoi(argv[1])) : 20000;
   const core::Model model = core::Model::FromUrdfFile(kUrdfPath, ControllerOptions());
   core::Workspace ws(model);
-  core::Controller controller = core::Controller::Configure(model, core::ControllerConfig{});
+  // The complete controller as rwbc-service runs it: with Justin's 28 collision hulls
+  // (self-collision and obstacle avoidance on). `--no-collision` times part 1 alone.
+  core::ControllerConfig config;
+  const bool with_collision = !(argc > 2 && std::string(argv[2]) == "--no-collision");
+  if (with_collision) {
+    config.collision = config::LoadCollisionModel(
+        std::string(RWBC_CONFIG_DIR) + "/robots/justin/collision.yaml", model);
+  }
+  std::printf("controller: %s\n", with_collision ? "complete (28 collision hulls)"
+                                                 : "part 1 only (no collision hulls)");
+  core::Controller controller = core::Controller::Configure(model, config);
   core::RampedParameters params;
   core::RobotState state = controller.MakeState();
   core::References refs = controller.MakeReferences();
