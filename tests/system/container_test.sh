@@ -225,11 +225,10 @@ for p in plant echo; do
 done
 
 # ---------------------------------------------------------------------------------------------
-# Lock-step, as the integration tests run it: deterministic on a loaded machine (without the
-# service it still steps, braked, every lockstep.timeout_ms).
-step "5/7 plant container (lock-step, domain $DOMAIN)"
-plant="$NAME_PREFIX-plant"
-"${PODMAN[@]}" run -d --name "$plant" "${RUN_FLAGS[@]}" "$IMAGE" plant --lockstep --domain "$DOMAIN" >/dev/null ||
+# Alone, in real time (a lock-step plant publishes nothing until a commander appears).
+step "5/7 plant container alone (real-time clock, domain $DOMAIN)"
+plant="$NAME_PREFIX-plant-rt"
+"${PODMAN[@]}" run -d --name "$plant" "${RUN_FLAGS[@]}" "$IMAGE" plant --domain "$DOMAIN" >/dev/null ||
   fail "could not start the plant container"
 CONTAINERS+=("$plant")
 # A client container sees the plant's sensor samples: DDS between containers over loopback/SHM.
@@ -260,8 +259,18 @@ if command -v ss >/dev/null && [ -n "$pid" ] && [ "$pid" != 0 ]; then
   echo "plant UDP sockets: $(wc -l <"$WORK/sockets.log"), all on 127.0.0.1"
 fi
 
+"${PODMAN[@]}" stop -t 15 "$plant" >/dev/null 2>&1
+code=$("${PODMAN[@]}" inspect --format '{{.State.ExitCode}}' "$plant")
+[ "$code" = 0 ] || fail "the plant container exited with $code after SIGTERM (expected a clean exit 0)"
+
 # ---------------------------------------------------------------------------------------------
-step "6/7 service container, TCP goal from a client container"
+# Lock-step plant with the service, as the integration tests run them: deterministic on a
+# loaded machine.
+step "6/7 lock-step plant and service containers, TCP goal from a client container"
+plant="$NAME_PREFIX-plant"
+"${PODMAN[@]}" run -d --name "$plant" "${RUN_FLAGS[@]}" "$IMAGE" plant --lockstep --domain "$DOMAIN" >/dev/null ||
+  fail "could not start the lock-step plant container"
+CONTAINERS+=("$plant")
 for p in service goal cmd; do
   printf '%s\n' "${missing[@]}" | grep -qx "rwbc-$p" &&
     fail "rwbc-$p is not in the image: the plant works in a container, but the goal round trip needs rwbc-service, rwbc-cmd and rwbc-goal (missing: ${missing[*]})"
