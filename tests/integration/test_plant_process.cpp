@@ -5,12 +5,14 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <limits>
 #include <map>
 #include <memory>
 #include <set>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "child_process.hpp"
@@ -317,7 +319,11 @@ std::set<std::string> ShmPortFilesOfDomain(std::uint32_t domain) {
 }
 
 TEST_F(PlantProcess, SigtermEndsCleanlyWithoutSharedMemoryLeftovers) {
-  const std::uint32_t domain = IntegrationDomain(6);
+  // Port files are counted per domain, so this test needs a domain no concurrent test uses:
+  // every other test picks 10..232 from its pid; 7 is reserved for this one.
+  const std::uint32_t domain = 7;
+  // Segments left by a killed earlier run would be counted: remove stale (unused) ones first.
+  ASSERT_EQ(std::system("fastdds shm clean > /dev/null 2>&1"), 0);
   auto plant = Start(domain, {});
   {
     Commander commander(domain, /*lockstep=*/false);
@@ -326,6 +332,11 @@ TEST_F(PlantProcess, SigtermEndsCleanlyWithoutSharedMemoryLeftovers) {
     EXPECT_EQ(plant->Wait(20s), 0) << Stderr();
   }
   EXPECT_NE(Stderr().find("stopped after"), std::string::npos) << Stderr();
+  // The commander (this process) has gone too; give the file system a moment, bounded.
+  const auto deadline = std::chrono::steady_clock::now() + 5s;
+  while (!ShmPortFilesOfDomain(domain).empty() && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(50ms);
+  }
   EXPECT_TRUE(ShmPortFilesOfDomain(domain).empty())
       << ::testing::PrintToString(ShmPortFilesOfDomain(domain));
 }
