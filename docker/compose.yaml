@@ -1,6 +1,6 @@
 # rwbc on one host: the ODE plant, the whole-body control service and a demo client.
 #
-#   docker compose -f docker/compose.yaml up --build        (docker/README.md: podman, lan.xml)
+#   docker compose -f docker/compose.yaml up --build        (README.md, "Deployment in containers": podman, lan.xml)
 #
 # Host networking and the host's IPC namespace: with the default loopback profile every DDS
 # sample stays on 127.0.0.1 and in shared memory, nothing multicasts, and planners running on the
