@@ -240,9 +240,11 @@ fi
 [ "$(grep -c '^{' "$WORK/sensors.log")" -ge 3 ] || { show_log "$WORK/sensors.log"; fail "rwbc-echo printed fewer than 3 sensor samples"; }
 echo "a client container received 3 rwbc/plant/sensors samples"
 if [ -n "$HOST_BIN" ] && [ -x "$HOST_BIN/rwbc-echo" ]; then
-  # The host's own build sees the container too (same host network and IPC).
+  # The host's own build sees the container too (same host network and IPC). It runs as the
+  # image's user: Fast DDS's data-sharing segments in /dev/shm are opened read-write by both
+  # sides, so a host process of another user (root) is refused by the container's processes.
   FASTRTPS_DEFAULT_PROFILES_FILE="$SRC/config/dds/loopback.xml" \
-    timeout 60 "$HOST_BIN/rwbc-echo" plant/sensors --count 1 --timeout 30 --domain "$DOMAIN" \
+    timeout 60 setpriv --reuid=10001 --regid=10001 --clear-groups "$HOST_BIN/rwbc-echo" plant/sensors --count 1 --timeout 30 --domain "$DOMAIN" \
     >"$WORK/host-sensors.log" 2>&1 || { show_log "$WORK/host-sensors.log"; fail "the host's rwbc-echo saw no sensor sample from the plant container"; }
   echo "the host's rwbc-echo received a rwbc/plant/sensors sample"
 fi

@@ -95,7 +95,9 @@ Workspace::Workspace(const Model& model) {
   J_WF.assign(model.num_frames(), Matrix6Xd::Zero(6, nv));
   M = Eigen::MatrixXd::Zero(nv, nv);
   M_ltdl = Eigen::MatrixXd::Zero(nv, nv);
-  M_llt = Eigen::LLT<Eigen::MatrixXd>(nv);
+  // Computed once on the identity: Eigen leaves the status unset until compute(), and copying a
+  // Workspace with it unset is undefined behaviour.
+  M_llt.compute(Eigen::MatrixXd::Identity(nv, nv));
   tau = Eigen::VectorXd::Zero(nv);
   g = Eigen::VectorXd::Zero(nv);
   nle = Eigen::VectorXd::Zero(nv);

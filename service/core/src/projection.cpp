@@ -5,7 +5,10 @@
 namespace rwbc::core {
 
 TaskSpaceProjector::TaskSpaceProjector(int n)
-    : J_(Matrix12Xd::Zero(kMaxTaskRows, n)), Minv_JT_(MatrixX12d::Zero(n, kMaxTaskRows)) {}
+    : J_(Matrix12Xd::Zero(kMaxTaskRows, n)), Minv_JT_(MatrixX12d::Zero(n, kMaxTaskRows)) {
+  // Eigen leaves a solver's status unset until compute(); copying it unset is UB.
+  Lambda_ldlt_.compute(Matrix12d::Identity());
+}
 
 bool TaskSpaceProjector::Update(const Eigen::Ref<const Matrix12Xd>& J,
                                 const Eigen::LLT<Eigen::MatrixXd>& Mt_llt, ProjectorType type,

@@ -13,11 +13,13 @@ using Matrix6d = Eigen::Matrix<double, 6, 6>;
 /// 6-D damping design. Holds its fixed-size eigen-solvers so Compute allocates nothing.
 class DampingDesign6 {
  public:
-  DampingDesign6() = default;
-  // The solvers are scratch space: a copy starts with fresh ones.
-  DampingDesign6(const DampingDesign6& /*other*/) noexcept {}
+  // The solvers are scratch space: a copy starts with fresh ones. They are initialised on the
+  // identity because Eigen leaves their status fields unset until a first compute(), and copying
+  // an unset enum is undefined behaviour (UBSan reports it).
+  DampingDesign6() noexcept { InitialiseSolvers(); }
+  DampingDesign6(const DampingDesign6& /*other*/) noexcept { InitialiseSolvers(); }
   DampingDesign6& operator=(const DampingDesign6& /*other*/) noexcept { return *this; }
-  DampingDesign6(DampingDesign6&&) noexcept = default;
+  DampingDesign6(DampingDesign6&& /*other*/) noexcept { InitialiseSolvers(); }
   DampingDesign6& operator=(DampingDesign6&& /*other*/) noexcept { return *this; }
   ~DampingDesign6() = default;
 
@@ -41,6 +43,12 @@ class DampingDesign6 {
                              Matrix6d& D, double tiny = 1e-12) noexcept;
 
  private:
+  void InitialiseSolvers() noexcept {
+    const Matrix6d I = Matrix6d::Identity();
+    gen_.compute(I, I);
+    eig_.compute(I);
+    ldlt_.compute(I);
+  }
   Eigen::GeneralizedSelfAdjointEigenSolver<Matrix6d> gen_{6};
   Eigen::SelfAdjointEigenSolver<Matrix6d> eig_{6};
   Eigen::LDLT<Matrix6d> ldlt_{6};

@@ -24,7 +24,7 @@ using Matrix12d = Eigen::Matrix<double, kMaxTaskRows, kMaxTaskRows>;
 /// The level-1 null-space projector N of the stacked Jacobian J (12 × n; unused rows zero).
 class TaskSpaceProjector {
  public:
-  TaskSpaceProjector() = default;
+  TaskSpaceProjector() { Lambda_ldlt_.compute(Matrix12d::Identity()); }
   /// Sizes the buffers for n coordinates (configure time).
   explicit TaskSpaceProjector(int n);
 
