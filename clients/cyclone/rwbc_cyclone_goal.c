@@ -47,25 +47,26 @@ struct options {
 };
 
 static void usage(FILE* out) {
-  fprintf(out,
-          "Usage: rwbc-cyclone-goal --position X Y Z [options]\n"
-          "Send a TCP goal to rwbc-service over Cyclone DDS and follow it until it succeeds.\n"
-          "  --position X Y Z      target position, m (offset from the current pose if --relative)\n"
-          "  --quaternion X Y Z W  target orientation (default: keep the current orientation)\n"
-          "  --relative            position relative to the TCP's current pose (rwbc/state)\n"
-          "  --tcp NAME            TCP name, or right / left (default right)\n"
-          "  --frame NAME          reference frame (default world)\n"
-          "  --duration S          trajectory duration, s (default 2)\n"
-          "  --interp KIND         cubic | quintic | streamed (default cubic)\n"
-          "  --domain N            DDS domain id, 0..232 (default 0)\n"
-          "  --namespace NS        robot namespace (topic prefix; default none)\n"
-          "  --timeout S           wait for peers and for success beyond --duration (default 10)\n"
-          "  --no-wait             exit once the goal is accepted\n"
-          "  --send-only           only deliver the goal (needs --quaternion, no --relative):\n"
-          "                        no state, no status; exit 0 once a reader acknowledged it\n"
-          "  --help                this text\n"
-          "CYCLONEDDS_URI: default config/dds/cyclone-loopback.xml (loopback only).\n"
-          "Exit codes: 0 ok, 1 error, 2 rejected, 3 aborted/preempted, 4 timeout.\n");
+  fprintf(
+      out,
+      "Usage: rwbc-cyclone-goal --position X Y Z [options]\n"
+      "Send a TCP goal to rwbc-service over Cyclone DDS and follow it until it succeeds.\n"
+      "  --position X Y Z      target position, m (offset from the current pose if --relative)\n"
+      "  --quaternion X Y Z W  target orientation (default: keep the current orientation)\n"
+      "  --relative            position relative to the TCP's current pose (rwbc/state)\n"
+      "  --tcp NAME            TCP name, or right / left (default right)\n"
+      "  --frame NAME          reference frame (default world)\n"
+      "  --duration S          trajectory duration, s (default 2)\n"
+      "  --interp KIND         cubic | quintic | streamed (default cubic)\n"
+      "  --domain N            DDS domain id, 0..232 (default 0)\n"
+      "  --namespace NS        robot namespace (topic prefix; default none)\n"
+      "  --timeout S           wait for peers and for success beyond --duration (default 10)\n"
+      "  --no-wait             exit once the goal is accepted\n"
+      "  --send-only           only deliver the goal (needs --quaternion, no --relative):\n"
+      "                        no state, no status; exit 0 once a reader acknowledged it\n"
+      "  --help                this text\n"
+      "CYCLONEDDS_URI: default config/dds/cyclone-loopback.xml (loopback only).\n"
+      "Exit codes: 0 ok, 1 error, 2 rejected, 3 aborted/preempted, 4 timeout.\n");
 }
 
 static int fail(int code, const char* fmt, const char* detail) {
@@ -101,17 +102,35 @@ static int copy_name(char* dst, size_t size, const char* src) {
 
 /* \return 0 on success, else an exit code (the reason printed). */
 static int parse_args(int argc, char** argv, struct options* o) {
-  enum { O_POS = 1, O_QUAT, O_REL, O_TCP, O_FRAME, O_DUR, O_INTERP, O_DOMAIN, O_NS, O_TIMEOUT,
-         O_NOWAIT, O_SEND_ONLY, O_HELP };
-  static const struct option longopts[] = {
-      {"position", required_argument, NULL, O_POS},  {"quaternion", required_argument, NULL, O_QUAT},
-      {"relative", no_argument, NULL, O_REL},        {"tcp", required_argument, NULL, O_TCP},
-      {"frame", required_argument, NULL, O_FRAME},   {"duration", required_argument, NULL, O_DUR},
-      {"interp", required_argument, NULL, O_INTERP}, {"domain", required_argument, NULL, O_DOMAIN},
-      {"namespace", required_argument, NULL, O_NS},  {"timeout", required_argument, NULL, O_TIMEOUT},
-      {"no-wait", no_argument, NULL, O_NOWAIT},      {"help", no_argument, NULL, O_HELP},
-      {"send-only", no_argument, NULL, O_SEND_ONLY},
-      {NULL, 0, NULL, 0}};
+  enum {
+    O_POS = 1,
+    O_QUAT,
+    O_REL,
+    O_TCP,
+    O_FRAME,
+    O_DUR,
+    O_INTERP,
+    O_DOMAIN,
+    O_NS,
+    O_TIMEOUT,
+    O_NOWAIT,
+    O_SEND_ONLY,
+    O_HELP
+  };
+  static const struct option longopts[] = {{"position", required_argument, NULL, O_POS},
+                                           {"quaternion", required_argument, NULL, O_QUAT},
+                                           {"relative", no_argument, NULL, O_REL},
+                                           {"tcp", required_argument, NULL, O_TCP},
+                                           {"frame", required_argument, NULL, O_FRAME},
+                                           {"duration", required_argument, NULL, O_DUR},
+                                           {"interp", required_argument, NULL, O_INTERP},
+                                           {"domain", required_argument, NULL, O_DOMAIN},
+                                           {"namespace", required_argument, NULL, O_NS},
+                                           {"timeout", required_argument, NULL, O_TIMEOUT},
+                                           {"no-wait", no_argument, NULL, O_NOWAIT},
+                                           {"help", no_argument, NULL, O_HELP},
+                                           {"send-only", no_argument, NULL, O_SEND_ONLY},
+                                           {NULL, 0, NULL, 0}};
   memset(o, 0, sizeof *o);
   strcpy(o->tcp, "right_tcp");
   strcpy(o->frame, "world");
@@ -133,7 +152,9 @@ static int parse_args(int argc, char** argv, struct options* o) {
           return fail(EXIT_ERROR, "--quaternion needs four finite numbers%s", "");
         o->have_quaternion = 1;
         break;
-      case O_REL: o->relative = 1; break;
+      case O_REL:
+        o->relative = 1;
+        break;
       case O_TCP: {
         const char* name = optarg;
         char buf[80];
@@ -154,10 +175,14 @@ static int parse_args(int argc, char** argv, struct options* o) {
           return fail(EXIT_ERROR, "--duration: not a finite number: '%s'", optarg);
         break;
       case O_INTERP:
-        if (strcmp(optarg, "cubic") == 0) o->interpolation = rwbc_INTERPOLATION_CUBIC;
-        else if (strcmp(optarg, "quintic") == 0) o->interpolation = rwbc_INTERPOLATION_QUINTIC;
-        else if (strcmp(optarg, "streamed") == 0) o->interpolation = rwbc_INTERPOLATION_STREAMED;
-        else return fail(EXIT_ERROR, "--interp: cubic, quintic or streamed, got '%s'", optarg);
+        if (strcmp(optarg, "cubic") == 0)
+          o->interpolation = rwbc_INTERPOLATION_CUBIC;
+        else if (strcmp(optarg, "quintic") == 0)
+          o->interpolation = rwbc_INTERPOLATION_QUINTIC;
+        else if (strcmp(optarg, "streamed") == 0)
+          o->interpolation = rwbc_INTERPOLATION_STREAMED;
+        else
+          return fail(EXIT_ERROR, "--interp: cubic, quintic or streamed, got '%s'", optarg);
         break;
       case O_DOMAIN:
         if (!parse_double(optarg, &v) || v < 0 || v > 232 || v != floor(v))
@@ -173,12 +198,17 @@ static int parse_args(int argc, char** argv, struct options* o) {
         if (!parse_double(optarg, &o->timeout_s) || o->timeout_s <= 0)
           return fail(EXIT_ERROR, "--timeout: a positive number, got '%s'", optarg);
         break;
-      case O_NOWAIT: o->no_wait = 1; break;
-      case O_SEND_ONLY: o->send_only = 1; break;
-      case O_HELP: usage(stdout); exit(EXIT_OK);
+      case O_NOWAIT:
+        o->no_wait = 1;
+        break;
+      case O_SEND_ONLY:
+        o->send_only = 1;
+        break;
+      case O_HELP:
+        usage(stdout);
+        exit(EXIT_OK);
       default:
-        return fail(EXIT_ERROR, "unknown or incomplete option '%s' (see --help)",
-                    argv[optind - 1]);
+        return fail(EXIT_ERROR, "unknown or incomplete option '%s' (see --help)", argv[optind - 1]);
     }
   }
   if (optind < argc) return fail(EXIT_ERROR, "unexpected argument '%s' (see --help)", argv[optind]);
@@ -186,7 +216,8 @@ static int parse_args(int argc, char** argv, struct options* o) {
   if (o->relative && strcmp(o->frame, "world") != 0)
     return fail(EXIT_ERROR, "--relative offsets are in the world frame, not '%s'", o->frame);
   if (o->send_only && (o->relative || !o->have_quaternion))
-    return fail(EXIT_ERROR, "--send-only needs an absolute pose: --quaternion, no --relative%s", "");
+    return fail(EXIT_ERROR, "--send-only needs an absolute pose: --quaternion, no --relative%s",
+                "");
   return 0;
 }
 
@@ -203,8 +234,10 @@ static uint64_t realtime_ns(void) {
 }
 
 static void topic_name(char* out, size_t size, const char* ns, const char* suffix) {
-  if (ns[0] != '\0') snprintf(out, size, "%s/rwbc/%s", ns, suffix);
-  else snprintf(out, size, "rwbc/%s", suffix);
+  if (ns[0] != '\0')
+    snprintf(out, size, "%s/rwbc/%s", ns, suffix);
+  else
+    snprintf(out, size, "rwbc/%s", suffix);
 }
 
 /* Index of the TCP named \p name in \p s (or whose name starts with its side), or -1. */
@@ -219,12 +252,18 @@ static int find_tcp(const rwbc_RobotState* s, const char* name) {
 
 static const char* state_name(rwbc_GoalState s) {
   switch (s) {
-    case rwbc_GOAL_STATE_ACCEPTED: return "ACCEPTED";
-    case rwbc_GOAL_STATE_REJECTED: return "REJECTED";
-    case rwbc_GOAL_STATE_ACTIVE: return "ACTIVE";
-    case rwbc_GOAL_STATE_SUCCEEDED: return "SUCCEEDED";
-    case rwbc_GOAL_STATE_PREEMPTED: return "PREEMPTED";
-    case rwbc_GOAL_STATE_ABORTED: return "ABORTED";
+    case rwbc_GOAL_STATE_ACCEPTED:
+      return "ACCEPTED";
+    case rwbc_GOAL_STATE_REJECTED:
+      return "REJECTED";
+    case rwbc_GOAL_STATE_ACTIVE:
+      return "ACTIVE";
+    case rwbc_GOAL_STATE_SUCCEEDED:
+      return "SUCCEEDED";
+    case rwbc_GOAL_STATE_PREEMPTED:
+      return "PREEMPTED";
+    case rwbc_GOAL_STATE_ABORTED:
+      return "ABORTED";
   }
   return "UNKNOWN";
 }
@@ -273,7 +312,8 @@ int main(int argc, char** argv) {
   }
 
   dds_entity_t participant = dds_create_participant(o.domain, NULL, NULL);
-  if (participant < 0) return fail(EXIT_ERROR, "dds_create_participant: %s", dds_strretcode(participant));
+  if (participant < 0)
+    return fail(EXIT_ERROR, "dds_create_participant: %s", dds_strretcode(participant));
 
   char name_goal[256], name_status[256], name_state[256];
   topic_name(name_goal, sizeof name_goal, o.ns, "goal/tcp");
@@ -282,7 +322,8 @@ int main(int argc, char** argv) {
   dds_entity_t t_goal = dds_create_topic(participant, &rwbc_TcpGoal_desc, name_goal, NULL, NULL);
   dds_entity_t t_status =
       dds_create_topic(participant, &rwbc_GoalStatus_desc, name_status, NULL, NULL);
-  dds_entity_t t_state = dds_create_topic(participant, &rwbc_RobotState_desc, name_state, NULL, NULL);
+  dds_entity_t t_state =
+      dds_create_topic(participant, &rwbc_RobotState_desc, name_state, NULL, NULL);
   if (t_goal < 0 || t_status < 0 || t_state < 0) {
     dds_delete(participant);
     return fail(EXIT_ERROR, "dds_create_topic failed (%s)", o.ns);
@@ -413,10 +454,16 @@ int main(int argc, char** argv) {
              s->position_error_m, s->orientation_error_rad, s->reason[0] ? " reason: " : "",
              s->reason);
       switch (s->status) {
-        case rwbc_GOAL_STATE_SUCCEEDED: rc = EXIT_OK; break;
-        case rwbc_GOAL_STATE_REJECTED: rc = EXIT_REJECTED; break;
+        case rwbc_GOAL_STATE_SUCCEEDED:
+          rc = EXIT_OK;
+          break;
+        case rwbc_GOAL_STATE_REJECTED:
+          rc = EXIT_REJECTED;
+          break;
         case rwbc_GOAL_STATE_ABORTED:
-        case rwbc_GOAL_STATE_PREEMPTED: rc = EXIT_FAILED; break;
+        case rwbc_GOAL_STATE_PREEMPTED:
+          rc = EXIT_FAILED;
+          break;
         default:
           if (o.no_wait) rc = EXIT_OK;
           break;

@@ -101,23 +101,23 @@ namespace rwbc::core {
   X(kNeckDamping, "neck.damping", "Nms/rad", 1e-3, 100.0, 1.0, "neck admittance damping D_n")     \
   X(kNeckStiffness, "neck.stiffness", "Nm/rad", 0.0, 1000.0, 10.0,                                \
     "neck admittance stiffness K_n towards q_r")                                                  \
-  X(kSelfCollisionMaxForce, "self_collision.max_force", "N", 0.0, 1000.0, 100.0,                \
-    "self-collision repulsion F_max at contact (F = F_max (1 - d/d0)^2)")                        \
+  X(kSelfCollisionMaxForce, "self_collision.max_force", "N", 0.0, 1000.0, 100.0,                  \
+    "self-collision repulsion F_max at contact (F = F_max (1 - d/d0)^2)")                         \
   X(kSelfCollisionActivationDistance, "self_collision.activation_distance", "m", 0.01, 0.5, 0.15, \
     "self-collision activation distance d0")                                                      \
-  X(kSelfCollisionDampingRatio, "self_collision.damping_ratio", "1", 0.0, 2.0, 0.7,              \
+  X(kSelfCollisionDampingRatio, "self_collision.damping_ratio", "1", 0.0, 2.0, 0.7,               \
     "self-collision damping ratio per pair")                                                      \
-  X(kSelfCollisionWeight, "self_collision.weight", "1", 0.0, 1.0, 1.0,                           \
+  X(kSelfCollisionWeight, "self_collision.weight", "1", 0.0, 1.0, 1.0,                            \
     "self-collision avoidance on / off, ramped")                                                  \
-  X(kObstaclesMaxForce, "obstacles.max_force", "N", 0.0, 1000.0, 100.0,                          \
+  X(kObstaclesMaxForce, "obstacles.max_force", "N", 0.0, 1000.0, 100.0,                           \
     "obstacle repulsion F_max at contact")                                                        \
-  X(kObstaclesActivationDistance, "obstacles.activation_distance", "m", 0.01, 1.0, 0.2,          \
+  X(kObstaclesActivationDistance, "obstacles.activation_distance", "m", 0.01, 1.0, 0.2,           \
     "obstacle activation distance d0")                                                            \
-  X(kObstaclesDampingRatio, "obstacles.damping_ratio", "1", 0.0, 2.0, 0.7,                       \
+  X(kObstaclesDampingRatio, "obstacles.damping_ratio", "1", 0.0, 2.0, 0.7,                        \
     "obstacle repulsion damping ratio")                                                           \
-  X(kObstaclesArms, "obstacles.arms", "1", 0.0, 1.0, 1.0,                                        \
-    "also repel the arm hulls from obstacles (> 0.5), else the base hulls only")                 \
-  X(kObstaclesWeight, "obstacles.weight", "1", 0.0, 1.0, 1.0,                                    \
+  X(kObstaclesArms, "obstacles.arms", "1", 0.0, 1.0, 1.0,                                         \
+    "also repel the arm hulls from obstacles (> 0.5), else the base hulls only")                  \
+  X(kObstaclesWeight, "obstacles.weight", "1", 0.0, 1.0, 1.0,                                     \
     "obstacle avoidance on / off, ramped")                                                        \
   X(kSaturationEffortFraction, "saturation.effort_fraction", "1", 0.05, 1.0, 1.0,                 \
     "torques are clipped at this fraction of the URDF effort limits")                             \
