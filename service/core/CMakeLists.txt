@@ -1,4 +1,4 @@
-# rwbc::core — the controller as plain math. Never links Fast DDS, yaml-cpp or ODE
+# rwbc::core — the controller as plain math. Never links the DDS, YAML or physics libraries
 # (tests/unit/core/check_core_deps.cmake fails the build if it does).
 find_package(urdfdom REQUIRED)
 find_package(tinyxml2 REQUIRED)
