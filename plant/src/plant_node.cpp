@@ -148,8 +148,11 @@ RunStats RunPlant(plant_sim::PlantSim& sim, const PlantProcessConfig& config,
   CommandInbox commands;
   dds::LatestValue<rwbc::Disturbance> disturbances;
   dds::Participant participant(options.domain_id, {"", "", "rwbc-plant"});
+  // Reliable in both clocks: a reliable writer serves best-effort and reliable readers alike (the
+  // service reads reliable, so a best-effort writer in real time never matched it); keep-last 1
+  // never makes the loop wait.
   dds::Writer<rwbc::SensorState> sensor_writer(
-      participant, dds::TopicName(ns, dds::topics::kPlantSensors), dds::SensorQos(lockstep));
+      participant, dds::TopicName(ns, dds::topics::kPlantSensors), dds::SensorQos(true));
   dds::Writer<rwbc::RobotDescription> description_writer(
       participant, dds::TopicName(ns, kPlantDescription), dds::LatchedQos());
   dds::Writer<rwbc::ObstacleArray> obstacle_writer(

@@ -3,7 +3,8 @@
 /// The rwbc-plant process loop: PlantSim + DDS, real-time or lock-step clock.
 ///
 /// Topics (all prefixed by the robot namespace, see rwbc::dds::TopicName):
-///  - writes `rwbc/plant/sensors` (SensorState, one per step k; SensorQos(lock_step)),
+///  - writes `rwbc/plant/sensors` (SensorState, one per step k; SensorQos(true) in both clocks:
+///    reliable keep-last 1, so best-effort and reliable readers both match),
 ///    `rwbc/plant/description` (RobotDescription, latched: URDF, joint names and modes in the
 ///    order of every joint sequence, wheel module names),
 ///    `rwbc/plant/obstacles` (ObstacleArray, reliable keep-last, decimated),
