@@ -278,7 +278,10 @@ for p in service goal cmd; do
     fail "rwbc-$p is not in the image: the plant works in a container, but the goal round trip needs rwbc-service, rwbc-cmd and rwbc-goal (missing: ${missing[*]})"
 done
 service="$NAME_PREFIX-service"
-"${PODMAN[@]}" run -d --name "$service" "${RUN_FLAGS[@]}" "$IMAGE" service --domain "$DOMAIN" >/dev/null ||
+# The service's 30 ms sensor watchdog is the real robot's; a lock-step plant on a loaded CI machine
+# pauses longer than that between steps (a stall FAULTed one run mid-goal), so the test allows 2 s,
+# as the integration tests do.
+"${PODMAN[@]}" run -d --name "$service" "${RUN_FLAGS[@]}" "$IMAGE" service --domain "$DOMAIN" --watchdog-ms 2000 >/dev/null ||
   fail "could not start the service container"
 CONTAINERS+=("$service")
 if ! client status echo status --count 1 --timeout 60 --domain "$DOMAIN" >"$WORK/status.log" 2>&1; then
