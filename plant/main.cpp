@@ -70,6 +70,13 @@ void WriteStats(const rwbc::plant::RunStats& s, const std::string& path) {
       << "step_cpu_median_s " << Percentile(s.step_cpu_s, 0.5) << "\n"
       << "step_cpu_p99_s " << Percentile(s.step_cpu_s, 0.99) << "\n"
       << "step_cpu_p999_s " << Percentile(s.step_cpu_s, 0.999) << "\n";
+  // Wall-time stages of one lock-step cycle (with the round trip above they add up to a cycle).
+  for (const auto& [name, v] :
+       {std::pair{"publish", &s.publish_wall_s}, std::pair{"apply", &s.apply_wall_s},
+        std::pair{"step_wall", &s.step_wall_s}}) {
+    out << name << "_median_s " << Percentile(*v, 0.5) << "\n"
+        << name << "_p99_s " << Percentile(*v, 0.99) << "\n";
+  }
 }
 
 }  // namespace

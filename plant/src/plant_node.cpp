@@ -8,6 +8,7 @@
 #include <chrono>
 #include <condition_variable>
 #include <mutex>
+#include <thread>
 
 #include "bridge.hpp"
 #include "rwbc/dds/latest_value.hpp"
@@ -177,6 +178,9 @@ RunStats RunPlant(plant_sim::PlantSim& sim, const PlantProcessConfig& config,
   const std::size_t reserve =
       options.max_steps > 0 ? std::min<std::size_t>(options.max_steps, kMaxStatSamples) : 65536;
   stats.step_cpu_s.reserve(reserve);
+  stats.publish_wall_s.reserve(reserve);
+  stats.apply_wall_s.reserve(reserve);
+  stats.step_wall_s.reserve(reserve);
   if (lockstep) stats.round_trip_s.reserve(reserve);
   std::uint64_t round_trips = 0;
 
@@ -209,10 +213,15 @@ RunStats RunPlant(plant_sim::PlantSim& sim, const PlantProcessConfig& config,
   const auto period =
       std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(dt));
   const auto lockstep_timeout = std::chrono::milliseconds(options.lockstep_timeout_ms);
+  const auto lockstep_spin = std::chrono::microseconds(config.lockstep_spin_us);
 
   const auto t_start = Clock::now();
   auto next_tick = t_start;
+  std::uint64_t publish_count = 0;
+  std::uint64_t apply_count = 0;
+  std::uint64_t step_count = 0;
   for (;;) {
+    const auto t_cycle = Clock::now();
     const std::uint64_t k = sim.sensors().step;
     const std::uint64_t stamp = SimTimeNs(sim.sensors().time_s);
 
@@ -240,12 +249,15 @@ RunStats RunPlant(plant_sim::PlantSim& sim, const PlantProcessConfig& config,
     sensors.header().stamp_ns(stamp);
     const auto t_published = Clock::now();
     sensor_writer.Write(sensors);
+    Record(stats.publish_wall_s, publish_count,
+           std::chrono::duration<double>(Clock::now() - t_cycle).count());
     if (stop.load() || (options.max_steps > 0 && k >= options.max_steps)) break;
 
     // The command for this step.
     bool apply = false;
     if (lockstep) {
       const auto deadline = t_published + lockstep_timeout;
+      const auto spin_until = t_published + lockstep_spin;
       for (;;) {
         if (commands.TryTake(command)) {
           if (command.step() == k) {
@@ -263,6 +275,10 @@ RunStats RunPlant(plant_sim::PlantSim& sim, const PlantProcessConfig& config,
         }
         const auto now = Clock::now();
         if (now >= deadline || stop.load()) break;
+        if (now < spin_until) {
+          std::this_thread::yield();
+          continue;
+        }
         commands.WaitForNew(std::min(deadline, now + kStopPollPeriod));
       }
       if (!apply && !stop.load()) {
@@ -296,6 +312,7 @@ RunStats RunPlant(plant_sim::PlantSim& sim, const PlantProcessConfig& config,
         }
       }
     }
+    const auto t_apply = Clock::now();
     if (apply) {
       const std::string reason = CommandToInput(command, map, input);
       if (!reason.empty()) {
@@ -324,9 +341,14 @@ RunStats RunPlant(plant_sim::PlantSim& sim, const PlantProcessConfig& config,
       if (!reason.empty()) spdlog::warn("disturbance rejected: {}", reason);
     }
 
+    const auto t_step = Clock::now();
+    Record(stats.apply_wall_s, apply_count,
+           std::chrono::duration<double>(t_step - t_apply).count());
     const double cpu0 = ThreadCpuSeconds();
     const plant_sim::StepStatus status = sim.Step(input);
     Record(stats.step_cpu_s, stats.steps, ThreadCpuSeconds() - cpu0);
+    Record(stats.step_wall_s, step_count,
+           std::chrono::duration<double>(Clock::now() - t_step).count());
     if (!status.ok) reject_log.Warn("plant rejected the input: " + status.reason);
     if (sim.sensors().braking) ++stats.braked_steps;
     input.brake = false;

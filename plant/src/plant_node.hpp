@@ -59,6 +59,12 @@ struct RunStats {
   std::vector<double> round_trip_s;
   /// Thread CPU time of one PlantSim::Step, s. At most the last 2^20 samples.
   std::vector<double> step_cpu_s;
+  /// Wall time of the stages of one cycle, s (at most the last 2^20 samples each): publishing
+  /// (debug topics, sensor conversion and write), applying the command (conversion,
+  /// disturbances), and PlantSim::Step.
+  std::vector<double> publish_wall_s;
+  std::vector<double> apply_wall_s;
+  std::vector<double> step_wall_s;
 };
 
 /// Runs the plant until \p stop is set or NodeOptions::max_steps steps are taken.

@@ -237,7 +237,8 @@ void ParsePlant(const Node& root, PlantProcessConfig& c) {
                    "log",
                    "default_effort_limit",
                    "min_body_mass_kg",
-                   "fallback_capsule_radius_m"});
+                   "fallback_capsule_radius_m",
+                   "decoupled_joints"});
   plant_sim::PlantConfig& sim = c.sim;
   if (root.Has("robot_name")) c.robot_name = String(root.Key("robot_name"));
   if (root.Has("time_step_s")) sim.time_step_s = Number(root.Key("time_step_s"), 1e-5, 0.01);
@@ -326,8 +327,9 @@ void ParsePlant(const Node& root, PlantProcessConfig& c) {
   }
   if (root.Has("lockstep")) {
     const Node n = root.Key("lockstep");
-    ExpectMap(n, {"timeout_ms"});
+    ExpectMap(n, {"timeout_ms", "spin_us"});
     if (n.Has("timeout_ms")) c.lockstep_timeout_ms = Integer(n.Key("timeout_ms"), 1, 600000);
+    if (n.Has("spin_us")) c.lockstep_spin_us = Integer(n.Key("spin_us"), 0, 10000);
   }
   if (root.Has("publish")) {
     const Node n = root.Key("publish");
@@ -341,6 +343,15 @@ void ParsePlant(const Node& root, PlantProcessConfig& c) {
     }
     if (n.Has("contacts_every_steps")) {
       c.contacts_every_steps = Integer(n.Key("contacts_every_steps"), 1, kMax);
+    }
+  }
+  if (root.Has("decoupled_joints")) {
+    const Node n = root.Key("decoupled_joints");
+    if (!n.node.IsNull()) {
+      ExpectSequence(n);
+      for (std::size_t i = 0; i < n.node.size(); ++i) {
+        sim.decoupled_joints.push_back(String(n.Index(i)));
+      }
     }
   }
   if (root.Has("ground_truth_links")) {

@@ -27,10 +27,13 @@ struct PlantProcessConfig {
   std::string robot_name{"robot"};
   /// Wheel module names from model.yaml (`base_wheels[i].name`), order of every per-wheel field.
   std::vector<std::string> wheel_module_names;
-  double tof_range_m{2.0};                  ///< world objects this close to the base are published
-  double command_max_age_s{0.02};           ///< real-time: older commands brake the plant
-  std::int64_t lockstep_timeout_ms{100};    ///< lock-step: no command this long → brake, step
-  std::int64_t obstacles_every_steps{100};  ///< publication decimation of plant/obstacles
+  double tof_range_m{2.0};                ///< world objects this close to the base are published
+  double command_max_age_s{0.02};         ///< real-time: older commands brake the plant
+  std::int64_t lockstep_timeout_ms{100};  ///< lock-step: no command this long → brake, step
+  /// Lock-step: poll for the command this long (yielding the CPU between polls) before blocking
+  /// on the condition variable, which saves a thread wake-up per step. 0 = block at once.
+  std::int64_t lockstep_spin_us{0};
+  std::int64_t obstacles_every_steps{100};      ///< publication decimation of plant/obstacles
   std::int64_t ground_truth_every_steps{10};    ///< ... of plant/ground_truth
   std::int64_t contacts_every_steps{10};        ///< ... of plant/contacts
   std::vector<std::string> ground_truth_links;  ///< link poses on plant/ground_truth

@@ -1,5 +1,6 @@
-// Plant step time on Justin, per solver. Reports median, p99 and p99.9 of the thread CPU time
-// of one Step (CLOCK_THREAD_CPUTIME_ID), and the ratio QuickStep / WorldStep from the same run.
+// Plant step time on Justin, per solver, base model and finger model. Reports median, p99 and p99.9
+// of the thread CPU time of one Step (CLOCK_THREAD_CPUTIME_ID), and the ratio QuickStep / WorldStep
+// from the same run.
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -18,10 +19,18 @@ using rwbc::plant_sim::PlantSim;
 using rwbc::plant_sim::Solver;
 using rwbc::plant_sim::WheelModule;
 
-PlantConfig JustinConfig(Solver solver, bool kinematic_platform) {
+PlantConfig JustinConfig(Solver solver, bool kinematic_platform, bool decoupled_fingers) {
   PlantConfig config;
   config.solver = solver;
   config.base.kinematic_platform = kinematic_platform;
+  if (decoupled_fingers) {
+    for (const char* hand : {"right", "left"}) {
+      for (int f = 1; f <= 4; ++f) {
+        config.decoupled_joints.push_back(std::string(hand) + "_hand_finger_" + std::to_string(f) +
+                                          "_joint_1");
+      }
+    }
+  }
   config.couplings = {{"torso_joint_4", {{"torso_joint_2", -1.0}, {"torso_joint_3", -1.0}}, 0.0}};
   config.position_joints = {{"neck_joint_1", 40.0}, {"neck_joint_2", 40.0}};
   for (const auto& [name, x, y] :
@@ -52,8 +61,10 @@ void BM_PlantStepJustin(benchmark::State& state) {
   const auto solver = static_cast<Solver>(state.range(0));
   const int mode = static_cast<int>(state.range(1));  // 0 moving, 1 braked, 2 alternating
   const bool kinematic = state.range(2) != 0;
-  const auto plant = PlantSim::FromUrdfFile(
-      std::string(RWBC_CONFIG_DIR) + "/robots/justin/justin.urdf", JustinConfig(solver, kinematic));
+  const bool decoupled = state.range(3) != 0;
+  const auto plant =
+      PlantSim::FromUrdfFile(std::string(RWBC_CONFIG_DIR) + "/robots/justin/justin.urdf",
+                             JustinConfig(solver, kinematic, decoupled));
   ActuatorInput in = plant->ZeroInput();
   in.base_velocity = {0.2, 0.05, 0.1};
   // Gravity on, the robot braked every other 500 steps: both motor-free and motor-heavy steps.
@@ -74,12 +85,15 @@ void BM_PlantStepJustin(benchmark::State& state) {
   state.counters["median_us"] = 1e6 * quantile(0.5);
   state.counters["p99_us"] = 1e6 * quantile(0.99);
   state.counters["p999_us"] = 1e6 * quantile(0.999);
-  state.SetLabel(solver == Solver::kWorldStep ? "dWorldStep" : "dWorldQuickStep(50)");
+  state.SetLabel(std::string(solver == Solver::kWorldStep ? "dWorldStep" : "dWorldQuickStep(50)") +
+                 (decoupled ? " fingers decoupled" : ""));
 }
+// Args: solver, mode (0 moving, 1 braked, 2 alternating), kinematic platform, decoupled fingers.
 BENCHMARK(BM_PlantStepJustin)
     ->ArgsProduct({{static_cast<int>(Solver::kWorldStep), static_cast<int>(Solver::kQuickStep)},
                    {0, 1, 2},
-                   {1, 0}})
+                   {1, 0},
+                   {0, 1}})
     ->Iterations(5000)
     ->Unit(benchmark::kMicrosecond);
 

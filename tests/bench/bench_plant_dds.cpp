@@ -394,6 +394,17 @@ int main(int argc, char** argv) {
       s.at("step_cpu_p999_s"));
   row("round trip plant->commander->plant", s.at("round_trip_median_s"), s.at("round_trip_p99_s"),
       s.at("round_trip_p999_s"));
+  // Where a lock-step cycle's wall time goes (the round trip above is the rest).
+  for (const auto& [key, name] : {std::pair{"publish", "  cycle: publish (debug topics, sensors)"},
+                                  std::pair{"apply", "  cycle: apply command"},
+                                  std::pair{"step_wall", "  cycle: plant step, wall time"}}) {
+    const std::string k(key);
+    if (s.count(k + "_median_s") != 0) {
+      row(name, s.at(k + "_median_s"), s.at(k + "_p99_s"), 0.0);
+    }
+  }
+  std::printf("%-44s %10.1f us\n", "  cycle: wall time per step (mean)",
+              1e6 * s.at("wall_time_s") / s.at("steps"));
   row("bare Fast DDS echo, same types (before)", b1.median, b1.p99, b1.p999);
   row("bare Fast DDS echo, same types (after)", b2.median, b2.p99, b2.p999);
   row("bare Fast DDS echo, both runs", b.median, b.p99, b.p999);

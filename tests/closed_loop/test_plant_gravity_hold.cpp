@@ -3,7 +3,9 @@
 // and the plant's physics agree (masses, com offsets, frames, the torso coupling).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <string>
 #include <tuple>
 #include <vector>
@@ -14,6 +16,13 @@
 
 namespace {
 
+/// A figure for the test report (RecordProperty), three significant digits.
+std::string Sci(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof(buf), "%.3g", v);
+  return buf;
+}
+
 using rwbc::plant_sim::ActuatorInput;
 using rwbc::plant_sim::PlantConfig;
 using rwbc::plant_sim::PlantSim;
@@ -21,8 +30,16 @@ using rwbc::plant_sim::PlantSim;
 const std::string kUrdf = std::string(RWBC_CONFIG_DIR) + "/robots/justin/justin.urdf";
 const char* const kModules[] = {"fl", "fr", "rl", "rr"};
 
-PlantConfig JustinPlantConfig() {
+PlantConfig JustinPlantConfig(bool decoupled_fingers) {
   PlantConfig config;
+  if (decoupled_fingers) {  // as in config/robots/justin/plant.yaml
+    for (const char* hand : {"right", "left"}) {
+      for (int f = 1; f <= 4; ++f) {
+        config.decoupled_joints.push_back(std::string(hand) + "_hand_finger_" + std::to_string(f) +
+                                          "_joint_1");
+      }
+    }
+  }
   config.couplings = {{"torso_joint_4", {{"torso_joint_2", -1.0}, {"torso_joint_3", -1.0}}, 0.0}};
   config.position_joints = {{"neck_joint_1", 40.0}, {"neck_joint_2", 40.0}};
   const double xy[4][2] = {{0.343, 0.257}, {0.343, -0.257}, {-0.343, 0.257}, {-0.343, -0.257}};
@@ -56,10 +73,11 @@ rwbc::core::ModelOptions JustinModelOptions() {
   return options;
 }
 
-class GravityHold : public ::testing::Test {
+/// Parameter: fingers decoupled (PlantConfig::decoupled_joints) or one island with the hand.
+class GravityHold : public ::testing::TestWithParam<bool> {
  protected:
   void SetUp() override {
-    plant_ = PlantSim::FromUrdfFile(kUrdf, JustinPlantConfig());
+    plant_ = PlantSim::FromUrdfFile(kUrdf, JustinPlantConfig(GetParam()));
     model_ = std::make_unique<rwbc::core::Model>(
         rwbc::core::Model::FromUrdfFile(kUrdf, JustinModelOptions()));
     ws_ = std::make_unique<rwbc::core::Workspace>(*model_);
@@ -83,7 +101,7 @@ class GravityHold : public ::testing::Test {
   Eigen::VectorXd q_;
 };
 
-TEST_F(GravityHold, CommandingGravityKeepsJustinStillFor10s) {
+TEST_P(GravityHold, CommandingGravityKeepsJustinStillFor10s) {
   ASSERT_EQ(model_->nv(), 46);
   const Eigen::VectorXd q0 = plant_->sensors().q;
   ActuatorInput in = plant_->ZeroInput();
@@ -103,10 +121,11 @@ TEST_F(GravityHold, CommandingGravityKeepsJustinStillFor10s) {
     }
   }
   EXPECT_LE(drift, 1e-3) << "worst joint " << plant_->joint_names()[worst];
+  RecordProperty("max_drift_rad", Sci(drift));
   EXPECT_TRUE(plant_->ground_truth().contacts.empty());
 }
 
-TEST_F(GravityHold, MeasuredTorquesAtRestEqualGravity) {
+TEST_P(GravityHold, MeasuredTorquesAtRestEqualGravity) {
   // Braked with zero command: every joint is held by its own ODE motor, so the torque sensors
   // read what ODE's constraint solver needs to hold the robot — independent of the core.
   ActuatorInput in = plant_->ZeroInput();
@@ -114,13 +133,22 @@ TEST_F(GravityHold, MeasuredTorquesAtRestEqualGravity) {
   for (int step = 0; step < 500; ++step) ASSERT_TRUE(plant_->Step(in).ok);
   const Eigen::VectorXd& g = CoreGravity();
   int checked = 0;
+  double worst = 0.0;
   for (int k = 3; k < model_->nv(); ++k) {  // the virtual base joints have no torque sensor
     const int j = plant_index_[k];
     const double measured = plant_->sensors().tau[j];
     EXPECT_NEAR(measured, g[k], 0.01 * std::abs(g[k]) + 1e-3) << model_->coordinate_names()[k];
     checked += std::abs(g[k]) > 1.0 ? 1 : 0;
+    worst = std::max(worst, std::abs(measured - g[k]) / (std::abs(g[k]) + 0.1));
   }
   EXPECT_GT(checked, 10);
+  RecordProperty("worst_relative_torque_error", Sci(worst));
 }
+
+INSTANTIATE_TEST_SUITE_P(Fingers, GravityHold, ::testing::Bool(),
+                         [](const ::testing::TestParamInfo<bool>& param_info) {
+                           return param_info.param ? std::string("Decoupled")
+                                                   : std::string("OneIsland");
+                         });
 
 }  // namespace

@@ -5,13 +5,13 @@
 
 robot_name: justin
 
-# Physics. quickstep (SOR, O(n)) keeps a lock-step run several times faster than real time
-# (~0.1 ms/step here vs ~0.45 ms for worldstep's exact LCP); use worldstep when static joint
-# torques must be exact (e.g. comparing measured torques with g(q) to 1 %).
+# Physics. worldstep (exact LCP, O(rows^3) per island) with the fingers decoupled below costs
+# ~0.18 ms/step here, less than quickstep(50) (~0.26 ms, SOR, approximate: gravity hold drifts,
+# static torques off); without decoupled_joints worldstep takes ~1.2 ms (tests/bench/bench_plant).
 time_step_s: 0.001
 solver:
-  type: quickstep        # worldstep | quickstep
-  iterations: 50         # quickstep SOR iterations
+  type: worldstep        # worldstep | quickstep
+  iterations: 50         # quickstep SOR iterations (unused by worldstep)
   erp: 0.2
   cfm: 1.0e-10
 gravity_m_per_s2: [0.0, 0.0, -9.81]
@@ -45,6 +45,19 @@ initial_positions:
   left_arm_joint_4: 1.0
   left_arm_joint_6: -0.4
   neck_joint_2: 0.2
+
+# Each finger (a chain of three 0.1 kg links) is simulated on a kinematic copy of its hand, an
+# ODE island of its own; the hand carries the fingers' mass as if rigid, with the gravity moment
+# of their actual pose (see rwbc::plant_sim::PlantConfig::decoupled_joints for what is lost).
+decoupled_joints:
+  - right_hand_finger_1_joint_1
+  - right_hand_finger_2_joint_1
+  - right_hand_finger_3_joint_1
+  - right_hand_finger_4_joint_1
+  - left_hand_finger_1_joint_1
+  - left_hand_finger_2_joint_1
+  - left_hand_finger_3_joint_1
+  - left_hand_finger_4_joint_1
 
 # Brake: every joint held by an ODE velocity motor (target 0) with this fraction of its URDF
 # effort limit as maximum torque -- implicit damping, stable at any gain; the base stops.

@@ -140,6 +140,23 @@ struct PlantSim::Impl {
     double heading{0.0};
     double steer_sign{1.0};  // d heading / d q_steer
   };
+  // A kinematic copy of a body (pose and velocity copied every step) that stands in for it as
+  // the parent of one joint: the joint's subtree then forms its own ODE island (ODE joins
+  // islands through kinematic bodies too), so dWorldStep factorises several small matrices
+  // instead of one large one.
+  struct Proxy {
+    dBodyID id{nullptr};
+    int mirror_body{-1};
+  };
+  // A subtree simulated on a proxy of its dynamic parent (PlantConfig::decoupled_joints): the
+  // parent carries the subtree's mass rigidly at its initial pose; the gravity moment of the
+  // subtree's actual pose replaces the reference one every step.
+  struct DecoupledBody {
+    int body{-1};                                        // a body of the subtree
+    int parent_body{-1};                                 // the parent that carries its mass
+    double mass{0.0};                                    // kg
+    Eigen::Vector3d com_ref_B{Eigen::Vector3d::Zero()};  // its com in the parent's body frame
+  };
   struct ActiveDisturbance {
     int link{-1};
     Eigen::Vector3d force_W{Eigen::Vector3d::Zero()};
@@ -162,6 +179,9 @@ struct PlantSim::Impl {
   std::vector<PositionServo> servos;
   std::vector<Module> modules;
   std::vector<ActiveDisturbance> disturbances;
+  std::vector<Proxy> proxies;
+  std::vector<DecoupledBody> decoupled;
+  Eigen::Vector3d gravity_W{Eigen::Vector3d::Zero()};
   std::array<int, 3> base_joints{-1, -1, -1};
   int platform_body{kStaticBody};
   int platform_link{0};
@@ -334,6 +354,33 @@ struct PlantSim::Impl {
         dBodySetAngularVel(c, w.x(), w.y(), w.z());
         done[k] = true;
       }
+    }
+  }
+
+  // Copies pose and velocity of each mirrored body to its proxy.
+  void SyncProxies() {
+    for (const Proxy& p : proxies) {
+      const dBodyID m = bodies[p.mirror_body].id;
+      const dReal* x = dBodyGetPosition(m);
+      const dReal* v = dBodyGetLinearVel(m);
+      const dReal* w = dBodyGetAngularVel(m);
+      dBodySetPosition(p.id, x[0], x[1], x[2]);
+      dBodySetQuaternion(p.id, dBodyGetQuaternion(m));
+      dBodySetLinearVel(p.id, v[0], v[1], v[2]);
+      dBodySetAngularVel(p.id, w[0], w[1], w[2]);
+    }
+  }
+
+  // Decoupled subtrees: their weight rides on the parent at the reference pose; add the moment
+  // of the difference to the actual pose (the total force is the same).
+  void AddDecoupledGravityMoments() {
+    for (const DecoupledBody& d : decoupled) {
+      const dBodyID parent = bodies[d.parent_body].id;
+      dVector3 ref;
+      dBodyGetRelPointPos(parent, d.com_ref_B.x(), d.com_ref_B.y(), d.com_ref_B.z(), ref);
+      const Eigen::Vector3d offset = FromOde(dBodyGetPosition(bodies[d.body].id)) - FromOde(ref);
+      const Eigen::Vector3d torque = offset.cross(d.mass * gravity_W);
+      dBodyAddTorque(parent, torque.x(), torque.y(), torque.z());
     }
   }
 
@@ -665,6 +712,60 @@ PlantSim::PlantSim(const std::string& urdf_xml, const PlantConfig& config)
     body.com_P = com;
     body.inertia_P = inertia;
   }
+  // Decoupled subtrees: the parent body also carries each subtree's mass, rigidly at the
+  // initial pose (the subtree's own bodies keep theirs for their own dynamics).
+  std::vector<int> decoupled_root(s.bodies.size(), -1);  // body → joint whose subtree holds it
+  std::vector<int> proxied_joints;                       // joints attached to a proxy
+  for (const std::string& name : cfg.decoupled_joints) {
+    const std::string where = "decoupled_joints";
+    const int j = require_joint(name, where);
+    const Impl::Joint& joint = s.joints[j];
+    if (joint.kind != JointKind::kTorque && joint.kind != JointKind::kPosition) {
+      throw PlantError(where + ": '" + name + "' must be a torque or position joint");
+    }
+    const int parent = joint.parent_body;
+    if (parent == kStaticBody) {
+      throw PlantError(where + ": '" + name + "' hangs on the world-fixed root: nothing to split");
+    }
+    for (std::size_t k = 0; k < s.joints.size(); ++k) {
+      const JointKind kind = s.joints[k].kind;
+      const bool base =
+          kind == JointKind::kBaseX || kind == JointKind::kBaseY || kind == JointKind::kBaseTheta;
+      if (base && s.joints[k].child_body == parent) {
+        throw PlantError(where + ": '" + name + "' hangs on a base body (already split)");
+      }
+    }
+    if (decoupled_root[parent] >= 0 || decoupled_root[joint.child_body] >= 0) {
+      throw PlantError(where + ": '" + name + "' lies inside another decoupled subtree");
+    }
+    const Impl::Body& P = s.bodies[parent];
+    const Eigen::Isometry3d X_WP = X_WL[P.principal_link];
+    double mass = P.mass;
+    Eigen::Vector3d first_moment = P.mass * P.com_P;
+    std::vector<std::tuple<double, Eigen::Vector3d, Eigen::Matrix3d>> parts{
+        {P.mass, P.com_P, P.inertia_P}};
+    for (std::size_t b = 1; b < s.bodies.size(); ++b) {
+      int a = static_cast<int>(b);
+      while (a != kStaticBody && a != joint.child_body) a = s.bodies[a].parent_body;
+      if (a != joint.child_body) continue;
+      const Impl::Body& B = s.bodies[b];
+      const Eigen::Isometry3d X_PB = X_WP.inverse() * X_WL[B.principal_link];
+      const Eigen::Vector3d c_P = X_PB * B.com_P;
+      parts.emplace_back(B.mass, c_P, X_PB.linear() * B.inertia_P * X_PB.linear().transpose());
+      mass += B.mass;
+      first_moment += B.mass * c_P;
+      decoupled_root[b] = j;
+      s.decoupled.push_back({static_cast<int>(b), parent, B.mass, c_P});  // com_ref: see below
+    }
+    const Eigen::Vector3d com = first_moment / mass;
+    Eigen::Matrix3d inertia = Eigen::Matrix3d::Zero();
+    for (const auto& [m, c, I] : parts) inertia += I + m * SkewSquareTerm(c - com);
+    s.bodies[parent].mass = mass;
+    s.bodies[parent].com_P = com;
+    s.bodies[parent].inertia_P = inertia;
+    proxied_joints.push_back(j);
+  }
+  for (Impl::DecoupledBody& d : s.decoupled) d.com_ref_B -= s.bodies[d.parent_body].com_P;
   for (std::size_t l = 0; l < s.links.size(); ++l) {
     const Impl::Body& body = s.bodies[s.links[l].body];
     const Eigen::Isometry3d X_WP = X_WL[body.principal_link];
@@ -712,6 +813,37 @@ PlantSim::PlantSim(const std::string& urdf_xml, const PlantConfig& config)
     dBodySetAngularVel(body.id, 0.0, 0.0, 0.0);
   }
 
+  // Proxies: one per joint from the kinematic platform (each subtree hanging on it becomes its
+  // own island) and per decoupled joint.
+  const int kinematic_platform_body = s.base_joints[0] >= 0 && cfg.base.kinematic_platform
+                                          ? s.joints[s.base_joints[2]].child_body
+                                          : -1;
+  if (kinematic_platform_body >= 0) {
+    for (std::size_t k = 0; k < s.joints.size(); ++k) {
+      if (s.joints[k].parent_body == kinematic_platform_body) {
+        proxied_joints.push_back(static_cast<int>(k));
+      }
+    }
+  }
+  std::vector<dBodyID> joint_parent_id(s.joints.size(), nullptr);
+  for (std::size_t k = 0; k < s.joints.size(); ++k) {
+    joint_parent_id[k] = s.BodyId(s.joints[k].parent_body);
+  }
+  for (const int k : proxied_joints) {
+    const int mirror = s.joints[k].parent_body;
+    Impl::Proxy proxy;
+    proxy.mirror_body = mirror;
+    proxy.id = dBodyCreate(s.world);
+    dMass m;
+    dBodyGetMass(s.bodies[mirror].id, &m);
+    dBodySetMass(proxy.id, &m);
+    dBodySetKinematic(proxy.id);
+    s.proxies.push_back(proxy);
+    joint_parent_id[k] = proxy.id;
+  }
+  s.gravity_W = cfg.gravity_W;
+  s.SyncProxies();
+
   // Joints.
   for (Impl::Joint& j : s.joints) {
     const urdf::JointConstSharedPtr uj = model->getJoint(j.name);
@@ -721,7 +853,7 @@ PlantSim::PlantSim(const std::string& urdf_xml, const PlantConfig& config)
     const Eigen::Vector3d axis_W =
         X_WJ.linear() * Eigen::Vector3d(uj->axis.x, uj->axis.y, uj->axis.z).normalized();
     const dBodyID child = s.BodyId(j.child_body);
-    const dBodyID parent = s.BodyId(j.parent_body);
+    const dBodyID parent = joint_parent_id[static_cast<std::size_t>(&j - s.joints.data())];
     if (j.prismatic) {
       j.id = dJointCreateSlider(s.world, nullptr);
       dJointAttach(j.id, child, parent);
@@ -1242,12 +1374,15 @@ StepStatus PlantSim::Step(const ActuatorInput& input) {
     if (j.motor_vel > 0.0 || (j.motor_vel == 0.0 && limit == 2)) fm = -fm;
     j.motor_direct = -fm;
   }
+  s.SyncProxies();  // the platform's new velocity, the parents' velocities after the last step
+  s.AddDecoupledGravityMoments();
   if (config_.solver == Solver::kWorldStep) {
     dWorldStep(s.world, dt);
   } else {
     dWorldQuickStep(s.world, dt);
   }
   dJointGroupEmpty(s.contact_group);
+  s.SyncProxies();  // joints read their parent's state, not the proxy's one-step-old velocity
 
   // Sensors.
   s.ReadJoints(dt);

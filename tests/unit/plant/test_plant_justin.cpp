@@ -1,13 +1,23 @@
 // Unit tests of the ODE plant on the Justin model: steered-wheel base, torso coupling, neck.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <string>
+#include <vector>
 
 #include "rwbc/plant_sim/plant_sim.hpp"
 
 namespace rwbc::plant_sim {
 namespace {
+
+/// A figure for the test report (RecordProperty), three significant digits.
+std::string Sci(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof(buf), "%.3g", v);
+  return buf;
+}
 
 std::string JustinPath() { return std::string(RWBC_CONFIG_DIR) + "/robots/justin/justin.urdf"; }
 
@@ -194,6 +204,103 @@ INSTANTIATE_TEST_SUITE_P(Base, BaseAcceleration, ::testing::Values(true, false),
                            return p.param ? std::string("KinematicPlatform")
                                           : std::string("VirtualJoints");
                          });
+
+std::vector<std::string> FingerRootJoints() {
+  std::vector<std::string> joints;
+  for (const char* hand : {"right", "left"}) {
+    for (int f = 1; f <= 4; ++f) {
+      joints.push_back(std::string(hand) + "_hand_finger_" + std::to_string(f) + "_joint_1");
+    }
+  }
+  return joints;
+}
+
+// Decoupled fingers (each on a kinematic copy of its hand) against the fingers in one island
+// with the arm: the arm and the wrist swing (no gravity) while a soft posture spring holds the
+// fingers, as the controller's hand_stiffness (1 Nm/rad) does. The split model is not exact:
+// the hand carries the fingers as if rigid and the fingers feel the hand one step late; the
+// bounds are ~3x what was measured (arm 5.9 mrad, finger 0.8 mrad over 0.3 s).
+TEST_F(PlantJustin, DecoupledFingersStayNearTheOneIslandModel) {
+  PlantConfig config = JustinConfig();
+  config.gravity_W.setZero();
+  const auto exact = PlantSim::FromUrdfFile(JustinPath(), config);
+  config.decoupled_joints = FingerRootJoints();
+  const auto split = PlantSim::FromUrdfFile(JustinPath(), config);
+  ASSERT_EQ(exact->num_joints(), split->num_joints());
+  const int a1 = Index(*exact, "right_arm_joint_1");
+  const int a4 = Index(*exact, "right_arm_joint_4");
+  const int a7 = Index(*exact, "right_arm_joint_7");
+  const int f2 = Index(*exact, "right_hand_finger_2_joint_2");
+  std::vector<int> fingers;
+  for (int j = 0; j < exact->num_joints(); ++j) {
+    if (exact->joint_names()[j].find("finger") != std::string::npos) fingers.push_back(j);
+  }
+  ActuatorInput in = exact->ZeroInput();
+  double worst_arm = 0.0;
+  double worst_finger = 0.0;
+  for (int k = 0; k < 300; ++k) {
+    in.tau.setZero();
+    for (int j : fingers) {  // the same torques for both: from the exact model's state
+      in.tau[j] = -1.0 * exact->sensors().q[j] - 0.006 * exact->sensors().qd[j];
+    }
+    in.tau[a1] = 2.0 * std::sin(0.01 * k);
+    in.tau[a4] = 1.0 * std::cos(0.012 * k);
+    in.tau[a7] = 0.1 * std::sin(0.02 * k);
+    in.tau[f2] += 0.005 * std::sin(0.015 * k);
+    ASSERT_TRUE(exact->Step(in).ok);
+    ASSERT_TRUE(split->Step(in).ok);
+    for (int j : {a1, a4, a7}) {
+      worst_arm = std::max(worst_arm, std::abs(exact->sensors().q[j] - split->sensors().q[j]));
+    }
+    worst_finger =
+        std::max(worst_finger, std::abs(exact->sensors().q[f2] - split->sensors().q[f2]));
+  }
+  RecordProperty("worst_arm_difference_rad", Sci(worst_arm));
+  RecordProperty("worst_finger_difference_rad", Sci(worst_finger));
+  EXPECT_GT(std::abs(exact->sensors().q[a7]), 0.05);  // the wrist did swing
+  EXPECT_LT(worst_arm, 0.02);
+  EXPECT_LT(worst_finger, 0.003);
+}
+
+// Braked at rest, both finger models measure the same joint torques (arm and fingers).
+TEST_F(PlantJustin, DecoupledFingersMeasureTheSameStaticTorques) {
+  PlantConfig config = JustinConfig();
+  config.initial_positions.emplace_back("right_hand_finger_1_joint_2", 0.4);
+  const auto exact = PlantSim::FromUrdfFile(JustinPath(), config);
+  config.decoupled_joints = FingerRootJoints();
+  const auto split = PlantSim::FromUrdfFile(JustinPath(), config);
+  ActuatorInput in = exact->ZeroInput();
+  in.brake = true;
+  for (int k = 0; k < 500; ++k) {
+    ASSERT_TRUE(exact->Step(in).ok);
+    ASSERT_TRUE(split->Step(in).ok);
+  }
+  for (int j = 0; j < exact->num_joints(); ++j) {
+    const double t = exact->sensors().tau[j];
+    EXPECT_NEAR(split->sensors().tau[j], t, 0.01 * std::abs(t) + 1e-3) << exact->joint_names()[j];
+  }
+}
+
+TEST_F(PlantJustin, DecoupledJointsAreChecked) {
+  auto error = [](std::vector<std::string> joints) {
+    PlantConfig config = JustinConfig();
+    config.decoupled_joints = std::move(joints);
+    try {
+      (void)PlantSim::FromUrdfFile(JustinPath(), config);
+    } catch (const PlantError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_EQ(error({"thumb"}), "decoupled_joints: 'thumb' is not a movable joint of the URDF");
+  EXPECT_EQ(error({"torso_joint_1"}),
+            "decoupled_joints: 'torso_joint_1' hangs on a base body (already split)");
+  EXPECT_EQ(error({"right_hand_finger_1_joint_1", "right_hand_finger_1_joint_2"}),
+            "decoupled_joints: 'right_hand_finger_1_joint_2' lies inside another decoupled "
+            "subtree");
+  EXPECT_EQ(error({"steer_fl_joint"}),
+            "decoupled_joints: 'steer_fl_joint' must be a torque or position joint");
+}
 
 }  // namespace
 }  // namespace rwbc::plant_sim

@@ -31,8 +31,10 @@ std::string ErrorOf(const std::string& plant_yaml) {
 TEST(PlantYaml, ShippedJustinFilesLoad) {
   const PlantProcessConfig c = LoadPlantProcessConfig(kDir + "/plant.yaml", kDir + "/model.yaml");
   EXPECT_EQ(c.robot_name, "justin");
-  EXPECT_EQ(c.sim.solver, plant_sim::Solver::kQuickStep);
+  EXPECT_EQ(c.sim.solver, plant_sim::Solver::kWorldStep);
   EXPECT_EQ(c.sim.quickstep_iterations, 50);
+  ASSERT_EQ(c.sim.decoupled_joints.size(), 8U);
+  EXPECT_EQ(c.sim.decoupled_joints[4], "left_hand_finger_1_joint_1");
   EXPECT_DOUBLE_EQ(c.sim.time_step_s, 0.001);
   ASSERT_EQ(c.sim.world_objects.size(), 2U);
   EXPECT_EQ(c.sim.world_objects[0].name, "table");

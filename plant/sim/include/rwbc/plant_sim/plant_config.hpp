@@ -14,14 +14,17 @@ namespace rwbc::plant_sim {
 
 /// Which ODE stepper integrates the world.
 ///
-/// Measured on Justin (tests/bench/bench_plant.cpp, thread CPU time, loaded 2-core machine):
-/// dWorldStep ~1.9 ms median moving / ~2.5 ms braked with the kinematic platform, ~2.3 / 3.0 ms
-/// with the old virtual-joint base; QuickStep(50) ~0.3 ms. dWorldStep's cost is ODE's dense
-/// LDLᵀ of the island's constraint matrix (O(rows³), >80 % of the step in perf): the upper body
-/// alone is one island of 44 hinges (220 rows, 120 of them the 24 finger bodies), so only
-/// splitting that island would reach ~0.5 ms. QuickStep is not accurate enough for the plant's
-/// tests even at 100 iterations (torso coupling 11 mrad, gravity-hold drift 0.19 rad, servo and
-/// stop torques off): kWorldStep stays the default.
+/// Measured on Justin (tests/bench/bench_plant.cpp, thread CPU time per step, loaded 2-core
+/// machine, median): QuickStep(50) ~0.26 ms; dWorldStep ~1.2 ms, ~0.18 ms with the fingers in
+/// PlantConfig::decoupled_joints. Both spend >95 % in the solver (callgrind; collision
+/// detection, sensor read-out and the rest of Step are ~3 %). dWorldStep's cost is ODE's dense
+/// LDLᵀ of each island's constraint matrix (O(rows³)); ODE joins islands through kinematic
+/// bodies, so the kinematic platform alone does not split them: the plant gives every joint
+/// from the platform its own kinematic copy of the platform (exact), and decoupled joints a
+/// copy of their parent (approximate, see there). QuickStep's cost is O(rows · iterations)
+/// whatever the islands, and it is not accurate enough for the plant's tests (Justin's gravity
+/// hold drifts 0.43 rad in 10 s at 50 iterations, torques at rest off by up to 400 %):
+/// kWorldStep stays the default.
 enum class Solver {
   kWorldStep,  ///< dWorldStep: exact (Dantzig LCP) solve, O(n³), accurate static torques.
   kQuickStep,  ///< dWorldQuickStep: iterative (SOR), O(n), approximate.
@@ -77,11 +80,13 @@ struct BaseJoints {
   double max_force_n{1.0e6};  ///< fmax of the virtual velocity motors (N, Nm): "rigid"
   /// true (default): the platform and the two virtual links are ODE *kinematic* bodies whose
   /// velocity the plant sets every step (the base velocity logic is exact and rigid), so the
-  /// three virtual joints produce no constraint rows and the upper body and each wheel module
+  /// three virtual joints produce no constraint rows, and the upper body and each wheel module
   /// form their own ODE islands (ODE treats a joint to a kinematic body like one to the world,
-  /// with that body's velocity). The upper body still feels the base's accelerations through
-  /// its joint to the moving platform. false: the old model, the virtual joints as ODE
-  /// slider/slider/hinge velocity motors with max_force_n, everything one island (slow).
+  /// with that body's velocity, but joins islands through it: each joint from the platform
+  /// hangs on its own kinematic copy of the platform). The upper body still feels the base's
+  /// accelerations through its joint to the moving platform. false: the old model, the virtual
+  /// joints as ODE slider/slider/hinge velocity motors with max_force_n, everything one island
+  /// (slow).
   bool kinematic_platform{true};
 };
 
@@ -114,6 +119,16 @@ struct PlantConfig {
   bool self_collision{true};
   double contact_mu{0.8};
   int max_contacts_per_pair{4};
+  /// Joints whose child subtree is simulated on a kinematic copy of its parent body (pose and
+  /// velocity copied every step) so that it forms an ODE island of its own: dWorldStep's cost
+  /// grows with the cube of an island's constraint rows, and Justin's 24 finger bodies are more
+  /// than half of the upper body's rows. The parent carries the subtree's mass and inertia as
+  /// if rigid at the initial pose, with the gravity moment of the actual pose; what the parent
+  /// does not feel is the subtree's motion relative to it (its joint torques and relative
+  /// accelerations), and the subtree feels the parent's motion one step late. Meant for light
+  /// end effectors (the fingers: 0.1 kg links on a 0.8 kg hand). Joints from a kinematic
+  /// platform get such a copy always (exact there: the platform's motion is prescribed).
+  std::vector<std::string> decoupled_joints;
   /// Links without URDF box/sphere/cylinder collisions get a capsule of this radius from the
   /// link origin to its child joint (if it has exactly one child at a distance > radius).
   double fallback_capsule_radius_m{0.04};
