@@ -107,6 +107,7 @@ legs:
   mass: 5.0  # kg, [0.1, 500.0]: leg admittance virtual mass
   damping: 300.0  # Ns/m, [1.0, 10000.0]: leg admittance damping
   stiffness: 1000.0  # N/m, [0.0, 100000.0]: leg admittance spring towards leg length 0
+  max_steering_rate: 4.0  # rad/s, [0.0, 50.0]: workless limiter: steering rate the ICR motion may demand (0 = off)
   max_velocity: 0.2  # m/s, [0.0, 1.0]: leg velocity command limit (URDF 0.2 m/s)
   tracking_gain: 10.0  # 1/s, [0.0, 100.0]: leg command correction towards the desired length
   limit_margin: 0.005  # m, [0.0, 0.05]: desired leg lengths stay this far inside the URDF limits

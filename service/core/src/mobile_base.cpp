@@ -144,6 +144,54 @@ double LegRepulsionForce(const IcrFieldGeometry& geometry, int wheel, const Eige
   return max_force * t * t * norm_a_dd_dl;
 }
 
+Eigen::Vector3d SteeringRateRow(const Eigen::Vector2d& p_P, const Eigen::Vector3d& n,
+                                double length_scale, const Eigen::Vector2d& pdot_P) noexcept {
+  // u = C n + ṗ with C = (1/L) [[0, L, −p_y], [−L, 0, p_x]] (the wheel velocity, §7).
+  const double L = length_scale;
+  const Eigen::Vector2d u =
+      Eigen::Vector2d(n.y() - n.z() * p_P.y() / L, n.z() * p_P.x() / L - n.x()) + pdot_P;
+  const double u2 = u.squaredNorm();
+  if (!(u2 > 1e-18)) return Eigen::Vector3d::Zero();
+  // β̇ = (u × C ṅ) / ‖u‖² = perp(u)ᵀ C ṅ / ‖u‖², perp(u) = (−u_y, u_x).
+  const Eigen::Vector2d r = Eigen::Vector2d(-u.y(), u.x()) / u2;
+  return {-r.y(), r.x(), (-r.x() * p_P.y() + r.y() * p_P.x()) / L};
+}
+
+Eigen::Vector3d IcrRateLimiterForce(const std::array<Eigen::Vector2d, kMaxWheels>& wheels_P,
+                                    const std::array<Eigen::Vector2d, kMaxWheels>& wheel_rates_P,
+                                    int num_wheels, const Eigen::Vector3d& n,
+                                    const Eigen::Vector3d& delta_n, const Eigen::Vector3d& g,
+                                    double dt, double length_scale, double max_rate,
+                                    double max_change) noexcept {
+  Eigen::Vector3d f = Eigen::Vector3d::Zero();
+  const int count = std::clamp(num_wheels, 0, kMaxWheels);
+  if (!(dt > 0.0) || !(max_rate > 0.0) || !(n.norm() > kMinSpeed)) return f;
+  std::array<Eigen::Vector3d, kMaxWheels> w{};
+  for (int i = 0; i < count; ++i)
+    w[i] = SteeringRateRow(wheels_P[i], n, length_scale, wheel_rates_P[i]);
+  const double step_cap = max_rate * dt;
+  Eigen::Vector3d dn = delta_n;
+  // Two Gauss–Seidel sweeps over the wheels: each clips its own steering step with a force
+  // along its own row w_i (w_i ⊥ n: workless); the wheel nearest the ICR dominates anyway.
+  for (int sweep = 0; sweep < 2; ++sweep) {
+    for (int i = 0; i < count; ++i) {
+      const double gain = dt * w[i].dot(g.cwiseProduct(w[i]));
+      if (!(gain > 0.0)) continue;
+      const double step = w[i].dot(dn);
+      const double excess = step - std::clamp(step, -step_cap, step_cap);
+      if (excess == 0.0) continue;
+      const double lambda = -excess / gain;
+      f += lambda * w[i];
+      dn += (lambda * dt) * g.cwiseProduct(w[i]);
+    }
+  }
+  // Never more than the other forces' own effect: an estimate spoilt by a clipped or stopped
+  // admittance step must not kick the base.
+  const double change = (dt * g.cwiseProduct(f)).norm();
+  if (change > max_change && change > 0.0) f *= max_change / change;
+  return f;
+}
+
 std::vector<WheelConfig> JustinWheels() {
   const char* const names[] = {"fl", "fr", "rl", "rr"};
   const double xy[4][2] = {{0.343, 0.257}, {0.343, -0.257}, {-0.343, 0.257}, {-0.343, -0.257}};
@@ -201,6 +249,9 @@ void MobileBase::Reset(const Eigen::Ref<const Eigen::VectorXd>& leg_length) noex
     last_v_[i].setZero();
   }
   have_last_v_ = false;
+  have_last_n_ = false;
+  last_n_.setZero();
+  last_force_n_.setZero();
   force_.setZero();
 }
 
@@ -218,8 +269,33 @@ const Eigen::Vector3d& MobileBase::ComputeIcrForce(const Eigen::Vector3d& nu_P,
                                                    const ParameterSet& p) noexcept {
   const double L = p[ParamId::kIcrLengthScale];
   UpdateGeometry(L, p);
-  EvaluateIcrField(geometry_, nu_P, L, p[ParamId::kIcrWeight] * p[ParamId::kIcrGain], field_);
+  const double weight = p[ParamId::kIcrWeight];
+  EvaluateIcrField(geometry_, nu_P, L, weight * p[ParamId::kIcrGain], field_);
   force_ = field_.force;
+  // n = A ν and the field force in n-space (f_ν = Aᵀ f_n).
+  const Eigen::Vector3d n(-nu_P.y(), nu_P.x(), L * nu_P.z());
+  Eigen::Vector3d f_n(-force_.y(), force_.x(), force_.z() / L);
+  const double dt = p[ParamId::kControlPeriod];
+  const double max_rate = p[ParamId::kIcrMaxSteeringRate];
+  const Eigen::Vector3d g(1.0 / p[ParamId::kBaseMassTranslational],
+                          1.0 / p[ParamId::kBaseMassTranslational],
+                          L * L / p[ParamId::kBaseInertiaRotational]);
+  const bool moving = n.norm() > kMinSpeed;
+  if (weight > 0.0 && max_rate > 0.0 && have_last_n_ && moving) {
+    // Other forces of this step ≈ those of the last one (one-step delay at 1 kHz): the change
+    // of n since then minus what the last ICR force contributed.
+    const Eigen::Vector3d dn_other = (n - last_n_) - dt * g.cwiseProduct(last_force_n_);
+    const Eigen::Vector3d dn = dn_other + dt * g.cwiseProduct(f_n);
+    std::array<Eigen::Vector2d, kMaxWheels> rates{};
+    for (int i = 0; i < n_; ++i) rates[i] = leg_rate_[i] * axis_[i];
+    const Eigen::Vector3d f_limit = weight * IcrRateLimiterForce(wheels_P_, rates, n_, n, dn, g, dt,
+                                                                 L, max_rate, dn_other.norm());
+    f_n += f_limit;
+    force_ += Eigen::Vector3d(f_limit.y(), -f_limit.x(), L * f_limit.z());
+  }
+  last_n_ = n;
+  last_force_n_ = f_n;
+  have_last_n_ = moving;
   return force_;
 }
 

@@ -2,9 +2,14 @@
 // 5.7 cm, streamed to the base pose task, on the ODE plant's steered wheels (rate ≤ 5 rad/s).
 // The base-only part of the Justin URDF is simulated (platform and wheel modules; the upper body
 // plays no part in the ICR experiment and would cost ~3 ms per step).
-//   Figs. 11, 12: ICR repulsion off vs on → the steering-rate peaks drop and stay below 5 rad/s;
-//                 the path deviation from the nominal trajectory is reported.
-//   Fig. 13:      ICR repulsion on, legs held vs leg repulsion on → deviation reported (the paper
+//   Figs. 11, 12: ICR avoidance off vs on → the steering-rate peaks drop and, with it on, stay
+//                 below the plant's 5 rad/s (the nominal motion alone needs ~13 rad/s and
+//                 saturates); the path deviation from the nominal trajectory is reported.
+//                 "On" is the field plus the workless rate limiter (icr.max_steering_rate); the
+//                 field alone is run and reported too: it keeps the ICR away from the wheels but
+//                 raises the peaks (the ICR, held back on approach by a radial field, is released
+//                 past the wheel and sweeps round it fast).
+//   Fig. 13:      ICR avoidance on, legs held vs leg repulsion on → deviation reported (the paper
 //                 saw 32 % less with legs).
 #include <gtest/gtest.h>
 
@@ -118,7 +123,9 @@ struct RunResult {
   std::vector<std::array<double, 8>> trace;  // t, c_x, c_y, β̇ fl, fr, rl, rr, leg fl
 };
 
-RunResult Simulate(bool icr, bool legs, double icr_gain = 3000.0, double legs_gain = 600.0) {
+// max_rate < 0: the default icr.max_steering_rate; 0: the rate limiter off (the field alone).
+RunResult Simulate(bool icr, bool legs, double icr_gain = 3000.0, double legs_gain = 600.0,
+                   double max_rate = -1.0) {
   const std::string urdf = BaseOnlyUrdf();
   PlantSim plant(urdf, BasePlant());
   core::ModelOptions options;
@@ -143,6 +150,7 @@ RunResult Simulate(bool icr, bool legs, double icr_gain = 3000.0, double legs_ga
   p[core::ParamId::kLegsWeight] = legs ? 1.0 : 0.0;
   p[core::ParamId::kIcrGain] = icr_gain;
   p[core::ParamId::kLegsGain] = legs_gain;
+  if (max_rate >= 0.0) p[core::ParamId::kIcrMaxSteeringRate] = max_rate;
   const core::RampedParameters params(p);
 
   std::vector<int> index;
@@ -250,9 +258,11 @@ TEST(Fig11to13, DISABLED_GainSweep) {
 
 TEST(Fig11to13, IcrRepulsionLowersSteeringPeaksAndLegsReduceTheDeviation) {
   const RunResult off = Simulate(false, false);
+  const RunResult field = Simulate(true, false, 1000.0, 600.0, 0.0);
   const RunResult on = Simulate(true, false, 1000.0);
   const RunResult legs = Simulate(true, true, 1000.0, 1000.0);
   Print("ICR off, legs held", off);
+  Print("field only (no limit)", field);
   Print("ICR on, legs held", on);
   Print("ICR on, legs on", legs);
   std::printf("Fig. 11/12 trace (every 50 ms): t  c_x c_y [off | on | on+legs]  steer fl rl\n");
@@ -267,25 +277,32 @@ TEST(Fig11to13, IcrRepulsionLowersSteeringPeaksAndLegsReduceTheDeviation) {
   const double peak_off = Peak(off.peak_steering_demand);
   const double peak_on = Peak(on.peak_steering_demand);
   std::printf(
-      "Fig. 12: steering-rate demand peak %.2f → %.2f rad/s (%+.0f %%); measured %.2f → %.2f "
-      "rad/s\n",
-      peak_off, peak_on, 100.0 * (peak_on / peak_off - 1.0), Peak(off.peak_steering_measured),
-      Peak(on.peak_steering_measured));
+      "Fig. 12: steering-rate demand peak %.2f → %.2f rad/s (%+.0f %%; field alone %.2f); "
+      "measured at the plant %.2f → %.2f rad/s (field alone %.2f)\n",
+      peak_off, peak_on, 100.0 * (peak_on / peak_off - 1.0), Peak(field.peak_steering_demand),
+      Peak(off.peak_steering_measured), Peak(on.peak_steering_measured),
+      Peak(field.peak_steering_measured));
   std::printf(
       "Fig. 13: ICR deviation rms %.4f m (legs held) → %.4f m (legs on): %+.0f %%; path "
-      "deviation rms %.4f → %.4f m: %+.0f %%\n",
+      "deviation rms %.4f → %.4f m: %+.0f %% (paper: −32 %%)\n",
       on.rms_icr_deviation, legs.rms_icr_deviation,
       100.0 * (legs.rms_icr_deviation / on.rms_icr_deviation - 1.0), on.rms_path_deviation,
       legs.rms_path_deviation, 100.0 * (legs.rms_path_deviation / on.rms_path_deviation - 1.0));
 
-  // Without repulsion the trajectory is infeasible: the steering saturates.
+  // Without avoidance the trajectory is infeasible: the steering saturates at the plant.
   EXPECT_GE(Peak(off.peak_steering_measured), 4.99);
-  // With it the ICR keeps (at least twice) further from the wheels. NOT reproduced (reported,
-  // not asserted): the paper's lower steering-rate peaks. Here the deflection itself moves the
-  // ICR fast while the stiff base pose spring pulls it back, so the demanded peak rises
-  // (13 → 18 rad/s at κ = 1000) and the measured rates still touch 5 rad/s.
+  // With it the peaks drop, demanded and measured, and stay below the plant's limit.
+  EXPECT_LT(peak_on, 0.5 * peak_off);
+  EXPECT_LT(Peak(on.peak_steering_measured), 4.9);
+  EXPECT_LT(peak_on, 4.9);
+  // The ICR keeps (at least twice) further from the wheels.
   EXPECT_GT(on.min_icr_wheel_distance, 2.0 * off.min_icr_wheel_distance);
-  // The legs extend away from the ICR and stay inside their limits.
+  // The price: a (bounded) deviation from the nominal path.
+  EXPECT_LT(on.rms_path_deviation, 1.2 * off.rms_path_deviation);
+  // The legs extend away from the ICR and stay inside their limits. NOT asserted: their
+  // steering peaks (the leg rate reverses as the ICR passes a wheel and turns it fast; the
+  // limiter accounts for the leg rate but not for its change) and the paper's 32 % less
+  // deviation (reported above).
   EXPECT_GT(legs.max_leg[0], 0.005);
   for (double leg : legs.max_leg) EXPECT_LE(leg, 0.10 + 1e-6);
 }

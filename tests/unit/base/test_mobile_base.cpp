@@ -396,5 +396,93 @@ TEST(MobileBase, SteeringRateDiagnosticMatchesTheIcrBound) {
   EXPECT_NEAR(peak, 0.5 / 0.1, 0.01);
 }
 
+TEST(IcrRateLimiter, SteeringRowIsTheDerivativeOfTheSteeringAngle) {
+  std::mt19937_64 rng(7);
+  std::normal_distribution<double> normal;
+  for (int trial = 0; trial < 50; ++trial) {
+    const Eigen::Vector2d p(normal(rng) * 0.3, normal(rng) * 0.3);
+    const Eigen::Vector2d pdot(normal(rng) * 0.05, normal(rng) * 0.05);
+    const Eigen::Vector3d n(normal(rng), normal(rng), normal(rng));
+    const Eigen::Vector3d dn(normal(rng), normal(rng), normal(rng));
+    auto angle = [&](const Eigen::Vector3d& m) {
+      // ν from n = (−v_y, v_x, L ω)
+      const Eigen::Vector2d v = WheelVelocity(p, pdot, Eigen::Vector3d(m.y(), -m.x(), m.z() / kL));
+      return std::atan2(v.y(), v.x());
+    };
+    const double h = 1e-6;
+    const double fd = std::remainder(angle(n + h * dn) - angle(n - h * dn), 2.0 * kPi) / (2 * h);
+    EXPECT_NEAR(SteeringRateRow(p, n, kL, pdot).dot(dn), fd, 1e-5 * (1.0 + std::abs(fd)));
+    EXPECT_NEAR(SteeringRateRow(p, n, kL).dot(n), 0.0, 1e-9);
+  }
+}
+
+TEST(IcrRateLimiter, ClipsTheSteeringStepWithoutWorkAndOnlyWhenNeeded) {
+  const auto wheels = JustinFootprint();
+  std::array<Eigen::Vector2d, kMaxWheels> still;
+  for (Eigen::Vector2d& v : still) v.setZero();
+  const Eigen::Vector3d g(1.0 / 60.0, 1.0 / 60.0, kL * kL / 15.0);
+  const double dt = 1e-3;
+  const double cap = 4.0;
+  // ICR 0.1 m below wheel fl, ω = 0.5, moving along −x at 2 m/s (needs ~20 rad/s at fl).
+  const Eigen::Vector2d c(0.343, 0.157);
+  const Eigen::Vector3d nu = AboutPoint(c, 0.5);
+  const Eigen::Vector3d n(-nu.y(), nu.x(), kL * nu.z());
+  const Eigen::Vector3d nu_next = AboutPoint(c - Eigen::Vector2d(2.0 * dt, 0.0), 0.5);
+  const Eigen::Vector3d dn = Eigen::Vector3d(-nu_next.y(), nu_next.x(), kL * nu_next.z()) - n;
+  const Eigen::Vector3d f =
+      IcrRateLimiterForce(wheels, still, 4, n, dn, g, dt, kL, cap, 10.0 * dn.norm());
+  EXPECT_GT(f.norm(), 0.0);
+  EXPECT_NEAR(f.dot(n), 0.0, 1e-9 * f.norm() * n.norm());  // workless
+  const Eigen::Vector3d dn_new = dn + dt * g.cwiseProduct(f);
+  for (int i = 0; i < 4; ++i) {
+    const double before = std::abs(SteeringRateRow(wheels[i], n, kL).dot(dn)) / dt;
+    const double after = std::abs(SteeringRateRow(wheels[i], n, kL).dot(dn_new)) / dt;
+    EXPECT_LE(after, std::max(cap, before) + 1e-6) << "wheel " << i;
+  }
+  EXPECT_GT(std::abs(SteeringRateRow(wheels[0], n, kL).dot(dn)) / dt, 15.0);
+  EXPECT_NEAR(std::abs(SteeringRateRow(wheels[0], n, kL).dot(dn_new)) / dt, cap, 0.05);
+  // Slow enough: no force. Bounded by max_change.
+  EXPECT_EQ(IcrRateLimiterForce(wheels, still, 4, n, 0.1 * dn, g, dt, kL, cap, 1.0).norm(), 0.0);
+  const Eigen::Vector3d small = IcrRateLimiterForce(wheels, still, 4, n, dn, g, dt, kL, cap, 1e-6);
+  EXPECT_LE((dt * g.cwiseProduct(small)).norm(), 1e-6 * (1.0 + 1e-9));
+}
+
+TEST(IcrRateLimiter, MobileBaseKeepsTheDemandedRateAndAllocatesNothing) {
+  // The admittance's step is emulated: ν changes by the external push plus M⁻¹ f dt.
+  MobileBase base = MobileBase::Configure(JustinWheels());
+  ParameterSet p = ParameterSet::Defaults();
+  p[ParamId::kLegsWeight] = 0.0;
+  p[ParamId::kIcrGain] = 0.0;  // the limiter alone
+  base.Reset(Eigen::VectorXd());
+  Eigen::VectorXd leg_velocity = Eigen::VectorXd::Zero(4);
+  MobileBaseDiagnostics diag;
+  const double dt = p[ParamId::kControlPeriod];
+  const Eigen::Vector3d inv_m(1.0 / p[ParamId::kBaseMassTranslational],
+                              1.0 / p[ParamId::kBaseMassTranslational],
+                              1.0 / p[ParamId::kBaseInertiaRotational]);
+  Eigen::Vector3d nu = AboutPoint(Eigen::Vector2d(0.843, 0.157), 0.5);
+  double peak = 0.0;
+  double power = 0.0;
+  {
+    test::CountAllocations guard;
+    for (int k = 0; k < 1000; ++k) {
+      // An open-loop push that alone would move the ICR along −x at 1 m/s past wheel fl at
+      // 0.1 m (≈ 10 rad/s there).
+      auto nominal = [](int step) {
+        return AboutPoint(Eigen::Vector2d(0.843 - 1.0 * step * 1e-3, 0.157), 0.5);
+      };
+      const Eigen::Vector3d push = (nominal(k + 1) - nominal(k)).cwiseQuotient(inv_m) / dt;
+      const Eigen::Vector3d f = base.ComputeIcrForce(nu, p);
+      power = std::max(power, std::abs(nu.dot(f)));
+      nu += dt * inv_m.cwiseProduct(push + f);
+      base.UpdateLegs(nu, Eigen::VectorXd(), p, dt, leg_velocity, diag);
+      if (k > 2) peak = std::max(peak, diag.steering_rate[0]);
+    }
+    EXPECT_EQ(guard.count(), 0u);
+  }
+  EXPECT_LT(peak, p[ParamId::kIcrMaxSteeringRate] * 1.1);
+  EXPECT_LT(power, 1e-9);
+}
+
 }  // namespace
 }  // namespace rwbc::core

@@ -119,6 +119,32 @@ void EvaluateIcrField(const IcrFieldGeometry& geometry, const Eigen::Vector3d& n
                                        const Eigen::Vector3d& h, const Eigen::Vector2d& leg_axis_P,
                                        double max_force) noexcept;
 
+/// Steering rate of a wheel at a_i = (p_i, L) per unit change of n = (−v_y, v_x, L ω):
+/// β̇_i = w_iᵀ ṅ, w_i = C_iᵀ perp(u)/‖u‖² with u = C_i n the wheel velocity (C_i n = (n × a_i)_xy
+/// / L). w_i ⊥ n (changing only the speed does not steer). \return zero when the wheel is at the
+/// ICR (‖u‖ < 1e-9 m/s) or for n = 0.
+/// \param pdot_P the wheel's velocity relative to the platform (leg motion), added to u
+[[nodiscard]] Eigen::Vector3d SteeringRateRow(const Eigen::Vector2d& p_P, const Eigen::Vector3d& n,
+                                              double length_scale,
+                                              const Eigen::Vector2d& pdot_P = {0.0, 0.0}) noexcept;
+
+/// Workless ICR-rate limiter [chosen, METHOD.md §7: |β̇_i| ≤ ‖ṗ_i − ċ‖ / ‖p_i − c‖ — the ICR has
+/// no inertia, so near a wheel a modest ICR speed already demands a large steering rate]. Given
+/// the change Δn of n = A ν that the admittance is about to make in one step dt (all forces, the
+/// ICR field included), returns the smallest-effort force f_n (in n-space; f_ν = Aᵀ f_n) of the
+/// form Σ λ_i w_i that brings every wheel's steering step w_iᵀ Δn within ± max_rate dt. Each w_i ⊥
+/// n, so νᵀ f_ν = nᵀ f_n = 0: the limiter does no work (the closed loop stays passive), it only
+/// slows the turning of ν. Its effect is bounded by ‖dt G f_n‖ ≤ `max_change`.
+/// \param wheels_P wheel positions (first num_wheels), \param wheel_rates_P their leg velocities
+/// \param n A ν, \param delta_n predicted Δn
+/// \param g diagonal of G = A M_b⁻¹ Aᵀ (1/m, 1/m, L²/I), \param max_change bound on the change
+/// the limiter may make, (m/s)
+[[nodiscard]] Eigen::Vector3d IcrRateLimiterForce(
+    const std::array<Eigen::Vector2d, kMaxWheels>& wheels_P,
+    const std::array<Eigen::Vector2d, kMaxWheels>& wheel_rates_P, int num_wheels,
+    const Eigen::Vector3d& n, const Eigen::Vector3d& delta_n, const Eigen::Vector3d& g, double dt,
+    double length_scale, double max_rate, double max_change) noexcept;
+
 // ---------------------------------------------------------------------------------------------
 // The base as the controller sees it
 
@@ -170,6 +196,9 @@ class MobileBase {
 
   /// ICR repulsion force for the admittance's current velocity, in P (N, N, Nm); zero when
   /// icr.weight = 0 or for no wheels. Uses the wheel positions at the latest leg lengths.
+  /// With icr.max_steering_rate > 0 it adds the workless rate limiter (IcrRateLimiterForce);
+  /// the step's other forces are estimated from the change of ν since the previous call (the
+  /// admittance M_b = base.mass_translational / base.inertia_rotational, dt = control.period).
   /// \return a reference into this object, valid until the next call
   const Eigen::Vector3d& ComputeIcrForce(const Eigen::Vector3d& nu_P,
                                          const ParameterSet& p) noexcept;
@@ -205,6 +234,10 @@ class MobileBase {
   IcrFieldResult field_;
   Eigen::Vector3d force_{Eigen::Vector3d::Zero()};
   Eigen::Vector2d last_icr_{Eigen::Vector2d::Zero()};
+  // Rate limiter memory: n = A ν and the n-space force of the previous ComputeIcrForce.
+  Eigen::Vector3d last_n_{Eigen::Vector3d::Zero()};
+  Eigen::Vector3d last_force_n_{Eigen::Vector3d::Zero()};
+  bool have_last_n_{false};
 };
 
 }  // namespace rwbc::core
