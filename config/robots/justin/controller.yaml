@@ -49,10 +49,17 @@ manipulability:
   # torso and arm limits (tests/unit/controller/test_passivity.cpp, ThresholdIsTheFifteenPercentQuantile:
   # 0.001205; median 0.0039).
   threshold: 0.0012  # m^6, [1e-9, 10.0]: activation threshold m0 of sqrt(det(J J^T)) (scaled arm Jacobian)
-  gain: 10.0  # Nm, [0.0, 200.0]: manipulability potential gain k_m
+  # k_m = 50 (was 10): the far-goal swing reaches the floor within ~60 ms; the potential and its
+  # damping must stop it there (far-goal test: min m / m0 was 0.32 at 10, 0.56 at 50).
+  gain: 50.0  # Nm, [0.0, 200.0]: manipulability potential gain k_m
   length_scale: 0.4  # m, [0.01, 5.0]: length that scales the angular rows of the arm Jacobian
   damping_ratio: 0.7  # 1, [0.0, 2.0]: manipulability damping ratio
   weight: 1.0  # 1, [0.0, 1.0]: manipulability avoidance on / off
+  # Below m0 each arm's row grad m enters the continuous null-space projector above the TCP
+  # impedances (METHOD.md §4, §10) with a = smoothstep((m0 - m)/(m0 - m1)), m1 = floor_fraction * m0,
+  # so a goal outside the workspace cannot stretch the arm below m1 (closed-loop far-goal test).
+  floor_fraction: 0.4  # 1, [0.05, 0.95]: hard floor m1 = fraction * m0: the row grad m is fully in the continuous projector there
+  activation_time: 0.05  # s, [0.01, 2.0]: continuous projector: activation rate limit of the grad m rows, |da/dt| <= 1/T
 
 nullspace_damping:
   gain: 2.0  # Nms/rad, [0.0, 200.0]: null-space damping D_n (upper body)

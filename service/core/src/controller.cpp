@@ -280,7 +280,7 @@ Controller Controller::Configure(const Model& model, const ControllerConfig& con
   }
 
   c.projector_ = TaskSpaceProjector(n);
-  c.continuous_ = ContinuousProjector(n, std::max(1, num_rows));
+  c.continuous_ = ContinuousProjector(n, std::max(1, num_rows + kNumSides));
   c.p_ = ParameterSet::Defaults();
   c.mt_ws_.emplace(model);
   c.J_tcp_ = Matrix12Xd::Zero(kMaxTaskRows, n);
@@ -291,6 +291,7 @@ Controller Controller::Configure(const Model& model, const ControllerConfig& con
   c.tau_level1_ = Eigen::VectorXd::Zero(n);
   c.tau_level2_ = Eigen::VectorXd::Zero(n);
   c.tau_rest_ = Eigen::VectorXd::Zero(n);
+  c.tau_constraint_ = Eigen::VectorXd::Zero(n);
   c.tau_damping_ = Eigen::VectorXd::Zero(n);
   c.tau_task_ = Eigen::VectorXd::Zero(n);
   c.tau_cmd_ = Eigen::VectorXd::Zero(n);
@@ -400,6 +401,9 @@ Status Controller::Activate(const Model& model, const RobotState& state,
   const TaskContext ctx{model,   ws,      mt_ws_->M, Mt_factor_,
                         state.q, state.v, p_,        p_[ParamId::kControlPeriod]};
   limits_.ResetActivations(ctx);
+  for (int s = 0; s < kNumSides; ++s) {
+    if (has_arm_[s]) manipulability_[s].ResetActivation(ctx, J_tcp_.middleRows<6>(6 * s));
+  }
   active_ = true;
   last_time_ = state.time;
   have_last_time_ = true;
@@ -474,41 +478,65 @@ Status Controller::Step(const Model& model, const RobotState& state, const Refer
   tau_rest_ += posture_.torque();
   diag.tasks[Slot(TaskId::kPosture)] = posture_.report();
   clock.Mark(Stage::kPosture);
+  limits_.Compute(ctx);
+  diag.tasks[Slot(TaskId::kJointLimits)] = limits_.report();
+  tau_constraint_ = limits_.torque();
+  clock.Mark(Stage::kJointLimits);
+  const bool manipulability_constraint = config_.manipulability_constraint;
   for (int s = 0; s < kNumSides; ++s) {
     const std::size_t slot =
         Slot(s == 0 ? TaskId::kManipulabilityRight : TaskId::kManipulabilityLeft);
     diag.tasks[slot] = TaskReport{};
+    diag.manipulability_activation[s] = 0.0;
     if (!has_arm_[s]) continue;
     manipulability_[s].Compute(ctx, J_tcp_.middleRows<6>(6 * s));
-    tau_rest_ += manipulability_[s].torque();
+    (manipulability_constraint ? tau_constraint_ : tau_rest_) += manipulability_[s].torque();
     diag.tasks[slot] = manipulability_[s].report();
     diag.manipulability[s] = manipulability_[s].manipulability();
   }
   clock.Mark(Stage::kManipulability);
-  limits_.Compute(ctx);
-  diag.tasks[Slot(TaskId::kJointLimits)] = limits_.report();
+
+  // The continuous projector (§4) over the end-stop rows and the arms' ∇m rows.
+  const bool is_static = config_.projector == ProjectorType::kStatic;
+  continuous_.Clear();
   diag.limit_rows_in_projector = 0;
-  if (config_.continuous_limit_projection && limits_.active_rows() > 0) {
-    const bool is_static = config_.projector == ProjectorType::kStatic;
-    continuous_.Update(limits_.active_JT(),
-                       is_static ? limits_.active_JT() : limits_.active_Minv_JT(),
-                       limits_.active_activation());
-    diag.limit_rows_in_projector = continuous_.rows();
+  if (config_.continuous_limit_projection) {
+    const auto JT = limits_.active_JT();
+    const auto Minv_JT = is_static ? limits_.active_JT() : limits_.active_Minv_JT();
+    const auto a = limits_.active_activation();
+    for (int i = 0; i < limits_.active_rows(); ++i) {
+      if (continuous_.AddRow(JT.col(i), Minv_JT.col(i), a(i))) ++diag.limit_rows_in_projector;
+    }
   }
-  const bool use_continuous = diag.limit_rows_in_projector > 0;
+  if (manipulability_constraint) {
+    for (int s = 0; s < kNumSides; ++s) {
+      if (!has_arm_[s]) continue;
+      const ManipulabilityTask& task = manipulability_[s];
+      const double a = task.activation();
+      if (a > 0.0 &&
+          continuous_.AddRow(task.row_T(), is_static ? task.row_T() : task.Minv_row_T(), a)) {
+        diag.manipulability_activation[s] = a;
+      }
+    }
+  }
+  if (!continuous_.Factorize()) {
+    diag.limit_rows_in_projector = 0;
+    diag.manipulability_activation.fill(0.0);
+  }
+  const bool use_continuous = continuous_.rows() > 0;
   clock.Mark(Stage::kJointLimits);
   if (config_.limits_above_tcp) {
-    // τ_limits + N_c (τ_level1 + N τ_rest): an active end stop is not pushed through by the
-    // TCP impedances (goals outside the workspace). tau_level2_ carries everything but
-    // level 1 so that the sum below is unchanged.
+    // τ_c + N_c (τ_level1 + N τ_rest): an active end stop or manipulability row is not pushed
+    // through by the TCP impedances (goals outside the workspace). tau_level2_ carries
+    // everything but level 1 so that the sum below is unchanged.
     projector_.Apply(tau_rest_);
     tau_level2_ = tau_level1_ + tau_rest_;
     if (use_continuous) continuous_.Apply(tau_level2_);
-    tau_level2_ += limits_.torque() - tau_level1_;
+    tau_level2_ += tau_constraint_ - tau_level1_;
   } else {
-    // N (τ_limits + N_c τ_rest): end stops above the other level-2 tasks only.
+    // N (τ_c + N_c τ_rest): end stops and manipulability above the other level-2 tasks only.
     if (use_continuous) continuous_.Apply(tau_rest_);
-    tau_level2_ = limits_.torque() + tau_rest_;
+    tau_level2_ = tau_constraint_ + tau_rest_;
     projector_.Apply(tau_level2_);
   }
 

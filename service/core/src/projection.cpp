@@ -66,30 +66,33 @@ ContinuousProjector::ContinuousProjector(int n, int max_rows)
     : JcT_(Eigen::MatrixXd::Zero(n, max_rows)),
       Minv_JcT_(Eigen::MatrixXd::Zero(n, max_rows)),
       L_(Eigen::MatrixXd::Zero(max_rows, max_rows)),
+      diagG_(Eigen::VectorXd::Zero(max_rows)),
       y_(Eigen::VectorXd::Zero(max_rows)) {}
 
-bool ContinuousProjector::Update(const Eigen::Ref<const Eigen::MatrixXd>& JcT,
-                                 const Eigen::Ref<const Eigen::MatrixXd>& Minv_JcT,
-                                 const Eigen::Ref<const Eigen::VectorXd>& a) noexcept {
-  k_ = 0;
-  const int k_in = static_cast<int>(a.size());
-  if (k_in > L_.rows() || JcT.cols() != k_in || Minv_JcT.cols() != k_in) return false;
-  // Keep active rows; fold A into the stored columns: Ĵᵀ = Jcᵀ A (METHOD.md §4, [chosen]).
-  Eigen::VectorXd& diagG = y_;  // reused as scratch before the solve
-  for (int i = 0; i < k_in; ++i) {
-    const double ai = a(i) > 1.0 ? 1.0 : a(i);
-    if (!(ai > 0.0)) continue;
-    JcT_.col(k_) = ai * JcT.col(i);
-    Minv_JcT_.col(k_) = ai * Minv_JcT.col(i);
-    diagG(k_) = (1.0 - ai) * JcT.col(i).dot(Minv_JcT.col(i));
-    ++k_;
+bool ContinuousProjector::AddRow(const Eigen::Ref<const Eigen::VectorXd>& jT,
+                                 const Eigen::Ref<const Eigen::VectorXd>& Minv_jT,
+                                 double a) noexcept {
+  const double ai = a > 1.0 ? 1.0 : a;
+  if (!(ai > 0.0) || k_ >= L_.rows() || jT.size() != JcT_.rows() || Minv_jT.size() != JcT_.rows()) {
+    return false;
   }
-  if (k_ == 0) return true;
+  // A zero row (a manipulability gradient at m = 0) would make B singular and drop every row.
+  const double g = jT.dot(Minv_jT);
+  if (!(g > 0.0)) return false;
+  // Fold A into the stored columns: Ĵᵀ = Jcᵀ A (METHOD.md §4, [chosen]).
+  JcT_.col(k_) = ai * jT;
+  Minv_JcT_.col(k_) = ai * Minv_jT;
+  diagG_(k_) = (1.0 - ai) * g;
+  ++k_;
+  return true;
+}
+
+bool ContinuousProjector::Factorize() noexcept {
   // B = Ĵ M̃⁻¹ Ĵᵀ + (I − A) diag(G), factorised in place (lower Cholesky, no allocation).
   for (int i = 0; i < k_; ++i) {
     for (int j = 0; j <= i; ++j) {
       double b = JcT_.col(i).dot(Minv_JcT_.col(j));
-      if (i == j) b += diagG(i);
+      if (i == j) b += diagG_(i);
       for (int m = 0; m < j; ++m) b -= L_(i, m) * L_(j, m);
       if (i == j) {
         if (!(b > 1e-300)) {
@@ -103,6 +106,16 @@ bool ContinuousProjector::Update(const Eigen::Ref<const Eigen::MatrixXd>& JcT,
     }
   }
   return true;
+}
+
+bool ContinuousProjector::Update(const Eigen::Ref<const Eigen::MatrixXd>& JcT,
+                                 const Eigen::Ref<const Eigen::MatrixXd>& Minv_JcT,
+                                 const Eigen::Ref<const Eigen::VectorXd>& a) noexcept {
+  k_ = 0;
+  const int k_in = static_cast<int>(a.size());
+  if (k_in > L_.rows() || JcT.cols() != k_in || Minv_JcT.cols() != k_in) return false;
+  for (int i = 0; i < k_in; ++i) AddRow(JcT.col(i), Minv_JcT.col(i), a(i));
+  return Factorize();
 }
 
 void ContinuousProjector::Apply(Eigen::Ref<Eigen::VectorXd> tau) noexcept {

@@ -270,6 +270,21 @@ double ManipulabilityTask::Manipulability(const Eigen::Ref<const Matrix6Xd>& J_W
   return m;
 }
 
+double ManipulabilityTask::TargetActivation(const ParameterSet& p) const noexcept {
+  // METHOD.md §4 activation with d = m, d₀ = m₀, d₁ = m₁ = floor_fraction · m₀ [chosen].
+  // Anticipating m + t_p min(0, ṁ) and a faster rate limit were tried on the far-goal test and
+  // went deeper below m₀: the row also removes the TCP damping along ∇m, which was braking.
+  const double m0 = p[ParamId::kManipulabilityThreshold];
+  const double m1 = p[ParamId::kManipulabilityFloorFraction] * m0;
+  return p[ParamId::kManipulabilityWeight] * Smoothstep5((m0 - m_) / (m0 - m1));
+}
+
+void ManipulabilityTask::ResetActivation(const TaskContext& ctx,
+                                         const Eigen::Ref<const Matrix6Xd>& J_WF) noexcept {
+  m_ = Manipulability(J_WF, arm_, ctx.p[ParamId::kManipulabilityLengthScale], grad_);
+  activation_ = TargetActivation(ctx.p);
+}
+
 void ManipulabilityTask::Compute(const TaskContext& ctx,
                                  const Eigen::Ref<const Matrix6Xd>& J_WF) noexcept {
   const ParameterSet& p = ctx.p;
@@ -278,15 +293,21 @@ void ManipulabilityTask::Compute(const TaskContext& ctx,
   const double k_m = p[ParamId::kManipulabilityGain];
   m_ = Manipulability(J_WF, arm_, p[ParamId::kManipulabilityLengthScale], grad_);
   const double mu = m_ / m0;
+  grad_ /= m0;  // ∇μ = ∇m / m₀
+  const double rate = ctx.dt / p[ParamId::kManipulabilityActivationTime];
+  activation_ += std::clamp(TargetActivation(p) - activation_, -rate, rate);
+  if (activation_ < 1e-12) activation_ = 0.0;
   tau_.setZero();
   report_.active = false;
   energy_ = 0.0;
-  if (mu < 1.0 && weight > 0.0 && k_m > 0.0) {
-    energy_ = weight * k_m / 3.0 * (1.0 - mu) * (1.0 - mu) * (1.0 - mu);
-    // ∇μ = ∇m / m₀; τ = k_m (1 − μ)² ∇μ − ∇μ D (∇μ · q̇).
-    grad_ /= m0;
+  const bool potential = mu < 1.0 && weight > 0.0 && k_m > 0.0;
+  if (potential || activation_ > 0.0) {
     Minv_j_ = grad_;
     ctx.Mt_llt.solveInPlace(Minv_j_);
+  }
+  if (potential) {
+    energy_ = weight * k_m / 3.0 * (1.0 - mu) * (1.0 - mu) * (1.0 - mu);
+    // τ = k_m (1 − μ)² ∇μ − ∇μ D (∇μ · q̇).
     const double damping = DampingDesign1(2.0 * k_m * (1.0 - mu), grad_.dot(Minv_j_),
                                           p[ParamId::kManipulabilityDampingRatio]);
     const double f = weight * (k_m * (1.0 - mu) * (1.0 - mu) - damping * grad_.dot(ctx.v));

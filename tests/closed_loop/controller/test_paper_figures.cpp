@@ -189,7 +189,8 @@ TEST_F(Loop, Fig17PushesOnTheRightTcp) {
 }
 
 // Goals far outside the workspace (both TCPs 1 m forward and 1.5 m up / 1 m out and down):
-// limits, manipulability, torques and finiteness on the plant.
+// limits, manipulability, torques and finiteness on the plant. The ∇m rows of the continuous
+// projector (METHOD.md §4, §10) keep both arms above the floor m₁ = floor_fraction · m₀.
 TEST_F(Loop, GoalsOutsideTheWorkspace) {
   const double dt = plant_->time_step();
   core::Pose right = refs_.tcp[0].target();
@@ -199,9 +200,12 @@ TEST_F(Loop, GoalsOutsideTheWorkspace) {
   refs_.tcp[0].SetPoint(right);
   refs_.tcp[1].SetPoint(left);
   const double m0 = params_.target()[core::ParamId::kManipulabilityThreshold];
+  const double m1 = params_.target()[core::ParamId::kManipulabilityFloorFraction] * m0;
   double worst_violation = -1e9;
   int worst_joint = -1;
   double min_m[2] = {1e9, 1e9};
+  double t_min_m[2] = {0.0, 0.0};
+  double max_a[2] = {0.0, 0.0};
   double max_ratio = 0.0;
   int saturated_steps = 0;
   bool finite = true;
@@ -209,7 +213,7 @@ TEST_F(Loop, GoalsOutsideTheWorkspace) {
     ASSERT_EQ(Tick(), core::Status::kOk) << "at t = " << state_.time;
     const auto& d = command_.diagnostics;
     finite = finite && command_.tau.allFinite() && command_.base_velocity_P.allFinite() &&
-             command_.position.allFinite();
+             command_.position.allFinite() && state_.q.allFinite() && state_.v.allFinite();
     for (int k = 0; k < model_->nv(); ++k) {
       const double limit = model_->effort_limits()(k);
       if (std::isfinite(limit) && limit > 0.0) {
@@ -217,7 +221,13 @@ TEST_F(Loop, GoalsOutsideTheWorkspace) {
       }
     }
     if (d.saturated_joints > 0) ++saturated_steps;
-    for (int s = 0; s < 2; ++s) min_m[s] = std::min(min_m[s], d.manipulability[s]);
+    for (int s = 0; s < 2; ++s) {
+      if (d.manipulability[s] < min_m[s]) {
+        min_m[s] = d.manipulability[s];
+        t_min_m[s] = state_.time;
+      }
+      max_a[s] = std::max(max_a[s], d.manipulability_activation[s]);
+    }
     int k = -1;
     const double v = WorstLimitViolation(*model_, state_.q, &k);
     if (v > worst_violation) {
@@ -226,19 +236,21 @@ TEST_F(Loop, GoalsOutsideTheWorkspace) {
     }
   }
   std::printf(
-      "Far goals: worst limit violation %.5f rad (%s); min manipulability right %.3g, left "
-      "%.3g (m0 = %.3g, ratio %.2f / %.2f); max |tau|/limit %.3f; steps with saturation %d\n",
+      "Far goals: worst limit violation %.5f rad (%s); min manipulability right %.3g at t = "
+      "%.3f s, left %.3g at t = %.3f s (m0 = %.3g, ratio %.2f / %.2f, floor %.2f); max "
+      "activation of the grad m rows %.2f / %.2f; max |tau|/limit %.3f; steps with saturation "
+      "%d\n",
       worst_violation, worst_joint >= 0 ? model_->coordinate_names()[worst_joint].c_str() : "-",
-      min_m[0], min_m[1], m0, min_m[0] / m0, min_m[1] / m0, max_ratio, saturated_steps);
+      min_m[0], t_min_m[0], min_m[1], t_min_m[1], m0, min_m[0] / m0, min_m[1] / m0, m1 / m0,
+      max_a[0], max_a[1], max_ratio, saturated_steps);
   EXPECT_TRUE(finite);
   // The end stops are bounded potentials (τ_max at the limit) above the TCP impedances; the
   // measured overshoot into the plant's hard stop was 0.55° (torso_joint_3) at the last run.
   EXPECT_LE(worst_violation, 1.0 * kDeg);
   EXPECT_LE(max_ratio, 1.0 + 1e-9);
-  // Not held: the manipulability potential is a level-2 task, projected into the null space of
-  // the TCP impedances, so a saturated spring (250 N) pulling towards an unreachable goal
-  // stretches the arm into the singularity anyway; only finiteness is guaranteed there.
-  EXPECT_GT(std::min(min_m[0], min_m[1]), 0.0);
+  // Measured on the diagnostics of every step (the m of the state the controller saw).
+  EXPECT_GE(min_m[0], m1);
+  EXPECT_GE(min_m[1], m1);
 }
 
 }  // namespace

@@ -1,6 +1,8 @@
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
+#include <cstdio>
 #include <numbers>
 #include <string>
 #include <type_traits>
@@ -252,6 +254,75 @@ TEST(Controller, GoalsOutsideTheWorkspaceStayFiniteAndWithinLimits) {
     EXPECT_LE(std::abs(f.command.tau(k)), f.model.effort_limits()(k) + 1e-9) << k;
   }
   EXPECT_LE(std::hypot(f.command.base_velocity_P.x(), f.command.base_velocity_P.y()), 1.0 + 1e-12);
+}
+
+// METHOD.md §4, §10: below the floor m₁ the right arm's ∇m row is fully active in the
+// continuous projector, so nothing passed through it (TCP impedances, level 2) accelerates m:
+// at rest, ∇m · M̃⁻¹ (τ − g) is exactly the manipulability potential's own k_m (1 − μ)² ∇μ
+// M̃⁻¹ ∇m, although the TCP spring pulls. Without the row (manipulability_constraint = false)
+// the TCP pull shows up along ∇m.
+TEST(Controller, ManipulabilityRowStopsTheTcpPullBelowTheFloor) {
+  const Model& model = Justin();
+  Eigen::VectorXd q = BentPose(model);
+  q(model.CoordinateIndex("right_arm_joint_4")) = 0.05;  // nearly straight elbow
+  const int tcp = model.FrameIndex("right_tcp");
+  std::array<int, 7> arm{};
+  for (int i = 0; i < 7; ++i) {
+    arm[i] = model.CoordinateIndex("right_arm_joint_" + std::to_string(i + 1));
+  }
+  Workspace ws(model);
+  ForwardKinematics(model, ws, q);
+  Matrix6Xd J(6, model.nv());
+  ComputeFrameJacobian(model, ws, tcp, J);
+  Eigen::VectorXd grad(model.nv());
+  const ParameterSet defaults = ParameterSet::Defaults();
+  const double m = ManipulabilityTask::Manipulability(
+      J, arm, defaults[ParamId::kManipulabilityLengthScale], grad);
+  const double m0 = defaults[ParamId::kManipulabilityThreshold];
+  const double mu = m / m0;
+  ASSERT_GT(m, 0.0);
+  ASSERT_LT(m, defaults[ParamId::kManipulabilityFloorFraction] * m0) << "pose not below m1";
+
+  double along[2] = {0.0, 0.0};  // ∇m · M̃⁻¹ (τ − g), with / without the row
+  double expected = 0.0;         // the potential's share, with the row
+  for (int variant = 0; variant < 2; ++variant) {
+    ControllerConfig config;
+    config.manipulability_constraint = variant == 0;
+    Controller controller = Controller::Configure(model, config);
+    // A weaker potential than the default so that no joint saturates at this pose.
+    ParameterSet set = defaults;
+    set[ParamId::kManipulabilityGain] = 10.0;
+    RampedParameters params(set);
+    RobotState state = controller.MakeState();
+    state.q = q;
+    References refs = controller.MakeReferences();
+    Command command = controller.MakeCommand();
+    ASSERT_EQ(controller.Activate(model, state, params, ws, refs), Status::kOk);
+    Pose goal = refs.tcp[0].target();
+    goal.p_W += Eigen::Vector3d(0.03, -0.02, 0.02);
+    refs.tcp[0].SetPoint(goal);
+    ASSERT_EQ(controller.Step(model, state, refs, params, ws, command), Status::kOk);
+    const Diagnostics& d = command.diagnostics;
+    ASSERT_EQ(d.saturated_joints, 0);
+    ASSERT_EQ(d.tasks[static_cast<int>(TaskId::kJointLimits)].torque_norm, 0.0);
+    EXPECT_GT(d.tasks[static_cast<int>(TaskId::kCartesianRight)].torque_norm, 1.0);
+    EXPECT_NEAR(d.manipulability_activation[0], variant == 0 ? 1.0 : 0.0, 1e-12);
+    const Eigen::VectorXd tau_task = command.tau - controller.torque_mask().cwiseProduct(ws.g);
+    Eigen::LLT<Eigen::MatrixXd> llt(controller.Mt());
+    const Eigen::VectorXd Minv_grad = llt.solve(grad);
+    along[variant] = grad.dot(llt.solve(tau_task));
+    if (variant == 0) {
+      expected =
+          set[ParamId::kManipulabilityGain] * (1.0 - mu) * (1.0 - mu) / m0 * grad.dot(Minv_grad);
+    }
+  }
+  std::printf(
+      "m / m0 = %.3f; grad m . M^-1 (tau - g): with the row %.6g (potential alone %.6g), "
+      "without %.6g\n",
+      mu, along[0], expected, along[1]);
+  EXPECT_GT(expected, 0.0);
+  EXPECT_NEAR(along[0], expected, 1e-6 * expected);
+  EXPECT_GT(std::abs(along[1] - expected), 0.05 * expected);
 }
 
 TEST(Controller, SingularArmStaysFinite) {

@@ -154,5 +154,38 @@ TEST(Projection, ContinuousSingleRowMatchesClosedForm) {
   EXPECT_LT((DenseContinuous(C) - expected).norm(), 1e-10);
 }
 
+// Row by row (end-stop and manipulability rows from different tasks) equals the block Update; a
+// zero row (∇m at m = 0) is dropped instead of making B singular; scaling a row (∇m has units)
+// leaves N_c unchanged.
+TEST(Projection, ContinuousRowByRowMatchesBlockUpdate) {
+  const Problem p = MakeProblem(11);
+  const int k = 3;
+  const Eigen::MatrixXd JcT = p.J.topRows(k).transpose();
+  const Eigen::MatrixXd Minv_JcT = p.llt.solve(JcT);
+  Eigen::VectorXd a(k);
+  a << 0.2, 0.7, 1.0;
+  ContinuousProjector block(kN, 8);
+  ASSERT_TRUE(block.Update(JcT, Minv_JcT, a));
+  const Eigen::MatrixXd expected = DenseContinuous(block);
+
+  ContinuousProjector rows(kN, 8);
+  rows.Clear();
+  for (int i = 0; i < k; ++i) EXPECT_TRUE(rows.AddRow(JcT.col(i), Minv_JcT.col(i), a(i)));
+  const Eigen::VectorXd zero = Eigen::VectorXd::Zero(kN);
+  EXPECT_FALSE(rows.AddRow(zero, zero, 1.0));
+  EXPECT_FALSE(rows.AddRow(JcT.col(0), Minv_JcT.col(0), 0.0));
+  ASSERT_TRUE(rows.Factorize());
+  EXPECT_EQ(rows.rows(), k);
+  EXPECT_LT((DenseContinuous(rows) - expected).norm(), 1e-12);
+
+  rows.Clear();
+  for (int i = 0; i < k; ++i) {
+    const double scale = i == 1 ? 1e-4 : 1.0;
+    EXPECT_TRUE(rows.AddRow(scale * JcT.col(i), scale * Minv_JcT.col(i), a(i)));
+  }
+  ASSERT_TRUE(rows.Factorize());
+  EXPECT_LT((DenseContinuous(rows) - expected).norm(), 1e-9);
+}
+
 }  // namespace
 }  // namespace rwbc::core

@@ -91,6 +91,12 @@ struct ControllerConfig {
   /// (the continuous projector N_c fades an end stop into the hierarchy, METHOD.md §4); false:
   /// τ = g + τ_tcp + N (τ_limits + N_c τ_rest) + τ_damping.
   bool limits_above_tcp{true};
+  /// Manipulability as a unilateral constraint (METHOD.md §4, §10): each arm's row ∇m enters the
+  /// continuous projector N_c with its activation a(m) (ManipulabilityTask), and its potential
+  /// joins the end stops outside N_c, so below m₀ the TCP impedances cannot pull along ∇m and
+  /// the potential pushes back (goals outside the workspace). false: the manipulability
+  /// potential is an ordinary level-2 task in N τ_rest and has no projector row.
+  bool manipulability_constraint{true};
   /// Sphere-swept hulls (validated by ValidateCollisionModel, e.g. from LoadCollisionModel);
   /// no hulls = no self-collision and no obstacle avoidance.
   CollisionModel collision;
@@ -137,9 +143,11 @@ struct Diagnostics {
   std::array<double, kNumSides> manipulability{};          ///< √det(J_s J_sᵀ)
   Eigen::Vector3d base_wrench_P{Eigen::Vector3d::Zero()};  ///< τ_b in the platform frame
   bool base_at_rest{true};                                 ///< virtual stiction holds the base
-  int saturated_joints{0};              ///< joints clipped at their effort limit this step
-  double max_effort_ratio{0.0};         ///< max |τ_i| / limit_i before clipping
-  int limit_rows_in_projector{0};       ///< rows of the continuous projector
+  int saturated_joints{0};         ///< joints clipped at their effort limit this step
+  double max_effort_ratio{0.0};    ///< max |τ_i| / limit_i before clipping
+  int limit_rows_in_projector{0};  ///< end-stop rows of the continuous projector
+  /// Activation of each arm's ∇m row in the continuous projector (0 = not in it).
+  std::array<double, kNumSides> manipulability_activation{};
   CollisionDiagnostics self_collision;  ///< hull pairs (HullSet indices), min distance (§5)
   CollisionDiagnostics obstacles;       ///< (hull, obstacle index) pairs (§6)
   MobileBaseDiagnostics base;           ///< ICR, implied steering rates, leg lengths (§7)
@@ -224,8 +232,10 @@ class Controller {
   Status Activate(const Model& model, const RobotState& state, const RampedParameters& params,
                   Workspace& ws, References& references) noexcept;
 
-  /// One control cycle: τ = g + Σ level-1 + N (τ_limits + N_c Σ level-2) − N D_n Nᵀ q̇
-  /// (METHOD.md §3, §4, §11), then the admittances (§7, §8) and saturation.
+  /// One control cycle: τ = g + τ_c + N_c (τ_tcp + N τ_rest) − N D_n Nᵀ q̇ with τ_c the end
+  /// stops and manipulability potentials and N_c their continuous projector (limits_above_tcp;
+  /// else τ = g + τ_tcp + N (τ_c + N_c τ_rest) − N D_n Nᵀ q̇), METHOD.md §3, §4, §9–§11; then
+  /// the admittances (§7, §8) and saturation.
   /// \param ws rigid-body workspace of `model` (overwritten)
   /// \param command output (sized by MakeCommand)
   Status Step(const Model& model, const RobotState& state, const References& references,
@@ -307,6 +317,7 @@ class Controller {
   Eigen::VectorXd tau_level1_;
   Eigen::VectorXd tau_level2_;
   Eigen::VectorXd tau_rest_;
+  Eigen::VectorXd tau_constraint_;  ///< end stops (+ manipulability), outside N_c
   Eigen::VectorXd tau_damping_;
   Eigen::VectorXd tau_task_;
   Eigen::VectorXd tau_cmd_;

@@ -69,7 +69,7 @@ namespace rwbc::core {
   X(kJointLimitsWeight, "joint_limits.weight", "1", 0.0, 1.0, 1.0, "end stops on / off")          \
   X(kManipulabilityThreshold, "manipulability.threshold", "m^6", 1e-9, 10.0, 1.2e-3,              \
     "activation threshold m0 of sqrt(det(J J^T)) (scaled arm Jacobian)")                          \
-  X(kManipulabilityGain, "manipulability.gain", "Nm", 0.0, 200.0, 10.0,                           \
+  X(kManipulabilityGain, "manipulability.gain", "Nm", 0.0, 200.0, 50.0,                           \
     "manipulability potential gain k_m")                                                          \
   X(kManipulabilityLengthScale, "manipulability.length_scale", "m", 0.01, 5.0, 0.4,               \
     "length that scales the angular rows of the arm Jacobian")                                    \
@@ -77,6 +77,10 @@ namespace rwbc::core {
     "manipulability damping ratio")                                                               \
   X(kManipulabilityWeight, "manipulability.weight", "1", 0.0, 1.0, 1.0,                           \
     "manipulability avoidance on / off")                                                          \
+  X(kManipulabilityFloorFraction, "manipulability.floor_fraction", "1", 0.05, 0.95, 0.4,          \
+    "hard floor m1 = fraction * m0: the row grad m is fully in the continuous projector there")   \
+  X(kManipulabilityActivationTime, "manipulability.activation_time", "s", 0.01, 2.0, 0.05,        \
+    "continuous projector: activation rate limit of the grad m rows, |da/dt| <= 1/T")             \
   X(kNullspaceDampingGain, "nullspace_damping.gain", "Nms/rad", 0.0, 200.0, 2.0,                  \
     "null-space damping D_n (upper body)")                                                        \
   X(kHierarchyRegularisation, "hierarchy.regularisation", "1/kg", 0.0, 1.0, 1e-8,                 \

@@ -86,6 +86,19 @@ class ContinuousProjector {
               const Eigen::Ref<const Eigen::MatrixXd>& Minv_JcT,
               const Eigen::Ref<const Eigen::VectorXd>& a) noexcept;
 
+  /// Row by row, for rows from several tasks (end stops, manipulability): Clear, AddRow for
+  /// each row, then Factorize. Update is the same for rows given as one block.
+  void Clear() noexcept { k_ = 0; }
+  /// Adds one row j with activation a; a ≤ 0 is dropped (a > 1 counts as 1).
+  /// \param jT the row as a column, n
+  /// \param Minv_jT M̃⁻¹ jᵀ, n (jᵀ again for the static projector)
+  /// \return true if the row was added; false for a ≤ 0 or when max_rows rows are present
+  bool AddRow(const Eigen::Ref<const Eigen::VectorXd>& jT,
+              const Eigen::Ref<const Eigen::VectorXd>& Minv_jT, double a) noexcept;
+  /// Factorises B for the rows added since Clear.
+  /// \return false if B is not positive definite (then N_c = I)
+  bool Factorize() noexcept;
+
   /// tau ← N_c tau.
   void Apply(Eigen::Ref<Eigen::VectorXd> tau) noexcept;
 
@@ -95,6 +108,7 @@ class ContinuousProjector {
   Eigen::MatrixXd JcT_;       // n × max_rows, active rows (already scaled by a) in the first k
   Eigen::MatrixXd Minv_JcT_;  // n × max_rows
   Eigen::MatrixXd L_;         // max_rows², Cholesky factor of B (lower)
+  Eigen::VectorXd diagG_;     // max_rows, (1 − a_i) G_ii
   Eigen::VectorXd y_;         // max_rows
   int k_{0};
 };

@@ -240,6 +240,11 @@ class JointLimitTask {
 /// from ∂J_i/∂q_k = [z_k × J_v,i; z_k × z_i] (k ≤ i), [z_i × J_v,k; 0] (k > i); potential
 /// V = (k_m/3)(1 − μ)³, μ = m/m₀ < 1 ([chosen], normalised), τ = k_m (1 − μ)² ∇μ, damped along
 /// j = ∇μ with the 1-D design of §1 (k = 2 k_m (1 − μ)).
+///
+/// Also provides j = ∇μ as a unilateral row of the continuous projector (§4) with activation
+/// a = smoothstep((m₀ − m)/(m₀ − m₁)), m₁ = floor_fraction · m₀, rate-limited to |ȧ| ≤ 1/T
+/// (manipulability.activation_time): with the row fully active, the torques passed through the
+/// projector (the TCP impedances) cannot accelerate along ∇μ, only the potential above it can.
 class ManipulabilityTask {
  public:
   static constexpr int kArmJoints = 7;
@@ -253,6 +258,8 @@ class ManipulabilityTask {
 
   /// \param J_WF TCP Jacobian of this arm, 6 × nv, world-aligned
   void Compute(const TaskContext& ctx, const Eigen::Ref<const Matrix6Xd>& J_WF) noexcept;
+  /// Sets the projector activation to its target without rate limit (on activation).
+  void ResetActivation(const TaskContext& ctx, const Eigen::Ref<const Matrix6Xd>& J_WF) noexcept;
 
   /// m and ∂m/∂q (nv) of a Jacobian (exposed for tests). \param grad output, nv
   static double Manipulability(const Eigen::Ref<const Matrix6Xd>& J_WF,
@@ -264,13 +271,22 @@ class ManipulabilityTask {
   [[nodiscard]] double manipulability() const noexcept { return m_; }
   /// w (k_m/3)(1 − μ)³ for μ < 1 of the last step, J.
   [[nodiscard]] double Energy() const noexcept { return energy_; }
+  /// Rate-limited activation a ∈ [0, 1] of the projector row after the last step.
+  [[nodiscard]] double activation() const noexcept { return activation_; }
+  /// The projector row j = ∇μ as a column (nv, 1/rad); valid while activation() > 0.
+  [[nodiscard]] const Eigen::VectorXd& row_T() const noexcept { return grad_; }
+  /// M̃⁻¹ jᵀ (nv); valid while activation() > 0.
+  [[nodiscard]] const Eigen::VectorXd& Minv_row_T() const noexcept { return Minv_j_; }
 
  private:
+  double TargetActivation(const ParameterSet& p) const noexcept;
+
   std::array<int, kArmJoints> arm_{};
   Eigen::VectorXd tau_;
-  Eigen::VectorXd grad_;
-  Eigen::VectorXd Minv_j_;
+  Eigen::VectorXd grad_;    // ∇μ = ∇m / m₀
+  Eigen::VectorXd Minv_j_;  // M̃⁻¹ ∇μ
   double m_{0.0};
+  double activation_{0.0};
   TaskReport report_;
   double energy_{0.0};
 };
