@@ -13,6 +13,7 @@ find_package(spdlog REQUIRED)
 add_library(rwbc_service STATIC
   src/config.cpp
   src/convert.cpp
+  src/gaze.cpp
   src/service.cpp)
 add_library(rwbc::service ALIAS rwbc_service)
 target_include_directories(rwbc_service PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -1,5 +1,6 @@
 // rwbc-gains: reads the controller parameters in force (get) or changes them (set).
 #include <CLI/CLI.hpp>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <iostream>
@@ -11,6 +12,8 @@
 namespace {
 
 constexpr const char* kTool = "rwbc-gains";
+/// An unanswered GainUpdate is written again after this long (same request id).
+constexpr std::chrono::milliseconds kResendPeriod{500};
 using namespace rwbc::clients;
 
 // "NAME=V1,V2,..." → a Parameter. \return "" or why not.
@@ -156,9 +159,21 @@ int main(int argc, char** argv) {
     update.request_id(NewRequestId());
     update.ramp_time_s(ramp_s);
     if (!writer.Write(update)) return Fail(kTool, "Fast DDS refused the GainUpdate sample");
+    // Matching is seen per side: our writer can match the service's reader before that reader
+    // has matched our writer, and a reliable volatile reader then drops the update for good
+    // (the flake of clients.goal). So the same update (same request id) is written again until
+    // its answer arrives; the service answers a repeated request id with its first answer
+    // instead of applying it twice.
     const Deadline deadline(connection.timeout_s);
+    auto next_send = std::chrono::steady_clock::now() + kResendPeriod;
+    int sends = 1;
     while (!StopRequested() && !deadline.expired()) {
       if (!status_reader.Take(status)) {
+        if (std::chrono::steady_clock::now() >= next_send) {
+          writer.Write(update);
+          ++sends;
+          next_send = std::chrono::steady_clock::now() + kResendPeriod;
+        }
         status_reader.WaitForData(deadline.Remaining());
         continue;
       }
@@ -171,7 +186,8 @@ int main(int argc, char** argv) {
     }
     return Fail(kTool,
                 "no answer to gain update " + std::to_string(update.request_id()) + " within " +
-                    std::to_string(connection.timeout_s) + " s",
+                    std::to_string(connection.timeout_s) + " s (sent " + std::to_string(sends) +
+                    " times)",
                 kExitTimeout);
   } catch (const std::exception& e) {
     return Fail(kTool, e.what());

@@ -142,7 +142,7 @@ ServiceConfig LoadServiceConfig(const std::string& path) {
   config.source = path;
   const Node root{LoadYaml(path), &path, ""};
   RejectUnknownKeys(root, {"robot_namespace", "domain", "urdf", "model", "collision", "controller",
-                           "rates", "watchdog", "goals", "ramps"});
+                           "rates", "watchdog", "goals", "ramps", "gaze", "obstacles"});
   const std::filesystem::path base = std::filesystem::path(path).parent_path();
   config.urdf_path = ReadPath(root, "urdf", base);
   config.model_path = ReadPath(root, "model", base);
@@ -198,6 +198,38 @@ ServiceConfig LoadServiceConfig(const std::string& path) {
       Fail(g.Key("min_duration_s"),
            "expected <= goals.max_duration_s = " + std::to_string(l.max_duration_s));
     }
+  }
+  if (root.Has("gaze")) {
+    const Node g = root.Key("gaze");
+    RejectUnknownKeys(g, {"joints", "frame", "eye_m", "direction", "tolerance_rad"});
+    GazeConfig& gaze = config.gaze;
+    if (g.Has("joints")) {
+      const Node j = g.Key("joints");
+      if (!j.node.IsSequence() || j.node.size() != 2) Fail(j, "expected [pan_joint, tilt_joint]");
+      for (std::size_t i = 0; i < 2; ++i) {
+        if (!j.node[i].IsScalar()) Fail(j, "expected two joint names");
+        gaze.joints[i] = j.node[i].Scalar();
+      }
+    }
+    ReadString(g, "frame", gaze.frame);
+    const auto read_vector = [&](const std::string& key, Eigen::Vector3d& v) {
+      if (!g.Has(key)) return;
+      const Node n = g.Key(key);
+      if (!n.node.IsSequence() || n.node.size() != 3) Fail(n, "expected [x, y, z]");
+      for (std::size_t i = 0; i < 3; ++i) {
+        v(static_cast<Eigen::Index>(i)) =
+            Number(Node{n.node[i], n.file, n.path + "[" + std::to_string(i) + "]"});
+      }
+    };
+    read_vector("eye_m", gaze.eye_F);
+    read_vector("direction", gaze.direction_F);
+    if (!(gaze.direction_F.norm() > 1e-9)) Fail(g.Key("direction"), "expected a non-zero vector");
+    ReadPositive(g, "tolerance_rad", gaze.tolerance_rad);
+  }
+  if (root.Has("obstacles")) {
+    const Node o = root.Key("obstacles");
+    RejectUnknownKeys(o, {"use_plant_sensing"});
+    ReadBool(o, "use_plant_sensing", config.use_plant_obstacles);
   }
   return config;
 }

@@ -1,5 +1,6 @@
 #include "rwbc/service/convert.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <set>
 #include <sstream>
@@ -315,7 +316,8 @@ std::optional<std::string> ToTcpTarget(const rwbc::TcpGoal& goal, const TcpGoalC
 
 std::optional<std::string> ToPostureTarget(const rwbc::PostureGoal& goal, const core::Model& model,
                                            const std::array<int, 3>& base, bool has_torso,
-                                           const GoalLimits& limits, PostureTarget& out) {
+                                           const GoalLimits& limits, PostureTarget& out,
+                                           const std::array<int, 2>* gaze_coordinates) {
   if (goal.goal_id() == 0) return "goal_id = 0: expected > 0";
   PostureTarget t;
   if (goal.use_torso_pose()) {
@@ -341,7 +343,12 @@ std::optional<std::string> ToPostureTarget(const rwbc::PostureGoal& goal, const 
     t.use_base = true;
     t.base_W = {b.x_m(), b.y_m(), b.theta_rad()};
   }
-  if (goal.use_gaze_point()) return "use_gaze_point: gaze goals are not supported yet";
+  if (goal.use_gaze_point()) {
+    if (gaze_coordinates == nullptr) return "use_gaze_point: this robot has no gaze configuration";
+    if (auto why = CheckVector(goal.gaze_point_m(), "gaze_point_m"); !why.empty()) return why;
+    t.use_gaze = true;
+    t.gaze_W = {goal.gaze_point_m().x(), goal.gaze_point_m().y(), goal.gaze_point_m().z()};
+  }
   const auto& names = goal.joint_names();
   const auto& values = goal.joint_positions_rad();
   if (names.size() > static_cast<std::size_t>(rwbc::MAX_JOINTS)) {
@@ -361,6 +368,9 @@ std::optional<std::string> ToPostureTarget(const rwbc::PostureGoal& goal, const 
     for (int b : base) is_base = is_base || (k && b == *k);
     if (!k || is_base) return field + " = '" + name + "': not a controlled joint";
     if (!seen.insert(name).second) return field + " = '" + name + "': repeated";
+    if (t.use_gaze && (*k == (*gaze_coordinates)[0] || *k == (*gaze_coordinates)[1])) {
+      return field + " = '" + name + "': the gaze point aims this joint (use one or the other)";
+    }
     const double v = values[i];
     const double lo = model.lower_limits()(*k);
     const double hi = model.upper_limits()(*k);
@@ -371,8 +381,8 @@ std::optional<std::string> ToPostureTarget(const rwbc::PostureGoal& goal, const 
     t.coordinates.push_back(*k);
     t.positions.push_back(v);
   }
-  if (!t.use_torso && !t.use_base && t.coordinates.empty()) {
-    return "goal is empty: set use_torso_pose, use_base_pose or joint_names";
+  if (!t.use_torso && !t.use_base && !t.use_gaze && t.coordinates.empty()) {
+    return "goal is empty: set use_torso_pose, use_base_pose, use_gaze_point or joint_names";
   }
   if (auto why = CheckDuration(goal.duration_s(), goal.interpolation(), limits); !why.empty()) {
     return why;
@@ -382,6 +392,157 @@ std::optional<std::string> ToPostureTarget(const rwbc::PostureGoal& goal, const 
   t.law = LawOf(goal.interpolation());
   out = std::move(t);
   return std::nullopt;
+}
+
+// ------------------------------------------------------------------------------ obstacles
+
+std::optional<std::string> ToObstacleSet(const rwbc::ObstacleArray& msg, const core::Model& model,
+                                         const std::vector<Eigen::Isometry3d>* X_WF,
+                                         ObstacleSet& out) {
+  Eigen::Isometry3d X_WR = Eigen::Isometry3d::Identity();  // the message's frame in world
+  const std::string_view frame(msg.frame_name().c_str());
+  if (frame != "world") {
+    const auto f = model.FindFrame(frame);
+    if (!f) {
+      return "frame_name = '" + std::string(frame) +
+             "': expected 'world' or a frame of the robot model";
+    }
+    if (X_WF == nullptr || static_cast<std::size_t>(*f) >= X_WF->size()) {
+      return "frame_name = '" + std::string(frame) +
+             "': no robot state yet to place a robot frame in the world";
+    }
+    X_WR = (*X_WF)[static_cast<std::size_t>(*f)];
+  }
+  const auto& items = msg.obstacles();
+  if (items.size() > out.shapes.size()) {
+    return "obstacles has " + std::to_string(items.size()) + " entries, at most " +
+           std::to_string(out.shapes.size());
+  }
+  // Validate everything first: a rejected sample leaves out untouched.
+  for (std::size_t i = 0; i < items.size(); ++i) {
+    const rwbc::Obstacle& o = items[i];
+    const auto field = [i](const char* rest) {
+      return "obstacles[" + std::to_string(i) + "]" + rest;
+    };
+    const int kind = static_cast<int>(o.kind());
+    if (kind != rwbc::OBSTACLE_KIND_SPHERE && kind != rwbc::OBSTACLE_KIND_BOX &&
+        kind != rwbc::OBSTACLE_KIND_CAPSULE) {
+      return field(".kind = ") + std::to_string(kind) +
+             ": unknown kind (expected SPHERE 0, BOX 1 or CAPSULE 2)";
+    }
+    if (!Finite(o.pose().position_m())) {
+      return CheckVector(o.pose().position_m(), field(".pose.position_m"));
+    }
+    const rwbc::Quaternion& q = o.pose().orientation();
+    const double qn = std::sqrt(q.x() * q.x() + q.y() * q.y() + q.z() * q.z() + q.w() * q.w());
+    if (!(std::abs(qn - 1.0) <= 1e-3)) {
+      return CheckQuaternion(q, field(".pose.orientation"));
+    }
+    const rwbc::Vector3& d = o.dimensions_m();
+    const auto positive = [&](double v, const char* axis, const char* what) -> std::string {
+      if (std::isfinite(v) && v > 0.0) return "";
+      return field(".dimensions_m.") + axis + " = " + Num(v) + ": " + what +
+             ", expected a finite number > 0";
+    };
+    std::string why;
+    switch (o.kind()) {
+      case rwbc::OBSTACLE_KIND_SPHERE:
+        why = positive(d.x(), "x", "sphere radius");
+        break;
+      case rwbc::OBSTACLE_KIND_BOX:
+        why = positive(d.x(), "x", "box edge length");
+        if (why.empty()) why = positive(d.y(), "y", "box edge length");
+        if (why.empty()) why = positive(d.z(), "z", "box edge length");
+        break;
+      case rwbc::OBSTACLE_KIND_CAPSULE:
+        why = positive(d.x(), "x", "capsule radius");
+        if (why.empty() && !(std::isfinite(d.z()) && d.z() >= 0.0)) {
+          why = field(".dimensions_m.z = ") + Num(d.z()) +
+                ": capsule cap distance, expected a finite number >= 0";
+        }
+        break;
+    }
+    if (!why.empty()) return why;
+  }
+  for (std::size_t i = 0; i < items.size(); ++i) {
+    const rwbc::Obstacle& o = items[i];
+    core::ObstacleShape& shape = out.shapes[i];
+    shape = core::ObstacleShape{};
+    const rwbc::Vector3& d = o.dimensions_m();
+    const rwbc::Vector3& p = o.pose().position_m();
+    const rwbc::Quaternion& q = o.pose().orientation();
+    Eigen::Isometry3d X_RO = Eigen::Isometry3d::Identity();
+    X_RO.linear() = Eigen::Quaterniond(q.w(), q.x(), q.y(), q.z()).normalized().toRotationMatrix();
+    X_RO.translation() = Eigen::Vector3d(p.x(), p.y(), p.z());
+    shape.X_WO = X_WR * X_RO;
+    switch (o.kind()) {
+      case rwbc::OBSTACLE_KIND_SPHERE:
+        shape.type = core::ObstacleShape::Type::kSphere;
+        shape.radius = d.x();
+        break;
+      case rwbc::OBSTACLE_KIND_BOX:
+        shape.type = core::ObstacleShape::Type::kBox;
+        shape.half_extents = 0.5 * Eigen::Vector3d(d.x(), d.y(), d.z());
+        break;
+      case rwbc::OBSTACLE_KIND_CAPSULE:
+        shape.type = core::ObstacleShape::Type::kCapsule;
+        shape.radius = d.x();
+        shape.half_length = 0.5 * d.z();
+        break;
+    }
+    out.ids[i] = o.id();
+  }
+  out.count = static_cast<int>(items.size());
+  return std::nullopt;
+}
+
+namespace {
+double BoundingRadius(const core::ObstacleShape& s) {
+  switch (s.type) {
+    case core::ObstacleShape::Type::kSphere:
+      return s.radius;
+    case core::ObstacleShape::Type::kBox:
+      return s.half_extents.norm();
+    case core::ObstacleShape::Type::kCapsule:
+      return s.radius + s.half_length;
+  }
+  return 0.0;
+}
+}  // namespace
+
+int MergeObstacles(const std::array<const ObstacleSet*, 2>& sets, const Eigen::Vector3d& p_W,
+                   core::Obstacles& out,
+                   std::array<ObstacleOrigin, core::Obstacles::kCapacity>& origin) {
+  struct Candidate {
+    double distance{0.0};
+    int source{0};
+    int index{0};
+  };
+  std::array<Candidate, 2 * static_cast<std::size_t>(rwbc::MAX_OBSTACLES)> candidates{};
+  std::size_t n = 0;
+  for (int s = 0; s < 2; ++s) {
+    const ObstacleSet* set = sets[static_cast<std::size_t>(s)];
+    if (set == nullptr) continue;
+    for (int i = 0; i < set->count; ++i) {
+      const core::ObstacleShape& shape = set->shapes[static_cast<std::size_t>(i)];
+      candidates[n++] = {(shape.X_WO.translation() - p_W).norm() - BoundingRadius(shape), s, i};
+    }
+  }
+  const std::size_t keep = std::min<std::size_t>(n, core::Obstacles::kCapacity);
+  if (n > keep) {
+    std::partial_sort(
+        candidates.begin(), candidates.begin() + static_cast<std::ptrdiff_t>(keep),
+        candidates.begin() + static_cast<std::ptrdiff_t>(n),
+        [](const Candidate& a, const Candidate& b) { return a.distance < b.distance; });
+  }
+  for (std::size_t k = 0; k < keep; ++k) {
+    const Candidate& c = candidates[k];
+    const ObstacleSet& set = *sets[static_cast<std::size_t>(c.source)];
+    out.items[k] = set.shapes[static_cast<std::size_t>(c.index)];
+    origin[k] = {c.source, set.ids[static_cast<std::size_t>(c.index)]};
+  }
+  out.count = static_cast<int>(keep);
+  return static_cast<int>(n - keep);
 }
 
 // ------------------------------------------------------------------------------ gains

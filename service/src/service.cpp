@@ -23,6 +23,7 @@
 #include "rwbc/dds/topic_name.hpp"
 #include "rwbc/dds/writer.hpp"
 #include "rwbc/service/convert.hpp"
+#include "rwbc/service/gaze.hpp"
 #include "rwbc/service/mailbox.hpp"
 
 namespace rwbc::service {
@@ -35,6 +36,19 @@ constexpr std::string_view kPlantDescription = "plant/description";
 constexpr std::size_t kMailboxCapacity = 64;
 constexpr std::size_t kStatWindow = 1024;
 constexpr auto kPollPeriod = std::chrono::milliseconds(2);
+/// Obstacle sources, merged into References::obstacles.
+constexpr std::size_t kPlannerObstacles = 0;  // rwbc/obstacles
+constexpr std::size_t kPlantObstacles = 1;    // rwbc/plant/obstacles (simulated ToF)
+constexpr std::size_t kObstacleSources = 2;
+constexpr std::array<const char*, kObstacleSources> kObstacleSourceName{"planner", "plant"};
+/// Answers to the most recent gain updates, re-sent for a repeated request id.
+constexpr std::size_t kGainAnswers = 16;
+
+struct GainAnswer {
+  std::uint64_t request_id{0};
+  bool accepted{false};
+  std::string reason;
+};
 
 std::string ReadText(const std::string& path) {
   std::ifstream in(path);
@@ -113,6 +127,8 @@ struct PostureGoalSlot {
   PostureTarget target;
   Eigen::Vector3d base_from{Eigen::Vector3d::Zero()};
   std::vector<double> q_from;
+  std::array<double, 2> gaze_from{0.0, 0.0};  ///< pan / tilt references when the goal started
+  GazeSolution gaze;                          ///< newest solution for the gaze point
 };
 
 enum class FaultKind { kNone, kWatchdog, kOther };
@@ -153,6 +169,10 @@ class Service::Impl {
                              [this](const rwbc::PostureGoal& g) { posture_goals_.Push(g); }),
         gains_reader_(participant_, Topic(dds::topics::kGainsUpdate), dds::ReliableQos(16),
                       [this](const rwbc::GainUpdate& g) { gain_updates_.Push(g); }),
+        planner_obstacle_reader_(participant_, Topic(dds::topics::kObstacles), dds::ReliableQos(1),
+                                 obstacle_samples_[kPlannerObstacles]),
+        plant_obstacle_reader_(participant_, Topic(dds::topics::kPlantObstacles),
+                               dds::ReliableQos(1), obstacle_samples_[kPlantObstacles]),
         actuator_writer_(participant_, Topic(dds::topics::kPlantCommand), dds::SensorQos(true)),
         state_writer_(participant_, Topic(dds::topics::kState), dds::BestEffortQos()),
         diagnostics_writer_(participant_, Topic(dds::topics::kDiagnostics), dds::BestEffortQos()),
@@ -201,6 +221,11 @@ class Service::Impl {
         1, static_cast<std::uint64_t>(std::llround(1.0 / (period * config_.state_rate_hz))));
     diagnostics_every_ = std::max<std::uint64_t>(
         1, static_cast<std::uint64_t>(std::llround(1.0 / (period * config_.diagnostics_rate_hz))));
+    try {
+      gaze_ = GazeSolver(model_, config_.gaze);
+    } catch (const std::invalid_argument& e) {
+      throw ServiceConfigError(config_.source + ": " + e.what());
+    }
     mapping_ = JointMapping::FromModel(model_, controller_, controller_config_,
                                        description_config_.base_wheels.size());
     posture_.q_from.reserve(static_cast<std::size_t>(model_.nv()));
@@ -240,6 +265,8 @@ class Service::Impl {
   void HandleTcpGoal(const rwbc::TcpGoal& goal);
   void HandlePostureGoal(const rwbc::PostureGoal& goal);
   void HandleGains(const rwbc::GainUpdate& update);
+  void AnswerGains(std::uint64_t request_id, bool accepted, const std::string& reason);
+  void HandleObstacles(std::size_t source, const rwbc::ObstacleArray& msg);
   void UpdatePostureReferences(double t);
   void TrackGoals(double t);
   void AbortGoals(const std::string& reason);
@@ -291,6 +318,7 @@ class Service::Impl {
   Mailbox<rwbc::TcpGoal> tcp_goals_{kMailboxCapacity};
   Mailbox<rwbc::PostureGoal> posture_goals_{kMailboxCapacity};
   Mailbox<rwbc::GainUpdate> gain_updates_{kMailboxCapacity};
+  std::array<dds::LatestValue<rwbc::ObstacleArray>, kObstacleSources> obstacle_samples_;
 
   dds::Participant participant_;
   dds::Reader<rwbc::SensorState> sensor_reader_;
@@ -299,6 +327,8 @@ class Service::Impl {
   dds::Reader<rwbc::TcpGoal> tcp_goal_reader_;
   dds::Reader<rwbc::PostureGoal> posture_goal_reader_;
   dds::Reader<rwbc::GainUpdate> gains_reader_;
+  dds::Reader<rwbc::ObstacleArray> planner_obstacle_reader_;
+  dds::Reader<rwbc::ObstacleArray> plant_obstacle_reader_;
   dds::Writer<rwbc::ActuatorCommand> actuator_writer_;
   dds::Writer<rwbc::RobotState> state_writer_;
   dds::Writer<rwbc::Diagnostics> diagnostics_writer_;
@@ -332,6 +362,17 @@ class Service::Impl {
   std::uint64_t diagnostics_every_{100};
   std::array<TcpGoalSlot, core::kNumSides> tcp_goal_{};
   PostureGoalSlot posture_;
+  GazeSolver gaze_;
+
+  // Obstacles: the newest valid set per source, merged into refs_.obstacles.
+  rwbc::ObstacleArray obstacle_msg_;
+  std::array<ObstacleSet, kObstacleSources> obstacle_sets_{};
+  std::array<std::uint64_t, kObstacleSources> obstacle_rejected_{};
+  std::array<ObstacleOrigin, core::Obstacles::kCapacity> obstacle_origin_{};
+  int obstacles_left_out_{0};
+
+  std::array<GainAnswer, kGainAnswers> gain_answers_{};
+  std::size_t gain_answer_next_{0};
 
   // Message buffers (reused: no allocation per step once sized).
   rwbc::SensorState sensor_msg_;
@@ -376,6 +417,12 @@ void Service::Impl::Run(const std::atomic<bool>& stop) {
     while (gain_updates_.TryPop(gains)) HandleGains(gains);
     while (tcp_goals_.TryPop(tcp_goal)) HandleTcpGoal(tcp_goal);
     while (posture_goals_.TryPop(posture_goal)) HandlePostureGoal(posture_goal);
+    for (std::size_t source = 0; source < kObstacleSources; ++source) {
+      if (obstacle_samples_[source].TryTake(obstacle_msg_) &&
+          (source != kPlantObstacles || config_.use_plant_obstacles)) {
+        HandleObstacles(source, obstacle_msg_);
+      }
+    }
 
     const auto now = Clock::now();
     if (signalled && sensors_.TryTake(sensor_msg_)) {
@@ -747,8 +794,9 @@ void Service::Impl::HandlePostureGoal(const rwbc::PostureGoal& goal) {
     return;
   }
   PostureTarget target;
-  if (const auto why = ToPostureTarget(goal, model_, mapping_.base_coordinates, torso_frame_ >= 0,
-                                       config_.goals, target)) {
+  if (const auto why =
+          ToPostureTarget(goal, model_, mapping_.base_coordinates, torso_frame_ >= 0, config_.goals,
+                          target, gaze_.configured() ? &gaze_.coordinates() : nullptr)) {
     spdlog::warn("posture goal {} rejected: {}", goal.goal_id(), *why);
     SendGoalStatus(goal.goal_id(), rwbc::GOAL_KIND_POSTURE, rwbc::GOAL_STATE_REJECTED, *why);
     return;
@@ -767,6 +815,32 @@ void Service::Impl::HandlePostureGoal(const rwbc::PostureGoal& goal) {
   posture_.base_from = refs_.base_pose_W;
   posture_.q_from.clear();
   for (int k : target.coordinates) posture_.q_from.push_back(refs_.q_posture(k));
+  std::string accepted_reason;
+  if (target.use_gaze) {
+    const auto& c = gaze_.coordinates();
+    posture_.gaze_from = {refs_.q_posture(c[0]), refs_.q_posture(c[1])};
+    // ws_ holds the kinematics of the last step: the head's base as it is now.
+    posture_.gaze = gaze_.Solve(ws_, target.gaze_W, posture_.gaze_from);
+    const GazeSolution& g = posture_.gaze;
+    spdlog::info(
+        "posture goal {}: gaze point ({:.3f}, {:.3f}, {:.3f}) -> pan {:.3f}, tilt {:.3f} rad "
+        "(now {:.3f}, {:.3f}; pointing error left {:.4f} rad)",
+        goal.goal_id(), target.gaze_W.x(), target.gaze_W.y(), target.gaze_W.z(), g.q[0], g.q[1],
+        state_.q(c[0]), state_.q(c[1]), g.error_rad);
+    if (g.error_rad > config_.gaze.tolerance_rad) {
+      char text[240];
+      std::snprintf(text, sizeof text,
+                    "gaze_point_m outside the neck's range: pan %.3f, tilt %.3f rad%s%s%s%s, "
+                    "pointing error %.3f rad left (tolerance %.3f)",
+                    g.q[0], g.q[1], g.clamped[0] || g.clamped[1] ? ", at the limit of " : "",
+                    g.clamped[0] ? config_.gaze.joints[0].c_str() : "",
+                    g.clamped[0] && g.clamped[1] ? " and " : "",
+                    g.clamped[1] ? config_.gaze.joints[1].c_str() : "", g.error_rad,
+                    config_.gaze.tolerance_rad);
+      accepted_reason = text;
+      spdlog::warn("posture goal {}: {}", goal.goal_id(), accepted_reason);
+    }
+  }
   if (target.use_torso) {
     const core::Pose from = refs_.torso.Sample(t).pose;
     if (target.streamed) {
@@ -776,7 +850,8 @@ void Service::Impl::HandlePostureGoal(const rwbc::PostureGoal& goal) {
     }
   }
   posture_.target = std::move(target);
-  SendGoalStatus(goal.goal_id(), rwbc::GOAL_KIND_POSTURE, rwbc::GOAL_STATE_ACCEPTED, "");
+  SendGoalStatus(goal.goal_id(), rwbc::GOAL_KIND_POSTURE, rwbc::GOAL_STATE_ACCEPTED,
+                 accepted_reason);
   SendGoalStatus(goal.goal_id(), rwbc::GOAL_KIND_POSTURE, rwbc::GOAL_STATE_ACTIVE, "");
 }
 
@@ -788,6 +863,16 @@ void Service::Impl::UpdatePostureReferences(double t) {
   for (std::size_t i = 0; i < target.coordinates.size(); ++i) {
     refs_.q_posture(target.coordinates[i]) =
         posture_.q_from[i] + s * (target.positions[i] - posture_.q_from[i]);
+  }
+  if (target.use_gaze) {
+    // Re-aimed every step from the head's current base (torso and base move): a fixation of
+    // a world point. ws_ holds the previous step's kinematics; allocation-free.
+    posture_.gaze = gaze_.Solve(ws_, target.gaze_W, posture_.gaze.q);
+    const auto& c = gaze_.coordinates();
+    for (std::size_t i = 0; i < 2; ++i) {
+      refs_.q_posture(c[i]) =
+          posture_.gaze_from[i] + s * (posture_.gaze.q[i] - posture_.gaze_from[i]);
+    }
   }
   if (target.use_base) {
     Eigen::Vector3d delta = target.base_W - posture_.base_from;
@@ -840,22 +925,30 @@ void Service::Impl::TrackGoals(double t) {
       base_error = std::hypot(state_.q(mapping_.base_coordinates[0]) - target.base_W.x(),
                               state_.q(mapping_.base_coordinates[1]) - target.base_W.y());
     }
-    const bool ok = joint_error <= limits.joint_tolerance_rad &&
-                    torso_error <= limits.position_tolerance_m &&
-                    base_error <= limits.position_tolerance_m;
+    double gaze_error = 0.0;
+    if (target.use_gaze) {
+      const auto& c = gaze_.coordinates();
+      gaze_error = gaze_.PointingError(ws_, target.gaze_W, {state_.q(c[0]), state_.q(c[1])});
+    }
+    const bool ok =
+        joint_error <= limits.joint_tolerance_rad && torso_error <= limits.position_tolerance_m &&
+        base_error <= limits.position_tolerance_m && gaze_error <= config_.gaze.tolerance_rad;
     if (ok) {
       posture_.active = false;
       SendGoalStatus(posture_.id, rwbc::GOAL_KIND_POSTURE, rwbc::GOAL_STATE_SUCCEEDED, "", 1.0,
-                     std::max(torso_error, base_error), joint_error);
+                     std::max(torso_error, base_error), std::max(joint_error, gaze_error));
     } else if (t > posture_.t0 + posture_.duration + limits.settle_timeout_s) {
       posture_.active = false;
-      char text[220];
-      std::snprintf(text, sizeof text,
-                    "not within tolerance after the trajectory ended: joint error %.4f (%s), "
-                    "torso %.4f m, base %.4f m",
-                    joint_error, worst.c_str(), torso_error, base_error);
+      char text[250];
+      std::snprintf(
+          text, sizeof text,
+          "not within tolerance after the trajectory ended: joint error %.4f (%s), "
+          "torso %.4f m, base %.4f m, gaze pointing error %.4f rad (tolerance %.4f)%s",
+          joint_error, worst.c_str(), torso_error, base_error, gaze_error,
+          config_.gaze.tolerance_rad,
+          posture_.gaze.clamped[0] || posture_.gaze.clamped[1] ? ", neck at a limit" : "");
       SendGoalStatus(posture_.id, rwbc::GOAL_KIND_POSTURE, rwbc::GOAL_STATE_ABORTED, text, 1.0,
-                     std::max(torso_error, base_error), joint_error);
+                     std::max(torso_error, base_error), std::max(joint_error, gaze_error));
     }
   }
 }
@@ -876,22 +969,74 @@ void Service::Impl::AbortGoals(const std::string& reason) {
 // ----------------------------------------------------------------------------------- gains
 
 void Service::Impl::HandleGains(const rwbc::GainUpdate& update) {
+  // Clients write an unanswered update again (same request id) because a reliable volatile
+  // reader can drop a sample written right after matching: answer a repeat with the first
+  // answer rather than applying it (and restarting its ramp) twice.
+  if (update.request_id() != 0) {
+    for (const GainAnswer& a : gain_answers_) {
+      if (a.request_id == update.request_id()) {
+        spdlog::info("gain update {} repeated: answer re-sent", update.request_id());
+        PublishGainStatus(a.request_id, a.accepted, a.reason);
+        return;
+      }
+    }
+  }
   core::ParameterSet next;
   if (const auto why = ToParameterSet(update, user_params_, config_.max_gain_ramp_s, next)) {
     spdlog::warn("gain update {} rejected: {}", update.request_id(), *why);
-    PublishGainStatus(update.request_id(), false, *why);
+    AnswerGains(update.request_id(), false, *why);
     return;
   }
   const core::ParameterSet previous = user_params_;
   user_params_ = next;
   if (const auto error = params_.Request(Effective(mode_), state_.time, update.ramp_time_s())) {
     user_params_ = previous;
-    PublishGainStatus(update.request_id(), false, error->field + ": " + error->reason);
+    AnswerGains(update.request_id(), false, error->field + ": " + error->reason);
     return;
   }
   spdlog::info("gain update {} accepted: {} parameters, ramp {} s", update.request_id(),
                update.parameters().size(), update.ramp_time_s());
-  PublishGainStatus(update.request_id(), true, "");
+  AnswerGains(update.request_id(), true, "");
+}
+
+void Service::Impl::AnswerGains(std::uint64_t request_id, bool accepted,
+                                const std::string& reason) {
+  if (request_id != 0) {
+    gain_answers_[gain_answer_next_] = {request_id, accepted, reason};
+    gain_answer_next_ = (gain_answer_next_ + 1) % kGainAnswers;
+  }
+  PublishGainStatus(request_id, accepted, reason);
+}
+
+// ----------------------------------------------------------------------------------- obstacles
+
+void Service::Impl::HandleObstacles(std::size_t source, const rwbc::ObstacleArray& msg) {
+  const char* topic = source == kPlannerObstacles ? "rwbc/obstacles" : "rwbc/plant/obstacles";
+  const bool robot_frame = std::string_view(msg.frame_name().c_str()) != "world";
+  if (robot_frame && have_state_) ForwardKinematics(model_, ws_, state_.q);
+  ObstacleSet& set = obstacle_sets_[source];
+  const int before = set.count;
+  if (const auto why =
+          ToObstacleSet(msg, model_, robot_frame && have_state_ ? &ws_.X_WF : nullptr, set)) {
+    const std::uint64_t n = ++obstacle_rejected_[source];
+    if (n <= 10 || n % 100 == 0) {
+      spdlog::warn("{} sample {} rejected ({} so far): {}; keeping the previous {} obstacles",
+                   topic, msg.header().seq(), n, *why, set.count);
+    }
+    return;
+  }
+  if (set.count != before) spdlog::info("{}: {} obstacles", topic, set.count);
+  const Eigen::Vector3d p_W =
+      have_state_ ? Eigen::Vector3d(
+                        ws_.X_WF[static_cast<std::size_t>(goal_context_.reach_frame)].translation())
+                  : Eigen::Vector3d::Zero();
+  const int left_out = MergeObstacles({&obstacle_sets_[0], &obstacle_sets_[1]}, p_W,
+                                      refs_.obstacles, obstacle_origin_);
+  if (left_out > 0 && obstacles_left_out_ == 0) {
+    spdlog::warn("obstacles: {} more than the controller's {}; the farthest are left out", left_out,
+                 core::Obstacles::kCapacity);
+  }
+  obstacles_left_out_ = left_out;
 }
 
 void Service::Impl::PublishGainStatus(std::uint64_t request_id, bool accepted,
@@ -994,6 +1139,33 @@ void Service::Impl::PublishDiagnostics(std::uint64_t step) {
     task.enabled(!task_disabled_[i]);
   }
   m.min_self_collision_distance_m(d.self_collision.min_distance);
+  // Active pairs: self-collision pairs (hull names), then obstacle pairs (robot hull,
+  // "obstacle:<source>:<id>" with source planner or plant).
+  m.active_collision_pairs().clear();
+  const core::HullSet& hulls = controller_.hulls();
+  const auto add_pairs = [&](const core::CollisionDiagnostics& c, bool obstacle) {
+    const int n = std::min(c.active_pairs, core::kMaxReportedPairs);
+    for (int i = 0; i < n; ++i) {
+      if (m.active_collision_pairs().size() >= static_cast<std::size_t>(rwbc::MAX_COLLISION_PAIRS))
+        return;
+      const core::ActivePair& p = c.pairs[static_cast<std::size_t>(i)];
+      rwbc::CollisionPair pair;
+      if (p.hull_a >= 0 && p.hull_a < hulls.size()) pair.link_a(hulls.name(p.hull_a));
+      if (!obstacle) {
+        if (p.hull_b >= 0 && p.hull_b < hulls.size()) pair.link_b(hulls.name(p.hull_b));
+      } else if (p.hull_b >= 0 && p.hull_b < refs_.obstacles.count) {
+        const ObstacleOrigin& o = obstacle_origin_[static_cast<std::size_t>(p.hull_b)];
+        char name[64];
+        std::snprintf(name, sizeof name, "obstacle:%s:%u",
+                      kObstacleSourceName[static_cast<std::size_t>(o.source)], o.id);
+        pair.link_b(name);
+      }
+      pair.distance_m(p.distance);
+      m.active_collision_pairs().push_back(pair);
+    }
+  };
+  add_pairs(d.self_collision, false);
+  add_pairs(d.obstacles, true);
   m.min_obstacle_distance_m(d.obstacles.min_distance);
   m.manipulability({d.manipulability[0], d.manipulability[1]});
   m.compute_time_s(compute_time_s_);

@@ -33,3 +33,13 @@ goals:
   orientation_tolerance_rad: 0.05
   joint_tolerance_rad: 0.05
   settle_timeout_s: 3.0            # ABORTED if not within tolerance this long after the end
+
+gaze:                      # PostureGoal.gaze_point_m: the head's ray aimed by pan and tilt
+  joints: [neck_joint_1, neck_joint_2]   # pan, tilt (position controlled: neck admittance q_r)
+  frame: head_link         # on the tilt joint's body; x looks forward in the zero pose
+  eye_m: [0.1, -0.1, 0.0]  # ray origin in that frame (-y is up), m
+  direction: [1.0, 0.0, 0.0]
+  tolerance_rad: 0.05      # SUCCEEDED when the measured ray is within this of the gaze point
+
+obstacles:
+  use_plant_sensing: true  # merge rwbc/plant/obstacles (simulated ToF) with rwbc/obstacles

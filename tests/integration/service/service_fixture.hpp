@@ -48,6 +48,8 @@ struct Observed {
   std::size_t handover_joint{0};
   double max_dtau_after_handover{0.0};
   std::vector<double> first_torques;  // the first non-braking command after ResetDtau()
+  rwbc::Diagnostics diagnostics;      // the newest rwbc/diagnostics sample
+  std::uint64_t diagnostics_count{0};
 };
 
 class RobotClient {
@@ -59,6 +61,7 @@ class RobotClient {
         posture_(p, Name(topics::kGoalPosture), rwbc::dds::ReliableQos(16)),
         gains_(p, Name(topics::kGainsUpdate), rwbc::dds::ReliableQos(16)),
         disturbance_(p, Name(topics::kPlantDisturbance), rwbc::dds::ReliableQos(16)),
+        obstacles_(p, Name(topics::kObstacles), rwbc::dds::ReliableQos(1)),
         status_(p, Name(topics::kStatus), rwbc::dds::LatchedQos(),
                 [this](const rwbc::ServiceStatus& s) {
                   Update([&](Observed& o) {
@@ -87,6 +90,13 @@ class RobotClient {
                        Update([&](Observed& o) {
                          o.description = d;
                          o.have_description = true;
+                       });
+                     }),
+        diagnostics_(p, Name(topics::kDiagnostics), rwbc::dds::BestEffortQos(),
+                     [this](const rwbc::Diagnostics& d) {
+                       Update([&](Observed& o) {
+                         o.diagnostics = d;
+                         ++o.diagnostics_count;
                        });
                      }),
         plant_command_(p, Name(topics::kPlantCommand), rwbc::dds::SensorQos(true),
@@ -146,6 +156,18 @@ class RobotClient {
   bool SendGains(const rwbc::GainUpdate& g) {
     if (!gains_.WaitForMatch(10s)) return false;
     return gains_.Write(g);
+  }
+  bool SendObstacles(const rwbc::ObstacleArray& a) {
+    if (!obstacles_.WaitForMatch(10s)) return false;
+    return obstacles_.Write(a);
+  }
+  /// Waits for a diagnostics sample newer than the one seen now that satisfies \p pred.
+  bool WaitForDiagnostics(const std::function<bool(const rwbc::Diagnostics&)>& pred,
+                          std::chrono::milliseconds timeout) {
+    const std::uint64_t seen = With([](Observed& o) { return o.diagnostics_count; });
+    return WaitFor(
+        [&](const Observed& o) { return o.diagnostics_count > seen && pred(o.diagnostics); },
+        timeout);
   }
   bool Push(const rwbc::Disturbance& d) {
     if (!disturbance_.WaitForMatch(10s)) return false;
@@ -252,6 +274,7 @@ class RobotClient {
   rwbc::dds::Writer<rwbc::PostureGoal> posture_;
   rwbc::dds::Writer<rwbc::GainUpdate> gains_;
   rwbc::dds::Writer<rwbc::Disturbance> disturbance_;
+  rwbc::dds::Writer<rwbc::ObstacleArray> obstacles_;
 
  private:
   rwbc::dds::Reader<rwbc::ServiceStatus> status_;
@@ -259,6 +282,7 @@ class RobotClient {
   rwbc::dds::Reader<rwbc::GainStatus> gain_status_;
   rwbc::dds::Reader<rwbc::RobotState> state_;
   rwbc::dds::Reader<rwbc::RobotDescription> description_;
+  rwbc::dds::Reader<rwbc::Diagnostics> diagnostics_;
   rwbc::dds::Reader<rwbc::ActuatorCommand> plant_command_;
 };
 

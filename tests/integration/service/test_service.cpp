@@ -467,6 +467,150 @@ TEST_F(ServiceTest, TwoRobotsInTwoNamespacesDoNotInterfere) {
   })) << "robot B answered robot A's goal";
 }
 
+rwbc::ObstacleArray OneSphere(double x, double y, double z, double radius, std::uint32_t id) {
+  rwbc::ObstacleArray a;
+  a.frame_name("world");
+  rwbc::Obstacle o;
+  o.id(id);
+  o.kind(rwbc::OBSTACLE_KIND_SPHERE);
+  o.pose().position_m().x(x);
+  o.pose().position_m().y(y);
+  o.pose().position_m().z(z);
+  o.pose().orientation().w(1.0);
+  o.dimensions_m().x(radius);
+  a.obstacles().push_back(o);
+  return a;
+}
+
+bool HasObstaclePair(const rwbc::Diagnostics& d, const std::string& name) {
+  for (const auto& p : d.active_collision_pairs()) {
+    if (p.link_b().to_string() == name) return true;
+  }
+  return false;
+}
+
+TEST_F(ServiceTest, PlannerObstaclesAreAvoidedAndMalformedOnesRejected) {
+  Start(8);
+  processes_->StartPlant("", "plant");
+  processes_->StartService("", "service");
+  RobotClient& c = Client("");
+  ASSERT_TRUE(c.Activate()) << processes_->Log("service");
+  // A sphere beside the base platform (its side at y = 0.26 m in the start pose): 0.14 m away,
+  // inside the 0.2 m activation distance of obstacles.activation_distance.
+  const rwbc::ObstacleArray sphere = OneSphere(0.0, 0.5, 0.2, 0.1, 42);
+  // Reliable volatile: a sample written right after matching may be lost, and a planner
+  // publishes its set periodically anyway; so write until the diagnostics show it.
+  bool seen = false;
+  for (int i = 0; i < 20 && !seen; ++i) {
+    ASSERT_TRUE(c.SendObstacles(sphere));
+    seen = c.WaitForDiagnostics(
+        [](const rwbc::Diagnostics& d) {
+          return d.min_obstacle_distance_m() < 0.2 && HasObstaclePair(d, "obstacle:planner:42");
+        },
+        5s);
+  }
+  ASSERT_TRUE(seen) << processes_->Log("service");
+  const double d0 = c.With([](Observed& o) { return o.diagnostics.min_obstacle_distance_m(); });
+  std::printf("planner obstacle: min obstacle distance %.4f m, %zu active pairs\n", d0,
+              c.With([](Observed& o) { return o.diagnostics.active_collision_pairs().size(); }));
+  EXPECT_GT(d0, 0.0);
+
+  // Malformed: a NaN radius, a negative box edge, an unknown kind. Each is rejected with the
+  // field named in the log; the sphere stays; control goes on.
+  rwbc::ObstacleArray nan_radius = OneSphere(0.0, 0.5, 0.2, std::nan(""), 43);
+  rwbc::ObstacleArray negative_box = OneSphere(0.0, 0.5, 0.2, 0.1, 44);
+  negative_box.obstacles()[0].kind(rwbc::OBSTACLE_KIND_BOX);
+  negative_box.obstacles()[0].dimensions_m().y(0.1);
+  negative_box.obstacles()[0].dimensions_m().z(-0.2);
+  rwbc::ObstacleArray unknown_kind = OneSphere(0.0, 0.5, 0.2, 0.1, 45);
+  unknown_kind.obstacles()[0].kind(static_cast<rwbc::ObstacleKind>(7));
+  for (const rwbc::ObstacleArray* bad : {&nan_radius, &negative_box, &unknown_kind}) {
+    ASSERT_TRUE(c.SendObstacles(*bad));
+    ASSERT_TRUE(c.WaitSteps(200, kLong));
+  }
+  const bool still = c.WaitForDiagnostics(
+      [](const rwbc::Diagnostics& d) {
+        return d.min_obstacle_distance_m() < 0.2 && HasObstaclePair(d, "obstacle:planner:42");
+      },
+      kLong);
+  EXPECT_TRUE(still) << "the previous obstacles were not kept";
+  EXPECT_EQ(c.With([](Observed& o) { return o.status.mode(); }), rwbc::SERVICE_MODE_ACTIVE);
+  const std::string log = processes_->Log("service");
+  EXPECT_NE(log.find("obstacles[0].dimensions_m.x = nan: sphere radius"), std::string::npos) << log;
+  EXPECT_NE(log.find("obstacles[0].dimensions_m.z = -0.2: box edge length"), std::string::npos)
+      << log;
+  EXPECT_NE(log.find("obstacles[0].kind = 7: unknown kind"), std::string::npos) << log;
+
+  // An empty set removes it.
+  rwbc::ObstacleArray none;
+  none.frame_name("world");
+  bool gone = false;
+  for (int i = 0; i < 20 && !gone; ++i) {
+    ASSERT_TRUE(c.SendObstacles(none));
+    gone = c.WaitForDiagnostics(
+        [](const rwbc::Diagnostics& d) { return !HasObstaclePair(d, "obstacle:planner:42"); }, 5s);
+  }
+  EXPECT_TRUE(gone);
+}
+
+TEST_F(ServiceTest, GazeGoalPointsTheHead) {
+  Start(9);
+  processes_->StartPlant("", "plant");
+  processes_->StartService("", "service");
+  RobotClient& c = Client("");
+  ASSERT_TRUE(c.Activate()) << processes_->Log("service");
+  rwbc::PostureGoal g;
+  g.goal_id(11);
+  g.use_gaze_point(true);
+  // Ahead, to the left and low (a table top): pan and tilt both move, inside their limits.
+  g.gaze_point_m().x(1.5);
+  g.gaze_point_m().y(0.8);
+  g.gaze_point_m().z(0.8);
+  g.duration_s(1.0);
+  g.interpolation(rwbc::INTERPOLATION_QUINTIC);
+  ASSERT_TRUE(c.SendPostureGoal(g));
+  const rwbc::GoalStatus done = c.WaitForGoal(
+      11, {rwbc::GOAL_STATE_SUCCEEDED, rwbc::GOAL_STATE_ABORTED, rwbc::GOAL_STATE_REJECTED}, kLong);
+  ASSERT_EQ(done.status(), rwbc::GOAL_STATE_SUCCEEDED) << done.reason();
+  std::printf("gaze goal: succeeded, pointing error %.4f rad\n", done.orientation_error_rad());
+  EXPECT_LT(done.orientation_error_rad(), 0.05);
+  ASSERT_TRUE(c.WaitFor([](const Observed& o) { return o.have_description; }, 10s));
+  const auto [pan, tilt] = c.With([](Observed& o) {
+    double p = 0.0;
+    double t = 0.0;
+    const auto& names = o.description.joint_names();
+    for (std::size_t i = 0; i < names.size() && i < o.state.positions_rad().size(); ++i) {
+      if (names[i].to_string() == "neck_joint_1") p = o.state.positions_rad()[i];
+      if (names[i].to_string() == "neck_joint_2") t = o.state.positions_rad()[i];
+    }
+    return std::make_pair(p, t);
+  });
+  std::printf("gaze goal: neck pan %.3f rad, tilt %.3f rad\n", pan, tilt);
+  EXPECT_GT(pan, 0.1) << processes_->Log("service");  // turned left
+  EXPECT_GT(tilt, 0.1);                               // looking down
+
+  // Malformed gaze goals are rejected with the field named.
+  rwbc::PostureGoal bad = g;
+  bad.goal_id(12);
+  bad.gaze_point_m().y(std::nan(""));
+  ASSERT_TRUE(c.SendPostureGoal(bad));
+  const rwbc::GoalStatus rejected = c.WaitForGoal(12, {rwbc::GOAL_STATE_REJECTED}, kLong);
+  ASSERT_EQ(rejected.status(), rwbc::GOAL_STATE_REJECTED);
+  EXPECT_NE(rejected.reason().to_string().find("gaze_point_m"), std::string::npos)
+      << rejected.reason();
+  // Behind the robot: outside the neck's range; accepted with the clamping reported, aborted.
+  rwbc::PostureGoal behind = g;
+  behind.goal_id(13);
+  behind.gaze_point_m().x(-2.0);
+  behind.gaze_point_m().y(0.0);
+  behind.gaze_point_m().z(1.4);
+  behind.duration_s(0.5);
+  ASSERT_TRUE(c.SendPostureGoal(behind));
+  const rwbc::GoalStatus accepted = c.WaitForGoal(13, {rwbc::GOAL_STATE_ACCEPTED}, kLong);
+  EXPECT_NE(accepted.reason().to_string().find("outside the neck's range"), std::string::npos)
+      << accepted.reason();
+}
+
 TEST(ServiceProcess, BadConfigExitsNonZeroWithTheReason) {
   TempDir dir;
   const std::string bad = dir.Write("service.yaml", "urdf: nowhere.urdf\n");

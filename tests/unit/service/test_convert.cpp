@@ -2,14 +2,17 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "rwbc/config/robot_config.hpp"
 #include "rwbc/core/algorithms.hpp"
 #include "rwbc/core/controller.hpp"
 #include "rwbc/service/convert.hpp"
+#include "rwbc/service/gaze.hpp"
 
 namespace {
 
@@ -316,6 +319,113 @@ TEST(GainConvert, TaskWeightsAndParameterMessages) {
   const auto msgs = svc::ToMsgParameters(core::ParameterSet::Defaults());
   EXPECT_EQ(msgs.size(), std::min<std::size_t>(core::kNumParams, rwbc::MAX_PARAMS));
   EXPECT_EQ(msgs[0].values().size(), 1U);
+}
+
+TEST_F(Convert, ObstaclesValidatedAllOrNothingAndPlacedInTheWorld) {
+  core::ForwardKinematics(*model_, *ws_, Eigen::VectorXd::Zero(model_->nv()));
+  rwbc::ObstacleArray a;
+  a.frame_name("base_link");
+  rwbc::Obstacle o;
+  o.id(5);
+  o.kind(rwbc::OBSTACLE_KIND_CAPSULE);
+  o.pose().position_m().x(1.0);
+  o.pose().orientation().w(1.0);
+  o.dimensions_m().x(0.1);
+  o.dimensions_m().z(0.4);
+  a.obstacles().push_back(o);
+  svc::ObstacleSet set;
+  ASSERT_FALSE(svc::ToObstacleSet(a, *model_, &ws_->X_WF, set).has_value());
+  ASSERT_EQ(set.count, 1);
+  EXPECT_EQ(set.ids[0], 5U);
+  EXPECT_EQ(set.shapes[0].type, core::ObstacleShape::Type::kCapsule);
+  EXPECT_DOUBLE_EQ(set.shapes[0].half_length, 0.2);
+  const Eigen::Vector3d expected =
+      ws_->X_WF[static_cast<std::size_t>(model_->FrameIndex("base_link"))] *
+      Eigen::Vector3d(1.0, 0.0, 0.0);
+  EXPECT_LT((set.shapes[0].X_WO.translation() - expected).norm(), 1e-12);
+
+  struct Case {
+    const char* field;
+    std::function<void(rwbc::ObstacleArray&)> spoil;
+  };
+  const std::vector<Case> cases = {
+      {"frame_name = 'nowhere'", [](rwbc::ObstacleArray& m) { m.frame_name("nowhere"); }},
+      {"obstacles[0].kind = 9",
+       [](rwbc::ObstacleArray& m) { m.obstacles()[0].kind(static_cast<rwbc::ObstacleKind>(9)); }},
+      {"obstacles[0].pose.position_m",
+       [](rwbc::ObstacleArray& m) { m.obstacles()[0].pose().position_m().y(kNan); }},
+      {"obstacles[0].pose.orientation",
+       [](rwbc::ObstacleArray& m) { m.obstacles()[0].pose().orientation().w(2.0); }},
+      {"obstacles[0].dimensions_m.x = -0.1: capsule radius",
+       [](rwbc::ObstacleArray& m) { m.obstacles()[0].dimensions_m().x(-0.1); }},
+      {"obstacles[0].dimensions_m.z = nan: capsule cap distance",
+       [](rwbc::ObstacleArray& m) { m.obstacles()[0].dimensions_m().z(kNan); }},
+  };
+  for (const Case& c : cases) {
+    rwbc::ObstacleArray bad = a;
+    c.spoil(bad);
+    svc::ObstacleSet kept = set;
+    const auto why = svc::ToObstacleSet(bad, *model_, &ws_->X_WF, kept);
+    ASSERT_TRUE(why.has_value()) << c.field;
+    EXPECT_NE(why->find(c.field), std::string::npos) << *why;
+    EXPECT_EQ(kept.count, 1) << "a rejected sample changed the set";
+  }
+  // A robot frame needs a state to be placed.
+  EXPECT_NE(svc::ToObstacleSet(a, *model_, nullptr, set)->find("no robot state"),
+            std::string::npos);
+}
+
+TEST_F(Convert, MergeKeepsTheNearestObstacles) {
+  svc::ObstacleSet near;
+  svc::ObstacleSet far;
+  for (int i = 0; i < 10; ++i) {
+    near.shapes[static_cast<std::size_t>(i)].X_WO.translation() = Eigen::Vector3d(1.0 + i, 0, 0);
+    near.shapes[static_cast<std::size_t>(i)].radius = 0.1;
+    near.ids[static_cast<std::size_t>(i)] = static_cast<std::uint32_t>(i);
+    far.shapes[static_cast<std::size_t>(i)].X_WO.translation() = Eigen::Vector3d(0, 5.5 + i, 0);
+    far.shapes[static_cast<std::size_t>(i)].radius = 0.1;
+    far.ids[static_cast<std::size_t>(i)] = static_cast<std::uint32_t>(100 + i);
+  }
+  near.count = 10;
+  far.count = 10;
+  core::Obstacles out;
+  std::array<svc::ObstacleOrigin, core::Obstacles::kCapacity> origin{};
+  EXPECT_EQ(svc::MergeObstacles({&near, &far}, Eigen::Vector3d::Zero(), out, origin), 4);
+  EXPECT_EQ(out.count, core::Obstacles::kCapacity);
+  int from_near = 0;
+  for (int i = 0; i < out.count; ++i) from_near += origin[static_cast<std::size_t>(i)].source == 0;
+  EXPECT_EQ(from_near, 10);  // surface distances 0.9..9.9 m vs 5.4..14.4 m: the 4 farthest go
+  far.count = 0;
+  EXPECT_EQ(svc::MergeObstacles({&near, &far}, Eigen::Vector3d::Zero(), out, origin), 0);
+  EXPECT_EQ(out.count, 10);
+}
+
+TEST_F(Convert, GazeSolverPointsTheHeadRayAtTheTarget) {
+  svc::GazeConfig config;
+  const svc::GazeSolver gaze(*model_, config);
+  Eigen::VectorXd q = Eigen::VectorXd::Zero(model_->nv());
+  q(model_->CoordinateIndex("torso_joint_1")) = 0.2;
+  q(model_->CoordinateIndex("torso_joint_2")) = 0.3;
+  q(model_->CoordinateIndex("torso_joint_3")) = 0.6;
+  core::ForwardKinematics(*model_, *ws_, q);
+  const Eigen::Vector3d target(1.5, 0.8, 0.8);
+  const svc::GazeSolution s = gaze.Solve(*ws_, target, {0.0, 0.0});
+  EXPECT_LT(s.error_rad, 1e-6);
+  EXPECT_FALSE(s.clamped[0] || s.clamped[1]);
+  // The solver's ray agrees with full forward kinematics of the head frame at the solution.
+  q(gaze.coordinates()[0]) = s.q[0];
+  q(gaze.coordinates()[1]) = s.q[1];
+  core::ForwardKinematics(*model_, *ws_, q);
+  const Eigen::Isometry3d& X = ws_->X_WF[static_cast<std::size_t>(model_->FrameIndex("head_link"))];
+  const Eigen::Vector3d eye = X * config.eye_F;
+  const Eigen::Vector3d dir = X.linear() * config.direction_F;
+  EXPECT_LT(std::acos(std::min(1.0, dir.dot((target - eye).normalized()))), 1e-6);
+  // Behind the robot: held at a limit, the error left reported.
+  const svc::GazeSolution behind = gaze.Solve(*ws_, Eigen::Vector3d(-2.0, -0.5, 1.4), s.q);
+  EXPECT_TRUE(behind.clamped[0] || behind.clamped[1]);
+  EXPECT_GT(behind.error_rad, 0.5);
+  EXPECT_THROW(svc::GazeSolver(*model_, svc::GazeConfig{{"neck_joint_2", "neck_joint_1"}}),
+               std::invalid_argument);
 }
 
 }  // namespace

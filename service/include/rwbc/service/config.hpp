@@ -6,6 +6,8 @@
 /// the value and what was expected, e.g. `service.yaml: watchdog.timeout_ms = -3: expected a
 /// number > 0`.
 
+#include <Eigen/Core>
+#include <array>
 #include <cstdint>
 #include <stdexcept>
 #include <string>
@@ -32,6 +34,15 @@ struct GoalLimits {
   double settle_timeout_s{3.0};      ///< after the trajectory ends: ABORTED if not within
 };
 
+/// Which joints aim the head and which ray of the head looks (gaze goals, service/gaze.hpp).
+struct GazeConfig {
+  std::array<std::string, 2> joints{"neck_joint_1", "neck_joint_2"};  ///< pan, then tilt
+  std::string frame{"head_link"};              ///< frame on the tilt joint's body with the ray
+  Eigen::Vector3d eye_F{0.1, -0.1, 0.0};       ///< ray origin in that frame, m
+  Eigen::Vector3d direction_F{1.0, 0.0, 0.0};  ///< viewing direction in that frame
+  double tolerance_rad{0.05};                  ///< SUCCEEDED below this pointing error, rad
+};
+
 /// Everything in service.yaml, paths made absolute (relative to the file's folder).
 struct ServiceConfig {
   std::string source;                ///< the file it was read from
@@ -50,6 +61,8 @@ struct ServiceConfig {
   double task_ramp_s{0.2};           ///< weight ramp of ENABLE_TASK / DISABLE_TASK, s
   double max_gain_ramp_s{30.0};      ///< longest GainUpdate.ramp_time_s accepted
   GoalLimits goals;
+  GazeConfig gaze;
+  bool use_plant_obstacles{true};  ///< merge rwbc/plant/obstacles (ToF) with rwbc/obstacles
 };
 
 /// Reads service.yaml. Unknown keys are errors. \throws ServiceConfigError.

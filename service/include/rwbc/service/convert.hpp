@@ -109,18 +109,55 @@ struct PostureTarget {
   Eigen::Vector3d base_W{Eigen::Vector3d::Zero()};  ///< x, y, θ
   std::vector<int> coordinates;                     ///< model coordinates of the joints
   std::vector<double> positions;                    ///< their targets, rad or m
+  bool use_gaze{false};
+  Eigen::Vector3d gaze_W{Eigen::Vector3d::Zero()};  ///< gaze point, world, m
   double duration_s{0.0};
   bool streamed{false};
   core::TimeLaw law{core::TimeLaw::kCubic};
 };
 
 /// Validates \p goal against \p model (joints must be controlled, non-base coordinates inside
-/// their limits; lengths equal; finite numbers; unit quaternion; no duplicates); gaze points are
-/// not supported yet (rejected). \return the rejection reason, or nullopt.
+/// their limits; lengths equal; finite numbers; unit quaternion; no duplicates; a gaze point
+/// finite, only with \p gaze_coordinates (pan, tilt; nullptr: no gaze) and not together with a
+/// joint target for those joints). \return the rejection reason, or nullopt.
 std::optional<std::string> ToPostureTarget(const rwbc::PostureGoal& goal, const core::Model& model,
                                            const std::array<int, 3>& base_coordinates,
                                            bool has_torso, const GoalLimits& limits,
-                                           PostureTarget& out);
+                                           PostureTarget& out,
+                                           const std::array<int, 2>* gaze_coordinates = nullptr);
+
+/// Obstacles of one source (rwbc/obstacles or rwbc/plant/obstacles) in world coordinates.
+/// Fixed capacity (the message's bound): filling one allocates nothing.
+struct ObstacleSet {
+  std::array<core::ObstacleShape, static_cast<std::size_t>(rwbc::MAX_OBSTACLES)> shapes{};
+  std::array<std::uint32_t, static_cast<std::size_t>(rwbc::MAX_OBSTACLES)> ids{};  ///< msg ids
+  int count{0};
+};
+
+/// Validates \p msg and converts it into \p out (world frame), all or nothing: frame_name
+/// "world" or a frame of \p model (then placed with \p X_WF, the current frame placements;
+/// nullptr: no state yet, robot frames rejected); per obstacle a known kind, a finite position,
+/// a unit quaternion and finite dimensions > 0 (sphere x = radius; box x, y, z = edge lengths;
+/// capsule x = radius > 0, z = cap distance >= 0). Allocates only to word a rejection.
+/// \return the rejection reason naming the field, e.g. "obstacles[2].dimensions_m.x = -0.1:
+///   sphere radius, expected a finite number > 0", or nullopt (then \p out holds the set).
+std::optional<std::string> ToObstacleSet(const rwbc::ObstacleArray& msg, const core::Model& model,
+                                         const std::vector<Eigen::Isometry3d>* X_WF,
+                                         ObstacleSet& out);
+
+/// Where an obstacle of the merged set came from.
+struct ObstacleOrigin {
+  int source{0};        ///< index of the ObstacleSet it came from
+  std::uint32_t id{0};  ///< Obstacle.id in that source
+};
+
+/// Merges \p sets into \p out (capacity core::Obstacles::kCapacity): when they hold more, the
+/// obstacles nearest to \p p_W (bounding-sphere surface distance) are kept. \p origin[i] says
+/// where out.items[i] came from. Allocation-free.
+/// \return the number of obstacles left out.
+int MergeObstacles(const std::array<const ObstacleSet*, 2>& sets, const Eigen::Vector3d& p_W,
+                   core::Obstacles& out,
+                   std::array<ObstacleOrigin, core::Obstacles::kCapacity>& origin);
 
 /// Applies \p update to a copy of \p current, all or nothing: 1..MAX_PARAMS parameters, each
 /// known by name, not repeated, exactly one finite value inside its range; the ramp time finite

@@ -7,9 +7,15 @@
 ///    `rwbc/plant/description` (RobotDescription, latched: the plant's joint order),
 ///    `rwbc/command` (ServiceCommand), `rwbc/goal/tcp` (TcpGoal), `rwbc/goal/posture`
 ///    (PostureGoal), `rwbc/gains/update` (GainUpdate), all reliable, into bounded mailboxes;
+///    `rwbc/obstacles` (planners) and `rwbc/plant/obstacles` (simulated ToF), ObstacleArray,
+///    reliable keep-last 1, into latest-value buffers: each validated on the control thread (a
+///    bad sample is logged with the field and dropped, the previous set stays), converted to
+///    world and merged into the controller's obstacles (the nearest 16 when more);
 ///  - writes `rwbc/plant/command` (ActuatorCommand answering SensorState.step; braking unless
 ///    ACTIVE or GRAVITY_COMPENSATION), `rwbc/state` and `rwbc/diagnostics` (best-effort, at the
-///    configured rates in plant time), `rwbc/goal/status` (reliable), `rwbc/status`,
+///    configured rates in plant time; diagnostics list active self-collision pairs by hull name
+///    and obstacle pairs as (hull, "obstacle:<planner|plant>:<id>")), `rwbc/goal/status`
+///    (reliable), `rwbc/status`,
 ///    `rwbc/gains/status` and `rwbc/robot_description` (latched).
 ///
 /// One control step per sensor sample on a dedicated thread; DDS threads only copy samples in.
