@@ -25,3 +25,16 @@ target_compile_definitions(bench_collision PRIVATE ${RWBC_TEST_DEFINITIONS})
 add_executable(bench_controller bench_controller.cpp)
 target_link_libraries(bench_controller PRIVATE rwbc::core rwbc::config mujoco::mujoco tinyxml2::tinyxml2 rwbc::warnings)
 target_compile_definitions(bench_controller PRIVATE ${RWBC_TEST_DEFINITIONS})
+
+# The whole loop with the real processes (issue 6): plant -> service -> plant in lock-step vs a
+# bare Fast DDS echo, and a real-time 1 kHz run (share of steps answered in time, compute time).
+add_executable(bench_e2e bench_e2e.cpp)
+target_link_libraries(bench_e2e PRIVATE rwbc::dds rwbc::warnings)
+target_compile_definitions(bench_e2e PRIVATE ${RWBC_TEST_DEFINITIONS}
+  RWBC_PLANT_EXE="$<TARGET_FILE:rwbc-plant>" RWBC_SERVICE_EXE="$<TARGET_FILE:rwbc-service>")
+add_dependencies(bench_e2e rwbc-plant rwbc-service)
+# Smoke run: behaviour only (every lock-step step answered, samples counted, torque commands in
+# real time); --check never judges a time.
+add_test(NAME bench.e2e_smoke
+  COMMAND bench_e2e --steps 2000 --realtime 3 --echo-samples 500 --domain auto --check)
+set_tests_properties(bench.e2e_smoke PROPERTIES LABELS bench TIMEOUT 600)

@@ -1,0 +1,1266 @@
+// bench_e2e: the whole loop with the real processes (issue 6): rwbc-plant publishes sensors k,
+// rwbc-service computes, rwbc-plant receives the command answering k.
+//
+//  1. Lock-step (--steps N): rwbc-plant --lockstep and rwbc-service as children, the service
+//     ACTIVE. The loop is the plant's own figure (its --stats-file: sensors k written until
+//     command k is in the plant thread's hand, every step; the few braking answers before
+//     ACTIVATE are counted and printed), beside a bare Fast DDS echo (this process <-> a child)
+//     of samples of the same types and sizes, measured the same way, before and after; ratios,
+//     target <= 1.2. Where the time goes comes from a tap in this process (best-effort readers of
+//     rwbc/plant/sensors and rwbc/plant/command, so no writer waits for it): the writers' DDS
+//     source timestamps (CLOCK_REALTIME, one host) give sensors written -> command written per
+//     ACTIVE step; rwbc/diagnostics names the CPU time of every 100th step (paired per step) and
+//     rwbc/status the median and p99 of the last 1024.
+//  2. Real time (--realtime S): rwbc-plant at 1 kHz wall clock + rwbc-service, S seconds after
+//     ACTIVE. Per plant step k: in time if command k was there before the plant wrote sensors k+1
+//     (right after that write it takes the newest command), bounded below by the tap's arrival
+//     (a third process) and above by the service's write; missed if no command answers k (the
+//     service answers the newest sample only). Plant braking steps (SensorState.braking), compute
+//     time, the plant's overruns.
+// Median, p99 (p99.9 for information). DDS on loopback (config/dds/loopback.xml) on one domain
+// (--domain, default 8, used by no test); a guard participant reports foreign participants on it.
+// Children get SIGTERM then SIGKILL on every exit path (and PR_SET_PDEATHSIG if this process
+// dies); shared memory of killed children is cleaned with `fastdds shm clean`.
+// --check makes behaviour (never timing) a pass/fail exit code, for the ctest smoke run.
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/prctl.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/domain/DomainParticipantListener.hpp>
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/DataReaderListener.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/topic/Topic.hpp>
+#include <fastdds/dds/topic/TypeSupport.hpp>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <set>
+#include <stdexcept>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "rwbc/dds/participant.hpp"
+#include "rwbc/dds/qos.hpp"
+#include "rwbc/dds/reader.hpp"
+#include "rwbc/dds/topic_name.hpp"
+#include "rwbc/dds/writer.hpp"
+
+namespace {
+
+namespace fdds = eprosima::fastdds::dds;
+namespace topics = rwbc::dds::topics;
+using Clock = std::chrono::steady_clock;
+using namespace std::chrono_literals;
+
+constexpr int kEchoWarmup = 200;
+
+std::atomic<bool> g_stop{false};
+extern "C" void OnStop(int /*signal*/) { g_stop.store(true); }
+
+std::string Profile() { return std::string(RWBC_CONFIG_DIR) + "/dds/loopback.xml"; }
+
+/// CLOCK_REALTIME in ns: the clock of Fast DDS's source timestamps.
+std::int64_t RealtimeNs() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(
+             std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
+struct Figures {
+  std::size_t n{0};
+  double median{0.0};
+  double p99{0.0};
+  double p999{0.0};
+};
+
+Figures Percentiles(std::vector<double> v) {
+  Figures f;
+  f.n = v.size();
+  if (v.empty()) return f;
+  std::sort(v.begin(), v.end());
+  auto at = [&](double p) {
+    return v[static_cast<std::size_t>(p * static_cast<double>(v.size() - 1))];
+  };
+  f.median = at(0.5);
+  f.p99 = at(0.99);
+  f.p999 = at(0.999);
+  return f;
+}
+
+void Row(const char* name, const Figures& f) {
+  std::printf("  %-50s %9.1f us %9.1f us %9.1f us  (n = %zu)\n", name, 1e6 * f.median, 1e6 * f.p99,
+              1e6 * f.p999, f.n);
+}
+
+void Header() { std::printf("  %-50s %12s %12s %12s\n", "", "median", "p99", "p99.9"); }
+
+double Ratio(double a, double b) { return b > 0.0 ? a / b : 0.0; }
+
+/// Polls \p done every 5 ms until it holds, \p timeout passes or a stop signal came.
+bool WaitUntil(const std::function<bool()>& done, std::chrono::milliseconds timeout) {
+  const auto deadline = Clock::now() + timeout;
+  while (!done()) {
+    if (g_stop.load() || Clock::now() > deadline) return false;
+    std::this_thread::sleep_for(5ms);
+  }
+  return true;
+}
+
+// --------------------------------------------------------------------------- child processes
+
+/// A child process: SIGTERM and a bounded wait, then SIGKILL and reaping, in every path; the
+/// shared-memory files of a killed child are removed. The child dies with this process.
+class Child {
+ public:
+  Child(const std::string& exe, std::vector<std::string> args, const std::string& log_file) {
+    args.insert(args.begin(), exe);
+    std::vector<char*> argv;
+    for (std::string& a : args) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    const std::string profile = Profile();
+    const pid_t parent = ::getpid();
+    pid_ = ::fork();
+    if (pid_ < 0) throw std::runtime_error("fork failed");
+    if (pid_ == 0) {
+      ::prctl(PR_SET_PDEATHSIG, SIGTERM);
+      if (::getppid() != parent) ::_exit(127);  // the parent died before prctl
+      const int log = ::open(log_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+      if (log >= 0) {
+        ::dup2(log, STDOUT_FILENO);
+        ::dup2(log, STDERR_FILENO);
+      }
+      ::setenv("FASTRTPS_DEFAULT_PROFILES_FILE", profile.c_str(), 1);
+      ::execv(exe.c_str(), argv.data());
+      ::_exit(127);
+    }
+  }
+  ~Child() { Stop(5s); }
+  Child(const Child&) = delete;
+  Child& operator=(const Child&) = delete;
+  Child(Child&&) = delete;
+  Child& operator=(Child&&) = delete;
+
+  /// Waits up to \p timeout for the child to end. \return its exit code (128 + n if killed by
+  /// signal n), or nullopt if it still runs.
+  std::optional<int> Wait(std::chrono::milliseconds timeout) {
+    const auto deadline = Clock::now() + timeout;
+    while (!exit_code_) {
+      int status = 0;
+      if (::waitpid(pid_, &status, WNOHANG) == pid_) {
+        exit_code_ = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+        break;
+      }
+      if (Clock::now() > deadline) break;
+      std::this_thread::sleep_for(5ms);
+    }
+    return exit_code_;
+  }
+
+  /// SIGTERM, up to \p grace for a clean exit, else SIGKILL. \return the exit code.
+  int Stop(std::chrono::milliseconds grace) {
+    if (pid_ <= 0) return -1;
+    if (!exit_code_) {
+      ::kill(pid_, SIGTERM);
+      if (!Wait(grace)) {
+        ::kill(pid_, SIGKILL);
+        int status = 0;
+        ::waitpid(pid_, &status, 0);
+        exit_code_ = 128 + SIGKILL;
+        [[maybe_unused]] const int rc = std::system("fastdds shm clean > /dev/null 2>&1");
+      }
+    }
+    return *exit_code_;
+  }
+
+  [[nodiscard]] bool running() { return !Wait(0ms).has_value(); }
+
+ private:
+  pid_t pid_{-1};
+  std::optional<int> exit_code_;
+};
+
+std::map<std::string, double> ReadStats(const std::string& path) {
+  std::map<std::string, double> stats;
+  std::ifstream in(path);
+  std::string key;
+  double value = 0.0;
+  while (in >> key >> value) stats[key] = value;
+  return stats;
+}
+
+double Stat(const std::map<std::string, double>& s, const std::string& key) {
+  const auto it = s.find(key);
+  return it == s.end() ? -1.0 : it->second;
+}
+
+Figures StepCpu(const std::map<std::string, double>& s) {
+  return {static_cast<std::size_t>(std::max(0.0, Stat(s, "steps"))), Stat(s, "step_cpu_median_s"),
+          Stat(s, "step_cpu_p99_s"), Stat(s, "step_cpu_p999_s")};
+}
+
+// --------------------------------------------------------------------------- guard participant
+
+/// A participant that only listens to discovery: names every other participant on the domain,
+/// so a foreign one (another run on the same domain id) is reported instead of skewing figures.
+class DomainGuard : public fdds::DomainParticipantListener {
+ public:
+  explicit DomainGuard(std::uint32_t domain) {
+    auto* factory = fdds::DomainParticipantFactory::get_instance();
+    factory->load_XML_profiles_file(Profile());
+    fdds::DomainParticipantQos qos;
+    factory->get_participant_qos_from_profile(rwbc::dds::kLoopbackProfileName, qos);
+    qos.name("bench_e2e_guard");
+    participant_ = factory->create_participant(domain, qos, this);
+    if (participant_ == nullptr) throw std::runtime_error("guard participant");
+  }
+  ~DomainGuard() override {
+    fdds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
+  }
+  DomainGuard(const DomainGuard&) = delete;
+  DomainGuard& operator=(const DomainGuard&) = delete;
+  DomainGuard(DomainGuard&&) = delete;
+  DomainGuard& operator=(DomainGuard&&) = delete;
+
+  void on_participant_discovery(
+      fdds::DomainParticipant* /*participant*/,
+      eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) override {
+    if (info.status != eprosima::fastrtps::rtps::ParticipantDiscoveryInfo::DISCOVERED_PARTICIPANT) {
+      return;
+    }
+    const std::string name = info.info.m_participantName.to_string();
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (name.rfind("rwbc-", 0) == 0 || name.rfind("bench_e2e", 0) == 0) {
+      if (!expected_) foreign_.insert(name + " (before this run started it)");
+    } else {
+      foreign_.insert(name.empty() ? "<unnamed>" : name);
+    }
+  }
+
+  /// From now on, rwbc-* and bench_e2e* participants are ours.
+  void ExpectOurs() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    expected_ = true;
+  }
+  std::set<std::string> foreign() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return foreign_;
+  }
+
+ private:
+  fdds::DomainParticipant* participant_{nullptr};
+  std::mutex mutex_;
+  std::set<std::string> foreign_;
+  bool expected_{false};
+};
+
+// --------------------------------------------------------------------------- the tap
+
+/// What the tap saw of one plant step. Times are CLOCK_REALTIME ns, 0 = not seen.
+struct StepRecord {
+  std::int64_t sensor_written_ns{0};   ///< source timestamp of SensorState k (the plant's write)
+  std::int64_t command_written_ns{0};  ///< source timestamp of the first command answering k
+  std::int64_t command_seen_ns{0};     ///< its arrival in this process
+  std::uint16_t commands{0};           ///< commands answering k that arrived
+  bool sensor_braking{false};
+  bool command_brake{false};
+};
+
+/// A raw best-effort reader of one rwbc topic that hands each valid sample to \p on together with
+/// its source timestamp and its arrival time (CLOCK_REALTIME ns).
+template <class T, class PubSubT>
+class Tap : public fdds::DataReaderListener {
+ public:
+  using OnSample = std::function<void(const T&, std::int64_t written_ns, std::int64_t seen_ns)>;
+  Tap(rwbc::dds::Participant& p, const std::string& topic, OnSample on)
+      : participant_(p), on_(std::move(on)) {
+    fdds::Topic& t = p.GetTopic(topic, std::make_unique<PubSubT>());
+    fdds::DataReaderQos qos = fdds::DATAREADER_QOS_DEFAULT;
+    // Best-effort matches the plant's writer in both modes and never makes a writer wait.
+    qos.reliability().kind = fdds::BEST_EFFORT_RELIABILITY_QOS;
+    qos.durability().kind = fdds::VOLATILE_DURABILITY_QOS;
+    qos.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
+    qos.history().depth = 64;
+    qos.resource_limits().max_instances = 1;
+    qos.resource_limits().max_samples_per_instance = 64;
+    qos.resource_limits().max_samples = 64;
+    qos.resource_limits().allocated_samples = 64;
+    reader_ = p.subscriber().create_datareader(&t, qos, this);
+    if (reader_ == nullptr) throw std::runtime_error("tap reader on " + topic);
+  }
+  ~Tap() override { participant_.subscriber().delete_datareader(reader_); }
+  Tap(const Tap&) = delete;
+  Tap& operator=(const Tap&) = delete;
+  Tap(Tap&&) = delete;
+  Tap& operator=(Tap&&) = delete;
+
+  void on_data_available(fdds::DataReader* reader) override {
+    fdds::SampleInfo info;
+    while (reader->take_next_sample(&sample_, &info) == ReturnCode_t::RETCODE_OK) {
+      if (!info.valid_data) continue;
+      on_(sample_, info.source_timestamp.to_ns(), RealtimeNs());
+    }
+  }
+  void on_subscription_matched(fdds::DataReader* /*reader*/,
+                               const fdds::SubscriptionMatchedStatus& status) override {
+    matched_.store(status.current_count);
+  }
+  [[nodiscard]] int matched() const { return matched_.load(); }
+
+ private:
+  rwbc::dds::Participant& participant_;
+  OnSample on_;
+  T sample_;
+  fdds::DataReader* reader_{nullptr};
+  std::atomic<int> matched_{0};
+};
+
+/// Both taps and the per-step records they fill (sensors and commands on their own DDS threads,
+/// each under the mutex; read after the taps are gone or under the mutex).
+class LoopTap {
+ public:
+  LoopTap(rwbc::dds::Participant& p, std::size_t capacity)
+      : steps_(capacity),
+        sensors_(p, rwbc::dds::TopicName("", topics::kPlantSensors),
+                 [this](const rwbc::SensorState& s, std::int64_t written, std::int64_t /*seen*/) {
+                   std::lock_guard<std::mutex> lock(mutex_);
+                   ++sensor_samples_;
+                   last_sensor_step_ = s.step();
+                   if (!have_sensor_sample_) {
+                     sensor_sample_ = s;
+                     have_sensor_sample_ = true;
+                   }
+                   if (s.step() >= steps_.size()) return;
+                   StepRecord& r = steps_[s.step()];
+                   r.sensor_written_ns = written;
+                   r.sensor_braking = s.braking();
+                 }),
+        commands_(p, rwbc::dds::TopicName("", topics::kPlantCommand),
+                  [this](const rwbc::ActuatorCommand& c, std::int64_t written, std::int64_t seen) {
+                    std::lock_guard<std::mutex> lock(mutex_);
+                    ++command_samples_;
+                    if (!c.brake()) ++torque_commands_;
+                    if (!c.brake() && !have_command_sample_) {
+                      command_sample_ = c;
+                      have_command_sample_ = true;
+                    }
+                    if (c.step() >= steps_.size()) return;
+                    StepRecord& r = steps_[c.step()];
+                    if (r.commands++ == 0) {
+                      r.command_written_ns = written;
+                      r.command_seen_ns = seen;
+                      r.command_brake = c.brake();
+                    }
+                  }) {}
+
+  [[nodiscard]] bool Matched() const { return sensors_.matched() > 0 && commands_.matched() > 0; }
+  std::uint64_t sensor_samples() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return sensor_samples_;
+  }
+  std::uint64_t torque_commands() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return torque_commands_;
+  }
+  std::uint64_t last_sensor_step() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return last_sensor_step_;
+  }
+  /// A copy of the records (consistent: taken under the lock).
+  std::vector<StepRecord> Records() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return steps_;
+  }
+  /// The first sensor sample and the first non-braking command seen (for the echo's sizes).
+  bool Samples(rwbc::SensorState& s, rwbc::ActuatorCommand& c) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (!have_sensor_sample_ || !have_command_sample_) return false;
+    s = sensor_sample_;
+    c = command_sample_;
+    return true;
+  }
+
+ private:
+  std::mutex mutex_;
+  std::vector<StepRecord> steps_;
+  std::uint64_t sensor_samples_{0};
+  std::uint64_t command_samples_{0};
+  std::uint64_t torque_commands_{0};
+  std::uint64_t last_sensor_step_{0};
+  rwbc::SensorState sensor_sample_;
+  rwbc::ActuatorCommand command_sample_;
+  bool have_sensor_sample_{false};
+  bool have_command_sample_{false};
+  // Last: the taps stop calling into the members above before those are destroyed.
+  Tap<rwbc::SensorState, rwbc::SensorStatePubSubType> sensors_;
+  Tap<rwbc::ActuatorCommand, rwbc::ActuatorCommandPubSubType> commands_;
+};
+
+// --------------------------------------------------------------------------- service client
+
+/// The service as a client sees it: status and diagnostics in, lifecycle commands out.
+class ServiceClient {
+ public:
+  struct Diag {
+    std::uint64_t step{0};
+    double compute_s{0.0};
+    std::int64_t seen_ns{0};
+  };
+  struct Status {
+    rwbc::ServiceStatus status;
+    std::int64_t seen_ns{0};
+  };
+
+  explicit ServiceClient(rwbc::dds::Participant& p)
+      : command_(p, rwbc::dds::TopicName("", topics::kCommand), rwbc::dds::ReliableQos(16)),
+        status_reader_(p, rwbc::dds::TopicName("", topics::kStatus), rwbc::dds::LatchedQos(),
+                       [this](const rwbc::ServiceStatus& s) {
+                         std::lock_guard<std::mutex> lock(mutex_);
+                         statuses_.push_back({s, RealtimeNs()});
+                       }),
+        diagnostics_reader_(p, rwbc::dds::TopicName("", topics::kDiagnostics),
+                            rwbc::dds::BestEffortQos(), [this](const rwbc::Diagnostics& d) {
+                              std::lock_guard<std::mutex> lock(mutex_);
+                              diag_log_.push_back({d.step(), d.compute_time_s(), RealtimeNs()});
+                            }) {}
+
+  std::optional<rwbc::ServiceStatus> Latest() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (statuses_.empty()) return std::nullopt;
+    return statuses_.back().status;
+  }
+  /// Waits until the newest status satisfies \p pred; false on timeout or once \p alive fails.
+  bool WaitFor(const std::function<bool(const rwbc::ServiceStatus&)>& pred,
+               std::chrono::milliseconds timeout) {
+    bool dead = false;
+    const bool ok = WaitUntil(
+        [&] {
+          const auto s = Latest();
+          dead = alive && !alive();
+          return dead || (s && pred(*s));
+        },
+        timeout);
+    return ok && !dead;
+  }
+  /// Checked while waiting: the processes behind the service still run.
+  std::function<bool()> alive;
+  bool WaitForMode(rwbc::ServiceMode mode, std::chrono::milliseconds timeout) {
+    return WaitFor([mode](const rwbc::ServiceStatus& s) { return s.mode() == mode; }, timeout);
+  }
+  bool Send(rwbc::CommandKind kind) {
+    if (!command_.WaitForMatch(10s)) return false;
+    rwbc::ServiceCommand c;
+    c.request_id(++request_id_);
+    c.command(kind);
+    return command_.Write(c);
+  }
+  std::vector<Diag> Diagnostics() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return diag_log_;
+  }
+  std::vector<Status> Statuses() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return statuses_;
+  }
+
+ private:
+  std::mutex mutex_;
+  std::vector<Status> statuses_;
+  std::vector<Diag> diag_log_;
+  std::uint64_t request_id_{0};
+  rwbc::dds::Writer<rwbc::ServiceCommand> command_;
+  rwbc::dds::Reader<rwbc::ServiceStatus> status_reader_;
+  rwbc::dds::Reader<rwbc::Diagnostics> diagnostics_reader_;
+};
+
+/// The last status with \p mode received at or before \p until_ns (0: any time).
+std::optional<rwbc::ServiceStatus> LastStatusIn(const std::vector<ServiceClient::Status>& all,
+                                                rwbc::ServiceMode mode, std::int64_t until_ns) {
+  std::optional<rwbc::ServiceStatus> found;
+  for (const auto& s : all) {
+    if (until_ns != 0 && s.seen_ns > until_ns) break;
+    if (s.status.mode() == mode) found = s.status;
+  }
+  return found;
+}
+
+std::size_t CountFaults(const std::vector<ServiceClient::Status>& all, std::int64_t from_ns,
+                        std::int64_t until_ns) {
+  std::size_t faults = 0;
+  rwbc::ServiceMode previous = rwbc::SERVICE_MODE_INACTIVE;
+  for (const auto& s : all) {
+    if (s.seen_ns >= from_ns && s.seen_ns <= until_ns &&
+        s.status.mode() == rwbc::SERVICE_MODE_FAULT && previous != rwbc::SERVICE_MODE_FAULT) {
+      ++faults;
+    }
+    previous = s.status.mode();
+  }
+  return faults;
+}
+
+// --------------------------------------------------------------------------- bare Fast DDS echo
+
+/// A raw Fast DDS participant with one writer and one reader (the rwbc types, registered as the
+/// rwbc wrappers do, with the lock-step sensor QoS); the listener either echoes (answers with
+/// `reply` carrying the sample's step) or records the arrival and wakes a waiting thread.
+template <class In, class InPubSub, class Out, class OutPubSub>
+class BareEndpoint : public fdds::DataReaderListener {
+ public:
+  BareEndpoint(std::uint32_t domain, const char* in_topic, const char* out_topic, bool echo,
+               const char* name)
+      : echo_(echo) {
+    auto* factory = fdds::DomainParticipantFactory::get_instance();
+    factory->load_XML_profiles_file(Profile());
+    fdds::DomainParticipantQos qos;
+    factory->get_participant_qos_from_profile(rwbc::dds::kLoopbackProfileName, qos);
+    qos.name(name);
+    participant_ = factory->create_participant(domain, qos);
+    if (participant_ == nullptr) throw std::runtime_error("bare participant");
+    fdds::TypeSupport in_type(new InPubSub());
+    fdds::TypeSupport out_type(new OutPubSub());
+    in_type->auto_fill_type_information(false);
+    in_type->auto_fill_type_object(false);
+    out_type->auto_fill_type_information(false);
+    out_type->auto_fill_type_object(false);
+    in_type.register_type(participant_);
+    out_type.register_type(participant_);
+    in_topic_ =
+        participant_->create_topic(in_topic, in_type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
+    out_topic_ =
+        participant_->create_topic(out_topic, out_type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
+    publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
+    subscriber_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
+    const rwbc::dds::Qos q = rwbc::dds::SensorQos(/*lock_step=*/true);
+    writer_ = publisher_->create_datawriter(out_topic_, rwbc::dds::MakeWriterQos(q));
+    reader_ = subscriber_->create_datareader(in_topic_, rwbc::dds::MakeReaderQos(q), this);
+    if (writer_ == nullptr || reader_ == nullptr) throw std::runtime_error("bare endpoints");
+  }
+  ~BareEndpoint() override {
+    subscriber_->delete_datareader(reader_);
+    publisher_->delete_datawriter(writer_);
+    participant_->delete_subscriber(subscriber_);
+    participant_->delete_publisher(publisher_);
+    participant_->delete_topic(in_topic_);
+    participant_->delete_topic(out_topic_);
+    fdds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
+  }
+  BareEndpoint(const BareEndpoint&) = delete;
+  BareEndpoint& operator=(const BareEndpoint&) = delete;
+  BareEndpoint(BareEndpoint&&) = delete;
+  BareEndpoint& operator=(BareEndpoint&&) = delete;
+
+  Out reply;  ///< what an echo sends back (sized once)
+
+  void on_data_available(fdds::DataReader* reader) override {
+    fdds::SampleInfo info;
+    while (reader->take_next_sample(&in_, &info) == ReturnCode_t::RETCODE_OK) {
+      if (!info.valid_data) continue;
+      if (echo_) {
+        reply.step(in_.step());
+        writer_->write(&reply);
+      } else {
+        const std::int64_t seen = RealtimeNs();
+        {
+          std::lock_guard<std::mutex> lock(mutex_);
+          last_step_ = in_.step();
+          last_seen_ns_ = seen;
+          ++arrivals_;
+        }
+        arrived_.notify_one();
+      }
+    }
+  }
+
+  bool Write(Out& sample) { return writer_->write(&sample); }
+
+  /// Waits up to \p timeout for a sample answering \p step. \return its arrival time in the
+  /// listener (CLOCK_REALTIME ns), or 0 on timeout.
+  std::int64_t WaitFor(std::uint64_t step, std::chrono::milliseconds timeout) {
+    std::unique_lock<std::mutex> lock(mutex_);
+    const bool ok =
+        arrived_.wait_for(lock, timeout, [&] { return arrivals_ > 0 && last_step_ == step; });
+    return ok ? last_seen_ns_ : 0;
+  }
+
+  bool Matched() {
+    fdds::PublicationMatchedStatus pub;
+    fdds::SubscriptionMatchedStatus sub;
+    writer_->get_publication_matched_status(pub);
+    reader_->get_subscription_matched_status(sub);
+    return pub.current_count > 0 && sub.current_count > 0;
+  }
+
+ private:
+  bool echo_{false};
+  In in_;
+  fdds::DomainParticipant* participant_{nullptr};
+  fdds::Topic* in_topic_{nullptr};
+  fdds::Topic* out_topic_{nullptr};
+  fdds::Publisher* publisher_{nullptr};
+  fdds::Subscriber* subscriber_{nullptr};
+  fdds::DataWriter* writer_{nullptr};
+  fdds::DataReader* reader_{nullptr};
+  std::mutex mutex_;
+  std::condition_variable arrived_;
+  std::uint64_t last_step_{0};
+  std::int64_t last_seen_ns_{0};
+  std::uint64_t arrivals_{0};
+};
+
+// This process writes SensorState (as the plant), the echo child answers ActuatorCommand.
+using BarePing = BareEndpoint<rwbc::ActuatorCommand, rwbc::ActuatorCommandPubSubType,
+                              rwbc::SensorState, rwbc::SensorStatePubSubType>;
+using BareEcho = BareEndpoint<rwbc::SensorState, rwbc::SensorStatePubSubType, rwbc::ActuatorCommand,
+                              rwbc::ActuatorCommandPubSubType>;
+
+/// Justin's plant on the wire (43 joints, 4 wheel modules): the echo's samples before a real one
+/// was seen; checked against the real samples after the lock-step run.
+rwbc::SensorState MakeSensors(std::size_t joints, std::size_t wheels) {
+  rwbc::SensorState s;
+  s.positions_rad(std::vector<double>(joints, 0.1));
+  s.velocities_rad_per_s(std::vector<double>(joints, 0.0));
+  s.torques_nm(std::vector<double>(joints, 1.0));
+  for (auto* v : {&s.steering_angles_rad(), &s.steering_rates_rad_per_s(),
+                  &s.wheel_speeds_rad_per_s(), &s.leg_lengths_m(), &s.leg_velocities_m_per_s()}) {
+    v->assign(wheels, 0.0);
+  }
+  return s;
+}
+
+rwbc::ActuatorCommand MakeCommand(std::size_t joints, std::size_t wheels) {
+  rwbc::ActuatorCommand c;
+  c.modes(std::vector<rwbc::JointMode>(joints, rwbc::JOINT_MODE_TORQUE));
+  c.torques_nm(std::vector<double>(joints, 0.0));
+  c.positions_rad(std::vector<double>(joints, 0.0));
+  c.leg_velocities_m_per_s(std::vector<double>(wheels, 0.0));
+  return c;
+}
+
+std::uint32_t Bytes(rwbc::SensorState& s) {
+  rwbc::SensorStatePubSubType t;
+  return t.getSerializedSizeProvider(&s)();
+}
+std::uint32_t Bytes(rwbc::ActuatorCommand& c) {
+  rwbc::ActuatorCommandPubSubType t;
+  return t.getSerializedSizeProvider(&c)();
+}
+
+int EchoChild(std::uint32_t domain, std::size_t joints, std::size_t wheels) {
+  BareEcho echo(domain, "bench_e2e/ping", "bench_e2e/pong", /*echo=*/true, "bench_e2e_echo");
+  echo.reply = MakeCommand(joints, wheels);
+  const auto deadline = Clock::now() + 600s;
+  while (!g_stop.load() && Clock::now() < deadline) std::this_thread::sleep_for(20ms);
+  return 0;
+}
+
+struct EchoRun {
+  std::vector<double> listener_s;  ///< listener arrival - write (as the tap measures)
+  std::vector<double> woken_s;     ///< write until the waiting thread holds it (as the plant)
+  bool ok{false};
+};
+
+/// Round trips of \p samples pings of \p ping between this process and an echo child.
+EchoRun BareEchoRun(std::uint32_t domain, const std::string& self, const std::string& log,
+                    rwbc::SensorState ping, std::size_t joints, std::size_t wheels, int samples) {
+  EchoRun run;
+  Child child(
+      self,
+      {"--echo-child", std::to_string(domain), std::to_string(joints), std::to_string(wheels)},
+      log);
+  {
+    BarePing pinger(domain, "bench_e2e/pong", "bench_e2e/ping", /*echo=*/false, "bench_e2e_ping");
+    if (!WaitUntil([&] { return pinger.Matched(); }, 30s)) return run;
+    run.listener_s.reserve(static_cast<std::size_t>(samples));
+    run.woken_s.reserve(static_cast<std::size_t>(samples));
+    for (int i = 0; i < kEchoWarmup + samples && !g_stop.load(); ++i) {
+      ping.step(static_cast<std::uint64_t>(i) + 1);
+      const std::int64_t written = RealtimeNs();
+      const auto t0 = Clock::now();
+      pinger.Write(ping);
+      // The first samples after matching can be lost (reliable + volatile): resend on timeout.
+      std::int64_t seen = 0;
+      for (int tries = 0; (seen = pinger.WaitFor(ping.step(), 1000ms)) == 0; ++tries) {
+        if (tries > 5 || g_stop.load()) return run;
+        pinger.Write(ping);
+      }
+      if (i < kEchoWarmup) continue;
+      run.woken_s.push_back(std::chrono::duration<double>(Clock::now() - t0).count());
+      run.listener_s.push_back(1e-9 * static_cast<double>(seen - written));
+    }
+  }
+  run.ok = child.Stop(20s) == 0 && !g_stop.load();
+  return run;
+}
+
+// --------------------------------------------------------------------------- the runs
+
+struct Options {
+  std::uint64_t steps{20000};
+  double realtime_s{60.0};
+  int echo_samples{10000};
+  std::uint32_t domain{8};
+  bool auto_domain{false};
+  double watchdog_ms{500.0};
+  bool check{false};
+  bool keep_logs{false};
+};
+
+/// One set of processes on the domain: the service, then the plant once the service is up.
+struct Rig {
+  std::string dir;
+  std::unique_ptr<Child> service;
+  std::unique_ptr<Child> plant;
+};
+
+struct LoopRun {
+  bool ok{false};
+  std::string failure;
+  std::vector<StepRecord> steps;
+  std::vector<ServiceClient::Diag> diagnostics;
+  std::vector<ServiceClient::Status> statuses;
+  std::map<std::string, double> plant_stats;
+  std::string plant_log;
+  int plant_exit{-1};
+  int service_exit{-1};
+  std::int64_t active_ns{0};        ///< ACTIVE confirmed
+  std::int64_t window_begin_ns{0};  ///< real time: measured window
+  std::int64_t window_end_ns{0};
+  std::int64_t end_ns{0};  ///< lock-step: the plant finished; real time: the window ended
+  std::size_t reactivations{0};
+  rwbc::SensorState sensor_sample;
+  rwbc::ActuatorCommand command_sample;
+  bool have_samples{false};
+};
+
+/// Starts the service and the plant (lock-step with \p plant_steps, or real time), activates the
+/// service, and records the loop: until the plant stops (lock-step) or for \p realtime_s seconds.
+LoopRun RunLoop(const Options& o, const std::string& dir, bool lockstep, std::uint64_t plant_steps,
+                double realtime_s) {
+  LoopRun run;
+  const std::string tag = lockstep ? "lockstep" : "realtime";
+  const std::string stats_file = dir + "/" + tag + "_plant_stats.txt";
+  auto fail = [&](const std::string& why) {
+    run.failure = why + " (logs in " + dir + ")";
+    return run;
+  };
+  Child service(
+      RWBC_SERVICE_EXE,
+      {"--domain", std::to_string(o.domain), "--watchdog-ms", std::to_string(o.watchdog_ms)},
+      dir + "/" + tag + "_service.log");
+  std::unique_ptr<Child> plant;
+  {
+    rwbc::dds::Participant participant(o.domain, {Profile(), "", "bench_e2e"});
+    ServiceClient client(participant);
+    client.alive = [&] { return service.running() && (!plant || plant->running()); };
+    if (!client.WaitFor([](const rwbc::ServiceStatus&) { return true; }, 120s)) {
+      return fail("no rwbc/status from the service");
+    }
+    std::vector<std::string> args{"--domain",     std::to_string(o.domain),
+                                  "--stats-file", stats_file,
+                                  "--steps",      std::to_string(plant_steps)};
+    // Lock-step: a generous timeout, so a timeout means an unanswered step, not a host stall.
+    if (lockstep) args.insert(args.end(), {"--lockstep", "--lockstep-timeout-ms", "1000"});
+    run.plant_log = dir + "/" + tag + "_plant.log";
+    plant = std::make_unique<Child>(RWBC_PLANT_EXE, args, run.plant_log);
+    if (!client.WaitFor([](const rwbc::ServiceStatus& s) { return s.plant_link_ok(); }, 120s)) {
+      return fail("the service never saw the plant's sensors");
+    }
+    // The tap joins once the plant is stepping (so it cannot be the reader that lets a lock-step
+    // plant start before the service's reader has matched).
+    LoopTap tap(participant, static_cast<std::size_t>(plant_steps) + 1);
+    if (!WaitUntil([&] { return tap.Matched() && tap.sensor_samples() > 10; }, 60s) ||
+        !client.alive()) {
+      return fail("the tap did not match the plant and the service");
+    }
+    if (!client.Send(rwbc::COMMAND_KIND_ACTIVATE) ||
+        !client.WaitForMode(rwbc::SERVICE_MODE_ACTIVE, 60s)) {
+      return fail("the service did not become ACTIVE");
+    }
+    run.active_ns = RealtimeNs();
+    client.alive = [&] { return service.running(); };
+
+    if (lockstep) {
+      // Bounded: a healthy run takes ~1-3 ms per step here.
+      const auto timeout = 120s + std::chrono::milliseconds(20 * plant_steps);
+      if (!plant->Wait(std::chrono::duration_cast<std::chrono::milliseconds>(timeout))) {
+        return fail("the lock-step plant did not finish");
+      }
+      run.end_ns = RealtimeNs();
+    } else {
+      // Settle for 0.5 s after ACTIVE, then measure; re-activate after a watchdog FAULT.
+      WaitUntil([] { return false; }, 500ms);
+      if (g_stop.load()) return fail("stopped by a signal");
+      run.window_begin_ns = RealtimeNs();
+      const auto end = Clock::now() + std::chrono::duration<double>(realtime_s);
+      while (Clock::now() < end && !g_stop.load()) {
+        if (!plant->running()) return fail("the real-time plant stopped early");
+        const auto s = client.Latest();
+        if (s && s->mode() != rwbc::SERVICE_MODE_ACTIVE && s->plant_link_ok()) {
+          if (s->mode() == rwbc::SERVICE_MODE_FAULT) client.Send(rwbc::COMMAND_KIND_CLEAR_FAULT);
+          client.Send(rwbc::COMMAND_KIND_ACTIVATE);
+          ++run.reactivations;
+          client.WaitForMode(rwbc::SERVICE_MODE_ACTIVE, 5s);
+        }
+        std::this_thread::sleep_for(50ms);
+      }
+      run.window_end_ns = RealtimeNs();
+      run.end_ns = run.window_end_ns;
+      run.plant_exit = plant->Stop(20s);
+    }
+    if (g_stop.load()) return fail("stopped by a signal");
+    std::this_thread::sleep_for(200ms);  // late samples reach the tap
+    run.have_samples = tap.Samples(run.sensor_sample, run.command_sample);
+    run.steps = tap.Records();
+    run.diagnostics = client.Diagnostics();
+    run.statuses = client.Statuses();
+  }
+  if (lockstep) run.plant_exit = plant->Wait(0ms).value_or(-1);
+  run.service_exit = service.Stop(20s);
+  run.plant_stats = ReadStats(stats_file);
+  run.ok = true;
+  return run;
+}
+
+/// Compute times (s) of the diagnostics samples whose step satisfies \p in.
+std::vector<double> ComputeTimes(const LoopRun& run, const std::function<bool(std::uint64_t)>& in) {
+  std::vector<double> v;
+  for (const auto& d : run.diagnostics) {
+    if (in(d.step)) v.push_back(d.compute_s);
+  }
+  return v;
+}
+
+void PrintStatusWindow(const char* what, const std::optional<rwbc::ServiceStatus>& s) {
+  if (!s) {
+    std::printf("  %-50s (no status)\n", what);
+    return;
+  }
+  const rwbc::LoopStatistics& l = s->loop();
+  std::printf("  %-50s %9.1f us %9.1f us   max %.1f us  (last 1024 of %llu steps, %llu missed)\n",
+              what, 1e6 * l.compute_time_median_s(), 1e6 * l.compute_time_p99_s(),
+              1e6 * l.compute_time_max_s(), static_cast<unsigned long long>(l.steps()),
+              static_cast<unsigned long long>(l.sensor_samples_missed()));
+}
+
+struct Checks {
+  std::vector<std::string> failed;
+  void Expect(bool ok, const std::string& what) {
+    std::printf("  [%s] %s\n", ok ? "ok" : "FAILED", what.c_str());
+    if (!ok) failed.push_back(what);
+  }
+};
+
+// Mode 1 report. \return whether the run was complete.
+/// Steps named in the plant log's lock-step timeout warnings ("no command for step k").
+std::vector<std::uint64_t> TimedOutSteps(const std::string& log) {
+  std::vector<std::uint64_t> steps;
+  std::ifstream in(log);
+  const std::string key = "no command for step ";
+  for (std::string line; std::getline(in, line);) {
+    const auto at = line.find(key);
+    if (at != std::string::npos) steps.push_back(std::stoull(line.substr(at + key.size())));
+  }
+  return steps;
+}
+
+void ReportLockstep(const LoopRun& run, const EchoRun& before, const EchoRun& after,
+                    std::uint64_t steps, Checks& checks) {
+  std::vector<double> tap_active;
+  std::vector<double> service_side;  // sensor write -> command write (source timestamps)
+  std::map<std::uint64_t, double> service_side_of_step;
+  std::uint64_t sensors_seen = 0;
+  std::uint64_t braking_answers = 0;
+  std::uint64_t torque_answers = 0;
+  std::uint64_t duplicates = 0;
+  for (std::size_t k = 0; k < run.steps.size(); ++k) {
+    const StepRecord& r = run.steps[k];
+    if (r.sensor_written_ns != 0) ++sensors_seen;
+    if (r.commands > 1) duplicates += r.commands - 1U;
+    if (r.commands == 0 || r.sensor_written_ns == 0) continue;
+    if (r.command_brake) {
+      ++braking_answers;
+      continue;
+    }
+    ++torque_answers;
+    tap_active.push_back(1e-9 * static_cast<double>(r.command_seen_ns - r.sensor_written_ns));
+    const double w = 1e-9 * static_cast<double>(r.command_written_ns - r.sensor_written_ns);
+    service_side.push_back(w);
+    service_side_of_step[k] = w;
+  }
+  std::vector<double> compute;
+  std::vector<double> service_minus_compute;
+  for (const auto& d : run.diagnostics) {
+    const auto it = service_side_of_step.find(d.step);
+    if (it == service_side_of_step.end()) continue;
+    compute.push_back(d.compute_s);
+    service_minus_compute.push_back(it->second - d.compute_s);
+  }
+  std::vector<double> bare_listener = before.listener_s;
+  bare_listener.insert(bare_listener.end(), after.listener_s.begin(), after.listener_s.end());
+  std::vector<double> bare_woken = before.woken_s;
+  bare_woken.insert(bare_woken.end(), after.woken_s.begin(), after.woken_s.end());
+  const auto& s = run.plant_stats;
+  const Figures loop{static_cast<std::size_t>(std::max(0.0, Stat(s, "round_trip_samples"))),
+                     Stat(s, "round_trip_median_s"), Stat(s, "round_trip_p99_s"),
+                     Stat(s, "round_trip_p999_s")};
+  const Figures bare = Percentiles(bare_woken);
+  const double braked = Stat(s, "braked_steps");
+
+  std::printf("\n== lock-step: %llu plant steps, service ACTIVE ==\n",
+              static_cast<unsigned long long>(steps));
+  std::printf("  round trip = sensors k written until command k is in the waiting thread's hand\n");
+  Header();
+  Row("loop plant->service->plant (the plant's figure)", loop);
+  Row("bare Fast DDS echo, same types (before)", Percentiles(before.woken_s));
+  Row("bare Fast DDS echo, same types (after)", Percentiles(after.woken_s));
+  Row("bare Fast DDS echo, both", bare);
+  std::printf("  %-50s %12.2f %12.2f   target <= 1.2\n", "ratio loop / bare echo",
+              Ratio(loop.median, bare.median), Ratio(loop.p99, bare.p99));
+  std::printf(
+      "  (the plant's figure covers every step: %.0f braked steps before ACTIVE, %.2f %%)\n",
+      braked, 100.0 * braked / std::max(1.0, Stat(s, "steps")));
+  std::printf("  where the time goes, ACTIVE steps (writers' source timestamps):\n");
+  Row("sensor write -> command write (service side)", Percentiles(service_side));
+  Row("  minus compute, same step (diagnostics steps)", Percentiles(service_minus_compute));
+  Row("compute, diagnostics of ACTIVE steps", Percentiles(compute));
+  PrintStatusWindow("compute, rwbc/status window",
+                    LastStatusIn(run.statuses, rwbc::SERVICE_MODE_ACTIVE, 0));
+  Row("plant step CPU time", StepCpu(s));
+  std::printf("  seen from a third process (tap arrival minus the plant's write):\n");
+  Row("loop, ACTIVE steps, tap", Percentiles(tap_active));
+  Row("bare Fast DDS echo, listener arrival, both", Percentiles(bare_listener));
+  std::printf(
+      "  plant: %g steps in %.2f s wall (real-time factor %.2f), %g lock-step timeouts, "
+      "%g commands rejected, %g braked steps\n",
+      Stat(s, "steps"), Stat(s, "wall_time_s"), Stat(s, "real_time_factor"),
+      Stat(s, "lockstep_timeouts"), Stat(s, "rejected_commands"), braked);
+  std::printf(
+      "  tap: %llu of %llu sensor samples seen; answers seen: %llu braking (before "
+      "ACTIVE), %llu torque, %llu duplicates\n",
+      static_cast<unsigned long long>(sensors_seen), static_cast<unsigned long long>(steps),
+      static_cast<unsigned long long>(braking_answers),
+      static_cast<unsigned long long>(torque_answers), static_cast<unsigned long long>(duplicates));
+  const auto last = LastStatusIn(run.statuses, rwbc::SERVICE_MODE_ACTIVE, 0);
+  // Step 0 may time out: the plant starts once its endpoints matched the service's, and the
+  // service's reader can match a moment later (plant_node.hpp, "Lock-step start").
+  const std::vector<std::uint64_t> timed_out = TimedOutSteps(run.plant_log);
+  const bool only_step0 =
+      std::all_of(timed_out.begin(), timed_out.end(), [](std::uint64_t k) { return k == 0; });
+  const double timeouts = Stat(s, "lockstep_timeouts");
+  checks.Expect(run.plant_exit == 0 && Stat(s, "steps") == static_cast<double>(steps),
+                "lock-step plant ran all " + std::to_string(steps) + " steps and exited 0");
+  checks.Expect(timeouts >= 0.0 && timeouts <= 1.0 && only_step0 &&
+                    static_cast<double>(timed_out.size()) == timeouts &&
+                    Stat(s, "rejected_commands") == 0.0,
+                "lock-step: every step after step 0 answered (no timeout, no rejected command)");
+  checks.Expect(Stat(s, "round_trip_samples") == static_cast<double>(steps) - timeouts,
+                "lock-step: the plant timed every answered step");
+  checks.Expect(torque_answers > steps / 2,
+                "lock-step: the tap saw torque commands for most steps");
+  checks.Expect(last && last->loop().steps() > 0 && last->loop().sensor_samples_missed() == 0,
+                "lock-step: the service computed steps and missed no sensor sample");
+  checks.Expect(CountFaults(run.statuses, run.active_ns, run.end_ns) == 0,
+                "lock-step: the service stayed ACTIVE (no FAULT) until the plant finished");
+  checks.Expect(!compute.empty(), "lock-step: diagnostics named ACTIVE steps");
+}
+
+void ReportRealtime(const LoopRun& run, double seconds, Checks& checks) {
+  // Steps whose sensor sample the plant wrote inside the window.
+  std::uint64_t first = 0;
+  std::uint64_t last = 0;
+  bool any = false;
+  for (std::size_t k = 0; k < run.steps.size(); ++k) {
+    const std::int64_t w = run.steps[k].sensor_written_ns;
+    if (w >= run.window_begin_ns && w <= run.window_end_ns && w != 0) {
+      if (!any) first = k;
+      last = k;
+      any = true;
+    }
+  }
+  std::uint64_t in_time = 0;
+  std::uint64_t written_in_time = 0;  // written (not yet delivered) before sensors k+1
+  std::uint64_t late = 0;
+  std::uint64_t missed = 0;
+  std::uint64_t unknown = 0;  // sensors k+1 not seen: cannot judge
+  std::uint64_t braking = 0;
+  std::uint64_t braking_answers = 0;
+  std::uint64_t sensors_seen = 0;
+  std::vector<double> answer_s;   // sensor write -> command arrival
+  std::vector<double> service_s;  // sensor write -> command write
+  for (std::uint64_t k = first; any && k <= last; ++k) {
+    const StepRecord& r = run.steps[k];
+    if (r.sensor_written_ns != 0) ++sensors_seen;
+    if (r.sensor_braking) ++braking;
+    if (r.commands == 0) {
+      ++missed;
+      continue;
+    }
+    if (r.command_brake) ++braking_answers;
+    if (r.sensor_written_ns != 0) {
+      answer_s.push_back(1e-9 * static_cast<double>(r.command_seen_ns - r.sensor_written_ns));
+      service_s.push_back(1e-9 * static_cast<double>(r.command_written_ns - r.sensor_written_ns));
+    }
+    const std::int64_t next =
+        k + 1 < run.steps.size() ? run.steps[k + 1].sensor_written_ns : std::int64_t{0};
+    if (next == 0) {
+      ++unknown;
+    } else if (r.command_seen_ns <= next) {
+      ++in_time;
+    } else {
+      ++late;
+    }
+    if (next != 0 && r.command_written_ns <= next) ++written_in_time;
+  }
+  const std::uint64_t plant_steps = any ? last - first + 1 : 0;
+  const auto pct = [&](std::uint64_t n) {
+    return plant_steps > 0 ? 100.0 * static_cast<double>(n) / static_cast<double>(plant_steps)
+                           : 0.0;
+  };
+  const auto in_window = [&](std::uint64_t step) { return any && step >= first && step <= last; };
+  const std::vector<double> compute = ComputeTimes(run, in_window);
+  const auto at_begin = LastStatusIn(run.statuses, rwbc::SERVICE_MODE_ACTIVE, run.window_begin_ns);
+  const auto at_end = LastStatusIn(run.statuses, rwbc::SERVICE_MODE_ACTIVE, run.window_end_ns);
+  const auto& s = run.plant_stats;
+
+  std::printf("\n== real time: plant at 1 kHz wall clock, %.0f s measured after ACTIVE ==\n",
+              seconds);
+  std::printf(
+      "  plant steps in the window: %llu (%.0f per wall second); tap saw %llu sensor samples\n",
+      static_cast<unsigned long long>(plant_steps),
+      static_cast<double>(plant_steps) /
+          std::max(1e-9, 1e-9 * static_cast<double>(run.window_end_ns - run.window_begin_ns)),
+      static_cast<unsigned long long>(sensors_seen));
+  std::printf(
+      "  in time = command k in hand before the plant writes sensors k+1 and takes the\n"
+      "  newest command; judged by the tap's arrival (a lower bound: the tap, a third\n"
+      "  process, reads no earlier than the plant) and by the service's write (an upper\n"
+      "  bound: delivery takes time)\n");
+  std::printf("  command k seen by the tap before sensors k+1:    %8llu  %6.2f %%\n",
+              static_cast<unsigned long long>(in_time), pct(in_time));
+  std::printf("  command k written before sensors k+1:            %8llu  %6.2f %%\n",
+              static_cast<unsigned long long>(written_in_time), pct(written_in_time));
+  std::printf("  command k seen by the tap later (late):          %8llu  %6.2f %%\n",
+              static_cast<unsigned long long>(late), pct(late));
+  std::printf("  no command answering k (missed):                 %8llu  %6.2f %%\n",
+              static_cast<unsigned long long>(missed), pct(missed));
+  if (unknown > 0) {
+    std::printf("  answered, sensors k+1 not seen (not judged):     %8llu  %6.2f %%\n",
+                static_cast<unsigned long long>(unknown), pct(unknown));
+  }
+  std::printf(
+      "  plant braking steps (stale command, > %s):        %8llu  %6.2f %%; braking answers %llu\n",
+      "20 ms", static_cast<unsigned long long>(braking), pct(braking),
+      static_cast<unsigned long long>(braking_answers));
+  if (at_begin && at_end) {
+    const auto d_steps = at_end->loop().steps() - at_begin->loop().steps();
+    const auto d_missed =
+        at_end->loop().sensor_samples_missed() - at_begin->loop().sensor_samples_missed();
+    std::printf(
+        "  service (rwbc/status, between the window's ends, 0.5 s resolution): %llu steps "
+        "computed, %llu sensor samples skipped\n",
+        static_cast<unsigned long long>(d_steps), static_cast<unsigned long long>(d_missed));
+  }
+  std::printf("  watchdog FAULTs in the window: %zu, re-activations: %zu\n",
+              CountFaults(run.statuses, run.window_begin_ns, run.window_end_ns), run.reactivations);
+  Header();
+  Row("sensor write -> command arrival (tap)", Percentiles(answer_s));
+  Row("sensor write -> command write", Percentiles(service_s));
+  Row("compute, diagnostics in the window", Percentiles(compute));
+  PrintStatusWindow("compute, rwbc/status window at the end", at_end);
+  Row("plant step CPU time", StepCpu(s));
+  std::printf(
+      "  plant (whole run, start and stop included): %g steps in %.2f s wall (x%.3f), %g "
+      "braked, %g real-time overruns (stalls > 20 ms), %g rejected\n",
+      Stat(s, "steps"), Stat(s, "wall_time_s"), Stat(s, "real_time_factor"),
+      Stat(s, "braked_steps"), Stat(s, "realtime_overruns"), Stat(s, "rejected_commands"));
+  checks.Expect(run.plant_exit == 0, "real time: the plant stopped cleanly on SIGTERM");
+  checks.Expect(plant_steps > 0 && sensors_seen > 0, "real time: the plant stepped and published");
+  checks.Expect(in_time + late > 0 && braking_answers < in_time + late,
+                "real time: the service answered with torque commands");
+  checks.Expect(Stat(s, "rejected_commands") == 0.0, "real time: the plant rejected no command");
+  checks.Expect(!compute.empty(), "real time: diagnostics named steps of the window");
+}
+
+void Usage() {
+  std::fprintf(stderr,
+               "usage: bench_e2e [--steps N] [--realtime S] [--echo-samples N] [--domain D]\n"
+               "                 [--watchdog-ms MS] [--check] [--keep-logs]\n"
+               "  --steps N         lock-step plant steps (default 20000; 0: no lock-step run)\n"
+               "  --realtime S      real-time run, seconds after ACTIVE (default 60; 0: none)\n"
+               "  --echo-samples N  bare echo round trips before and after (default 10000)\n"
+               "  --domain D|auto   DDS domain (default 8, which no test uses; auto: a free one\n"
+               "                    of the tests' pid-spread ids, for ctest)\n"
+               "  --watchdog-ms MS  the service's sensor watchdog (default 500: host stalls of\n"
+               "                    20-160 ms would trip the shipped 30 ms)\n"
+               "  --check           exit 1 unless the behaviour checks pass (never timing)\n"
+               "  --keep-logs       keep the children's logs\n");
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::setvbuf(stdout, nullptr, _IOLBF, 0);  // progress and errors interleave in order
+  struct sigaction action {};
+  action.sa_handler = OnStop;
+  sigemptyset(&action.sa_mask);
+  sigaction(SIGINT, &action, nullptr);
+  sigaction(SIGTERM, &action, nullptr);
+  if (argc == 5 && std::string(argv[1]) == "--echo-child") {
+    return EchoChild(static_cast<std::uint32_t>(std::stoul(argv[2])), std::stoul(argv[3]),
+                     std::stoul(argv[4]));
+  }
+  Options o;
+  try {
+    for (int i = 1; i < argc; ++i) {
+      const std::string a = argv[i];
+      const auto value = [&]() -> std::string {
+        if (i + 1 >= argc) throw std::invalid_argument(a + " needs a value");
+        return argv[++i];
+      };
+      if (a == "--steps") {
+        o.steps = std::stoull(value());
+      } else if (a == "--realtime") {
+        o.realtime_s = std::stod(value());
+      } else if (a == "--echo-samples") {
+        o.echo_samples = std::stoi(value());
+      } else if (a == "--domain") {
+        const std::string d = value();
+        o.auto_domain = d == "auto";
+        if (!o.auto_domain) o.domain = static_cast<std::uint32_t>(std::stoul(d));
+      } else if (a == "--watchdog-ms") {
+        o.watchdog_ms = std::stod(value());
+      } else if (a == "--check") {
+        o.check = true;
+      } else if (a == "--keep-logs") {
+        o.keep_logs = true;
+      } else {
+        throw std::invalid_argument("unknown option " + a);
+      }
+    }
+    if (o.domain > 232 || o.realtime_s < 0 || o.realtime_s > 3600 || o.echo_samples < 1 ||
+        o.watchdog_ms < 1) {
+      throw std::invalid_argument("an option is out of range");
+    }
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "bench_e2e: %s\n", e.what());
+    Usage();
+    return 2;
+  }
+  ::setenv("FASTRTPS_DEFAULT_PROFILES_FILE", Profile().c_str(), 1);
+  const std::string self = std::filesystem::read_symlink("/proc/self/exe").string();
+  char pattern[] = "/tmp/bench_e2e_XXXXXX";
+  if (::mkdtemp(pattern) == nullptr) return 1;
+  const std::string dir = pattern;
+
+  // --domain auto: the pid-spread ids of the tests (10 + 10 * (pid % 22) + 8), moving on to the
+  // next block while one is in use.
+  std::unique_ptr<DomainGuard> guard;
+  const int tries = o.auto_domain ? 22 : 1;
+  for (int t = 0; t < tries && !guard && !g_stop.load(); ++t) {
+    if (o.auto_domain) {
+      o.domain =
+          10U +
+          10U * ((static_cast<std::uint32_t>(::getpid()) + static_cast<std::uint32_t>(t)) % 22U) +
+          8U;
+    }
+    auto candidate = std::make_unique<DomainGuard>(o.domain);
+    std::this_thread::sleep_for(1500ms);  // discovery of anything already on the domain
+    if (candidate->foreign().empty()) {
+      candidate->ExpectOurs();
+      guard = std::move(candidate);
+    } else {
+      std::fprintf(stderr, "bench_e2e: domain %u is in use (%s)\n", o.domain,
+                   candidate->foreign().begin()->c_str());
+    }
+  }
+  if (!guard) {
+    std::fprintf(stderr, "bench_e2e: no free domain; pick one with --domain\n");
+    return 1;
+  }
+  std::printf("bench_e2e: rwbc-plant + rwbc-service, DDS domain %u (loopback.xml), logs in %s\n",
+              o.domain, dir.c_str());
+  Checks checks;
+  int rc = 0;
+  {
+    constexpr std::size_t kJoints = 43;
+    constexpr std::size_t kWheels = 4;
+    if (o.steps > 0) {
+      const EchoRun before =
+          BareEchoRun(o.domain, self, dir + "/echo_before.log", MakeSensors(kJoints, kWheels),
+                      kJoints, kWheels, o.echo_samples);
+      const LoopRun run = RunLoop(o, dir, /*lockstep=*/true, o.steps, 0.0);
+      if (!before.ok || !run.ok) {
+        std::fprintf(stderr, "bench_e2e: lock-step run failed: %s\n",
+                     run.ok ? "bare echo (before)" : run.failure.c_str());
+        return 1;
+      }
+      // The second echo with the plant's own sample and the service's command sizes.
+      rwbc::SensorState ping = run.sensor_sample;
+      rwbc::ActuatorCommand answer = run.command_sample;
+      const std::size_t joints = run.have_samples ? answer.torques_nm().size() : kJoints;
+      const std::size_t wheels =
+          run.have_samples ? answer.leg_velocities_m_per_s().size() : kWheels;
+      if (!run.have_samples) ping = MakeSensors(kJoints, kWheels);
+      const EchoRun after = BareEchoRun(o.domain, self, dir + "/echo_after.log", ping, joints,
+                                        wheels, o.echo_samples);
+      if (!after.ok) {
+        std::fprintf(stderr, "bench_e2e: bare echo (after) failed\n");
+        return 1;
+      }
+      rwbc::SensorState synthetic_s = MakeSensors(kJoints, kWheels);
+      rwbc::ActuatorCommand synthetic_c = MakeCommand(joints, wheels);
+      rwbc::ActuatorCommand synthetic_before = MakeCommand(kJoints, kWheels);
+      std::printf(
+          "\nsamples: SensorState %u B (plant) / %u B (echo before), ActuatorCommand %u B "
+          "(service) / %u B (echo after) / %u B (echo before)\n",
+          Bytes(ping), Bytes(synthetic_s), Bytes(answer), Bytes(synthetic_c),
+          Bytes(synthetic_before));
+      ReportLockstep(run, before, after, o.steps, checks);
+      checks.Expect(run.have_samples && Bytes(ping) == Bytes(synthetic_s) &&
+                        Bytes(answer) == Bytes(synthetic_before),
+                    "the echo's samples have the sizes of the plant's and the service's");
+    }
+    if (o.realtime_s > 0) {
+      const auto plant_steps = static_cast<std::uint64_t>((o.realtime_s + 120.0) * 1000.0);
+      const LoopRun run = RunLoop(o, dir, /*lockstep=*/false, plant_steps, o.realtime_s);
+      if (!run.ok) {
+        std::fprintf(stderr, "bench_e2e: real-time run failed: %s\n", run.failure.c_str());
+        return 1;
+      }
+      ReportRealtime(run, o.realtime_s, checks);
+    }
+    const std::set<std::string> foreign = guard->foreign();
+    checks.Expect(foreign.empty(), "no foreign participant on the domain during the run");
+    for (const std::string& f : foreign) std::printf("    foreign participant: %s\n", f.c_str());
+  }
+  std::printf("\nThe machine is shared: compare ratios within one run, not absolute times.\n");
+  if (o.check && !checks.failed.empty()) {
+    std::fflush(stdout);
+    std::fprintf(stderr, "bench_e2e: %zu check(s) failed\n", checks.failed.size());
+    rc = 1;
+  }
+  if (!o.keep_logs && rc == 0) {
+    std::error_code ec;
+    std::filesystem::remove_all(dir, ec);
+  }
+  return rc;
+}
