@@ -17,8 +17,10 @@
 /// its command reader a writer, and then waits for the command answering each published step.
 /// A commander should create its command writer after its sensor reader has matched the plant's
 /// sensor writer (else sample 0 may be dropped by the not-yet-matched reader and the run starts
-/// with one lock-step timeout). Real-time: a command "answers step k"; once the newest command
-/// answers a step more than command_max_age_s of plant time ago, the plant brakes.
+/// with one lock-step timeout). While waiting for a command the plant thread polls for
+/// lockstep_spin_us (plant.yaml lockstep.spin_us), then blocks. Real-time: a command "answers step
+/// k"; once the newest command answers a step more than command_max_age_s of plant time ago, the
+/// plant brakes.
 ///
 /// Before the first valid command, and whenever the commands stop, are late or are malformed,
 /// the plant brakes (joints held by damping motors, base stopped) and keeps stepping and

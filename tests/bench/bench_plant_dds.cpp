@@ -413,6 +413,15 @@ int main(int argc, char** argv) {
   std::printf("%-44s %12.2f %12s %12s   target >= 3 (%g steps, %.2f s wall)\n",
               "lock-step real-time factor (sim / wall)", rtf, "", "", s.at("steps"),
               s.at("wall_time_s"));
+  if (s.count("step_wall_median_s") != 0) {
+    // The machines stall now and then for milliseconds (ENVIRONMENT.md), which the mean cycle
+    // and so the factor above include; one cycle of median stages shows what the code costs.
+    const double cycle = s.at("publish_median_s") + s.at("round_trip_median_s") +
+                         s.at("apply_median_s") + s.at("step_wall_median_s");
+    std::printf("%-44s %12.2f %12s %12s   (sim step / sum of stage medians, %.1f us)\n",
+                "lock-step factor of a median cycle", s.at("sim_time_s") / s.at("steps") / cycle,
+                "", "", 1e6 * cycle);
+  }
   std::printf("%-44s %12g\n", "lock-step timeouts", s.at("lockstep_timeouts"));
   std::error_code ec;
   std::filesystem::remove_all(dir, ec);

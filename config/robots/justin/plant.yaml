@@ -80,6 +80,11 @@ realtime:
   command_max_age_s: 0.02
 lockstep:
   timeout_ms: 100        # no command for the published step within this → brake, step, go on
+  # Poll (yielding) this long for the command before blocking: saves the plant thread's wake-up
+  # on each step, and on the loaded 2-core machines the wake-ups that came milliseconds late
+  # (bench_plant_dds: real-time factor 2.7-3.8 with, 1.9-2.6 without, interleaved runs).
+  # Costs CPU while waiting; 0 = block at once.
+  spin_us: 300
 
 publish:                 # decimation of the non-sensor topics (every N plant steps)
   obstacles_every_steps: 100

@@ -49,6 +49,7 @@ TEST(PlantYaml, ShippedJustinFilesLoad) {
   EXPECT_EQ(c.sim.couplings[0].terms.size(), 2U);
   EXPECT_DOUBLE_EQ(c.command_max_age_s, 0.02);
   EXPECT_EQ(c.lockstep_timeout_ms, 100);
+  EXPECT_EQ(c.lockstep_spin_us, 300);
   EXPECT_EQ(c.ground_truth_links.size(), 4U);
 }
 
