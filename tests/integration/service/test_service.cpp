@@ -390,10 +390,10 @@ TEST_F(ServiceTest, PlantKilledFaultThenRecoveryWithoutTorqueJump) {
   // No jump: recovery is no rougher than steady holding before the kill (per-step torque changes
   // of a few Nm are the controller's normal level on this plant).
   EXPECT_LT(after, 3.0 * steady + 2.0);
-  // Known defect (reported): the brake -> torque handover, first to second command after
-  // Controller::Activate, changes left_arm_joint_2 by ~14-16 Nm, in every activation (also the
-  // first one after start), deterministically. Bounded loosely until the controller is fixed.
-  EXPECT_LT(handover, 30.0);
+  // The brake -> torque handover, first to second command after Controller::Activate, is no
+  // rougher than a steady step either (it was 14-23 Nm on left_arm_joint_2 before; 0.006 Nm
+  // against a steady 0.000-0.02 Nm on the tree of 2026-12-12 17:10).
+  EXPECT_LT(handover, 3.0 * steady + 0.5);
   const rwbc::Pose p = TcpPose(c);
   EXPECT_TRUE(std::isfinite(p.position_m().x()));
 }
