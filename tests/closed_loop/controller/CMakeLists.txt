@@ -1,5 +1,6 @@
 # Paper figures with the whole-body controller on the ODE plant (one process, no DDS).
-add_executable(test_controller_closed_loop test_fig14_step.cpp test_paper_figures.cpp)
+add_executable(test_controller_closed_loop test_fig14_step.cpp test_paper_figures.cpp
+  test_passivity_plant.cpp)
 target_link_libraries(test_controller_closed_loop
   PRIVATE rwbc::plant_sim rwbc::core GTest::gtest_main rwbc::warnings)
 target_compile_definitions(test_controller_closed_loop PRIVATE ${RWBC_TEST_DEFINITIONS}

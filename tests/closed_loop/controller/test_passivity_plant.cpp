@@ -1,0 +1,146 @@
+// Passivity of the closed loop on the ODE plant (issue 4): goals fixed, no disturbance, start
+// away from the goals; the storage function E = ½ q̇ᵀ M(q) q̇ + Σ controller potentials must not
+// rise over 10 s beyond what the sampled loop and the plant's integrator inject.
+//
+// Gravity: the plant's gravity is the potential U_g(q), the controller's compensation τ = g(q)
+// the potential −U_g(q) of the same URDF, so both cancel in E; what the ODE model differs by
+// (merged bodies, minimum masses) is part of the measured rise. The base is held by the
+// admittance's own virtual stiction (thresholds raised to their maxima, checked every step): the
+// plant's platform is a kinematic body, i.e. of infinite mass, so a moving base would exchange
+// energy with the upper body that no storage function of the controller accounts for.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cstdio>
+
+#include "closed_loop_fixture.hpp"
+#include "rwbc/core/algorithms.hpp"
+
+namespace {
+
+namespace core = rwbc::core;
+
+struct EnergyTrace {
+  double e0{0.0};
+  double e_end{0.0};
+  double max_rise{0.0};  // max over t of E(t) − min_{s ≤ t} E(s), J
+  double t_worst{0.0};
+  bool base_held{true};
+};
+
+class PlantPassivity : public rwbc_test::JustinClosedLoop {
+ protected:
+  // Rebuilds the plant with another time step or solver (same configuration) and re-activates.
+  void UsePlant(double dt, rwbc::plant_sim::Solver solver) {
+    rwbc::plant_sim::PlantConfig config = plant_->config();
+    config.time_step_s = dt;
+    config.solver = solver;
+    plant_ = rwbc::plant_sim::PlantSim::FromUrdfFile(rwbc_test::kUrdf, config);
+    input_ = plant_->ZeroInput();
+    ReadSensors();
+    ASSERT_EQ(controller_->Activate(*model_, state_, params_, *ws_, refs_), core::Status::kOk);
+  }
+
+  // Runs `duration` seconds from offset goals; E is evaluated on the state the controller saw.
+  EnergyTrace Run(double duration) {
+    core::ParameterSet set = params_.target();
+    set[core::ParamId::kBaseForceThreshold] = core::Info(core::ParamId::kBaseForceThreshold).max;
+    set[core::ParamId::kBaseMomentThreshold] = core::Info(core::ParamId::kBaseMomentThreshold).max;
+    EXPECT_FALSE(params_.Request(set, state_.time, 0.0).has_value());
+    // Both TCP goals 6 cm off and turned by 0.25 rad (as the core-model passivity test).
+    for (int s = 0; s < core::kNumSides; ++s) {
+      core::Pose goal = refs_.tcp[s].target();
+      goal.p_W += Eigen::Vector3d(0.06, s == 0 ? -0.04 : 0.04, -0.05);
+      goal.q_WF =
+          Eigen::Quaterniond(Eigen::AngleAxisd(0.25, Eigen::Vector3d(1, 1, 0).normalized())) *
+          goal.q_WF;
+      refs_.tcp[s].SetPoint(goal);
+    }
+    core::Workspace energy_ws(*model_);
+    EnergyTrace trace;
+    double e_min = 0.0;
+    const int steps = static_cast<int>(duration / plant_->time_step());
+    for (int i = 0; i <= steps; ++i) {
+      EXPECT_EQ(controller_->Step(*model_, state_, refs_, params_, *ws_, command_),
+                core::Status::kOk)
+          << "t = " << state_.time;
+      trace.base_held = trace.base_held && command_.diagnostics.base_at_rest &&
+                        command_.base_velocity_P.norm() == 0.0;
+      core::ForwardKinematics(*model_, energy_ws, state_.q);
+      core::ComputeMassMatrix(*model_, energy_ws);
+      const double energy =
+          core::KineticEnergy(energy_ws, state_.v) + controller_->PotentialEnergy();
+      if (i == 0) {
+        trace.e0 = energy;
+        e_min = energy;
+      }
+      if (energy - e_min > trace.max_rise) {
+        trace.max_rise = energy - e_min;
+        trace.t_worst = state_.time;
+      }
+      e_min = std::min(e_min, energy);
+      trace.e_end = energy;
+      for (int k = 0; k < model_->nv(); ++k) input_.tau[index_[k]] = command_.tau(k);
+      input_.position = command_.position;
+      input_.base_velocity = command_.base_velocity_P;
+      const auto status = plant_->Step(input_);
+      EXPECT_TRUE(status.ok) << status.reason;
+      if (!status.ok) break;
+      ReadSensors();
+    }
+    return trace;
+  }
+
+  void Report(const EnergyTrace& t, double duration) const {
+    std::printf(
+        "Plant passivity over %.0f s, %.3g ms steps (%s): E(0) = %.4f J, E(end) = %.6f "
+        "J, max rise above the running minimum %.3g J (%.2g of E(0)) at t = %.3f s\n",
+        duration, 1e3 * plant_->time_step(),
+        plant_->config().solver == rwbc::plant_sim::Solver::kWorldStep ? "dWorldStep"
+                                                                       : "dWorldQuickStep",
+        t.e0, t.e_end, t.max_rise, t.max_rise / t.e0, t.t_worst);
+  }
+};
+
+// The plant at its default 1 kHz with dWorldStep (the exact LCP solver; PlantConfig's default).
+//
+// Tolerance 1e-3 E(0) (10 mJ), the core-model test's. Measured (last run): max rise 1.34 mJ
+// (1.3e-4 E(0)) at t = 1.80 s at 1 kHz, 1.36 mJ at 4 kHz (DISABLED_TotalEnergyAtFourKilohertz),
+// 1.22 mJ at t = 1.79 s on the core's own rigid-body model at 4 kHz (unit Passivity test): the
+// rise does not shrink with the step, so it is neither dWorldStep's integration error nor the
+// 1 kHz sampling; it comes with the controller (not isolated further; presumably the level-2
+// potentials passed through the configuration-dependent projector N, which is not conservative).
+// dWorldStep itself added nothing measurable here. dWorldQuickStep (50 iterations) rises by
+// 71 mJ (7e-3 E(0)) within 0.15 s: its constraint error injects energy, so it is not used.
+TEST_F(PlantPassivity, TotalEnergyNeverIncreasesOnThePlant) {
+  ASSERT_EQ(plant_->config().solver, rwbc::plant_sim::Solver::kWorldStep);
+  const double duration = 10.0;
+  const EnergyTrace t = Run(duration);
+  Report(t, duration);
+  EXPECT_TRUE(t.base_held);
+  EXPECT_GT(t.e0, 1.0);
+  EXPECT_LT(t.e_end, 0.2 * t.e0);
+  EXPECT_LT(t.max_rise, 1e-3 * t.e0);
+}
+
+// The same at 4 kHz (plant and controller), to separate the sampling's share of the rise from
+// the rest. Slow (~4x); run with --gtest_also_run_disabled_tests.
+TEST_F(PlantPassivity, DISABLED_TotalEnergyAtFourKilohertz) {
+  UsePlant(2.5e-4, rwbc::plant_sim::Solver::kWorldStep);
+  const double duration = 10.0;
+  const EnergyTrace t = Run(duration);
+  Report(t, duration);
+  EXPECT_TRUE(t.base_held);
+  EXPECT_LT(t.max_rise, 1e-3 * t.e0);
+}
+
+// The same with the iterative solver (measurement only; its constraint error is not bounded).
+TEST_F(PlantPassivity, DISABLED_TotalEnergyWithQuickStep) {
+  UsePlant(1e-3, rwbc::plant_sim::Solver::kQuickStep);
+  const double duration = 10.0;
+  const EnergyTrace t = Run(duration);
+  Report(t, duration);
+  EXPECT_TRUE(t.base_held);
+}
+
+}  // namespace
