@@ -312,6 +312,14 @@ TEST(Controller, ManipulabilityRowStopsTheTcpPullBelowTheFloor) {
     const Eigen::VectorXd Minv_grad = llt.solve(grad);
     along[variant] = grad.dot(llt.solve(tau_task));
     if (variant == 0) {
+      // With the ∇m row in the projector, Step still allocates nothing.
+      RobotState later = state;
+      later.time += 1e-3;
+      Command scratch = controller.MakeCommand();
+      test::CountAllocations guard;
+      EXPECT_EQ(controller.Step(model, later, refs, params, ws, scratch), Status::kOk);
+      EXPECT_EQ(guard.count(), 0u);
+      EXPECT_GT(scratch.diagnostics.manipulability_activation[0], 0.99);
       expected =
           set[ParamId::kManipulabilityGain] * (1.0 - mu) * (1.0 - mu) / m0 * grad.dot(Minv_grad);
     }
