@@ -107,6 +107,7 @@ icr:
   length_scale: 0.4  # m, [0.05, 5.0]: L of the ICR sphere h = (-v_y, v_x, L w)/|.|
   extent_fraction: 0.9  # 1, [0.0, 1.0]: field radius / half the angular gap to the nearest wheel (<= 1: no overlap)
   max_extent: 0.5  # rad, [0.01, 0.785]: cap on the ICR field radius on the sphere
+  max_steering_rate: 4.0  # rad/s, [0.0, 50.0]: workless limiter: steering rate the ICR motion may demand (0 = off)
 
 legs:
   weight: 1.0  # 1, [0.0, 1.0]: leg repulsion on (1) / legs held (0)
@@ -114,7 +115,6 @@ legs:
   mass: 5.0  # kg, [0.1, 500.0]: leg admittance virtual mass
   damping: 300.0  # Ns/m, [1.0, 10000.0]: leg admittance damping
   stiffness: 1000.0  # N/m, [0.0, 100000.0]: leg admittance spring towards leg length 0
-  max_steering_rate: 4.0  # rad/s, [0.0, 50.0]: workless limiter: steering rate the ICR motion may demand (0 = off)
   max_velocity: 0.2  # m/s, [0.0, 1.0]: leg velocity command limit (URDF 0.2 m/s)
   tracking_gain: 10.0  # 1/s, [0.0, 100.0]: leg command correction towards the desired length
   limit_margin: 0.005  # m, [0.0, 0.05]: desired leg lengths stay this far inside the URDF limits

@@ -137,12 +137,12 @@ namespace rwbc::core {
     "field radius / half the angular gap to the nearest wheel (<= 1: no overlap)")                \
   X(kIcrMaxExtent, "icr.max_extent", "rad", 0.01, 0.785, 0.5,                                     \
     "cap on the ICR field radius on the sphere")                                                  \
+  X(kIcrMaxSteeringRate, "icr.max_steering_rate", "rad/s", 0.0, 50.0, 4.0,                        \
+    "workless limiter: steering rate the ICR motion may demand (0 = off)")                        \
   X(kLegsWeight, "legs.weight", "1", 0.0, 1.0, 1.0, "leg repulsion on (1) / legs held (0)")       \
   X(kLegsGain, "legs.gain", "N", 0.0, 2000.0, 150.0,                                              \
     "leg repulsion force at the ICR (along the leg)")                                             \
   X(kLegsMass, "legs.mass", "kg", 0.1, 500.0, 5.0, "leg admittance virtual mass")                 \
-  X(kIcrMaxSteeringRate, "icr.max_steering_rate", "rad/s", 0.0, 50.0, 4.0,                        \
-    "workless limiter: steering rate the ICR motion may demand (0 = off)")                        \
   X(kLegsDamping, "legs.damping", "Ns/m", 1.0, 10000.0, 300.0, "leg admittance damping")          \
   X(kLegsStiffness, "legs.stiffness", "N/m", 0.0, 100000.0, 1000.0,                               \
     "leg admittance spring towards leg length 0")                                                 \
