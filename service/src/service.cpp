@@ -336,6 +336,11 @@ class Service::Impl {
   dds::Writer<rwbc::ServiceStatus> status_writer_;
   dds::Writer<rwbc::GainStatus> gains_status_writer_;
   dds::Writer<rwbc::RobotDescription> description_writer_;
+  /// The gain status in force, re-written about once a second: Fast DDS (2.x) does not always
+  /// hand a transient-local sample to a late-joining reader (eProsima/Fast-DDS#3822; seen here as
+  /// a client waiting 10 s for the start-up status), so latching alone is not enough.
+  rwbc::GainStatus last_gain_status_;
+  Clock::time_point last_gain_status_wall_{};
 
   // Control-thread state.
   rwbc::ServiceMode mode_{rwbc::SERVICE_MODE_INACTIVE};
@@ -445,6 +450,11 @@ void Service::Impl::Run(const std::atomic<bool>& stop) {
       next_status += status_period;
       if (Clock::now() > next_status) next_status = Clock::now() + status_period;
       PublishStatus();
+      if (Clock::now() - last_gain_status_wall_ > std::chrono::seconds(1)) {
+        last_gain_status_.header().seq(seq_gains_++);
+        gains_status_writer_.Write(last_gain_status_);
+        last_gain_status_wall_ = Clock::now();
+      }
     }
   }
   // Leave the plant braking rather than on the last torques.
@@ -772,12 +782,13 @@ void Service::Impl::HandleTcpGoal(const rwbc::TcpGoal& goal) {
                    "preempted by goal " + std::to_string(goal.goal_id()), 0.0, 0.0, 0.0,
                    goal.goal_id());
   }
-  // Start from the desired pose in force now: the set-point does not jump.
-  const core::Pose from = refs_.tcp[side].Sample(t).pose;
+  // Start from the desired pose and twist in force now: neither the set-point nor its velocity
+  // jumps when a moving goal is preempted.
+  const core::PoseSample now = refs_.tcp[side].Sample(t);
   if (target.streamed) {
     refs_.tcp[side].SetPoint(target.X_W);
   } else {
-    refs_.tcp[side].Start(from, target.X_W, t, target.duration_s, target.law);
+    refs_.tcp[side].Start(now.pose, target.X_W, t, target.duration_s, target.law, now.twist_W);
   }
   slot = {true, goal.goal_id(), t, t + target.duration_s};
   SendGoalStatus(goal.goal_id(), rwbc::GOAL_KIND_TCP, rwbc::GOAL_STATE_ACCEPTED, "");
@@ -842,11 +853,11 @@ void Service::Impl::HandlePostureGoal(const rwbc::PostureGoal& goal) {
     }
   }
   if (target.use_torso) {
-    const core::Pose from = refs_.torso.Sample(t).pose;
+    const core::PoseSample now = refs_.torso.Sample(t);
     if (target.streamed) {
       refs_.torso.SetPoint(target.torso_W);
     } else {
-      refs_.torso.Start(from, target.torso_W, t, target.duration_s, target.law);
+      refs_.torso.Start(now.pose, target.torso_W, t, target.duration_s, target.law, now.twist_W);
     }
   }
   posture_.target = std::move(target);
@@ -1049,6 +1060,8 @@ void Service::Impl::PublishGainStatus(std::uint64_t request_id, bool accepted,
   s.reason(Truncate(reason, static_cast<std::size_t>(rwbc::MAX_MESSAGE_LENGTH)));
   s.parameters(ToMsgParameters(user_params_));
   gains_status_writer_.Write(s);
+  last_gain_status_ = std::move(s);
+  last_gain_status_wall_ = Clock::now();
 }
 
 // ----------------------------------------------------------------------------------- outputs

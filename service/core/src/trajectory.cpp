@@ -20,6 +20,27 @@ TimeLawSample EvaluateTimeLaw(TimeLaw law, double tau) noexcept {
   }
 }
 
+namespace {
+
+/// Hermite blend of an initial velocity (per unit τ): h(0) = h(1) = 0, h'(0) = 1, h'(1) = 0;
+/// the quintic one also has h''(0) = h''(1) = 0, like its time law.
+TimeLawSample EvaluateVelocityBlend(TimeLaw law, double tau) noexcept {
+  if (!(tau > 0.0)) return {0.0, 1.0, law == TimeLaw::kQuintic ? 0.0 : -4.0};
+  if (tau >= 1.0) return {0.0, 0.0, 0.0};
+  const double t2 = tau * tau;
+  const double t3 = t2 * tau;
+  switch (law) {
+    case TimeLaw::kQuintic:
+      return {tau - 6.0 * t3 + 8.0 * t3 * tau - 3.0 * t3 * t2,
+              1.0 - 18.0 * t2 + 32.0 * t3 - 15.0 * t2 * t2, -36.0 * tau + 96.0 * t2 - 60.0 * t3};
+    case TimeLaw::kCubic:
+    default:
+      return {tau - 2.0 * t2 + t3, 1.0 - 4.0 * tau + 3.0 * t2, -4.0 + 6.0 * tau};
+  }
+}
+
+}  // namespace
+
 void SE3Trajectory::SetPoint(const Pose& pose,
                              const Eigen::Matrix<double, 6, 1>& twist_W) noexcept {
   from_ = pose;
@@ -32,8 +53,8 @@ void SE3Trajectory::SetPoint(const Pose& pose,
   interpolating_ = false;
 }
 
-void SE3Trajectory::Start(const Pose& from, const Pose& to, double t0, double duration,
-                          TimeLaw law) noexcept {
+void SE3Trajectory::Start(const Pose& from, const Pose& to, double t0, double duration, TimeLaw law,
+                          const Eigen::Matrix<double, 6, 1>& twist0_W) noexcept {
   from_ = from;
   to_ = to;
   from_.q_WF.normalize();
@@ -41,6 +62,7 @@ void SE3Trajectory::Start(const Pose& from, const Pose& to, double t0, double du
   // Shorter arc: q and −q are the same rotation.
   if (from_.q_WF.dot(to_.q_WF) < 0.0) to_.q_WF.coeffs() = -to_.q_WF.coeffs();
   twist_W_.setZero();
+  twist0_W_ = twist0_W.allFinite() ? twist0_W : Eigen::Matrix<double, 6, 1>::Zero();
   t0_ = t0;
   duration_ = duration > 0.0 ? duration : 0.0;
   law_ = law;
@@ -68,6 +90,29 @@ PoseSample SE3Trajectory::Sample(double t) const noexcept {
   out.twist_W.tail<3>() = ds * axis_angle_W;
   out.accel_W.head<3>() = dds * dp;
   out.accel_W.tail<3>() = dds * axis_angle_W;
+  if (!twist0_W_.isZero(0.0)) {
+    // Initial-velocity blend: p += T h v0; R = exp(T h ω0) R_slerp (fixed axis ω0, so the
+    // angular velocity of the exponential is h' ω0 and the composition is exact).
+    const TimeLawSample h = EvaluateVelocityBlend(law_, (t - t0_) / duration_);
+    const Eigen::Vector3d v0 = twist0_W_.head<3>();
+    const Eigen::Vector3d w0 = twist0_W_.tail<3>();
+    out.pose.p_W += duration_ * h.s * v0;
+    out.twist_W.head<3>() += h.ds * v0;
+    out.accel_W.head<3>() += (h.dds / duration_) * v0;
+    const double phi = duration_ * h.s * w0.norm();
+    if (phi > 0.0) {
+      const Eigen::Quaterniond q_e(Eigen::AngleAxisd(phi, w0.normalized()));
+      const Eigen::Vector3d w_slerp = q_e * out.twist_W.tail<3>().eval();
+      const Eigen::Vector3d a_slerp = q_e * out.accel_W.tail<3>().eval();
+      const Eigen::Vector3d w_e = h.ds * w0;
+      out.pose.q_WF = (q_e * out.pose.q_WF).normalized();
+      out.twist_W.tail<3>() = w_e + w_slerp;
+      out.accel_W.tail<3>() = (h.dds / duration_) * w0 + a_slerp + w_e.cross(w_slerp);
+    } else {
+      out.twist_W.tail<3>() += h.ds * w0;
+      out.accel_W.tail<3>() += (h.dds / duration_) * w0;
+    }
+  }
   return out;
 }
 

@@ -142,8 +142,12 @@ TEST_F(ServiceTest, PreemptingGoalTakesOverWithoutAJump) {
       c.WaitForGoal(3, {rwbc::GOAL_STATE_SUCCEEDED, rwbc::GOAL_STATE_ABORTED}, kLong);
   ASSERT_EQ(done.status(), rwbc::GOAL_STATE_SUCCEEDED) << done.reason();
   const double dtau = c.With([](Observed& o) { return o.max_dtau; });
-  std::printf("preemption: max |dtau| between consecutive commands %.3f Nm (plain goal: %.3f Nm)\n",
-              dtau, baseline);
+  const auto [joint, step] =
+      c.With([](Observed& o) { return std::make_pair(o.max_dtau_joint, o.max_dtau_step); });
+  std::printf(
+      "preemption: max |dtau| between consecutive commands %.3f Nm at command index %zu, step %llu "
+      "(plain goal: %.3f Nm)\n",
+      dtau, joint, static_cast<unsigned long long>(step), baseline);
   EXPECT_LT(dtau, 1.5 * baseline + 0.5);
 }
 

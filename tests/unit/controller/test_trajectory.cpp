@@ -77,6 +77,51 @@ TEST(SE3Trajectory, CubicFromStartToGoal) {
   }
 }
 
+// A preempting goal starts with the twist of the goal it replaces: pose and twist continuous at
+// the switch, at rest on the target at the end, twist and acceleration the derivatives of the
+// pose throughout (both laws, translation and rotation).
+TEST(SE3Trajectory, StartWithInitialTwistIsContinuousAndEndsAtRest) {
+  Pose from;
+  from.p_W = {0.5, -0.3, 1.0};
+  from.q_WF = Eigen::Quaterniond(Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitX()));
+  Pose to;
+  to.p_W = {0.6, -0.2, 1.1};
+  to.q_WF = Eigen::Quaterniond(Eigen::AngleAxisd(0.8, Eigen::Vector3d(0, 1, 1).normalized()));
+  Eigen::Matrix<double, 6, 1> twist0;
+  twist0 << 0.15, -0.05, 0.02, 0.3, -0.1, 0.2;
+  for (TimeLaw law : {TimeLaw::kCubic, TimeLaw::kQuintic}) {
+    SCOPED_TRACE(law == TimeLaw::kCubic ? "cubic" : "quintic");
+    SE3Trajectory traj;
+    const double t0 = 1.0;
+    const double T = 1.5;
+    traj.Start(from, to, t0, T, law, twist0);
+    const PoseSample start = traj.Sample(t0);
+    EXPECT_LT((start.pose.p_W - from.p_W).norm(), 1e-12);
+    EXPECT_NEAR(start.pose.q_WF.angularDistance(from.q_WF), 0.0, 1e-9);
+    EXPECT_LT((start.twist_W - twist0).norm(), 1e-12);
+    const PoseSample end = traj.Sample(t0 + T);
+    EXPECT_LT((end.pose.p_W - to.p_W).norm(), 1e-12);
+    EXPECT_NEAR(end.pose.q_WF.angularDistance(to.q_WF), 0.0, 1e-9);
+    EXPECT_LT(end.twist_W.norm(), 1e-12);
+    // Just before the end the twist has gone to zero continuously.
+    EXPECT_LT(traj.Sample(t0 + T - 1e-6).twist_W.norm(), 1e-4);
+    for (int i = 1; i < 150; ++i) {
+      const double t = t0 + i * 0.01;
+      const double h = 1e-6;
+      const PoseSample x = traj.Sample(t);
+      const PoseSample a = traj.Sample(t - h);
+      const PoseSample b = traj.Sample(t + h);
+      const Eigen::Vector3d v_fd = (b.pose.p_W - a.pose.p_W) / (2 * h);
+      const Eigen::AngleAxisd dR(b.pose.q_WF * a.pose.q_WF.conjugate());
+      const Eigen::Vector3d w_fd = dR.axis() * dR.angle() / (2 * h);
+      EXPECT_LT((x.twist_W.head<3>() - v_fd).norm(), 1e-6) << "t = " << t;
+      EXPECT_LT((x.twist_W.tail<3>() - w_fd).norm(), 1e-5) << "t = " << t;
+      const Eigen::Matrix<double, 6, 1> acc_fd = (b.twist_W - a.twist_W) / (2 * h);
+      EXPECT_LT((x.accel_W - acc_fd).norm(), 1e-4) << "t = " << t;
+    }
+  }
+}
+
 TEST(SE3Trajectory, ShortestArcAndSetPoint) {
   Pose from;
   Pose to;

@@ -48,7 +48,15 @@ class SE3Trajectory {
 
   /// Interpolates from `from` (usually the desired pose in force at t0) to `to` in `duration`
   /// seconds (≤ 0: jump to `to`). The shorter slerp arc is taken.
-  void Start(const Pose& from, const Pose& to, double t0, double duration, TimeLaw law) noexcept;
+  ///
+  /// \param twist0_W desired twist [v; ω] in force at t0 (e.g. of a goal being preempted): the
+  ///   new trajectory starts with it and ends at rest, so the desired velocity does not jump
+  ///   (a jump would step the damping force D ẋ_d). It enters through a Hermite term
+  ///   T h(τ) twist0 with h(0) = h(1) = 0, h'(0) = 1, h'(1) = 0 (and h'' = 0 at both ends for
+  ///   the quintic law), added to the straight line (METHOD.md §12) [chosen].
+  void Start(
+      const Pose& from, const Pose& to, double t0, double duration, TimeLaw law,
+      const Eigen::Matrix<double, 6, 1>& twist0_W = Eigen::Matrix<double, 6, 1>::Zero()) noexcept;
 
   /// The desired frame at time t. Allocation-free.
   [[nodiscard]] PoseSample Sample(double t) const noexcept;
@@ -61,6 +69,7 @@ class SE3Trajectory {
   Pose from_;
   Pose to_;
   Eigen::Matrix<double, 6, 1> twist_W_{Eigen::Matrix<double, 6, 1>::Zero()};
+  Eigen::Matrix<double, 6, 1> twist0_W_{Eigen::Matrix<double, 6, 1>::Zero()};  ///< at t0
   double t0_{0.0};
   double duration_{0.0};
   TimeLaw law_{TimeLaw::kCubic};
