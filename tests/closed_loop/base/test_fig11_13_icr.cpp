@@ -299,10 +299,14 @@ TEST(Fig11to13, IcrRepulsionLowersSteeringPeaksAndLegsReduceTheDeviation) {
   EXPECT_GT(on.min_icr_wheel_distance, 2.0 * off.min_icr_wheel_distance);
   // The price: a (bounded) deviation from the nominal path.
   EXPECT_LT(on.rms_path_deviation, 1.2 * off.rms_path_deviation);
+  // Fig. 13: with leg repulsion the deviation from the nominal trajectory is lower than with
+  // the legs held, for the ICR and for the path (measured: -18 % and -4 %; the paper saw -32 %,
+  // which is reported above, not asserted).
+  EXPECT_LT(legs.rms_icr_deviation, on.rms_icr_deviation);
+  EXPECT_LT(legs.rms_path_deviation, on.rms_path_deviation);
   // The legs extend away from the ICR and stay inside their limits. NOT asserted: their
   // steering peaks (the leg rate reverses as the ICR passes a wheel and turns it fast; the
-  // limiter accounts for the leg rate but not for its change) and the paper's 32 % less
-  // deviation (reported above).
+  // limiter accounts for the leg rate but not for its change).
   EXPECT_GT(legs.max_leg[0], 0.005);
   for (double leg : legs.max_leg) EXPECT_LE(leg, 0.10 + 1e-6);
 }
