@@ -49,13 +49,18 @@ class Recorder {
   using HeaderFn = std::function<std::vector<std::string>(const T&)>;
   using RowFn = std::function<void(const T&, std::vector<double>&)>;
 
+  /// \param reliable a reliable reader (every sample; the service's state and diagnostics
+  ///   writers are reliable keep-last) or a best-effort one (the plant's debug topics).
   Recorder(rwbc::dds::Participant& participant, const std::string& topic, const std::string& path,
-           HeaderFn header, RowFn row)
+           HeaderFn header, RowFn row, bool reliable)
       : topic_(topic),
         path_(path),
         header_(std::move(header)),
         row_(std::move(row)),
-        reader_(participant, topic, rwbc::dds::Qos{rwbc::dds::QosKind::kBestEffort, 64, false},
+        reader_(participant, topic,
+                rwbc::dds::Qos{
+                    reliable ? rwbc::dds::QosKind::kReliable : rwbc::dds::QosKind::kBestEffort, 256,
+                    false},
                 [this](const T& sample) {
                   const std::lock_guard lock(mutex_);
                   queue_.push_back(sample);
@@ -326,18 +331,18 @@ int main(int argc, char** argv) {
           poll_description();
           return StateHeader(s, joint_names);
         },
-        StateRow);
+        StateRow, true);
     std::unique_ptr<Recorder<rwbc::Diagnostics>> diagnostics;
     if (!no_diagnostics) {
       diagnostics = std::make_unique<Recorder<rwbc::Diagnostics>>(
           *participant, Topic(connection, t::kDiagnostics), file("diagnostics.csv"),
-          DiagnosticsHeader, DiagnosticsRow);
+          DiagnosticsHeader, DiagnosticsRow, true);
     }
     std::unique_ptr<Recorder<rwbc::PlantGroundTruth>> truth;
     if (ground_truth) {
       truth = std::make_unique<Recorder<rwbc::PlantGroundTruth>>(
           *participant, Topic(connection, t::kPlantGroundTruth), file("ground_truth.csv"),
-          TruthHeader, TruthRow);
+          TruthHeader, TruthRow, false);
     }
 
     std::printf("recording %s%s%s into %s\n", state.topic().c_str(),

@@ -174,8 +174,11 @@ class Service::Impl {
         plant_obstacle_reader_(participant_, Topic(dds::topics::kPlantObstacles),
                                dds::ReliableQos(1), obstacle_samples_[kPlantObstacles]),
         actuator_writer_(participant_, Topic(dds::topics::kPlantCommand), dds::SensorQos(true)),
-        state_writer_(participant_, Topic(dds::topics::kState), dds::BestEffortQos()),
-        diagnostics_writer_(participant_, Topic(dds::topics::kDiagnostics), dds::BestEffortQos()),
+        // Reliable keep-last: a recorder that wants every sample gets it (a best-effort writer
+        // lost a diagnostics sample under load), best-effort readers still match, and a keep-last
+        // write never blocks the control thread.
+        state_writer_(participant_, Topic(dds::topics::kState), dds::ReliableQos(32)),
+        diagnostics_writer_(participant_, Topic(dds::topics::kDiagnostics), dds::ReliableQos(16)),
         goal_status_writer_(participant_, Topic(dds::topics::kGoalStatus), dds::ReliableQos(64)),
         status_writer_(participant_, Topic(dds::topics::kStatus), dds::LatchedQos()),
         gains_status_writer_(participant_, Topic(dds::topics::kGainsStatus), dds::LatchedQos()),
