@@ -69,7 +69,7 @@ int main(int argc, char** argv) {
     auto participant = MakeParticipant(connection, kTool);
     rwbc::dds::Writer<rwbc::Disturbance> writer(
         *participant, Topic(connection, rwbc::dds::topics::kPlantDisturbance),
-        rwbc::dds::ReliableQos(16));
+        rwbc::dds::LatchedQos());
     const Deadline match_deadline(connection.timeout_s);
     while (!StopRequested() && !writer.WaitForMatch(match_deadline.Remaining())) {
       if (match_deadline.expired()) {

@@ -165,8 +165,12 @@ RunStats RunPlant(plant_sim::PlantSim& sim, const PlantProcessConfig& config,
   dds::Reader<rwbc::ActuatorCommand> command_reader(
       participant, dds::TopicName(ns, dds::topics::kPlantCommand), dds::SensorQos(lockstep),
       [&commands](const rwbc::ActuatorCommand& c) { commands.OnSample(c); });
+  // Transient-local (writers too): a volatile reader that matched the writer only after the
+  // writer had matched it and written treated the push as history, acknowledged and dropped it
+  // (rwbc-push acknowledged, plant never applied it: 1-2 runs in 5). Depth 1: a plant started
+  // while a pushing client lives gets at most that client's last push.
   dds::Reader<rwbc::Disturbance> disturbance_reader(
-      participant, dds::TopicName(ns, dds::topics::kPlantDisturbance), dds::ReliableQos(16),
+      participant, dds::TopicName(ns, dds::topics::kPlantDisturbance), dds::LatchedQos(),
       disturbances);
 
   description_writer.Write(MakeDescription(config, map, options));

@@ -63,7 +63,7 @@ const std::vector<TopicEntry>& TopicTable() {
       {t::kObstacles, "ObstacleArray", kReliableQueue, "planners: obstacles"},
       {t::kPlantSensors, "SensorState", kBestEffortQueue, "plant: sensors, one per step"},
       {t::kPlantCommand, "ActuatorCommand", kBestEffortQueue, "service: actuator commands"},
-      {t::kPlantDisturbance, "Disturbance", kReliableQueue, "clients: wrenches on the plant"},
+      {t::kPlantDisturbance, "Disturbance", kLatched, "clients: wrenches on the plant"},
       {t::kPlantObstacles, "ObstacleArray", kReliableQueue, "plant: simulated ToF obstacles"},
       {t::kPlantGroundTruth, "PlantGroundTruth", kBestEffortQueue, "plant: exact poses (debug)"},
       {t::kPlantContacts, "ContactArray", kBestEffortQueue, "plant: contacts (debug)"},

@@ -60,7 +60,7 @@ class RobotClient {
         tcp_(p, Name(topics::kGoalTcp), rwbc::dds::ReliableQos(32)),
         posture_(p, Name(topics::kGoalPosture), rwbc::dds::ReliableQos(16)),
         gains_(p, Name(topics::kGainsUpdate), rwbc::dds::ReliableQos(16)),
-        disturbance_(p, Name(topics::kPlantDisturbance), rwbc::dds::ReliableQos(16)),
+        disturbance_(p, Name(topics::kPlantDisturbance), rwbc::dds::LatchedQos()),
         obstacles_(p, Name(topics::kObstacles), rwbc::dds::ReliableQos(1)),
         status_(p, Name(topics::kStatus), rwbc::dds::LatchedQos(),
                 [this](const rwbc::ServiceStatus& s) {
