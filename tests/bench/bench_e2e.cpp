@@ -4,13 +4,16 @@
 //  1. Lock-step (--steps N): rwbc-plant --lockstep and rwbc-service as children, the service
 //     ACTIVE. The loop is the plant's own figure (its --stats-file: sensors k written until
 //     command k is in the plant thread's hand, every step; the few braking answers before
-//     ACTIVATE are counted and printed), beside a bare Fast DDS echo (this process <-> a child)
-//     of samples of the same types and sizes, measured the same way, before and after; ratios,
-//     target <= 1.2. Where the time goes comes from a tap in this process (best-effort readers of
-//     rwbc/plant/sensors and rwbc/plant/command, so no writer waits for it): the writers' DDS
-//     source timestamps (CLOCK_REALTIME, one host) give sensors written -> command written per
-//     ACTIVE step; rwbc/diagnostics names the CPU time of every 100th step (paired per step) and
-//     rwbc/status the median and p99 of the last 1024.
+//     ACTIVATE are counted and printed), beside a bare Fast DDS echo (bare_echo.hpp: this process
+//     <-> a child) of samples of the same types and sizes, measured the same way, before and after
+//     (back to back) and once more with the loop's work around the same DDS path (the pinger busy
+//     between pings for the plant's median apply + step + publish, the echo busy for the
+//     service's median compute before it answers); ratios to both, target <= 1.2. Where the time
+//     goes comes from a tap in this process (best-effort readers of rwbc/plant/sensors and
+//     rwbc/plant/command, so no writer waits for it): the writers' DDS source timestamps
+//     (CLOCK_REALTIME, one host) give sensors written -> command written per ACTIVE step;
+//     rwbc/diagnostics names the CPU time of every 100th step (paired per step) and rwbc/status the
+//     median and p99 of the last 1024.
 //  2. Real time (--realtime S): rwbc-plant at 1 kHz wall clock + rwbc-service, S seconds after
 //     ACTIVE. Per plant step k: in time if command k was there before the plant wrote sensors k+1
 //     (right after that write it takes the newest command), bounded below by the tap's arrival
@@ -22,10 +25,7 @@
 // Children get SIGTERM then SIGKILL on every exit path (and PR_SET_PDEATHSIG if this process
 // dies); shared memory of killed children is cleaned with `fastdds shm clean`.
 // --check makes behaviour (never timing) a pass/fail exit code, for the ctest smoke run.
-#include <fcntl.h>
 #include <signal.h>
-#include <sys/prctl.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -59,6 +59,7 @@
 #include <thread>
 #include <vector>
 
+#include "bare_echo.hpp"
 #include "rwbc/dds/participant.hpp"
 #include "rwbc/dds/qos.hpp"
 #include "rwbc/dds/reader.hpp"
@@ -67,45 +68,15 @@
 
 namespace {
 
+using namespace rwbc::bench;
 namespace fdds = eprosima::fastdds::dds;
 namespace topics = rwbc::dds::topics;
 using Clock = std::chrono::steady_clock;
 using namespace std::chrono_literals;
 
-constexpr int kEchoWarmup = 200;
+constexpr const char* kEchoTopics = "bench_e2e";
 
-std::atomic<bool> g_stop{false};
-extern "C" void OnStop(int /*signal*/) { g_stop.store(true); }
-
-std::string Profile() { return std::string(RWBC_CONFIG_DIR) + "/dds/loopback.xml"; }
-
-/// CLOCK_REALTIME in ns: the clock of Fast DDS's source timestamps.
-std::int64_t RealtimeNs() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(
-             std::chrono::system_clock::now().time_since_epoch())
-      .count();
-}
-
-struct Figures {
-  std::size_t n{0};
-  double median{0.0};
-  double p99{0.0};
-  double p999{0.0};
-};
-
-Figures Percentiles(std::vector<double> v) {
-  Figures f;
-  f.n = v.size();
-  if (v.empty()) return f;
-  std::sort(v.begin(), v.end());
-  auto at = [&](double p) {
-    return v[static_cast<std::size_t>(p * static_cast<double>(v.size() - 1))];
-  };
-  f.median = at(0.5);
-  f.p99 = at(0.99);
-  f.p999 = at(0.999);
-  return f;
-}
+extern "C" void OnStop(int /*signal*/) { StopFlag().store(true); }
 
 void Row(const char* name, const Figures& f) {
   std::printf("  %-50s %9.1f us %9.1f us %9.1f us  (n = %zu)\n", name, 1e6 * f.median, 1e6 * f.p99,
@@ -120,84 +91,13 @@ double Ratio(double a, double b) { return b > 0.0 ? a / b : 0.0; }
 bool WaitUntil(const std::function<bool()>& done, std::chrono::milliseconds timeout) {
   const auto deadline = Clock::now() + timeout;
   while (!done()) {
-    if (g_stop.load() || Clock::now() > deadline) return false;
+    if (StopFlag().load() || Clock::now() > deadline) return false;
     std::this_thread::sleep_for(5ms);
   }
   return true;
 }
 
-// --------------------------------------------------------------------------- child processes
-
-/// A child process: SIGTERM and a bounded wait, then SIGKILL and reaping, in every path; the
-/// shared-memory files of a killed child are removed. The child dies with this process.
-class Child {
- public:
-  Child(const std::string& exe, std::vector<std::string> args, const std::string& log_file) {
-    args.insert(args.begin(), exe);
-    std::vector<char*> argv;
-    for (std::string& a : args) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    const std::string profile = Profile();
-    const pid_t parent = ::getpid();
-    pid_ = ::fork();
-    if (pid_ < 0) throw std::runtime_error("fork failed");
-    if (pid_ == 0) {
-      ::prctl(PR_SET_PDEATHSIG, SIGTERM);
-      if (::getppid() != parent) ::_exit(127);  // the parent died before prctl
-      const int log = ::open(log_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-      if (log >= 0) {
-        ::dup2(log, STDOUT_FILENO);
-        ::dup2(log, STDERR_FILENO);
-      }
-      ::setenv("FASTRTPS_DEFAULT_PROFILES_FILE", profile.c_str(), 1);
-      ::execv(exe.c_str(), argv.data());
-      ::_exit(127);
-    }
-  }
-  ~Child() { Stop(5s); }
-  Child(const Child&) = delete;
-  Child& operator=(const Child&) = delete;
-  Child(Child&&) = delete;
-  Child& operator=(Child&&) = delete;
-
-  /// Waits up to \p timeout for the child to end. \return its exit code (128 + n if killed by
-  /// signal n), or nullopt if it still runs.
-  std::optional<int> Wait(std::chrono::milliseconds timeout) {
-    const auto deadline = Clock::now() + timeout;
-    while (!exit_code_) {
-      int status = 0;
-      if (::waitpid(pid_, &status, WNOHANG) == pid_) {
-        exit_code_ = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-        break;
-      }
-      if (Clock::now() > deadline) break;
-      std::this_thread::sleep_for(5ms);
-    }
-    return exit_code_;
-  }
-
-  /// SIGTERM, up to \p grace for a clean exit, else SIGKILL. \return the exit code.
-  int Stop(std::chrono::milliseconds grace) {
-    if (pid_ <= 0) return -1;
-    if (!exit_code_) {
-      ::kill(pid_, SIGTERM);
-      if (!Wait(grace)) {
-        ::kill(pid_, SIGKILL);
-        int status = 0;
-        ::waitpid(pid_, &status, 0);
-        exit_code_ = 128 + SIGKILL;
-        [[maybe_unused]] const int rc = std::system("fastdds shm clean > /dev/null 2>&1");
-      }
-    }
-    return *exit_code_;
-  }
-
-  [[nodiscard]] bool running() { return !Wait(0ms).has_value(); }
-
- private:
-  pid_t pid_{-1};
-  std::optional<int> exit_code_;
-};
+// --------------------------------------------------------------------------- plant statistics
 
 std::map<std::string, double> ReadStats(const std::string& path) {
   std::map<std::string, double> stats;
@@ -517,200 +417,6 @@ std::size_t CountFaults(const std::vector<ServiceClient::Status>& all, std::int6
   return faults;
 }
 
-// --------------------------------------------------------------------------- bare Fast DDS echo
-
-/// A raw Fast DDS participant with one writer and one reader (the rwbc types, registered as the
-/// rwbc wrappers do, with the lock-step sensor QoS); the listener either echoes (answers with
-/// `reply` carrying the sample's step) or records the arrival and wakes a waiting thread.
-template <class In, class InPubSub, class Out, class OutPubSub>
-class BareEndpoint : public fdds::DataReaderListener {
- public:
-  BareEndpoint(std::uint32_t domain, const char* in_topic, const char* out_topic, bool echo,
-               const char* name)
-      : echo_(echo) {
-    auto* factory = fdds::DomainParticipantFactory::get_instance();
-    factory->load_XML_profiles_file(Profile());
-    fdds::DomainParticipantQos qos;
-    factory->get_participant_qos_from_profile(rwbc::dds::kLoopbackProfileName, qos);
-    qos.name(name);
-    participant_ = factory->create_participant(domain, qos);
-    if (participant_ == nullptr) throw std::runtime_error("bare participant");
-    fdds::TypeSupport in_type(new InPubSub());
-    fdds::TypeSupport out_type(new OutPubSub());
-    in_type->auto_fill_type_information(false);
-    in_type->auto_fill_type_object(false);
-    out_type->auto_fill_type_information(false);
-    out_type->auto_fill_type_object(false);
-    in_type.register_type(participant_);
-    out_type.register_type(participant_);
-    in_topic_ =
-        participant_->create_topic(in_topic, in_type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
-    out_topic_ =
-        participant_->create_topic(out_topic, out_type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
-    publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
-    subscriber_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
-    const rwbc::dds::Qos q = rwbc::dds::SensorQos(/*lock_step=*/true);
-    writer_ = publisher_->create_datawriter(out_topic_, rwbc::dds::MakeWriterQos(q));
-    reader_ = subscriber_->create_datareader(in_topic_, rwbc::dds::MakeReaderQos(q), this);
-    if (writer_ == nullptr || reader_ == nullptr) throw std::runtime_error("bare endpoints");
-  }
-  ~BareEndpoint() override {
-    subscriber_->delete_datareader(reader_);
-    publisher_->delete_datawriter(writer_);
-    participant_->delete_subscriber(subscriber_);
-    participant_->delete_publisher(publisher_);
-    participant_->delete_topic(in_topic_);
-    participant_->delete_topic(out_topic_);
-    fdds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
-  }
-  BareEndpoint(const BareEndpoint&) = delete;
-  BareEndpoint& operator=(const BareEndpoint&) = delete;
-  BareEndpoint(BareEndpoint&&) = delete;
-  BareEndpoint& operator=(BareEndpoint&&) = delete;
-
-  Out reply;  ///< what an echo sends back (sized once)
-
-  void on_data_available(fdds::DataReader* reader) override {
-    fdds::SampleInfo info;
-    while (reader->take_next_sample(&in_, &info) == ReturnCode_t::RETCODE_OK) {
-      if (!info.valid_data) continue;
-      if (echo_) {
-        reply.step(in_.step());
-        writer_->write(&reply);
-      } else {
-        const std::int64_t seen = RealtimeNs();
-        {
-          std::lock_guard<std::mutex> lock(mutex_);
-          last_step_ = in_.step();
-          last_seen_ns_ = seen;
-          ++arrivals_;
-        }
-        arrived_.notify_one();
-      }
-    }
-  }
-
-  bool Write(Out& sample) { return writer_->write(&sample); }
-
-  /// Waits up to \p timeout for a sample answering \p step. \return its arrival time in the
-  /// listener (CLOCK_REALTIME ns), or 0 on timeout.
-  std::int64_t WaitFor(std::uint64_t step, std::chrono::milliseconds timeout) {
-    std::unique_lock<std::mutex> lock(mutex_);
-    const bool ok =
-        arrived_.wait_for(lock, timeout, [&] { return arrivals_ > 0 && last_step_ == step; });
-    return ok ? last_seen_ns_ : 0;
-  }
-
-  bool Matched() {
-    fdds::PublicationMatchedStatus pub;
-    fdds::SubscriptionMatchedStatus sub;
-    writer_->get_publication_matched_status(pub);
-    reader_->get_subscription_matched_status(sub);
-    return pub.current_count > 0 && sub.current_count > 0;
-  }
-
- private:
-  bool echo_{false};
-  In in_;
-  fdds::DomainParticipant* participant_{nullptr};
-  fdds::Topic* in_topic_{nullptr};
-  fdds::Topic* out_topic_{nullptr};
-  fdds::Publisher* publisher_{nullptr};
-  fdds::Subscriber* subscriber_{nullptr};
-  fdds::DataWriter* writer_{nullptr};
-  fdds::DataReader* reader_{nullptr};
-  std::mutex mutex_;
-  std::condition_variable arrived_;
-  std::uint64_t last_step_{0};
-  std::int64_t last_seen_ns_{0};
-  std::uint64_t arrivals_{0};
-};
-
-// This process writes SensorState (as the plant), the echo child answers ActuatorCommand.
-using BarePing = BareEndpoint<rwbc::ActuatorCommand, rwbc::ActuatorCommandPubSubType,
-                              rwbc::SensorState, rwbc::SensorStatePubSubType>;
-using BareEcho = BareEndpoint<rwbc::SensorState, rwbc::SensorStatePubSubType, rwbc::ActuatorCommand,
-                              rwbc::ActuatorCommandPubSubType>;
-
-/// Justin's plant on the wire (43 joints, 4 wheel modules): the echo's samples before a real one
-/// was seen; checked against the real samples after the lock-step run.
-rwbc::SensorState MakeSensors(std::size_t joints, std::size_t wheels) {
-  rwbc::SensorState s;
-  s.positions_rad(std::vector<double>(joints, 0.1));
-  s.velocities_rad_per_s(std::vector<double>(joints, 0.0));
-  s.torques_nm(std::vector<double>(joints, 1.0));
-  for (auto* v : {&s.steering_angles_rad(), &s.steering_rates_rad_per_s(),
-                  &s.wheel_speeds_rad_per_s(), &s.leg_lengths_m(), &s.leg_velocities_m_per_s()}) {
-    v->assign(wheels, 0.0);
-  }
-  return s;
-}
-
-rwbc::ActuatorCommand MakeCommand(std::size_t joints, std::size_t wheels) {
-  rwbc::ActuatorCommand c;
-  c.modes(std::vector<rwbc::JointMode>(joints, rwbc::JOINT_MODE_TORQUE));
-  c.torques_nm(std::vector<double>(joints, 0.0));
-  c.positions_rad(std::vector<double>(joints, 0.0));
-  c.leg_velocities_m_per_s(std::vector<double>(wheels, 0.0));
-  return c;
-}
-
-std::uint32_t Bytes(rwbc::SensorState& s) {
-  rwbc::SensorStatePubSubType t;
-  return t.getSerializedSizeProvider(&s)();
-}
-std::uint32_t Bytes(rwbc::ActuatorCommand& c) {
-  rwbc::ActuatorCommandPubSubType t;
-  return t.getSerializedSizeProvider(&c)();
-}
-
-int EchoChild(std::uint32_t domain, std::size_t joints, std::size_t wheels) {
-  BareEcho echo(domain, "bench_e2e/ping", "bench_e2e/pong", /*echo=*/true, "bench_e2e_echo");
-  echo.reply = MakeCommand(joints, wheels);
-  const auto deadline = Clock::now() + 600s;
-  while (!g_stop.load() && Clock::now() < deadline) std::this_thread::sleep_for(20ms);
-  return 0;
-}
-
-struct EchoRun {
-  std::vector<double> listener_s;  ///< listener arrival - write (as the tap measures)
-  std::vector<double> woken_s;     ///< write until the waiting thread holds it (as the plant)
-  bool ok{false};
-};
-
-/// Round trips of \p samples pings of \p ping between this process and an echo child.
-EchoRun BareEchoRun(std::uint32_t domain, const std::string& self, const std::string& log,
-                    rwbc::SensorState ping, std::size_t joints, std::size_t wheels, int samples) {
-  EchoRun run;
-  Child child(
-      self,
-      {"--echo-child", std::to_string(domain), std::to_string(joints), std::to_string(wheels)},
-      log);
-  {
-    BarePing pinger(domain, "bench_e2e/pong", "bench_e2e/ping", /*echo=*/false, "bench_e2e_ping");
-    if (!WaitUntil([&] { return pinger.Matched(); }, 30s)) return run;
-    run.listener_s.reserve(static_cast<std::size_t>(samples));
-    run.woken_s.reserve(static_cast<std::size_t>(samples));
-    for (int i = 0; i < kEchoWarmup + samples && !g_stop.load(); ++i) {
-      ping.step(static_cast<std::uint64_t>(i) + 1);
-      const std::int64_t written = RealtimeNs();
-      const auto t0 = Clock::now();
-      pinger.Write(ping);
-      // The first samples after matching can be lost (reliable + volatile): resend on timeout.
-      std::int64_t seen = 0;
-      for (int tries = 0; (seen = pinger.WaitFor(ping.step(), 1000ms)) == 0; ++tries) {
-        if (tries > 5 || g_stop.load()) return run;
-        pinger.Write(ping);
-      }
-      if (i < kEchoWarmup) continue;
-      run.woken_s.push_back(std::chrono::duration<double>(Clock::now() - t0).count());
-      run.listener_s.push_back(1e-9 * static_cast<double>(seen - written));
-    }
-  }
-  run.ok = child.Stop(20s) == 0 && !g_stop.load();
-  return run;
-}
-
 // --------------------------------------------------------------------------- the runs
 
 struct Options {
@@ -808,10 +514,10 @@ LoopRun RunLoop(const Options& o, const std::string& dir, bool lockstep, std::ui
     } else {
       // Settle for 0.5 s after ACTIVE, then measure; re-activate after a watchdog FAULT.
       WaitUntil([] { return false; }, 500ms);
-      if (g_stop.load()) return fail("stopped by a signal");
+      if (StopFlag().load()) return fail("stopped by a signal");
       run.window_begin_ns = RealtimeNs();
       const auto end = Clock::now() + std::chrono::duration<double>(realtime_s);
-      while (Clock::now() < end && !g_stop.load()) {
+      while (Clock::now() < end && !StopFlag().load()) {
         if (!plant->running()) return fail("the real-time plant stopped early");
         const auto s = client.Latest();
         if (s && s->mode() != rwbc::SERVICE_MODE_ACTIVE && s->plant_link_ok()) {
@@ -826,7 +532,7 @@ LoopRun RunLoop(const Options& o, const std::string& dir, bool lockstep, std::ui
       run.end_ns = run.window_end_ns;
       run.plant_exit = plant->Stop(20s);
     }
-    if (g_stop.load()) return fail("stopped by a signal");
+    if (StopFlag().load()) return fail("stopped by a signal");
     std::this_thread::sleep_for(200ms);  // late samples reach the tap
     run.have_samples = tap.Samples(run.sensor_sample, run.command_sample);
     run.steps = tap.Records();
@@ -882,8 +588,36 @@ std::vector<std::uint64_t> TimedOutSteps(const std::string& log) {
   return steps;
 }
 
+/// Compute times of the ACTIVE steps that the tap saw answered with torques, paired with the
+/// service side (sensor write -> command write) of the same step.
+std::vector<std::pair<double, double>> ActiveComputeAndServiceSide(const LoopRun& run) {
+  std::vector<std::pair<double, double>> pairs;
+  for (const auto& d : run.diagnostics) {
+    if (d.step >= run.steps.size()) continue;
+    const StepRecord& r = run.steps[d.step];
+    if (r.commands == 0 || r.sensor_written_ns == 0 || r.command_brake) continue;
+    pairs.emplace_back(d.compute_s,
+                       1e-9 * static_cast<double>(r.command_written_ns - r.sensor_written_ns));
+  }
+  return pairs;
+}
+
+/// The loop's work for the loaded echo: see main().
+EchoLoad LoopLoad(const LoopRun& run) {
+  EchoLoad load;
+  const auto& s = run.plant_stats;
+  load.ping_gap_s = std::max(0.0, Stat(s, "apply_median_s")) +
+                    std::max(0.0, Stat(s, "step_wall_median_s")) +
+                    std::max(0.0, Stat(s, "publish_median_s"));
+  std::vector<double> compute;
+  for (const auto& [c, side] : ActiveComputeAndServiceSide(run)) compute.push_back(c);
+  load.echo_work_s = Percentiles(compute).median;
+  return load;
+}
+
 void ReportLockstep(const LoopRun& run, const EchoRun& before, const EchoRun& after,
-                    std::uint64_t steps, Checks& checks) {
+                    const EchoRun& loaded, const EchoLoad& load, std::uint64_t steps,
+                    Checks& checks) {
   std::vector<double> tap_active;
   std::vector<double> service_side;  // sensor write -> command write (source timestamps)
   std::map<std::uint64_t, double> service_side_of_step;
@@ -935,6 +669,15 @@ void ReportLockstep(const LoopRun& run, const EchoRun& before, const EchoRun& af
   Row("bare Fast DDS echo, both", bare);
   std::printf("  %-50s %12.2f %12.2f   target <= 1.2\n", "ratio loop / bare echo",
               Ratio(loop.median, bare.median), Ratio(loop.p99, bare.p99));
+  const Figures bare_loaded = Percentiles(loaded.woken_s);
+  std::printf(
+      "  the echo with the loop's work (pinger busy %.1f us between pings, echo busy %.1f us\n"
+      "  before answering: the plant's median apply + step + publish, the service's median\n"
+      "  compute):\n",
+      1e6 * load.ping_gap_s, 1e6 * load.echo_work_s);
+  Row("bare Fast DDS echo with the loop's work", bare_loaded);
+  std::printf("  %-50s %12.2f %12.2f   target <= 1.2\n", "ratio loop / that echo",
+              Ratio(loop.median, bare_loaded.median), Ratio(loop.p99, bare_loaded.p99));
   std::printf(
       "  (the plant's figure covers every step: %.0f braked steps before ACTIVE, %.2f %%)\n",
       braked, 100.0 * braked / std::max(1.0, Stat(s, "steps")));
@@ -1124,10 +867,7 @@ int main(int argc, char** argv) {
   sigemptyset(&action.sa_mask);
   sigaction(SIGINT, &action, nullptr);
   sigaction(SIGTERM, &action, nullptr);
-  if (argc == 5 && std::string(argv[1]) == "--echo-child") {
-    return EchoChild(static_cast<std::uint32_t>(std::stoul(argv[2])), std::stoul(argv[3]),
-                     std::stoul(argv[4]));
-  }
+  if (IsEchoChild(argc, argv)) return EchoChildMain(argv);
   Options o;
   try {
     for (int i = 1; i < argc; ++i) {
@@ -1175,7 +915,7 @@ int main(int argc, char** argv) {
   // next block while one is in use.
   std::unique_ptr<DomainGuard> guard;
   const int tries = o.auto_domain ? 22 : 1;
-  for (int t = 0; t < tries && !guard && !g_stop.load(); ++t) {
+  for (int t = 0; t < tries && !guard && !StopFlag().load(); ++t) {
     if (o.auto_domain) {
       o.domain =
           10U +
@@ -1201,12 +941,12 @@ int main(int argc, char** argv) {
   Checks checks;
   int rc = 0;
   {
-    constexpr std::size_t kJoints = 43;
-    constexpr std::size_t kWheels = 4;
+    constexpr std::size_t kJoints = kJustinJoints;
+    constexpr std::size_t kWheels = kJustinWheels;
     if (o.steps > 0) {
       const EchoRun before =
-          BareEchoRun(o.domain, self, dir + "/echo_before.log", MakeSensors(kJoints, kWheels),
-                      kJoints, kWheels, o.echo_samples);
+          BareEchoRun(o.domain, self, dir + "/echo_before.log", kEchoTopics,
+                      MakeSensors(kJoints, kWheels), kJoints, kWheels, o.echo_samples);
       const LoopRun run = RunLoop(o, dir, /*lockstep=*/true, o.steps, 0.0);
       if (!before.ok || !run.ok) {
         std::fprintf(stderr, "bench_e2e: lock-step run failed: %s\n",
@@ -1220,9 +960,15 @@ int main(int argc, char** argv) {
       const std::size_t wheels =
           run.have_samples ? answer.leg_velocities_m_per_s().size() : kWheels;
       if (!run.have_samples) ping = MakeSensors(kJoints, kWheels);
-      const EchoRun after = BareEchoRun(o.domain, self, dir + "/echo_after.log", ping, joints,
-                                        wheels, o.echo_samples);
-      if (!after.ok) {
+      const EchoRun after = BareEchoRun(o.domain, self, dir + "/echo_after.log", kEchoTopics, ping,
+                                        joints, wheels, o.echo_samples);
+      // Once more with the loop's work around the same DDS path: the pinger busy between pings
+      // as long as the plant's median apply + step + publish, the echo busy as long as the
+      // service's median compute of ACTIVE steps before it answers.
+      const EchoLoad load = LoopLoad(run);
+      const EchoRun loaded = BareEchoRun(o.domain, self, dir + "/echo_loaded.log", kEchoTopics,
+                                         ping, joints, wheels, o.echo_samples, load);
+      if (!after.ok || !loaded.ok) {
         std::fprintf(stderr, "bench_e2e: bare echo (after) failed\n");
         return 1;
       }
@@ -1234,7 +980,7 @@ int main(int argc, char** argv) {
           "(service) / %u B (echo after) / %u B (echo before)\n",
           Bytes(ping), Bytes(synthetic_s), Bytes(answer), Bytes(synthetic_c),
           Bytes(synthetic_before));
-      ReportLockstep(run, before, after, o.steps, checks);
+      ReportLockstep(run, before, after, loaded, load, o.steps, checks);
       checks.Expect(run.have_samples && Bytes(ping) == Bytes(synthetic_s) &&
                         Bytes(answer) == Bytes(synthetic_before),
                     "the echo's samples have the sizes of the plant's and the service's");

@@ -5,38 +5,26 @@
 //     written until command k in hand) beside a bare Fast DDS echo of samples of the same types
 //     and sizes between this process and a child, in the same run; ratio, target <= 1.2.
 // Both echo sides answer from the DDS listener; both measuring sides wake a waiting thread, as
-// the plant does. Median, p99 (p99.9 for information). All DDS on loopback (loopback.xml), one
-// domain chosen from the pid.
-#include <fcntl.h>
+// the plant does. The echo (bare_echo.hpp) runs back to back before and after the plant, and once
+// more with the pinging thread busy between pings for as long as the plant's median apply + step
+// + publish: the same DDS path at the plant's duty cycle. Median, p99 (p99.9 for information). All
+// DDS on loopback (loopback.xml), one domain chosen from the pid.
 #include <signal.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
-#include <algorithm>
 #include <atomic>
 #include <chrono>
-#include <condition_variable>
 #include <cstdio>
 #include <cstdlib>
-#include <fastdds/dds/domain/DomainParticipant.hpp>
-#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
-#include <fastdds/dds/publisher/DataWriter.hpp>
-#include <fastdds/dds/publisher/Publisher.hpp>
-#include <fastdds/dds/subscriber/DataReader.hpp>
-#include <fastdds/dds/subscriber/DataReaderListener.hpp>
-#include <fastdds/dds/subscriber/SampleInfo.hpp>
-#include <fastdds/dds/subscriber/Subscriber.hpp>
-#include <fastdds/dds/topic/Topic.hpp>
-#include <fastdds/dds/topic/TypeSupport.hpp>
 #include <filesystem>
 #include <fstream>
 #include <map>
-#include <mutex>
-#include <sstream>
+#include <memory>
 #include <string>
 #include <thread>
 #include <vector>
 
+#include "bare_echo.hpp"
 #include "rwbc/dds/participant.hpp"
 #include "rwbc/dds/qos.hpp"
 #include "rwbc/dds/reader.hpp"
@@ -45,254 +33,22 @@
 
 namespace {
 
-namespace fdds = eprosima::fastdds::dds;
-using Clock = std::chrono::steady_clock;
-using namespace std::chrono_literals;
+using namespace rwbc::bench;
 
-constexpr std::size_t kJoints = 43;  // Justin's plant joints on the wire
-constexpr std::size_t kWheels = 4;
+constexpr std::size_t kJoints = kJustinJoints;
+constexpr std::size_t kWheels = kJustinWheels;
 constexpr std::uint64_t kPlantSteps = 10000;
 constexpr int kEchoSamples = 10000;
-constexpr int kEchoWarmup = 200;
+constexpr const char* kEchoTopics = "bench";
 
-std::atomic<bool> g_stop{false};
-extern "C" void OnStop(int /*signal*/) { g_stop.store(true); }
-
-std::string Profile() { return std::string(RWBC_CONFIG_DIR) + "/dds/loopback.xml"; }
-
-struct Figures {
-  double median{0.0};
-  double p99{0.0};
-  double p999{0.0};
-};
-
-Figures Percentiles(std::vector<double> v) {
-  Figures f;
-  if (v.empty()) return f;
-  std::sort(v.begin(), v.end());
-  auto at = [&](double p) {
-    return v[static_cast<std::size_t>(p * static_cast<double>(v.size() - 1))];
-  };
-  f.median = at(0.5);
-  f.p99 = at(0.99);
-  f.p999 = at(0.999);
-  return f;
-}
-
-rwbc::SensorState MakeSensors() {
-  rwbc::SensorState s;
-  s.positions_rad(std::vector<double>(kJoints, 0.1));
-  s.velocities_rad_per_s(std::vector<double>(kJoints, 0.0));
-  s.torques_nm(std::vector<double>(kJoints, 1.0));
-  for (auto* v : {&s.steering_angles_rad(), &s.steering_rates_rad_per_s(),
-                  &s.wheel_speeds_rad_per_s(), &s.leg_lengths_m(), &s.leg_velocities_m_per_s()}) {
-    v->assign(kWheels, 0.0);
-  }
-  return s;
-}
-
-// ------------------------------------------------------------------- bare Fast DDS endpoints
-
-/// A raw Fast DDS participant with one writer and one reader; the reader's listener either
-/// echoes (writes `reply` with the sample's step) or hands the step to a waiting thread.
-template <class In, class InPubSub, class Out, class OutPubSub>
-class BareEndpoint : public fdds::DataReaderListener {
- public:
-  BareEndpoint(std::uint32_t domain, const char* in_topic, const char* out_topic, bool echo)
-      : echo_(echo) {
-    auto* factory = fdds::DomainParticipantFactory::get_instance();
-    factory->load_XML_profiles_file(Profile());
-    fdds::DomainParticipantQos qos;
-    factory->get_participant_qos_from_profile(rwbc::dds::kLoopbackProfileName, qos);
-    participant_ = factory->create_participant(domain, qos);
-    if (participant_ == nullptr) throw std::runtime_error("bare participant");
-    fdds::TypeSupport in_type(new InPubSub());
-    fdds::TypeSupport out_type(new OutPubSub());
-    in_type->auto_fill_type_information(false);
-    in_type->auto_fill_type_object(false);
-    out_type->auto_fill_type_information(false);
-    out_type->auto_fill_type_object(false);
-    in_type.register_type(participant_);
-    out_type.register_type(participant_);
-    in_topic_ =
-        participant_->create_topic(in_topic, in_type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
-    out_topic_ =
-        participant_->create_topic(out_topic, out_type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
-    publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
-    subscriber_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
-    const rwbc::dds::Qos q = rwbc::dds::SensorQos(/*lock_step=*/true);
-    writer_ = publisher_->create_datawriter(out_topic_, rwbc::dds::MakeWriterQos(q));
-    reader_ = subscriber_->create_datareader(in_topic_, rwbc::dds::MakeReaderQos(q), this);
-    if (writer_ == nullptr || reader_ == nullptr) throw std::runtime_error("bare endpoints");
-  }
-  ~BareEndpoint() override {
-    subscriber_->delete_datareader(reader_);
-    publisher_->delete_datawriter(writer_);
-    participant_->delete_subscriber(subscriber_);
-    participant_->delete_publisher(publisher_);
-    participant_->delete_topic(in_topic_);
-    participant_->delete_topic(out_topic_);
-    fdds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
-  }
-  BareEndpoint(const BareEndpoint&) = delete;
-  BareEndpoint& operator=(const BareEndpoint&) = delete;
-  BareEndpoint(BareEndpoint&&) = delete;
-  BareEndpoint& operator=(BareEndpoint&&) = delete;
-
-  Out reply;  ///< what an echo sends back (sized once)
-
-  void on_data_available(fdds::DataReader* reader) override {
-    fdds::SampleInfo info;
-    while (reader->take_next_sample(&in_, &info) == ReturnCode_t::RETCODE_OK) {
-      if (!info.valid_data) continue;
-      if (echo_) {
-        reply.step(in_.step());
-        writer_->write(&reply);
-      } else {
-        {
-          std::lock_guard<std::mutex> lock(mutex_);
-          last_step_ = in_.step();
-          ++arrivals_;
-        }
-        arrived_.notify_one();
-      }
-    }
-  }
-
-  bool Write(Out& sample) { return writer_->write(&sample); }
-
-  /// Waits up to \p timeout for a sample answering \p step.
-  bool WaitFor(std::uint64_t step, std::chrono::milliseconds timeout) {
-    std::unique_lock<std::mutex> lock(mutex_);
-    return arrived_.wait_for(lock, timeout, [&] { return arrivals_ > 0 && last_step_ == step; });
-  }
-
-  bool Matched() {
-    fdds::PublicationMatchedStatus pub;
-    fdds::SubscriptionMatchedStatus sub;
-    writer_->get_publication_matched_status(pub);
-    reader_->get_subscription_matched_status(sub);
-    return pub.current_count > 0 && sub.current_count > 0;
-  }
-
- private:
-  bool echo_{false};
-  In in_;
-  fdds::DomainParticipant* participant_{nullptr};
-  fdds::Topic* in_topic_{nullptr};
-  fdds::Topic* out_topic_{nullptr};
-  fdds::Publisher* publisher_{nullptr};
-  fdds::Subscriber* subscriber_{nullptr};
-  fdds::DataWriter* writer_{nullptr};
-  fdds::DataReader* reader_{nullptr};
-  std::mutex mutex_;
-  std::condition_variable arrived_;
-  std::uint64_t last_step_{0};
-  std::uint64_t arrivals_{0};
-};
-
-// Ping: this process writes SensorState (as the plant), the echo child answers ActuatorCommand.
-using BarePing = BareEndpoint<rwbc::ActuatorCommand, rwbc::ActuatorCommandPubSubType,
-                              rwbc::SensorState, rwbc::SensorStatePubSubType>;
-using BareEcho = BareEndpoint<rwbc::SensorState, rwbc::SensorStatePubSubType, rwbc::ActuatorCommand,
-                              rwbc::ActuatorCommandPubSubType>;
-
-rwbc::ActuatorCommand MakeCommand() {
-  rwbc::ActuatorCommand c;
-  c.modes(std::vector<rwbc::JointMode>(kJoints, rwbc::JOINT_MODE_TORQUE));
-  c.torques_nm(std::vector<double>(kJoints, 0.0));
-  c.positions_rad(std::vector<double>(kJoints, 0.0));
-  c.leg_velocities_m_per_s(std::vector<double>(kWheels, 0.0));
-  return c;
-}
-
-int EchoChild(std::uint32_t domain) {
-  BareEcho echo(domain, "bench/ping", "bench/pong", /*echo=*/true);
-  echo.reply = MakeCommand();
-  const auto deadline = Clock::now() + 300s;
-  while (!g_stop.load() && Clock::now() < deadline) std::this_thread::sleep_for(20ms);
-  return 0;
-}
-
-/// A child process, killed and reaped in every path.
-class Child {
- public:
-  Child(const std::string& exe, std::vector<std::string> args, const std::string& err_file) {
-    args.insert(args.begin(), exe);
-    std::vector<char*> argv;
-    for (std::string& a : args) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    const std::string profile = Profile();
-    pid_ = ::fork();
-    if (pid_ == 0) {
-      const int err = ::open(err_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-      if (err >= 0) ::dup2(err, STDERR_FILENO);
-      ::setenv("FASTRTPS_DEFAULT_PROFILES_FILE", profile.c_str(), 1);
-      ::execv(exe.c_str(), argv.data());
-      ::_exit(127);
-    }
-  }
-  ~Child() {
-    if (pid_ > 0 && !done_) {
-      ::kill(pid_, SIGKILL);
-      int status = 0;
-      ::waitpid(pid_, &status, 0);
-      [[maybe_unused]] const int rc = std::system("fastdds shm clean > /dev/null 2>&1");
-    }
-  }
-  Child(const Child&) = delete;
-  Child& operator=(const Child&) = delete;
-  Child(Child&&) = delete;
-  Child& operator=(Child&&) = delete;
-  /// SIGTERM (if \p terminate) and wait up to \p timeout. \return exit code or -1.
-  int Finish(bool terminate, std::chrono::seconds timeout) {
-    if (terminate) ::kill(pid_, SIGTERM);
-    const auto deadline = Clock::now() + timeout;
-    while (Clock::now() < deadline) {
-      int status = 0;
-      if (::waitpid(pid_, &status, WNOHANG) == pid_) {
-        done_ = true;
-        return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-      }
-      std::this_thread::sleep_for(5ms);
-    }
-    return -1;
-  }
-
- private:
-  pid_t pid_{-1};
-  bool done_{false};
-};
+extern "C" void OnStop(int /*signal*/) { StopFlag().store(true); }
 
 /// Round trips of the bare echo, seconds. Empty on failure.
 std::vector<double> BareEchoRoundTrips(std::uint32_t domain, const std::string& self,
-                                       const std::string& err_file) {
-  std::vector<double> rtt;
-  Child child(self, {"--echo-child", std::to_string(domain)}, err_file);
-  {
-    BarePing ping(domain, "bench/pong", "bench/ping", /*echo=*/false);
-    const auto match_deadline = Clock::now() + 20s;
-    while (!ping.Matched()) {
-      if (Clock::now() > match_deadline) return {};
-      std::this_thread::sleep_for(5ms);
-    }
-    rwbc::SensorState s = MakeSensors();
-    rtt.reserve(kEchoSamples);
-    for (int i = 0; i < kEchoWarmup + kEchoSamples; ++i) {
-      s.step(static_cast<std::uint64_t>(i) + 1);
-      const auto t0 = Clock::now();
-      ping.Write(s);
-      // The first samples after matching can be lost (reliable + volatile): resend on timeout.
-      int tries = 0;
-      while (!ping.WaitFor(s.step(), 1000ms)) {
-        if (++tries > 5) return {};
-        ping.Write(s);
-      }
-      if (i >= kEchoWarmup) rtt.push_back(std::chrono::duration<double>(Clock::now() - t0).count());
-    }
-  }
-  child.Finish(true, 20s);
-  return rtt;
+                                       const std::string& log, EchoLoad load = {}) {
+  EchoRun run = BareEchoRun(domain, self, log, kEchoTopics, MakeSensors(kJoints, kWheels), kJoints,
+                            kWheels, kEchoSamples, load);
+  return run.ok ? run.woken_s : std::vector<double>{};
 }
 
 struct PlantRun {
@@ -312,7 +68,7 @@ PlantRun LockStepPlant(std::uint32_t domain, const std::string& dir,
   Child plant(RWBC_PLANT_EXE, args, dir + "/plant_stderr.txt");
   {
     rwbc::dds::Participant participant(domain, {Profile(), "", "bench_echo"});
-    rwbc::ActuatorCommand answer = MakeCommand();
+    rwbc::ActuatorCommand answer = MakeCommand(kJoints, kWheels);
     std::unique_ptr<rwbc::dds::Writer<rwbc::ActuatorCommand>> writer;
     std::atomic<std::uint64_t> last{0};
     std::atomic<bool> ready{false};
@@ -334,7 +90,7 @@ PlantRun LockStepPlant(std::uint32_t domain, const std::string& dir,
     const auto deadline = t0 + 120s;
     while (last.load() < kPlantSteps && Clock::now() < deadline) std::this_thread::sleep_for(2ms);
     run.commander_wall_s = std::chrono::duration<double>(Clock::now() - t0).count();
-    if (plant.Finish(false, 30s) != 0) return run;
+    if (plant.Wait(30s).value_or(-1) != 0) return run;
     ready.store(false);
   }
   std::ifstream in(stats_file);
@@ -353,9 +109,7 @@ int main(int argc, char** argv) {
   sigemptyset(&action.sa_mask);
   sigaction(SIGINT, &action, nullptr);
   sigaction(SIGTERM, &action, nullptr);
-  if (argc == 3 && std::string(argv[1]) == "--echo-child") {
-    return EchoChild(static_cast<std::uint32_t>(std::stoul(argv[2])));
-  }
+  if (IsEchoChild(argc, argv)) return EchoChildMain(argv);
   // Optional: --config PLANT_YAML (default: the shipped config/robots/justin/plant.yaml).
   const std::string plant_config =
       argc == 3 && std::string(argv[1]) == "--config" ? std::string(argv[2]) : std::string();
@@ -374,7 +128,18 @@ int main(int argc, char** argv) {
   const std::vector<double> bare_before = BareEchoRoundTrips(domain, self, dir + "/echo1.txt");
   const PlantRun plant = LockStepPlant(domain, dir, plant_config);
   const std::vector<double> bare_after = BareEchoRoundTrips(domain, self, dir + "/echo2.txt");
-  if (bare_before.empty() || bare_after.empty() || !plant.ok) {
+  // The echo again, its pinging thread busy between two pings for as long as the plant is between
+  // two round trips (apply, step, publish: the medians of this run's stage timers).
+  EchoLoad plant_like;
+  if (plant.ok && plant.stats.count("step_wall_median_s") != 0) {
+    plant_like.ping_gap_s = plant.stats.at("apply_median_s") +
+                            plant.stats.at("step_wall_median_s") +
+                            plant.stats.at("publish_median_s");
+  }
+  const std::vector<double> bare_loaded =
+      plant_like.ping_gap_s > 0.0 ? BareEchoRoundTrips(domain, self, dir + "/echo3.txt", plant_like)
+                                  : std::vector<double>{};
+  if (bare_before.empty() || bare_after.empty() || bare_loaded.empty() || !plant.ok) {
     std::fprintf(stderr, "bench_plant_dds: a run failed (see %s)\n", dir.c_str());
     return 1;
   }
@@ -383,6 +148,7 @@ int main(int argc, char** argv) {
   const Figures b = Percentiles(bare);
   const Figures b1 = Percentiles(bare_before);
   const Figures b2 = Percentiles(bare_after);
+  const Figures b3 = Percentiles(bare_loaded);
   const auto& s = plant.stats;
   const double rtf = s.at("real_time_factor");
 
@@ -410,6 +176,12 @@ int main(int argc, char** argv) {
   row("bare Fast DDS echo, both runs", b.median, b.p99, b.p999);
   std::printf("%-44s %12.2f %12.2f %12s   target <= 1.2\n", "ratio plant round trip / bare echo",
               s.at("round_trip_median_s") / b.median, s.at("round_trip_p99_s") / b.p99, "");
+  std::printf(
+      "bare echo with the plant's duty cycle (pinging thread busy %.1f us between pings):\n",
+      1e6 * plant_like.ping_gap_s);
+  row("  bare Fast DDS echo, plant-like pinger", b3.median, b3.p99, b3.p999);
+  std::printf("%-44s %12.2f %12.2f %12s   target <= 1.2\n", "  ratio plant round trip / that echo",
+              s.at("round_trip_median_s") / b3.median, s.at("round_trip_p99_s") / b3.p99, "");
   std::printf("%-44s %12.2f %12s %12s   target >= 3 (%g steps, %.2f s wall)\n",
               "lock-step real-time factor (sim / wall)", rtf, "", "", s.at("steps"),
               s.at("wall_time_s"));
