@@ -1,5 +1,6 @@
 # rwbc::msgs — C++ types and PubSubTypes generated from the IDL at build time by fastddsgen.
-# rwbc::dds  — thin helpers: participant from an XML profile, typed reader/writer, LatestValue.
+# rwbc::dds  — thin helpers: participant from an XML profile, typed reader/writer, LatestValue;
+#              removal of the data-sharing segments of dead processes from /dev/shm.
 find_package(fastcdr REQUIRED)
 find_package(fastrtps 2.9 REQUIRED)
 find_program(FASTDDSGEN fastddsgen REQUIRED)
@@ -37,6 +38,7 @@ add_library(rwbc_dds
   dds/src/endpoint.cpp
   dds/src/participant.cpp
   dds/src/qos.cpp
+  dds/src/shm_cleanup.cpp
   dds/src/topic_name.cpp)
 add_library(rwbc::dds ALIAS rwbc_dds)
 target_include_directories(rwbc_dds PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/dds/include>)

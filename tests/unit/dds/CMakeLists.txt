@@ -3,6 +3,7 @@ add_executable(test_dds
   test_loopback_profile.cpp
   test_pubsub.cpp
   test_serialization.cpp
+  test_shm_cleanup.cpp
   test_topic_name.cpp)
 target_link_libraries(test_dds PRIVATE rwbc::dds GTest::gtest_main rwbc::warnings)
 target_compile_definitions(test_dds PRIVATE ${RWBC_TEST_DEFINITIONS})

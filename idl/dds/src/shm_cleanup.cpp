@@ -1,0 +1,233 @@
+#include "rwbc/dds/shm_cleanup.hpp"
+
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+#include <system_error>
+
+namespace rwbc::dds {
+
+namespace {
+
+constexpr std::string_view kSegmentPrefix = "fast_datasharing_";
+constexpr std::uint8_t kVendorEprosima0 = 0x01;
+constexpr std::uint8_t kVendorEprosima1 = 0x0f;
+// PROC_PID_INIT_INO in the kernel's include/linux/proc_ns.h: the inode number of the initial
+// pid namespace, fixed since Linux 3.8.
+constexpr ino_t kInitialPidNamespaceInode = 0xEFFFFFFCU;
+
+int HexDigit(char c) {
+  if (c >= '0' && c <= '9') return c - '0';
+  if (c >= 'a' && c <= 'f') return c - 'a' + 10;
+  return -1;  // Fast DDS prints lowercase only
+}
+
+// Reads one byte of \p digits hex digits (Fast DDS's GUID prefix: always 2, zero-padded) or, with
+// \p digits 0, of 1-2 digits without a leading zero (its entity id: no padding). Advances \p s.
+bool TakeHexByte(std::string_view& s, std::size_t digits, std::uint8_t& out) {
+  std::size_t n = 0;
+  int value = 0;
+  while (n < s.size() && n < 2 && HexDigit(s[n]) >= 0) {
+    value = value * 16 + HexDigit(s[n]);
+    ++n;
+  }
+  if (n == 0) return false;
+  if (digits != 0 && n != digits) return false;
+  if (digits == 0 && n == 2 && s[0] == '0') return false;
+  out = static_cast<std::uint8_t>(value);
+  s.remove_prefix(n);
+  return true;
+}
+
+template <std::size_t N>
+bool TakeDottedBytes(std::string_view& s, std::size_t digits, std::array<std::uint8_t, N>& out) {
+  for (std::size_t i = 0; i < N; ++i) {
+    if (i > 0) {
+      if (s.empty() || s.front() != '.') return false;
+      s.remove_prefix(1);
+    }
+    if (!TakeHexByte(s, digits, out[i])) return false;
+  }
+  return true;
+}
+
+std::string ErrnoText(int error) { return std::strerror(error); }
+
+struct Candidate {
+  std::string name;
+  DataSharingSegmentName decoded;
+  uid_t owner{0};
+};
+
+// The regular files in \p dir whose names decode as data-sharing segments.
+std::vector<Candidate> ListSegments(const std::filesystem::path& dir) {
+  std::vector<Candidate> out;
+  std::error_code ec;
+  std::filesystem::directory_iterator it(dir, ec);
+  if (ec) {
+    throw std::runtime_error("rwbc::dds: cannot list '" + dir.string() + "': " + ec.message());
+  }
+  for (const std::filesystem::directory_entry& entry : it) {
+    std::string name = entry.path().filename().string();
+    const std::optional<DataSharingSegmentName> decoded = ParseDataSharingSegmentName(name);
+    if (!decoded) continue;
+    struct stat st {};
+    if (::lstat(entry.path().c_str(), &st) != 0 || !S_ISREG(st.st_mode)) continue;
+    out.push_back({std::move(name), *decoded, st.st_uid});
+  }
+  std::sort(out.begin(), out.end(),
+            [](const Candidate& a, const Candidate& b) { return a.name < b.name; });
+  return out;
+}
+
+bool AllDigits(std::string_view s) {
+  return !s.empty() && std::all_of(s.begin(), s.end(), [](char c) { return c >= '0' && c <= '9'; });
+}
+
+}  // namespace
+
+std::optional<DataSharingSegmentName> ParseDataSharingSegmentName(std::string_view file_name) {
+  if (file_name.substr(0, kSegmentPrefix.size()) != kSegmentPrefix) return std::nullopt;
+  std::string_view s = file_name.substr(kSegmentPrefix.size());
+  DataSharingSegmentName out;
+  if (!TakeDottedBytes(s, 2, out.guid_prefix)) return std::nullopt;
+  if (s.empty() || s.front() != '_') return std::nullopt;
+  s.remove_prefix(1);
+  if (!TakeDottedBytes(s, 0, out.entity_id)) return std::nullopt;
+  if (!s.empty()) return std::nullopt;
+  if (out.guid_prefix[0] != kVendorEprosima0 || out.guid_prefix[1] != kVendorEprosima1) {
+    return std::nullopt;
+  }
+  out.pid_low16 = static_cast<std::uint16_t>(out.guid_prefix[4] | (out.guid_prefix[5] << 8));
+  return out;
+}
+
+VisibleProcesses VisibleProcesses::Scan(const std::filesystem::path& proc_dir) {
+  VisibleProcesses out;
+  std::error_code ec;
+  std::filesystem::directory_iterator it(proc_dir, ec);
+  if (ec) {
+    throw std::runtime_error("rwbc::dds: cannot list '" + proc_dir.string() + "': " + ec.message());
+  }
+  for (const std::filesystem::directory_entry& entry : it) {
+    const std::string name = entry.path().filename().string();
+    if (!AllDigits(name)) continue;
+    const std::uint64_t pid = std::stoull(name);
+    std::ifstream status(entry.path() / "status");
+    if (!status) {
+      // Gone since the listing, or unreadable: record the pid we know, conservatively.
+      out.AddProcess({pid});
+      continue;
+    }
+    std::vector<std::uint64_t> pids;
+    std::string line;
+    bool have_nspid = false;
+    while (std::getline(status, line)) {
+      if (line.rfind("NSpid:", 0) != 0) continue;
+      have_nspid = true;
+      std::istringstream values(line.substr(6));
+      std::uint64_t v = 0;
+      while (values >> v) pids.push_back(v);
+      break;
+    }
+    if (!have_nspid) out.namespaces_known_ = false;
+    if (std::find(pids.begin(), pids.end(), pid) == pids.end()) pids.push_back(pid);
+    out.AddProcess(pids);
+  }
+  return out;
+}
+
+void VisibleProcesses::AddProcess(const std::vector<std::uint64_t>& pids) {
+  for (const std::uint64_t pid : pids) live_low16_.set(static_cast<std::size_t>(pid & 0xFFFFU));
+  ++process_count_;
+}
+
+SegmentOwner ClassifySegment(std::string_view file_name, const VisibleProcesses& processes) {
+  const std::optional<DataSharingSegmentName> decoded = ParseDataSharingSegmentName(file_name);
+  if (!decoded) return SegmentOwner::kNotASegment;
+  return processes.MayBeAlive(decoded->pid_low16) ? SegmentOwner::kMayBeAlive : SegmentOwner::kDead;
+}
+
+bool InInitialPidNamespace(const std::filesystem::path& proc_dir) {
+  struct stat st {};
+  if (::stat((proc_dir / "self" / "ns" / "pid").c_str(), &st) != 0) return false;
+  return st.st_ino == kInitialPidNamespaceInode;
+}
+
+ShmCleanupReport RemoveDeadDataSharingSegments(const ShmCleanupOptions& options) {
+  ShmCleanupReport report;
+  if (!options.assume_all_processes_visible && !InInitialPidNamespace(options.proc_dir)) {
+    report.refused =
+        "this process is not in the initial pid namespace (a container?): processes sharing " +
+        options.shm_dir.string() +
+        " may be invisible here and their segments look dead; run it on the host, or assume all "
+        "processes are visible if " +
+        options.shm_dir.string() + " is private to this namespace";
+    return report;
+  }
+  // List first, then scan: a segment listed here was created by a process that exists now or
+  // has died, and a live one is in the scan that follows.
+  const std::vector<Candidate> segments = ListSegments(options.shm_dir);
+  const VisibleProcesses processes = VisibleProcesses::Scan(options.proc_dir);
+  const auto self = static_cast<std::uint16_t>(static_cast<std::uint64_t>(::getpid()) & 0xFFFFU);
+  if (!processes.MayBeAlive(self)) {
+    report.refused = "this process (pid " + std::to_string(::getpid()) + ") is not listed in " +
+                     options.proc_dir.string() + ": no process table to decide on";
+    return report;
+  }
+  if (!processes.namespaces_known() && !options.assume_all_processes_visible) {
+    report.refused = options.proc_dir.string() +
+                     "/<pid>/status has no NSpid line (Linux < 4.1): processes in containers "
+                     "cannot be told apart";
+    return report;
+  }
+  const uid_t euid = ::geteuid();
+  for (const Candidate& c : segments) {
+    if (processes.MayBeAlive(c.decoded.pid_low16)) {
+      report.kept.push_back(c.name);
+      continue;
+    }
+    if (euid != 0 && c.owner != euid) {
+      report.not_ours.push_back(c.name);
+      continue;
+    }
+    if (options.dry_run) {
+      report.removed.push_back(c.name);
+      continue;
+    }
+    if (::unlink((options.shm_dir / c.name).c_str()) == 0) {
+      report.removed.push_back(c.name);
+      continue;
+    }
+    const int error = errno;
+    if (error != ENOENT) {  // ENOENT: removed meanwhile (another cleaner)
+      report.errors.push_back(c.name + ": " + ErrnoText(error));
+    }
+  }
+  return report;
+}
+
+std::vector<std::string> DataSharingSegmentsOfPid(pid_t pid, const std::filesystem::path& shm_dir) {
+  std::vector<std::string> out;
+  const auto low16 = static_cast<std::uint16_t>(static_cast<std::uint64_t>(pid) & 0xFFFFU);
+  std::error_code ec;
+  std::filesystem::directory_iterator it(shm_dir, ec);
+  if (ec) return out;
+  for (const std::filesystem::directory_entry& entry : it) {
+    const std::string name = entry.path().filename().string();
+    const std::optional<DataSharingSegmentName> decoded = ParseDataSharingSegmentName(name);
+    if (!decoded || decoded->pid_low16 != low16) continue;
+    struct stat st {};
+    if (::lstat(entry.path().c_str(), &st) == 0 && S_ISREG(st.st_mode)) out.push_back(name);
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+}  // namespace rwbc::dds
