@@ -18,8 +18,13 @@ foreach(tool IN ITEMS goal gains cmd echo record push)
   target_link_libraries(rwbc-${tool} PRIVATE rwbc::clients_common rwbc::warnings)
 endforeach()
 
+# Removes the /dev/shm files of killed Fast DDS processes (no DDS participant of its own).
+add_executable(rwbc-shm-clean tools/rwbc_shm_clean.cpp)
+target_link_libraries(rwbc-shm-clean PRIVATE rwbc::clients_common rwbc::warnings)
+
 # Client tools the tests and the scenario runner need, in one target.
 add_custom_target(rwbc_clients)
-add_dependencies(rwbc_clients rwbc-goal rwbc-gains rwbc-cmd rwbc-echo rwbc-record rwbc-push)
+add_dependencies(rwbc_clients rwbc-goal rwbc-gains rwbc-cmd rwbc-echo rwbc-record rwbc-push
+                 rwbc-shm-clean)
 
 add_subdirectory(cyclone)

@@ -1,7 +1,9 @@
 #pragma once
 // A child process for integration tests: started with execv, stdout/stderr captured in files,
-// killed and reaped in every path (destructor), shared memory of a killed child cleaned.
+// stopped (SIGTERM, then SIGKILL) and reaped in every path (destructor), shared memory of a
+// killed child cleaned, none left by a child that stopped cleanly (checked).
 #include <fcntl.h>
+#include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -15,8 +17,11 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 #include <thread>
 #include <vector>
+
+#include "rwbc/dds/shm_cleanup.hpp"
 
 namespace rwbc::test {
 
@@ -62,8 +67,41 @@ inline std::string ReadFile(const std::string& path) {
   return s.str();
 }
 
-/// A started child. Not copyable; the destructor kills (SIGKILL) and reaps a child still running
-/// and then removes the shared-memory files of dead processes (`fastdds shm clean`).
+/// Removes the shared-memory files of dead processes (what `rwbc-shm-clean` does): their
+/// data-sharing segments (rwbc::dds::RemoveDeadDataSharingSegments), then the shared-memory
+/// transport's zombie files (`fastdds shm clean`). Safe while other tests run.
+/// \return failure if the cleanup refused, a removal failed or `fastdds shm clean` failed.
+inline ::testing::AssertionResult CleanSharedMemoryOfDeadProcesses() {
+  const rwbc::dds::ShmCleanupReport r = rwbc::dds::RemoveDeadDataSharingSegments();
+  if (!r.refused.empty()) return ::testing::AssertionFailure() << r.refused;
+  if (!r.errors.empty()) {
+    return ::testing::AssertionFailure() << ::testing::PrintToString(r.errors);
+  }
+  const int rc = std::system("fastdds shm clean > /dev/null 2>&1");
+  if (rc != 0) return ::testing::AssertionFailure() << "fastdds shm clean returned " << rc;
+  return ::testing::AssertionSuccess();
+}
+
+/// \return success if no data-sharing segment named with \p pid is in /dev/shm.
+/// \warning Call only after the process has been reaped, before its pid can be reused.
+inline ::testing::AssertionResult NoDataSharingSegmentsOf(pid_t pid) {
+  const std::vector<std::string> left = rwbc::dds::DataSharingSegmentsOfPid(pid);
+  if (left.empty()) return ::testing::AssertionSuccess();
+  return ::testing::AssertionFailure() << left.size() << " data-sharing segment(s) of pid " << pid
+                                       << " in /dev/shm: " << ::testing::PrintToString(left);
+}
+
+/// After a child was killed with SIGKILL and reaped: cleans the shared memory of dead processes
+/// and checks that no data-sharing segment of \p pid is left.
+inline ::testing::AssertionResult CleanSharedMemoryAfterKill(pid_t pid) {
+  if (::testing::AssertionResult r = CleanSharedMemoryOfDeadProcesses(); !r) return r;
+  return NoDataSharingSegmentsOf(pid);
+}
+
+/// A started child. Not copyable. The destructor stops a child still running (SIGTERM, then
+/// SIGKILL after a grace period) and reaps it; a child that had to be killed gets the shared
+/// memory of dead processes cleaned; a child that exited with 0 must have left no data-sharing
+/// segment (a test failure otherwise: it did not delete its DDS entities).
 class ChildProcess {
  public:
   /// Starts \p exe with \p args; FASTRTPS_DEFAULT_PROFILES_FILE = the loopback profile;
@@ -75,7 +113,18 @@ class ChildProcess {
     std::vector<char*> argv;
     for (std::string& a : argv_storage) argv.push_back(a.data());
     argv.push_back(nullptr);
-    const std::string profile = LoopbackProfile();
+    // The environment is built before fork(): this process runs DDS threads, so the child may
+    // call only async-signal-safe functions (no setenv, no malloc) until execve.
+    const std::string profile_var = "FASTRTPS_DEFAULT_PROFILES_FILE=";
+    std::vector<std::string> env_storage{profile_var + LoopbackProfile()};
+    for (char** e = environ; *e != nullptr; ++e) {
+      if (std::string_view(*e).substr(0, profile_var.size()) != profile_var) {
+        env_storage.emplace_back(*e);
+      }
+    }
+    std::vector<char*> envp;
+    for (std::string& e : env_storage) envp.push_back(e.data());
+    envp.push_back(nullptr);
     pid_ = ::fork();
     if (pid_ < 0) throw std::runtime_error("fork failed");
     if (pid_ == 0) {
@@ -83,19 +132,29 @@ class ChildProcess {
       const int err = ::open(err_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
       if (out >= 0) ::dup2(out, STDOUT_FILENO);
       if (err >= 0) ::dup2(err, STDERR_FILENO);
-      ::setenv("FASTRTPS_DEFAULT_PROFILES_FILE", profile.c_str(), 1);
-      ::execv(exe.c_str(), argv.data());
+      ::execve(exe.c_str(), argv.data(), envp.data());
       ::_exit(127);
     }
   }
   ~ChildProcess() {
+    if (pid_ <= 0) return;
     if (running()) {
-      ::kill(pid_, SIGKILL);
-      int status = 0;
-      ::waitpid(pid_, &status, 0);
-      // A SIGKILLed Fast DDS process leaves its /dev/shm files; this removes those of dead
-      // processes only.
-      [[maybe_unused]] const int rc = std::system("fastdds shm clean > /dev/null 2>&1");
+      ::kill(pid_, SIGTERM);
+      if (!Wait(kStopGrace).has_value()) {
+        ADD_FAILURE() << "child " << pid_ << " did not exit within "
+                      << std::chrono::duration<double>(kStopGrace).count()
+                      << " s of SIGTERM: killed";
+        ::kill(pid_, SIGKILL);
+        Wait(kStopGrace);
+      }
+    }
+    if (!exit_status_.has_value()) return;  // not reaped: its pid may still be in use
+    if (signaled_ || *exit_status_ != 0) {
+      // A Fast DDS process that was killed (here or by the test) leaves its /dev/shm files;
+      // this removes those of dead processes only.
+      EXPECT_TRUE(CleanSharedMemoryOfDeadProcesses());
+    } else {
+      EXPECT_TRUE(NoDataSharingSegmentsOf(pid_)) << "child " << pid_ << " exited with 0";
     }
   }
   ChildProcess(const ChildProcess&) = delete;
@@ -120,6 +179,7 @@ class ChildProcess {
       const pid_t r = ::waitpid(pid_, &status, WNOHANG);
       if (r == pid_) {
         exit_status_ = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+        signaled_ = WIFSIGNALED(status);
         break;
       }
       if (std::chrono::steady_clock::now() > deadline) return std::nullopt;
@@ -129,8 +189,10 @@ class ChildProcess {
   }
 
  private:
+  static constexpr std::chrono::seconds kStopGrace{20};
   pid_t pid_{-1};
   std::optional<int> exit_status_;
+  bool signaled_{false};
 };
 
 }  // namespace rwbc::test

@@ -323,14 +323,19 @@ TEST_F(PlantProcess, SigtermEndsCleanlyWithoutSharedMemoryLeftovers) {
   // every other test picks 10..232 from its pid; 7 is reserved for this one.
   const std::uint32_t domain = 7;
   // Segments left by a killed earlier run would be counted: remove stale (unused) ones first.
-  ASSERT_EQ(std::system("fastdds shm clean > /dev/null 2>&1"), 0);
+  ASSERT_TRUE(CleanSharedMemoryOfDeadProcesses());
   auto plant = Start(domain, {});
   {
     Commander commander(domain, /*lockstep=*/false);
     ASSERT_TRUE(commander.sensors.WaitForData(kDiscoveryTimeout)) << Stderr();
+    // The check below is not vacuous: the running plant has segments named with its pid.
+    EXPECT_FALSE(rwbc::dds::DataSharingSegmentsOfPid(plant->pid()).empty());
     plant->Signal(SIGTERM);
     EXPECT_EQ(plant->Wait(20s), 0) << Stderr();
   }
+  // Its data-sharing segments (named with its pid) went with it; `fastdds shm clean` would not
+  // have removed them.
+  EXPECT_TRUE(NoDataSharingSegmentsOf(plant->pid()));
   EXPECT_NE(Stderr().find("stopped after"), std::string::npos) << Stderr();
   // The commander (this process) has gone too; give the file system a moment, bounded.
   const auto deadline = std::chrono::steady_clock::now() + 5s;

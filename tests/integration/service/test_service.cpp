@@ -363,7 +363,7 @@ TEST_F(ServiceTest, PlantKilledFaultThenRecoveryWithoutTorqueJump) {
   EXPECT_NE(reason.find("watchdog"), std::string::npos);
   EXPECT_LT(fault_ms, 50.0 + 200.0);  // 30 ms watchdog; VM stalls of up to ~160 ms happen here
   plant->Wait(5s);
-  ASSERT_EQ(std::system("fastdds shm clean > /dev/null 2>&1"), 0);
+  ASSERT_TRUE(CleanSharedMemoryAfterKill(plant->pid()));
 
   // Restart: the service re-latches and waits for ACTIVATE (resume_on_recovery: false).
   c.ResetDtau();
@@ -437,7 +437,7 @@ TEST_F(ServiceTest, ServiceKilledPlantBrakes) {
     EXPECT_TRUE(cv.wait_for(lock, 30s, [&] { return braking > braking_at_kill + 5; }))
         << "the plant did not brake after the service was killed";
   }
-  ASSERT_EQ(std::system("fastdds shm clean > /dev/null 2>&1"), 0);
+  ASSERT_TRUE(CleanSharedMemoryAfterKill(service.pid()));
 }
 
 TEST_F(ServiceTest, TwoRobotsInTwoNamespacesDoNotInterfere) {

@@ -1,0 +1,125 @@
+// rwbc-shm-clean: removes the shared-memory files of Fast DDS processes that died without
+// cleaning up (kill -9, crash): the data-sharing segments
+// (rwbc::dds::RemoveDeadDataSharingSegments) and, through `fastdds shm clean`, the shared-memory
+// transport's zombie ports and segments.
+#include <fcntl.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <cerrno>
+#include <cstring>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include "rwbc/clients/common.hpp"
+#include "rwbc/dds/shm_cleanup.hpp"
+
+extern char** environ;
+
+namespace {
+constexpr const char* kTool = "rwbc-shm-clean";
+constexpr int kExitRefused = 3;  // rwbc::clients::kExitFailed: decided nothing
+using namespace rwbc::clients;
+
+// Runs `fastdds shm clean`. \return its exit code, or -errno if it cannot be started.
+int RunFastddsShmClean(bool quiet) {
+  std::vector<std::string> args{"fastdds", "shm", "clean"};
+  std::vector<char*> argv;
+  for (std::string& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  if (quiet) posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, "/dev/null", O_WRONLY, 0);
+  pid_t pid = -1;
+  const int rc = ::posix_spawnp(&pid, "fastdds", &actions, nullptr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&actions);
+  if (rc != 0) return -rc;
+  int status = 0;
+  while (::waitpid(pid, &status, 0) < 0) {
+    if (errno != EINTR) return -errno;
+  }
+  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  rwbc::dds::ShmCleanupOptions options;
+  std::string shm_dir = options.shm_dir.string();
+  bool no_fastdds = false;
+  bool quiet = false;
+
+  CLI::App app{
+      "rwbc-shm-clean: remove the /dev/shm files that Fast DDS processes killed with SIGKILL (or\n"
+      "crashed) leave behind; safe while other DDS processes run.\n"
+      "1. fast_datasharing_<GUID prefix>_<entity id> (data-sharing segments, which `fastdds shm\n"
+      "   clean` does not remove): removed if no process on this host, in any pid namespace, has\n"
+      "   the pid that the name encodes (its 16 low bits); only this user's files (root: all).\n"
+      "   Run on the host: inside a container with its own pid namespace it refuses, since the\n"
+      "   host's processes are invisible there (--assume-all-processes-visible overrides it for a\n"
+      "   private /dev/shm).\n"
+      "2. then `fastdds shm clean` (zombie fastrtps_* ports and segments), unless --no-fastdds.\n"
+      "Exit codes: 0 done (also when nothing was stale), 1 error (bad arguments, a file that "
+      "could\n"
+      "not be removed, fastdds failed or missing), 3 refused to decide (nothing removed).",
+      kTool};
+  app.add_flag("-n,--dry-run", options.dry_run,
+               "only list the data-sharing segments that would be removed (skips fastdds)");
+  app.add_option("--dir", shm_dir, "directory of the shared-memory files")
+      ->capture_default_str()
+      ->check(CLI::ExistingDirectory);
+  app.add_flag("--assume-all-processes-visible", options.assume_all_processes_visible,
+               "decide even outside the initial pid namespace (only for a /dev/shm private to "
+               "this pid namespace)");
+  app.add_flag("--no-fastdds", no_fastdds, "do not run `fastdds shm clean` afterwards");
+  app.add_flag("-q,--quiet", quiet, "print errors only");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? kExitOk : kExitError;  // --help: 0; CLI11's own codes: 1
+  }
+  options.shm_dir = shm_dir;
+
+  rwbc::dds::ShmCleanupReport report;
+  try {
+    report = rwbc::dds::RemoveDeadDataSharingSegments(options);
+  } catch (const std::exception& e) {
+    return Fail(kTool, e.what());
+  }
+  if (!report.refused.empty()) {
+    return Fail(kTool, "nothing removed: " + report.refused, kExitRefused);
+  }
+  if (!quiet) {
+    for (const std::string& name : report.removed) {
+      std::cout << (options.dry_run ? "would remove " : "removed ") << name << "\n";
+    }
+    std::cout << "data-sharing segments: " << report.removed.size()
+              << (options.dry_run ? " of dead processes to remove, "
+                                  : " of dead processes removed, ")
+              << report.kept.size() << " kept (owner alive), " << report.not_ours.size()
+              << " of dead processes of other users left" << std::endl;
+  }
+  int code = kExitOk;
+  for (const std::string& error : report.errors) {
+    code = Fail(kTool, "could not remove " + error);
+  }
+  if (options.dry_run || no_fastdds) return code;
+  if (options.shm_dir != rwbc::dds::kShmDirectory) {
+    // fastdds shm clean knows only the default directory.
+    if (!quiet) std::cout << "fastdds shm clean skipped: --dir is not /dev/shm" << std::endl;
+    return code;
+  }
+  const int fastdds = RunFastddsShmClean(quiet);
+  if (fastdds < 0) {
+    return Fail(kTool, "could not run `fastdds shm clean` (" +
+                           std::string(std::strerror(-fastdds)) +
+                           "): install fastdds-tools or pass --no-fastdds; the zombie fastrtps_* "
+                           "files of the shared-memory transport are still there");
+  }
+  if (fastdds != 0) {
+    return Fail(kTool, "`fastdds shm clean` exited with " + std::to_string(fastdds));
+  }
+  return code;
+}
