@@ -5,7 +5,8 @@ Starts rwbc-plant (lock-step) and rwbc-service on one DDS domain with the loopba
 them with the command-line clients (rwbc-cmd, rwbc-goal, rwbc-push), records rwbc/state,
 rwbc/diagnostics and the plant's ground truth with rwbc-record, draws PNG plots (TCP error over
 time, per-task torque norms, base motion) and prints a summary. Every process it starts is
-stopped at the end: SIGINT, then SIGKILL after a timeout, then `fastdds shm clean`.
+stopped at the end: SIGINT, then SIGKILL after a timeout, then, if one was killed or crashed,
+`rwbc-shm-clean` (its data-sharing segments and `fastdds shm clean`).
 
 Scenarios (Dietrich et al. 2012):
   reach-and-return  right TCP 0.25 m forward and 0.15 m up, then back to the start pose (the demo)
@@ -276,15 +277,30 @@ class Run:
             if p.running():
                 self.log(f"stopping {p.name} (SIGINT)")
             code = p.stop(self.args.stop_timeout)
-            killed = killed or p.killed
+            # Killed here, or ended by a signal of its own (a crash): its shared memory stays.
+            killed = killed or p.killed or (code is not None and code < 0)
             self.exit_codes[p.name] = "killed" if p.killed else code
             if p.killed:
                 self.log(f"{p.name} ignored SIGINT for {self.args.stop_timeout} s: killed")
             elif code not in (0, None):
                 self.log(f"{p.name} exited with code {code}")
         if killed:
+            self.clean_shared_memory()
+
+    def clean_shared_memory(self):
+        """Removes what killed Fast DDS processes leave in /dev/shm: rwbc-shm-clean removes their
+        data-sharing segments and runs `fastdds shm clean` (which removes only the transport's)."""
+        tool = os.path.join(self.bin, "rwbc-shm-clean")
+        if os.access(tool, os.X_OK):
+            r = subprocess.run([tool, "--quiet"], capture_output=True, text=True, env=self.env)
+            if r.returncode == 0:
+                self.log("cleaned the shared memory of killed processes (rwbc-shm-clean)")
+            else:
+                self.log(f"rwbc-shm-clean exited with {r.returncode}: {r.stderr.strip()}")
+        else:
             subprocess.run(["fastdds", "shm", "clean"], capture_output=True, env=self.env)
-            self.log("cleaned the shared memory of killed processes (fastdds shm clean)")
+            self.log("cleaned the shared-memory transport's files of killed processes (fastdds shm "
+                     f"clean); {tool} is not built, so their data-sharing segments are left")
 
 
 # ---- scenarios -------------------------------------------------------------------------------

@@ -56,7 +56,9 @@ int main(int argc, char** argv) {
       "crashed) leave behind; safe while other DDS processes run.\n"
       "1. fast_datasharing_<GUID prefix>_<entity id> (data-sharing segments, which `fastdds shm\n"
       "   clean` does not remove): removed if no process on this host, in any pid namespace, has\n"
-      "   the pid that the name encodes (its 16 low bits); only this user's files (root: all).\n"
+      "   the pid that the name encodes (its 16 low bits), or if no process maps it and it is\n"
+      "   older than 10 s (needs every /proc/<pid>/maps readable: root); only this user's files\n"
+      "   (root: all).\n"
       "   Run on the host: inside a container with its own pid namespace it refuses, since the\n"
       "   host's processes are invisible there (--assume-all-processes-visible overrides it for a\n"
       "   private /dev/shm).\n"
@@ -100,6 +102,11 @@ int main(int argc, char** argv) {
                                   : " of dead processes removed, ")
               << report.kept.size() << " kept (owner alive), " << report.not_ours.size()
               << " of dead processes of other users left" << std::endl;
+    if (!report.maps_complete) {
+      std::cout << "note: some memory maps were unreadable (not root, or no CAP_SYS_PTRACE): only "
+                   "the pid rule applied, segments of dead container processes may be kept"
+                << std::endl;
+    }
   }
   int code = kExitOk;
   for (const std::string& error : report.errors) {

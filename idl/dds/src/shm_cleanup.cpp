@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cerrno>
 #include <cstring>
+#include <ctime>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
@@ -63,6 +64,7 @@ struct Candidate {
   std::string name;
   DataSharingSegmentName decoded;
   uid_t owner{0};
+  std::int64_t ctime_s{0};  // inode change time: creation, for a segment Fast DDS never renames
 };
 
 // The regular files in \p dir whose names decode as data-sharing segments.
@@ -79,11 +81,34 @@ std::vector<Candidate> ListSegments(const std::filesystem::path& dir) {
     if (!decoded) continue;
     struct stat st {};
     if (::lstat(entry.path().c_str(), &st) != 0 || !S_ISREG(st.st_mode)) continue;
-    out.push_back({std::move(name), *decoded, st.st_uid});
+    out.push_back({std::move(name), *decoded, st.st_uid, static_cast<std::int64_t>(st.st_ctime)});
   }
   std::sort(out.begin(), out.end(),
             [](const Candidate& a, const Candidate& b) { return a.name < b.name; });
   return out;
+}
+
+// Records the data-sharing segments that \p maps (a /proc/<pid>/maps file) lists.
+void ReadMappedSegments(const std::filesystem::path& maps, VisibleProcesses& out) {
+  errno = 0;
+  std::ifstream in(maps);
+  if (!in) {
+    // ENOENT/ESRCH: the process has gone since the listing. Anything else (EACCES: another
+    // user's process and we are not root): its mappings are unknown.
+    if (errno != ENOENT && errno != ESRCH) out.MarkMapsIncomplete();
+    return;
+  }
+  std::string line;
+  while (std::getline(in, line)) {
+    const std::size_t at = line.find(kSegmentPrefix);
+    if (at == std::string::npos) continue;
+    std::string_view name = std::string_view(line).substr(at);
+    if (const std::size_t sp = name.find(' '); sp != std::string_view::npos) {
+      name = name.substr(0, sp);  // " (deleted)"
+    }
+    out.AddMappedSegment(name);
+  }
+  if (in.bad()) out.MarkMapsIncomplete();
 }
 
 bool AllDigits(std::string_view s) {
@@ -139,6 +164,7 @@ VisibleProcesses VisibleProcesses::Scan(const std::filesystem::path& proc_dir) {
     if (!have_nspid) out.namespaces_known_ = false;
     if (std::find(pids.begin(), pids.end(), pid) == pids.end()) pids.push_back(pid);
     out.AddProcess(pids);
+    ReadMappedSegments(entry.path() / "maps", out);
   }
   return out;
 }
@@ -148,10 +174,24 @@ void VisibleProcesses::AddProcess(const std::vector<std::uint64_t>& pids) {
   ++process_count_;
 }
 
-SegmentOwner ClassifySegment(std::string_view file_name, const VisibleProcesses& processes) {
+void VisibleProcesses::AddMappedSegment(std::string_view file_name) {
+  const auto it = std::lower_bound(mapped_segments_.begin(), mapped_segments_.end(), file_name);
+  if (it == mapped_segments_.end() || *it != file_name) mapped_segments_.emplace(it, file_name);
+}
+
+bool VisibleProcesses::IsMapped(std::string_view file_name) const {
+  return std::binary_search(mapped_segments_.begin(), mapped_segments_.end(), file_name);
+}
+
+SegmentOwner ClassifySegment(std::string_view file_name, const VisibleProcesses& processes,
+                             bool old_enough) {
   const std::optional<DataSharingSegmentName> decoded = ParseDataSharingSegmentName(file_name);
   if (!decoded) return SegmentOwner::kNotASegment;
-  return processes.MayBeAlive(decoded->pid_low16) ? SegmentOwner::kMayBeAlive : SegmentOwner::kDead;
+  if (!processes.MayBeAlive(decoded->pid_low16)) return SegmentOwner::kDeadPid;
+  if (old_enough && processes.maps_complete() && !processes.IsMapped(file_name)) {
+    return SegmentOwner::kUnmapped;
+  }
+  return SegmentOwner::kMayBeAlive;
 }
 
 bool InInitialPidNamespace(const std::filesystem::path& proc_dir) {
@@ -187,9 +227,12 @@ ShmCleanupReport RemoveDeadDataSharingSegments(const ShmCleanupOptions& options)
                      "cannot be told apart";
     return report;
   }
+  report.maps_complete = processes.maps_complete();
   const uid_t euid = ::geteuid();
+  const std::int64_t now_s = static_cast<std::int64_t>(std::time(nullptr));
   for (const Candidate& c : segments) {
-    if (processes.MayBeAlive(c.decoded.pid_low16)) {
+    const bool old_enough = now_s - c.ctime_s >= options.unmapped_min_age.count();
+    if (ClassifySegment(c.name, processes, old_enough) == SegmentOwner::kMayBeAlive) {
       report.kept.push_back(c.name);
       continue;
     }

@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
 #include <cstdlib>
 #include <fastdds/rtps/common/EntityId_t.hpp>
 #include <fastdds/rtps/common/GuidPrefix_t.hpp>
@@ -110,13 +111,36 @@ TEST(ShmCleanup, OwnerIsDeadOnlyIfNoVisibleProcessHasItsPidInAnyNamespace) {
   processes.AddProcess({9000, 42});      // in a container: pid 42 there
   EXPECT_EQ(processes.process_count(), 3U);
   EXPECT_EQ(ClassifySegment(SegmentNameOfPid(2847), processes), SegmentOwner::kMayBeAlive);
-  EXPECT_EQ(ClassifySegment(SegmentNameOfPid(2848), processes), SegmentOwner::kDead);
+  EXPECT_EQ(ClassifySegment(SegmentNameOfPid(2848), processes), SegmentOwner::kDeadPid);
   // Only 16 bits are in the name: a pid equal modulo 65536 keeps the segment.
   EXPECT_EQ(ClassifySegment(SegmentNameOfPid(5464), processes), SegmentOwner::kMayBeAlive);
   // The container process's segments carry its container pid.
   EXPECT_EQ(ClassifySegment(SegmentNameOfPid(42), processes), SegmentOwner::kMayBeAlive);
   EXPECT_EQ(ClassifySegment(SegmentNameOfPid(9000), processes), SegmentOwner::kMayBeAlive);
-  EXPECT_EQ(ClassifySegment(SegmentNameOfPid(43), processes), SegmentOwner::kDead);
+  EXPECT_EQ(ClassifySegment(SegmentNameOfPid(43), processes), SegmentOwner::kDeadPid);
+}
+
+TEST(ShmCleanup, AnOldSegmentNoProcessMapsIsDeadEvenIfItsPidIsInUse) {
+  // A dead container process's segment named with pid 1, which is alive on the host as init.
+  VisibleProcesses processes;
+  processes.AddProcess({1});
+  processes.AddProcess({3000, 1});  // a live container's init: maps its own segments
+  const std::string dead_container = SegmentNameOfPid(1, 1);
+  const std::string live_container = SegmentNameOfPid(1, 4);
+  processes.AddMappedSegment(live_container);
+  processes.AddMappedSegment(live_container);  // mapped by a reader as well
+  EXPECT_TRUE(processes.IsMapped(live_container));
+  EXPECT_FALSE(processes.IsMapped(dead_container));
+  EXPECT_EQ(ClassifySegment(dead_container, processes, /*old_enough=*/true),
+            SegmentOwner::kUnmapped);
+  EXPECT_EQ(ClassifySegment(live_container, processes, true), SegmentOwner::kMayBeAlive);
+  // Too young: the owner may be between creating and mapping it.
+  EXPECT_EQ(ClassifySegment(dead_container, processes, false), SegmentOwner::kMayBeAlive);
+  // Some process's memory map was unreadable: it might map the file.
+  processes.MarkMapsIncomplete();
+  EXPECT_EQ(ClassifySegment(dead_container, processes, true), SegmentOwner::kMayBeAlive);
+  // The pid rule does not need the maps.
+  EXPECT_EQ(ClassifySegment(SegmentNameOfPid(2), processes, true), SegmentOwner::kDeadPid);
 }
 
 // A temp dir with a fake /proc and /dev/shm.
@@ -133,12 +157,19 @@ class FakeHost : public ::testing::Test {
     std::error_code ec;
     fs::remove_all(root_, ec);
   }
-  void Process(std::uint64_t pid, const std::string& nspid) {
+  void Process(std::uint64_t pid, const std::string& nspid,
+               const std::vector<std::string>& mapped = {}) {
     const fs::path dir = root_ / "proc" / std::to_string(pid);
     fs::create_directories(dir);
     std::ofstream(dir / "status") << "Name:\tx\nUmask:\t0022\n"
                                   << (nspid.empty() ? "" : "NSpid:\t" + nspid + "\n")
                                   << "NSsid:\t1\n";
+    std::ofstream maps(dir / "maps");
+    maps << "55d0c0a00000-55d0c0a01000 r--p 00000000 00:1f 123 /usr/bin/x\n";
+    for (const std::string& m : mapped) {
+      maps << "7f0c2a200000-7f0c2a400000 rw-s 00000000 00:1a 456 /dev/shm/" << m << "\n";
+    }
+    maps << "7ffd1d5e0000-7ffd1d601000 rw-p 00000000 00:00 0 [stack]\n";
   }
   void Self() { Process(static_cast<std::uint64_t>(::getpid()), std::to_string(::getpid())); }
   void Touch(const std::string& name) { std::ofstream(root_ / "shm" / name) << "x"; }
@@ -219,6 +250,38 @@ TEST_F(FakeHost, RemovesOnlySegmentsOfDeadPids) {
             std::vector<std::string>{alive_self});
 }
 
+TEST_F(FakeHost, ScanReadsMappedSegments) {
+  const std::string a = SegmentNameOfPid(1, 1);
+  const std::string b = SegmentNameOfPid(1, 4);
+  Process(100, "100\t1", {a});
+  Process(101, "101", {b + " (deleted)"});
+  const VisibleProcesses p = VisibleProcesses::Scan(root_ / "proc");
+  EXPECT_TRUE(p.maps_complete());
+  EXPECT_TRUE(p.IsMapped(a));
+  EXPECT_TRUE(p.IsMapped(b));
+  EXPECT_FALSE(p.IsMapped(SegmentNameOfPid(1, 5)));
+}
+
+TEST_F(FakeHost, RemovesOldUnmappedSegmentsOfAReusedPid) {
+  const std::string live = SegmentNameOfPid(1, 1);  // a live container process, pid 1 there
+  const std::string dead = SegmentNameOfPid(1, 4);  // a dead one, pid 1 too
+  Process(static_cast<std::uint64_t>(::getpid()), std::to_string(::getpid()));
+  Process(3000, "3000\t1", {live});
+  Touch(live);
+  Touch(dead);
+  ShmCleanupOptions o = Options();
+  // Just created: the owner might not have mapped it yet.
+  const ShmCleanupReport young = RemoveDeadDataSharingSegments(o);
+  EXPECT_TRUE(young.removed.empty()) << ::testing::PrintToString(young.removed);
+  o.unmapped_min_age = std::chrono::seconds(0);
+  const ShmCleanupReport r = RemoveDeadDataSharingSegments(o);
+  EXPECT_TRUE(r.refused.empty()) << r.refused;
+  EXPECT_EQ(r.removed, std::vector<std::string>{dead});
+  EXPECT_EQ(r.kept, std::vector<std::string>{live});
+  EXPECT_TRUE(Exists(live));
+  EXPECT_FALSE(Exists(dead));
+}
+
 TEST_F(FakeHost, RefusesWithoutAUsableProcessTable) {
   Touch(SegmentNameOfPid(30001));
   // This process is not in the fake /proc: the table cannot be trusted.
@@ -265,8 +328,17 @@ TEST(ShmCleanup, OwnSegmentsAreKeptAndAKilledChildsAreRemoved) {
   const std::vector<std::string> own = DataSharingSegmentsOfPid(::getpid());
   ASSERT_FALSE(own.empty()) << "Fast DDS created no data-sharing segment named with pid "
                             << ::getpid() << " for a SensorState writer";
+  // The real /proc: this process's pid and its mappings of its own segments are seen.
+  const VisibleProcesses seen = VisibleProcesses::Scan();
+  EXPECT_TRUE(seen.MayBeAlive(static_cast<std::uint16_t>(::getpid() & 0xFFFF)));
+  // maps_complete() may be false even as root (without CAP_SYS_PTRACE, e.g. pid 1 of a sandbox):
+  // the unmapped rule is then off, the pid rule still applies.
+  std::printf("real /proc: %zu processes, all memory maps read: %s\n", seen.process_count(),
+              seen.maps_complete() ? "yes" : "no");
+  for (const std::string& n : own) EXPECT_TRUE(seen.IsMapped(n)) << n;
   ShmCleanupOptions dry;
   dry.dry_run = true;
+  dry.unmapped_min_age = std::chrono::seconds(0);  // both rules
   const ShmCleanupReport planned = RemoveDeadDataSharingSegments(dry);
   ASSERT_TRUE(planned.refused.empty()) << planned.refused;
   for (const std::string& n : own) {

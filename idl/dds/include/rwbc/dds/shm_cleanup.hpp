@@ -15,6 +15,7 @@
 
 #include <array>
 #include <bitset>
+#include <chrono>
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
@@ -42,10 +43,12 @@ struct DataSharingSegmentName {
 ///   eProsima (01.0f), not exactly 12 + 4 bytes, uppercase or non-hex digits, a trailing suffix.
 std::optional<DataSharingSegmentName> ParseDataSharingSegmentName(std::string_view file_name);
 
-/// The processes this process can see, reduced to what a segment name can be checked against:
-/// the 16 low bits of every pid of every visible process in every pid namespace it belongs to
-/// (the `NSpid` line of /proc/<pid>/status), so that a process in a container, whose segment
-/// names carry its container pid, counts as alive too.
+/// The processes this process can see, reduced to what a segment can be checked against:
+/// - the 16 low bits of every pid of every visible process in every pid namespace it belongs to
+///   (the `NSpid` line of /proc/<pid>/status), so that a process in a container, whose segment
+///   names carry its container pid, counts as alive too;
+/// - the data-sharing segments mapped by any visible process (/proc/<pid>/maps): a live owner
+///   keeps its segment mapped for the life of the writer or reader that created it.
 class VisibleProcesses {
  public:
   /// Reads \p proc_dir (normally "/proc").
@@ -55,9 +58,15 @@ class VisibleProcesses {
   /// Records one process.
   /// \param pids its pid in each pid namespace it belongs to (NSpid order: outermost first).
   void AddProcess(const std::vector<std::uint64_t>& pids);
+  /// Records that some visible process maps the segment file \p file_name.
+  void AddMappedSegment(std::string_view file_name);
+  /// Records that the memory map of some process could not be read (not root, another user's).
+  void MarkMapsIncomplete() { maps_complete_ = false; }
 
   /// \return false only if no recorded process has a pid whose 16 low bits are \p pid_low16.
   [[nodiscard]] bool MayBeAlive(std::uint16_t pid_low16) const { return live_low16_[pid_low16]; }
+  /// \return true if a recorded process maps \p file_name.
+  [[nodiscard]] bool IsMapped(std::string_view file_name) const;
 
   /// \return how many processes were recorded.
   [[nodiscard]] std::size_t process_count() const { return process_count_; }
@@ -65,22 +74,30 @@ class VisibleProcesses {
   /// \return false if some process's pid namespaces could not be read (kernel without `NSpid`):
   ///   processes in other pid namespaces may then be missed.
   [[nodiscard]] bool namespaces_known() const { return namespaces_known_; }
+  /// \return true if the memory map of every recorded process was read.
+  [[nodiscard]] bool maps_complete() const { return maps_complete_; }
 
  private:
   std::bitset<65536> live_low16_;
+  std::vector<std::string> mapped_segments_;  // sorted, unique
   std::size_t process_count_{0};
   bool namespaces_known_{true};
+  bool maps_complete_{true};
 };
 
 /// Whether the owner of a file in /dev/shm is known to be dead.
 enum class SegmentOwner {
   kNotASegment,  ///< not a data-sharing segment name: never touched
-  kMayBeAlive,   ///< some visible process has the pid the name encodes (or a pid equal mod 65536)
-  kDead,         ///< no visible process has that pid: the segment is stale
+  kMayBeAlive,   ///< neither rule below holds
+  kDeadPid,      ///< no visible process has the encoded pid (mod 65536) in any pid namespace
+  kUnmapped,     ///< old enough, and no process maps it although every memory map was read
 };
 
 /// The decision for one file name against a snapshot of the visible processes.
-SegmentOwner ClassifySegment(std::string_view file_name, const VisibleProcesses& processes);
+/// \param old_enough the file was created long enough ago that a live owner would have mapped it
+///   by now (ShmCleanupOptions::unmapped_min_age); false disables the kUnmapped rule.
+SegmentOwner ClassifySegment(std::string_view file_name, const VisibleProcesses& processes,
+                             bool old_enough = false);
 
 /// How RemoveDeadDataSharingSegments looks and what it may do.
 struct ShmCleanupOptions {
@@ -88,6 +105,9 @@ struct ShmCleanupOptions {
   std::filesystem::path proc_dir{"/proc"};
   /// Only report what would be removed.
   bool dry_run{false};
+  /// The kUnmapped rule applies to files created at least this long ago: Fast DDS maps a segment
+  /// right after creating it, so a younger unmapped file may be one being set up.
+  std::chrono::seconds unmapped_min_age{10};
   /// Decide even when this process is not in the host's initial pid namespace. Off by default:
   /// inside a container with its own pid namespace the host's processes are invisible, and with a
   /// /dev/shm shared with the host (`--ipc=host`) their live segments would look dead. Turn it on
@@ -108,19 +128,24 @@ struct ShmCleanupReport {
   std::vector<std::string> errors;
   /// Non-empty if nothing was decided at all, and why (e.g. not the initial pid namespace).
   std::string refused;
+  /// Whether every process's memory map was read (else the kUnmapped rule was off).
+  bool maps_complete{false};
 };
 
 /// Removes the data-sharing segments in \p options.shm_dir whose owning process is dead.
 ///
-/// Conservative: only regular files whose name ParseDataSharingSegmentName decodes; only if no
-/// visible process, in any pid namespace, has a pid equal to the encoded one modulo 65536; only
-/// files of this user (any user's as root); by default only from the initial pid namespace, where
-/// every process on the host is visible. The directory is listed before the processes are
-/// scanned, so a segment created during the call belongs to a process the scan sees. A reader
-/// still mapping a removed segment keeps its mapping (the name goes, the memory stays until
-/// unmapped). Does not touch `fastrtps_*` files: `fastdds shm clean` handles those.
-/// \return what was removed, kept and refused.
-/// \throws std::runtime_error if shm_dir or proc_dir cannot be listed.
+/// Conservative: only regular files whose name ParseDataSharingSegmentName decodes; only files of
+/// this user (any user's as root); by default only from the initial pid namespace, where every
+/// process on the host is visible; and only if the owner is dead by one of two rules
+/// (ClassifySegment): no visible process, in any pid namespace, has a pid equal to the encoded one
+/// modulo 65536; or the memory maps of all processes could be read (root), none maps the file and
+/// it is older than unmapped_min_age. The second rule finds the segments of dead container
+/// processes, whose small container pids are usually alive on the host as other processes. The
+/// directory is listed before the processes are scanned, so a segment created during the call
+/// belongs to a process the scan sees. A reader still mapping a removed segment keeps its mapping
+/// (the name goes, the memory stays until unmapped). Does not touch `fastrtps_*` files: `fastdds
+/// shm clean` handles those. \return what was removed, kept and refused. \throws std::runtime_error
+/// if shm_dir or proc_dir cannot be listed.
 ShmCleanupReport RemoveDeadDataSharingSegments(const ShmCleanupOptions& options = {});
 
 /// \return the names of the data-sharing segment files (regular files) in \p shm_dir whose name
