@@ -71,7 +71,15 @@ cleanup() {
     "${PODMAN[@]}" rm -f "$c" >/dev/null 2>&1
   done
   # A killed Fast DDS process leaves its shared-memory files behind (host IPC: they are ours).
-  if [ "$killed" = 1 ] && command -v fastdds >/dev/null; then fastdds shm clean >/dev/null 2>&1; fi
+  # rwbc-shm-clean, run here on the host (it sees the containers' pid namespaces), removes its
+  # data-sharing segments and runs `fastdds shm clean`; the latter alone leaves the segments.
+  if [ "$killed" = 1 ]; then
+    if [ -n "$HOST_BIN" ] && [ -x "$HOST_BIN/rwbc-shm-clean" ]; then
+      "$HOST_BIN/rwbc-shm-clean" --quiet || echo "warning: rwbc-shm-clean failed" >&2
+    elif command -v fastdds >/dev/null; then
+      fastdds shm clean >/dev/null 2>&1
+    fi
+  fi
   if [ "$IMAGE_BUILT" = 1 ]; then
     IMAGE_SIZE=$("${PODMAN[@]}" image inspect --format '{{.Size}}' "$IMAGE" 2>/dev/null)
     "${PODMAN[@]}" rmi -f "$IMAGE" >/dev/null 2>&1 || echo "warning: could not remove $IMAGE" >&2
