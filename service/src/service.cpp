@@ -25,6 +25,7 @@
 #include "rwbc/service/convert.hpp"
 #include "rwbc/service/gaze.hpp"
 #include "rwbc/service/mailbox.hpp"
+#include "rwbc/service/repeats.hpp"
 
 namespace rwbc::service {
 namespace {
@@ -43,6 +44,19 @@ constexpr std::size_t kObstacleSources = 2;
 constexpr std::array<const char*, kObstacleSources> kObstacleSourceName{"planner", "plant"};
 /// Answers to the most recent gain updates, re-sent for a repeated request id.
 constexpr std::size_t kGainAnswers = 16;
+/// Goals (per kind) and commands remembered with their answers, so that a client's repeat of an
+/// unanswered request (see rwbc/service/repeats.hpp) is answered instead of executed again.
+/// Sized for the clients' re-send window (a few seconds) at any sane request rate; a streamed
+/// set-point stream of a hundred goals per second forgets its oldest goals within a second,
+/// which only means such an old goal, repeated, would be run again.
+constexpr std::size_t kRememberedGoals = 32;
+constexpr std::size_t kCommandAnswers = 16;
+
+/// The first answer to a command (re-sent for a repeat). Fixed size: no allocation.
+struct CommandAnswer {
+  rwbc::CommandResult result{rwbc::COMMAND_RESULT_NONE};
+  rwbc::Message reason;
+};
 
 struct GainAnswer {
   std::uint64_t request_id{0};
@@ -111,16 +125,40 @@ core::ControllerConfig MakeControllerConfig(const config::RobotDescriptionConfig
 
 double Wrap(double angle) { return std::remainder(angle, 2.0 * M_PI); }
 
+const char* GoalStateName(rwbc::GoalState state) {
+  switch (state) {
+    case rwbc::GOAL_STATE_ACCEPTED:
+      return "ACCEPTED";
+    case rwbc::GOAL_STATE_REJECTED:
+      return "REJECTED";
+    case rwbc::GOAL_STATE_ACTIVE:
+      return "ACTIVE";
+    case rwbc::GOAL_STATE_SUCCEEDED:
+      return "SUCCEEDED";
+    case rwbc::GOAL_STATE_PREEMPTED:
+      return "PREEMPTED";
+    case rwbc::GOAL_STATE_ABORTED:
+      return "ABORTED";
+  }
+  return "?";
+}
+
+/// A goal as the service knows it in its status memory: id and repeat key.
+struct GoalRef {
+  std::uint64_t id{0};
+  std::uint64_t key{0};  ///< RepeatKey of the goal sample
+};
+
 struct TcpGoalSlot {
   bool active{false};
-  std::uint64_t id{0};
+  GoalRef goal;
   double t0{0.0};
   double t_end{0.0};
 };
 
 struct PostureGoalSlot {
   bool active{false};
-  std::uint64_t id{0};
+  GoalRef goal;
   double t0{0.0};
   double duration{0.0};
   core::TimeLaw law{core::TimeLaw::kCubic};
@@ -273,9 +311,15 @@ class Service::Impl {
   void UpdatePostureReferences(double t);
   void TrackGoals(double t);
   void AbortGoals(const std::string& reason);
-  void SendGoalStatus(std::uint64_t id, rwbc::GoalKind kind, rwbc::GoalState state,
+  /// Writes a goal status and remembers it as the goal's current status (for repeats).
+  void SendGoalStatus(const GoalRef& goal, rwbc::GoalKind kind, rwbc::GoalState state,
                       const std::string& reason, double progress = 0.0, double position_error = 0.0,
                       double orientation_error = 0.0, std::uint64_t preempted_by = 0);
+  /// If \p goal was received before, writes its current status again. \return true if so.
+  bool AnswerRepeatedGoal(const GoalRef& goal, rwbc::GoalKind kind);
+  RecentRequests<rwbc::GoalStatus, kRememberedGoals>& Seen(rwbc::GoalKind kind) {
+    return kind == rwbc::GOAL_KIND_TCP ? tcp_goals_seen_ : posture_goals_seen_;
+  }
 
   // Sensors and outputs.
   void HandleDescription(const rwbc::RobotDescription& d);
@@ -381,6 +425,10 @@ class Service::Impl {
 
   std::array<GainAnswer, kGainAnswers> gain_answers_{};
   std::size_t gain_answer_next_{0};
+  // Recent goals with their current status, and recent commands with their first answer.
+  RecentRequests<rwbc::GoalStatus, kRememberedGoals> tcp_goals_seen_;
+  RecentRequests<rwbc::GoalStatus, kRememberedGoals> posture_goals_seen_;
+  RecentRequests<CommandAnswer, kCommandAnswers> command_answers_;
 
   // Message buffers (reused: no allocation per step once sized).
   rwbc::SensorState sensor_msg_;
@@ -615,6 +663,24 @@ void Service::Impl::EnterFault(FaultKind kind, const std::string& reason) {
 }
 
 void Service::Impl::HandleCommand(const rwbc::ServiceCommand& c) {
+  // A repeat (rwbc-cmd writes an unanswered command again) gets the first answer and is not run
+  // again: most commands are idempotent (ACTIVATE when ACTIVE is "already ACTIVE"), but a
+  // repeated HOLD would abort a goal sent since, DEACTIVATE would stop a re-activated service
+  // and CLEAR_FAULT would clear a newer fault.
+  const std::uint64_t key = RepeatKey(c);
+  if (c.request_id() != 0) {
+    if (const CommandAnswer* a = command_answers_.Find(c.request_id(), key)) {
+      last_request_id_ = c.request_id();
+      last_command_result_ = a->result;
+      transition_reason_ = a->reason.to_string();
+      spdlog::info(
+          "command {} repeated (same id, stamp and content): not run again, first "
+          "answer re-sent",
+          c.request_id());
+      PublishStatus();
+      return;
+    }
+  }
   last_request_id_ = c.request_id();
   bool accepted = true;
   std::string reason;
@@ -736,6 +802,12 @@ void Service::Impl::HandleCommand(const rwbc::ServiceCommand& c) {
       reason = "command = " + std::to_string(static_cast<int>(c.command())) + ": unknown command";
   }
   last_command_result_ = accepted ? rwbc::COMMAND_RESULT_ACCEPTED : rwbc::COMMAND_RESULT_REJECTED;
+  if (c.request_id() != 0) {
+    CommandAnswer answer;
+    answer.result = last_command_result_;
+    answer.reason = Truncate(reason, static_cast<std::size_t>(rwbc::MAX_MESSAGE_LENGTH));
+    command_answers_.Remember(c.request_id(), key, answer);
+  }
   if (before != mode_)
     spdlog::info("{} -> {}: {}", ModeName(before), ModeName(mode_), reason);
   else
@@ -746,14 +818,14 @@ void Service::Impl::HandleCommand(const rwbc::ServiceCommand& c) {
 
 // ----------------------------------------------------------------------------------- goals
 
-void Service::Impl::SendGoalStatus(std::uint64_t id, rwbc::GoalKind kind, rwbc::GoalState state,
+void Service::Impl::SendGoalStatus(const GoalRef& goal, rwbc::GoalKind kind, rwbc::GoalState state,
                                    const std::string& reason, double progress,
                                    double position_error, double orientation_error,
                                    std::uint64_t preempted_by) {
   rwbc::GoalStatus s;
   s.header().seq(seq_goal_status_++);
   s.header().stamp_ns(RealtimeNs());
-  s.goal_id(id);
+  s.goal_id(goal.id);
   s.kind(kind);
   s.status(state);
   s.reason(Truncate(reason, static_cast<std::size_t>(rwbc::MAX_MESSAGE_LENGTH)));
@@ -762,26 +834,79 @@ void Service::Impl::SendGoalStatus(std::uint64_t id, rwbc::GoalKind kind, rwbc::
   s.orientation_error_rad(orientation_error);
   s.preempted_by(preempted_by);
   goal_status_writer_.Write(s);
+  // goal_id 0 is rejected and never runs: nothing to remember.
+  if (goal.id != 0) {
+    RecentRequests<rwbc::GoalStatus, kRememberedGoals>& seen = Seen(kind);
+    if (rwbc::GoalStatus* last = seen.Find(goal.id, goal.key)) {
+      *last = s;
+    } else {
+      seen.Remember(goal.id, goal.key, s);
+    }
+  }
+}
+
+bool Service::Impl::AnswerRepeatedGoal(const GoalRef& goal, rwbc::GoalKind kind) {
+  if (goal.id == 0) return false;
+  rwbc::GoalStatus* last = Seen(kind).Find(goal.id, goal.key);
+  if (last == nullptr) return false;
+  // Not executed again: a repeat would preempt the goal by itself and restart its trajectory.
+  // A goal still running is answered ACTIVE with its progress and errors now, any other with
+  // the last status it was given (ACCEPTED is always followed by ACTIVE).
+  rwbc::GoalStatus& s = *last;
+  const double t = state_.time;
+  const core::Diagnostics& d = command_.diagnostics;
+  bool running = false;
+  if (kind == rwbc::GOAL_KIND_TCP) {
+    for (std::size_t side = 0; side < tcp_goal_.size(); ++side) {
+      const TcpGoalSlot& slot = tcp_goal_[side];
+      if (!slot.active || slot.goal.id != goal.id || slot.goal.key != goal.key) continue;
+      running = true;
+      const double span = slot.t_end - slot.t0;
+      s.progress(span > 0.0 ? std::clamp((t - slot.t0) / span, 0.0, 1.0) : 1.0);
+      s.position_error_m(d.tcp_position_error[side]);
+      s.orientation_error_rad(d.tcp_rotation_error[side]);
+    }
+  } else if (posture_.active && posture_.goal.id == goal.id && posture_.goal.key == goal.key) {
+    running = true;
+    s.progress(posture_.duration > 0.0 ? std::clamp((t - posture_.t0) / posture_.duration, 0.0, 1.0)
+                                       : 1.0);
+  }
+  if (running) {
+    s.status(rwbc::GOAL_STATE_ACTIVE);
+    s.reason("");
+    s.preempted_by(0);
+  }
+  s.header().seq(seq_goal_status_++);
+  s.header().stamp_ns(RealtimeNs());
+  goal_status_writer_.Write(s);
+  spdlog::info(
+      "{} goal {} repeated (same id, stamp and content): not run again, answered {} "
+      "(progress {:.2f})",
+      kind == rwbc::GOAL_KIND_TCP ? "TCP" : "posture", goal.id, GoalStateName(s.status()),
+      s.progress());
+  return true;
 }
 
 void Service::Impl::HandleTcpGoal(const rwbc::TcpGoal& goal) {
+  const GoalRef ref{goal.goal_id(), RepeatKey(goal)};
+  if (AnswerRepeatedGoal(ref, rwbc::GOAL_KIND_TCP)) return;
   if (mode_ != rwbc::SERVICE_MODE_ACTIVE) {
     SendGoalStatus(
-        goal.goal_id(), rwbc::GOAL_KIND_TCP, rwbc::GOAL_STATE_REJECTED,
+        ref, rwbc::GOAL_KIND_TCP, rwbc::GOAL_STATE_REJECTED,
         std::string("mode: the service is ") + ModeName(mode_) + ", TCP goals need ACTIVE");
     return;
   }
   TcpTarget target;
   if (const auto why = ToTcpTarget(goal, goal_context_, target)) {
     spdlog::warn("TCP goal {} rejected: {}", goal.goal_id(), *why);
-    SendGoalStatus(goal.goal_id(), rwbc::GOAL_KIND_TCP, rwbc::GOAL_STATE_REJECTED, *why);
+    SendGoalStatus(ref, rwbc::GOAL_KIND_TCP, rwbc::GOAL_STATE_REJECTED, *why);
     return;
   }
   const auto side = static_cast<std::size_t>(target.side);
   const double t = state_.time;
   TcpGoalSlot& slot = tcp_goal_[side];
   if (slot.active) {
-    SendGoalStatus(slot.id, rwbc::GOAL_KIND_TCP, rwbc::GOAL_STATE_PREEMPTED,
+    SendGoalStatus(slot.goal, rwbc::GOAL_KIND_TCP, rwbc::GOAL_STATE_PREEMPTED,
                    "preempted by goal " + std::to_string(goal.goal_id()), 0.0, 0.0, 0.0,
                    goal.goal_id());
   }
@@ -793,17 +918,19 @@ void Service::Impl::HandleTcpGoal(const rwbc::TcpGoal& goal) {
   } else {
     refs_.tcp[side].Start(now.pose, target.X_W, t, target.duration_s, target.law, now.twist_W);
   }
-  slot = {true, goal.goal_id(), t, t + target.duration_s};
-  SendGoalStatus(goal.goal_id(), rwbc::GOAL_KIND_TCP, rwbc::GOAL_STATE_ACCEPTED, "");
-  SendGoalStatus(goal.goal_id(), rwbc::GOAL_KIND_TCP, rwbc::GOAL_STATE_ACTIVE, "");
+  slot = {true, ref, t, t + target.duration_s};
+  SendGoalStatus(ref, rwbc::GOAL_KIND_TCP, rwbc::GOAL_STATE_ACCEPTED, "");
+  SendGoalStatus(ref, rwbc::GOAL_KIND_TCP, rwbc::GOAL_STATE_ACTIVE, "");
   spdlog::info("TCP goal {} for {} accepted: {:.3f} s", goal.goal_id(),
                goal_context_.tcp_names[side], target.duration_s);
 }
 
 void Service::Impl::HandlePostureGoal(const rwbc::PostureGoal& goal) {
+  const GoalRef ref{goal.goal_id(), RepeatKey(goal)};
+  if (AnswerRepeatedGoal(ref, rwbc::GOAL_KIND_POSTURE)) return;
   if (mode_ != rwbc::SERVICE_MODE_ACTIVE) {
     SendGoalStatus(
-        goal.goal_id(), rwbc::GOAL_KIND_POSTURE, rwbc::GOAL_STATE_REJECTED,
+        ref, rwbc::GOAL_KIND_POSTURE, rwbc::GOAL_STATE_REJECTED,
         std::string("mode: the service is ") + ModeName(mode_) + ", posture goals need ACTIVE");
     return;
   }
@@ -812,17 +939,17 @@ void Service::Impl::HandlePostureGoal(const rwbc::PostureGoal& goal) {
           ToPostureTarget(goal, model_, mapping_.base_coordinates, torso_frame_ >= 0, config_.goals,
                           target, gaze_.configured() ? &gaze_.coordinates() : nullptr)) {
     spdlog::warn("posture goal {} rejected: {}", goal.goal_id(), *why);
-    SendGoalStatus(goal.goal_id(), rwbc::GOAL_KIND_POSTURE, rwbc::GOAL_STATE_REJECTED, *why);
+    SendGoalStatus(ref, rwbc::GOAL_KIND_POSTURE, rwbc::GOAL_STATE_REJECTED, *why);
     return;
   }
   const double t = state_.time;
   if (posture_.active) {
-    SendGoalStatus(posture_.id, rwbc::GOAL_KIND_POSTURE, rwbc::GOAL_STATE_PREEMPTED,
+    SendGoalStatus(posture_.goal, rwbc::GOAL_KIND_POSTURE, rwbc::GOAL_STATE_PREEMPTED,
                    "preempted by goal " + std::to_string(goal.goal_id()), 0.0, 0.0, 0.0,
                    goal.goal_id());
   }
   posture_.active = true;
-  posture_.id = goal.goal_id();
+  posture_.goal = ref;
   posture_.t0 = t;
   posture_.duration = target.duration_s;
   posture_.law = target.law;
@@ -864,9 +991,8 @@ void Service::Impl::HandlePostureGoal(const rwbc::PostureGoal& goal) {
     }
   }
   posture_.target = std::move(target);
-  SendGoalStatus(goal.goal_id(), rwbc::GOAL_KIND_POSTURE, rwbc::GOAL_STATE_ACCEPTED,
-                 accepted_reason);
-  SendGoalStatus(goal.goal_id(), rwbc::GOAL_KIND_POSTURE, rwbc::GOAL_STATE_ACTIVE, "");
+  SendGoalStatus(ref, rwbc::GOAL_KIND_POSTURE, rwbc::GOAL_STATE_ACCEPTED, accepted_reason);
+  SendGoalStatus(ref, rwbc::GOAL_KIND_POSTURE, rwbc::GOAL_STATE_ACTIVE, "");
 }
 
 void Service::Impl::UpdatePostureReferences(double t) {
@@ -905,7 +1031,7 @@ void Service::Impl::TrackGoals(double t) {
     const double oe = d.tcp_rotation_error[static_cast<std::size_t>(s)];
     if (pe <= limits.position_tolerance_m && oe <= limits.orientation_tolerance_rad) {
       slot.active = false;
-      SendGoalStatus(slot.id, rwbc::GOAL_KIND_TCP, rwbc::GOAL_STATE_SUCCEEDED, "", 1.0, pe, oe);
+      SendGoalStatus(slot.goal, rwbc::GOAL_KIND_TCP, rwbc::GOAL_STATE_SUCCEEDED, "", 1.0, pe, oe);
     } else if (t > slot.t_end + limits.settle_timeout_s) {
       slot.active = false;
       char text[200];
@@ -914,7 +1040,7 @@ void Service::Impl::TrackGoals(double t) {
                     "%.4f m (tolerance %.4f), orientation error %.4f rad (tolerance %.4f)",
                     limits.settle_timeout_s, pe, limits.position_tolerance_m, oe,
                     limits.orientation_tolerance_rad);
-      SendGoalStatus(slot.id, rwbc::GOAL_KIND_TCP, rwbc::GOAL_STATE_ABORTED, text, 1.0, pe, oe);
+      SendGoalStatus(slot.goal, rwbc::GOAL_KIND_TCP, rwbc::GOAL_STATE_ABORTED, text, 1.0, pe, oe);
     }
   }
   if (posture_.active && t >= posture_.t0 + posture_.duration) {
@@ -949,7 +1075,7 @@ void Service::Impl::TrackGoals(double t) {
         base_error <= limits.position_tolerance_m && gaze_error <= config_.gaze.tolerance_rad;
     if (ok) {
       posture_.active = false;
-      SendGoalStatus(posture_.id, rwbc::GOAL_KIND_POSTURE, rwbc::GOAL_STATE_SUCCEEDED, "", 1.0,
+      SendGoalStatus(posture_.goal, rwbc::GOAL_KIND_POSTURE, rwbc::GOAL_STATE_SUCCEEDED, "", 1.0,
                      std::max(torso_error, base_error), std::max(joint_error, gaze_error));
     } else if (t > posture_.t0 + posture_.duration + limits.settle_timeout_s) {
       posture_.active = false;
@@ -961,7 +1087,7 @@ void Service::Impl::TrackGoals(double t) {
           joint_error, worst.c_str(), torso_error, base_error, gaze_error,
           config_.gaze.tolerance_rad,
           posture_.gaze.clamped[0] || posture_.gaze.clamped[1] ? ", neck at a limit" : "");
-      SendGoalStatus(posture_.id, rwbc::GOAL_KIND_POSTURE, rwbc::GOAL_STATE_ABORTED, text, 1.0,
+      SendGoalStatus(posture_.goal, rwbc::GOAL_KIND_POSTURE, rwbc::GOAL_STATE_ABORTED, text, 1.0,
                      std::max(torso_error, base_error), std::max(joint_error, gaze_error));
     }
   }
@@ -971,12 +1097,12 @@ void Service::Impl::AbortGoals(const std::string& reason) {
   for (TcpGoalSlot& slot : tcp_goal_) {
     if (slot.active) {
       slot.active = false;
-      SendGoalStatus(slot.id, rwbc::GOAL_KIND_TCP, rwbc::GOAL_STATE_ABORTED, reason);
+      SendGoalStatus(slot.goal, rwbc::GOAL_KIND_TCP, rwbc::GOAL_STATE_ABORTED, reason);
     }
   }
   if (posture_.active) {
     posture_.active = false;
-    SendGoalStatus(posture_.id, rwbc::GOAL_KIND_POSTURE, rwbc::GOAL_STATE_ABORTED, reason);
+    SendGoalStatus(posture_.goal, rwbc::GOAL_KIND_POSTURE, rwbc::GOAL_STATE_ABORTED, reason);
   }
 }
 
@@ -1127,7 +1253,7 @@ void Service::Impl::PublishState(const rwbc::SensorState& sensors) {
     tcp.orientation_error_rad().x(w.x());
     tcp.orientation_error_rad().y(w.y());
     tcp.orientation_error_rad().z(w.z());
-    tcp.goal_id(tcp_goal_[i].active ? tcp_goal_[i].id : 0);
+    tcp.goal_id(tcp_goal_[i].active ? tcp_goal_[i].goal.id : 0);
     m.tcps().push_back(tcp);
   }
   state_writer_.Write(m);

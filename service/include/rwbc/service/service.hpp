@@ -18,6 +18,12 @@
 ///    (reliable), `rwbc/status`,
 ///    `rwbc/gains/status` and `rwbc/robot_description` (latched).
 ///
+/// A goal, command or gain update that repeats one received before (same id, header.stamp_ns
+/// and content; header.seq may differ: see rwbc/service/repeats.hpp) is not executed again but
+/// answered: a goal with its current status (ACTIVE with its progress while it runs), a command
+/// or gain update with its first answer. Clients write an unanswered request again because a
+/// reliable volatile reader can drop a sample written right after matching.
+///
 /// One control step per sensor sample on a dedicated thread; DDS threads only copy samples in.
 /// Before the plant's joint order is known and outside ACTIVE / GRAVITY_COMPENSATION the service
 /// answers every sensor sample with a braking command (the plant holds itself).
