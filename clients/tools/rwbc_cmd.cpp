@@ -1,5 +1,6 @@
 // rwbc-cmd: lifecycle commands to rwbc-service (rwbc/command), answered on rwbc/status.
 #include <CLI/CLI.hpp>
+#include <chrono>
 #include <cstdio>
 #include <iostream>
 #include <map>
@@ -10,6 +11,8 @@
 
 namespace {
 constexpr const char* kTool = "rwbc-cmd";
+/// An unanswered command is written again after this long (the same sample: same request id).
+constexpr std::chrono::milliseconds kResendPeriod{500};
 using namespace rwbc::clients;
 
 const std::map<std::string, rwbc::CommandKind>& Commands() {
@@ -58,7 +61,11 @@ int main(int argc, char** argv) {
       "rwbc-cmd: send a lifecycle command to rwbc-service and wait until rwbc/status answers it.\n"
       "COMMAND: activate, deactivate, gravity-compensation, hold, clear-fault,\n"
       "         enable-task NAME, disable-task NAME, or status (print the current status only).\n"
-      "Exits 2 if the service rejects the command (the reason is printed).",
+      "Exits 2 if the service rejects the command (the reason is printed).\n"
+      "Until rwbc/status answers it the same command (same request id and stamp) is written again\n"
+      "every 0.5 s: a command written right after discovery can be dropped by a service reader\n"
+      "that has not matched this writer yet. The service answers a repeat with its first answer\n"
+      "and does not run it again (a repeated hold would abort a goal sent since).",
       kTool};
   app.add_option("command", command, "the command")->required();
   app.add_option("task", task, "task name for enable-task / disable-task");
@@ -123,12 +130,21 @@ int main(int argc, char** argv) {
     cmd.task_name(task.c_str());
     if (!writer.Write(cmd)) return Fail(kTool, "Fast DDS refused the ServiceCommand sample");
 
+    // Matching is seen per side: our writer can match the service's reader before that reader
+    // has matched our writer, and a reliable volatile reader then drops the command for good.
     const std::optional<rwbc::ServiceMode> expected = ExpectedMode(it->second);
     const Deadline deadline(connection.timeout_s);
     bool answered = false;
+    int sends = 1;
+    auto next_send = std::chrono::steady_clock::now() + kResendPeriod;
     while (!StopRequested() && !deadline.expired()) {
+      if (!answered && std::chrono::steady_clock::now() >= next_send) {
+        if (!writer.Write(cmd)) return Fail(kTool, "Fast DDS refused the ServiceCommand sample");
+        ++sends;
+        next_send = std::chrono::steady_clock::now() + kResendPeriod;
+      }
       if (!status_reader.Take(status)) {
-        status_reader.WaitForData(deadline.Remaining());
+        status_reader.WaitForData(deadline.Remaining(kResendPeriod / 5));
         continue;
       }
       if (status.last_request_id() != cmd.request_id()) continue;
@@ -153,7 +169,8 @@ int main(int argc, char** argv) {
     }
     return Fail(kTool,
                 "no answer to " + command + " (request " + std::to_string(cmd.request_id()) +
-                    ") within " + std::to_string(connection.timeout_s) + " s",
+                    ") within " + std::to_string(connection.timeout_s) + " s (sent " +
+                    std::to_string(sends) + " times)",
                 kExitTimeout);
   } catch (const std::exception& e) {
     return Fail(kTool, e.what());

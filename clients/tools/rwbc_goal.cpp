@@ -1,9 +1,10 @@
 // rwbc-goal: sends a TCP or posture goal to rwbc-service and follows its GoalStatus.
 #include <CLI/CLI.hpp>
 #include <array>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <functional>
 #include <iostream>
 #include <map>
 #include <optional>
@@ -15,6 +16,8 @@
 namespace {
 
 constexpr const char* kTool = "rwbc-goal";
+/// An unanswered goal is written again after this long (the same sample: same id and stamp).
+constexpr std::chrono::milliseconds kResendPeriod{500};
 using namespace rwbc::clients;
 
 enum class WaitFor : std::uint8_t { kNone, kAccepted, kSucceeded };
@@ -88,22 +91,39 @@ std::optional<rwbc::RobotState> ReadState(rwbc::dds::Participant& participant,
   return std::nullopt;
 }
 
+// Follows the goal's statuses; until the first one arrives, \p resend writes the goal again
+// every kResendPeriod. Matching is seen per side: our writer can match the service's reader
+// before that reader has matched our writer, and a reliable volatile reader then drops the goal
+// for good (3 in 20 gain updates were lost so before rwbc-gains re-sent them). The service
+// answers a repeat (same id, stamp and content) with the goal's current status instead of
+// running it again, which would preempt the goal by itself and restart its trajectory.
 int Follow(rwbc::dds::Reader<rwbc::GoalStatus>& status_reader, std::uint64_t goal_id,
-           WaitFor wait_for, const Options& o, double timeout_s) {
+           WaitFor wait_for, const Options& o, double timeout_s,
+           const std::function<bool()>& resend) {
   rwbc::GoalStatus status;
   const Deadline deadline(timeout_s);
+  bool answered = false;
   bool accepted = false;
+  int sends = 1;
+  auto next_send = std::chrono::steady_clock::now() + kResendPeriod;
   while (!StopRequested() && !deadline.expired()) {
+    if (!answered && std::chrono::steady_clock::now() >= next_send) {
+      if (!resend()) return Fail(kTool, "Fast DDS refused the goal sample");
+      ++sends;
+      next_send = std::chrono::steady_clock::now() + kResendPeriod;
+    }
     if (!status_reader.Take(status)) {
-      status_reader.WaitForData(deadline.Remaining());
+      status_reader.WaitForData(deadline.Remaining(kResendPeriod / 5));
       continue;
     }
     if (status.goal_id() != goal_id) continue;
+    answered = true;
     if (o.json) {
       std::cout << ToJson(status).dump() << std::endl;
     } else {
       std::cout << Describe(status) << std::endl;
     }
+    if (wait_for == WaitFor::kNone) return kExitOk;  // delivered: the service has answered
     switch (status.status()) {
       case rwbc::GOAL_STATE_REJECTED:
         return Fail(kTool,
@@ -130,7 +150,8 @@ int Follow(rwbc::dds::Reader<rwbc::GoalStatus>& status_reader, std::uint64_t goa
   if (StopRequested()) return Fail(kTool, "interrupted");
   return Fail(kTool,
               std::string(accepted ? "goal accepted but not succeeded" : "no answer to goal") +
-                  " " + std::to_string(goal_id) + " within " + std::to_string(timeout_s) + " s (" +
+                  " " + std::to_string(goal_id) + " within " + std::to_string(timeout_s) +
+                  " s (sent " + std::to_string(sends) + " times; " +
                   std::to_string(status_reader.matched_count()) + " goal status writer(s) matched)",
               kExitTimeout);
 }
@@ -145,16 +166,14 @@ int SendAndFollow(rwbc::dds::Participant& participant, const Options& o, std::st
   const WaitFor wait_for = o.wait == "none"       ? WaitFor::kNone
                            : o.wait == "accepted" ? WaitFor::kAccepted
                                                   : WaitFor::kSucceeded;
-  // Reliable + volatile: write only once both directions are matched, or the goal (or its
-  // answer) can be lost.
+  // Reliable + volatile: write only once both directions are matched (as this side sees it; the
+  // re-sending in Follow covers the other side).
   const Deadline match(c.timeout_s);
   while (!StopRequested() && !match.expired() &&
-         !(writer.matched_count() > 0 &&
-           (wait_for == WaitFor::kNone || status_reader.matched_count() > 0))) {
+         !(writer.matched_count() > 0 && status_reader.matched_count() > 0)) {
     writer.WaitForMatch(match.Remaining(std::chrono::milliseconds(20)));
   }
-  if (writer.matched_count() == 0 ||
-      (wait_for != WaitFor::kNone && status_reader.matched_count() == 0)) {
+  if (writer.matched_count() == 0 || status_reader.matched_count() == 0) {
     return Fail(kTool,
                 "rwbc-service not found on domain " + std::to_string(c.domain_id) + " within " +
                     std::to_string(c.timeout_s) + " s (" + Topic(c, suffix) +
@@ -169,16 +188,11 @@ int SendAndFollow(rwbc::dds::Participant& participant, const Options& o, std::st
     std::cout << "sent goal " << goal.goal_id() << " on " << Topic(c, suffix) << std::endl;
   }
   if (!writer.Write(goal)) return Fail(kTool, "Fast DDS refused the goal sample");
-  if (wait_for == WaitFor::kNone) {
-    const eprosima::fastrtps::Duration_t ack(c.timeout_s);
-    if (writer.native().wait_for_acknowledgments(ack) != ReturnCode_t::RETCODE_OK) {
-      return Fail(kTool, "the service did not acknowledge the goal", kExitTimeout);
-    }
-    return kExitOk;
-  }
-  // The goal's own duration plus the time to settle.
-  const double timeout_s = o.duration_s + c.timeout_s;
-  return Follow(status_reader, goal.goal_id(), wait_for, o, timeout_s);
+  // The goal's own duration plus the time to settle; delivery alone: the timeout.
+  const double timeout_s =
+      wait_for == WaitFor::kSucceeded ? o.duration_s + c.timeout_s : c.timeout_s;
+  return Follow(status_reader, goal.goal_id(), wait_for, o, timeout_s,
+                [&writer, &goal] { return writer.Write(goal); });
 }
 
 int RunTcp(const Options& o) {
@@ -302,10 +316,14 @@ void AddGoalOptions(CLI::App& app, Options& o) {
   app.add_option("--interp", o.interpolation, "interpolation")
       ->check(CLI::IsMember({"cubic", "quintic", "streamed"}))
       ->capture_default_str();
-  app.add_option("--wait", o.wait, "wait for: none (delivery only), accepted, succeeded (default)")
+  app.add_option("--wait", o.wait,
+                 "wait for: none (delivery only: the service's first answer, whatever it is, "
+                 "exit 0), accepted (exit 2 if rejected), succeeded (default)")
       ->check(CLI::IsMember({"none", "accepted", "succeeded"}))
       ->capture_default_str();
-  app.add_option("--id", o.goal_id, "goal id (> 0; default: time based)")
+  app.add_option("--id", o.goal_id,
+                 "goal id (> 0; default: time based). Another run with the same id is a new goal "
+                 "(its header stamp differs)")
       ->check(CLI::PositiveNumber);
   app.add_flag("--json", o.json, "print the goal and every GoalStatus as JSON lines");
   AddConnectionOptions(app, o.connection);
@@ -317,7 +335,12 @@ int main(int argc, char** argv) {
   Options o;
   CLI::App app{
       "rwbc-goal: send a goal to rwbc-service and follow its rwbc/goal/status until it succeeds\n"
-      "(or is accepted, --wait accepted). The timeout counts from sending: --duration + --timeout.",
+      "(or is accepted, --wait accepted). The timeout counts from sending: --duration + --timeout\n"
+      "(--timeout alone with --wait none or accepted).\n"
+      "Until the service's first answer the same goal (same id and stamp) is written again every\n"
+      "0.5 s: a goal written right after discovery can be dropped by a service reader that has\n"
+      "not matched this writer yet. The service answers a repeat with the goal's current status\n"
+      "and does not run it again.",
       kTool};
   app.require_subcommand(1);
   app.footer(HelpFooter());

@@ -223,6 +223,30 @@ def test_goal(env):
     check(r.returncode == 0, "the TCP goal was not reached")
     last = json.loads(r.stdout.splitlines()[-1])
     check(last["status"] == "SUCCEEDED", f"last status {last['status']}")
+    # rwbc-goal writes an unanswered goal again (same id and stamp) and the service answers a
+    # repeat instead of running it: one ACCEPTED, never preempted by itself.
+    statuses = [s["status"] for s in map(json.loads, r.stdout.splitlines()) if "status" in s]
+    check(statuses.count("ACCEPTED") == 1 and "PREEMPTED" not in statuses,
+          f"goal statuses {statuses}")
+    # The same --id in a later run is a new goal (a new stamp): it runs, and succeeds again.
+    for offset in ("0.05", "-0.05"):
+        r = env.run("rwbc-goal", "tcp", "--tcp", "right", "--position", "0", offset, "0",
+                    "--relative", "--duration", "0.8", "--id", "4242", "--json", *env.dom(),
+                    "--timeout", "60", timeout=180)
+        check(r.returncode == 0, "a goal with a reused --id was not run")
+        statuses = [s["status"] for s in map(json.loads, r.stdout.splitlines()) if "status" in s]
+        check(statuses[0] == "ACCEPTED" and statuses[-1] == "SUCCEEDED",
+              f"reused --id 4242: statuses {statuses}")
+    # --wait none returns once the service has answered (delivery), without following the goal.
+    r = env.run("rwbc-goal", "tcp", "--tcp", "right", "--position", "0", "0", "0.02",
+                "--relative", "--duration", "0.5", "--wait", "none", "--json", *env.dom(),
+                "--timeout", "30", timeout=120)
+    check(r.returncode == 0, "--wait none failed")
+    answers = [s for s in map(json.loads, r.stdout.splitlines()) if "status" in s]
+    check(len(answers) == 1 and answers[0]["status"] == "ACCEPTED",
+          f"--wait none: expected the one first answer ACCEPTED, got {answers}")
+    r = env.run("rwbc-cmd", "hold", *env.dom(), "--timeout", "20")
+    check(r.returncode == 0, "rwbc-cmd hold failed")
     r = env.run("rwbc-gains", "get", *env.dom())
     check(r.returncode == 0, "rwbc-gains get failed")
     r = env.run("rwbc-gains", "set", "no.such.parameter=1", *env.dom())
