@@ -44,6 +44,7 @@
 
 #include "rwbc/dds/participant.hpp"
 #include "rwbc/dds/qos.hpp"
+#include "rwbc/dds/shm_cleanup.hpp"
 #include "rwbc/dds/topics.hpp"
 
 namespace rwbc::bench {
@@ -102,7 +103,8 @@ inline void BusyFor(double seconds) {
 }
 
 /// A child process: SIGTERM and a bounded wait, then SIGKILL and reaping, in every path; the
-/// shared-memory files of a killed child are removed. The child dies with this process.
+/// shared-memory files of a killed child (data-sharing segments and ports) are removed. The child
+/// dies with this process.
 class Child {
  public:
   Child(const std::string& exe, std::vector<std::string> args, const std::string& log_file) {
@@ -159,6 +161,8 @@ class Child {
         int status = 0;
         ::waitpid(pid_, &status, 0);
         exit_code_ = 128 + SIGKILL;
+        // Data-sharing segments of dead processes (fastdds shm clean leaves them), then ports.
+        [[maybe_unused]] const auto shm = rwbc::dds::RemoveDeadDataSharingSegments();
         [[maybe_unused]] const int rc = std::system("fastdds shm clean > /dev/null 2>&1");
       }
     }
