@@ -10,8 +10,11 @@ stopped at the end: SIGINT, then SIGKILL after a timeout, then, if one was kille
 
 Scenarios (Dietrich et al. 2012):
   reach-and-return  right TCP 0.25 m forward and 0.15 m up, then back to the start pose (the demo)
-  fig14             right TCP set-point step of 0.2 m (streamed), the impedance's step response
-  fig16             right TCP 1 m forward and back (the base has to move)
+  fig14             right TCP set-point step of 0.2 m forward (x, streamed), the impedance's step
+                    response
+  fig16             right TCP 1 m forward and back on cubic trajectories (the base has to move);
+                    checked like the paper's Fig. 16: tracking error bounded, back at the start
+                    pose, the upper body in another configuration (null-space reconfiguration)
   fig17             hold, pushes on the right TCP at t = 1 s and 5 s (rwbc-push)
 
 Python standard library plus Debian's python3-matplotlib only.
@@ -22,6 +25,7 @@ import csv
 import json
 import math
 import os
+import re
 import shlex
 import signal
 import subprocess
@@ -32,6 +36,17 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 SOURCE_DIR = os.path.normpath(os.path.join(HERE, "..", ".."))
 CONFIG_DIR = os.path.join(SOURCE_DIR, "config")
 SCENARIOS = ("reach-and-return", "fig14", "fig16", "fig17")
+# service.yaml keys a scenario changes (the service runs with a copy in the output folder).
+# fig16: the target 1 m ahead of the right TCP (which starts 1.92 m high) is 2.67 m from
+# base_link, beyond goals.max_distance_m = 2.5 -- a sanity bound on a goal's distance from the
+# base when it is sent, while in this experiment the base drives towards the goal.
+SERVICE_OVERRIDES = {"fig16": {"max_distance_m": 3.0}}
+# plant.yaml top-level keys a scenario replaces (the plant runs with a copy in the output folder).
+# fig16: the paper's experiment is in free space; plant.yaml's world holds the table of Fig. 18
+# at x = 1.30..2.10 m, right where the base drives and the right TCP reaches (the service sees it
+# through the simulated ToF: its obstacle task pushed the robot back with up to 100 N m, the
+# right TCP ended 0.14 m short and stuck 0.12 m off its start pose on the way back).
+PLANT_OVERRIDES = {"fig16": {"world_objects": "[]"}}
 
 
 class ScenarioError(RuntimeError):
@@ -99,6 +114,7 @@ class Run:
                             "file://" + os.path.join(CONFIG_DIR, "dds", "cyclone-loopback.xml"))
         self.processes = []
         self.goal_results = []
+        self.checks = []  # scenario-specific figures with a pass limit (see check())
         self.events = []  # pushes: drawn as vertical lines in the plots
         os.makedirs(out_dir, exist_ok=True)
 
@@ -142,7 +158,8 @@ class Run:
 
     def bring_up(self):
         plant_args = [self.exe("rwbc-plant"), *self.connection(), "--lockstep",
-                      "--stats-file", os.path.join(self.out_dir, "plant_stats.txt")]
+                      "--stats-file", os.path.join(self.out_dir, "plant_stats.txt"),
+                      *self.plant_config_args()]
         self.start("rwbc-plant", plant_args)
         # The recorder starts before the service, so it has discovered everything by the time
         # the service activates (the plant brakes, and the arms sag, until ACTIVATE).
@@ -151,7 +168,7 @@ class Run:
             "--ground-truth", "--summary", os.path.join(self.out_dir, "record_summary.json"),
             "--timeout", str(self.args.startup_timeout + 30)])
         service_args = [self.exe("rwbc-service"), *self.connection(),
-                        *shlex.split(self.args.service_args)]
+                        *self.service_config_args(), *shlex.split(self.args.service_args)]
         self.start("rwbc-service", service_args)
         deadline = time.monotonic() + self.args.startup_timeout
         while True:
@@ -169,6 +186,73 @@ class Run:
         self.command("activate")
         # The recorder joined before the service: its first state sample is written soon.
         self.wait_for_file(os.path.join(self.out_dir, "state.csv"), min_lines=2)
+
+    def service_config_args(self):
+        """["--config", copy] with the scenario's SERVICE_OVERRIDES applied, or [] if none."""
+        overrides = SERVICE_OVERRIDES.get(self.scenario)
+        if not overrides:
+            return []
+        source = os.path.join(CONFIG_DIR, "robots", "justin", "service.yaml")
+        with open(source) as f:
+            lines = f.read().splitlines()
+        folder = os.path.dirname(source)
+        done = set()
+        for i, line in enumerate(lines):
+            key, sep, rest = line.partition(":")
+            name = key.strip()
+            if not sep:
+                continue
+            if not key.startswith(" ") and name in ("urdf", "model", "collision", "controller"):
+                # The copy lives elsewhere: its paths must not be relative to it.
+                value = rest.split("#")[0].strip()
+                lines[i] = f"{name}: {os.path.join(folder, value)}"
+            elif name in overrides:
+                lines[i] = f"{key}: {overrides[name]}  # {self.scenario} (run_scenario.py)"
+                done.add(name)
+        missing = set(overrides) - done
+        if missing:
+            raise ScenarioError(f"{source}: no key {', '.join(sorted(missing))} to override")
+        path = os.path.join(self.out_dir, "service.yaml")
+        with open(path, "w") as f:
+            f.write("\n".join(lines) + "\n")
+        self.log(f"rwbc-service runs with {path}: "
+                 + ", ".join(f"{k} = {v}" for k, v in overrides.items()))
+        return ["--config", path]
+
+    def plant_config_args(self):
+        """["--config", copy] with the scenario's PLANT_OVERRIDES applied, or [] if none."""
+        overrides = PLANT_OVERRIDES.get(self.scenario)
+        if not overrides:
+            return []
+        source = os.path.join(CONFIG_DIR, "robots", "justin", "plant.yaml")
+        with open(source) as f:
+            lines = f.read().splitlines()
+        out, skipping, done = [], False, set()
+        for line in lines:
+            name = line.split(":")[0]
+            if skipping and (line.startswith(" ") or not line.strip()):
+                continue  # the replaced key's block
+            skipping = False
+            if not line.startswith((" ", "#")) and name in overrides:
+                out.append(f"{name}: {overrides[name]}  # {self.scenario} (run_scenario.py)")
+                done.add(name)
+                skipping = True
+                continue
+            out.append(line)
+        missing = set(overrides) - done
+        if missing:
+            raise ScenarioError(f"{source}: no key {', '.join(sorted(missing))} to override")
+        path = os.path.join(self.out_dir, "plant.yaml")
+        with open(path, "w") as f:
+            f.write("\n".join(out) + "\n")
+        self.log(f"rwbc-plant runs with {path}: "
+                 + ", ".join(f"{k} = {v}" for k, v in overrides.items()))
+        return ["--config", path]
+
+    def check(self, name, value, limit, ok, unit="", note=""):
+        """Records a figure of the scenario and whether it is within its limit."""
+        self.checks.append({"name": name, "value": value, "limit": limit, "ok": bool(ok),
+                            "unit": unit, "note": note})
 
     def wait_for_file(self, path, min_lines, timeout_s=30.0):
         deadline = time.monotonic() + timeout_s
@@ -205,7 +289,9 @@ class Run:
         raise ScenarioError(f"no TCP '{tcp}' in rwbc/state")
 
     def tcp_goal(self, label, position, relative, duration_s, interp="cubic", orientation=None,
-                 tcp="right", must_succeed=True):
+                 tcp="right", must_succeed=True, wait="succeeded"):
+        """Sends a TCP goal with rwbc-goal and waits for it (--wait `wait`: succeeded, or accepted
+        to go on while it runs). Returns the goal's result (also in self.goal_results)."""
         if relative:
             # Resolve the offset here, once: a retry after a fault must aim at the same target.
             pose = self.tcp_pose(tcp)
@@ -214,7 +300,7 @@ class Run:
             orientation = orientation or [q["x"], q["y"], q["z"], q["w"]]
             relative = False
         argv = ["tcp", "--tcp", tcp, "--position", *map(str, position), "--duration",
-                str(duration_s), "--interp", interp, "--json", "--timeout",
+                str(duration_s), "--interp", interp, "--json", "--wait", wait, "--timeout",
                 str(self.args.goal_timeout), *self.connection()]
         if relative:
             argv.append("--relative")
@@ -236,7 +322,9 @@ class Run:
                 self.command("activate")
                 continue
             break
+        sent = next((s["sent"] for s in statuses if "sent" in s), {})
         result = {"label": label, "exit_code": code, "reached": code == 0,
+                  "required": must_succeed, "goal_id": sent.get("goal_id", 0), "wait": wait,
                   "status": last["status"] if last else "NO ANSWER",
                   "reason": last["reason"] if last else "",
                   "position_error_m": last["position_error_m"] if last else math.nan,
@@ -253,12 +341,22 @@ class Run:
     def push(self, label, at_sim_time, force, duration_s, link="right_tcp"):
         self.log(f"push '{label}': {force} N on {link} at sim t = {at_sim_time:.2f} s "
                  f"for {duration_s} s")
-        self.events.append({"label": f"push {label}", "sim_time_s": at_sim_time})
+        _, out = self.client("rwbc-push", "--link", link, "--force", *map(str, force),
+                             "--duration", str(duration_s), "--at-time", str(at_sim_time),
+                             *self.connection(), "--timeout", "60", timeout_s=300)
+        # rwbc-push writes the push once it sees the plant's time at or past at_sim_time, and the
+        # plant applies it on reception: a client that started late pushes late. Draw it where
+        # it happened and say by how much it was late.
+        m = re.search(r"sim time ([0-9.eE+-]+) s reached", out)
+        applied = float(m.group(1)) if m else at_sim_time
+        late = applied - at_sim_time
+        if late > 0.05:
+            self.log(f"push '{label}' written at sim t = {applied:.3f} s, {late:.3f} s late")
+        self.check(f"push '{label}' delay", late, "< 0.1", late < 0.1, "s",
+                   "sim time at which rwbc-push wrote it, minus the one asked for")
+        self.events.append({"label": f"push {label}", "sim_time_s": applied})
         with open(os.path.join(self.out_dir, "events.json"), "w") as f:
             json.dump(self.events, f)
-        self.client("rwbc-push", "--link", link, "--force", *map(str, force), "--duration",
-                    str(duration_s), "--at-time", str(at_sim_time), *self.connection(),
-                    "--timeout", "60", timeout_s=300)
 
     def wait_sim(self, seconds):
         """Lets the simulation run for `seconds` of plant time (lock-step may be slower)."""
@@ -320,7 +418,8 @@ def scenario_reach_and_return(run):
 
 def scenario_fig14(run):
     run.wait_sim(0.5)
-    run.tcp_goal("step 0.2 m", [0.0, 0.2, 0.0], True, 0.0, interp="streamed")
+    # The paper's step is forward (x), as in tests/closed_loop/controller/test_fig14_step.cpp.
+    run.tcp_goal("step 0.2 m", [0.2, 0.0, 0.0], True, 0.0, interp="streamed")
     run.wait_sim(2.0)
 
 
@@ -329,16 +428,62 @@ def scenario_fig16(run):
     tcp = next(t for t in start["tcps"] if t["name"].startswith("right"))
     p0 = tcp["actual_pose"]["position_m"]
     q0 = tcp["actual_pose"]["orientation"]
-    # 1 m forward; 0.4 m lower keeps the target inside the service's 2.5 m workspace bound.
-    run.tcp_goal("1 m forward", [1.0, 0.0, -0.4], True, 6.0, must_succeed=False)
-    run.wait_sim(1.0)
+    # 1 m forward (x) and back to the initial frame, as in the paper; the far goal needs
+    # SERVICE_OVERRIDES["fig16"]. The return starts 1 s (plant time) after the forward
+    # trajectory ends, as a planned experiment would, not when the service gives the far goal up
+    # (it would abort it 3 s after the end: the impedance has no integrator and the latched left
+    # TCP and base posture hold the base back, so more than the 1 cm tolerance remains); the far
+    # goal is then preempted by the return. evaluate_fig16 judges it as the paper's Fig. 16.
+    run.tcp_goal("1 m forward", [1.0, 0.0, 0.0], True, 6.0, must_succeed=False, wait="accepted")
+    run.wait_sim(7.0)
     run.tcp_goal("back", [p0["x"], p0["y"], p0["z"]], False, 6.0,
                  orientation=[q0["x"], q0["y"], q0["z"], q0["w"]])
     run.wait_sim(1.0)
 
 
+def evaluate_fig16(run, state):
+    """The paper's Fig. 16 in figures, from state.csv: tracking error while the right TCP moves,
+    base travel, and the null-space reconfiguration (the upper body ends in another
+    configuration although the right TCP is back at its start pose). Limits as in
+    tests/closed_loop/controller/test_paper_figures.cpp (Fig16OneMetreForwardAndBack)."""
+    # read_csv parses every column as a float: compare the ids as floats too (time-based ids
+    # of ~1e17 do not survive as integers, and both sides round to the same double).
+    ids = [float(g["goal_id"]) for g in run.goal_results if g.get("goal_id")]
+    rows = [i for i, v in enumerate(state.get("right_goal_id", [])) if v in ids]
+    if len(ids) < 2 or not rows:
+        run.check("fig16 goals in rwbc/state", len(rows), "> 0 rows", False,
+                  note="the goals' ids never appear in the recorded state")
+        return
+    first, last = rows[0], len(state["step"]) - 1
+    initial = max(first - 1, 0)
+    err = state["right_pos_err"][first:]
+    run.check("right TCP max tracking error (forward and back)", max(err), 0.15, max(err) < 0.15,
+              "m", "desired - actual, rwbc/state")
+    forward = [i for i in rows if state["right_goal_id"][i] == ids[0]]
+    if forward:
+        run.check("right TCP error at the far point (end of the forward goal)",
+                  state["right_pos_err"][forward[-1]], "reported", True, "m",
+                  "when the service ended it: a PD impedance, the left TCP and the base "
+                  "posture hold the base back")
+    left = state.get("left_pos_err", [])[first:]
+    if left:
+        run.check("left TCP max error (held in the world)", max(left), "reported", True, "m")
+    travel = max(abs(x - state["base_x"][initial]) for x in state["base_x"][first:])
+    run.check("base travel in x", travel, "> 0.1", travel > 0.1, "m", "the base has to move")
+    joints = [c for c in state if c.startswith("q_")]
+    reconfiguration = math.sqrt(sum((state[c][last] - state[c][initial]) ** 2 for c in joints))
+    run.check("|q_final - q_initial| of the upper body", reconfiguration, "> 0.05",
+              reconfiguration > 0.05, "rad", f"{len(joints)} joints: null-space reconfiguration")
+
+
+EVALUATIONS = {"fig16": evaluate_fig16}
+
+
 def scenario_fig17(run):
-    t0 = run.sim_time()
+    # t = 0 a few seconds of plant time ahead: rwbc-push needs about a second of wall time to
+    # discover the plant, and the lock-step plant runs faster than real time here (the first
+    # push came 1.6 s late with t = 0 now).
+    t0 = run.sim_time() + 3.0
     run.push("t = 1 s", t0 + 1.0, [0.0, 40.0, 0.0], 0.5)
     run.push("t = 5 s", t0 + 5.0, [40.0, 0.0, -20.0], 0.5)
     run.wait_sim(3.0)
@@ -419,6 +564,15 @@ def plot(run, dt_s):
             events = json.load(f)
     except (OSError, ValueError):
         pass
+
+    # Goal starts: where a TCP's active goal id changes to a new one in rwbc/state.
+    for col in sorted(c for c in state if c.endswith("_goal_id")):
+        previous = 0.0
+        for step, goal in zip(state["step"], state[col]):
+            if goal != previous and goal != 0:
+                events.append({"label": f"goal {col[:-len('_goal_id')]}",
+                               "sim_time_s": step * dt_s})
+            previous = goal
 
     def mark_events(ax, cols):
         for e in events:
@@ -532,15 +686,29 @@ def summarize(run, wall_s, plots, error):
                            "missing": v["missing"]} for k, v in record.items()}
     if plant:
         s["plant"] = plant
-    ok = error is None and all(g["reached"] for g in run.goal_results)
+    evaluate = EVALUATIONS.get(run.scenario)
+    if evaluate and state.get("step"):
+        evaluate(run, state)
+    s["checks"] = run.checks
+    ok = error is None and all(g["reached"] for g in run.goal_results if g["required"]) and \
+        all(c["ok"] for c in run.checks)
     s["error"] = error
     s["exit_codes"] = getattr(run, "exit_codes", {})
     print(f"\n==== summary: {run.scenario} ====")
     for g in run.goal_results:
-        print(f"  goal {g['label']:<14} {'REACHED' if g['reached'] else 'NOT REACHED':<12} "
+        if g.get("wait") == "accepted":
+            reached = "ACCEPTED" if g["reached"] else "NOT ACCEPTED"  # not followed to its end
+        else:
+            reached = "REACHED" if g["reached"] else \
+                "NOT REACHED" if g["required"] else "not reached (optional)"
+        print(f"  goal {g['label']:<14} {reached:<12} "
               f"{g['status']:<10} position error {1000 * g['position_error_m']:8.2f} mm, "
               f"orientation error {g['orientation_error_rad']:.4f} rad"
               + (f"  ({g['reason']})" if g["reason"] else ""))
+    for c in run.checks:
+        value = f"{c['value']:.4f}" if isinstance(c["value"], float) else str(c["value"])
+        print(f"  check {c['name']}: {value} {c['unit']} (limit {c['limit']}) "
+              f"{'ok' if c['ok'] else 'FAILED'}" + (f"  ({c['note']})" if c["note"] else ""))
     for name, e in s.get("final_errors", {}).items():
         print(f"  final {name}: position error {1000 * e['position_m']:.2f} mm, "
               f"orientation error {e['orientation_rad']:.4f} rad")
@@ -572,11 +740,15 @@ def summarize(run, wall_s, plots, error):
         json.dump(s, f, indent=2, default=str)
     if error:
         print(f"  error: {error}")
+    required = [g for g in run.goal_results if g["required"]]
     if ok:
-        print("  result: OK, all goals reached" if run.goal_results else "  result: OK")
+        print("  result: OK, all goals reached" if required and len(required) ==
+              len(run.goal_results) else
+              "  result: OK, all required goals reached" if required else "  result: OK")
     else:
-        print("  result: FAILED" + ("" if all(g["reached"] for g in run.goal_results)
-                                   else ", NOT all goals reached"))
+        print("  result: FAILED" + ("" if all(g["reached"] for g in required)
+                                   else ", NOT all goals reached")
+              + ("" if all(c["ok"] for c in run.checks) else ", checks failed"))
     return ok
 
 
