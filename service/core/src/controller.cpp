@@ -291,11 +291,13 @@ Controller Controller::Configure(const Model& model, const ControllerConfig& con
   c.tau_level1_ = Eigen::VectorXd::Zero(n);
   c.tau_level2_ = Eigen::VectorXd::Zero(n);
   c.tau_rest_ = Eigen::VectorXd::Zero(n);
+  c.tau_rest_raw_ = Eigen::VectorXd::Zero(n);
+  c.v_null_ = Eigen::VectorXd::Zero(n);
+  c.tau_base_drive_ = Eigen::VectorXd::Zero(n);
   c.tau_constraint_ = Eigen::VectorXd::Zero(n);
   c.tau_damping_ = Eigen::VectorXd::Zero(n);
   c.tau_task_ = Eigen::VectorXd::Zero(n);
   c.tau_cmd_ = Eigen::VectorXd::Zero(n);
-  c.scratch_ = Eigen::VectorXd::Zero(n);
   c.neck_q_ = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(c.pc_.size()));
   c.neck_qd_ = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(c.pc_.size()));
   return c;
@@ -458,24 +460,49 @@ Status Controller::Step(const Model& model, const RobotState& state, const Refer
   clock.Mark(Stage::kCartesian);
 
   // Level 2 (§9, §10, §11): end stops above the rest through the continuous projector (§4).
+  // The torso and posture impedances damp the null-space velocity v_N = Nᵀ q̇, so that their
+  // damping reaches the upper body as −N D Nᵀ q̇ (§11, dissipative for any N); with D q̇ it
+  // would be −N D q̇, whose power −q̇ᵀ N D q̇ has no sign while the TCPs move. Their springs
+  // keep q. The base rows keep −N D q̇ (tau_base_drive_): they only feed the admittance (§7),
+  // and through them the damping of the arms' task-driven motion pulls the base after the TCP
+  // (without them the base travelled 0.27 instead of 0.44 m in Fig. 16).
+  const bool null_damping = config_.nullspace_velocity_damping;
+  v_null_ = state.v;
+  projector_.ApplyTranspose(v_null_);
+  const TaskContext ctx_null{
+      model, ws, mt_ws_->M, Mt_factor_, state.q, null_damping ? v_null_ : state.v, p_, dt};
+  const bool base_drive = null_damping && has_base_;
   tau_rest_.setZero();
+  tau_base_drive_.setZero();
   diag.tasks[Slot(TaskId::kTorso)] = TaskReport{};
   if (torso_frame_ >= 0) {
     const Matrix6d Lambda_inv = J_torso_ * Minv_JtorsoT_;
-    torso_.Compute(ctx, J_torso_, Lambda_inv, references.torso.Sample(state.time));
+    const PoseSample desired = references.torso.Sample(state.time);
+    if (base_drive) {
+      torso_.Compute(ctx, J_torso_, Lambda_inv, desired);
+      tau_base_drive_ += torso_.torque();
+    }
+    torso_.Compute(ctx_null, J_torso_, Lambda_inv, desired);
     tau_rest_ += torso_.torque();
+    if (base_drive) tau_base_drive_ -= torso_.torque();
     diag.tasks[Slot(TaskId::kTorso)] = torso_.report();
   }
   clock.Mark(Stage::kTorso);
   diag.tasks[Slot(TaskId::kBasePose)] = TaskReport{};
   if (has_base_) {
+    // On the odometry's q̇ (Nᵀ q̇ here changed neither Fig. 16 nor the passivity tests).
     base_pose_.Compute(ctx, references.base_pose_W);
     tau_rest_ += base_pose_.torque();
     diag.tasks[Slot(TaskId::kBasePose)] = base_pose_.report();
   }
   clock.Mark(Stage::kBasePose);
-  posture_.Compute(ctx, references.q_posture);
+  if (base_drive) {
+    posture_.Compute(ctx, references.q_posture);
+    tau_base_drive_ += posture_.torque();
+  }
+  posture_.Compute(ctx_null, references.q_posture);
   tau_rest_ += posture_.torque();
+  if (base_drive) tau_base_drive_ -= posture_.torque();
   diag.tasks[Slot(TaskId::kPosture)] = posture_.report();
   clock.Mark(Stage::kPosture);
   limits_.Compute(ctx);
@@ -525,6 +552,7 @@ Status Controller::Step(const Model& model, const RobotState& state, const Refer
   }
   const bool use_continuous = continuous_.rows() > 0;
   clock.Mark(Stage::kJointLimits);
+  tau_rest_raw_ = tau_rest_;
   if (config_.limits_above_tcp) {
     // τ_c + N_c (τ_level1 + N τ_rest): an active end stop or manipulability row is not pushed
     // through by the TCP impedances (goals outside the workspace). tau_level2_ carries
@@ -540,10 +568,15 @@ Status Controller::Step(const Model& model, const RobotState& state, const Refer
     projector_.Apply(tau_level2_);
   }
 
+  if (base_drive) {
+    // N_c has no base columns (end-stop and ∇m rows are upper-body rows), so the base rows of
+    // N τ_rest are those of the total; only they take the D q̇ part (see level 2 above).
+    projector_.Apply(tau_base_drive_);
+    for (int b : base_) tau_level2_(b) += tau_base_drive_(b);
+  }
+
   // Null-space damping −N D_n Nᵀ q̇ (§11), dissipative for any N.
-  scratch_ = state.v;
-  projector_.ApplyTranspose(scratch_);
-  tau_damping_ = (-p_[ParamId::kNullspaceDampingGain]) * damping_mask_.cwiseProduct(scratch_);
+  tau_damping_ = (-p_[ParamId::kNullspaceDampingGain]) * damping_mask_.cwiseProduct(v_null_);
   projector_.Apply(tau_damping_);
   diag.tasks[Slot(TaskId::kNullspaceDamping)] =
       TaskReport{tau_damping_.norm(), p_[ParamId::kNullspaceDampingGain] > 0.0};

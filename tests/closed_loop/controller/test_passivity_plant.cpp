@@ -1,6 +1,7 @@
 // Passivity of the closed loop on the ODE plant (issue 4): goals fixed, no disturbance, start
 // away from the goals; the storage function E = ½ q̇ᵀ M(q) q̇ + Σ controller potentials must not
-// rise over 10 s beyond what the sampled loop and the plant's integrator inject.
+// rise over 10 s beyond what the sampled loop, the plant's integrator and (with the paper's law)
+// the null-space projection inject.
 //
 // Gravity: the plant's gravity is the potential U_g(q), the controller's compensation τ = g(q)
 // the potential −U_g(q) of the same URDF, so both cancel in E; what the ODE model differs by
@@ -12,6 +13,7 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <memory>
 
 #include "closed_loop_fixture.hpp"
 #include "rwbc/core/algorithms.hpp"
@@ -38,6 +40,12 @@ class PlantPassivity : public rwbc_test::JustinClosedLoop {
     plant_ = rwbc::plant_sim::PlantSim::FromUrdfFile(rwbc_test::kUrdf, config);
     input_ = plant_->ZeroInput();
     ReadSensors();
+    ASSERT_EQ(controller_->Activate(*model_, state_, params_, *ws_, refs_), core::Status::kOk);
+  }
+
+  // Reconfigures the controller (same model) and re-activates it on the current state.
+  void UseController(const core::ControllerConfig& config) {
+    controller_ = std::make_unique<core::Controller>(core::Controller::Configure(*model_, config));
     ASSERT_EQ(controller_->Activate(*model_, state_, params_, *ws_, refs_), core::Status::kOk);
   }
 
@@ -104,14 +112,18 @@ class PlantPassivity : public rwbc_test::JustinClosedLoop {
 
 // The plant at its default 1 kHz with dWorldStep (the exact LCP solver; PlantConfig's default).
 //
-// Tolerance 1e-3 E(0) (10 mJ), the core-model test's. Measured (last run): max rise 1.34 mJ
-// (1.3e-4 E(0)) at t = 1.80 s at 1 kHz, 1.36 mJ at 4 kHz (DISABLED_TotalEnergyAtFourKilohertz),
-// 1.22 mJ at t = 1.79 s on the core's own rigid-body model at 4 kHz (unit Passivity test): the
-// rise does not shrink with the step, so it is neither dWorldStep's integration error nor the
-// 1 kHz sampling; it comes with the controller (not isolated further; presumably the level-2
-// potentials passed through the configuration-dependent projector N, which is not conservative).
-// dWorldStep itself added nothing measurable here. dWorldQuickStep (50 iterations) rises by
-// 71 mJ (7e-3 E(0)) within 0.15 s: its constraint error injects energy, so it is not used.
+// The paper's law (ControllerConfig{}). Measured: max rise 1.34 mJ (1.3e-4 E(0)) at t = 1.80 s
+// at 1 kHz, 1.36 mJ at 4 kHz (DISABLED_TotalEnergyAtFourKilohertz), 1.22 mJ at t = 1.79 s on
+// the core's own rigid-body model at 4 kHz (unit Passivity tests): the rise does not shrink
+// with the step, so it is neither dWorldStep's integration error nor the 1 kHz sampling. It is
+// the law's: the level-2 impedances (posture, torso) pass through the configuration-dependent
+// N, their damping as −N D q̇ (no sign while the TCPs move) and their springs as N ∂V₂/∂q
+// (work (J q̇)ᵀ Λ J M̃⁻¹ ∂V₂/∂q, no sign); with N = I the core-model rise is 0, with level 2
+// off 36 µJ; end stops, manipulability rows and N_c are not active in this run (see
+// tests/unit/controller/test_passivity.cpp for the table). The paper's projection does not
+// guarantee passivity, so the tolerance is a regression bound, not a guarantee: 3e-4 E(0)
+// (3 mJ), 2.2 times the measured rise. dWorldQuickStep (50 iterations) rises by 71 mJ
+// (7e-3 E(0)) within 0.15 s: its constraint error injects energy, so it is not used.
 TEST_F(PlantPassivity, TotalEnergyNeverIncreasesOnThePlant) {
   ASSERT_EQ(plant_->config().solver, rwbc::plant_sim::Solver::kWorldStep);
   const double duration = 10.0;
@@ -120,7 +132,24 @@ TEST_F(PlantPassivity, TotalEnergyNeverIncreasesOnThePlant) {
   EXPECT_TRUE(t.base_held);
   EXPECT_GT(t.e0, 1.0);
   EXPECT_LT(t.e_end, 0.2 * t.e0);
-  EXPECT_LT(t.max_rise, 1e-3 * t.e0);
+  EXPECT_LT(t.max_rise, 3e-4 * t.e0);
+}
+
+// With the level-2 damping on the null-space velocity (nullspace_velocity_damping: −N D Nᵀ q̇
+// on the upper body, METHOD.md §11) E never rises on the plant: measured max rise 0 J (E is
+// non-increasing at every step of 10 s). Tolerance 1e-5 E(0) (0.1 mJ): the core model's
+// integrator share (36 µJ with level 2 off) with margin. The springs' share (previous test)
+// stays: it is absorbed here by the TCP damping at the paper's ζ = 0.7, not in general.
+TEST_F(PlantPassivity, TotalEnergyNeverIncreasesWithNullSpaceVelocityDamping) {
+  core::ControllerConfig config;
+  config.nullspace_velocity_damping = true;
+  UseController(config);
+  const double duration = 10.0;
+  const EnergyTrace t = Run(duration);
+  Report(t, duration);
+  EXPECT_TRUE(t.base_held);
+  EXPECT_LT(t.e_end, 0.2 * t.e0);
+  EXPECT_LT(t.max_rise, 1e-5 * t.e0);
 }
 
 // The same at 4 kHz (plant and controller), to separate the sampling's share of the rise from

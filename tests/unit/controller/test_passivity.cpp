@@ -75,23 +75,41 @@ struct Fixture {
 };
 
 // Goals fixed, no disturbance: the controller on the rigid-body model of the core itself
-// (M q̈ + C q̇ + g = τ, semi-implicit Euler at 4 kHz, controller every step). Base and neck
-// are locked (they move through their admittances, which are dissipative by construction:
-// damping and Coulomb friction), every torque-controlled joint is free. With gravity
-// compensated exactly, the storage function is ½ q̇ᵀ M q̇ + Σ task potentials.
-TEST(Passivity, TotalEnergyNeverIncreases) {
-  Fixture f;
-  const Model& model = f.model;
+// (M q̈ + C q̇ + g = τ, semi-implicit Euler, controller every step). Base and neck are locked
+// (they move through their admittances, which are dissipative by construction: damping and
+// Coulomb friction), every torque-controlled joint is free. With gravity compensated exactly,
+// the storage function is E = ½ q̇ᵀ M q̇ + Σ task potentials.
+struct EnergyRun {
+  double e0{0.0};
+  double e_end{0.0};
+  double max_rise{0.0};  // max over t of E(t) − min_{s ≤ t} E(s), J
+  double t_worst{0.0};
+  // max over t of W(t) − min_{s ≤ t} W(s) for W = ∫ q̇ᵀ (N − I) τ_rest dt: the work the level-1
+  // projection does on the (unprojected) level-2 impedance torques, J
+  double projection_work_rise{0.0};
+};
+
+EnergyRun RunFromOffsetGoals(const ParameterSet& set, const ControllerConfig& config, double dt,
+                             double duration) {
+  const Model& model = Justin();
+  Controller controller = Controller::Configure(model, config);
+  Workspace ws(model);
+  RampedParameters params(set);
+  RobotState state = controller.MakeState();
+  References refs = controller.MakeReferences();
+  Command command = controller.MakeCommand();
+  state.q = BentPose(model);
+  EXPECT_EQ(controller.Activate(model, state, params, ws, refs), Status::kOk);
   const int n = model.nv();
   // Start away from the goals: both TCP goals offset and turned, posture at the latched pose.
   for (int s = 0; s < kNumSides; ++s) {
-    Pose goal = f.refs.tcp[s].target();
+    Pose goal = refs.tcp[s].target();
     goal.p_W += Eigen::Vector3d(0.06, s == 0 ? -0.04 : 0.04, -0.05);
     goal.q_WF = Eigen::Quaterniond(Eigen::AngleAxisd(0.25, Eigen::Vector3d(1, 1, 0).normalized())) *
                 goal.q_WF;
-    f.refs.tcp[s].SetPoint(goal);
+    refs.tcp[s].SetPoint(goal);
   }
-  const Eigen::VectorXd& free = f.controller.torque_mask();
+  const Eigen::VectorXd& free = controller.torque_mask();
   std::vector<int> idx;
   for (int k = 0; k < n; ++k) {
     if (free(k) != 0.0) idx.push_back(k);
@@ -100,46 +118,148 @@ TEST(Passivity, TotalEnergyNeverIncreases) {
   Workspace sim(model);
   Eigen::MatrixXd M_ff(m, m);
   Eigen::VectorXd rhs(m);
-  const double dt = 2.5e-4;
-  const double duration = 10.0;
+  Eigen::VectorXd N_tau_rest(n);
+  EnergyRun run;
   double e_min = 0.0;
-  double max_rise = 0.0;
-  double e0 = 0.0;
-  double e_end = 0.0;
-  double t_worst = 0.0;
+  double work = 0.0;
+  double work_min = 0.0;
   for (int i = 0; i <= static_cast<int>(duration / dt); ++i) {
-    ASSERT_EQ(f.Step(), Status::kOk) << "t = " << f.state.time;
-    NonlinearEffects(model, sim, f.state.q, f.state.v);
+    EXPECT_EQ(controller.Step(model, state, refs, params, ws, command), Status::kOk)
+        << "t = " << state.time;
+    NonlinearEffects(model, sim, state.q, state.v);
     ComputeMassMatrix(model, sim);
-    const double energy = KineticEnergy(sim, f.state.v) + f.controller.PotentialEnergy();
+    const double energy = KineticEnergy(sim, state.v) + controller.PotentialEnergy();
     if (i == 0) {
-      e0 = energy;
+      run.e0 = energy;
       e_min = energy;
     }
-    if (energy - e_min > max_rise) {
-      max_rise = energy - e_min;
-      t_worst = f.state.time;
+    if (energy - e_min > run.max_rise) {
+      run.max_rise = energy - e_min;
+      run.t_worst = state.time;
     }
     e_min = std::min(e_min, energy);
-    e_end = energy;
+    run.e_end = energy;
+    N_tau_rest = controller.rest_torque();
+    controller.projector().Apply(N_tau_rest);
+    work += dt * state.v.dot(N_tau_rest - controller.rest_torque());
+    run.projection_work_rise = std::max(run.projection_work_rise, work - work_min);
+    work_min = std::min(work_min, work);
     for (int a = 0; a < m; ++a) {
-      rhs(a) = f.command.tau(idx[a]) - sim.nle(idx[a]);
+      rhs(a) = command.tau(idx[a]) - sim.nle(idx[a]);
       for (int b = 0; b < m; ++b) M_ff(a, b) = sim.M(idx[a], idx[b]);
     }
     const Eigen::VectorXd qdd = M_ff.llt().solve(rhs);
-    for (int a = 0; a < m; ++a) f.state.v(idx[a]) += dt * qdd(a);
-    f.state.q += dt * f.state.v;
-    f.state.time += dt;
+    for (int a = 0; a < m; ++a) state.v(idx[a]) += dt * qdd(a);
+    state.q += dt * state.v;
+    state.time += dt;
   }
+  return run;
+}
+
+void Report(const char* what, const EnergyRun& r, double duration) {
   std::printf(
-      "Passivity over %.0f s: E(0) = %.4f J, E(end) = %.6f J, max rise above the running "
-      "minimum %.3g J (%.2g of E(0)) at t = %.3f s\n",
-      duration, e0, e_end, max_rise, max_rise / e0, t_worst);
-  EXPECT_GT(e0, 1.0);
+      "%s over %.0f s: E(0) = %.4f J, E(end) = %.6f J, max rise above the running minimum "
+      "%.3g J (%.2g of E(0)) at t = %.3f s; work of N on the level-2 torques rises by %.3g J\n",
+      what, duration, r.e0, r.e_end, r.max_rise, r.max_rise / r.e0, r.t_worst,
+      r.projection_work_rise);
+}
+
+// Paper gains (ζ = 0.7), 4 kHz, the paper's law (ControllerConfig{}): the projected level-2
+// impedances damp q̇, so their damping reaches the joints as −N D q̇, whose power q̇ᵀ N D q̇
+// has no sign while the TCPs move (ProjectedDampingOfLevel2IsDissipative), and their springs
+// pass through N too (next test). Measured: rise 1.22 mJ (1.2e-4 E(0)) at t = 1.78 s, 1.19 mJ
+// at 1 kHz: it does not shrink with the step, it is the law's. Switched off one at a time (in
+// a measurement build): N = I 0, level 2 off 36 µJ (the integrator), posture off 27 µJ, torso
+// off 0.17 mJ, static N 4.4 mJ, level-2 damping ratios 0 4.8 mJ, end stops, manipulability,
+// N_c, frozen activations: unchanged (no row is active here). Tolerance 3e-4 E(0): 2.5 times
+// the measured rise, a regression of the projection shows; it is not a passivity guarantee.
+TEST(Passivity, TotalEnergyNeverIncreases) {
+  const double duration = 10.0;
+  const EnergyRun r =
+      RunFromOffsetGoals(ParameterSet::Defaults(), ControllerConfig{}, 2.5e-4, duration);
+  Report("Passivity", r, duration);
+  EXPECT_GT(r.e0, 1.0);
   // It settles (the remaining energy is the potential of the compromise between the offset TCP
   // goals and the latched posture in the null space).
-  EXPECT_LT(e_end, 0.2 * e0);
-  EXPECT_LT(max_rise, 1e-3 * e0);
+  EXPECT_LT(r.e_end, 0.2 * r.e0);
+  EXPECT_LT(r.max_rise, 3e-4 * r.e0);
+}
+
+// The same with the level-2 damping on Nᵀ q̇ (nullspace_velocity_damping, METHOD.md §11):
+// −N D Nᵀ q̇ on the upper body. Measured: rise 7 µJ (7e-7 E(0), the late settling, at the
+// level of the integrator). Tolerance 2e-5 E(0) (0.2 mJ): above the integrator's share, six
+// times below the rise of the paper's law.
+TEST(Passivity, TotalEnergyNeverIncreasesWithNullSpaceVelocityDamping) {
+  ControllerConfig config;
+  config.nullspace_velocity_damping = true;
+  const double duration = 10.0;
+  const EnergyRun r = RunFromOffsetGoals(ParameterSet::Defaults(), config, 2.5e-4, duration);
+  Report("Passivity, damping on N^T v", r, duration);
+  EXPECT_LT(r.e_end, 0.2 * r.e0);
+  EXPECT_LT(r.max_rise, 2e-5 * r.e0);
+}
+
+// What the paper's law does not guarantee: the springs of the level-2 tasks pass through the
+// configuration-dependent N, and the work q̇ᵀ (N − I)(−∂V₂/∂q) = (J q̇)ᵀ Λ J M̃⁻¹ ∂V₂/∂q (task
+// velocity times the part of the level-2 force that N removes) has no sign, while V₂ is still
+// part of E. With the paper's ζ = 0.7 the TCP damping absorbs it (above); with weak TCP damping
+// (ζ = 0.1) E rises even with the damping on Nᵀ q̇ (so that only the springs remain):
+// measured 0.66 J (6.5 % of E(0)) at t = 0.054 s at 1 kHz (0.60 J at 4 kHz; 0.16 J with the
+// damping on q̇), while the work of N on the level-2 torques rises by 5.1 J. No tolerance
+// makes this passive, so the test pins the mechanism: the rise is bounded by that work and the
+// loop still settles.
+TEST(Passivity, ProjectedLevel2SpringsAreNotPassiveInGeneral) {
+  ParameterSet set = ParameterSet::Defaults();
+  set[ParamId::kCartesianRightDampingRatio] = 0.1;
+  set[ParamId::kCartesianLeftDampingRatio] = 0.1;
+  ControllerConfig config;
+  config.nullspace_velocity_damping = true;
+  const double duration = 10.0;
+  const EnergyRun r = RunFromOffsetGoals(set, config, 1e-3, duration);
+  Report("Weak TCP damping", r, duration);
+  EXPECT_GT(r.max_rise, 1e-3 * r.e0) << "passive now? update the comments here and above";
+  EXPECT_LT(r.max_rise, r.projection_work_rise + 1e-5 * r.e0);
+  EXPECT_LT(r.e_end, 0.2 * r.e0);
+}
+
+// With the level-2 springs at rest (goals and posture at the current state), N τ_rest is pure
+// damping: its power q̇ᵀ N τ_rest = −(Nᵀq̇)ᵀ D (Nᵀq̇) ≤ 0 for every q̇ (METHOD.md §11). With the
+// damping on q̇ instead (nullspace_velocity_damping = false) some q̇ make it positive.
+TEST(Passivity, ProjectedDampingOfLevel2IsDissipative) {
+  for (const bool on_null_velocity : {true, false}) {
+    ControllerConfig config;
+    config.nullspace_velocity_damping = on_null_velocity;
+    const Model& model = Justin();
+    Controller controller = Controller::Configure(model, config);
+    Workspace ws(model);
+    RampedParameters params;
+    RobotState state = controller.MakeState();
+    References refs = controller.MakeReferences();
+    Command command = controller.MakeCommand();
+    state.q = BentPose(model);
+    ASSERT_EQ(controller.Activate(model, state, params, ws, refs), Status::kOk);
+    std::mt19937 rng(4);
+    std::normal_distribution<double> normal(0.0, 0.3);
+    double max_power = -1e300;
+    for (int trial = 0; trial < 50; ++trial) {
+      for (int k = 0; k < model.nv(); ++k) {
+        state.v(k) = controller.torque_mask()(k) != 0.0 ? normal(rng) : 0.0;
+      }
+      state.time += 1e-3;
+      ASSERT_EQ(controller.Step(model, state, refs, params, ws, command), Status::kOk);
+      ASSERT_EQ(command.diagnostics.limit_rows_in_projector, 0);
+      // N_c is inactive here, so level 2 is N τ_rest + τ_c: the power of N τ_rest.
+      max_power = std::max(
+          max_power, state.v.dot(controller.level2_torque() - controller.constraint_torque()));
+    }
+    std::printf("level-2 power, damping on %s: max over 50 velocities %.4g W\n",
+                on_null_velocity ? "N^T v" : "v", max_power);
+    if (on_null_velocity) {
+      EXPECT_LE(max_power, 1e-9);
+    } else {
+      EXPECT_GT(max_power, 0.0);
+    }
+  }
 }
 
 // m₀ (METHOD.md §10): the 15 % quantile of the right arm's manipulability over uniformly

@@ -97,6 +97,15 @@ struct ControllerConfig {
   /// the potential pushes back (goals outside the workspace). false: the manipulability
   /// potential is an ordinary level-2 task in N τ_rest and has no projector row.
   bool manipulability_constraint{true};
+  /// Damping of the projected level-2 impedances (torso, posture) on the null-space
+  /// velocity Nᵀ q̇ (METHOD.md §11): on the upper body their torque N τ_rest then carries
+  /// −N D Nᵀ q̇, dissipative for any N, instead of −N D q̇, which is not sign-definite and fed
+  /// the energy rise of the passivity tests (core model, paper gains: 1.22 mJ → 7 µJ over
+  /// 10 s). The base rows keep −N D q̇ (they drive the admittance). false (default, the
+  /// paper's law): D q̇ everywhere. Off by default: with it, Fig. 16 tracks better (max error
+  /// 0.146 → 0.113 m) but the Fig. 14 step overshoots more (7.1 → 12.9 mm, 16 mm after 0.5 s
+  /// against the test's 10 mm); the base's response to the changed damping is not retuned yet.
+  bool nullspace_velocity_damping{false};
   /// Sphere-swept hulls (validated by ValidateCollisionModel, e.g. from LoadCollisionModel);
   /// no hulls = no self-collision and no obstacle avoidance.
   CollisionModel collision;
@@ -267,6 +276,22 @@ class Controller {
   /// The robot's hulls as placed in the last Step (empty without a collision model).
   [[nodiscard]] const HullSet& hulls() const noexcept { return hulls_; }
 
+  /// Torque terms of the last Step (nv each), for energy accounting: the applied task torque
+  /// is level1_torque() + level2_torque() + damping_torque() (+ collision, gravity, clipping).
+  /// \return level 1: Σ TCP impedances, before N_c
+  [[nodiscard]] const Eigen::VectorXd& level1_torque() const noexcept { return tau_level1_; }
+  /// \return torso, base pose and posture before any projection (damping per
+  /// ControllerConfig::nullspace_velocity_damping)
+  [[nodiscard]] const Eigen::VectorXd& rest_torque() const noexcept { return tau_rest_raw_; }
+  /// \return end stops (and manipulability as a constraint), unprojected
+  [[nodiscard]] const Eigen::VectorXd& constraint_torque() const noexcept {
+    return tau_constraint_;
+  }
+  /// \return everything of levels 1 and 2 but level1_torque(): total − level 1, after N and N_c
+  [[nodiscard]] const Eigen::VectorXd& level2_torque() const noexcept { return tau_level2_; }
+  /// \return the null-space damping −N D_n Nᵀ q̇
+  [[nodiscard]] const Eigen::VectorXd& damping_torque() const noexcept { return tau_damping_; }
+
  private:
   Controller() = default;
   bool Kinematics(const Model& model, const RobotState& state, const ParameterSet& p, Workspace& ws,
@@ -317,11 +342,13 @@ class Controller {
   Eigen::VectorXd tau_level1_;
   Eigen::VectorXd tau_level2_;
   Eigen::VectorXd tau_rest_;
+  Eigen::VectorXd tau_rest_raw_;    ///< tau_rest_ before projection (rest_torque())
+  Eigen::VectorXd v_null_;          ///< Nᵀ q̇, the null-space velocity of level 1
+  Eigen::VectorXd tau_base_drive_;  ///< level-2 damping on q̇ minus on Nᵀ q̇ (base rows used)
   Eigen::VectorXd tau_constraint_;  ///< end stops (+ manipulability), outside N_c
   Eigen::VectorXd tau_damping_;
   Eigen::VectorXd tau_task_;
   Eigen::VectorXd tau_cmd_;
-  Eigen::VectorXd scratch_;
 
   // Internal state (persists across steps).
   bool active_{false};
