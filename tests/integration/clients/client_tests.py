@@ -107,7 +107,9 @@ class Env:
                 tail = f.readlines()[-8:]
             print(f"--- {name} (exit {p.returncode}) log tail:\n{''.join(tail)}", flush=True)
         if killed:
-            subprocess.run(["fastdds", "shm", "clean"], capture_output=True)
+            # Data-sharing segments of the dead (fastdds shm clean leaves them), then ports.
+            subprocess.run([os.path.join(self.bin, "rwbc-shm-clean"), "--quiet"],
+                           capture_output=True)
 
 
 def truth_link(env, link, timeout="20"):
