@@ -141,8 +141,9 @@ ServiceConfig LoadServiceConfig(const std::string& path) {
   ServiceConfig config;
   config.source = path;
   const Node root{LoadYaml(path), &path, ""};
-  RejectUnknownKeys(root, {"robot_namespace", "domain", "urdf", "model", "collision", "controller",
-                           "rates", "watchdog", "goals", "ramps", "gaze", "obstacles"});
+  RejectUnknownKeys(
+      root, {"robot_namespace", "domain", "urdf", "model", "collision", "controller", "rates",
+             "watchdog", "goals", "ramps", "gaze", "obstacles", "hierarchy"});
   const std::filesystem::path base = std::filesystem::path(path).parent_path();
   config.urdf_path = ReadPath(root, "urdf", base);
   config.model_path = ReadPath(root, "model", base);
@@ -230,6 +231,28 @@ ServiceConfig LoadServiceConfig(const std::string& path) {
     const Node o = root.Key("obstacles");
     RejectUnknownKeys(o, {"use_plant_sensing"});
     ReadBool(o, "use_plant_sensing", config.use_plant_obstacles);
+  }
+  if (root.Has("hierarchy")) {
+    const Node h = root.Key("hierarchy");
+    RejectUnknownKeys(h, {"projector", "limits_above_tcp", "manipulability_constraint",
+                          "nullspace_velocity_damping"});
+    HierarchyConfig& c = config.hierarchy;
+    if (h.Has("projector")) {
+      const Node n = h.Key("projector");
+      const std::string kind = n.node.IsScalar() ? n.node.Scalar() : std::string();
+      if (kind == "dynamically_consistent") {
+        c.projector = core::ProjectorType::kDynamicallyConsistent;
+      } else if (kind == "static") {
+        c.projector = core::ProjectorType::kStatic;
+      } else if (kind == "none") {
+        c.projector = core::ProjectorType::kNone;
+      } else {
+        Fail(n, "expected dynamically_consistent, static or none");
+      }
+    }
+    ReadBool(h, "limits_above_tcp", c.limits_above_tcp);
+    ReadBool(h, "manipulability_constraint", c.manipulability_constraint);
+    ReadBool(h, "nullspace_velocity_damping", c.nullspace_velocity_damping);
   }
   return config;
 }

@@ -103,10 +103,16 @@ std::string Truncate(std::string s, std::size_t n) {
   return s;
 }
 
-/// The controller's configure-time structure from model.yaml (TCPs named "right" / "left").
+/// The controller's configure-time structure from model.yaml (TCPs named "right" / "left") and
+/// service.yaml's hierarchy section.
 core::ControllerConfig MakeControllerConfig(const config::RobotDescriptionConfig& description,
+                                            const HierarchyConfig& hierarchy,
                                             const std::string& source) {
   core::ControllerConfig c;
+  c.projector = hierarchy.projector;
+  c.limits_above_tcp = hierarchy.limits_above_tcp;
+  c.manipulability_constraint = hierarchy.manipulability_constraint;
+  c.nullspace_velocity_damping = hierarchy.nullspace_velocity_damping;
   c.tcp_frames = {"", ""};
   for (const config::TcpFrameConfig& tcp : description.tcp_frames) {
     if (tcp.name == "right") {
@@ -183,7 +189,8 @@ class Service::Impl {
         model_(core::Model::FromUrdfString(urdf_text_, model_options_)),
         collision_(config::LoadCollisionModel(config.collision_path, model_)),
         controller_config_(WithCollision(
-            MakeControllerConfig(description_config_, config.model_path), collision_)),
+            MakeControllerConfig(description_config_, config.hierarchy, config.model_path),
+            collision_)),
         controller_(Configure()),
         ws_(model_),
         state_(controller_.MakeState()),

@@ -43,3 +43,13 @@ gaze:                      # PostureGoal.gaze_point_m: the head's ray aimed by p
 
 obstacles:
   use_plant_sensing: true  # merge rwbc/plant/obstacles (simulated ToF) with rwbc/obstacles
+
+hierarchy:                 # the controller's structure, fixed at start (METHOD.md §3, §4, §10, §11)
+  projector: dynamically_consistent  # level-2 null space: dynamically_consistent | static | none
+  limits_above_tcp: true             # end stops above the TCP impedances (continuous projector)
+  manipulability_constraint: true    # each arm's grad m a unilateral row of that projector
+  # true: torso/posture damp the null-space velocity N^T qdot (-N D N^T qdot, dissipative for
+  # any N): energy rise 0 J on the ODE plant over 10 s instead of 1.3e-4 E0, Fig. 16 error
+  # 0.146 -> 0.113 m, but the Fig. 14 step overshoots 12.9 mm (7.1 mm now). Off until the base
+  # response is retuned for it.
+  nullspace_velocity_damping: false

@@ -82,6 +82,40 @@ TEST(ServiceConfig, ErrorsNameFileKeyAndValue) {
   EXPECT_NE(missing.find("/nonexistent/service.yaml"), std::string::npos) << missing;
 }
 
+TEST(ServiceConfig, HierarchySection) {
+  const auto shipped = LoadServiceConfig(kDir + "/service.yaml");
+  EXPECT_EQ(shipped.hierarchy.projector, rwbc::core::ProjectorType::kDynamicallyConsistent);
+  EXPECT_TRUE(shipped.hierarchy.limits_above_tcp);
+  EXPECT_TRUE(shipped.hierarchy.manipulability_constraint);
+  EXPECT_FALSE(shipped.hierarchy.nullspace_velocity_damping);
+  {
+    TempServiceYaml y(
+        "hierarchy: {projector: static, limits_above_tcp: false, manipulability_constraint: "
+        "false, nullspace_velocity_damping: true}\n");
+    const auto c = LoadServiceConfig(y.path());
+    EXPECT_EQ(c.hierarchy.projector, rwbc::core::ProjectorType::kStatic);
+    EXPECT_FALSE(c.hierarchy.limits_above_tcp);
+    EXPECT_FALSE(c.hierarchy.manipulability_constraint);
+    EXPECT_TRUE(c.hierarchy.nullspace_velocity_damping);
+  }
+  {
+    TempServiceYaml y("hierarchy: {projector: dynamic}\n");
+    const std::string e = ErrorOf([&] { LoadServiceConfig(y.path()); });
+    EXPECT_NE(e.find("hierarchy.projector"), std::string::npos) << e;
+    EXPECT_NE(e.find("dynamically_consistent, static or none"), std::string::npos) << e;
+  }
+  {
+    TempServiceYaml y("hierarchy: {nullspace_velocity_damping: 3}\n");
+    const std::string e = ErrorOf([&] { LoadServiceConfig(y.path()); });
+    EXPECT_NE(e.find("hierarchy.nullspace_velocity_damping"), std::string::npos) << e;
+  }
+  {
+    TempServiceYaml y("hierarchy: {projecter: static}\n");
+    EXPECT_NE(ErrorOf([&] { LoadServiceConfig(y.path()); }).find("hierarchy.projecter"),
+              std::string::npos);
+  }
+}
+
 TEST(ServiceConfig, MissingRobotFileIsNamed) {
   const std::string path =
       (std::filesystem::temp_directory_path() / "rwbc_bad_paths.yaml").string();

@@ -13,6 +13,7 @@
 #include <string>
 
 #include "rwbc/core/params.hpp"
+#include "rwbc/core/projection.hpp"
 
 namespace rwbc::service {
 
@@ -43,6 +44,16 @@ struct GazeConfig {
   double tolerance_rad{0.05};                  ///< SUCCEEDED below this pointing error, rad
 };
 
+/// The controller's structure (rwbc::core::ControllerConfig), fixed at start: how the task levels
+/// are combined (METHOD.md §3, §4, §10, §11). The defaults are the ControllerConfig defaults.
+struct HierarchyConfig {
+  core::ProjectorType projector{core::ProjectorType::kDynamicallyConsistent};
+  bool limits_above_tcp{true};           ///< end stops above the TCP impedances (N_c)
+  bool manipulability_constraint{true};  ///< ∇m rows in the continuous projector
+  /// Level-2 damping on Nᵀ q̇ (passive; ControllerConfig::nullspace_velocity_damping).
+  bool nullspace_velocity_damping{false};
+};
+
 /// Everything in service.yaml, paths made absolute (relative to the file's folder).
 struct ServiceConfig {
   std::string source;                ///< the file it was read from
@@ -63,6 +74,7 @@ struct ServiceConfig {
   GoalLimits goals;
   GazeConfig gaze;
   bool use_plant_obstacles{true};  ///< merge rwbc/plant/obstacles (ToF) with rwbc/obstacles
+  HierarchyConfig hierarchy;
 };
 
 /// Reads service.yaml. Unknown keys are errors. \throws ServiceConfigError.
