@@ -10,6 +10,7 @@
 #include <tuple>
 #include <vector>
 
+#include "justin_fixture.hpp"
 #include "rwbc/core/algorithms.hpp"
 #include "rwbc/core/model.hpp"
 #include "rwbc/plant_sim/plant_sim.hpp"
@@ -27,11 +28,23 @@ using rwbc::plant_sim::ActuatorInput;
 using rwbc::plant_sim::PlantConfig;
 using rwbc::plant_sim::PlantSim;
 
-const std::string kUrdf = std::string(RWBC_CONFIG_DIR) + "/robots/justin/justin.urdf";
-const char* const kModules[] = {"fl", "fr", "rl", "rr"};
+using rwbc_test::kUrdf;
 
 PlantConfig JustinPlantConfig(bool decoupled_fingers) {
-  PlantConfig config;
+  PlantConfig config = rwbc_test::JustinPlant({{"torso_joint_1", 0.2},
+                                               {"torso_joint_2", 0.3},
+                                               {"torso_joint_3", 0.6},
+                                               {"torso_joint_4", -0.9},
+                                               {"right_arm_joint_1", 0.3},
+                                               {"right_arm_joint_2", 0.5},
+                                               {"right_arm_joint_4", 1.0},
+                                               {"right_arm_joint_6", 0.4},
+                                               {"left_arm_joint_1", -0.3},
+                                               {"left_arm_joint_2", 0.5},
+                                               {"left_arm_joint_4", 1.0},
+                                               {"left_arm_joint_6", -0.4},
+                                               {"neck_joint_2", 0.2},
+                                               {"right_hand_finger_1_joint_2", 0.3}});
   if (decoupled_fingers) {  // as in config/robots/justin/plant.yaml
     for (const char* hand : {"right", "left"}) {
       for (int f = 1; f <= 4; ++f) {
@@ -40,37 +53,7 @@ PlantConfig JustinPlantConfig(bool decoupled_fingers) {
       }
     }
   }
-  config.couplings = {{"torso_joint_4", {{"torso_joint_2", -1.0}, {"torso_joint_3", -1.0}}, 0.0}};
-  config.position_joints = {{"neck_joint_1", 40.0}, {"neck_joint_2", 40.0}};
-  const double xy[4][2] = {{0.343, 0.257}, {0.343, -0.257}, {-0.343, 0.257}, {-0.343, -0.257}};
-  for (int i = 0; i < 4; ++i) {
-    rwbc::plant_sim::WheelModule m;
-    m.leg_joint = std::string("leg_") + kModules[i] + "_joint";
-    m.steer_joint = std::string("steer_") + kModules[i] + "_joint";
-    m.wheel_joint = std::string("wheel_") + kModules[i] + "_joint";
-    m.nominal_contact_xy_m = {xy[i][0], xy[i][1]};
-    m.wheel_radius_m = 0.08;
-    config.wheel_modules.push_back(m);
-  }
-  config.initial_positions = {{"torso_joint_1", 0.2},     {"torso_joint_2", 0.3},
-                              {"torso_joint_3", 0.6},     {"torso_joint_4", -0.9},
-                              {"right_arm_joint_1", 0.3}, {"right_arm_joint_2", 0.5},
-                              {"right_arm_joint_4", 1.0}, {"right_arm_joint_6", 0.4},
-                              {"left_arm_joint_1", -0.3}, {"left_arm_joint_2", 0.5},
-                              {"left_arm_joint_4", 1.0},  {"left_arm_joint_6", -0.4},
-                              {"neck_joint_2", 0.2},      {"right_hand_finger_1_joint_2", 0.3}};
   return config;
-}
-
-rwbc::core::ModelOptions JustinModelOptions() {
-  rwbc::core::ModelOptions options;
-  options.couplings = {{"torso_joint_4", {{"torso_joint_2", -1.0}, {"torso_joint_3", -1.0}}, 0.0}};
-  for (const char* m : kModules) {
-    for (const char* kind : {"leg_", "steer_", "wheel_"}) {
-      options.locked_joints.push_back({std::string(kind) + m + "_joint", 0.0});
-    }
-  }
-  return options;
 }
 
 /// Parameter: fingers decoupled (PlantConfig::decoupled_joints) or one island with the hand.
@@ -79,7 +62,7 @@ class GravityHold : public ::testing::TestWithParam<bool> {
   void SetUp() override {
     plant_ = PlantSim::FromUrdfFile(kUrdf, JustinPlantConfig(GetParam()));
     model_ = std::make_unique<rwbc::core::Model>(
-        rwbc::core::Model::FromUrdfFile(kUrdf, JustinModelOptions()));
+        rwbc::core::Model::FromUrdfFile(kUrdf, rwbc_test::JustinModel()));
     ws_ = std::make_unique<rwbc::core::Workspace>(*model_);
     for (int k = 0; k < model_->nv(); ++k) {
       const auto j = plant_->FindJoint(model_->coordinate_names()[k]);

@@ -25,6 +25,7 @@
 #include <string>
 #include <vector>
 
+#include "../justin_fixture.hpp"
 #include "rwbc/core/controller.hpp"
 #include "rwbc/core/model.hpp"
 #include "rwbc/plant_sim/plant_sim.hpp"
@@ -35,8 +36,8 @@ using rwbc::plant_sim::PlantConfig;
 using rwbc::plant_sim::PlantSim;
 namespace core = rwbc::core;
 
-const std::string kUrdf = std::string(RWBC_CONFIG_DIR) + "/robots/justin/justin.urdf";
-const char* const kModules[] = {"fl", "fr", "rl", "rr"};
+using rwbc_test::kModules;
+using rwbc_test::kUrdf;
 
 // The Justin URDF cut down to the virtual base joints, the platform and the wheel modules.
 std::string BaseOnlyUrdf() {
@@ -67,16 +68,7 @@ std::string BaseOnlyUrdf() {
 PlantConfig BasePlant() {
   PlantConfig config;
   config.self_collision = false;
-  const double xy[4][2] = {{0.343, 0.257}, {0.343, -0.257}, {-0.343, 0.257}, {-0.343, -0.257}};
-  for (int i = 0; i < 4; ++i) {
-    rwbc::plant_sim::WheelModule m;
-    m.leg_joint = std::string("leg_") + kModules[i] + "_joint";
-    m.steer_joint = std::string("steer_") + kModules[i] + "_joint";
-    m.wheel_joint = std::string("wheel_") + kModules[i] + "_joint";
-    m.nominal_contact_xy_m = {xy[i][0], xy[i][1]};
-    m.wheel_radius_m = 0.08;
-    config.wheel_modules.push_back(m);
-  }
+  rwbc_test::AddJustinWheels(config);
   return config;
 }
 
@@ -161,15 +153,7 @@ RunResult Simulate(bool icr, bool legs, double icr_gain = 3000.0, double legs_ga
   core::References refs = controller.MakeReferences();
   core::Command command = controller.MakeCommand();
   auto input = plant.ZeroInput();
-  auto read = [&] {
-    const auto& s = plant.sensors();
-    state.time = s.time_s;
-    for (int k = 0; k < model.nv(); ++k) {
-      state.q(k) = s.q[index[k]];
-      state.v(k) = s.qd[index[k]];
-    }
-    state.leg_length = s.leg_length;
-  };
+  auto read = [&] { rwbc_test::ReadState(plant, index, state, true); };
   read();
   EXPECT_EQ(controller.Activate(model, state, params, ws, refs), core::Status::kOk);
 

@@ -1,13 +1,39 @@
 // Paper Fig. 18 (METHOD.md §6, §12, §13): Justin with the full controller on the ODE plant
-// reaches for an object on a table with a cubic 6-DOF TCP trajectory. The table is a world box
-// of the plant (contacts are reported) and a box in References::obstacles for the controller
-// (§6: repels the base hulls and the arm hulls).
-//   - the right TCP reaches the object (final error reported and bounded);
+// reaches for an object on a table with a cubic 6-DOF TCP trajectory while the base is driven
+// towards the table. The table is a world box of the plant (contacts are reported) and a box in
+// References::obstacles for the controller (§6: repels the base hulls and the arm hulls).
+//   - the right TCP reaches objects 0.10, 0.15 and 0.25 m above the table top, 0.5 m behind its
+//     front edge: final position error ≤ 1 cm, orientation error ≤ 0.01 rad;
 //   - no contact between the robot and the table, every obstacle distance > 0;
-//   - the base is repelled by the table: it stops short of where it goes without the obstacle
-//     (that run has no table in the plant either), with the obstacle task active on the base.
+//   - the base is repelled by the table: it stops farther back than in the same run without the
+//     table (that run has no table in the plant either).
 // A second test (§6): a sphere obstacle driven into the base from the side → the base gives
 // way, the distance stays > 0 and the obstacle task is active.
+//
+// The scenario set-up, and why (measured in this test's earlier 4 s version, object 0.7 m
+// behind the edge and 0.05–0.35 m above the top: 0.09–0.22 m short):
+//   - the base pose goal moves 0.4 m towards the table with the TCP's cubic law, and the torso
+//     frame and left TCP goals move with it (a planner's approach). With those goals held at the
+//     start, the level-2 torso spring and the left TCP spring (9.6 cm off, +25 N on the base)
+//     held the body back; the base stayed in its stiction (10 N) until t = 1.5 s and then crept
+//     (≤ 0.02 m/s). The base pose stiffness is 100 N/m during the reach (default 20 N/m: 8 N
+//     at 0.4 m, below the stiction before it is even projected into the TCPs' null space);
+//   - obstacles.activation_distance 0.1 m (default 0.2): with 0.2 m the wrist, forearm, palm and
+//     finger hulls of a hand a few cm above the table top are in the field (5–19 N each) and
+//     push the TCP up and the whole robot back (the base backed off to x = −0.16 m);
+//   - the grasping hand's palm and finger hulls are not repelled (they close on the object);
+//     the wrist, forearms and upper arms of both arms are;
+//   - right_arm_joint_7 starts at 1.0 rad (fixture 0.3): from 0.3 it ended in its lower end-stop
+//     band (−0.65 rad, band from −0.61) whose row, above the TCPs in the hierarchy, left 2–8 cm;
+//     the goal turns the hand +30° about world z (−30° drove right_arm_joint_6 into its upper
+//     band: 4.2 cm);
+//   - 10 s cubic (the paper took ~13 s) and 4 s to settle.
+// The robot's kinematic reach was not the limit: damped least squares on torso and right arm
+// with the base held at x = 0 reaches every goal tried (x 0.95–1.35 m, 0.15–0.5 m above the
+// top) with m ≥ m₀. What is left is bounded by the base's stiction: the base comes to rest with
+// |τ_b| ≈ 9–10 N < F_s = 10 N, carried by the TCP spring (≤ F_s / K_t = 2 cm).
+// An object 0.05 m above the top is not reached within 1 cm with arm avoidance on: the wrist
+// hull needs to come within 0.07 m of the table top and the repulsion (8.8 N) leaves 3.6 cm.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -17,6 +43,7 @@
 #include <string>
 #include <vector>
 
+#include "../justin_fixture.hpp"
 #include "justin_collision.hpp"
 #include "rwbc/core/algorithms.hpp"
 #include "rwbc/core/controller.hpp"
@@ -29,25 +56,18 @@ using rwbc::plant_sim::PlantConfig;
 using rwbc::plant_sim::PlantSim;
 namespace core = rwbc::core;
 
-const std::string kUrdf = std::string(RWBC_CONFIG_DIR) + "/robots/justin/justin.urdf";
-const char* const kModules[] = {"fl", "fr", "rl", "rr"};
-
 // The table: front face at x = kTableFront, top at kTableHeight, in front of the robot.
 constexpr double kTableFront = 0.65;  // m
 constexpr double kTableDepth = 0.6;   // m
 constexpr double kTableWidth = 1.4;   // m
 constexpr double kTableHeight = 0.72;
-constexpr double kReachDuration = 4.0;  // s, cubic (the paper took ~13 s)
-constexpr double kSettle = 2.0;         // s after the trajectory
-
-// The initial posture of the closed-loop fixture (arms in front, torso bent).
-const std::vector<std::pair<std::string, double>> kInitial = {
-    {"torso_joint_2", 0.2},     {"torso_joint_3", 0.6},     {"torso_joint_4", -0.8},
-    {"right_arm_joint_1", 0.3}, {"right_arm_joint_2", 0.6}, {"right_arm_joint_3", 0.2},
-    {"right_arm_joint_4", 1.3}, {"right_arm_joint_5", 0.3}, {"right_arm_joint_6", 0.4},
-    {"right_arm_joint_7", 0.3}, {"left_arm_joint_1", -0.3}, {"left_arm_joint_2", 0.6},
-    {"left_arm_joint_3", -0.2}, {"left_arm_joint_4", 1.3},  {"left_arm_joint_5", 0.3},
-    {"left_arm_joint_6", 0.4},  {"left_arm_joint_7", 0.3}};
+constexpr double kObjectBehindEdge = 0.5;     // m, the TCP goal behind the table's front edge
+constexpr double kReachDuration = 10.0;       // s, cubic (the paper took ~13 s)
+constexpr double kSettle = 4.0;               // s after the trajectory
+constexpr double kBaseApproach = 0.4;         // m, base pose goal towards the table
+constexpr double kBasePoseStiffness = 100.0;  // N/m during the reach
+constexpr double kObstacleActivationDistance = 0.1;  // m during the reach
+constexpr double kYaw = 0.5236;                      // rad, hand turn about world z
 
 Eigen::Isometry3d TablePose() {
   Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
@@ -55,21 +75,19 @@ Eigen::Isometry3d TablePose() {
   return X;
 }
 
-PlantConfig PlantFor(bool table) {
-  PlantConfig config;
-  config.couplings = {{"torso_joint_4", {{"torso_joint_2", -1.0}, {"torso_joint_3", -1.0}}, 0.0}};
-  config.position_joints = {{"neck_joint_1", 40.0}, {"neck_joint_2", 40.0}};
-  const double xy[4][2] = {{0.343, 0.257}, {0.343, -0.257}, {-0.343, 0.257}, {-0.343, -0.257}};
-  for (int i = 0; i < 4; ++i) {
-    rwbc::plant_sim::WheelModule m;
-    m.leg_joint = std::string("leg_") + kModules[i] + "_joint";
-    m.steer_joint = std::string("steer_") + kModules[i] + "_joint";
-    m.wheel_joint = std::string("wheel_") + kModules[i] + "_joint";
-    m.nominal_contact_xy_m = {xy[i][0], xy[i][1]};
-    m.wheel_radius_m = 0.08;
-    config.wheel_modules.push_back(m);
+// The paper-figure posture, right wrist joint 7 at 1.0 rad for the reach.
+std::vector<std::pair<std::string, double>> Posture(bool reach) {
+  std::vector<std::pair<std::string, double>> q = rwbc_test::kArmsInFront;
+  if (reach) {
+    for (auto& [name, value] : q) {
+      if (name == "right_arm_joint_7") value = 1.0;
+    }
   }
-  for (const auto& [name, value] : kInitial) config.initial_positions.push_back({name, value});
+  return q;
+}
+
+PlantConfig PlantFor(bool table, bool reach) {
+  PlantConfig config = rwbc_test::JustinPlant(Posture(reach));
   if (table) {
     rwbc::plant_sim::WorldObject box;
     box.name = "table";
@@ -82,10 +100,17 @@ PlantConfig PlantFor(bool table) {
 }
 
 // Controller + plant in one process, with the collision model (self-collision and §6).
+// reach: the grasp set-up (posture, no obstacle repulsion on the right palm and fingers).
 struct Loop {
-  explicit Loop(bool table) : plant(PlantSim::FromUrdfFile(kUrdf, PlantFor(table))) {
+  Loop(bool table, bool reach)
+      : plant(PlantSim::FromUrdfFile(rwbc_test::kUrdf, PlantFor(table, reach))) {
     core::ControllerConfig config;
     config.collision = j.collision;
+    if (reach) {
+      std::erase_if(config.obstacle_arm_hulls, [](const std::string& name) {
+        return name == "right_palm" || name == "right_fingers";
+      });
+    }
     controller = std::make_unique<core::Controller>(core::Controller::Configure(j.model, config));
     ws = std::make_unique<core::Workspace>(j.model);
     for (int k = 0; k < j.model.nv(); ++k) {
@@ -98,26 +123,13 @@ struct Loop {
     Read();
   }
 
-  void Read() {
-    const auto& s = plant->sensors();
-    state.time = s.time_s;
-    for (int k = 0; k < j.model.nv(); ++k) {
-      state.q(k) = s.q[static_cast<std::size_t>(index[static_cast<std::size_t>(k)])];
-      state.v(k) = s.qd[static_cast<std::size_t>(index[static_cast<std::size_t>(k)])];
-    }
-    state.leg_length = s.leg_length;
-  }
+  void Read() { rwbc_test::ReadState(*plant, index, state, true); }
 
   bool Tick() {
     if (controller->Step(j.model, state, refs, params, *ws, command) != core::Status::kOk) {
       return false;
     }
-    for (int k = 0; k < j.model.nv(); ++k) {
-      input.tau[static_cast<std::size_t>(index[static_cast<std::size_t>(k)])] = command.tau(k);
-    }
-    input.position = command.position;
-    input.base_velocity = command.base_velocity_P;
-    input.leg_velocity = command.leg_velocity;
+    rwbc_test::WriteCommand(command, index, input, true);
     if (!plant->Step(input).ok) return false;
     Read();
     return true;
@@ -146,53 +158,66 @@ core::ObstacleShape TableObstacle() {
 struct ReachResult {
   bool ok{true};
   double final_error{0.0};               // right TCP vs the object, m
+  double final_rotation_error{0.0};      // rad
   double final_base_x{0.0};              // m
   double max_base_x{0.0};                // m
   double min_obstacle_distance{1e9};     // controller's obstacle pairs, m
   double min_base_table_distance{1e9};   // base hulls ↔ table (controller's hull model), m
-  double max_obstacle_torque{0.0};       // obstacle task torque norm
-  double max_base_obstacle_wrench{0.0};  // obstacle task force on the base joints, N
+  double min_arm_table_distance{1e9};    // arm hulls ↔ table, m
+  double max_base_obstacle_wrench{0.0};  // obstacle force on a base hull, N
+  double max_arm_obstacle_force{0.0};    // obstacle force on an arm hull, N
   int steps_obstacle_active{0};
   int table_contacts{0};  // plant contacts robot ↔ table
   bool penetration{false};
 };
 
-ReachResult Reach(bool obstacle) {
-  Loop loop(obstacle);
+// The object `height` above the table top; `table` in the plant and the controller's obstacles.
+ReachResult Reach(double height, bool table) {
+  Loop loop(table, true);
   ReachResult r;
+  core::ParameterSet set = core::ParameterSet::Defaults();
+  set[core::ParamId::kBasePoseStiffnessTranslational] = kBasePoseStiffness;
+  set[core::ParamId::kObstaclesActivationDistance] = kObstacleActivationDistance;
+  loop.params = core::RampedParameters(set);
   if (loop.controller->Activate(loop.j.model, loop.state, loop.params, *loop.ws, loop.refs) !=
       core::Status::kOk) {
     r.ok = false;
     return r;
   }
-  if (obstacle) {
+  if (table) {
     loop.refs.obstacles.items[0] = TableObstacle();
     loop.refs.obstacles.count = 1;
   }
+  const double t0 = loop.state.time;
   const int tcp = loop.j.model.FrameIndex("right_tcp");
-  // The object: on the table, 0.7 m behind its front edge (out of the arm's reach from the
-  // start: the base has to come forward), the TCP 0.5 m above the top (a tall object, grasped
-  // near its top); the hand turned 30° about the world z axis (a 6-DOF goal). Lower goals
-  // (0.2–0.35 m above the top) end 0.13–0.2 m short in this 6 s run, with or without the table.
   const core::Pose start = loop.refs.tcp[0].target();
   core::Pose goal;
-  goal.p_W = Eigen::Vector3d(kTableFront + 0.7, start.p_W.y(), kTableHeight + 0.5);
-  std::printf("Fig. 18: TCP start (%.3f, %.3f, %.3f) m → goal (%.3f, %.3f, %.3f) m\n",
-              start.p_W.x(), start.p_W.y(), start.p_W.z(), goal.p_W.x(), goal.p_W.y(),
-              goal.p_W.z());
-  goal.q_WF = (Eigen::AngleAxisd(-0.5236, Eigen::Vector3d::UnitZ()) * start.q_WF).normalized();
-  loop.refs.tcp[0].Start(start, goal, loop.state.time, kReachDuration, core::TimeLaw::kCubic);
+  goal.p_W = Eigen::Vector3d(kTableFront + kObjectBehindEdge, start.p_W.y(), kTableHeight + height);
+  goal.q_WF = (Eigen::AngleAxisd(kYaw, Eigen::Vector3d::UnitZ()) * start.q_WF).normalized();
+  loop.refs.tcp[0].Start(start, goal, t0, kReachDuration, core::TimeLaw::kCubic);
+  // The body comes along: torso frame and left TCP goals move with the base pose goal.
+  const Eigen::Vector3d approach(kBaseApproach, 0.0, 0.0);
+  for (core::SE3Trajectory* goal_of : {&loop.refs.torso, &loop.refs.tcp[1]}) {
+    const core::Pose from = goal_of->target();
+    core::Pose to = from;
+    to.p_W += approach;
+    goal_of->Start(from, to, t0, kReachDuration, core::TimeLaw::kCubic);
+  }
 
+  const core::HullSet& hulls = loop.j.hulls;
   std::vector<int> base_hulls;
   for (const char* name :
        {"base_platform", "base_wheel_fl", "base_wheel_fr", "base_wheel_rl", "base_wheel_rr"}) {
-    base_hulls.push_back(loop.j.hulls.Find(name));
+    base_hulls.push_back(hulls.Find(name));
   }
   const double dt = loop.plant->time_step();
   const int base_x = 0;  // the first virtual base joint is x (checked below)
   EXPECT_EQ(loop.j.model.coordinate_names()[base_x], "base_x_joint");
   const int steps = static_cast<int>((kReachDuration + kSettle) / dt);
   for (int i = 0; i < steps; ++i) {
+    loop.refs.base_pose_W.x() =
+        kBaseApproach *
+        core::EvaluateTimeLaw(core::TimeLaw::kCubic, (loop.state.time - t0) / kReachDuration).s;
     if (!loop.Tick()) {
       r.ok = false;
       break;
@@ -202,12 +227,14 @@ ReachResult Reach(bool obstacle) {
     r.penetration = r.penetration || d.obstacles.penetration || d.self_collision.penetration;
     const core::TaskReport& task = d.tasks[static_cast<std::size_t>(core::TaskId::kObstacles)];
     if (task.active && task.torque_norm > 0.0) ++r.steps_obstacle_active;
-    r.max_obstacle_torque = std::max(r.max_obstacle_torque, task.torque_norm);
     for (int k = 0; k < std::min(d.obstacles.active_pairs, core::kMaxReportedPairs); ++k) {
       const core::ActivePair& pair = d.obstacles.pairs[static_cast<std::size_t>(k)];
       if (std::find(base_hulls.begin(), base_hulls.end(), pair.hull_a) != base_hulls.end()) {
         r.max_base_obstacle_wrench = std::max(r.max_base_obstacle_wrench, pair.force);
         r.min_base_table_distance = std::min(r.min_base_table_distance, pair.distance);
+      } else {
+        r.max_arm_obstacle_force = std::max(r.max_arm_obstacle_force, pair.force);
+        r.min_arm_table_distance = std::min(r.min_arm_table_distance, pair.distance);
       }
     }
     r.max_base_x = std::max(r.max_base_x, loop.state.q(base_x));
@@ -216,41 +243,51 @@ ReachResult Reach(bool obstacle) {
     }
   }
   core::ForwardKinematics(loop.j.model, *loop.ws, loop.state.q);
-  r.final_error = (loop.ws->X_WF[static_cast<std::size_t>(tcp)].translation() - goal.p_W).norm();
+  const Eigen::Isometry3d& X_WT = loop.ws->X_WF[static_cast<std::size_t>(tcp)];
+  r.final_error = (X_WT.translation() - goal.p_W).norm();
+  r.final_rotation_error =
+      Eigen::AngleAxisd(goal.q_WF.toRotationMatrix().transpose() * X_WT.linear()).angle();
   r.final_base_x = loop.state.q(base_x);
   return r;
 }
 
+void Print(const char* name, double height, const ReachResult& r) {
+  std::printf(
+      "Fig. 18 %-8s object %.2f m above the top: final TCP error %.4f m, %.4f rad; base x final "
+      "%.3f max %.3f m; min obstacle distance %.4f m (base-table %.4f m, arm-table %.4f m); "
+      "obstacle task active %d steps, max force on a base hull %.1f N, on an arm hull %.1f N; "
+      "plant table contacts %d\n",
+      name, height, r.final_error, r.final_rotation_error, r.final_base_x, r.max_base_x,
+      r.min_obstacle_distance, r.min_base_table_distance, r.min_arm_table_distance,
+      r.steps_obstacle_active, r.max_base_obstacle_wrench, r.max_arm_obstacle_force,
+      r.table_contacts);
+}
+
 TEST(Fig18, ReachOverATableTheBaseIsRepelledAndNothingTouches) {
-  const ReachResult with = Reach(true);
-  const ReachResult without = Reach(false);
-  for (const auto& [name, r] :
-       {std::pair<const char*, const ReachResult&>{"table", with}, {"no table", without}}) {
-    std::printf(
-        "Fig. 18 %-8s: final TCP error %.4f m; base x final %.3f max %.3f m; min obstacle "
-        "distance %.4f m (base-table %.4f m); obstacle task active %d steps, max |tau| %.1f, "
-        "max force on a base hull %.1f N; plant table contacts %d\n",
-        name, r.final_error, r.final_base_x, r.max_base_x, r.min_obstacle_distance,
-        r.min_base_table_distance, r.steps_obstacle_active, r.max_obstacle_torque,
-        r.max_base_obstacle_wrench, r.table_contacts);
-  }
-  ASSERT_TRUE(with.ok);
+  const ReachResult without = Reach(0.15, false);
+  Print("no table", 0.15, without);
   ASSERT_TRUE(without.ok);
-  EXPECT_LT(with.final_error, 0.05);
-  EXPECT_EQ(with.table_contacts, 0);
-  EXPECT_FALSE(with.penetration);
-  EXPECT_GT(with.min_obstacle_distance, 0.0);
-  // The base hulls enter the table's field and are pushed back: the base stops short.
-  EXPECT_GT(with.max_base_obstacle_wrench, 0.0);
-  EXPECT_GT(with.min_base_table_distance, 0.0);
-  EXPECT_LT(with.max_base_x, without.max_base_x - 0.02);
+  for (const double height : {0.10, 0.15, 0.25}) {
+    const ReachResult with = Reach(height, true);
+    Print("table", height, with);
+    ASSERT_TRUE(with.ok);
+    EXPECT_LE(with.final_error, 0.01) << "object " << height << " m above the table top";
+    EXPECT_LE(with.final_rotation_error, 0.01) << "object " << height << " m above the top";
+    EXPECT_EQ(with.table_contacts, 0);
+    EXPECT_FALSE(with.penetration);
+    EXPECT_GT(with.min_obstacle_distance, 0.0);
+    // The base hulls enter the table's field and are pushed back: the base stops short.
+    EXPECT_GT(with.max_base_obstacle_wrench, 0.0);
+    EXPECT_GT(with.min_base_table_distance, 0.0);
+    EXPECT_LT(with.max_base_x, without.max_base_x - 0.03);
+  }
 }
 
 // §6: a sphere (r = 0.15 m, controller obstacle only: the plant has no moving objects) comes at
 // the left side of the base at 0.15 m/s and stops where it would overlap the wheel hulls by
 // 0.18 m. (The base can flee at most F_max / D_b = 100 N / 300 Ns/m ≈ 0.33 m/s.)
 TEST(Obstacles, SphereDrivenIntoTheBasePushesItAwayWithoutContact) {
-  Loop loop(false);
+  Loop loop(false, false);
   ASSERT_EQ(loop.controller->Activate(loop.j.model, loop.state, loop.params, *loop.ws, loop.refs),
             core::Status::kOk);
   core::ObstacleShape ball;

@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "../justin_fixture.hpp"
 #include "justin_collision.hpp"
 #include "rwbc/core/algorithms.hpp"
 #include "rwbc/core/controller.hpp"
@@ -19,12 +20,9 @@
 namespace {
 
 using rwbc::plant_sim::ActuatorInput;
-using rwbc::plant_sim::PlantConfig;
 using rwbc::plant_sim::PlantSim;
 namespace core = rwbc::core;
 
-const std::string kUrdf = std::string(RWBC_CONFIG_DIR) + "/robots/justin/justin.urdf";
-const char* const kModules[] = {"fl", "fr", "rl", "rr"};
 constexpr double kPushForce = 80.0;    // N, on the left forearm towards the right one
 constexpr double kPushDuration = 0.1;  // s
 
@@ -36,24 +34,6 @@ const std::vector<std::pair<std::string, double>> kInitial = {
     {"right_arm_joint_7", 0.656}, {"left_arm_joint_1", -0.259}, {"left_arm_joint_2", -0.405},
     {"left_arm_joint_3", -0.785}, {"left_arm_joint_4", 1.718},  {"left_arm_joint_5", -0.975},
     {"left_arm_joint_6", 0.680},  {"left_arm_joint_7", -0.617}};
-
-PlantConfig PlantFor() {
-  PlantConfig config;
-  config.couplings = {{"torso_joint_4", {{"torso_joint_2", -1.0}, {"torso_joint_3", -1.0}}, 0.0}};
-  config.position_joints = {{"neck_joint_1", 40.0}, {"neck_joint_2", 40.0}};
-  const double xy[4][2] = {{0.343, 0.257}, {0.343, -0.257}, {-0.343, 0.257}, {-0.343, -0.257}};
-  for (int i = 0; i < 4; ++i) {
-    rwbc::plant_sim::WheelModule m;
-    m.leg_joint = std::string("leg_") + kModules[i] + "_joint";
-    m.steer_joint = std::string("steer_") + kModules[i] + "_joint";
-    m.wheel_joint = std::string("wheel_") + kModules[i] + "_joint";
-    m.nominal_contact_xy_m = {xy[i][0], xy[i][1]};
-    m.wheel_radius_m = 0.08;
-    config.wheel_modules.push_back(m);
-  }
-  for (const auto& [name, value] : kInitial) config.initial_positions.push_back({name, value});
-  return config;
-}
 
 struct ThrowResult {
   double zeta{0.0};
@@ -68,7 +48,7 @@ struct ThrowResult {
 
 ThrowResult Throw(double zeta) {
   rwbc::test::JustinCollision j;
-  auto plant = PlantSim::FromUrdfFile(kUrdf, PlantFor());
+  auto plant = PlantSim::FromUrdfFile(rwbc_test::kUrdf, rwbc_test::JustinPlant(kInitial));
   core::ControllerConfig config;
   config.collision = j.collision;
   auto controller =
@@ -95,14 +75,7 @@ ThrowResult Throw(double zeta) {
   core::References refs = controller->MakeReferences();
   core::Command command = controller->MakeCommand();
   ActuatorInput input = plant->ZeroInput();
-  auto read = [&] {
-    const auto& s = plant->sensors();
-    state.time = s.time_s;
-    for (int k = 0; k < j.model.nv(); ++k) {
-      state.q(k) = s.q[static_cast<std::size_t>(index[static_cast<std::size_t>(k)])];
-      state.v(k) = s.qd[static_cast<std::size_t>(index[static_cast<std::size_t>(k)])];
-    }
-  };
+  auto read = [&] { rwbc_test::ReadState(*plant, index, state, false); };
   read();
   ThrowResult run;
   run.zeta = zeta;
@@ -148,11 +121,7 @@ ThrowResult Throw(double zeta) {
       run.ok = false;
       break;
     }
-    for (int k = 0; k < j.model.nv(); ++k) {
-      input.tau[static_cast<std::size_t>(index[static_cast<std::size_t>(k)])] = command.tau(k);
-    }
-    input.position = command.position;
-    input.base_velocity = command.base_velocity_P;
+    rwbc_test::WriteCommand(command, index, input, false);
     if (!plant->Step(input).ok) {
       run.ok = false;
       break;
