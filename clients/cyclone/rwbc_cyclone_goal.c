@@ -3,7 +3,10 @@
  * Built from idl/rwbc.idl with Cyclone's idlc. Sends one TcpGoal on rwbc/goal/tcp (reliable),
  * reads rwbc/state (best-effort, as the service writes it) for the current TCP pose and the
  * tracking error, and follows rwbc/goal/status (reliable) until the goal succeeds, fails or the
- * timeout passes.
+ * timeout passes. Until the service's first answer the same sample is written again every 0.5 s
+ * (as rwbc-goal does): a reader that matched a moment after this writer can drop a sample written
+ * right after matching; the service answers a repeat (same id, stamp, content) without running
+ * the goal again.
  *
  * Network: if CYCLONEDDS_URI is not set, the client sets it to config/dds/cyclone-loopback.xml
  * (loopback only, unicast peer 127.0.0.1, no multicast) before creating its participant.
@@ -442,6 +445,9 @@ int main(int argc, char** argv) {
   const double limit = o.duration_s + o.timeout_s;
   double last_print = 0.0;
   start = now_s();
+  double last_send = start;
+  int answered = 0;
+  int sends = 1;
   while (rc == EXIT_TIMEOUT && now_s() - start < limit) {
     void* samples[8] = {NULL};
     dds_sample_info_t infos[8];
@@ -449,6 +455,7 @@ int main(int argc, char** argv) {
     for (int i = 0; i < n && rc == EXIT_TIMEOUT; ++i) {
       const rwbc_GoalStatus* s = samples[i];
       if (!infos[i].valid_data || s->goal_id != goal.goal_id) continue;
+      answered = 1;
       printf("goal %llu %s progress %.2f position_error %.4f m orientation_error %.4f rad%s%s\n",
              (unsigned long long)s->goal_id, state_name(s->status), s->progress,
              s->position_error_m, s->orientation_error_rad, s->reason[0] ? " reason: " : "",
@@ -470,6 +477,15 @@ int main(int argc, char** argv) {
       }
     }
     if (n > 0) dds_return_loan(status_reader, samples, n);
+    if (!answered && rc == EXIT_TIMEOUT && now_s() - last_send >= 0.5) {
+      w = dds_write(writer, &goal); /* the very same sample: the service answers a repeat */
+      if (w != DDS_RETCODE_OK) {
+        dds_delete(participant);
+        return fail(EXIT_ERROR, "dds_write (re-send): %s", dds_strretcode(w));
+      }
+      ++sends;
+      last_send = now_s();
+    }
     if (take_state(state_reader, &tcp, o.tcp, &found, &step) && found &&
         now_s() - last_print > 0.5) {
       const rwbc_Vector3* e = &tcp.position_error_m;
@@ -482,8 +498,10 @@ int main(int argc, char** argv) {
     if (rc == EXIT_TIMEOUT) dds_sleepfor(DDS_MSECS(5));
   }
   if (rc == EXIT_TIMEOUT) {
-    fprintf(stderr, "rwbc-cyclone-goal: error: goal %llu not finished within %.1f s\n",
-            (unsigned long long)goal.goal_id, limit);
+    fprintf(stderr,
+            "rwbc-cyclone-goal: error: goal %llu not finished within %.1f s (%s, sent %d times)\n",
+            (unsigned long long)goal.goal_id, limit, answered ? "answered" : "never answered",
+            sends);
   } else if (rc != EXIT_OK) {
     fprintf(stderr, "rwbc-cyclone-goal: error: goal %llu failed (exit %d)\n",
             (unsigned long long)goal.goal_id, rc);
