@@ -36,6 +36,7 @@ set_target_properties(rwbc_msgs PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 add_library(rwbc_dds
   dds/src/endpoint.cpp
+  dds/src/enum_names.cpp
   dds/src/participant.cpp
   dds/src/qos.cpp
   dds/src/shm_cleanup.cpp

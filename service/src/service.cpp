@@ -18,6 +18,7 @@
 #include "rwbc/core/algorithms.hpp"
 #include "rwbc/core/controller.hpp"
 #include "rwbc/core/model.hpp"
+#include "rwbc/dds/enum_names.hpp"
 #include "rwbc/dds/participant.hpp"
 #include "rwbc/dds/reader.hpp"
 #include "rwbc/dds/topic_name.hpp"
@@ -29,6 +30,9 @@
 
 namespace rwbc::service {
 namespace {
+
+using dds::GoalStateName;
+using dds::ModeName;
 
 using Clock = std::chrono::steady_clock;
 
@@ -84,20 +88,6 @@ std::uint64_t RealtimeNs() {
                                         .count());
 }
 
-const char* ModeName(rwbc::ServiceMode mode) {
-  switch (mode) {
-    case rwbc::SERVICE_MODE_INACTIVE:
-      return "INACTIVE";
-    case rwbc::SERVICE_MODE_ACTIVE:
-      return "ACTIVE";
-    case rwbc::SERVICE_MODE_GRAVITY_COMPENSATION:
-      return "GRAVITY_COMPENSATION";
-    case rwbc::SERVICE_MODE_FAULT:
-      return "FAULT";
-  }
-  return "?";
-}
-
 std::string Truncate(std::string s, std::size_t n) {
   if (s.size() > n) s.resize(n);
   return s;
@@ -130,24 +120,6 @@ core::ControllerConfig MakeControllerConfig(const config::RobotDescriptionConfig
 }
 
 double Wrap(double angle) { return std::remainder(angle, 2.0 * M_PI); }
-
-const char* GoalStateName(rwbc::GoalState state) {
-  switch (state) {
-    case rwbc::GOAL_STATE_ACCEPTED:
-      return "ACCEPTED";
-    case rwbc::GOAL_STATE_REJECTED:
-      return "REJECTED";
-    case rwbc::GOAL_STATE_ACTIVE:
-      return "ACTIVE";
-    case rwbc::GOAL_STATE_SUCCEEDED:
-      return "SUCCEEDED";
-    case rwbc::GOAL_STATE_PREEMPTED:
-      return "PREEMPTED";
-    case rwbc::GOAL_STATE_ABORTED:
-      return "ABORTED";
-  }
-  return "?";
-}
 
 /// A goal as the service knows it in its status memory: id and repeat key.
 struct GoalRef {

@@ -10,6 +10,7 @@
 #include <ctime>
 #include <stdexcept>
 
+#include "rwbc/dds/enum_names.hpp"
 #include "rwbc/dds/topic_name.hpp"
 
 namespace rwbc::clients {
@@ -143,37 +144,9 @@ int Fail(std::string_view tool, std::string_view reason, int code) {
   return code;
 }
 
-std::string_view ModeName(rwbc::ServiceMode mode) {
-  switch (mode) {
-    case rwbc::SERVICE_MODE_INACTIVE:
-      return "INACTIVE";
-    case rwbc::SERVICE_MODE_ACTIVE:
-      return "ACTIVE";
-    case rwbc::SERVICE_MODE_GRAVITY_COMPENSATION:
-      return "GRAVITY_COMPENSATION";
-    case rwbc::SERVICE_MODE_FAULT:
-      return "FAULT";
-  }
-  return "UNKNOWN";
-}
+std::string_view ModeName(rwbc::ServiceMode mode) { return dds::ModeName(mode); }
 
-std::string_view GoalStateName(rwbc::GoalState state) {
-  switch (state) {
-    case rwbc::GOAL_STATE_ACCEPTED:
-      return "ACCEPTED";
-    case rwbc::GOAL_STATE_REJECTED:
-      return "REJECTED";
-    case rwbc::GOAL_STATE_ACTIVE:
-      return "ACTIVE";
-    case rwbc::GOAL_STATE_SUCCEEDED:
-      return "SUCCEEDED";
-    case rwbc::GOAL_STATE_PREEMPTED:
-      return "PREEMPTED";
-    case rwbc::GOAL_STATE_ABORTED:
-      return "ABORTED";
-  }
-  return "UNKNOWN";
-}
+std::string_view GoalStateName(rwbc::GoalState state) { return dds::GoalStateName(state); }
 
 std::string_view GoalKindName(rwbc::GoalKind kind) {
   switch (kind) {

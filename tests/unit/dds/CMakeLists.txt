@@ -1,4 +1,5 @@
 add_executable(test_dds
+  test_enum_names.cpp
   test_latest_value.cpp
   test_loopback_profile.cpp
   test_pubsub.cpp

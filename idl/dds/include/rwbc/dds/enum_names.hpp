@@ -1,0 +1,14 @@
+#pragma once
+/// \file
+/// Printable names of the IDL's enums that the service and the clients both print (logs, status
+/// reasons, JSON). One place, so a new enumerator is named the same everywhere.
+#include "rwbc/dds/topics.hpp"
+
+namespace rwbc::dds {
+
+/// \return "INACTIVE", "ACTIVE", "GRAVITY_COMPENSATION", "FAULT", or "UNKNOWN".
+const char* ModeName(rwbc::ServiceMode mode);
+/// \return "ACCEPTED", "REJECTED", "ACTIVE", "SUCCEEDED", "PREEMPTED", "ABORTED", or "UNKNOWN".
+const char* GoalStateName(rwbc::GoalState state);
+
+}  // namespace rwbc::dds
