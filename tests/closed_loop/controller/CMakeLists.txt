@@ -7,3 +7,12 @@ target_compile_definitions(test_controller_closed_loop PRIVATE ${RWBC_TEST_DEFIN
   RWBC_TEST_OUTPUT_DIR="${CMAKE_BINARY_DIR}/test_output")
 gtest_discover_tests(test_controller_closed_loop DISCOVERY_TIMEOUT 60
   PROPERTIES TIMEOUT 600 LABELS "closed_loop;controller")
+
+# Fig. 16 as the service runs it: its start pose and collision model, 6 s cubic each way.
+add_executable(test_fig16_service_closed_loop test_fig16_service.cpp)
+target_link_libraries(test_fig16_service_closed_loop
+  PRIVATE rwbc::plant_sim rwbc::core rwbc::config GTest::gtest_main rwbc::warnings)
+target_compile_definitions(test_fig16_service_closed_loop PRIVATE ${RWBC_TEST_DEFINITIONS}
+  RWBC_TEST_OUTPUT_DIR="${CMAKE_BINARY_DIR}/test_output")
+gtest_discover_tests(test_fig16_service_closed_loop DISCOVERY_TIMEOUT 60
+  PROPERTIES TIMEOUT 600 LABELS "closed_loop;controller")
