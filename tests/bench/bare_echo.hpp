@@ -62,6 +62,15 @@ inline std::atomic<bool>& StopFlag() {
   return stop;
 }
 
+/// SIGINT and SIGTERM set StopFlag() (a benchmark's children and loops end cleanly).
+inline void InstallStopHandler() {
+  struct sigaction action {};
+  action.sa_handler = [](int /*signal*/) { StopFlag().store(true); };
+  sigemptyset(&action.sa_mask);
+  sigaction(SIGINT, &action, nullptr);
+  sigaction(SIGTERM, &action, nullptr);
+}
+
 inline std::string Profile() { return std::string(RWBC_CONFIG_DIR) + "/dds/loopback.xml"; }
 
 /// CLOCK_REALTIME in ns: the clock of Fast DDS's source timestamps.

@@ -76,8 +76,6 @@ using namespace std::chrono_literals;
 
 constexpr const char* kEchoTopics = "bench_e2e";
 
-extern "C" void OnStop(int /*signal*/) { StopFlag().store(true); }
-
 void Row(const char* name, const Figures& f) {
   std::printf("  %-50s %9.1f us %9.1f us %9.1f us  (n = %zu)\n", name, 1e6 * f.median, 1e6 * f.p99,
               1e6 * f.p999, f.n);
@@ -862,11 +860,7 @@ void Usage() {
 
 int main(int argc, char** argv) {
   std::setvbuf(stdout, nullptr, _IOLBF, 0);  // progress and errors interleave in order
-  struct sigaction action {};
-  action.sa_handler = OnStop;
-  sigemptyset(&action.sa_mask);
-  sigaction(SIGINT, &action, nullptr);
-  sigaction(SIGTERM, &action, nullptr);
+  InstallStopHandler();
   if (IsEchoChild(argc, argv)) return EchoChildMain(argv);
   Options o;
   try {

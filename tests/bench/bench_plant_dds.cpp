@@ -41,8 +41,6 @@ constexpr std::uint64_t kPlantSteps = 10000;
 constexpr int kEchoSamples = 10000;
 constexpr const char* kEchoTopics = "bench";
 
-extern "C" void OnStop(int /*signal*/) { StopFlag().store(true); }
-
 /// Round trips of the bare echo, seconds. Empty on failure.
 std::vector<double> BareEchoRoundTrips(std::uint32_t domain, const std::string& self,
                                        const std::string& log, EchoLoad load = {}) {
@@ -104,11 +102,7 @@ PlantRun LockStepPlant(std::uint32_t domain, const std::string& dir,
 }  // namespace
 
 int main(int argc, char** argv) {
-  struct sigaction action {};
-  action.sa_handler = OnStop;
-  sigemptyset(&action.sa_mask);
-  sigaction(SIGINT, &action, nullptr);
-  sigaction(SIGTERM, &action, nullptr);
+  InstallStopHandler();
   if (IsEchoChild(argc, argv)) return EchoChildMain(argv);
   // Optional: --config PLANT_YAML (default: the shipped config/robots/justin/plant.yaml).
   const std::string plant_config =
