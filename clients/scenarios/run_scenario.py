@@ -12,9 +12,10 @@ Scenarios (Dietrich et al. 2012):
   reach-and-return  right TCP 0.25 m forward and 0.15 m up, then back to the start pose (the demo)
   fig14             right TCP set-point step of 0.2 m forward (x, streamed), the impedance's step
                     response
-  fig16             right TCP 1 m forward and back on cubic trajectories (the base has to move);
-                    checked like the paper's Fig. 16: tracking error bounded, back at the start
-                    pose, the upper body in another configuration (null-space reconfiguration)
+  fig16             right TCP 1 m forward and back on cubic trajectories (the base has to move),
+                    the left TCP impedance released (live gains); checked like the paper's
+                    Fig. 16: tracking error bounded, back at the start pose, the upper body in
+                    another configuration (null-space reconfiguration)
   fig17             hold, pushes on the right TCP at t = 1 s and 5 s (rwbc-push)
 
 Python standard library plus Debian's python3-matplotlib only.
@@ -271,6 +272,12 @@ class Run:
         _, out = self.client("rwbc-cmd", name, *extra, *self.connection(), "--timeout", "20")
         self.log(f"rwbc-cmd {name}: {out.strip()}")
 
+    def gains(self, *assignments, ramp_s=0.5):
+        """One atomic live gain update (rwbc-gains set), waited for."""
+        _, out = self.client("rwbc-gains", "set", *assignments, "--ramp", str(ramp_s),
+                             *self.connection(), "--timeout", "20")
+        self.log(f"rwbc-gains set {' '.join(assignments)} (ramp {ramp_s} s): accepted")
+
     def state(self):
         _, out = self.client("rwbc-echo", "state", "--count", "1", *self.connection(),
                              "--timeout", "20")
@@ -434,6 +441,13 @@ def scenario_fig16(run):
     # (it would abort it 3 s after the end: the impedance has no integrator and the latched left
     # TCP and base posture hold the base back, so more than the 1 cm tolerance remains); the far
     # goal is then preempted by the return. evaluate_fig16 judges it as the paper's Fig. 16.
+    # The paper commands the right TCP only. The service latches every other reference in the
+    # world at ACTIVATE, and a left hand held in the world at 500 N/m (level 1) holds the whole
+    # body back: the right TCP then ends 0.14 m short of the far point (max error 0.156 m,
+    # tests/closed_loop/controller/test_fig16_service.cpp). Here the left TCP impedance is
+    # released by a live gain update, so the left arm rides along on its joint posture.
+    run.gains("cartesian.left.weight=0")
+    run.wait_sim(1.0)
     run.tcp_goal("1 m forward", [1.0, 0.0, 0.0], True, 6.0, must_succeed=False, wait="accepted")
     run.wait_sim(7.0)
     run.tcp_goal("back", [p0["x"], p0["y"], p0["z"]], False, 6.0,
@@ -463,11 +477,12 @@ def evaluate_fig16(run, state):
     if forward:
         run.check("right TCP error at the far point (end of the forward goal)",
                   state["right_pos_err"][forward[-1]], "reported", True, "m",
-                  "when the service ended it: a PD impedance, the left TCP and the base "
-                  "posture hold the base back")
+                  "when the return preempted it: a PD impedance; the base posture holds the "
+                  "base back")
     left = state.get("left_pos_err", [])[first:]
     if left:
-        run.check("left TCP max error (held in the world)", max(left), "reported", True, "m")
+        run.check("left TCP max distance from its start (impedance released)", max(left),
+                  "reported", True, "m")
     travel = max(abs(x - state["base_x"][initial]) for x in state["base_x"][first:])
     run.check("base travel in x", travel, "> 0.1", travel > 0.1, "m", "the base has to move")
     joints = [c for c in state if c.startswith("q_")]

@@ -49,9 +49,12 @@ manipulability:
   # torso and arm limits (tests/unit/controller/test_passivity.cpp, ThresholdIsTheFifteenPercentQuantile:
   # 0.001205; median 0.0039).
   threshold: 0.0012  # m^6, [1e-9, 10.0]: activation threshold m0 of sqrt(det(J J^T)) (scaled arm Jacobian)
-  # k_m = 50 (was 10): the far-goal swing reaches the floor within ~60 ms; the potential and its
-  # damping must stop it there (far-goal test: min m / m0 was 0.32 at 10, 0.56 at 50).
-  gain: 50.0  # Nm, [0.0, 200.0]: manipulability potential gain k_m
+  # k_m = 150 (was 50, before that 10): the potential must keep a stretched arm out of the grad m
+  # row's band. At 50 Fig. 16 as the service runs it (1 m forward, 6 s) cycled at the far point,
+  # the base swinging 0.58..0.92 m with the row at activation 0.4..0.59; at 150 it settles with
+  # m / m0 >= 0.79 (tests/closed_loop/controller/test_fig16_service.cpp). Far-goal test: min
+  # m / m0 was 0.32 at 10, 0.56 / 0.60 at 50, 0.58 / 0.73 at 150; Fig. 14, 16, 17 unchanged.
+  gain: 150.0  # Nm, [0.0, 200.0]: manipulability potential gain k_m
   length_scale: 0.4  # m, [0.01, 5.0]: length that scales the angular rows of the arm Jacobian
   damping_ratio: 0.7  # 1, [0.0, 2.0]: manipulability damping ratio
   weight: 1.0  # 1, [0.0, 1.0]: manipulability avoidance on / off

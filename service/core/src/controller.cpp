@@ -435,9 +435,14 @@ Status Controller::Step(const Model& model, const RobotState& state, const Refer
   const TaskContext ctx{model, ws, mt_ws_->M, Mt_factor_, state.q, state.v, p_, dt};
   Diagnostics& diag = command.diagnostics;
 
-  // Level-1 projector of the stacked TCP Jacobian (§3).
+  // Level-1 projector of the stacked TCP Jacobian (§3), each TCP's rows activated by its
+  // weight: a TCP switched off (cartesian.*.weight 0) hands its arm to level 2 (posture)
+  // instead of leaving it free in its task space.
+  Eigen::Matrix<double, kMaxTaskRows, 1> tcp_activation;
+  tcp_activation.head<6>().setConstant(p_[ParamId::kCartesianRightWeight]);
+  tcp_activation.tail<6>().setConstant(p_[ParamId::kCartesianLeftWeight]);
   projector_.UpdateWithMinvJT(J_tcp_, Minv_JtcpT_, config_.projector,
-                              p_[ParamId::kHierarchyRegularisation]);
+                              p_[ParamId::kHierarchyRegularisation], tcp_activation);
   clock.Mark(Stage::kProjector);
 
   // Level 1: gravity and both Cartesian impedances (§2), superposed.

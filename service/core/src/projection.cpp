@@ -21,7 +21,14 @@ bool TaskSpaceProjector::Update(const Eigen::Ref<const Matrix12Xd>& J,
 bool TaskSpaceProjector::UpdateWithMinvJT(const Eigen::Ref<const Matrix12Xd>& J,
                                           const Eigen::Ref<const MatrixX12d>& Minv_JT,
                                           ProjectorType type, double eps2) noexcept {
+  return UpdateWithMinvJT(J, Minv_JT, type, eps2, Eigen::Matrix<double, kMaxTaskRows, 1>::Ones());
+}
+
+bool TaskSpaceProjector::UpdateWithMinvJT(
+    const Eigen::Ref<const Matrix12Xd>& J, const Eigen::Ref<const MatrixX12d>& Minv_JT,
+    ProjectorType type, double eps2, const Eigen::Matrix<double, kMaxTaskRows, 1>& a) noexcept {
   type_ = type;
+  a_ = a.cwiseMax(0.0).cwiseMin(1.0);
   valid_ = false;
   if (type == ProjectorType::kNone) return true;
   J_ = J;
@@ -31,14 +38,16 @@ bool TaskSpaceProjector::UpdateWithMinvJT(const Eigen::Ref<const Matrix12Xd>& J,
     Minv_JT_ = Minv_JT;
   }
   G_.noalias() = J_ * Minv_JT_;
-  Matrix12d B = 0.5 * (G_ + G_.transpose());
+  // B = A G A + (I − A) diag(G) (§4 with the task weights as activations; B = G at A = I).
+  Matrix12d B = a_.asDiagonal() * (0.5 * (G_ + G_.transpose())) * a_.asDiagonal();
   for (int r = 0; r < kMaxTaskRows; ++r) {
     if (J_.row(r).squaredNorm() == 0.0) {
       B.row(r).setZero();
       B.col(r).setZero();
       B(r, r) = 1.0;
+      a_(r) = 0.0;
     } else {
-      B(r, r) += eps2;
+      B(r, r) += (1.0 - a_(r)) * G_(r, r) + eps2;
     }
   }
   Lambda_ldlt_.compute(B);
@@ -48,17 +57,18 @@ bool TaskSpaceProjector::UpdateWithMinvJT(const Eigen::Ref<const Matrix12Xd>& J,
 
 void TaskSpaceProjector::Apply(Eigen::Ref<Eigen::VectorXd> tau) const noexcept {
   if (!valid_) return;
-  // N τ = τ − Jᵀ Λ (J M̃⁻¹ τ), and J M̃⁻¹ τ = (M̃⁻¹ Jᵀ)ᵀ τ since M̃ is symmetric.
-  const Eigen::Matrix<double, kMaxTaskRows, 1> y = Minv_JT_.transpose() * tau;
-  const Eigen::Matrix<double, kMaxTaskRows, 1> f = Lambda_ldlt_.solve(y);
+  // N τ = τ − Jᵀ A B⁻¹ A (J M̃⁻¹ τ) (Λ = B⁻¹ at A = I), and J M̃⁻¹ τ = (M̃⁻¹ Jᵀ)ᵀ τ since M̃
+  // is symmetric.
+  const Eigen::Matrix<double, kMaxTaskRows, 1> y = a_.cwiseProduct(Minv_JT_.transpose() * tau);
+  const Eigen::Matrix<double, kMaxTaskRows, 1> f = a_.cwiseProduct(Lambda_ldlt_.solve(y));
   tau.noalias() -= J_.transpose() * f;
 }
 
 void TaskSpaceProjector::ApplyTranspose(Eigen::Ref<Eigen::VectorXd> v) const noexcept {
   if (!valid_) return;
-  // Nᵀ v = v − M̃⁻¹ Jᵀ Λ J v.
-  const Eigen::Matrix<double, kMaxTaskRows, 1> y = J_ * v;
-  const Eigen::Matrix<double, kMaxTaskRows, 1> f = Lambda_ldlt_.solve(y);
+  // Nᵀ v = v − M̃⁻¹ Jᵀ A B⁻¹ A J v (Λ = B⁻¹ at A = I).
+  const Eigen::Matrix<double, kMaxTaskRows, 1> y = a_.cwiseProduct(J_ * v);
+  const Eigen::Matrix<double, kMaxTaskRows, 1> f = a_.cwiseProduct(Lambda_ldlt_.solve(y));
   v.noalias() -= Minv_JT_ * f;
 }
 

@@ -3,21 +3,25 @@
 // activation (left TCP, torso frame, base pose held in the world), the right TCP 1 m forward at
 // the start height on a 6 s cubic, held, and back on a 6 s cubic.
 //
-// DISABLED: with the paper's law and controller.yaml's gains the far point does not settle and
-// the return can end 0.116 m off (measured below); no setting of controller.yaml and
-// nullspace_velocity_damping was found that settles here and keeps Fig. 14/16/far goals.
-// Measured with the defaults (10 s hold): the right arm sits on its manipulability band (∇m row
-// activation 0.4-0.58) while the base is 0.6-0.9 m forward and the world-held
-// left TCP, torso frame and base pose pull it back; the base swings 0.579..0.921 m (period
-// ~6 s), the right TCP error 0.10..0.28 m, the left TCP is up to 0.29 m off; it stops in the
-// base's virtual stiction (|τ_b,xy| = 9.9 N < F_s = 10 N) at x = 0.921 m. From there the
-// return ends 0.116 m off (z +0.112 m; base stuck at x = 0.40 m with τ_b,x = -9.95 N: the base
-// pose spring, 20 N/m · 0.40 m = 8 N, stays below F_s; torso_joint_3 at 0.142 rad), the
-// service's result. manipulability.weight = 0 settles (base 0.725 m, error 0.150 m) and
-// manipulability.threshold = 0.0005 settles (0.787 m, 0.127 m; return 5 mm), so the swing is the
-// ∇m row of the continuous projector (likely mechanism: the TCP spring it projects, (1 - a(m))
-// along ∇m, is not the gradient of a potential, so it can feed a cycle). With nullspace_velocity_damping on the
-// cycle does not stop (0.53..0.86 m over 40 s) although the return ends within 4.3 mm.
+// Measured history: with manipulability.gain k_m = 50 the right arm sat on its manipulability
+// band (∇m row activation 0.4-0.59, m/m0 down to 0.67) at the far point and the base swung
+// 0.58..0.92 m with a period of about 6 s, never settling; the return then ended 0.116 m off.
+// The base's stiction is not the cause (force_threshold 0: it settles at 0.93 m, but the return
+// still ends 0.115 m off); the row of the continuous projector is: with the row gone
+// (manipulability_constraint false, the paper's level-2 manipulability) it settles but the arm
+// is stretched to m/m0 = 0.09. A stiffer potential keeps the arm out of the row's band:
+// k_m = 100 settles (m/m0 >= 0.76, activation <= 0.33), 150 (the default now) settles with
+// m/m0 >= 0.79, activation <= 0.23, the base at 0.689 m, the right TCP 0.142 m short of the far
+// point (the world-held left TCP, torso frame and base pose pull back) and the return within
+// 4.9 mm.
+// Not cured, only kept away: at k_m = 150 the cycle comes back when the torso impedance is off
+// (torso.weight 0: base 0.51..0.81 m; with base_pose.weight 0 as well: 0.63..0.82 m). Tried
+// there, none settles: base stiction 0; k_m 200; the row's onset moved to 0.6 m0 (the row never
+// activates, the base still cycles 0.60..0.80 m: the potential above the TCPs is enough);
+// passing the TCP damping around N_c. manipulability.weight 0 settles (m/m0 0.013). So the loop
+// is the arm's manipulability potential, the TCP spring and the velocity-commanded base, not
+// the projector row alone; the left TCP matters most (cartesian.left.weight 0: far-point error
+// 7 mm, but the base still creeps 1.5 cm over the last 3 s).
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -67,8 +71,7 @@ class Fig16Service : public ::testing::Test {
     core::ControllerConfig config;
     config.collision = rwbc::config::LoadCollisionModel(
         std::string(RWBC_CONFIG_DIR) + "/robots/justin/collision.yaml", *model_);
-    controller_ =
-        std::make_unique<core::Controller>(core::Controller::Configure(*model_, config));
+    controller_ = std::make_unique<core::Controller>(core::Controller::Configure(*model_, config));
     for (int k = 0; k < model_->nv(); ++k) {
       const auto j = plant_->FindJoint(model_->coordinate_names()[k]);
       ASSERT_TRUE(j.has_value()) << model_->coordinate_names()[k];
@@ -101,11 +104,12 @@ class Fig16Service : public ::testing::Test {
   core::References refs_;
   core::Command command_;
   rwbc::plant_sim::ActuatorInput input_;
+  core::Matrix6Xd J_left_;
 };
 
 // 6 s out, 10 s hold (settled: base and right TCP error move less than 1 cm over its last 3 s),
 // 6 s back, 3 s: the right TCP within 1 cm of its start.
-TEST_F(Fig16Service, DISABLED_SixSecondCubicsSettleAtTheFarPointAndReturn) {
+TEST_F(Fig16Service, SixSecondCubicsSettleAtTheFarPointAndReturn) {
   const int right = model_->FrameIndex("right_tcp");
   const int left = model_->FrameIndex("left_tcp");
   const int base_x = model_->CoordinateIndex("base_x_joint");
@@ -126,6 +130,7 @@ TEST_F(Fig16Service, DISABLED_SixSecondCubicsSettleAtTheFarPointAndReturn) {
          "manipulability_activation_right,limit_rows\n";
   bool started_out = false;
   bool started_back = false;
+  double min_manipulability = 1e9, max_activation = 0.0;
   double base_lo = 1e9, base_hi = -1e9, error_lo = 1e9, error_hi = 0.0, max_error = 0.0;
   int step = 0;
   while (state_.time < t_end) {
@@ -149,6 +154,8 @@ TEST_F(Fig16Service, DISABLED_SixSecondCubicsSettleAtTheFarPointAndReturn) {
       error_hi = std::max(error_hi, error);
     }
     const auto& d = command_.diagnostics;
+    min_manipulability = std::min(min_manipulability, d.manipulability[0]);
+    max_activation = std::max(max_activation, d.manipulability_activation[0]);
     if (step++ % 10 == 0) {
       csv << state_.time << ',' << error << ','
           << (ws_->X_WF[left].translation() - left_start.p_W).norm() << ',' << state_.q(base_x)
@@ -160,12 +167,71 @@ TEST_F(Fig16Service, DISABLED_SixSecondCubicsSettleAtTheFarPointAndReturn) {
   const double final_error = (ws_->X_WF[right].translation() - start.p_W).norm();
   std::printf(
       "Fig. 16 (service, 6 s): max tracking error %.4f m; last 3 s of the hold: base x %.3f..%.3f "
-      "m, right TCP error %.4f..%.4f m; final error %.4f m, base x %.3f m\n  %s\n",
+      "m, right TCP error %.4f..%.4f m; final error %.4f m, base x %.3f m; right arm min m/m0 "
+      "%.3f, max grad m row activation %.3f\n  %s\n",
       max_error, base_lo, base_hi, error_lo, error_hi, final_error, state_.q(base_x),
-      csv_path.c_str());
+      min_manipulability / params_.target()[core::ParamId::kManipulabilityThreshold],
+      max_activation, csv_path.c_str());
   EXPECT_LT(base_hi - base_lo, 0.01);
   EXPECT_LT(error_hi - error_lo, 0.01);
   EXPECT_LT(final_error, 0.01);
+}
+
+// The left TCP switched off by a live gain update (cartesian.left.weight 0, ramped over 0.5 s),
+// then Fig. 16's right-TCP motion. The switched-off TCP's rows leave the level-1 projector with
+// its weight, so the left arm is held by the joint posture (level 2) and rides along with the
+// body. Before (rows kept at full weight) its task space was left to nothing: through the
+// service the left TCP wandered 2.3 m and ended 1.48 m and 2.4 rad off.
+TEST_F(Fig16Service, ASwitchedOffTcpLeavesItsArmToThePosture) {
+  const int right = model_->FrameIndex("right_tcp");
+  const int left = model_->FrameIndex("left_tcp");
+  core::ParameterSet set = params_.target();
+  set[core::ParamId::kCartesianLeftWeight] = 0.0;
+  ASSERT_FALSE(params_.Request(set, state_.time, 0.5).has_value());
+  std::vector<int> left_arm;
+  for (int k = 0; k < model_->nv(); ++k) {
+    if (model_->coordinate_names()[k].rfind("left_arm_joint_", 0) == 0) left_arm.push_back(k);
+  }
+  ASSERT_EQ(left_arm.size(), 7u);
+  J_left_ = core::Matrix6Xd::Zero(6, model_->nv());
+  const core::Pose start = refs_.tcp[0].target();
+  core::Pose far = start;
+  far.p_W.x() += 1.0;
+  const double duration = 6.0;
+  const double t_out = state_.time + 1.0;
+  const double t_back = t_out + duration + 1.0;
+  const double t_end = t_back + duration + 3.0;
+  bool started_out = false;
+  bool started_back = false;
+  double max_error = 0.0, max_posture_error = 0.0, max_left_speed = 0.0;
+  while (state_.time < t_end) {
+    if (!started_out && state_.time >= t_out) {
+      refs_.tcp[0].Start(start, far, state_.time, duration, core::TimeLaw::kCubic);
+      started_out = true;
+    }
+    if (!started_back && state_.time >= t_back) {
+      refs_.tcp[0].Start(far, start, state_.time, duration, core::TimeLaw::kCubic);
+      started_back = true;
+    }
+    ASSERT_EQ(Tick(), core::Status::kOk) << "at t = " << state_.time;
+    core::ForwardKinematics(*model_, *ws_, state_.q);
+    max_error = std::max(
+        max_error,
+        (ws_->X_WF[right].translation() - refs_.tcp[0].Sample(state_.time).pose.p_W).norm());
+    for (int k : left_arm) {
+      max_posture_error = std::max(max_posture_error, std::abs(state_.q(k) - refs_.q_posture(k)));
+    }
+    core::ComputeFrameJacobian(*model_, *ws_, left, J_left_);
+    max_left_speed = std::max(max_left_speed, (J_left_.topRows<3>() * state_.v).norm());
+  }
+  const double final_error = (ws_->X_WF[right].translation() - start.p_W).norm();
+  std::printf(
+      "Fig. 16 (service, 6 s), left TCP off: right TCP max tracking error %.4f m, final %.4f m; "
+      "left arm max |q - q_posture| %.3f rad, left TCP max speed %.3f m/s\n",
+      max_error, final_error, max_posture_error, max_left_speed);
+  EXPECT_LT(max_error, 0.08);
+  EXPECT_LT(final_error, 0.01);
+  EXPECT_LT(max_posture_error, 0.3);
 }
 
 }  // namespace

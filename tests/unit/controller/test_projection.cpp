@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/LU>
+#include <algorithm>
 #include <random>
 
 #include "rwbc/core/projection.hpp"
@@ -83,6 +84,62 @@ TEST(Projection, ZeroRowsAreDecoupled) {
   const Eigen::MatrixXd expected = Eigen::MatrixXd::Identity(kN, kN) -
                                    J6.transpose() * (J6 * MinvJT).inverse() * MinvJT.transpose();
   EXPECT_LT((N - expected).norm(), 1e-9);
+}
+
+// A TCP's weight activates its rows: weights 1 give the full projector, a weight 0 the
+// projector of the other TCP alone (its arm goes to level 2), continuous in between, and Nᵀ
+// stays the transpose of N.
+TEST(Projection, TaskWeightsActivateTheirRowsContinuously) {
+  const Problem p = MakeProblem(8);
+  using Vector12d = Eigen::Matrix<double, kMaxTaskRows, 1>;
+  const auto dense = [&](const Vector12d& a) {
+    TaskSpaceProjector P(kN);
+    EXPECT_TRUE(P.UpdateWithMinvJT(p.J, p.llt.solve(p.J.transpose()),
+                                   ProjectorType::kDynamicallyConsistent, 0.0, a));
+    return Dense(P);
+  };
+  TaskSpaceProjector full(kN);
+  ASSERT_TRUE(full.Update(p.J, p.llt, ProjectorType::kDynamicallyConsistent, 0.0));
+  EXPECT_LT((dense(Vector12d::Ones()) - Dense(full)).norm(), 1e-9);
+
+  Problem right_only = p;
+  right_only.J.bottomRows<6>().setZero();
+  TaskSpaceProjector right(kN);
+  ASSERT_TRUE(right.Update(right_only.J, p.llt, ProjectorType::kDynamicallyConsistent, 0.0));
+  Vector12d a = Vector12d::Ones();
+  a.tail<6>().setZero();
+  const Eigen::MatrixXd N_off = dense(a);
+  EXPECT_LT((N_off - Dense(right)).norm(), 1e-9);
+
+  // Continuous, with no jump anywhere in [0, 1]: the largest change between neighbouring
+  // weights shrinks with the grid (a jump would not).
+  const auto largest_step = [&](int steps) {
+    double largest = 0.0;
+    Vector12d w = a;
+    Eigen::MatrixXd previous = N_off;
+    for (int k = 1; k <= steps; ++k) {
+      w.tail<6>().setConstant(static_cast<double>(k) / steps);
+      const Eigen::MatrixXd N = dense(w);
+      largest = std::max(largest, (N - previous).norm());
+      previous = N;
+    }
+    EXPECT_LT((previous - Dense(full)).norm(), 1e-9);
+    return largest;
+  };
+  const double coarse = largest_step(100);
+  const double fine = largest_step(1000);
+  EXPECT_GT(coarse, 0.0);
+  EXPECT_LT(fine, 0.2 * coarse) << "coarse " << coarse << ", fine " << fine;
+
+  a.tail<6>().setConstant(0.3);
+  TaskSpaceProjector P(kN);
+  ASSERT_TRUE(P.UpdateWithMinvJT(p.J, p.llt.solve(p.J.transpose()),
+                                 ProjectorType::kDynamicallyConsistent, 0.0, a));
+  const Eigen::MatrixXd N = Dense(P);
+  Eigen::VectorXd v = Eigen::VectorXd::LinSpaced(kN, -1.0, 1.0);
+  const Eigen::VectorXd expected = N.transpose() * v;
+  P.ApplyTranspose(v);
+  EXPECT_LT((v - expected).norm(), 1e-10);
 }
 
 Eigen::MatrixXd DenseContinuous(ContinuousProjector& C) {

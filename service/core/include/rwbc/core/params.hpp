@@ -69,7 +69,7 @@ namespace rwbc::core {
   X(kJointLimitsWeight, "joint_limits.weight", "1", 0.0, 1.0, 1.0, "end stops on / off")          \
   X(kManipulabilityThreshold, "manipulability.threshold", "m^6", 1e-9, 10.0, 1.2e-3,              \
     "activation threshold m0 of sqrt(det(J J^T)) (scaled arm Jacobian)")                          \
-  X(kManipulabilityGain, "manipulability.gain", "Nm", 0.0, 200.0, 50.0,                           \
+  X(kManipulabilityGain, "manipulability.gain", "Nm", 0.0, 200.0, 150.0,                          \
     "manipulability potential gain k_m")                                                          \
   X(kManipulabilityLengthScale, "manipulability.length_scale", "m", 0.01, 5.0, 0.4,               \
     "length that scales the angular rows of the arm Jacobian")                                    \

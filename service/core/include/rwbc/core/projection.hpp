@@ -40,6 +40,13 @@ class TaskSpaceProjector {
   bool UpdateWithMinvJT(const Eigen::Ref<const Matrix12Xd>& J,
                         const Eigen::Ref<const MatrixX12d>& Minv_JT, ProjectorType type,
                         double eps2) noexcept;
+  /// As UpdateWithMinvJT, with an activation a_r ∈ [0, 1] per row (a task's weight), in the form
+  /// of the continuous projector (§4): N = I − Jᵀ A B⁻¹ A J M̃⁻¹, B = A G A + (I − A) diag(G) + ε².
+  /// a = 1 gives the projector above; a row at a = 0 decouples exactly, so the null space of a
+  /// task switched off is handed to level 2 instead of being left uncontrolled, without a jump.
+  bool UpdateWithMinvJT(const Eigen::Ref<const Matrix12Xd>& J,
+                        const Eigen::Ref<const MatrixX12d>& Minv_JT, ProjectorType type,
+                        double eps2, const Eigen::Matrix<double, kMaxTaskRows, 1>& a) noexcept;
 
   /// tau ← N tau. \warning call Update first.
   void Apply(Eigen::Ref<Eigen::VectorXd> tau) const noexcept;
@@ -57,6 +64,7 @@ class TaskSpaceProjector {
   MatrixX12d Minv_JT_;
   Matrix12d G_{Matrix12d::Zero()};
   Eigen::LDLT<Matrix12d> Lambda_ldlt_{kMaxTaskRows};
+  Eigen::Matrix<double, kMaxTaskRows, 1> a_{Eigen::Matrix<double, kMaxTaskRows, 1>::Ones()};
   ProjectorType type_{ProjectorType::kNone};
   bool valid_{false};
 };
