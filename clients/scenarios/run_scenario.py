@@ -31,6 +31,7 @@ import shlex
 import signal
 import subprocess
 import sys
+import threading
 import time
 
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -491,17 +492,97 @@ def evaluate_fig16(run, state):
               reconfiguration > 0.05, "rad", f"{len(joints)} joints: null-space reconfiguration")
 
 
-EVALUATIONS = {"fig16": evaluate_fig16}
+def goal_rows(run, state, label):
+    """Indices of the state rows that carry the right-TCP goal `label` (by goal id)."""
+    ids = [float(g["goal_id"]) for g in run.goal_results if g["label"] == label and
+           g.get("goal_id")]
+    return [i for i, v in enumerate(state.get("right_goal_id", [])) if ids and v == ids[0]]
+
+
+def evaluate_fig14(run, state):
+    """The paper's Fig. 14 in figures (issue 4, tests/closed_loop/controller/test_fig14_step.cpp):
+    after the 0.2 m step the position error is within 1 cm of its final value by 0.5 s and stays
+    there; overshoot and steady-state error are reported."""
+    rows = goal_rows(run, state, "step 0.2 m")
+    if not rows:
+        run.check("fig14 step in rwbc/state", 0, "> 0 rows", False,
+                  note="the step goal's id never appears in the recorded state")
+        return
+    # The state carries the goal's id until it succeeds; the set-point stays to the end.
+    rows = range(rows[0], len(state["t_s"]))
+    t, e, ex = state["t_s"], state["right_pos_err"], state["right_ex"]
+    t0 = t[rows[0]]
+    tail = [e[i] for i in rows if t[i] >= t[rows[-1]] - 0.3]
+    final = sum(tail) / len(tail)
+    late = [abs(e[i] - final) for i in rows if t[i] >= t0 + 0.5]
+    settle = max(late) if late else math.nan
+    run.check("max |e - e_final| after 0.5 s", settle, 0.01, settle < 0.01, "m",
+              "position error desired - actual, from the first state row of the step")
+    overshoot = max(0.0, -min(ex[i] for i in rows))
+    run.check("overshoot in x", overshoot, "reported", True, "m", "paper: noticeable")
+    run.check("steady-state error", final, "reported", True, "m",
+              "mean over the last 0.3 s: a PD impedance has no integrator")
+
+
+def evaluate_fig17(run, state):
+    """The paper's Fig. 17 in figures (issue 4, tests/closed_loop/controller/test_paper_figures.cpp
+    Fig17PushesOnTheRightTcp): at the end of each push the right TCP is deflected within 20 % of
+    F / K_t, and 2.5 s after the release it is back within 1 cm and 1 degree."""
+    k_t = 500.0  # controller.yaml's cartesian.right.stiffness_translational
+    pushes = [e for e in run.events if e["label"].startswith("push")]
+    if len(pushes) != len(FIG17_PUSHES):
+        run.check("fig17 pushes applied", len(pushes), len(FIG17_PUSHES), False)
+        return
+    t, e, r = state["t_s"], state["right_pos_err"], state["right_rot_err"]
+
+    def at(time_s):
+        i = min(range(len(t)), key=lambda k: abs(t[k] - time_s))
+        return e[i], r[i], abs(t[i] - time_s)
+
+    for event, (label, force, duration) in zip(pushes, FIG17_PUSHES):
+        expected = math.sqrt(sum(f * f for f in force)) / k_t
+        deflection, _, gap = at(event["sim_time_s"] + duration)
+        rel = (deflection - expected) / expected
+        run.check(f"push '{label}' deflection vs F/K = {expected:.4f} m", rel, "within 20 %",
+                  abs(rel) <= 0.2 and gap < 0.05, "1", f"{deflection:.4f} m at the push's end")
+        residual, rot, gap = at(event["sim_time_s"] + duration + 2.5)
+        run.check(f"push '{label}' residual 2.5 s after the release", residual, 0.01,
+                  residual < 0.01 and math.degrees(rot) < 1.0 and gap < 0.05, "m",
+                  f"orientation {math.degrees(rot):.3f} deg (limit 1 deg)")
+
+
+EVALUATIONS = {"fig14": evaluate_fig14, "fig16": evaluate_fig16, "fig17": evaluate_fig17}
+
+
+# label ("t = <s> s" after the scenario's t = 0), force (N, world), duration (s)
+FIG17_PUSHES = (("t = 1 s", [0.0, 40.0, 0.0], 0.5), ("t = 5 s", [40.0, 0.0, -20.0], 0.5))
 
 
 def scenario_fig17(run):
     # t = 0 a few seconds of plant time ahead: rwbc-push needs about a second of wall time to
     # discover the plant, and the lock-step plant runs faster than real time here (the first
     # push came 1.6 s late with t = 0 now).
-    t0 = run.sim_time() + 3.0
-    run.push("t = 1 s", t0 + 1.0, [0.0, 40.0, 0.0], 0.5)
-    run.push("t = 5 s", t0 + 5.0, [40.0, 0.0, -20.0], 0.5)
-    run.wait_sim(3.0)
+    # Both rwbc-push clients start now and wait for their sim times, so neither discovers the
+    # plant late (one after the other, the second push came 8.8 s late: the lock-step plant runs
+    # about 3x faster than real time here while a client discovers it).
+    t0 = run.sim_time() + 6.0
+    errors = []
+
+    def push(label, force, duration):
+        try:
+            run.push(label, t0 + float(label.split()[2]), force, duration)
+        except ScenarioError as e:
+            errors.append(e)
+
+    pushes = [threading.Thread(target=push, args=p) for p in FIG17_PUSHES]
+    for p in pushes:
+        p.start()
+    for p in pushes:
+        p.join()
+    if errors:
+        raise errors[0]
+    run.events.sort(key=lambda e: e["sim_time_s"])
+    run.wait_sim(3.5)  # the last push's residual is read 2.5 s after its release
 
 
 SCENARIO_FUNCTIONS = {

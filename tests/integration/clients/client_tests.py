@@ -292,25 +292,28 @@ def test_scenario(env):
         path = os.path.join(out, "reach-and-return", png)
         check(os.path.getsize(path) > 1000, f"{png} missing or empty")
     check("result: OK, all goals reached" in r.stdout, "the summary does not report the goals reached")
-    # fig16 (the paper's 1 m forward and back) runs with its own plant world (no table) and
-    # service bound; its Fig. 16 figures are computed and its plots drawn. Whether the controller
-    # meets them is printed, not asserted: on this tree the return ends 0.12 m off the start pose
-    # and the tracking error reaches 0.26 m (> 0.15 m), see the summary.
-    r = subprocess.run([python, script, "fig16", "--build-dir", os.path.dirname(env.bin),
-                        "--out", out, "--domain", str(env.domain)],
-                       env=env.env, capture_output=True, text=True, timeout=900)
+    # The paper's experiments through the real processes, each judged by its own figures
+    # (run_scenario.py's evaluate_fig14/16/17: the limits of issue 4's in-process tests).
+    # fig16 runs with its own plant world (no table), service bound and the left TCP released.
+    r = subprocess.run([python, script, "fig14", "fig16", "fig17", "--build-dir",
+                        os.path.dirname(env.bin), "--out", out, "--domain", str(env.domain)],
+                       env=env.env, capture_output=True, text=True, timeout=1200)
     print(r.stdout, r.stderr, flush=True)
-    with open(os.path.join(out, "fig16", "summary.json")) as f:
-        s = json.load(f)
-    for png in ("tcp_error.png", "task_torques.png", "base_motion.png"):
-        path = os.path.join(out, "fig16", png)
-        check(os.path.getsize(path) > 1000, f"fig16 {png} missing or empty")
-    checks = {c["name"]: c for c in s["checks"]}
-    check(len(checks) == 5, f"fig16: expected its 5 figures, got {sorted(checks)}")
-    check(all(g["status"] != "NO ANSWER" for g in s["goals"]) and len(s["goals"]) == 2,
-          f"fig16 goals {s['goals']}")
-    check(checks["base travel in x"]["ok"], "fig16: the base did not move")
-    check(not s["error"] or "not reached" in s["error"], f"fig16 stopped: {s['error']}")
+    expected_checks = {"fig14": 3, "fig16": 5, "fig17": 6}
+    for name, count in expected_checks.items():
+        with open(os.path.join(out, name, "summary.json")) as f:
+            s = json.load(f)
+        for png in ("tcp_error.png", "task_torques.png", "base_motion.png"):
+            path = os.path.join(out, name, png)
+            check(os.path.getsize(path) > 1000, f"{name} {png} missing or empty")
+        check(not s["error"], f"{name} stopped: {s['error']}")
+        check(len(s["checks"]) == count,
+              f"{name}: expected its {count} figures, got {[c['name'] for c in s['checks']]}")
+        failed = [f"{c['name']} = {c['value']} (limit {c['limit']})" for c in s["checks"]
+                  if not c["ok"]]
+        check(not failed, f"{name}: {failed}")
+        check(all(g["reached"] for g in s["goals"] if g["required"]), f"{name} goals {s['goals']}")
+    check(r.returncode == 0, f"run_scenario.py fig14 fig16 fig17 exited {r.returncode}")
 
 
 TESTS = {
