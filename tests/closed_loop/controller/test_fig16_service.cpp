@@ -53,6 +53,29 @@ const std::vector<std::pair<std::string, double>> kServiceStart = {
     {"left_arm_joint_2", 0.5},  {"left_arm_joint_4", 1.0},  {"left_arm_joint_6", -0.4},
     {"neck_joint_2", 0.2}};
 
+// The right TCP's trip: 1 m forward on a cubic at t_out, back on a cubic at t_back, each
+// started once when its time comes.
+struct OutAndBack {
+  core::Pose start;
+  core::Pose far;
+  double duration;
+  double t_out;
+  double t_back;
+  bool out{false};
+  bool back{false};
+
+  void Update(double t, core::References& refs) {
+    if (!out && t >= t_out) {
+      refs.tcp[0].Start(start, far, t, duration, core::TimeLaw::kCubic);
+      out = true;
+    }
+    if (!back && t >= t_back) {
+      refs.tcp[0].Start(far, start, t, duration, core::TimeLaw::kCubic);
+      back = true;
+    }
+  }
+};
+
 class Fig16Service : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -128,26 +151,18 @@ TEST_F(Fig16Service, SixSecondCubicsSettleAtTheFarPointAndReturn) {
   std::ofstream csv(csv_path);
   csv << "t_s,right_error_m,left_error_m,base_x_m,base_wrench_x_n,base_wrench_y_n,at_rest,"
          "manipulability_activation_right,limit_rows\n";
-  bool started_out = false;
-  bool started_back = false;
+  OutAndBack motion{start, far, duration, t_out, t_back};
   double min_manipulability = 1e9, max_activation = 0.0;
   double base_lo = 1e9, base_hi = -1e9, error_lo = 1e9, error_hi = 0.0, max_error = 0.0;
   int step = 0;
   while (state_.time < t_end) {
-    if (!started_out && state_.time >= t_out) {
-      refs_.tcp[0].Start(start, far, state_.time, duration, core::TimeLaw::kCubic);
-      started_out = true;
-    }
-    if (!started_back && state_.time >= t_back) {
-      refs_.tcp[0].Start(far, start, state_.time, duration, core::TimeLaw::kCubic);
-      started_back = true;
-    }
+    motion.Update(state_.time, refs_);
     ASSERT_EQ(Tick(), core::Status::kOk) << "at t = " << state_.time;
     core::ForwardKinematics(*model_, *ws_, state_.q);
     const double error =
         (ws_->X_WF[right].translation() - refs_.tcp[0].Sample(state_.time).pose.p_W).norm();
     max_error = std::max(max_error, error);
-    if (!started_back && state_.time >= t_back - 3.0) {
+    if (!motion.back && state_.time >= t_back - 3.0) {
       base_lo = std::min(base_lo, state_.q(base_x));
       base_hi = std::max(base_hi, state_.q(base_x));
       error_lo = std::min(error_lo, error);
@@ -201,18 +216,10 @@ TEST_F(Fig16Service, ASwitchedOffTcpLeavesItsArmToThePosture) {
   const double t_out = state_.time + 1.0;
   const double t_back = t_out + duration + 1.0;
   const double t_end = t_back + duration + 3.0;
-  bool started_out = false;
-  bool started_back = false;
+  OutAndBack motion{start, far, duration, t_out, t_back};
   double max_error = 0.0, max_posture_error = 0.0, max_left_speed = 0.0;
   while (state_.time < t_end) {
-    if (!started_out && state_.time >= t_out) {
-      refs_.tcp[0].Start(start, far, state_.time, duration, core::TimeLaw::kCubic);
-      started_out = true;
-    }
-    if (!started_back && state_.time >= t_back) {
-      refs_.tcp[0].Start(far, start, state_.time, duration, core::TimeLaw::kCubic);
-      started_back = true;
-    }
+    motion.Update(state_.time, refs_);
     ASSERT_EQ(Tick(), core::Status::kOk) << "at t = " << state_.time;
     core::ForwardKinematics(*model_, *ws_, state_.q);
     max_error = std::max(
