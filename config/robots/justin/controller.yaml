@@ -36,6 +36,11 @@ posture:
   hand_stiffness: 1.0  # Nm/rad, [0.0, 100.0]: joint posture stiffness of the finger joints
   damping_ratio: 0.7  # 1, [0.0, 2.0]: joint posture damping
   weight: 1.0  # 1, [0.0, 1.0]: joint posture on / off
+  # gamma: -gamma D q_dot of the posture damping D also acts unprojected (passive). 0 = the
+  # paper's law. For the passive option (service.yaml hierarchy.nullspace_velocity_damping true)
+  # set 0.2: with the damping on N^T q_dot alone no level-2 damping reaches the task-driven
+  # motion and the Fig. 14 step misses (16 mm after 0.5 s); with 0.2 it settles (7.1 mm).
+  joint_damping_fraction: 0.0  # 1, [0.0, 1.0]: share of the posture damping also applied unprojected, as joint damping
 
 joint_limits:
   activation_band: 0.17453292519943  # rad, [0.01, 0.8]: end-stop band q_a inside each limit

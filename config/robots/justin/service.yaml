@@ -48,8 +48,10 @@ hierarchy:                 # the controller's structure, fixed at start (METHOD.
   projector: dynamically_consistent  # level-2 null space: dynamically_consistent | static | none
   limits_above_tcp: true             # end stops above the TCP impedances (continuous projector)
   manipulability_constraint: true    # each arm's grad m a unilateral row of that projector
-  # true: torso/posture damp the null-space velocity N^T qdot (-N D N^T qdot, dissipative for
-  # any N): energy rise 0 J on the ODE plant over 10 s instead of 1.3e-4 E0, Fig. 16 error
-  # 0.146 -> 0.113 m, but the Fig. 14 step overshoots 12.9 mm (7.1 mm now). Off until the base
-  # response is retuned for it.
+  # false (with controller.yaml's posture.joint_damping_fraction 0): the paper's law, -N D qdot.
+  # The passive option: true, with posture.joint_damping_fraction 0.2 (passive joint damping):
+  # torso/posture damp the null-space velocity N^T qdot (-N D N^T qdot, dissipative for any N);
+  # energy rise on the ODE plant 19 uJ over 10 s (1.9e-6 E0) instead of 1.3e-4 E0; Fig. 14,
+  # 16, 17, far goals, Fig. 18 pass. Not the default: with the left TCP, torso and base held in
+  # the world while the right TCP goes 1 m forward the base cycles at the far point.
   nullspace_velocity_damping: false

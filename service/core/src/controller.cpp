@@ -507,6 +507,10 @@ Status Controller::Step(const Model& model, const RobotState& state, const Refer
   }
   posture_.Compute(ctx_null, references.q_posture);
   tau_rest_ += posture_.torque();
+  // A share of the posture damping also acts unprojected, −γ D q̇ (dissipative for any q̇):
+  // with the damping on Nᵀ q̇ alone nothing of level 2 damps the task-driven motion, and the
+  // Fig. 14 step overshot 12.9 mm (16 mm at 0.5 s); γ = 0.2 gives 5.8 mm (7.1 mm after 0.5 s).
+  posture_.ComputeJointDamping(ctx);
   if (base_drive) tau_base_drive_ -= posture_.torque();
   diag.tasks[Slot(TaskId::kPosture)] = posture_.report();
   clock.Mark(Stage::kPosture);
@@ -586,7 +590,7 @@ Status Controller::Step(const Model& model, const RobotState& state, const Refer
   diag.tasks[Slot(TaskId::kNullspaceDamping)] =
       TaskReport{tau_damping_.norm(), p_[ParamId::kNullspaceDampingGain] > 0.0};
 
-  tau_task_ = tau_level1_ + tau_level2_ + tau_damping_;
+  tau_task_ = tau_level1_ + tau_level2_ + tau_damping_ + posture_.joint_damping();
   clock.Mark(Stage::kProjection);
 
   // Safety tasks (§5, §6) above the hierarchy, superposed unprojected; their base and neck

@@ -136,6 +136,21 @@ void JointPostureTask::Compute(const TaskContext& ctx,
   report_.active = weight > 0.0 && (k_arm > 0.0 || k_hand > 0.0);
 }
 
+void JointPostureTask::ComputeJointDamping(const TaskContext& ctx) noexcept {
+  const ParameterSet& p = ctx.p;
+  const double gain = p[ParamId::kPostureJointDampingFraction] * p[ParamId::kPostureWeight];
+  const double zeta = p[ParamId::kPostureDampingRatio];
+  for (Eigen::Index i = 0; i < tau_joint_.size(); ++i) {
+    if (mask_(i) == 0.0 || gain == 0.0) {
+      tau_joint_(i) = 0.0;
+      continue;
+    }
+    const double k =
+        hand_mask_(i) != 0.0 ? p[ParamId::kPostureHandStiffness] : p[ParamId::kPostureStiffness];
+    tau_joint_(i) = -gain * 2.0 * zeta * std::sqrt(k * std::max(0.0, ctx.Mt(i, i))) * ctx.v(i);
+  }
+}
+
 JointLimitTask::JointLimitTask(int nv, std::vector<LimitRow> rows)
     : rows_(std::move(rows)),
       activation_(rows_.size(), 0.0),

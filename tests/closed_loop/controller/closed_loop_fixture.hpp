@@ -45,6 +45,23 @@ class JustinClosedLoop : public ::testing::Test {
 
   void ReadSensors() { ReadState(*plant_, index_, state_, false); }
 
+  // Reconfigures the controller (same model) and re-activates it on the current state.
+  void UseController(const core::ControllerConfig& config) {
+    controller_ = std::make_unique<core::Controller>(core::Controller::Configure(*model_, config));
+    ASSERT_EQ(controller_->Activate(*model_, state_, params_, *ws_, refs_), core::Status::kOk);
+  }
+
+  // The passive option (ControllerConfig::nullspace_velocity_damping): level-2 damping on
+  // Nᵀ q̇ and posture.joint_damping_fraction 0.2 (service.yaml / controller.yaml comments).
+  void UsePassiveOption() {
+    core::ControllerConfig config;
+    config.nullspace_velocity_damping = true;
+    UseController(config);
+    core::ParameterSet set = params_.target();
+    set[core::ParamId::kPostureJointDampingFraction] = 0.2;
+    ASSERT_FALSE(params_.Request(set, state_.time, 0.0).has_value());
+  }
+
   core::Status Tick() {
     const core::Status status = controller_->Step(*model_, state_, refs_, params_, *ws_, command_);
     if (status != core::Status::kOk) return status;

@@ -7,24 +7,34 @@
 namespace {
 
 namespace core = rwbc::core;
-using Fig14 = rwbc_test::JustinClosedLoop;
+// Members public for StepResponse.
+class Fig14 : public rwbc_test::JustinClosedLoop {
+ public:
+  using rwbc_test::JustinClosedLoop::model_;
+  using rwbc_test::JustinClosedLoop::plant_;
+  using rwbc_test::JustinClosedLoop::refs_;
+  using rwbc_test::JustinClosedLoop::state_;
+  using rwbc_test::JustinClosedLoop::Tick;
+  using rwbc_test::JustinClosedLoop::ws_;
+};
 
-TEST_F(Fig14, RightTcpStepSettlesWithinHalfASecond) {
-  const double dt = plant_->time_step();
-  for (int i = 0; i < static_cast<int>(0.5 / dt); ++i) ASSERT_EQ(Tick(), core::Status::kOk);
-  const int tcp = model_->FrameIndex("right_tcp");
-  core::Pose goal = refs_.tcp[0].target();
+// The step on the robot as configured; prints and checks the paper's figures.
+void StepResponse(Fig14& f, const char* label) {
+  const double dt = f.plant_->time_step();
+  for (int i = 0; i < static_cast<int>(0.5 / dt); ++i) ASSERT_EQ(f.Tick(), core::Status::kOk);
+  const int tcp = f.model_->FrameIndex("right_tcp");
+  core::Pose goal = f.refs_.tcp[0].target();
   goal.p_W.x() += 0.2;
-  refs_.tcp[0].SetPoint(goal);
-  const double t_step = state_.time;
+  f.refs_.tcp[0].SetPoint(goal);
+  const double t_step = f.state_.time;
   std::vector<double> t;
   std::vector<double> error;
   double overshoot = 0.0;
   for (int i = 0; i < static_cast<int>(3.0 / dt); ++i) {
-    ASSERT_EQ(Tick(), core::Status::kOk) << "at t = " << state_.time;
-    core::ForwardKinematics(*model_, *ws_, state_.q);
-    const Eigen::Vector3d e = ws_->X_WF[tcp].translation() - goal.p_W;
-    t.push_back(state_.time - t_step);
+    ASSERT_EQ(f.Tick(), core::Status::kOk) << "at t = " << f.state_.time;
+    core::ForwardKinematics(*f.model_, *f.ws_, f.state_.q);
+    const Eigen::Vector3d e = f.ws_->X_WF[tcp].translation() - goal.p_W;
+    t.push_back(f.state_.time - t_step);
     error.push_back(e.norm());
     overshoot = std::max(overshoot, e.x());  // past the goal along the step
   }
@@ -34,12 +44,24 @@ TEST_F(Fig14, RightTcpStepSettlesWithinHalfASecond) {
     if (t[i] >= 0.5) worst_after = std::max(worst_after, std::abs(error[i] - final_error));
   }
   std::printf(
-      "Fig. 14: error at 0.25 s %.4f m, 0.5 s %.4f m, final %.4f m; overshoot %.4f m; "
+      "Fig. 14 (%s): error at 0.25 s %.4f m, 0.5 s %.4f m, final %.4f m; overshoot %.4f m; "
       "max |e - e_final| after 0.5 s %.4f m\n",
-      error[static_cast<std::size_t>(0.25 / dt)], error[static_cast<std::size_t>(0.5 / dt)],
+      label, error[static_cast<std::size_t>(0.25 / dt)], error[static_cast<std::size_t>(0.5 / dt)],
       final_error, overshoot, worst_after);
   EXPECT_LT(worst_after, 0.01);
   EXPECT_LT(final_error, 0.02);
+}
+
+// The paper's law. Measured: 6.4 mm at 0.5 s, overshoot 7.1 mm, max |e - e_final| after 0.5 s
+// 5.5 mm.
+TEST_F(Fig14, RightTcpStepSettlesWithinHalfASecond) { StepResponse(*this, "paper's law"); }
+
+// The passive option (damping on Nᵀ q̇, posture.joint_damping_fraction 0.2). Measured:
+// overshoot 5.8 mm, max |e - e_final| after 0.5 s 7.1 mm; with the fraction 0 it overshot
+// 12.9 mm and missed (16 mm).
+TEST_F(Fig14, PassiveOptionSettlesWithinHalfASecond) {
+  UsePassiveOption();
+  StepResponse(*this, "passive option");
 }
 
 }  // namespace

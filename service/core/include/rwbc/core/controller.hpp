@@ -101,10 +101,15 @@ struct ControllerConfig {
   /// velocity Nᵀ q̇ (METHOD.md §11): on the upper body their torque N τ_rest then carries
   /// −N D Nᵀ q̇, dissipative for any N, instead of −N D q̇, which is not sign-definite and fed
   /// the energy rise of the passivity tests (core model, paper gains: 1.22 mJ → 7 µJ over
-  /// 10 s). The base rows keep −N D q̇ (they drive the admittance). false (default, the
-  /// paper's law): D q̇ everywhere. Off by default: with it, Fig. 16 tracks better (max error
-  /// 0.146 → 0.113 m) but the Fig. 14 step overshoots more (7.1 → 12.9 mm, 16 mm after 0.5 s
-  /// against the test's 10 mm); the base's response to the changed damping is not retuned yet.
+  /// 10 s). The base rows keep −N D q̇ (they drive the admittance). false (default, with
+  /// posture.joint_damping_fraction γ = 0): the paper's law, D q̇ everywhere.
+  /// The passive option: true with γ = 0.2 (a passive −γ D q̇ of the posture, unprojected):
+  /// plant energy rise 19 µJ (1.9e-6 E(0); paper's law 1.34 mJ), Fig. 14 settles (7.1 mm after
+  /// 0.5 s; with γ = 0 it overshoots 12.9 mm, 16 mm after 0.5 s), Fig. 16's max error 0.146 →
+  /// 0.116 m, Fig. 17, far goals and Fig. 18 pass. Not the default: with the left TCP, torso
+  /// frame and base pose held in the world while the right TCP goes 1 m forward
+  /// (test_fig16_service.cpp) the base cycles 0.59..0.86 m at the far point (settles with the
+  /// paper's law).
   bool nullspace_velocity_damping{false};
   /// Sphere-swept hulls (validated by ValidateCollisionModel, e.g. from LoadCollisionModel);
   /// no hulls = no self-collision and no obstacle avoidance.
@@ -277,7 +282,8 @@ class Controller {
   [[nodiscard]] const HullSet& hulls() const noexcept { return hulls_; }
 
   /// Torque terms of the last Step (nv each), for energy accounting: the applied task torque
-  /// is level1_torque() + level2_torque() + damping_torque() (+ collision, gravity, clipping).
+  /// is level1_torque() + level2_torque() + damping_torque() + joint_damping_torque() (+ collision,
+  /// gravity, clipping).
   /// \return level 1: Σ TCP impedances, before N_c
   [[nodiscard]] const Eigen::VectorXd& level1_torque() const noexcept { return tau_level1_; }
   /// \return torso, base pose and posture before any projection (damping per
@@ -291,6 +297,10 @@ class Controller {
   [[nodiscard]] const Eigen::VectorXd& level2_torque() const noexcept { return tau_level2_; }
   /// \return the null-space damping −N D_n Nᵀ q̇
   [[nodiscard]] const Eigen::VectorXd& damping_torque() const noexcept { return tau_damping_; }
+  /// −γ D q̇ of the posture (posture.joint_damping_fraction), superposed unprojected.
+  [[nodiscard]] const Eigen::VectorXd& joint_damping_torque() const noexcept {
+    return posture_.joint_damping();
+  }
 
  private:
   Controller() = default;

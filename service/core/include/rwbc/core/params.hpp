@@ -58,6 +58,8 @@ namespace rwbc::core {
     "joint posture stiffness of the finger joints")                                               \
   X(kPostureDampingRatio, "posture.damping_ratio", "1", 0.0, 2.0, 0.7, "joint posture damping")   \
   X(kPostureWeight, "posture.weight", "1", 0.0, 1.0, 1.0, "joint posture on / off")               \
+  X(kPostureJointDampingFraction, "posture.joint_damping_fraction", "1", 0.0, 1.0, 0.0,           \
+    "share of the posture damping also applied unprojected, as joint damping")                    \
   X(kJointLimitsActivationBand, "joint_limits.activation_band", "rad", 0.01, 0.8,                 \
     0.17453292519943, "end-stop band q_a inside each limit")                                      \
   X(kJointLimitsMaxTorque, "joint_limits.max_torque", "Nm", 0.0, 300.0, 30.0,                     \

@@ -162,9 +162,16 @@ class JointPostureTask {
   /// \param mask nv, 1 where the posture acts
   /// \param hand_mask nv, 1 for finger joints (their own stiffness)
   JointPostureTask(const Eigen::VectorXd& mask, const Eigen::VectorXd& hand_mask)
-      : mask_(mask), hand_mask_(hand_mask), tau_(Eigen::VectorXd::Zero(mask.size())) {}
+      : mask_(mask),
+        hand_mask_(hand_mask),
+        tau_(Eigen::VectorXd::Zero(mask.size())),
+        tau_joint_(Eigen::VectorXd::Zero(mask.size())) {}
   void Compute(const TaskContext& ctx, const Eigen::Ref<const Eigen::VectorXd>& q_desired) noexcept;
+  /// The joint damping −γ w D q̇ (γ = posture.joint_damping_fraction, D the posture damping) on
+  /// ctx.v, into joint_damping(): dissipative for any q̇, applied unprojected (METHOD.md §11).
+  void ComputeJointDamping(const TaskContext& ctx) noexcept;
   [[nodiscard]] const Eigen::VectorXd& torque() const noexcept { return tau_; }
+  [[nodiscard]] const Eigen::VectorXd& joint_damping() const noexcept { return tau_joint_; }
   [[nodiscard]] const TaskReport& report() const noexcept { return report_; }
   /// w Σ ½ k_i (q_i − q_d,i)² of the last step, J.
   [[nodiscard]] double Energy() const noexcept { return energy_; }
@@ -173,6 +180,7 @@ class JointPostureTask {
   Eigen::VectorXd mask_;
   Eigen::VectorXd hand_mask_;
   Eigen::VectorXd tau_;
+  Eigen::VectorXd tau_joint_;
   TaskReport report_;
   double energy_{0.0};
 };
