@@ -22,6 +22,10 @@
 // is the arm's manipulability potential, the TCP spring and the velocity-commanded base, not
 // the projector row alone; the left TCP matters most (cartesian.left.weight 0: far-point error
 // 7 mm, but the base still creeps 1.5 cm over the last 3 s).
+// The passive option (nullspace_velocity_damping, posture.joint_damping_fraction 0.2) cycles
+// here too (base 0.59..0.86 m); also with k_m 200, the fraction 0.5, torso damping ratio 1.5,
+// base damping 1000 Ns/m, and without its base drive (the −N D q̇ base rows). It is why that
+// option is not the default.
 #include <gtest/gtest.h>
 
 #include <algorithm>
