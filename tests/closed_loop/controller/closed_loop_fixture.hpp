@@ -24,12 +24,19 @@ namespace core = rwbc::core;
 
 class JustinClosedLoop : public ::testing::Test {
  protected:
-  void SetUp() override {
-    plant_ = PlantSim::FromUrdfFile(kUrdf, JustinPlant(kArmsInFront));
+  void SetUp() override { Build(JustinPlant(kArmsInFront), core::ControllerConfig{}); }
+
+  // Plant, model and controller; `config` may be a function of the model (collision hulls).
+  void Build(const PlantConfig& plant_config, const core::ControllerConfig& config) {
+    Build(plant_config, [&config](const core::Model&) { return config; });
+  }
+  template <typename ConfigForModel>
+  void Build(const PlantConfig& plant_config, ConfigForModel config_for_model) {
+    plant_ = PlantSim::FromUrdfFile(kUrdf, plant_config);
     model_ = std::make_unique<core::Model>(core::Model::FromUrdfFile(kUrdf, JustinModel()));
     ws_ = std::make_unique<core::Workspace>(*model_);
     controller_ = std::make_unique<core::Controller>(
-        core::Controller::Configure(*model_, core::ControllerConfig{}));
+        core::Controller::Configure(*model_, config_for_model(*model_)));
     for (int k = 0; k < model_->nv(); ++k) {
       const auto j = plant_->FindJoint(model_->coordinate_names()[k]);
       ASSERT_TRUE(j.has_value()) << model_->coordinate_names()[k];

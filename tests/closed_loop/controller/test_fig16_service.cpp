@@ -37,7 +37,7 @@
 #include <utility>
 #include <vector>
 
-#include "../justin_fixture.hpp"
+#include "closed_loop_fixture.hpp"
 #include "rwbc/config/robot_config.hpp"
 #include "rwbc/core/algorithms.hpp"
 #include "rwbc/core/controller.hpp"
@@ -47,7 +47,6 @@
 namespace {
 
 namespace core = rwbc::core;
-using rwbc::plant_sim::PlantSim;
 
 // plant.yaml's initial_positions (torso_joint_4 = -q2 - q3).
 const std::vector<std::pair<std::string, double>> kServiceStart = {
@@ -80,7 +79,7 @@ struct OutAndBack {
   }
 };
 
-class Fig16Service : public ::testing::Test {
+class Fig16Service : public rwbc_test::JustinClosedLoop {
  protected:
   void SetUp() override {
     rwbc::plant_sim::PlantConfig plant_config = rwbc_test::JustinPlant(kServiceStart);
@@ -91,46 +90,14 @@ class Fig16Service : public ::testing::Test {
                                                 std::to_string(f) + "_joint_1");
       }
     }
-    plant_ = PlantSim::FromUrdfFile(rwbc_test::kUrdf, plant_config);
-    model_ = std::make_unique<core::Model>(
-        core::Model::FromUrdfFile(rwbc_test::kUrdf, rwbc_test::JustinModel()));
-    ws_ = std::make_unique<core::Workspace>(*model_);
-    core::ControllerConfig config;
-    config.collision = rwbc::config::LoadCollisionModel(
-        std::string(RWBC_CONFIG_DIR) + "/robots/justin/collision.yaml", *model_);
-    controller_ = std::make_unique<core::Controller>(core::Controller::Configure(*model_, config));
-    for (int k = 0; k < model_->nv(); ++k) {
-      const auto j = plant_->FindJoint(model_->coordinate_names()[k]);
-      ASSERT_TRUE(j.has_value()) << model_->coordinate_names()[k];
-      index_.push_back(*j);
-    }
-    state_ = controller_->MakeState();
-    refs_ = controller_->MakeReferences();
-    command_ = controller_->MakeCommand();
-    input_ = plant_->ZeroInput();
-    rwbc_test::ReadState(*plant_, index_, state_, false);
-    ASSERT_EQ(controller_->Activate(*model_, state_, params_, *ws_, refs_), core::Status::kOk);
+    Build(plant_config, [](const core::Model& model) {
+      core::ControllerConfig config;
+      config.collision = rwbc::config::LoadCollisionModel(
+          std::string(RWBC_CONFIG_DIR) + "/robots/justin/collision.yaml", model);
+      return config;
+    });
   }
 
-  core::Status Tick() {
-    const core::Status status = controller_->Step(*model_, state_, refs_, params_, *ws_, command_);
-    if (status != core::Status::kOk) return status;
-    rwbc_test::WriteCommand(command_, index_, input_, false);
-    if (!plant_->Step(input_).ok) return core::Status::kNumericalFailure;
-    rwbc_test::ReadState(*plant_, index_, state_, false);
-    return status;
-  }
-
-  std::unique_ptr<PlantSim> plant_;
-  std::unique_ptr<core::Model> model_;
-  std::unique_ptr<core::Workspace> ws_;
-  std::unique_ptr<core::Controller> controller_;
-  std::vector<int> index_;
-  core::RampedParameters params_;
-  core::RobotState state_;
-  core::References refs_;
-  core::Command command_;
-  rwbc::plant_sim::ActuatorInput input_;
   core::Matrix6Xd J_left_;
 };
 

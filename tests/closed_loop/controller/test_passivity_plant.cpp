@@ -102,6 +102,16 @@ class PlantPassivity : public rwbc_test::JustinClosedLoop {
                                                                        : "dWorldQuickStep",
         t.e0, t.e_end, t.max_rise, t.max_rise / t.e0, t.t_worst);
   }
+
+  // 10 s from offset goals: the base held, E down to a fifth, and no rise above `tolerance` E(0).
+  void ExpectPassive(double tolerance) {
+    const double duration = 10.0;
+    const EnergyTrace t = Run(duration);
+    Report(t, duration);
+    EXPECT_TRUE(t.base_held);
+    EXPECT_LT(t.e_end, 0.2 * t.e0);
+    EXPECT_LT(t.max_rise, tolerance * t.e0);
+  }
 };
 
 // The plant at its default 1 kHz with dWorldStep (the exact LCP solver; PlantConfig's default).
@@ -138,12 +148,7 @@ TEST_F(PlantPassivity, TotalEnergyNeverIncreasesWithNullSpaceVelocityDamping) {
   core::ControllerConfig config;
   config.nullspace_velocity_damping = true;
   UseController(config);
-  const double duration = 10.0;
-  const EnergyTrace t = Run(duration);
-  Report(t, duration);
-  EXPECT_TRUE(t.base_held);
-  EXPECT_LT(t.e_end, 0.2 * t.e0);
-  EXPECT_LT(t.max_rise, 1e-5 * t.e0);
+  ExpectPassive(1e-5);
 }
 
 // The passive option: the damping on Nᵀ q̇ as above plus the unprojected joint damping
@@ -152,12 +157,7 @@ TEST_F(PlantPassivity, TotalEnergyNeverIncreasesWithNullSpaceVelocityDamping) {
 // final value (sampled joint damping on the lightest joints). Tolerance 1e-5 E(0).
 TEST_F(PlantPassivity, PassiveOptionTotalEnergyNeverIncreases) {
   UsePassiveOption();
-  const double duration = 10.0;
-  const EnergyTrace t = Run(duration);
-  Report(t, duration);
-  EXPECT_TRUE(t.base_held);
-  EXPECT_LT(t.e_end, 0.2 * t.e0);
-  EXPECT_LT(t.max_rise, 1e-5 * t.e0);
+  ExpectPassive(1e-5);
 }
 
 // The same at 4 kHz (plant and controller), to separate the sampling's share of the rise from
