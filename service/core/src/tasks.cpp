@@ -111,6 +111,13 @@ void BasePoseTask::Compute(const TaskContext& ctx, const Eigen::Vector3d& desire
   report_.active = weight > 0.0 && (k_t > 0.0 || k_r > 0.0);
 }
 
+namespace {
+// Posture damping of one joint, 2ζ√(k M̃_ii) (METHOD.md §11) [chosen].
+double PostureDamping(double k, double zeta, double m_ii) {
+  return 2.0 * zeta * std::sqrt(k * std::max(0.0, m_ii));
+}
+}  // namespace
+
 void JointPostureTask::Compute(const TaskContext& ctx,
                                const Eigen::Ref<const Eigen::VectorXd>& q_desired) noexcept {
   // METHOD.md §11: joint posture spring; damping 2ζ√(k M̃_ii) [chosen].
@@ -126,7 +133,7 @@ void JointPostureTask::Compute(const TaskContext& ctx,
       continue;
     }
     const double k = hand_mask_(i) != 0.0 ? k_hand : k_arm;
-    const double d = 2.0 * zeta * std::sqrt(k * std::max(0.0, ctx.Mt(i, i)));
+    const double d = PostureDamping(k, zeta, ctx.Mt(i, i));
     const double e = ctx.q(i) - q_desired(i);
     tau_(i) = weight * (-k * e - d * ctx.v(i));
     energy += 0.5 * k * e * e;
@@ -147,7 +154,7 @@ void JointPostureTask::ComputeJointDamping(const TaskContext& ctx) noexcept {
     }
     const double k =
         hand_mask_(i) != 0.0 ? p[ParamId::kPostureHandStiffness] : p[ParamId::kPostureStiffness];
-    tau_joint_(i) = -gain * 2.0 * zeta * std::sqrt(k * std::max(0.0, ctx.Mt(i, i))) * ctx.v(i);
+    tau_joint_(i) = -gain * PostureDamping(k, zeta, ctx.Mt(i, i)) * ctx.v(i);
   }
 }
 
