@@ -369,6 +369,21 @@ bool Controller::Kinematics(const Model& model, const RobotState& state, const P
   return true;
 }
 
+// The excess power Π = q̇ᵀ τ_task − Σ q̇ᵀ τ_spring of the last step (τ_task without gravity and
+// the collision tasks; the springs of PotentialEnergy(), references frozen). On the rigid-body
+// model it is dE/dt of E = ½ q̇ᵀ M q̇ + PotentialEnergy(): every task's damping alone makes it
+// ≤ 0, what the projection (N, N_c, the TCP weights) and −N D q̇ add has no sign.
+void Controller::UpdateExcessPower(const RobotState& state) noexcept {
+  double springs = posture_.SpringPower() + limits_.SpringPower();
+  for (int s = 0; s < kNumSides; ++s) {
+    if (has_tcp_[s]) springs += cartesian_[s].SpringPower();
+    if (has_arm_[s]) springs += manipulability_[s].SpringPower();
+  }
+  if (torso_frame_ >= 0) springs += torso_.SpringPower();
+  if (has_base_) springs += base_pose_.SpringPower();
+  excess_power_ = state.v.dot(tau_task_) - springs;
+}
+
 double Controller::PotentialEnergy() const noexcept {
   double energy = 0.0;
   for (int s = 0; s < kNumSides; ++s) {
@@ -474,8 +489,9 @@ Status Controller::Step(const Model& model, const RobotState& state, const Refer
   const bool null_damping = config_.nullspace_velocity_damping;
   v_null_ = state.v;
   projector_.ApplyTranspose(v_null_);
-  const TaskContext ctx_null{
-      model, ws, mt_ws_->M, Mt_factor_, state.q, null_damping ? v_null_ : state.v, p_, dt};
+  const TaskContext ctx_null{model,      ws,      mt_ws_->M,
+                             Mt_factor_, state.q, null_damping ? v_null_ : state.v,
+                             p_,         dt,      null_damping ? &state.v : nullptr};
   const bool base_drive = null_damping && has_base_;
   tau_rest_.setZero();
   tau_base_drive_.setZero();
@@ -591,6 +607,7 @@ Status Controller::Step(const Model& model, const RobotState& state, const Refer
       TaskReport{tau_damping_.norm(), p_[ParamId::kNullspaceDampingGain] > 0.0};
 
   tau_task_ = tau_level1_ + tau_level2_ + tau_damping_ + posture_.joint_damping();
+  UpdateExcessPower(state);
   clock.Mark(Stage::kProjection);
 
   // Safety tasks (§5, §6) above the hierarchy, superposed unprojected; their base and neck

@@ -75,8 +75,11 @@ void SpatialImpedanceTask::Compute(const TaskContext& ctx, const Eigen::Ref<cons
   Matrix6d D;
   damping_.ComputeFromInverseInertia(
       K, Lambda_inv, p[ParamId::kCartesianInverseInertiaRegularisation], p[ids_.damping_ratio], D);
-  const Vector6d xdot_err = J_WF * ctx.v - desired.twist_W;
+  const Vector6d xdot = J_WF * ctx.v;
+  const Vector6d xdot_err = xdot - desired.twist_W;
   const Vector6d F = weight * (wrench_ - D * xdot_err);
+  spring_power_ =
+      weight * (ctx.q_dot == nullptr ? wrench_.dot(xdot) : wrench_.dot(J_WF * *ctx.q_dot));
   tau_.noalias() = J_WF.transpose() * F;
 
   Eigen::Quaterniond q_e(R_WF.transpose() * R_WD);
@@ -107,6 +110,9 @@ void BasePoseTask::Compute(const TaskContext& ctx, const Eigen::Vector3d& desire
   tau_(i) = weight * (k_r * std::sin(dtheta) - d_r * ctx.v(i));
   const Eigen::Vector2d dxy(ctx.q(base_[0]) - desired(0), ctx.q(base_[1]) - desired(1));
   energy_ = weight * (0.5 * k_t * dxy.squaredNorm() + k_r * (1.0 - std::cos(dtheta)));
+  const auto v = ctx.measured_v();
+  spring_power_ = weight * (-k_t * dxy.dot(Eigen::Vector2d(v(base_[0]), v(base_[1]))) +
+                            k_r * std::sin(dtheta) * v(i));
   report_.torque_norm = tau_.norm();
   report_.active = weight > 0.0 && (k_t > 0.0 || k_r > 0.0);
 }
@@ -127,6 +133,8 @@ void JointPostureTask::Compute(const TaskContext& ctx,
   const double k_hand = p[ParamId::kPostureHandStiffness];
   const double zeta = p[ParamId::kPostureDampingRatio];
   double energy = 0.0;
+  double power = 0.0;
+  const auto v = ctx.measured_v();
   for (Eigen::Index i = 0; i < tau_.size(); ++i) {
     if (mask_(i) == 0.0) {
       tau_(i) = 0.0;
@@ -137,8 +145,10 @@ void JointPostureTask::Compute(const TaskContext& ctx,
     const double e = ctx.q(i) - q_desired(i);
     tau_(i) = weight * (-k * e - d * ctx.v(i));
     energy += 0.5 * k * e * e;
+    power -= k * e * v(i);
   }
   energy_ = weight * energy;
+  spring_power_ = weight * power;
   report_.torque_norm = tau_.norm();
   report_.active = weight > 0.0 && (k_arm > 0.0 || k_hand > 0.0);
 }
@@ -199,6 +209,7 @@ void JointLimitTask::Compute(const TaskContext& ctx) noexcept {
   k_ = 0;
   bool any = false;
   double energy = 0.0;
+  double power = 0.0;
   // V(s) = τ_max q_a s³/3, continued with slope τ_max beyond s = 1 (the clipped force).
   const auto potential = [&](double s_raw) {
     if (s_raw <= 0.0) return 0.0;
@@ -241,6 +252,7 @@ void JointLimitTask::Compute(const TaskContext& ctx) noexcept {
       const double r_Minv_rT = col_.dot(Minv_JT);
       const double damping = DampingDesign1(stiffness, r_Minv_rT, zeta);
       const double f = weight * (force - damping * RowValue(row, ctx.v));
+      power += force * RowValue(row, ctx.measured_v());
       tau_.noalias() += f * col_;
     }
     if (activation_[r] > 0.0) {
@@ -249,6 +261,7 @@ void JointLimitTask::Compute(const TaskContext& ctx) noexcept {
     }
   }
   energy_ = weight * energy;
+  spring_power_ = weight * power;
   report_.torque_norm = tau_.norm();
   report_.active = any && weight > 0.0;
 }
@@ -322,6 +335,7 @@ void ManipulabilityTask::Compute(const TaskContext& ctx,
   tau_.setZero();
   report_.active = false;
   energy_ = 0.0;
+  spring_power_ = 0.0;
   const bool potential = mu < 1.0 && weight > 0.0 && k_m > 0.0;
   if (potential || activation_ > 0.0) {
     Minv_j_ = grad_;
@@ -332,7 +346,9 @@ void ManipulabilityTask::Compute(const TaskContext& ctx,
     // τ = k_m (1 − μ)² ∇μ − ∇μ D (∇μ · q̇).
     const double damping = DampingDesign1(2.0 * k_m * (1.0 - mu), grad_.dot(Minv_j_),
                                           p[ParamId::kManipulabilityDampingRatio]);
-    const double f = weight * (k_m * (1.0 - mu) * (1.0 - mu) - damping * grad_.dot(ctx.v));
+    const double spring = k_m * (1.0 - mu) * (1.0 - mu);
+    const double f = weight * (spring - damping * grad_.dot(ctx.v));
+    spring_power_ = weight * spring * grad_.dot(ctx.measured_v());
     tau_.noalias() = f * grad_;
     report_.active = true;
   }

@@ -28,6 +28,11 @@ struct EnergyTrace {
   double max_rise{0.0};  // max over t of E(t) − min_{s ≤ t} E(s), J
   double t_worst{0.0};
   bool base_held{true};
+  // The controller's excess power Π (Controller::excess_power(), dE/dt on its model), integrated
+  // over the run: ∫ Π dt against E(end) − E(0), and ∫ max(Π, 0) dt, the energy the projection
+  // injected.
+  double predicted_change{0.0};
+  double injected{0.0};
 };
 
 class PlantPassivity : public rwbc_test::JustinClosedLoop {
@@ -61,6 +66,7 @@ class PlantPassivity : public rwbc_test::JustinClosedLoop {
     core::Workspace energy_ws(*model_);
     EnergyTrace trace;
     double e_min = 0.0;
+    double excess_power = 0.0;  // Π of the previous step: it acts over the step into this one
     const int steps = static_cast<int>(duration / plant_->time_step());
     for (int i = 0; i <= steps; ++i) {
       EXPECT_EQ(controller_->Step(*model_, state_, refs_, params_, *ws_, command_),
@@ -82,6 +88,11 @@ class PlantPassivity : public rwbc_test::JustinClosedLoop {
       }
       e_min = std::min(e_min, energy);
       trace.e_end = energy;
+      if (i > 0) {
+        trace.predicted_change += excess_power * plant_->time_step();
+        trace.injected += std::max(excess_power, 0.0) * plant_->time_step();
+      }
+      excess_power = controller_->excess_power();
       for (int k = 0; k < model_->nv(); ++k) input_.tau[index_[k]] = command_.tau(k);
       input_.position = command_.position;
       input_.base_velocity = command_.base_velocity_P;
@@ -96,11 +107,13 @@ class PlantPassivity : public rwbc_test::JustinClosedLoop {
   void Report(const EnergyTrace& t, double duration) const {
     std::printf(
         "Plant passivity over %.0f s, %.3g ms steps (%s): E(0) = %.4f J, E(end) = %.6f "
-        "J, max rise above the running minimum %.3g J (%.2g of E(0)) at t = %.3f s\n",
+        "J, max rise above the running minimum %.3g J (%.2g of E(0)) at t = %.3f s; integral of "
+        "the excess power %.6f J (E(end) - E(0) = %.6f J), of its positive part %.3g J\n",
         duration, 1e3 * plant_->time_step(),
         plant_->config().solver == rwbc::plant_sim::Solver::kWorldStep ? "dWorldStep"
                                                                        : "dWorldQuickStep",
-        t.e0, t.e_end, t.max_rise, t.max_rise / t.e0, t.t_worst);
+        t.e0, t.e_end, t.max_rise, t.max_rise / t.e0, t.t_worst, t.predicted_change, t.e_end - t.e0,
+        t.injected);
   }
 
   // 10 s from offset goals: the base held, E down to a fifth, and no rise above `tolerance` E(0).
@@ -111,6 +124,15 @@ class PlantPassivity : public rwbc_test::JustinClosedLoop {
     EXPECT_TRUE(t.base_held);
     EXPECT_LT(t.e_end, 0.2 * t.e0);
     EXPECT_LT(t.max_rise, tolerance * t.e0);
+    ExpectAccountedFor(t);
+  }
+
+  // The controller's energy account holds on the plant: ∫ Π dt matches E(end) − E(0) within
+  // 1 % of E(0) (what the ODE model and the sampling differ by), and every rise of E is power
+  // the controller reported, not the plant's: the rise is at most 1.1 ∫ max(Π, 0) dt + 20 µJ.
+  static void ExpectAccountedFor(const EnergyTrace& t) {
+    EXPECT_NEAR(t.predicted_change, t.e_end - t.e0, 0.01 * t.e0);
+    EXPECT_LE(t.max_rise, 1.1 * t.injected + 2e-5);
   }
 };
 
@@ -128,6 +150,14 @@ class PlantPassivity : public rwbc_test::JustinClosedLoop {
 // guarantee passivity, so the tolerance is a regression bound, not a guarantee: 3e-4 E(0)
 // (3 mJ), 2.2 times the measured rise. dWorldQuickStep (50 iterations) rises by 71 mJ
 // (7e-3 E(0)) within 0.15 s: its constraint error injects energy, so it is not used.
+//
+// The controller's excess power Π accounts for the rise: ∫ max(Π, 0) dt = 1.36 mJ against the
+// measured 1.34 mJ (∫ Π dt = −9.295 J against E(end) − E(0) = −9.272 J). Π > 0 from t = 1.27
+// to 1.80 s, at most 4.4 mW, while the robot creeps with E within 1 mJ of its end value: E
+// passes 0.79430 J at t = 1.26 s and ends at 0.79543 J. The law's equilibrium, Jᵀ F₁ + N τ₂ = 0
+// with τ₂ ≠ 0, is not the minimum of E, so E cannot be a Lyapunov function near it; added
+// damping does not make it one. Tried: −α D q̇ (posture and base damping) whenever Π > 0, with
+// α = Π / q̇ᵀ D q̇ capped: cap 1, rise 1.38 mJ; cap 3, 1.74 mJ (Π ~ |q̇| there, q̇ᵀ D q̇ ~ |q̇|²).
 TEST_F(PlantPassivity, TotalEnergyNeverIncreasesOnThePlant) {
   ASSERT_EQ(plant_->config().solver, rwbc::plant_sim::Solver::kWorldStep);
   const double duration = 10.0;
@@ -137,6 +167,7 @@ TEST_F(PlantPassivity, TotalEnergyNeverIncreasesOnThePlant) {
   EXPECT_GT(t.e0, 1.0);
   EXPECT_LT(t.e_end, 0.2 * t.e0);
   EXPECT_LT(t.max_rise, 3e-4 * t.e0);
+  ExpectAccountedFor(t);
 }
 
 // With the level-2 damping on the null-space velocity (nullspace_velocity_damping: −N D Nᵀ q̇
@@ -153,8 +184,9 @@ TEST_F(PlantPassivity, TotalEnergyNeverIncreasesWithNullSpaceVelocityDamping) {
 
 // The passive option: the damping on Nᵀ q̇ as above plus the unprojected joint damping
 // −0.2 D q̇ of the posture that Fig. 14 needs with it (Fig14.PassiveOptionSettles...).
-// Measured: max rise 19 µJ (1.9e-6 E(0)) at t = 9.995 s, when E is within 1 mJ of its
-// final value (sampled joint damping on the lightest joints). Tolerance 1e-5 E(0).
+// Measured: max rise 19 µJ (1.9e-6 E(0)) at t = 9.978 s, when E is within 1 mJ of its
+// final value; ∫ max(Π, 0) dt = 19 µJ: the projected springs' share, as above. Tolerance
+// 1e-5 E(0).
 TEST_F(PlantPassivity, PassiveOptionTotalEnergyNeverIncreases) {
   UsePassiveOption();
   ExpectPassive(1e-5);

@@ -301,9 +301,15 @@ class Controller {
   [[nodiscard]] const Eigen::VectorXd& joint_damping_torque() const noexcept {
     return posture_.joint_damping();
   }
+  /// Excess power of the last Step, Π = q̇ᵀ τ − Σ q̇ᵀ τ_spring (τ without gravity and collision
+  /// tasks; the springs of PotentialEnergy(), references frozen), W: on the rigid-body model the
+  /// rate dE/dt of E = ½ q̇ᵀ M q̇ + PotentialEnergy(). Unprojected, the tasks' damping keeps it
+  /// ≤ 0; Π > 0 is power the projection injects (a passivity observer).
+  [[nodiscard]] double excess_power() const noexcept { return excess_power_; }
 
  private:
   Controller() = default;
+  void UpdateExcessPower(const RobotState& state) noexcept;
   bool Kinematics(const Model& model, const RobotState& state, const ParameterSet& p, Workspace& ws,
                   StageClock* clock = nullptr) noexcept;
   bool StateValid(const RobotState& state) const noexcept;
@@ -357,6 +363,7 @@ class Controller {
   Eigen::VectorXd tau_base_drive_;  ///< level-2 damping on q̇ minus on Nᵀ q̇ (base rows used)
   Eigen::VectorXd tau_constraint_;  ///< end stops (+ manipulability), outside N_c
   Eigen::VectorXd tau_damping_;
+  double excess_power_{0.0};
   Eigen::VectorXd tau_task_;
   Eigen::VectorXd tau_cmd_;
 

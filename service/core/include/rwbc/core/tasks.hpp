@@ -56,6 +56,12 @@ struct TaskContext {
   const Eigen::Ref<const Eigen::VectorXd> v;  ///< nv
   const ParameterSet& p;                      ///< parameters in force this step
   double dt{1e-3};                            ///< s
+  /// The measured q̇ when v is another velocity (the null-space velocity Nᵀ q̇ the level-2
+  /// damping may act on), for SpringPower(); nullptr: v is q̇.
+  const Eigen::VectorXd* q_dot{nullptr};
+  [[nodiscard]] Eigen::Ref<const Eigen::VectorXd> measured_v() const noexcept {
+    return q_dot != nullptr ? Eigen::Ref<const Eigen::VectorXd>(*q_dot) : v;
+  }
 };
 
 /// Gravity compensation τ = g(q) on the torque-controlled joints.
@@ -114,6 +120,9 @@ class SpatialImpedanceTask {
   /// Spring potential of the last step, J: w (V_t + 2 k_r ‖ε‖²), V_t = ½ k_t ‖Δp‖², continued
   /// linearly beyond the force saturation (so that −∂V/∂p is the saturated force).
   [[nodiscard]] double Energy() const noexcept { return energy_; }
+  /// Power of the task's spring alone on the last step's velocity, −∂V/∂q q̇ (references
+  /// frozen), W: Controller::excess_power()'s account.
+  [[nodiscard]] double SpringPower() const noexcept { return spring_power_; }
 
  private:
   int frame_{-1};
@@ -125,6 +134,7 @@ class SpatialImpedanceTask {
   double position_error_{0.0};
   double rotation_error_{0.0};
   double energy_{0.0};
+  double spring_power_{0.0};
 };
 
 /// Rotational quaternion spring moment in the frame F (METHOD.md §2):
@@ -146,12 +156,16 @@ class BasePoseTask {
   [[nodiscard]] const TaskReport& report() const noexcept { return report_; }
   /// w (½ k_t ‖Δp_xy‖² + k_θ (1 − cos Δθ)) of the last step, J.
   [[nodiscard]] double Energy() const noexcept { return energy_; }
+  /// Power of the task's spring alone on the last step's velocity, −∂V/∂q q̇ (references
+  /// frozen), W: Controller::excess_power()'s account.
+  [[nodiscard]] double SpringPower() const noexcept { return spring_power_; }
 
  private:
   std::array<int, 3> base_{-1, -1, -1};
   Eigen::VectorXd tau_;
   TaskReport report_;
   double energy_{0.0};
+  double spring_power_{0.0};
 };
 
 /// Joint posture spring τ_i = −k_i (q_i − q_d,i) − D_i q̇_i with D_i = 2ζ√(k_i M̃_ii)
@@ -175,6 +189,9 @@ class JointPostureTask {
   [[nodiscard]] const TaskReport& report() const noexcept { return report_; }
   /// w Σ ½ k_i (q_i − q_d,i)² of the last step, J.
   [[nodiscard]] double Energy() const noexcept { return energy_; }
+  /// Power of the task's spring alone on the last step's velocity, −∂V/∂q q̇ (references
+  /// frozen), W: Controller::excess_power()'s account.
+  [[nodiscard]] double SpringPower() const noexcept { return spring_power_; }
 
  private:
   Eigen::VectorXd mask_;
@@ -183,6 +200,7 @@ class JointPostureTask {
   Eigen::VectorXd tau_joint_;
   TaskReport report_;
   double energy_{0.0};
+  double spring_power_{0.0};
 };
 
 /// A joint-limit row r·q ∈ [lower, upper] (a single joint: r = e_i; Justin's torso:
@@ -226,6 +244,9 @@ class JointLimitTask {
   [[nodiscard]] int num_rows() const noexcept { return static_cast<int>(rows_.size()); }
   /// w Σ τ_max q_a s³/3 of the last step (continued linearly for s > 1), J.
   [[nodiscard]] double Energy() const noexcept { return energy_; }
+  /// Power of the task's spring alone on the last step's velocity, −∂V/∂q q̇ (references
+  /// frozen), W: Controller::excess_power()'s account.
+  [[nodiscard]] double SpringPower() const noexcept { return spring_power_; }
 
  private:
   double RowValue(const LimitRow& row, const Eigen::Ref<const Eigen::VectorXd>& x) const noexcept;
@@ -241,6 +262,7 @@ class JointLimitTask {
   int k_{0};
   TaskReport report_;
   double energy_{0.0};
+  double spring_power_{0.0};
 };
 
 /// Arm manipulability avoidance (METHOD.md §10): m = √det(J_s J_sᵀ) of the arm's TCP Jacobian
@@ -279,6 +301,9 @@ class ManipulabilityTask {
   [[nodiscard]] double manipulability() const noexcept { return m_; }
   /// w (k_m/3)(1 − μ)³ for μ < 1 of the last step, J.
   [[nodiscard]] double Energy() const noexcept { return energy_; }
+  /// Power of the task's spring alone on the last step's velocity, −∂V/∂q q̇ (references
+  /// frozen), W: Controller::excess_power()'s account.
+  [[nodiscard]] double SpringPower() const noexcept { return spring_power_; }
   /// Rate-limited activation a ∈ [0, 1] of the projector row after the last step.
   [[nodiscard]] double activation() const noexcept { return activation_; }
   /// The projector row j = ∇μ as a column (nv, 1/rad); valid while activation() > 0.
@@ -297,6 +322,7 @@ class ManipulabilityTask {
   double activation_{0.0};
   TaskReport report_;
   double energy_{0.0};
+  double spring_power_{0.0};
 };
 
 }  // namespace rwbc::core
