@@ -6,7 +6,7 @@ them with the command-line clients (rwbc-cmd, rwbc-goal, rwbc-push), records rwb
 rwbc/diagnostics and the plant's ground truth with rwbc-record, draws PNG plots (TCP error over
 time, per-task torque norms, base motion) and prints a summary. Every process it starts is
 stopped at the end: SIGINT, then SIGKILL after a timeout, then, if one was killed or crashed,
-`rwbc-shm-clean` (its data-sharing segments and `fastdds shm clean`).
+`rwbc-shm-clean` (its data-sharing segments, `fastdds shm clean` and the domain's orphaned ports).
 
 Scenarios (Dietrich et al. 2012):
   reach-and-return  right TCP 0.25 m forward and 0.15 m up, then back to the start pose (the demo)
@@ -395,10 +395,13 @@ class Run:
 
     def clean_shared_memory(self):
         """Removes what killed Fast DDS processes leave in /dev/shm: rwbc-shm-clean removes their
-        data-sharing segments and runs `fastdds shm clean` (which removes only the transport's)."""
+        data-sharing segments, runs `fastdds shm clean` (which removes only the transport's) and
+        removes the ports of this run's domain that the killed ones kept from being removed
+        (every process of the domain has stopped: --idle-domain)."""
         tool = os.path.join(self.bin, "rwbc-shm-clean")
         if os.access(tool, os.X_OK):
-            r = subprocess.run([tool, "--quiet"], capture_output=True, text=True, env=self.env)
+            r = subprocess.run([tool, "--quiet", "--idle-domain", str(self.args.domain)],
+                               capture_output=True, text=True, env=self.env)
             if r.returncode == 0:
                 self.log("cleaned the shared memory of killed processes (rwbc-shm-clean)")
             else:

@@ -1,7 +1,8 @@
 // rwbc-shm-clean: removes the shared-memory files of Fast DDS processes that died without
 // cleaning up (kill -9, crash): the data-sharing segments
-// (rwbc::dds::RemoveDeadDataSharingSegments) and, through `fastdds shm clean`, the shared-memory
-// transport's zombie ports and segments.
+// (rwbc::dds::RemoveDeadDataSharingSegments), through `fastdds shm clean` the shared-memory
+// transport's zombie ports and segments, and the ports that neither removes
+// (rwbc::dds::RemoveOrphanedTransportPorts).
 #include <fcntl.h>
 #include <spawn.h>
 #include <sys/wait.h>
@@ -9,6 +10,8 @@
 
 #include <CLI/CLI.hpp>
 #include <cerrno>
+#include <chrono>
+#include <cstdint>
 #include <cstring>
 #include <iostream>
 #include <string>
@@ -63,12 +66,17 @@ int main(int argc, char** argv) {
       "   host's processes are invisible there (--assume-all-processes-visible overrides it for a\n"
       "   private /dev/shm).\n"
       "2. then `fastdds shm clean` (zombie fastrtps_* ports and segments), unless --no-fastdds.\n"
+      "3. then fastrtps_port<N> files without a lock file (_el, _sl) that no process maps and\n"
+      "   older than 10 s, with their sem.*_mutex: a peer killed while it had a live port open\n"
+      "   leaves it behind when the port's owner closes it, and `fastdds shm clean` only looks\n"
+      "   at ports with a lock file (needs every /proc/<pid>/maps readable: root; or\n"
+      "   --idle-domain).\n"
       "Exit codes: 0 done (also when nothing was stale), 1 error (bad arguments, a file that "
       "could\n"
       "not be removed, fastdds failed or missing), 3 refused to decide (nothing removed).",
       kTool};
   app.add_flag("-n,--dry-run", options.dry_run,
-               "only list the data-sharing segments that would be removed (skips fastdds)");
+               "only list the files that steps 1 and 3 would remove (skips fastdds)");
   app.add_option("--dir", shm_dir, "directory of the shared-memory files")
       ->capture_default_str()
       ->check(CLI::ExistingDirectory);
@@ -76,6 +84,19 @@ int main(int argc, char** argv) {
                "decide even outside the initial pid namespace (only for a /dev/shm private to "
                "this pid namespace)");
   app.add_flag("--no-fastdds", no_fastdds, "do not run `fastdds shm clean` afterwards");
+  double min_age_s = static_cast<double>(options.unmapped_min_age.count());
+  app.add_option("--min-age", min_age_s,
+                 "seconds: unmapped files younger than this are kept (one being set up is not "
+                 "mapped yet); 0 only when no DDS process is starting on the ports concerned")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 86400.0));
+  std::uint32_t domain = 0;
+  CLI::Option* domain_option =
+      app.add_option("--idle-domain", domain,
+                     "no process uses this DDS domain any more (you stopped them all): step 3 "
+                     "then looks only at its ports (7400 + 250 domain + 0..249), of any age and "
+                     "even where some memory maps are unreadable")
+          ->check(CLI::Range(0, 232));
   app.add_flag("-q,--quiet", quiet, "print errors only");
   try {
     app.parse(argc, argv);
@@ -83,6 +104,8 @@ int main(int argc, char** argv) {
     return app.exit(e) == 0 ? kExitOk : kExitError;  // --help: 0; CLI11's own codes: 1
   }
   options.shm_dir = shm_dir;
+  options.unmapped_min_age = std::chrono::seconds(static_cast<std::int64_t>(min_age_s));
+  if (domain_option->count() > 0) options.idle_domain = domain;
 
   rwbc::dds::ShmCleanupReport report;
   try {
@@ -112,21 +135,44 @@ int main(int argc, char** argv) {
   for (const std::string& error : report.errors) {
     code = Fail(kTool, "could not remove " + error);
   }
-  if (options.dry_run || no_fastdds) return code;
-  if (options.shm_dir != rwbc::dds::kShmDirectory) {
-    // fastdds shm clean knows only the default directory.
-    if (!quiet) std::cout << "fastdds shm clean skipped: --dir is not /dev/shm" << std::endl;
-    return code;
+  if (!options.dry_run && !no_fastdds) {
+    if (options.shm_dir != rwbc::dds::kShmDirectory) {
+      // fastdds shm clean knows only the default directory.
+      if (!quiet) std::cout << "fastdds shm clean skipped: --dir is not /dev/shm" << std::endl;
+    } else {
+      const int fastdds = RunFastddsShmClean(quiet);
+      if (fastdds < 0) {
+        return Fail(kTool, "could not run `fastdds shm clean` (" +
+                               std::string(std::strerror(-fastdds)) +
+                               "): install fastdds-tools or pass --no-fastdds; the zombie "
+                               "fastrtps_* files of the shared-memory transport are still there");
+      }
+      if (fastdds != 0) {
+        return Fail(kTool, "`fastdds shm clean` exited with " + std::to_string(fastdds));
+      }
+    }
   }
-  const int fastdds = RunFastddsShmClean(quiet);
-  if (fastdds < 0) {
-    return Fail(kTool, "could not run `fastdds shm clean` (" +
-                           std::string(std::strerror(-fastdds)) +
-                           "): install fastdds-tools or pass --no-fastdds; the zombie fastrtps_* "
-                           "files of the shared-memory transport are still there");
+  rwbc::dds::ShmCleanupReport ports;
+  try {
+    ports = rwbc::dds::RemoveOrphanedTransportPorts(options);
+  } catch (const std::exception& e) {
+    return Fail(kTool, e.what());
   }
-  if (fastdds != 0) {
-    return Fail(kTool, "`fastdds shm clean` exited with " + std::to_string(fastdds));
+  if (!ports.refused.empty()) {
+    return Fail(kTool, "orphaned ports left: " + ports.refused, kExitRefused);
+  }
+  if (!quiet) {
+    for (const std::string& name : ports.removed) {
+      std::cout << (options.dry_run ? "would remove " : "removed ") << name << "\n";
+    }
+    std::cout << "orphaned transport ports: " << ports.removed.size()
+              << (options.dry_run ? " files to remove, " : " files removed, ") << ports.kept.size()
+              << " ports without a lock file kept (mapped, or younger than "
+              << options.unmapped_min_age.count() << " s"
+              << (ports.maps_complete ? "" : ", or memory maps unreadable") << ")" << std::endl;
+  }
+  for (const std::string& error : ports.errors) {
+    code = Fail(kTool, "could not remove " + error);
   }
   return code;
 }

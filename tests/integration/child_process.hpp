@@ -13,6 +13,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <mutex>
 #include <optional>
 #include <sstream>
 #include <stdexcept>
@@ -68,8 +69,9 @@ inline std::string ReadFile(const std::string& path) {
 }
 
 /// Removes the shared-memory files of dead processes (what `rwbc-shm-clean` does): their
-/// data-sharing segments (rwbc::dds::RemoveDeadDataSharingSegments), then the shared-memory
-/// transport's zombie files (`fastdds shm clean`). Safe while other tests run.
+/// data-sharing segments (rwbc::dds::RemoveDeadDataSharingSegments), the shared-memory
+/// transport's zombie files (`fastdds shm clean`), then its orphaned ports
+/// (rwbc::dds::RemoveOrphanedTransportPorts). Safe while other tests run.
 /// \return failure if the cleanup refused, a removal failed or `fastdds shm clean` failed.
 inline ::testing::AssertionResult CleanSharedMemoryOfDeadProcesses() {
   const rwbc::dds::ShmCleanupReport r = rwbc::dds::RemoveDeadDataSharingSegments();
@@ -79,7 +81,38 @@ inline ::testing::AssertionResult CleanSharedMemoryOfDeadProcesses() {
   }
   const int rc = std::system("fastdds shm clean > /dev/null 2>&1");
   if (rc != 0) return ::testing::AssertionFailure() << "fastdds shm clean returned " << rc;
+  const rwbc::dds::ShmCleanupReport ports = rwbc::dds::RemoveOrphanedTransportPorts();
+  if (!ports.refused.empty()) return ::testing::AssertionFailure() << ports.refused;
+  if (!ports.errors.empty()) {
+    return ::testing::AssertionFailure() << ::testing::PrintToString(ports.errors);
+  }
   return ::testing::AssertionSuccess();
+}
+
+/// Removes, when this process exits, the shared-memory transport ports of \p domain that lost
+/// their lock file (rwbc::dds::RemoveOrphanedTransportPorts with idle_domain): a child killed
+/// with SIGKILL held the ports of its peers open, this process's among them, so those stay
+/// behind when their owners close them, and this process closes its own only at exit. Call it
+/// before this process first uses DDS: the handler then runs after Fast DDS's static objects
+/// are destroyed. By then every process of \p domain must have stopped (the children are
+/// stopped with their test), as each test has a domain of its own.
+inline void CleanOrphanedPortsAtExit(std::uint32_t domain) {
+  static std::mutex mutex;
+  static std::vector<std::uint32_t> domains;
+  const std::lock_guard<std::mutex> lock(mutex);
+  if (domains.empty()) {
+    std::atexit([] {
+      for (const std::uint32_t d : domains) {
+        rwbc::dds::ShmCleanupOptions options;
+        options.idle_domain = d;
+        try {
+          (void)rwbc::dds::RemoveOrphanedTransportPorts(options);
+        } catch (const std::exception&) {  // at exit: nothing to report to
+        }
+      }
+    });
+  }
+  domains.push_back(domain);
 }
 
 /// \return success if no data-sharing segment named with \p pid is in /dev/shm.

@@ -17,6 +17,10 @@ namespace rwbc::dds {
 namespace {
 
 constexpr std::string_view kSegmentPrefix = "fast_datasharing_";
+constexpr std::string_view kPortPrefix = "fastrtps_port";
+// Fast DDS's default port numbering (RTPS PB = 7400, DG = 250): a domain's ports.
+constexpr std::uint32_t kPortBase = 7400;
+constexpr std::uint32_t kDomainGain = 250;
 constexpr std::uint8_t kVendorEprosima0 = 0x01;
 constexpr std::uint8_t kVendorEprosima1 = 0x0f;
 // PROC_PID_INIT_INO in the kernel's include/linux/proc_ns.h: the inode number of the initial
@@ -100,7 +104,8 @@ void ReadMappedSegments(const std::filesystem::path& maps, VisibleProcesses& out
   }
   std::string line;
   while (std::getline(in, line)) {
-    const std::size_t at = line.find(kSegmentPrefix);
+    std::size_t at = line.find(kSegmentPrefix);
+    if (at == std::string::npos) at = line.find(kPortPrefix);
     if (at == std::string::npos) continue;
     std::string_view name = std::string_view(line).substr(at);
     if (const std::size_t sp = name.find(' '); sp != std::string_view::npos) {
@@ -200,34 +205,67 @@ bool InInitialPidNamespace(const std::filesystem::path& proc_dir) {
   return st.st_ino == kInitialPidNamespaceInode;
 }
 
-ShmCleanupReport RemoveDeadDataSharingSegments(const ShmCleanupOptions& options) {
-  ShmCleanupReport report;
-  if (!options.assume_all_processes_visible && !InInitialPidNamespace(options.proc_dir)) {
-    report.refused =
-        "this process is not in the initial pid namespace (a container?): processes sharing " +
-        options.shm_dir.string() +
-        " may be invisible here and their segments look dead; run it on the host, or assume all "
-        "processes are visible if " +
-        options.shm_dir.string() + " is private to this namespace";
-    return report;
-  }
-  // List first, then scan: a segment listed here was created by a process that exists now or
-  // has died, and a live one is in the scan that follows.
-  const std::vector<Candidate> segments = ListSegments(options.shm_dir);
-  const VisibleProcesses processes = VisibleProcesses::Scan(options.proc_dir);
+namespace {
+
+// The checks both cleanups make before deciding anything. \return false (with report.refused)
+// if the process table cannot be trusted.
+bool ProcessTableUsable(const ShmCleanupOptions& options, const VisibleProcesses& processes,
+                        ShmCleanupReport& report) {
   const auto self = static_cast<std::uint16_t>(static_cast<std::uint64_t>(::getpid()) & 0xFFFFU);
   if (!processes.MayBeAlive(self)) {
     report.refused = "this process (pid " + std::to_string(::getpid()) + ") is not listed in " +
                      options.proc_dir.string() + ": no process table to decide on";
-    return report;
+    return false;
   }
   if (!processes.namespaces_known() && !options.assume_all_processes_visible) {
     report.refused = options.proc_dir.string() +
                      "/<pid>/status has no NSpid line (Linux < 4.1): processes in containers "
                      "cannot be told apart";
-    return report;
+    return false;
   }
   report.maps_complete = processes.maps_complete();
+  return true;
+}
+
+bool RefusedOutsideTheHost(const ShmCleanupOptions& options, ShmCleanupReport& report) {
+  if (options.assume_all_processes_visible || InInitialPidNamespace(options.proc_dir)) {
+    return false;
+  }
+  report.refused =
+      "this process is not in the initial pid namespace (a container?): processes sharing " +
+      options.shm_dir.string() +
+      " may be invisible here and their segments look dead; run it on the host, or assume all "
+      "processes are visible if " +
+      options.shm_dir.string() + " is private to this namespace";
+  return true;
+}
+
+// Removes shm_dir/name (dry run: only reports it); a failure goes to report.errors.
+void Remove(const ShmCleanupOptions& options, const std::string& name, ShmCleanupReport& report) {
+  if (options.dry_run) {
+    report.removed.push_back(name);
+    return;
+  }
+  if (::unlink((options.shm_dir / name).c_str()) == 0) {
+    report.removed.push_back(name);
+    return;
+  }
+  const int error = errno;
+  if (error != ENOENT) {  // ENOENT: removed meanwhile (another cleaner)
+    report.errors.push_back(name + ": " + ErrnoText(error));
+  }
+}
+
+}  // namespace
+
+ShmCleanupReport RemoveDeadDataSharingSegments(const ShmCleanupOptions& options) {
+  ShmCleanupReport report;
+  if (RefusedOutsideTheHost(options, report)) return report;
+  // List first, then scan: a segment listed here was created by a process that exists now or
+  // has died, and a live one is in the scan that follows.
+  const std::vector<Candidate> segments = ListSegments(options.shm_dir);
+  const VisibleProcesses processes = VisibleProcesses::Scan(options.proc_dir);
+  if (!ProcessTableUsable(options, processes, report)) return report;
   const uid_t euid = ::geteuid();
   const std::int64_t now_s = static_cast<std::int64_t>(std::time(nullptr));
   for (const Candidate& c : segments) {
@@ -240,19 +278,80 @@ ShmCleanupReport RemoveDeadDataSharingSegments(const ShmCleanupOptions& options)
       report.not_ours.push_back(c.name);
       continue;
     }
-    if (options.dry_run) {
-      report.removed.push_back(c.name);
-      continue;
-    }
-    if (::unlink((options.shm_dir / c.name).c_str()) == 0) {
-      report.removed.push_back(c.name);
-      continue;
-    }
-    const int error = errno;
-    if (error != ENOENT) {  // ENOENT: removed meanwhile (another cleaner)
-      report.errors.push_back(c.name + ": " + ErrnoText(error));
-    }
+    Remove(options, c.name, report);
   }
+  return report;
+}
+
+std::optional<std::uint32_t> TransportPortNumber(std::string_view file_name) {
+  if (file_name.substr(0, kPortPrefix.size()) != kPortPrefix) return std::nullopt;
+  const std::string_view digits = file_name.substr(kPortPrefix.size());
+  if (digits.size() > 5 || !AllDigits(digits)) return std::nullopt;
+  std::uint32_t port = 0;
+  for (const char c : digits) port = 10 * port + static_cast<std::uint32_t>(c - '0');
+  if (port > 65535) return std::nullopt;
+  return port;
+}
+
+ShmCleanupReport RemoveOrphanedTransportPorts(const ShmCleanupOptions& options) {
+  ShmCleanupReport report;
+  if (RefusedOutsideTheHost(options, report)) return report;
+  // List first, then scan (as above): a port listed here and in use is mapped in the scan.
+  struct Port {
+    std::string name;
+    std::uint32_t number{0};
+    uid_t owner{0};
+    std::int64_t ctime_s{0};
+  };
+  std::vector<Port> ports;
+  std::vector<std::string> names;
+  std::error_code ec;
+  std::filesystem::directory_iterator it(options.shm_dir, ec);
+  if (ec) {
+    throw std::runtime_error("rwbc::dds: cannot list '" + options.shm_dir.string() +
+                             "': " + ec.message());
+  }
+  for (const std::filesystem::directory_entry& entry : it) {
+    names.push_back(entry.path().filename().string());
+    const std::optional<std::uint32_t> number = TransportPortNumber(names.back());
+    if (!number) continue;
+    struct stat st {};
+    if (::lstat(entry.path().c_str(), &st) != 0 || !S_ISREG(st.st_mode)) continue;
+    ports.push_back({names.back(), *number, st.st_uid, static_cast<std::int64_t>(st.st_ctime)});
+  }
+  std::sort(names.begin(), names.end());
+  std::sort(ports.begin(), ports.end(),
+            [](const Port& a, const Port& b) { return a.name < b.name; });
+  const VisibleProcesses processes = VisibleProcesses::Scan(options.proc_dir);
+  if (!ProcessTableUsable(options, processes, report)) return report;
+  const auto listed = [&names](const std::string& name) {
+    return std::binary_search(names.begin(), names.end(), name);
+  };
+  const uid_t euid = ::geteuid();
+  const std::int64_t now_s = static_cast<std::int64_t>(std::time(nullptr));
+  for (const Port& port : ports) {
+    const bool idle = options.idle_domain.has_value();
+    if (idle) {
+      const std::uint32_t first = kPortBase + kDomainGain * *options.idle_domain;
+      if (port.number < first || port.number >= first + kDomainGain) continue;
+    }
+    // A lock file: the owner's, live or dead; `fastdds shm clean` decides on those.
+    if (listed(port.name + "_el") || listed(port.name + "_sl")) continue;
+    const bool old_enough = idle || now_s - port.ctime_s >= options.unmapped_min_age.count();
+    const bool maps_known = idle || processes.maps_complete();
+    if (!maps_known || processes.IsMapped(port.name) || !old_enough) {
+      report.kept.push_back(port.name);
+      continue;
+    }
+    if (euid != 0 && port.owner != euid) {
+      report.not_ours.push_back(port.name);
+      continue;
+    }
+    Remove(options, port.name, report);
+    const std::string mutex = "sem." + port.name + "_mutex";
+    if (listed(mutex)) Remove(options, mutex, report);
+  }
+  std::sort(report.removed.begin(), report.removed.end());
   return report;
 }
 

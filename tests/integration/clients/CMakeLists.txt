@@ -8,7 +8,7 @@ set(_driver ${CMAKE_CURRENT_SOURCE_DIR}/client_tests.py)
 # own offset, so concurrent runs on this shared host rarely meet.
 set(_offset 0)
 foreach(test IN ITEMS help bad_args push_moves_link cyclone_to_fastdds goal cyclone_goal record
-                      scenario)
+                      scenario shm_clean)
   add_test(NAME clients.${test}
            COMMAND ${Python3_EXECUTABLE} ${_driver} ${test}
                    --bin ${CMAKE_RUNTIME_OUTPUT_DIRECTORY} --config ${RWBC_CONFIG_DIR}

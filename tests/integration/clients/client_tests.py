@@ -107,9 +107,10 @@ class Env:
                 tail = f.readlines()[-8:]
             print(f"--- {name} (exit {p.returncode}) log tail:\n{''.join(tail)}", flush=True)
         if killed:
-            # Data-sharing segments of the dead (fastdds shm clean leaves them), then ports.
-            subprocess.run([os.path.join(self.bin, "rwbc-shm-clean"), "--quiet"],
-                           capture_output=True)
+            # Data-sharing segments of the dead (fastdds shm clean leaves them), then ports; every
+            # process of this test's domain has stopped.
+            subprocess.run([os.path.join(self.bin, "rwbc-shm-clean"), "--quiet", "--idle-domain",
+                            str(self.domain)], capture_output=True)
 
 
 def truth_link(env, link, timeout="20"):
@@ -316,6 +317,59 @@ def test_scenario(env):
     check(r.returncode == 0, f"run_scenario.py fig14 fig16 fig17 exited {r.returncode}")
 
 
+def domain_transport_files(domain):
+    """The shared-memory transport files of DDS domain `domain` in /dev/shm: ports
+    (fastrtps_port<N>, N in Fast DDS's 7400 + 250 domain + 0..249), their lock files and mutexes,
+    as {name: has a lock file} for the ports and a list of all names."""
+    first = 7400 + 250 * domain
+    names, ports = [], {}
+    for name in sorted(os.listdir("/dev/shm")):
+        base = name[4:] if name.startswith("sem.") else name
+        for suffix in ("_mutex", "_el", "_sl"):
+            if base.endswith(suffix):
+                base = base[:-len(suffix)]
+        digits = base[len("fastrtps_port"):]
+        if base.startswith("fastrtps_port") and digits.isdigit() and \
+                first <= int(digits) < first + 250:
+            names.append(name)
+            if name == base:
+                ports[name] = False
+    for name in names:
+        for suffix in ("_el", "_sl"):
+            if name.endswith(suffix) and name[:-3] in ports:
+                ports[name[:-3]] = True
+    return ports, names
+
+
+def test_shm_clean(env):
+    """kill -9 of rwbc-service leaves, besides its own files, the ports of its live peers: it held
+    them open, so when a peer later closes its port it removes its lock file but not the port
+    (Fast DDS counts the dead process's reference). `fastdds shm clean` looks only at ports with a
+    lock file; `rwbc-shm-clean --idle-domain` removes these too."""
+    env.start_service()
+    service = next(p for name, p, _ in env.children if name == "rwbc-service")
+    plant = next(p for name, p, _ in env.children if name == "rwbc-plant")
+    r = env.run("rwbc-echo", "state", "--count", "1", *env.dom(), "--timeout", "20")
+    check(r.returncode == 0, "no state from the service before the kill")
+    service.kill()
+    service.wait(timeout=10)
+    plant.send_signal(signal.SIGINT)
+    plant.wait(timeout=20)
+    check(plant.returncode == 0, f"rwbc-plant exited {plant.returncode} after SIGINT")
+    # Every process of the domain has exited (the clients ran to their end).
+    ports, names = domain_transport_files(env.domain)
+    print(f"domain {env.domain} after the kill and the plant's exit: {names}", flush=True)
+    orphans = [p for p, locked in ports.items() if not locked]
+    check(orphans, "no port without a lock file was left: the leak this test is about did not "
+          f"happen (Fast DDS changed?), files: {names}")
+    r = env.run("rwbc-shm-clean", "--idle-domain", str(env.domain))
+    check(r.returncode == 0, f"rwbc-shm-clean exited {r.returncode}")
+    for port in orphans:
+        check(f"removed {port}" in r.stdout, f"rwbc-shm-clean did not report removing {port}")
+    _, left = domain_transport_files(env.domain)
+    check(not left, f"transport files of domain {env.domain} left after rwbc-shm-clean: {left}")
+
+
 TESTS = {
     "help": test_help,
     "bad_args": test_bad_args,
@@ -325,6 +379,7 @@ TESTS = {
     "cyclone_goal": test_cyclone_goal,
     "record": test_record,
     "scenario": test_scenario,
+    "shm_clean": test_shm_clean,
 }
 
 

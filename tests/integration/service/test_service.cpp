@@ -23,6 +23,7 @@ class ServiceTest : public ::testing::Test {
  protected:
   void Start(std::uint32_t offset) {
     domain_ = IntegrationDomain(offset);
+    CleanOrphanedPortsAtExit(domain_);  // the kill tests leave ports without their lock file
     processes_ = std::make_unique<Processes>(domain_);
     participant_ = std::make_unique<rwbc::dds::Participant>(
         domain_, rwbc::dds::ParticipantOptions{LoopbackProfile(), "", "rwbc-service-test"});

@@ -282,6 +282,63 @@ TEST_F(FakeHost, RemovesOldUnmappedSegmentsOfAReusedPid) {
   EXPECT_FALSE(Exists(dead));
 }
 
+TEST(ShmCleanup, ParsesTransportPortNames) {
+  EXPECT_EQ(TransportPortNumber("fastrtps_port7411"), 7411U);
+  EXPECT_EQ(TransportPortNumber("fastrtps_port65535"), 65535U);
+  for (const char* other :
+       {"fastrtps_port7411_el", "fastrtps_port7411_sl", "sem.fastrtps_port7411_mutex",
+        "fastrtps_port", "fastrtps_port65536", "fastrtps_port123456", "fastrtps_port74a1",
+        "fastrtps_1b50f166b98d5553", "xfastrtps_port7411"}) {
+    EXPECT_FALSE(TransportPortNumber(other).has_value()) << other;
+  }
+}
+
+// A port whose owner closed it while a killed process still held a reference: no lock file, no
+// process maps it. Removed with its mutex once old enough; a mapped port and a locked one
+// (fastdds shm clean's) are kept; idle_domain limits the rule to one domain's port numbers and
+// waives the age (and the need for every memory map).
+TEST_F(FakeHost, RemovesOrphanedTransportPortsOnly) {
+  Self();
+  Process(100, "100", {"fastrtps_port7413"});
+  for (const char* n :
+       {"fastrtps_port7411", "sem.fastrtps_port7411_mutex",   // orphaned, domain 0
+        "fastrtps_port7413", "sem.fastrtps_port7413_mutex",   // mapped by pid 100
+        "fastrtps_port7415", "fastrtps_port7415_el",          // a listener's lock
+        "fastrtps_port7417", "fastrtps_port7417_sl",          // a shared listener's lock
+        "fastrtps_port7661", "fastrtps_1b50f166b98d5553"}) {  // orphaned, domain 1; segment
+    Touch(n);
+  }
+  ShmCleanupOptions o = Options();
+  const ShmCleanupReport young = RemoveOrphanedTransportPorts(o);
+  EXPECT_TRUE(young.refused.empty()) << young.refused;
+  EXPECT_TRUE(young.removed.empty()) << ::testing::PrintToString(young.removed);
+  EXPECT_EQ(young.kept, (std::vector<std::string>{"fastrtps_port7411", "fastrtps_port7413",
+                                                  "fastrtps_port7661"}));
+  o.idle_domain = 0;
+  o.dry_run = true;
+  const ShmCleanupReport planned = RemoveOrphanedTransportPorts(o);
+  const std::vector<std::string> domain0{"fastrtps_port7411", "sem.fastrtps_port7411_mutex"};
+  EXPECT_EQ(planned.removed, domain0);
+  EXPECT_TRUE(Exists("fastrtps_port7411")) << "a dry run removed files";
+  o.dry_run = false;
+  const ShmCleanupReport r = RemoveOrphanedTransportPorts(o);
+  EXPECT_TRUE(r.errors.empty()) << ::testing::PrintToString(r.errors);
+  EXPECT_EQ(r.removed, domain0);
+  EXPECT_EQ(r.kept, std::vector<std::string>{"fastrtps_port7413"});
+  for (const std::string& n : domain0) EXPECT_FALSE(Exists(n)) << n;
+  for (const char* n : {"fastrtps_port7413", "sem.fastrtps_port7413_mutex", "fastrtps_port7415",
+                        "fastrtps_port7415_el", "fastrtps_port7417", "fastrtps_port7417_sl",
+                        "fastrtps_port7661", "fastrtps_1b50f166b98d5553"}) {
+    EXPECT_TRUE(Exists(n)) << n << " was removed";
+  }
+  o.idle_domain.reset();
+  EXPECT_TRUE(RemoveOrphanedTransportPorts(o).removed.empty()) << "too young for the host rule";
+  o.unmapped_min_age = std::chrono::seconds(0);
+  const ShmCleanupReport host = RemoveOrphanedTransportPorts(o);
+  EXPECT_EQ(host.removed, std::vector<std::string>{"fastrtps_port7661"});
+  EXPECT_EQ(host.kept, std::vector<std::string>{"fastrtps_port7413"});
+}
+
 TEST_F(FakeHost, RefusesWithoutAUsableProcessTable) {
   Touch(SegmentNameOfPid(30001));
   // This process is not in the fake /proc: the table cannot be trusted.

@@ -58,7 +58,8 @@ class VisibleProcesses {
   /// Records one process.
   /// \param pids its pid in each pid namespace it belongs to (NSpid order: outermost first).
   void AddProcess(const std::vector<std::uint64_t>& pids);
-  /// Records that some visible process maps the segment file \p file_name.
+  /// Records that some visible process maps the segment file \p file_name (a data-sharing
+  /// segment or a transport port, TransportPortNumber).
   void AddMappedSegment(std::string_view file_name);
   /// Records that the memory map of some process could not be read (not root, another user's).
   void MarkMapsIncomplete() { maps_complete_ = false; }
@@ -113,6 +114,12 @@ struct ShmCleanupOptions {
   /// /dev/shm shared with the host (`--ipc=host`) their live segments would look dead. Turn it on
   /// only where /dev/shm is private to the processes this one can see.
   bool assume_all_processes_visible{false};
+  /// RemoveOrphanedTransportPorts only: the caller states that no process uses this DDS domain
+  /// any more (a test, a robot run it has stopped). Then only the ports of that domain (Fast
+  /// DDS's port numbers 7400 + 250 domain + 0..249) are considered, and without the age rule or
+  /// the need for every memory map: a port without a lock file is removed unless a process
+  /// whose map could be read maps it.
+  std::optional<std::uint32_t> idle_domain;
 };
 
 /// What RemoveDeadDataSharingSegments did.
@@ -147,6 +154,25 @@ struct ShmCleanupReport {
 /// shm clean` handles those. \return what was removed, kept and refused. \throws std::runtime_error
 /// if shm_dir or proc_dir cannot be listed.
 ShmCleanupReport RemoveDeadDataSharingSegments(const ShmCleanupOptions& options = {});
+
+/// \return the port number of a shared-memory transport port file name, `fastrtps_port<N>` (1-5
+///   digits, N < 65536), or nullopt for anything else (its `_el`/`_sl` lock files, the
+///   `sem.` mutex, segments).
+std::optional<std::uint32_t> TransportPortNumber(std::string_view file_name);
+
+/// Removes the shared-memory transport ports in \p options.shm_dir that no process owns or uses,
+/// with their mutex (`sem.fastrtps_port<N>_mutex`): `fastrtps_port<N>` regular files that have
+/// no lock file (`_el`, `_sl`: the owning listener's, which `fastdds shm clean` checks), that no
+/// visible process maps, and that are older than unmapped_min_age. They are what `fastdds shm
+/// clean` cannot see: a process killed while it held a live peer's port open leaves that port's
+/// reference count up, so when the peer closes it the peer removes its lock file but not the
+/// port (seen after every run of the kill-and-restart integration test, 52 KB each). Needs every
+/// memory map readable (root), else keeps everything (report.maps_complete false), unless
+/// options.idle_domain says that no process uses the port's domain; the same pid-namespace
+/// rules as RemoveDeadDataSharingSegments. \return what was removed (ports and
+/// mutexes) and kept (ports still in use or too young). \throws std::runtime_error if shm_dir or
+/// proc_dir cannot be listed.
+ShmCleanupReport RemoveOrphanedTransportPorts(const ShmCleanupOptions& options = {});
 
 /// \return the names of the data-sharing segment files (regular files) in \p shm_dir whose name
 ///   encodes \p pid (its 16 low bits), sorted. For tests: which files a given child left behind.
