@@ -464,9 +464,8 @@ def evaluate_fig16(run, state):
     base travel, and the null-space reconfiguration (the upper body ends in another
     configuration although the right TCP is back at its start pose). Limits as in
     tests/closed_loop/controller/test_paper_figures.cpp (Fig16OneMetreForwardAndBack)."""
-    # read_csv parses every column as a float: compare the ids as floats too (time-based ids
-    # of ~1e17 do not survive as integers, and both sides round to the same double).
-    ids = [float(g["goal_id"]) for g in run.goal_results if g.get("goal_id")]
+    # Goal ids are exact integers in state.csv (time-based, ~1e17: not representable as floats).
+    ids = [int(g["goal_id"]) for g in run.goal_results if g.get("goal_id")]
     rows = [i for i, v in enumerate(state.get("right_goal_id", [])) if v in ids]
     if len(ids) < 2 or not rows:
         run.check("fig16 goals in rwbc/state", len(rows), "> 0 rows", False,
@@ -497,7 +496,7 @@ def evaluate_fig16(run, state):
 
 def goal_rows(run, state, label):
     """Indices of the state rows that carry the right-TCP goal `label` (by goal id)."""
-    ids = [float(g["goal_id"]) for g in run.goal_results if g["label"] == label and
+    ids = [int(g["goal_id"]) for g in run.goal_results if g["label"] == label and
            g.get("goal_id")]
     return [i for i, v in enumerate(state.get("right_goal_id", [])) if ids and v == ids[0]]
 
@@ -599,7 +598,9 @@ SCENARIO_FUNCTIONS = {
 # ---- data and plots --------------------------------------------------------------------------
 
 def read_csv(path):
-    """Returns {column: [float]} (empty if the file is missing or has no rows)."""
+    """Returns {column: [value]} (empty if the file is missing or has no rows): ints for the
+    integers rwbc-record writes exactly (stamps, sequence numbers, steps, goal ids), else floats
+    (nan for what does not parse)."""
     if not os.path.exists(path):
         return {}
     with open(path, newline="") as f:
@@ -613,7 +614,7 @@ def read_csv(path):
                 continue
             for h, v in zip(header, row):
                 try:
-                    cols[h].append(float(v))
+                    cols[h].append(int(v) if v.isdigit() else float(v))
                 except ValueError:
                     cols[h].append(math.nan)
     return cols

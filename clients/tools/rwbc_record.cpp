@@ -42,12 +42,28 @@ struct SeqCount {
   }
 };
 
+// One CSV value: a double (printed with 17 significant digits), or an integer that must stay exact
+// (stamps in ns, sequence numbers, steps, goal ids: a double holds integers only up to 2^53, and
+// the clients' time-based goal ids are ~1e17).
+struct Cell {
+  Cell(double v) : value(v) {}  // NOLINT(google-explicit-constructor): rows are lists of doubles
+  static Cell Exact(std::uint64_t n) {
+    Cell c(0.0);
+    c.integer = n;
+    c.is_integer = true;
+    return c;
+  }
+  double value;
+  std::uint64_t integer{0};
+  bool is_integer{false};
+};
+
 // A topic recorded to one CSV file: the DDS thread queues, the main thread writes.
 template <class T>
 class Recorder {
  public:
   using HeaderFn = std::function<std::vector<std::string>(const T&)>;
-  using RowFn = std::function<void(const T&, std::vector<double>&)>;
+  using RowFn = std::function<void(const T&, std::vector<Cell>&)>;
 
   /// \param reliable a reliable reader (every sample; the service's state and diagnostics
   ///   writers are reliable keep-last) or a best-effort one (the plant's debug topics).
@@ -100,10 +116,14 @@ class Recorder {
     row_(s, values_);
     // The header is fixed by the first sample; a sample of another shape is padded / cut.
     if (values_.size() != columns_) ++shape_changes_;
-    values_.resize(columns_, std::numeric_limits<double>::quiet_NaN());
+    values_.resize(columns_, Cell(std::numeric_limits<double>::quiet_NaN()));
     char buf[32];
     for (std::size_t i = 0; i < values_.size(); ++i) {
-      std::snprintf(buf, sizeof buf, "%.17g", values_[i]);
+      if (values_[i].is_integer) {
+        std::snprintf(buf, sizeof buf, "%llu", static_cast<unsigned long long>(values_[i].integer));
+      } else {
+        std::snprintf(buf, sizeof buf, "%.17g", values_[i].value);
+      }
       out_ << (i ? "," : "") << buf;
     }
     out_ << '\n';
@@ -115,7 +135,7 @@ class Recorder {
   RowFn row_;
   std::ofstream out_;
   std::size_t columns_{0};
-  std::vector<double> values_;
+  std::vector<Cell> values_;
   SeqCount count_;
   std::uint64_t shape_changes_{0};
   std::mutex mutex_;
@@ -123,7 +143,7 @@ class Recorder {
   rwbc::dds::Reader<T> reader_;  // last: destroyed first, so no callback sees a dead member
 };
 
-void PushPose(const rwbc::Pose& p, std::vector<double>& v) {
+void PushPose(const rwbc::Pose& p, std::vector<Cell>& v) {
   v.insert(v.end(),
            {p.position_m().x(), p.position_m().y(), p.position_m().z(), p.orientation().x(),
             p.orientation().y(), p.orientation().z(), p.orientation().w()});
@@ -162,22 +182,21 @@ std::vector<std::string> StateHeader(const rwbc::RobotState& s,
   return n;
 }
 
-void StateRow(const rwbc::RobotState& s, std::vector<double>& v) {
-  v.insert(v.end(),
-           {static_cast<double>(s.header().stamp_ns()) * 1e-9,
-            static_cast<double>(s.header().stamp_ns()), static_cast<double>(s.header().seq()),
-            static_cast<double>(s.step()), static_cast<double>(s.mode()), s.base_pose().x_m(),
-            s.base_pose().y_m(), s.base_pose().theta_rad(), s.base_twist().vx_m_per_s(),
-            s.base_twist().vy_m_per_s(), s.base_twist().vtheta_rad_per_s()});
+void StateRow(const rwbc::RobotState& s, std::vector<Cell>& v) {
+  v.insert(v.end(), {static_cast<double>(s.header().stamp_ns()) * 1e-9,
+                     Cell::Exact(s.header().stamp_ns()), Cell::Exact(s.header().seq()),
+                     Cell::Exact(s.step()), static_cast<double>(s.mode()), s.base_pose().x_m(),
+                     s.base_pose().y_m(), s.base_pose().theta_rad(), s.base_twist().vx_m_per_s(),
+                     s.base_twist().vy_m_per_s(), s.base_twist().vtheta_rad_per_s()});
   for (const rwbc::TcpState& t : s.tcps()) {
     PushPose(t.actual_pose(), v);
     PushPose(t.desired_pose(), v);
     const rwbc::Vector3& e = t.position_error_m();
     const rwbc::Vector3& r = t.orientation_error_rad();
-    v.insert(v.end(), {e.x(), e.y(), e.z(), r.x(), r.y(), r.z(),
-                       std::sqrt(e.x() * e.x() + e.y() * e.y() + e.z() * e.z()),
-                       std::sqrt(r.x() * r.x() + r.y() * r.y() + r.z() * r.z()),
-                       static_cast<double>(t.goal_id())});
+    v.insert(v.end(),
+             {e.x(), e.y(), e.z(), r.x(), r.y(), r.z(),
+              std::sqrt(e.x() * e.x() + e.y() * e.y() + e.z() * e.z()),
+              std::sqrt(r.x() * r.x() + r.y() * r.y() + r.z() * r.z()), Cell::Exact(t.goal_id())});
   }
   // Sequences of another length than the first sample's are padded or cut by the recorder.
   v.insert(v.end(), s.positions_rad().begin(), s.positions_rad().end());
@@ -215,14 +234,13 @@ std::vector<std::string> DiagnosticsHeader(const rwbc::Diagnostics& d) {
   return n;
 }
 
-void DiagnosticsRow(const rwbc::Diagnostics& d, std::vector<double>& v) {
+void DiagnosticsRow(const rwbc::Diagnostics& d, std::vector<Cell>& v) {
   v.insert(v.end(),
-           {static_cast<double>(d.header().stamp_ns()) * 1e-9,
-            static_cast<double>(d.header().stamp_ns()), static_cast<double>(d.header().seq()),
-            static_cast<double>(d.step()), d.compute_time_s(), d.compute_time_max_s(),
-            d.min_self_collision_distance_m(), d.min_obstacle_distance_m(), d.icr_sphere().x(),
-            d.icr_sphere().y(), d.icr_sphere().z(), d.icr_singularity_distance(),
-            static_cast<double>(d.active_collision_pairs().size())});
+           {static_cast<double>(d.header().stamp_ns()) * 1e-9, Cell::Exact(d.header().stamp_ns()),
+            Cell::Exact(d.header().seq()), Cell::Exact(d.step()), d.compute_time_s(),
+            d.compute_time_max_s(), d.min_self_collision_distance_m(), d.min_obstacle_distance_m(),
+            d.icr_sphere().x(), d.icr_sphere().y(), d.icr_sphere().z(),
+            d.icr_singularity_distance(), static_cast<double>(d.active_collision_pairs().size())});
   v.insert(v.end(), d.manipulability().begin(), d.manipulability().end());
   for (const rwbc::TaskDiagnostics& t : d.tasks()) {
     v.insert(v.end(),
@@ -237,9 +255,9 @@ std::vector<std::string> TruthHeader(const rwbc::PlantGroundTruth& g) {
   return n;
 }
 
-void TruthRow(const rwbc::PlantGroundTruth& g, std::vector<double>& v) {
-  v.insert(v.end(), {g.sim_time_s(), static_cast<double>(g.header().stamp_ns()),
-                     static_cast<double>(g.header().seq()), static_cast<double>(g.step())});
+void TruthRow(const rwbc::PlantGroundTruth& g, std::vector<Cell>& v) {
+  v.insert(v.end(), {g.sim_time_s(), Cell::Exact(g.header().stamp_ns()),
+                     Cell::Exact(g.header().seq()), Cell::Exact(g.step())});
   PushPose(g.base_pose(), v);
   for (const rwbc::NamedPose& l : g.links()) PushPose(l.pose(), v);
 }
