@@ -389,6 +389,14 @@ class Service::Impl {
   std::size_t compute_count_{0};
   double compute_time_s_{0.0};
   double compute_max_since_diag_{0.0};
+  // Passivity observer since the previous Diagnostics sample (core::Diagnostics::excess_power).
+  // 0 with no step since; a step longer than kMaxObserverStep (a gap) is not integrated.
+  static constexpr double kMaxObserverStep = 0.05;  // s
+  double excess_power_max_since_diag_{0.0};
+  std::uint64_t steps_since_diag_{0};
+  double injected_since_diag_{0.0};
+  double last_power_{0.0};       ///< Π of the last successful step, W
+  double last_step_time_{-1.0};  ///< sensor time of the last successful step, s
   std::uint64_t state_every_{10};
   std::uint64_t diagnostics_every_{100};
   std::array<TcpGoalSlot, core::kNumSides> tcp_goal_{};
@@ -576,6 +584,18 @@ void Service::Impl::ControlStep(const rwbc::SensorState& sensors) {
     compute_ring_[compute_count_ % kStatWindow] = compute_time_s_;
     ++compute_count_;
     compute_max_since_diag_ = std::max(compute_max_since_diag_, compute_time_s_);
+    if (status == core::Status::kOk) {
+      // Π acts over the step that follows; a gap (fault, missed samples) is not integrated.
+      const double power = command_.diagnostics.excess_power;
+      excess_power_max_since_diag_ =
+          steps_since_diag_++ == 0 ? power : std::max(excess_power_max_since_diag_, power);
+      const double dt = t - last_step_time_;
+      if (last_power_ > 0.0 && dt > 0.0 && dt <= kMaxObserverStep) {
+        injected_since_diag_ += last_power_ * dt;
+      }
+      last_power_ = power;
+      last_step_time_ = t;
+    }
     ++steps_;
     if (status == core::Status::kOk) {
       CommandToActuator(command_, mapping_, sensors.step(), actuator_msg_);
@@ -1292,6 +1312,11 @@ void Service::Impl::PublishDiagnostics(std::uint64_t step) {
   m.compute_time_s(compute_time_s_);
   m.compute_time_max_s(compute_max_since_diag_);
   compute_max_since_diag_ = 0.0;
+  m.excess_power_max_w(excess_power_max_since_diag_);
+  m.injected_energy_j(injected_since_diag_);
+  excess_power_max_since_diag_ = 0.0;
+  steps_since_diag_ = 0;
+  injected_since_diag_ = 0.0;
   diagnostics_writer_.Write(m);
 }
 

@@ -311,7 +311,9 @@ nlohmann::json ToJson(const rwbc::Diagnostics& m) {
           {"steering_rates_rad_per_s", Array(m.steering_rates_rad_per_s())},
           {"manipulability", Array(m.manipulability())},
           {"compute_time_s", m.compute_time_s()},
-          {"compute_time_max_s", m.compute_time_max_s()}};
+          {"compute_time_max_s", m.compute_time_max_s()},
+          {"excess_power_max_w", m.excess_power_max_w()},
+          {"injected_energy_j", m.injected_energy_j()}};
 }
 
 nlohmann::json ToJson(const rwbc::RobotDescription& m, bool with_urdf) {

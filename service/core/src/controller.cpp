@@ -608,6 +608,7 @@ Status Controller::Step(const Model& model, const RobotState& state, const Refer
 
   tau_task_ = tau_level1_ + tau_level2_ + tau_damping_ + posture_.joint_damping();
   UpdateExcessPower(state);
+  diag.excess_power = excess_power_;
   clock.Mark(Stage::kProjection);
 
   // Safety tasks (§5, §6) above the hierarchy, superposed unprojected; their base and neck

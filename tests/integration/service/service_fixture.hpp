@@ -50,6 +50,9 @@ struct Observed {
   std::vector<double> first_torques;  // the first non-braking command after ResetDtau()
   rwbc::Diagnostics diagnostics;      // the newest rwbc/diagnostics sample
   std::uint64_t diagnostics_count{0};
+  // The passivity observer summed over the samples received (best effort: a lower bound).
+  double injected_energy{0.0};
+  double excess_power_max{0.0};
 };
 
 class RobotClient {
@@ -97,6 +100,8 @@ class RobotClient {
                        Update([&](Observed& o) {
                          o.diagnostics = d;
                          ++o.diagnostics_count;
+                         o.injected_energy += d.injected_energy_j();
+                         o.excess_power_max = std::max(o.excess_power_max, d.excess_power_max_w());
                        });
                      }),
         plant_command_(p, Name(topics::kPlantCommand), rwbc::dds::SensorQos(true),

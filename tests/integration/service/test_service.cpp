@@ -88,6 +88,18 @@ TEST_F(ServiceTest, TcpGoalIsReachedAndSigtermExitsCleanly) {
   EXPECT_LT(done.position_error_m(), 0.01);
   const rwbc::Pose end = TcpPose(c);
   EXPECT_NEAR(end.position_m().x() - start.position_m().x(), 0.10, 0.015);
+  // The passivity observer reaches rwbc/diagnostics: the damping towards the moving set-point
+  // delivers power while the cubic runs.
+  const auto [injected, power_max] = c.With([](Observed& o) {
+    return std::pair{o.injected_energy, o.excess_power_max};
+  });
+  std::printf(
+      "passivity observer: injected energy %.4g J (received samples), max excess power "
+      "%.4g W\n",
+      injected, power_max);
+  EXPECT_TRUE(std::isfinite(injected) && std::isfinite(power_max));
+  EXPECT_GT(injected, 0.0);
+  EXPECT_GT(power_max, 0.0);
 
   service.Signal(SIGTERM);
   const auto rc = service.Wait(20s);

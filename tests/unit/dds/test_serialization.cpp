@@ -185,6 +185,8 @@ TEST(Serialization, Diagnostics) {
   d.manipulability({0.05, 0.07});
   d.compute_time_s(0.0002);
   d.compute_time_max_s(0.0009);
+  d.excess_power_max_w(0.0044);
+  d.injected_energy_j(1.36e-3);
   EXPECT_EQ(RoundTrip(d), d);
 }
 

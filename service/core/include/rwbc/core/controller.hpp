@@ -162,6 +162,7 @@ struct Diagnostics {
   int limit_rows_in_projector{0};  ///< end-stop rows of the continuous projector
   /// Activation of each arm's ∇m row in the continuous projector (0 = not in it).
   std::array<double, kNumSides> manipulability_activation{};
+  double excess_power{0.0};             ///< Π of this step (Controller::excess_power()), W
   CollisionDiagnostics self_collision;  ///< hull pairs (HullSet indices), min distance (§5)
   CollisionDiagnostics obstacles;       ///< (hull, obstacle index) pairs (§6)
   MobileBaseDiagnostics base;           ///< ICR, implied steering rates, leg lengths (§7)
