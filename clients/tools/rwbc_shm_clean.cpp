@@ -14,6 +14,7 @@
 #include <cstdint>
 #include <cstring>
 #include <iostream>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -45,6 +46,28 @@ int RunFastddsShmClean(bool quiet) {
     if (errno != EINTR) return -errno;
   }
   return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+}
+// Runs one cleanup and lists what it removed; its removal errors set \p code.
+// \return the exit code to stop with (it threw or refused), or nullopt to go on.
+std::optional<int> RunCleanup(
+    rwbc::dds::ShmCleanupReport (*cleanup)(const rwbc::dds::ShmCleanupOptions&),
+    const rwbc::dds::ShmCleanupOptions& options, const std::string& refused_prefix, bool quiet,
+    rwbc::dds::ShmCleanupReport& report, int& code) {
+  try {
+    report = cleanup(options);
+  } catch (const std::exception& e) {
+    return Fail(kTool, e.what());
+  }
+  if (!report.refused.empty()) {
+    return Fail(kTool, refused_prefix + report.refused, kExitRefused);
+  }
+  if (!quiet) {
+    for (const std::string& name : report.removed) {
+      std::cout << (options.dry_run ? "would remove " : "removed ") << name << "\n";
+    }
+  }
+  for (const std::string& error : report.errors) code = Fail(kTool, "could not remove " + error);
+  return std::nullopt;
 }
 }  // namespace
 
@@ -107,19 +130,13 @@ int main(int argc, char** argv) {
   options.unmapped_min_age = std::chrono::seconds(static_cast<std::int64_t>(min_age_s));
   if (domain_option->count() > 0) options.idle_domain = domain;
 
+  int code = kExitOk;
   rwbc::dds::ShmCleanupReport report;
-  try {
-    report = rwbc::dds::RemoveDeadDataSharingSegments(options);
-  } catch (const std::exception& e) {
-    return Fail(kTool, e.what());
-  }
-  if (!report.refused.empty()) {
-    return Fail(kTool, "nothing removed: " + report.refused, kExitRefused);
+  if (const auto stop = RunCleanup(rwbc::dds::RemoveDeadDataSharingSegments, options,
+                                   "nothing removed: ", quiet, report, code)) {
+    return *stop;
   }
   if (!quiet) {
-    for (const std::string& name : report.removed) {
-      std::cout << (options.dry_run ? "would remove " : "removed ") << name << "\n";
-    }
     std::cout << "data-sharing segments: " << report.removed.size()
               << (options.dry_run ? " of dead processes to remove, "
                                   : " of dead processes removed, ")
@@ -130,10 +147,6 @@ int main(int argc, char** argv) {
                    "the pid rule applied, segments of dead container processes may be kept"
                 << std::endl;
     }
-  }
-  int code = kExitOk;
-  for (const std::string& error : report.errors) {
-    code = Fail(kTool, "could not remove " + error);
   }
   if (!options.dry_run && !no_fastdds) {
     if (options.shm_dir != rwbc::dds::kShmDirectory) {
@@ -153,26 +166,16 @@ int main(int argc, char** argv) {
     }
   }
   rwbc::dds::ShmCleanupReport ports;
-  try {
-    ports = rwbc::dds::RemoveOrphanedTransportPorts(options);
-  } catch (const std::exception& e) {
-    return Fail(kTool, e.what());
-  }
-  if (!ports.refused.empty()) {
-    return Fail(kTool, "orphaned ports left: " + ports.refused, kExitRefused);
+  if (const auto stop = RunCleanup(rwbc::dds::RemoveOrphanedTransportPorts, options,
+                                   "orphaned ports left: ", quiet, ports, code)) {
+    return *stop;
   }
   if (!quiet) {
-    for (const std::string& name : ports.removed) {
-      std::cout << (options.dry_run ? "would remove " : "removed ") << name << "\n";
-    }
     std::cout << "orphaned transport ports: " << ports.removed.size()
               << (options.dry_run ? " files to remove, " : " files removed, ") << ports.kept.size()
               << " ports without a lock file kept (mapped, or younger than "
               << options.unmapped_min_age.count() << " s"
               << (ports.maps_complete ? "" : ", or memory maps unreadable") << ")" << std::endl;
-  }
-  for (const std::string& error : ports.errors) {
-    code = Fail(kTool, "could not remove " + error);
   }
   return code;
 }
