@@ -416,5 +416,66 @@ TEST(Controller, EndStopPushesAwayFromTheLimit) {
   EXPECT_TRUE(g.command.diagnostics.tasks[static_cast<int>(TaskId::kJointLimits)].active);
 }
 
+// Controller::excess_power() Π = q̇ᵀτ − Σ spring powers: the springs' share Σ = q̇ᵀτ − Π must be
+// −dV/dt of PotentialEnergy() along q̇ (central differences), with every potential loaded: both
+// TCPs off their goals, the base and the posture off theirs, the right arm below the
+// manipulability threshold, an elbow and the coupled torso row in their end-stop bands. Both
+// damping variants (with nullspace_velocity_damping the torso and posture damp Nᵀq̇, and their
+// spring power must still use q̇).
+TEST(Controller, ExcessPowerSpringShareIsTheRateOfThePotentials) {
+  for (const bool null_damping : {false, true}) {
+    const Model& model = Justin();
+    ControllerConfig config;
+    config.nullspace_velocity_damping = null_damping;
+    Controller controller = Controller::Configure(model, config);
+    Workspace ws(model);
+    RampedParameters params;
+    RobotState state = controller.MakeState();
+    References refs = controller.MakeReferences();
+    Command command = controller.MakeCommand();
+    Eigen::VectorXd q = BentPose(model);
+    q(model.CoordinateIndex("right_arm_joint_4")) = 0.05;  // nearly straight: m < m0
+    q(model.CoordinateIndex("left_arm_joint_4")) =
+        model.upper_limits()(model.CoordinateIndex("left_arm_joint_4")) - 0.03;
+    q(model.CoordinateIndex("torso_joint_2")) = 1.0;
+    q(model.CoordinateIndex("torso_joint_3")) = 2.356194490192345 - 1.0 - 0.03;
+    state.q = q;
+    ASSERT_EQ(controller.Activate(model, state, params, ws, refs), Status::kOk);
+    for (int s = 0; s < kNumSides; ++s) {
+      Pose goal = refs.tcp[s].target();
+      goal.p_W += Eigen::Vector3d(0.05, -0.03, 0.04);
+      goal.q_WF = Eigen::Quaterniond(Eigen::AngleAxisd(0.2, Eigen::Vector3d::UnitZ())) * goal.q_WF;
+      refs.tcp[s].SetPoint(goal);
+    }
+    refs.base_pose_W += Eigen::Vector3d(0.1, -0.05, 0.1);
+    for (Eigen::Index i = 0; i < refs.q_posture.size(); ++i) refs.q_posture(i) += 0.05;
+    Eigen::VectorXd v(model.nv());
+    for (Eigen::Index i = 0; i < v.size(); ++i)
+      v(i) = 0.3 * std::sin(1.7 * static_cast<double>(i) + 0.4);
+    state.v = v;
+    const auto potential_at = [&](const Eigen::VectorXd& q_at) {
+      state.q = q_at;
+      state.time += 1e-3;
+      EXPECT_EQ(controller.Step(model, state, refs, params, ws, command), Status::kOk);
+      return controller.PotentialEnergy();
+    };
+    const double h = 1e-6;
+    const double v_plus = potential_at(q + h * v);
+    const double v_minus = potential_at(q - h * v);
+    (void)potential_at(q);
+    const auto& d = command.diagnostics;
+    ASSERT_TRUE(d.tasks[static_cast<int>(TaskId::kJointLimits)].active);
+    ASSERT_TRUE(d.tasks[static_cast<int>(TaskId::kManipulabilityRight)].active);
+    const Eigen::VectorXd tau = controller.level1_torque() + controller.level2_torque() +
+                                controller.damping_torque() + controller.joint_damping_torque();
+    const double springs = v.dot(tau) - controller.excess_power();
+    const double expected = -(v_plus - v_minus) / (2.0 * h);
+    std::printf("null-space velocity damping %d: spring power %.6f W, -dV/dt %.6f W, Pi %.6f W\n",
+                null_damping ? 1 : 0, springs, expected, controller.excess_power());
+    EXPECT_GT(std::abs(expected), 1.0) << "the potentials should be loaded";
+    EXPECT_NEAR(springs, expected, 1e-5 * std::abs(expected) + 1e-6);
+  }
+}
+
 }  // namespace
 }  // namespace rwbc::core
