@@ -62,18 +62,19 @@ Eigen::VectorXd BentPose(const Model& model) {
 }
 
 struct Fixture {
+  explicit Fixture(const ControllerConfig& config = {})
+      : controller(Controller::Configure(model, config)) {
+    state.q = BentPose(model);
+    EXPECT_EQ(controller.Activate(model, state, params, ws, refs), Status::kOk);
+  }
   const Model& model = Justin();
-  Controller controller = Controller::Configure(model, ControllerConfig{});
+  Controller controller;
   Workspace ws{model};
   RampedParameters params;
   RobotState state = controller.MakeState();
   References refs = controller.MakeReferences();
   Command command = controller.MakeCommand();
 
-  Fixture() {
-    state.q = BentPose(model);
-    EXPECT_EQ(controller.Activate(model, state, params, ws, refs), Status::kOk);
-  }
   Status Step() { return controller.Step(model, state, refs, params, ws, command); }
 };
 
@@ -424,15 +425,13 @@ TEST(Controller, EndStopPushesAwayFromTheLimit) {
 // spring power must still use q̇).
 TEST(Controller, ExcessPowerSpringShareIsTheRateOfThePotentials) {
   for (const bool null_damping : {false, true}) {
-    const Model& model = Justin();
     ControllerConfig config;
     config.nullspace_velocity_damping = null_damping;
-    Controller controller = Controller::Configure(model, config);
-    Workspace ws(model);
-    RampedParameters params;
-    RobotState state = controller.MakeState();
-    References refs = controller.MakeReferences();
-    Command command = controller.MakeCommand();
+    Fixture f(config);
+    const Model& model = f.model;
+    Controller& controller = f.controller;
+    RobotState& state = f.state;
+    References& refs = f.refs;
     Eigen::VectorXd q = BentPose(model);
     q(model.CoordinateIndex("right_arm_joint_4")) = 0.05;  // nearly straight: m < m0
     q(model.CoordinateIndex("left_arm_joint_4")) =
@@ -440,7 +439,7 @@ TEST(Controller, ExcessPowerSpringShareIsTheRateOfThePotentials) {
     q(model.CoordinateIndex("torso_joint_2")) = 1.0;
     q(model.CoordinateIndex("torso_joint_3")) = 2.356194490192345 - 1.0 - 0.03;
     state.q = q;
-    ASSERT_EQ(controller.Activate(model, state, params, ws, refs), Status::kOk);
+    ASSERT_EQ(controller.Activate(model, state, f.params, f.ws, refs), Status::kOk);
     for (int s = 0; s < kNumSides; ++s) {
       Pose goal = refs.tcp[s].target();
       goal.p_W += Eigen::Vector3d(0.05, -0.03, 0.04);
@@ -456,14 +455,14 @@ TEST(Controller, ExcessPowerSpringShareIsTheRateOfThePotentials) {
     const auto potential_at = [&](const Eigen::VectorXd& q_at) {
       state.q = q_at;
       state.time += 1e-3;
-      EXPECT_EQ(controller.Step(model, state, refs, params, ws, command), Status::kOk);
+      EXPECT_EQ(f.Step(), Status::kOk);
       return controller.PotentialEnergy();
     };
     const double h = 1e-6;
     const double v_plus = potential_at(q + h * v);
     const double v_minus = potential_at(q - h * v);
     (void)potential_at(q);
-    const auto& d = command.diagnostics;
+    const auto& d = f.command.diagnostics;
     ASSERT_TRUE(d.tasks[static_cast<int>(TaskId::kJointLimits)].active);
     ASSERT_TRUE(d.tasks[static_cast<int>(TaskId::kManipulabilityRight)].active);
     const Eigen::VectorXd tau = controller.level1_torque() + controller.level2_torque() +
