@@ -6,6 +6,7 @@ find_package(CLI11 REQUIRED)
 
 add_library(rwbc_plant_node STATIC
   src/bridge.cpp
+  src/disturbance_schedule.cpp
   src/plant_node.cpp
   src/plant_yaml.cpp)
 add_library(rwbc::plant_node ALIAS rwbc_plant_node)

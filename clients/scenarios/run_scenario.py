@@ -352,16 +352,18 @@ class Run:
         _, out = self.client("rwbc-push", "--link", link, "--force", *map(str, force),
                              "--duration", str(duration_s), "--at-time", str(at_sim_time),
                              *self.connection(), "--timeout", "60", timeout_s=300)
-        # rwbc-push writes the push once it sees the plant's time at or past at_sim_time, and the
-        # plant applies it on reception: a client that started late pushes late. Draw it where
-        # it happened and say by how much it was late.
-        m = re.search(r"sim time ([0-9.eE+-]+) s reached", out)
+        # rwbc-push writes the push as soon as it has found the plant, and the plant holds it
+        # until its sim time reaches at_sim_time; a client that found the plant only after that
+        # time pushes on arrival, late. Draw it where it happened and say by how much it was late.
+        m = re.search(r"starts at sim time ([0-9.eE+-]+) s", out)
         applied = float(m.group(1)) if m else at_sim_time
         late = applied - at_sim_time
+        w = re.search(r"plant at ([0-9.eE+-]+) s when written", out)
+        written = f"written at sim t = {float(w.group(1)):.2f} s; " if w else ""
         if late > 0.05:
-            self.log(f"push '{label}' written at sim t = {applied:.3f} s, {late:.3f} s late")
+            self.log(f"push '{label}' started at sim t = {applied:.3f} s, {late:.3f} s late")
         self.check(f"push '{label}' delay", late, "< 0.1", late < 0.1, "s",
-                   "sim time at which rwbc-push wrote it, minus the one asked for")
+                   f"{written}sim time at which it started, minus the one asked for")
         self.events.append({"label": f"push {label}", "sim_time_s": applied})
         with open(os.path.join(self.out_dir, "events.json"), "w") as f:
             json.dump(self.events, f)
@@ -561,13 +563,13 @@ FIG17_PUSHES = (("t = 1 s", [0.0, 40.0, 0.0], 0.5), ("t = 5 s", [40.0, 0.0, -20.
 
 
 def scenario_fig17(run):
-    # t = 0 a few seconds of plant time ahead: rwbc-push needs about a second of wall time to
-    # discover the plant, and the lock-step plant runs faster than real time here (the first
-    # push came 1.6 s late with t = 0 now).
-    # Both rwbc-push clients start now and wait for their sim times, so neither discovers the
-    # plant late (one after the other, the second push came 8.8 s late: the lock-step plant runs
-    # about 3x faster than real time here while a client discovers it).
-    t0 = run.sim_time() + 6.0
+    # t = 0 well ahead in plant time: both rwbc-push clients start now, find the plant and write
+    # their pushes, which the plant holds until their start times. The lock-step plant runs about
+    # 2.6x faster than real time here, and the sim time read just before is already old when the
+    # clients start: with t = 0 6 s ahead, a CI host under load (the container build beside it)
+    # had the first push arrive 2.6 s after its start time. 20 s of plant time is ~8 s of wall
+    # time for the clients to find the plant.
+    t0 = run.sim_time() + 20.0
     errors = []
 
     def push(label, force, duration):

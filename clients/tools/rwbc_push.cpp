@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fastdds/dds/publisher/DataWriter.hpp>
+#include <optional>
 #include <vector>
 
 #include "rwbc/clients/common.hpp"
@@ -38,8 +39,9 @@ int main(int argc, char** argv) {
   CLI::App app{
       "rwbc-push: apply an external wrench (world frame) to a link of rwbc-plant for a duration,\n"
       "like a human pushing the robot. Waits for the plant's disturbance reader, writes one\n"
-      "Disturbance and waits until the plant acknowledged it. --at-time waits first until the\n"
-      "plant's simulated time (rwbc/plant/ground_truth) reaches T.",
+      "Disturbance and waits until the plant acknowledged it. With --at-time the plant holds it\n"
+      "until its simulated time reaches T (it starts on arrival if the plant is past T), and the\n"
+      "client returns once rwbc/plant/ground_truth shows T.",
       kTool};
   app.add_option("--link", link, "URDF link the wrench acts on (e.g. right_tcp)")->required();
   app.add_option("--force", force, "force fx fy fz, N, world frame")->expected(3);
@@ -48,7 +50,7 @@ int main(int argc, char** argv) {
   app.add_option("--duration", duration_s, "seconds of plant time the wrench lasts (0 = one step)")
       ->check(CLI::Range(0.0, 3600.0))
       ->capture_default_str();
-  app.add_option("--at-time", at_time_s, "apply when the plant's sim time reaches T seconds")
+  app.add_option("--at-time", at_time_s, "start when the plant's sim time reaches T seconds")
       ->check(CLI::NonNegativeNumber);
   AddConnectionOptions(app, connection);
   app.footer(HelpFooter());
@@ -82,31 +84,38 @@ int main(int argc, char** argv) {
     }
     if (StopRequested()) return kExitError;
 
-    if (at_time_s >= 0.0) {
-      rwbc::dds::Reader<rwbc::PlantGroundTruth> truth(
-          *participant, Topic(connection, rwbc::dds::topics::kPlantGroundTruth),
-          rwbc::dds::Qos{rwbc::dds::QosKind::kBestEffort, 16, false});
+    // --at-time: the plant holds the push until its sim time reaches T (start_time_s), so it
+    // starts at T however long discovery took, provided it arrives before T. The plant's time
+    // when it was written tells whether it did.
+    std::optional<rwbc::dds::Reader<rwbc::PlantGroundTruth>> truth;
+    double sim_time = -1.0;
+    const auto wait_for_sim_time = [&](double until_s) -> int {
       rwbc::PlantGroundTruth sample;
-      double sim_time = -1.0;
       Deadline silence(connection.timeout_s);
-      while (!StopRequested() && sim_time < at_time_s) {
-        if (truth.Take(sample)) {
+      while (!StopRequested()) {
+        bool fresh = false;
+        while (truth->Take(sample)) {  // all that waits: sim_time is the newest
           sim_time = sample.sim_time_s();
-          silence = Deadline(connection.timeout_s);
-          continue;
+          fresh = true;
         }
+        if (fresh) silence = Deadline(connection.timeout_s);
+        if (sim_time >= until_s) break;
         if (silence.expired()) {
           return Fail(kTool,
-                      "waiting for sim time " + std::to_string(at_time_s) +
+                      "waiting for sim time " + std::to_string(until_s) +
                           " s: no ground truth from the plant for " +
                           std::to_string(connection.timeout_s) + " s (last sim time " +
                           std::to_string(sim_time) + " s)",
                       kExitTimeout);
         }
-        truth.WaitForData(silence.Remaining(std::chrono::milliseconds(50)));
+        truth->WaitForData(silence.Remaining(std::chrono::milliseconds(50)));
       }
-      if (StopRequested()) return kExitError;
-      std::printf("sim time %.3f s reached\n", sim_time);
+      return StopRequested() ? kExitError : kExitOk;
+    };
+    if (at_time_s >= 0.0) {
+      truth.emplace(*participant, Topic(connection, rwbc::dds::topics::kPlantGroundTruth),
+                    rwbc::dds::Qos{rwbc::dds::QosKind::kBestEffort, 16, false});
+      if (const int code = wait_for_sim_time(0.0); code != kExitOk) return code;
     }
 
     rwbc::Disturbance d;
@@ -117,6 +126,7 @@ int main(int argc, char** argv) {
     d.wrench_world().torque_nm(ToVector(torque));
     d.point_on_link_m(ToVector(point));
     d.duration_s(duration_s);
+    d.start_time_s(std::max(at_time_s, 0.0));
     if (!writer.Write(d)) return Fail(kTool, "Fast DDS refused the Disturbance sample");
     const double wait_s = std::max(connection.timeout_s, 0.1);
     const eprosima::fastrtps::Duration_t ack_timeout(wait_s);
@@ -125,6 +135,15 @@ int main(int argc, char** argv) {
           kTool,
           "the plant did not acknowledge the disturbance within " + std::to_string(wait_s) + " s",
           kExitTimeout);
+    }
+    if (at_time_s >= 0.0) {
+      // Newest plant time seen before the write: the push starts at T, or on arrival if the
+      // plant was past T already.
+      const double written_at = sim_time;
+      if (const int code = wait_for_sim_time(at_time_s); code != kExitOk) return code;
+      std::printf("starts at sim time %.3f s (plant at %.3f s when written)%s\n",
+                  std::max(at_time_s, written_at), written_at,
+                  written_at > at_time_s ? ": late, it starts on arrival" : "");
     }
     std::printf(
         "pushed %s: force [%.3f %.3f %.3f] N, torque [%.3f %.3f %.3f] N m, point [%.3f %.3f "

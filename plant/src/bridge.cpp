@@ -264,6 +264,10 @@ std::string ToSimDisturbance(const rwbc::Disturbance& msg, plant_sim::Disturbanc
     return "disturbance on '" + out.link + "': duration_s = " + Num(out.duration_s) +
            ", expected 0..3600";
   }
+  if (!std::isfinite(msg.start_time_s()) || msg.start_time_s() < 0.0) {
+    return "disturbance on '" + out.link + "': start_time_s = " + Num(msg.start_time_s()) +
+           ", expected a finite sim time >= 0";
+  }
   return {};
 }
 

@@ -7,10 +7,13 @@
 #include <cerrno>
 #include <chrono>
 #include <condition_variable>
+#include <functional>
 #include <mutex>
 #include <thread>
+#include <vector>
 
 #include "bridge.hpp"
+#include "disturbance_schedule.hpp"
 #include "rwbc/dds/latest_value.hpp"
 #include "rwbc/dds/participant.hpp"
 #include "rwbc/dds/reader.hpp"
@@ -147,7 +150,7 @@ RunStats RunPlant(plant_sim::PlantSim& sim, const PlantProcessConfig& config,
   // Declaration order is destruction order in reverse: endpoints go before the participant, the
   // inboxes after the readers that fill them.
   CommandInbox commands;
-  dds::LatestValue<rwbc::Disturbance> disturbances;
+  DisturbanceSchedule disturbances;
   dds::Participant participant(options.domain_id, {"", "", "rwbc-plant"});
   // Reliable in both clocks: a reliable writer serves best-effort and reliable readers alike (the
   // service reads reliable, so a best-effort writer in real time never matched it); keep-last 1
@@ -168,10 +171,23 @@ RunStats RunPlant(plant_sim::PlantSim& sim, const PlantProcessConfig& config,
   // Transient-local (writers too): a volatile reader that matched the writer only after the
   // writer had matched it and written treated the push as history, acknowledged and dropped it
   // (rwbc-push acknowledged, plant never applied it: 1-2 runs in 5). Depth 1: a plant started
-  // while a pushing client lives gets at most that client's last push.
+  // while a pushing client lives gets at most that client's last push. Every sample is converted
+  // on arrival and waits in the schedule for its start time.
   dds::Reader<rwbc::Disturbance> disturbance_reader(
       participant, dds::TopicName(ns, dds::topics::kPlantDisturbance), dds::LatchedQos(),
-      disturbances);
+      std::function<void(const rwbc::Disturbance&)>([&disturbances](const rwbc::Disturbance& msg) {
+        plant_sim::Disturbance d;
+        const std::string reason = ToSimDisturbance(msg, d);
+        if (!reason.empty()) {
+          spdlog::warn("disturbance rejected: {}", reason);
+        } else if (!disturbances.Add(d, msg.start_time_s())) {
+          spdlog::warn("disturbance on '{}' dropped: {} disturbances already wait for their start",
+                       d.link, disturbances.capacity());
+        } else if (msg.start_time_s() > 0.0) {
+          spdlog::info("disturbance on '{}' for {} s scheduled at sim time {:.3f} s", d.link,
+                       d.duration_s, msg.start_time_s());
+        }
+      }));
 
   description_writer.Write(MakeDescription(config, map, options));
   spdlog::info("{} mode, {} joints, {} wheel modules, domain {}, namespace '{}'",
@@ -201,8 +217,8 @@ RunStats RunPlant(plant_sim::PlantSim& sim, const PlantProcessConfig& config,
   rwbc::PlantGroundTruth truth;
   rwbc::ContactArray contacts;
   rwbc::ObstacleArray obstacles;
-  rwbc::Disturbance disturbance_msg;
-  plant_sim::Disturbance disturbance;
+  std::vector<DisturbanceSchedule::Entry> due_disturbances;
+  due_disturbances.reserve(disturbances.capacity());
   plant_sim::ActuatorInput input = sim.ZeroInput();
   std::uint64_t seq_sensors = 0;
   std::uint64_t seq_truth = 0;
@@ -331,18 +347,15 @@ RunStats RunPlant(plant_sim::PlantSim& sim, const PlantProcessConfig& config,
     }
     input.brake = input.brake || !apply;
 
-    if (disturbances.TryTake(disturbance_msg)) {
-      std::string reason = ToSimDisturbance(disturbance_msg, disturbance);
-      if (reason.empty()) {
-        try {
-          sim.ApplyDisturbance(disturbance);
-          spdlog::info("disturbance on '{}' for {} s from step {}", disturbance.link,
-                       disturbance.duration_s, k);
-        } catch (const plant_sim::PlantError& e) {
-          reason = e.what();
-        }
+    disturbances.TakeDue(sim.sensors().time_s, 0.5 * dt, due_disturbances);
+    for (const DisturbanceSchedule::Entry& e : due_disturbances) {
+      try {
+        sim.ApplyDisturbance(e.disturbance);
+        spdlog::info("disturbance on '{}' for {} s from step {} (sim time {:.3f} s)",
+                     e.disturbance.link, e.disturbance.duration_s, k, sim.sensors().time_s);
+      } catch (const plant_sim::PlantError& err) {
+        spdlog::warn("disturbance rejected: {}", err.what());
       }
-      if (!reason.empty()) spdlog::warn("disturbance rejected: {}", reason);
     }
 
     const auto t_step = Clock::now();

@@ -11,6 +11,7 @@ import argparse
 import json
 import math
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -170,6 +171,39 @@ def test_bad_args(env):
 
 def test_push_moves_link(env):
     env.start_plant(lockstep=False)  # real time, braking: no commander needed
+    # A scheduled push: written at once, held by the plant until its sim time reaches T.
+    t0, p0 = truth_link(env, "right_tcp")
+    start = t0 + 6.0
+    push = subprocess.Popen([env.exe("rwbc-push"), "--link", "right_tcp", "--force", "0", "0",
+                             "-300", "--duration", "0.2", "--at-time", f"{start:.3f}", *env.dom(),
+                             "--timeout", "20"], env=env.env, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    before = []  # (sim time, distance from p0) while the push waits
+    while push.poll() is None:
+        t, p = truth_link(env, "right_tcp")
+        if t < start - 0.01:
+            before.append((t, math.dist(p, p0)))
+    out, err = push.communicate()
+    check(push.returncode == 0, f"scheduled rwbc-push failed: {err.strip()}")
+    m = re.search(r"starts at sim time ([0-9.]+) s \(plant at ([0-9.]+) s when written\)", out)
+    check(m is not None, f"scheduled rwbc-push did not say when it starts: {out!r}")
+    started, written = float(m.group(1)), float(m.group(2))
+    print(f"scheduled push: written at sim t = {written:.3f} s, starts at {started:.3f} s "
+          f"(asked {start:.3f} s); {len(before)} samples before it", flush=True)
+    check(written < start and "late" not in out,
+          f"the push was written at sim t = {written:.3f} s, after its start {start:.3f} s")
+    check(abs(started - start) < 1e-3, f"it starts at {started:.3f} s, asked {start:.3f} s")
+    check(before, "no ground-truth sample while the push waited")
+    check(max(d for _, d in before) < 0.0005,
+          f"right_tcp moved {1000 * max(d for _, d in before):.2f} mm before the push's start")
+    deadline = time.monotonic() + 20
+    moved = 0.0
+    while time.monotonic() < deadline and moved < 0.005:
+        _, p = truth_link(env, "right_tcp")
+        moved = math.dist(p, p0)
+    check(moved >= 0.005, f"right_tcp moved only {1000 * moved:.2f} mm after the scheduled push")
+
+    # An immediate push (no --at-time).
     t0, p0 = truth_link(env, "right_tcp")
     r = env.run("rwbc-push", "--link", "right_tcp", "--force", "0", "0", "-300",
                 "--duration", "0.2", *env.dom(), "--timeout", "20")

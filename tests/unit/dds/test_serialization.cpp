@@ -118,6 +118,7 @@ TEST(Serialization, Disturbance) {
   d.wrench_world().torque_nm(V(0.1, 0.2, 0.3));
   d.point_on_link_m(V(0.0, 0.0, 0.12));
   d.duration_s(0.5);
+  d.start_time_s(12.25);
   EXPECT_EQ(RoundTrip(d), d);
 }
 
