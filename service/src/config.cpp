@@ -235,7 +235,7 @@ ServiceConfig LoadServiceConfig(const std::string& path) {
   if (root.Has("hierarchy")) {
     const Node h = root.Key("hierarchy");
     RejectUnknownKeys(h, {"projector", "limits_above_tcp", "manipulability_constraint",
-                          "nullspace_velocity_damping"});
+                          "nullspace_velocity_damping", "energy_tank"});
     HierarchyConfig& c = config.hierarchy;
     if (h.Has("projector")) {
       const Node n = h.Key("projector");
@@ -253,6 +253,10 @@ ServiceConfig LoadServiceConfig(const std::string& path) {
     ReadBool(h, "limits_above_tcp", c.limits_above_tcp);
     ReadBool(h, "manipulability_constraint", c.manipulability_constraint);
     ReadBool(h, "nullspace_velocity_damping", c.nullspace_velocity_damping);
+    ReadBool(h, "energy_tank", c.energy_tank);
+    if (c.energy_tank && c.nullspace_velocity_damping) {
+      Fail(h.Key("energy_tank"), "energy_tank and nullspace_velocity_damping exclude each other");
+    }
   }
   return config;
 }

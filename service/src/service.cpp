@@ -103,6 +103,7 @@ core::ControllerConfig MakeControllerConfig(const config::RobotDescriptionConfig
   c.limits_above_tcp = hierarchy.limits_above_tcp;
   c.manipulability_constraint = hierarchy.manipulability_constraint;
   c.nullspace_velocity_damping = hierarchy.nullspace_velocity_damping;
+  c.energy_tank = hierarchy.energy_tank;
   c.tcp_frames = {"", ""};
   for (const config::TcpFrameConfig& tcp : description.tcp_frames) {
     if (tcp.name == "right") {

@@ -811,8 +811,10 @@ void ReportRealtime(const LoopRun& run, double seconds, Checks& checks) {
       "  plant braking steps (stale command, > %s):        %8llu  %6.2f %%; braking answers %llu\n",
       "20 ms", static_cast<unsigned long long>(braking), pct(braking),
       static_cast<unsigned long long>(braking_answers));
+  std::optional<unsigned long long> window_steps;  // the service's, from rwbc/status
   if (at_begin && at_end) {
     const auto d_steps = at_end->loop().steps() - at_begin->loop().steps();
+    window_steps = d_steps;
     const auto d_missed =
         at_end->loop().sensor_samples_missed() - at_begin->loop().sensor_samples_missed();
     std::printf(
@@ -838,7 +840,15 @@ void ReportRealtime(const LoopRun& run, double seconds, Checks& checks) {
   checks.Expect(in_time + late > 0 && braking_answers < in_time + late,
                 "real time: the service answered with torque commands");
   checks.Expect(Stat(s, "rejected_commands") == 0.0, "real time: the plant rejected no command");
-  checks.Expect(!compute.empty(), "real time: diagnostics named steps of the window");
+  // rwbc/diagnostics comes every 100th step (10 Hz): a service the host starved of CPU (a CI
+  // run with a container build beside it computed 73 steps in a 3 s window) may publish none
+  // in the window. That is reported above, not a broken diagnostics path.
+  const bool starved = window_steps && *window_steps < 200;
+  if (compute.empty() && starved) {
+    std::printf("  [note] no diagnostics in the window: the service computed %llu steps in it\n",
+                *window_steps);
+  }
+  checks.Expect(!compute.empty() || starved, "real time: diagnostics named steps of the window");
 }
 
 void Usage() {

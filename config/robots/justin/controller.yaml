@@ -75,6 +75,13 @@ nullspace_damping:
 hierarchy:
   regularisation: 1e-08  # 1/kg, [0.0, 1.0]: eps^2 added to J M^-1 J^T (or J J^T) in the null-space projector
 
+# Used only with service.yaml hierarchy.energy_tank true: what the projections inject (the
+# excess power Pi > 0) is paid from a tank that a share of the dissipation (Pi < 0) fills.
+energy_tank:
+  fill_fraction: 0.1  # 1, [0.0, 1.0]: share of the dissipated power -Pi stored in the energy tank (hierarchy.energy_tank)
+  max_energy: 2.0  # J, [0.0, 1000.0]: energy tank capacity: what it holds beyond is dissipated
+  initial_energy: 0.5  # J, [0.0, 1000.0]: energy in the tank at activation
+
 base:
   mass_translational: 60.0  # kg, [1.0, 2000.0]: base admittance virtual mass M_b (x, y)
   inertia_rotational: 15.0  # kg m^2, [0.1, 1000.0]: base admittance virtual inertia (theta)

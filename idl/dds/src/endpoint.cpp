@@ -63,7 +63,7 @@ WriterCore::WriterCore(Participant& participant, const std::string& topic_name,
 }
 
 WriterCore::~WriterCore() {
-  participant_.publisher().delete_datawriter(writer_);
+  Teardown("DataWriter", [&] { participant_.publisher().delete_datawriter(writer_); });
   participant_.RemoveEndpoint();
 }
 
@@ -118,7 +118,7 @@ ReaderCore::ReaderCore(Participant& participant, const std::string& topic_name,
 }
 
 ReaderCore::~ReaderCore() {
-  participant_.subscriber().delete_datareader(reader_);
+  Teardown("DataReader", [&] { participant_.subscriber().delete_datareader(reader_); });
   participant_.RemoveEndpoint();
 }
 

@@ -88,6 +88,19 @@ Participant::Participant(std::uint32_t domain_id, const ParticipantOptions& opti
   }
 }
 
+namespace detail {
+void Teardown(const char* what, const std::function<void()>& deletion) noexcept {
+  try {
+    deletion();
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "rwbc::dds: deleting a %s threw (%s); left to the process's exit\n", what,
+                 e.what());
+  } catch (...) {
+    std::fprintf(stderr, "rwbc::dds: deleting a %s threw; left to the process's exit\n", what);
+  }
+}
+}  // namespace detail
+
 Participant::~Participant() {
   if (endpoints_.load() != 0) {
     std::fprintf(stderr,
@@ -96,12 +109,14 @@ Participant::~Participant() {
                  endpoints_.load());
     std::abort();
   }
-  for (auto& [name, topic] : topics_) {
-    participant_->delete_topic(topic);
-  }
-  participant_->delete_publisher(publisher_);
-  participant_->delete_subscriber(subscriber_);
-  fdds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
+  detail::Teardown("DomainParticipant", [&] {
+    for (auto& [name, topic] : topics_) {
+      participant_->delete_topic(topic);
+    }
+    participant_->delete_publisher(publisher_);
+    participant_->delete_subscriber(subscriber_);
+    fdds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
+  });
 }
 
 fdds::Topic& Participant::GetTopic(const std::string& topic_name,

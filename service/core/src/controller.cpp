@@ -153,6 +153,11 @@ class StageClock {
 };
 
 Controller Controller::Configure(const Model& model, const ControllerConfig& config) {
+  if (config.energy_tank && config.nullspace_velocity_damping) {
+    throw std::invalid_argument(
+        "controller config: energy_tank and nullspace_velocity_damping exclude each other (the "
+        "tank needs each task's damping on q_dot)");
+  }
   Controller c;
   c.config_ = config;
   const int n = model.nv();
@@ -297,6 +302,7 @@ Controller Controller::Configure(const Model& model, const ControllerConfig& con
   c.tau_constraint_ = Eigen::VectorXd::Zero(n);
   c.tau_damping_ = Eigen::VectorXd::Zero(n);
   c.tau_task_ = Eigen::VectorXd::Zero(n);
+  c.tau_unprojected_ = Eigen::VectorXd::Zero(n);
   c.tau_cmd_ = Eigen::VectorXd::Zero(n);
   c.neck_q_ = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(c.pc_.size()));
   c.neck_qd_ = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(c.pc_.size()));
@@ -381,7 +387,31 @@ void Controller::UpdateExcessPower(const RobotState& state) noexcept {
   }
   if (torso_frame_ >= 0) springs += torso_.SpringPower();
   if (has_base_) springs += base_pose_.SpringPower();
+  spring_power_ = springs;
   excess_power_ = state.v.dot(tau_task_) - springs;
+}
+
+// Energy tank (ControllerConfig::energy_tank), on the excess power Π = dE/dt (model). Π < 0:
+// a share σ of the dissipation −Π fills the tank. Π > 0: the tank pays it, T' = T − dt Π; what
+// it cannot pay is blended away: τ_u, the same task torques without N and N_c, has
+// Π_u = q̇ᵀ τ_u − Σ q̇ᵀ τ_spring = the tasks' damping power ≤ 0, and Π is affine in τ, so
+// τ = (1 − β) τ_proj + β τ_u with β = (Π − T/dt) / (Π − Π_u) leaves Π(β) = T/dt. Either way
+// E' + T' ≤ E + T on the model.
+double Controller::UpdateEnergyTank(const RobotState& state, double dt) noexcept {
+  double beta = 0.0;
+  if (excess_power_ > 0.0 && dt * excess_power_ > tank_energy_) {
+    tau_unprojected_ = tau_level1_ + tau_constraint_ + tau_rest_raw_ + tau_damping_;
+    tau_unprojected_ += posture_.joint_damping();
+    const double unprojected_power = std::min(state.v.dot(tau_unprojected_) - spring_power_, 0.0);
+    const double payable = tank_energy_ / dt;
+    beta = std::clamp((excess_power_ - payable) / (excess_power_ - unprojected_power), 0.0, 1.0);
+    tau_task_ += beta * (tau_unprojected_ - tau_task_);
+    excess_power_ = state.v.dot(tau_task_) - spring_power_;
+  }
+  const double fill = excess_power_ < 0.0 ? p_[ParamId::kEnergyTankFillFraction] : 1.0;
+  tank_energy_ =
+      std::clamp(tank_energy_ - dt * fill * excess_power_, 0.0, p_[ParamId::kEnergyTankMaxEnergy]);
+  return beta;
 }
 
 double Controller::PotentialEnergy() const noexcept {
@@ -421,6 +451,7 @@ Status Controller::Activate(const Model& model, const RobotState& state,
   for (int s = 0; s < kNumSides; ++s) {
     if (has_arm_[s]) manipulability_[s].ResetActivation(ctx, J_tcp_.middleRows<6>(6 * s));
   }
+  tank_energy_ = config_.energy_tank ? p_[ParamId::kEnergyTankInitialEnergy] : 0.0;
   active_ = true;
   last_time_ = state.time;
   have_last_time_ = true;
@@ -608,6 +639,8 @@ Status Controller::Step(const Model& model, const RobotState& state, const Refer
 
   tau_task_ = tau_level1_ + tau_level2_ + tau_damping_ + posture_.joint_damping();
   UpdateExcessPower(state);
+  diag.tank_blend = config_.energy_tank ? UpdateEnergyTank(state, dt) : 0.0;
+  diag.tank_energy = tank_energy_;
   diag.excess_power = excess_power_;
   clock.Mark(Stage::kProjection);
 

@@ -12,7 +12,9 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <memory>
 
 #include "closed_loop_fixture.hpp"
@@ -33,6 +35,14 @@ struct EnergyTrace {
   // injected.
   double predicted_change{0.0};
   double injected{0.0};
+  // With ControllerConfig::energy_tank: the rise of E + T (T the tank before the step that
+  // pays for the coming interval), the tank at the end, the largest blend β, the steps with
+  // β > 0, and the largest Π after the blend.
+  double max_rise_with_tank{0.0};
+  double tank_end{0.0};
+  double max_blend{0.0};
+  int blended_steps{0};
+  double max_excess_power{0.0};
 };
 
 class PlantPassivity : public rwbc_test::JustinClosedLoop {
@@ -66,12 +76,18 @@ class PlantPassivity : public rwbc_test::JustinClosedLoop {
     core::Workspace energy_ws(*model_);
     EnergyTrace trace;
     double e_min = 0.0;
+    double s_min = 0.0;         // running minimum of E + T
     double excess_power = 0.0;  // Π of the previous step: it acts over the step into this one
     const int steps = static_cast<int>(duration / plant_->time_step());
     for (int i = 0; i <= steps; ++i) {
+      const double tank = controller_->tank_energy();  // pays for [t, t + dt]
       EXPECT_EQ(controller_->Step(*model_, state_, refs_, params_, *ws_, command_),
                 core::Status::kOk)
           << "t = " << state_.time;
+      trace.max_blend = std::max(trace.max_blend, command_.diagnostics.tank_blend);
+      trace.blended_steps += command_.diagnostics.tank_blend > 0.0 ? 1 : 0;
+      trace.max_excess_power = std::max(trace.max_excess_power, controller_->excess_power());
+      trace.tank_end = controller_->tank_energy();
       trace.base_held = trace.base_held && command_.diagnostics.base_at_rest &&
                         command_.base_velocity_P.norm() == 0.0;
       core::ForwardKinematics(*model_, energy_ws, state_.q);
@@ -81,7 +97,10 @@ class PlantPassivity : public rwbc_test::JustinClosedLoop {
       if (i == 0) {
         trace.e0 = energy;
         e_min = energy;
+        s_min = energy + tank;
       }
+      trace.max_rise_with_tank = std::max(trace.max_rise_with_tank, energy + tank - s_min);
+      s_min = std::min(s_min, energy + tank);
       if (energy - e_min > trace.max_rise) {
         trace.max_rise = energy - e_min;
         trace.t_worst = state_.time;
@@ -114,6 +133,14 @@ class PlantPassivity : public rwbc_test::JustinClosedLoop {
                                                                        : "dWorldQuickStep",
         t.e0, t.e_end, t.max_rise, t.max_rise / t.e0, t.t_worst, t.predicted_change, t.e_end - t.e0,
         t.injected);
+  }
+
+  static void ReportTank(const EnergyTrace& t, const char* label) {
+    std::printf(
+        "%s: max rise of E + T %.3g J (%.2g of E(0)), tank at the end %.4f J, max blend %.3g "
+        "on %d steps, max excess power %.3g W\n",
+        label, t.max_rise_with_tank, t.max_rise_with_tank / t.e0, t.tank_end, t.max_blend,
+        t.blended_steps, t.max_excess_power);
   }
 
   // 10 s from offset goals: the base held, E down to a fifth, and no rise above `tolerance` E(0).
@@ -190,6 +217,54 @@ TEST_F(PlantPassivity, TotalEnergyNeverIncreasesWithNullSpaceVelocityDamping) {
 TEST_F(PlantPassivity, PassiveOptionTotalEnergyNeverIncreases) {
   UsePassiveOption();
   ExpectPassive(1e-5);
+}
+
+// The energy tank over the paper's law (ControllerConfig::energy_tank, controller.yaml's
+// energy_tank.*: 0.5 J at the start, σ = 0.1, 2 J capacity, blending below 0.05 J). The tank
+// pays what the projection injects, so the law runs unchanged (β = 0 at every step) while
+// E + T never rises.
+TEST_F(PlantPassivity, EnergyTankTotalWithTankNeverIncreases) {
+  core::ControllerConfig config;
+  config.energy_tank = true;
+  UseController(config);
+  const double duration = 10.0;
+  const EnergyTrace t = Run(duration);
+  Report(t, duration);
+  ReportTank(t, "Energy tank");
+  EXPECT_TRUE(t.base_held);
+  EXPECT_LT(t.e_end, 0.2 * t.e0);
+  EXPECT_LT(t.max_rise_with_tank, 1e-5 * t.e0);
+  EXPECT_EQ(t.blended_steps, 0) << "the tank had to yield: the law is not the paper's here";
+  EXPECT_GT(t.tank_end, 0.0);
+  ExpectAccountedFor(t);
+}
+
+// A tank that starts empty and is never filled (σ = 0, T(0) = 0): whenever the projection would
+// inject energy (Π > 0) the hierarchy yields just enough for Π = 0, so on the controller's model
+// E itself, kinetic + all potentials, never rises, and the robot still comes to rest.
+// On the plant this does not carry over. Measured: the blend acts on 4305 of 10001 steps (β up to
+// 0.93), switching between the projected and the unprojected torque from step to step, and E
+// rises by 0.74 mJ (7.4e-5 E(0), the paper's law: 1.34 mJ). ∫ Π dt = −12.71 J against
+// E(end) − E(0) = −9.34 J: at 1 kHz Π sampled at the step's start no longer describes the
+// step. So only the model-side guarantee and the convergence are asserted here; the tank with
+// energy in it (previous test) is the usable form.
+TEST_F(PlantPassivity, EmptyEnergyTankMakesTheModelsExcessPowerNonPositive) {
+  core::ControllerConfig config;
+  config.energy_tank = true;
+  core::ParameterSet set = params_.target();
+  set[core::ParamId::kEnergyTankFillFraction] = 0.0;
+  set[core::ParamId::kEnergyTankInitialEnergy] = 0.0;
+  ASSERT_FALSE(params_.Request(set, state_.time, 0.0).has_value());
+  UseController(config);
+  const double duration = 10.0;
+  const EnergyTrace t = Run(duration);
+  Report(t, duration);
+  ReportTank(t, "Empty energy tank");
+  EXPECT_TRUE(t.base_held);
+  EXPECT_LT(t.e_end, 0.2 * t.e0);
+  EXPECT_LE(t.max_excess_power, 1e-9);
+  EXPECT_EQ(t.tank_end, 0.0);
+  EXPECT_GT(t.blended_steps, 0) << "the projection never injected energy: nothing was tested";
 }
 
 // The same at 4 kHz (plant and controller), to separate the sampling's share of the rise from

@@ -142,6 +142,60 @@ TEST(Controller, StepAllocatesNothing) {
   EXPECT_EQ(guard.count(), 0u);
 }
 
+TEST(Controller, EnergyTankExcludesTheNullSpaceVelocityDamping) {
+  ControllerConfig config;
+  config.energy_tank = true;
+  config.nullspace_velocity_damping = true;
+  EXPECT_THROW((void)Controller::Configure(Justin(), config), std::invalid_argument);
+}
+
+// An empty tank that is never filled (energy_tank.fill_fraction 0, initial_energy 0): every
+// step whose excess power Π would be positive blends towards the unprojected torque until
+// Π = 0 (on the model, to rounding), the tank stays empty, and Step still allocates nothing.
+// The state walks through velocities of both signs with a level-2 goal (posture) and a TCP
+// goal off their set-points, so the projection injects on some steps and not on others.
+TEST(Controller, EmptyEnergyTankBlendsEveryInjectingStepAndAllocatesNothing) {
+  ControllerConfig config;
+  config.energy_tank = true;
+  Fixture f(config);
+  ParameterSet set = ParameterSet::Defaults();
+  set[ParamId::kEnergyTankFillFraction] = 0.0;
+  set[ParamId::kEnergyTankInitialEnergy] = 0.0;
+  ASSERT_FALSE(f.params.Request(set, f.state.time, 0.0).has_value());
+  // The tank is filled at Activate: again, with initial_energy 0 now in force.
+  ASSERT_EQ(f.controller.Activate(f.model, f.state, f.params, f.ws, f.refs), Status::kOk);
+  Pose goal = f.refs.tcp[0].target();
+  goal.p_W += Eigen::Vector3d(0.05, 0.0, -0.03);
+  f.refs.tcp[0].SetPoint(goal);
+  f.refs.q_posture.array() += 0.2;
+  const int n = f.model.nv();
+  const Eigen::VectorXd pattern = Eigen::VectorXd::LinSpaced(n, -0.3, 0.3);
+  ASSERT_EQ(f.Step(), Status::kOk);
+  int blended = 0;
+  int not_blended = 0;
+  double max_power = -1e9;
+  test::CountAllocations guard;
+  for (int i = 0; i < 40; ++i) {
+    f.state.time += 1e-3;
+    f.state.v = std::cos(0.3 * i) * pattern;
+    f.state.v.reverseInPlace();
+    if (i % 2 == 0) f.state.v = -f.state.v;
+    ASSERT_EQ(f.Step(), Status::kOk);
+    const double beta = f.command.diagnostics.tank_blend;
+    (beta > 0.0 ? blended : not_blended) += 1;
+    max_power = std::max(max_power, f.controller.excess_power());
+    EXPECT_EQ(f.controller.tank_energy(), 0.0);
+    EXPECT_GE(beta, 0.0);
+    EXPECT_LE(beta, 1.0);
+  }
+  EXPECT_EQ(guard.count(), 0u);
+  std::printf("empty tank: %d of 40 steps blended, max excess power after it %.3g W\n", blended,
+              max_power);
+  EXPECT_GT(blended, 0);
+  EXPECT_GT(not_blended, 0);
+  EXPECT_LE(max_power, 1e-9);
+}
+
 TEST(Controller, Level2TorqueProducesNoTcpAcceleration) {
   Fixture f;
   f.state.v.setConstant(0.1);

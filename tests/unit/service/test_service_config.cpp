@@ -109,6 +109,17 @@ TEST(ServiceConfig, HierarchySection) {
     const std::string e = ErrorOf([&] { LoadServiceConfig(y.path()); });
     EXPECT_NE(e.find("hierarchy.nullspace_velocity_damping"), std::string::npos) << e;
   }
+  EXPECT_FALSE(shipped.hierarchy.energy_tank);
+  {
+    TempServiceYaml y("hierarchy: {energy_tank: true}\n");
+    EXPECT_TRUE(LoadServiceConfig(y.path()).hierarchy.energy_tank);
+  }
+  {
+    TempServiceYaml y("hierarchy: {energy_tank: true, nullspace_velocity_damping: true}\n");
+    const std::string e = ErrorOf([&] { LoadServiceConfig(y.path()); });
+    EXPECT_NE(e.find("hierarchy.energy_tank"), std::string::npos) << e;
+    EXPECT_NE(e.find("exclude each other"), std::string::npos) << e;
+  }
   {
     TempServiceYaml y("hierarchy: {projecter: static}\n");
     EXPECT_NE(ErrorOf([&] { LoadServiceConfig(y.path()); }).find("hierarchy.projecter"),

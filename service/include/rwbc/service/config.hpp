@@ -52,6 +52,8 @@ struct HierarchyConfig {
   bool manipulability_constraint{true};  ///< ∇m rows in the continuous projector
   /// Level-2 damping on Nᵀ q̇ (passive; ControllerConfig::nullspace_velocity_damping).
   bool nullspace_velocity_damping{false};
+  /// Energy tank over the hierarchy (ControllerConfig::energy_tank).
+  bool energy_tank{false};
 };
 
 /// Everything in service.yaml, paths made absolute (relative to the file's folder).

@@ -2,6 +2,7 @@
 
 #include <atomic>
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -83,5 +84,13 @@ class Participant {
   std::map<std::string, eprosima::fastdds::dds::Topic*> topics_;
   std::atomic<int> endpoints_{0};
 };
+
+namespace detail {
+/// Runs a Fast DDS deletion for a destructor. What it throws goes to stderr instead of ending
+/// the process: a peer killed while it held a shared-memory port's lock makes Fast DDS throw
+/// boost::interprocess "mutex timeout ... owner died" from its teardown (rwbc-plant aborted on
+/// SIGINT once after its service was killed with -9).
+void Teardown(const char* what, const std::function<void()>& deletion) noexcept;
+}  // namespace detail
 
 }  // namespace rwbc::dds

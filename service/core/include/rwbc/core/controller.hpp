@@ -111,6 +111,17 @@ struct ControllerConfig {
   /// (test_fig16_service.cpp) the base cycles 0.59..0.86 m at the far point (settles with the
   /// paper's law).
   bool nullspace_velocity_damping{false};
+  /// Energy tank (a passivity layer over the hierarchy, METHOD.md §3): excess power Π > 0
+  /// (what the projections inject, dE/dt of E = ½ q̇ᵀ M q̇ + PotentialEnergy() on the model,
+  /// references frozen) is paid from a tank T, which a share σ (energy_tank.fill_fraction) of
+  /// the dissipation −Π fills, up to energy_tank.max_energy; it holds
+  /// energy_tank.initial_energy at Activate. While T can pay, the torque is the paper's law
+  /// unchanged. When it cannot, the level-1/2 task torque is blended towards the unprojected
+  /// one (whose Π is the tasks' damping power, ≤ 0), τ = (1 − β) τ_proj + β τ_u, with the
+  /// smallest β that keeps T ≥ 0: the hierarchy yields for that step. E + T then never
+  /// increases on the model; with σ = 0 and an empty tank, E itself. Not with
+  /// nullspace_velocity_damping (its damping on Nᵀ q̇ has no unprojected form that dissipates).
+  bool energy_tank{false};
   /// Sphere-swept hulls (validated by ValidateCollisionModel, e.g. from LoadCollisionModel);
   /// no hulls = no self-collision and no obstacle avoidance.
   CollisionModel collision;
@@ -162,7 +173,9 @@ struct Diagnostics {
   int limit_rows_in_projector{0};  ///< end-stop rows of the continuous projector
   /// Activation of each arm's ∇m row in the continuous projector (0 = not in it).
   std::array<double, kNumSides> manipulability_activation{};
-  double excess_power{0.0};             ///< Π of this step (Controller::excess_power()), W
+  double excess_power{0.0};  ///< Π of this step (Controller::excess_power()), W
+  double tank_energy{0.0};   ///< energy tank T after this step, J (ControllerConfig::energy_tank)
+  double tank_blend{0.0};    ///< β of this step: 0 = the projected law, 1 = unprojected
   CollisionDiagnostics self_collision;  ///< hull pairs (HullSet indices), min distance (§5)
   CollisionDiagnostics obstacles;       ///< (hull, obstacle index) pairs (§6)
   MobileBaseDiagnostics base;           ///< ICR, implied steering rates, leg lengths (§7)
@@ -307,10 +320,14 @@ class Controller {
   /// rate dE/dt of E = ½ q̇ᵀ M q̇ + PotentialEnergy(). Unprojected, the tasks' damping keeps it
   /// ≤ 0; Π > 0 is power the projection injects (a passivity observer).
   [[nodiscard]] double excess_power() const noexcept { return excess_power_; }
+  /// Energy in the tank after the last Step, J (0 without ControllerConfig::energy_tank).
+  [[nodiscard]] double tank_energy() const noexcept { return tank_energy_; }
 
  private:
   Controller() = default;
   void UpdateExcessPower(const RobotState& state) noexcept;
+  /// The energy tank's step (ControllerConfig::energy_tank): blends tau_task_ and returns β.
+  double UpdateEnergyTank(const RobotState& state, double dt) noexcept;
   bool Kinematics(const Model& model, const RobotState& state, const ParameterSet& p, Workspace& ws,
                   StageClock* clock = nullptr) noexcept;
   bool StateValid(const RobotState& state) const noexcept;
@@ -365,6 +382,9 @@ class Controller {
   Eigen::VectorXd tau_constraint_;  ///< end stops (+ manipulability), outside N_c
   Eigen::VectorXd tau_damping_;
   double excess_power_{0.0};
+  double spring_power_{0.0};         ///< Σ q̇ᵀ τ_spring of the last step
+  Eigen::VectorXd tau_unprojected_;  ///< the level-1/2 task torques without N, N_c (tank)
+  double tank_energy_{0.0};
   Eigen::VectorXd tau_task_;
   Eigen::VectorXd tau_cmd_;
 

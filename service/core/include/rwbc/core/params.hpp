@@ -87,6 +87,12 @@ namespace rwbc::core {
     "null-space damping D_n (upper body)")                                                        \
   X(kHierarchyRegularisation, "hierarchy.regularisation", "1/kg", 0.0, 1.0, 1e-8,                 \
     "eps^2 added to J M^-1 J^T (or J J^T) in the null-space projector")                           \
+  X(kEnergyTankFillFraction, "energy_tank.fill_fraction", "1", 0.0, 1.0, 0.1,                     \
+    "share of the dissipated power -Pi stored in the energy tank (hierarchy.energy_tank)")        \
+  X(kEnergyTankMaxEnergy, "energy_tank.max_energy", "J", 0.0, 1000.0, 2.0,                        \
+    "energy tank capacity: what it holds beyond is dissipated")                                   \
+  X(kEnergyTankInitialEnergy, "energy_tank.initial_energy", "J", 0.0, 1000.0, 0.5,                \
+    "energy in the tank at activation")                                                           \
   X(kBaseMassTranslational, "base.mass_translational", "kg", 1.0, 2000.0, 60.0,                   \
     "base admittance virtual mass M_b (x, y)")                                                    \
   X(kBaseInertiaRotational, "base.inertia_rotational", "kg m^2", 0.1, 1000.0, 15.0,               \
