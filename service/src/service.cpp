@@ -394,6 +394,7 @@ class Service::Impl {
   // 0 with no step since; a step longer than kMaxObserverStep (a gap) is not integrated.
   static constexpr double kMaxObserverStep = 0.05;  // s
   double excess_power_max_since_diag_{0.0};
+  double tank_blend_max_since_diag_{0.0};
   std::uint64_t steps_since_diag_{0};
   double injected_since_diag_{0.0};
   double last_power_{0.0};       ///< Π of the last successful step, W
@@ -590,6 +591,8 @@ void Service::Impl::ControlStep(const rwbc::SensorState& sensors) {
       const double power = command_.diagnostics.excess_power;
       excess_power_max_since_diag_ =
           steps_since_diag_++ == 0 ? power : std::max(excess_power_max_since_diag_, power);
+      tank_blend_max_since_diag_ =
+          std::max(tank_blend_max_since_diag_, command_.diagnostics.tank_blend);
       const double dt = t - last_step_time_;
       if (last_power_ > 0.0 && dt > 0.0 && dt <= kMaxObserverStep) {
         injected_since_diag_ += last_power_ * dt;
@@ -1315,6 +1318,9 @@ void Service::Impl::PublishDiagnostics(std::uint64_t step) {
   compute_max_since_diag_ = 0.0;
   m.excess_power_max_w(excess_power_max_since_diag_);
   m.injected_energy_j(injected_since_diag_);
+  m.tank_energy_j(d.tank_energy);
+  m.tank_blend_max(tank_blend_max_since_diag_);
+  tank_blend_max_since_diag_ = 0.0;
   excess_power_max_since_diag_ = 0.0;
   steps_since_diag_ = 0;
   injected_since_diag_ = 0.0;

@@ -313,7 +313,9 @@ nlohmann::json ToJson(const rwbc::Diagnostics& m) {
           {"compute_time_s", m.compute_time_s()},
           {"compute_time_max_s", m.compute_time_max_s()},
           {"excess_power_max_w", m.excess_power_max_w()},
-          {"injected_energy_j", m.injected_energy_j()}};
+          {"injected_energy_j", m.injected_energy_j()},
+          {"tank_energy_j", m.tank_energy_j()},
+          {"tank_blend_max", m.tank_blend_max()}};
 }
 
 nlohmann::json ToJson(const rwbc::RobotDescription& m, bool with_urdf) {

@@ -397,7 +397,13 @@ void Controller::UpdateExcessPower(const RobotState& state) noexcept {
 // Π_u = q̇ᵀ τ_u − Σ q̇ᵀ τ_spring = the tasks' damping power ≤ 0, and Π is affine in τ, so
 // τ = (1 − β) τ_proj + β τ_u with β = (Π − T/dt) / (Π − Π_u) leaves Π(β) = T/dt. Either way
 // E' + T' ≤ E + T on the model.
-double Controller::UpdateEnergyTank(const RobotState& state, double dt) noexcept {
+double Controller::UpdateEnergyTank(const RobotState& state, const References& references,
+                                    double dt) noexcept {
+  bool at_rest = torso_frame_ < 0 || references.torso.AtRest(state.time);
+  for (int s = 0; s < kNumSides; ++s) {
+    at_rest = at_rest && (!has_tcp_[s] || references.tcp[s].AtRest(state.time));
+  }
+  if (!at_rest) return 0.0;  // a moving set-point's drive power is in Π: not the tank's
   double beta = 0.0;
   if (excess_power_ > 0.0 && dt * excess_power_ > tank_energy_) {
     tau_unprojected_ = tau_level1_ + tau_constraint_ + tau_rest_raw_ + tau_damping_;
@@ -639,7 +645,7 @@ Status Controller::Step(const Model& model, const RobotState& state, const Refer
 
   tau_task_ = tau_level1_ + tau_level2_ + tau_damping_ + posture_.joint_damping();
   UpdateExcessPower(state);
-  diag.tank_blend = config_.energy_tank ? UpdateEnergyTank(state, dt) : 0.0;
+  diag.tank_blend = config_.energy_tank ? UpdateEnergyTank(state, references, dt) : 0.0;
   diag.tank_energy = tank_energy_;
   diag.excess_power = excess_power_;
   clock.Mark(Stage::kProjection);

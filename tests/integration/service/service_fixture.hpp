@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cmath>
 #include <condition_variable>
+#include <fstream>
 #include <functional>
 #include <memory>
 #include <mutex>
@@ -305,13 +306,22 @@ class Processes {
   }
 
   ChildProcess& StartService(const std::string& ns, const std::string& tag,
-                             double watchdog_ms = 500.0) {
+                             double watchdog_ms = 500.0,
+                             const std::vector<std::string>& extra_args = {}) {
     std::vector<std::string> args{"--domain", std::to_string(domain_), "--watchdog-ms",
                                   std::to_string(watchdog_ms)};
     if (!ns.empty()) args.insert(args.end(), {"--namespace", ns});
+    args.insert(args.end(), extra_args.begin(), extra_args.end());
     children_.push_back(std::make_unique<ChildProcess>(
         RWBC_SERVICE_EXE, args, dir_.File(tag + ".out"), dir_.File(tag + ".err")));
     return *children_.back();
+  }
+
+  /// Writes \p text to a file of this run's folder. \return its path
+  std::string WriteFile(const std::string& name, const std::string& text) const {
+    const std::string path = dir_.File(name);
+    std::ofstream(path) << text;
+    return path;
   }
 
   /// The stderr log of a process (for failure messages).

@@ -100,11 +100,52 @@ TEST_F(ServiceTest, TcpGoalIsReachedAndSigtermExitsCleanly) {
   EXPECT_TRUE(std::isfinite(injected) && std::isfinite(power_max));
   EXPECT_GT(injected, 0.0);
   EXPECT_GT(power_max, 0.0);
+  EXPECT_EQ(c.With([](Observed& o) { return o.diagnostics.tank_energy_j(); }), 0.0)
+      << "no energy tank in the shipped service.yaml";
 
   service.Signal(SIGTERM);
   const auto rc = service.Wait(20s);
   ASSERT_TRUE(rc.has_value());
   EXPECT_EQ(*rc, 0) << processes_->Log("service");
+}
+
+// hierarchy.energy_tank from a service.yaml: the tank holds energy_tank.initial_energy
+// (0.5 J) at ACTIVATE, reaches rwbc/diagnostics, and a goal is reached with it on.
+TEST_F(ServiceTest, EnergyTankFromServiceYamlReachesDiagnostics) {
+  Start(0);
+  const std::string dir = std::string(RWBC_CONFIG_DIR) + "/robots/justin/";
+  const std::string yaml = processes_->WriteFile(
+      "service.yaml", "urdf: " + dir + "justin.urdf\nmodel: " + dir +
+                          "model.yaml\ncollision: " + dir + "collision.yaml\ncontroller: " + dir +
+                          "controller.yaml\nhierarchy: {energy_tank: true}\n");
+  processes_->StartPlant("", "plant");
+  processes_->StartService("", "service", 500.0, {"--config", yaml});
+  RobotClient& c = Client("");
+  ASSERT_TRUE(c.Activate()) << processes_->Log("service");
+  const auto before = c.With([](Observed& o) { return o.diagnostics_count; });
+  ASSERT_TRUE(
+      c.WaitFor([&](const Observed& o) { return o.diagnostics_count > before + 2; }, kLong));
+  const double at_rest = c.With([](Observed& o) { return o.diagnostics.tank_energy_j(); });
+  const rwbc::Pose start = TcpPose(c);
+  ASSERT_TRUE(c.SendTcpGoal(Goal(1, Offset(start, 0.10, 0.0, 0.05), 1.0)));
+  const rwbc::GoalStatus done = c.WaitForGoal(
+      1, {rwbc::GOAL_STATE_SUCCEEDED, rwbc::GOAL_STATE_ABORTED, rwbc::GOAL_STATE_REJECTED}, kLong);
+  ASSERT_EQ(done.status(), rwbc::GOAL_STATE_SUCCEEDED) << done.reason();
+  const auto after = c.With([](Observed& o) { return o.diagnostics_count; });
+  ASSERT_TRUE(c.WaitFor([&](const Observed& o) { return o.diagnostics_count > after + 2; }, kLong));
+  const auto [tank, blend] = c.With([](Observed& o) {
+    return std::pair{o.diagnostics.tank_energy_j(), o.diagnostics.tank_blend_max()};
+  });
+  std::printf(
+      "energy tank: %.4f J at rest after ACTIVATE, %.4f J after the goal (blend in the last "
+      "sample %.3g); goal error %.4f m\n",
+      at_rest, tank, blend, done.position_error_m());
+  EXPECT_NEAR(at_rest, 0.5, 0.05);
+  EXPECT_GT(tank, 0.0);
+  EXPECT_LE(tank, 2.0);
+  EXPECT_GE(blend, 0.0);
+  EXPECT_LE(blend, 1.0);
+  EXPECT_LT(done.position_error_m(), 0.01);
 }
 
 TEST_F(ServiceTest, PostureGoalIsReached) {

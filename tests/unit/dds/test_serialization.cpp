@@ -188,6 +188,8 @@ TEST(Serialization, Diagnostics) {
   d.compute_time_max_s(0.0009);
   d.excess_power_max_w(0.0044);
   d.injected_energy_j(1.36e-3);
+  d.tank_energy_j(0.5);
+  d.tank_blend_max(0.25);
   EXPECT_EQ(RoundTrip(d), d);
 }
 

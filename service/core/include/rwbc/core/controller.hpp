@@ -119,7 +119,11 @@ struct ControllerConfig {
   /// unchanged. When it cannot, the level-1/2 task torque is blended towards the unprojected
   /// one (whose Π is the tasks' damping power, ≤ 0), τ = (1 − β) τ_proj + β τ_u, with the
   /// smallest β that keeps T ≥ 0: the hierarchy yields for that step. E + T then never
-  /// increases on the model; with σ = 0 and an empty tank, E itself. Not with
+  /// increases on the model; with σ = 0 and an empty tank, E itself. That holds for fixed
+  /// goals: while a TCP or torso trajectory runs (or a streamed set-point carries a twist),
+  /// Π also carries the power with which the moving set-point drives the robot, a planner's
+  /// input, not the projection's; the tank then neither pays nor fills and the law is the
+  /// paper's (a 1 m trajectory drained it and the blend doubled Fig. 16's error). Not with
   /// nullspace_velocity_damping (its damping on Nᵀ q̇ has no unprojected form that dissipates).
   bool energy_tank{false};
   /// Sphere-swept hulls (validated by ValidateCollisionModel, e.g. from LoadCollisionModel);
@@ -327,7 +331,8 @@ class Controller {
   Controller() = default;
   void UpdateExcessPower(const RobotState& state) noexcept;
   /// The energy tank's step (ControllerConfig::energy_tank): blends tau_task_ and returns β.
-  double UpdateEnergyTank(const RobotState& state, double dt) noexcept;
+  double UpdateEnergyTank(const RobotState& state, const References& references,
+                          double dt) noexcept;
   bool Kinematics(const Model& model, const RobotState& state, const ParameterSet& p, Workspace& ws,
                   StageClock* clock = nullptr) noexcept;
   bool StateValid(const RobotState& state) const noexcept;

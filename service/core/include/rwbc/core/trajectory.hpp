@@ -63,6 +63,8 @@ class SE3Trajectory {
 
   /// True when t is at or past the end of the interpolation (always true for a set-point).
   [[nodiscard]] bool Finished(double t) const noexcept { return t >= t0_ + duration_; }
+  /// True when the desired frame stands still from t on: finished, and no feed-forward twist.
+  [[nodiscard]] bool AtRest(double t) const noexcept { return Finished(t) && twist_W_.isZero(0.0); }
   [[nodiscard]] const Pose& target() const noexcept { return to_; }
 
  private:
