@@ -135,6 +135,21 @@ class PlantPassivity : public rwbc_test::JustinClosedLoop {
         t.injected);
   }
 
+  // 10 s with ControllerConfig::energy_tank (activated with the parameters in force): the base
+  // held and E down to a fifth.
+  EnergyTrace RunWithEnergyTank(const char* label) {
+    core::ControllerConfig config;
+    config.energy_tank = true;
+    UseController(config);
+    const double duration = 10.0;
+    const EnergyTrace t = Run(duration);
+    Report(t, duration);
+    ReportTank(t, label);
+    EXPECT_TRUE(t.base_held);
+    EXPECT_LT(t.e_end, 0.2 * t.e0);
+    return t;
+  }
+
   static void ReportTank(const EnergyTrace& t, const char* label) {
     std::printf(
         "%s: max rise of E + T %.3g J (%.2g of E(0)), tank at the end %.4f J, max blend %.3g "
@@ -220,19 +235,10 @@ TEST_F(PlantPassivity, PassiveOptionTotalEnergyNeverIncreases) {
 }
 
 // The energy tank over the paper's law (ControllerConfig::energy_tank, controller.yaml's
-// energy_tank.*: 0.5 J at the start, σ = 0.1, 2 J capacity, blending below 0.05 J). The tank
-// pays what the projection injects, so the law runs unchanged (β = 0 at every step) while
-// E + T never rises.
+// energy_tank.*: 0.5 J at the start, σ = 0.1, 2 J capacity). The tank pays what the projection
+// injects, so the law runs unchanged (β = 0 at every step) while E + T never rises.
 TEST_F(PlantPassivity, EnergyTankTotalWithTankNeverIncreases) {
-  core::ControllerConfig config;
-  config.energy_tank = true;
-  UseController(config);
-  const double duration = 10.0;
-  const EnergyTrace t = Run(duration);
-  Report(t, duration);
-  ReportTank(t, "Energy tank");
-  EXPECT_TRUE(t.base_held);
-  EXPECT_LT(t.e_end, 0.2 * t.e0);
+  const EnergyTrace t = RunWithEnergyTank("Energy tank");
   EXPECT_LT(t.max_rise_with_tank, 1e-5 * t.e0);
   EXPECT_EQ(t.blended_steps, 0) << "the tank had to yield: the law is not the paper's here";
   EXPECT_GT(t.tank_end, 0.0);
@@ -249,19 +255,11 @@ TEST_F(PlantPassivity, EnergyTankTotalWithTankNeverIncreases) {
 // step. So only the model-side guarantee and the convergence are asserted here; the tank with
 // energy in it (previous test) is the usable form.
 TEST_F(PlantPassivity, EmptyEnergyTankMakesTheModelsExcessPowerNonPositive) {
-  core::ControllerConfig config;
-  config.energy_tank = true;
   core::ParameterSet set = params_.target();
   set[core::ParamId::kEnergyTankFillFraction] = 0.0;
   set[core::ParamId::kEnergyTankInitialEnergy] = 0.0;
   ASSERT_FALSE(params_.Request(set, state_.time, 0.0).has_value());
-  UseController(config);
-  const double duration = 10.0;
-  const EnergyTrace t = Run(duration);
-  Report(t, duration);
-  ReportTank(t, "Empty energy tank");
-  EXPECT_TRUE(t.base_held);
-  EXPECT_LT(t.e_end, 0.2 * t.e0);
+  const EnergyTrace t = RunWithEnergyTank("Empty energy tank");
   EXPECT_LE(t.max_excess_power, 1e-9);
   EXPECT_EQ(t.tank_end, 0.0);
   EXPECT_GT(t.blended_steps, 0) << "the projection never injected energy: nothing was tested";
