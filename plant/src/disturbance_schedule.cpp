@@ -1,26 +1,29 @@
 #include "disturbance_schedule.hpp"
 
 #include <algorithm>
+#include <utility>
 
 namespace rwbc::plant {
 
-DisturbanceSchedule::DisturbanceSchedule(std::size_t capacity) : capacity_(capacity) {
+DisturbanceSchedule::DisturbanceSchedule(std::size_t capacity)
+    : capacity_(capacity), inbox_(capacity) {
   waiting_.reserve(capacity_);
 }
 
 bool DisturbanceSchedule::Add(const plant_sim::Disturbance& disturbance, double start_time_s) {
-  std::lock_guard<std::mutex> lock(mutex_);
-  if (waiting_.size() >= capacity_) {
-    ++dropped_;
-    return false;
-  }
-  waiting_.push_back({disturbance, start_time_s});
-  return true;
+  return inbox_.Push({disturbance, start_time_s});
 }
 
 void DisturbanceSchedule::TakeDue(double sim_time_s, double half_step_s, std::vector<Entry>& due) {
+  Entry arrived;
+  while (inbox_.TryPop(arrived)) {
+    if (waiting_.size() >= capacity_) {
+      ++dropped_waiting_;
+      continue;
+    }
+    waiting_.push_back(std::move(arrived));
+  }
   due.clear();
-  std::lock_guard<std::mutex> lock(mutex_);
   for (auto it = waiting_.begin(); it != waiting_.end();) {
     if (it->start_time_s <= sim_time_s + half_step_s) {
       due.push_back(std::move(*it));
@@ -31,16 +34,6 @@ void DisturbanceSchedule::TakeDue(double sim_time_s, double half_step_s, std::ve
   }
   std::stable_sort(due.begin(), due.end(),
                    [](const Entry& a, const Entry& b) { return a.start_time_s < b.start_time_s; });
-}
-
-std::uint64_t DisturbanceSchedule::dropped() const {
-  std::lock_guard<std::mutex> lock(mutex_);
-  return dropped_;
-}
-
-std::size_t DisturbanceSchedule::waiting() const {
-  std::lock_guard<std::mutex> lock(mutex_);
-  return waiting_.size();
 }
 
 }  // namespace rwbc::plant

@@ -180,10 +180,7 @@ RunStats RunPlant(plant_sim::PlantSim& sim, const PlantProcessConfig& config,
         const std::string reason = ToSimDisturbance(msg, d);
         if (!reason.empty()) {
           spdlog::warn("disturbance rejected: {}", reason);
-        } else if (!disturbances.Add(d, msg.start_time_s())) {
-          spdlog::warn("disturbance on '{}' dropped: {} disturbances already wait for their start",
-                       d.link, disturbances.capacity());
-        } else if (msg.start_time_s() > 0.0) {
+        } else if (disturbances.Add(d, msg.start_time_s()) && msg.start_time_s() > 0.0) {
           spdlog::info("disturbance on '{}' for {} s scheduled at sim time {:.3f} s", d.link,
                        d.duration_s, msg.start_time_s());
         }
@@ -219,6 +216,7 @@ RunStats RunPlant(plant_sim::PlantSim& sim, const PlantProcessConfig& config,
   rwbc::ObstacleArray obstacles;
   std::vector<DisturbanceSchedule::Entry> due_disturbances;
   due_disturbances.reserve(disturbances.capacity());
+  std::uint64_t disturbances_dropped = 0;
   plant_sim::ActuatorInput input = sim.ZeroInput();
   std::uint64_t seq_sensors = 0;
   std::uint64_t seq_truth = 0;
@@ -348,6 +346,11 @@ RunStats RunPlant(plant_sim::PlantSim& sim, const PlantProcessConfig& config,
     input.brake = input.brake || !apply;
 
     disturbances.TakeDue(sim.sensors().time_s, 0.5 * dt, due_disturbances);
+    if (const std::uint64_t dropped = disturbances.dropped(); dropped > disturbances_dropped) {
+      spdlog::warn("{} disturbance(s) dropped ({} so far): at most {} wait at once",
+                   dropped - disturbances_dropped, dropped, disturbances.capacity());
+      disturbances_dropped = dropped;
+    }
     for (const DisturbanceSchedule::Entry& e : due_disturbances) {
       try {
         sim.ApplyDisturbance(e.disturbance);

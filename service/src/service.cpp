@@ -19,19 +19,20 @@
 #include "rwbc/core/controller.hpp"
 #include "rwbc/core/model.hpp"
 #include "rwbc/dds/enum_names.hpp"
+#include "rwbc/dds/mailbox.hpp"
 #include "rwbc/dds/participant.hpp"
 #include "rwbc/dds/reader.hpp"
 #include "rwbc/dds/topic_name.hpp"
 #include "rwbc/dds/writer.hpp"
 #include "rwbc/service/convert.hpp"
 #include "rwbc/service/gaze.hpp"
-#include "rwbc/service/mailbox.hpp"
 #include "rwbc/service/repeats.hpp"
 
 namespace rwbc::service {
 namespace {
 
 using dds::GoalStateName;
+using dds::Mailbox;
 using dds::ModeName;
 
 using Clock = std::chrono::steady_clock;

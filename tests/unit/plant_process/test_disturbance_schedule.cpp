@@ -63,13 +63,25 @@ TEST(DisturbanceSchedule, RefusesBeyondItsCapacityAndCountsIt) {
   DisturbanceSchedule schedule(2);
   EXPECT_TRUE(schedule.Add(Push("a", 1.0), 9.0));
   EXPECT_TRUE(schedule.Add(Push("b", 1.0), 9.0));
-  EXPECT_FALSE(schedule.Add(Push("c", 1.0), 9.0));
+  EXPECT_FALSE(schedule.Add(Push("c", 1.0), 9.0)) << "the hand-off holds 2";
   EXPECT_EQ(schedule.dropped(), 1U);
-  EXPECT_EQ(schedule.waiting(), 2U);
   std::vector<DisturbanceSchedule::Entry> due;
+  schedule.TakeDue(8.0, 0.0005, due);
+  EXPECT_TRUE(due.empty());
+  EXPECT_EQ(schedule.waiting(), 2U);
+  // The hand-off has room again, the waiting list not: two more arrive and are refused there.
+  EXPECT_TRUE(schedule.Add(Push("d", 1.0), 9.0));
+  EXPECT_TRUE(schedule.Add(Push("e", 1.0), 9.0));
+  schedule.TakeDue(8.5, 0.0005, due);
+  EXPECT_EQ(schedule.waiting(), 2U);
+  EXPECT_EQ(schedule.dropped(), 3U);
   schedule.TakeDue(9.0, 0.0005, due);
-  EXPECT_EQ(due.size(), 2U);
-  EXPECT_TRUE(schedule.Add(Push("c", 1.0), 9.0)) << "room again once the due ones are taken";
+  ASSERT_EQ(due.size(), 2U);
+  EXPECT_EQ(due[0].disturbance.link, "a");
+  EXPECT_EQ(due[1].disturbance.link, "b");
+  EXPECT_TRUE(schedule.Add(Push("f", 1.0), 9.0)) << "room again once the due ones are taken";
+  schedule.TakeDue(9.0, 0.0005, due);
+  EXPECT_EQ(due.size(), 1U);
 }
 
 TEST(DisturbanceMessage, StartTimeMustBeAFiniteTimeAtOrAfterZero) {

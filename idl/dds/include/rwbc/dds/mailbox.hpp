@@ -1,6 +1,7 @@
 #pragma once
 /// \file
-/// A bounded FIFO from DDS listener threads (producers) to the control thread (one consumer).
+/// A bounded FIFO from DDS listener threads (producers) to one consumer thread (the service's
+/// control thread, the plant's loop).
 
 #include <cstddef>
 #include <cstdint>
@@ -8,12 +9,12 @@
 #include <mutex>
 #include <utility>
 
-namespace rwbc::service {
+namespace rwbc::dds {
 
-/// Bounded queue of samples (goals, commands, gain updates). Producers copy a sample in under a
-/// short mutex; the consumer moves one out under the same mutex and works on it unlocked, so no
-/// lock is ever held while the control thread computes. A full queue drops the new sample and
-/// counts it (a client flooding the service cannot make it allocate without limit).
+/// Bounded queue of samples (goals, commands, gain updates, disturbances). Producers copy a sample
+/// in under a short mutex; the consumer moves one out under the same mutex and works on it
+/// unlocked, so no lock is ever held while the control thread computes. A full queue drops the new
+/// sample and counts it (a client flooding the service cannot make it allocate without limit).
 template <class T>
 class Mailbox {
  public:
@@ -57,4 +58,4 @@ class Mailbox {
   std::uint64_t dropped_{0};
 };
 
-}  // namespace rwbc::service
+}  // namespace rwbc::dds
