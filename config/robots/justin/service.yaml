@@ -55,8 +55,9 @@ hierarchy:                 # the controller's structure, fixed at start (METHOD.
   # 16, 17, far goals, Fig. 18 pass. Not the default: with the left TCP, torso and base held in
   # the world while the right TCP goes 1 m forward the base cycles at the far point.
   nullspace_velocity_damping: false
-  # true: the projections' power is paid from an energy tank filled by a share of the damping's
-  # dissipation (controller.yaml energy_tank.*); the law is the paper's while the tank can pay,
-  # and yields towards the unprojected torque when it cannot, so kinetic + potential + tank
-  # energy never increases with fixed goals. Not with nullspace_velocity_damping.
+  # true: the power the projections inject (excess power > 0) is paid from an energy tank that
+  # a share of the dissipation fills (controller.yaml energy_tank.*); the law is the paper's
+  # while the tank can pay and yields towards the unprojected torque when it cannot, so kinetic
+  # + potential + tank energy never increases with fixed goals. Suspended while a TCP or torso
+  # trajectory runs. Not with nullspace_velocity_damping.
   energy_tank: false
