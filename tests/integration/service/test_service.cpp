@@ -489,7 +489,10 @@ TEST_F(ServiceTest, ServiceKilledPlantBrakes) {
   {
     std::unique_lock<std::mutex> lock(m);
     EXPECT_TRUE(cv.wait_for(lock, 30s, [&] { return braking > braking_at_kill + 5; }))
-        << "the plant did not brake after the service was killed";
+        << "the plant did not brake after the service was killed: " << braking
+        << " braking samples (" << braking_at_kill << " at the kill), " << not_braking
+        << " not braking; plant log:\n"
+        << processes_->Log("plant");
   }
   ASSERT_TRUE(CleanSharedMemoryAfterKill(service.pid()));
 }
