@@ -3,8 +3,9 @@
 #   docker compose -f docker/compose.yaml up --build        (README.md, "Deployment in containers": podman, lan.xml)
 #
 # Host networking and the host's IPC namespace: with the default loopback profile every DDS
-# sample stays on 127.0.0.1 and in shared memory, nothing multicasts, and planners running on the
-# host (or in other host-network containers) see the same topics.
+# sample stays on 127.0.0.1 (UDP, no shared memory), nothing multicasts, and planners running on
+# the host (or in other host-network containers) see the same topics. The host IPC namespace
+# matters only with loopback-shm.xml (Fast DDS's shared-memory segments in /dev/shm).
 #
 # Variables (shell environment or an .env file next to this one):
 #   RWBC_IMAGE        image name                          (default rwbc:latest)

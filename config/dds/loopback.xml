@@ -1,22 +1,26 @@
 <?xml version="1.0" encoding="UTF-8"?>
 <!--
-  rwbc default DDS profile: everything stays on this host.
-  - transports: shared memory, plus UDPv4 restricted to the loopback interface (UDP is needed to
-    talk to Cyclone DDS peers, whose shared memory is iceoryx, not Fast DDS's);
-  - the built-in transports are off, so nothing binds to another interface;
+  rwbc default DDS profile: everything stays on this host, and nothing in shared memory.
+  - transport: UDPv4 restricted to the loopback interface, nothing else (the built-in transports
+    are off, so nothing binds to another interface, and Fast DDS's shared-memory transport is not
+    used);
+  - rwbc::dds::Participant sees that the profile has no shared-memory transport and turns
+    data-sharing delivery off on every writer and reader it creates, so nothing is mapped from
+    /dev/shm at all;
   - discovery is unicast only: an explicit metatraffic unicast locator (which also stops Fast DDS
-    from adding its default discovery group) and 127.0.0.1 as the only initial peer;
-  - user data locators are left to the transports: shared memory plus UDP on 127.0.0.1.
-  Select it with FASTRTPS_DEFAULT_PROFILES_FILE (Fast DDS 2.9 ignores FASTDDS_DEFAULT_PROFILES_FILE)
-  or let rwbc::dds::Participant load it (its default).
+    from adding its default discovery group) and 127.0.0.1 as the only initial peer.
+  Why no shared memory: Fast DDS 2.9's shared-memory transport and data-sharing segments are
+  guarded by interprocess mutexes that do not survive a peer killed while holding one. The live
+  process then throws boost::interprocess "mutex timeout ... owner died" on a Fast DDS thread and
+  terminates (seen with rwbc-service after a kill -9 of rwbc-plant). Over UDP a dead peer is just
+  silent. The plant -> service -> plant loop costs the same on this host either way (README,
+  bench_e2e). loopback-shm.xml is the shared-memory variant, for whom the latency matters more.
+  Select a profile with FASTRTPS_DEFAULT_PROFILES_FILE (Fast DDS 2.9 ignores
+  FASTDDS_DEFAULT_PROFILES_FILE) or let rwbc::dds::Participant load this one (its default).
 -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <profiles>
     <transport_descriptors>
-      <transport_descriptor>
-        <transport_id>rwbc_shm</transport_id>
-        <type>SHM</type>
-      </transport_descriptor>
       <transport_descriptor>
         <transport_id>rwbc_udp_loopback</transport_id>
         <type>UDPv4</type>
@@ -35,7 +39,6 @@
         <name>rwbc</name>
         <useBuiltinTransports>false</useBuiltinTransports>
         <userTransports>
-          <transport_id>rwbc_shm</transport_id>
           <transport_id>rwbc_udp_loopback</transport_id>
         </userTransports>
         <builtin>

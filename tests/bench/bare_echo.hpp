@@ -71,7 +71,25 @@ inline void InstallStopHandler() {
   sigaction(SIGTERM, &action, nullptr);
 }
 
-inline std::string Profile() { return std::string(RWBC_CONFIG_DIR) + "/dds/loopback.xml"; }
+/// Set (to any value) in the environment, before children are started, to run a bench and its
+/// children on config/dds/loopback-shm.xml instead of the default loopback.xml.
+inline constexpr const char* kShmProfileVariable = "RWBC_BENCH_SHM_PROFILE";
+
+inline bool ShmProfileSelected() { return std::getenv(kShmProfileVariable) != nullptr; }
+
+/// \return the DDS profile file of this run: loopback.xml, or loopback-shm.xml if selected.
+inline std::string Profile() {
+  return std::string(RWBC_CONFIG_DIR) +
+         (ShmProfileSelected() ? "/dds/loopback-shm.xml" : "/dds/loopback.xml");
+}
+/// \return the participant profile inside Profile().
+inline std::string ProfileName() {
+  return ShmProfileSelected() ? "rwbc_loopback_shm" : rwbc::dds::kLoopbackProfileName;
+}
+/// \return Profile()'s file name, for printouts.
+inline std::string ProfileLabel() {
+  return ShmProfileSelected() ? "loopback-shm.xml" : "loopback.xml";
+}
 
 /// CLOCK_REALTIME in ns: the clock of Fast DDS's source timestamps.
 inline std::int64_t RealtimeNs() {
@@ -198,7 +216,7 @@ class BareEndpoint : public fdds::DataReaderListener {
     auto* factory = fdds::DomainParticipantFactory::get_instance();
     factory->load_XML_profiles_file(Profile());
     fdds::DomainParticipantQos qos;
-    factory->get_participant_qos_from_profile(rwbc::dds::kLoopbackProfileName, qos);
+    factory->get_participant_qos_from_profile(ProfileName(), qos);
     qos.name(name);
     participant_ = factory->create_participant(domain, qos);
     if (participant_ == nullptr) throw std::runtime_error("bare participant");
@@ -216,9 +234,13 @@ class BareEndpoint : public fdds::DataReaderListener {
         participant_->create_topic(out_topic, out_type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
     publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
     subscriber_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
+    // The same QoS as the plant's and the service's endpoints, data-sharing included.
     const rwbc::dds::Qos q = rwbc::dds::SensorQos(/*lock_step=*/true);
-    writer_ = publisher_->create_datawriter(out_topic_, rwbc::dds::MakeWriterQos(q));
-    reader_ = subscriber_->create_datareader(in_topic_, rwbc::dds::MakeReaderQos(q), this);
+    const rwbc::dds::DataSharing sharing = rwbc::dds::UsesSharedMemory(qos)
+                                               ? rwbc::dds::DataSharing::kAuto
+                                               : rwbc::dds::DataSharing::kOff;
+    writer_ = publisher_->create_datawriter(out_topic_, rwbc::dds::MakeWriterQos(q, sharing));
+    reader_ = subscriber_->create_datareader(in_topic_, rwbc::dds::MakeReaderQos(q, sharing), this);
     if (writer_ == nullptr || reader_ == nullptr) throw std::runtime_error("bare endpoints");
   }
   ~BareEndpoint() override {

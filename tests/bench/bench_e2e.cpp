@@ -126,7 +126,7 @@ class DomainGuard : public fdds::DomainParticipantListener {
     auto* factory = fdds::DomainParticipantFactory::get_instance();
     factory->load_XML_profiles_file(Profile());
     fdds::DomainParticipantQos qos;
-    factory->get_participant_qos_from_profile(rwbc::dds::kLoopbackProfileName, qos);
+    factory->get_participant_qos_from_profile(ProfileName(), qos);
     qos.name("bench_e2e_guard");
     participant_ = factory->create_participant(domain, qos, this);
     if (participant_ == nullptr) throw std::runtime_error("guard participant");
@@ -202,6 +202,7 @@ class Tap : public fdds::DataReaderListener {
     qos.resource_limits().max_samples_per_instance = 64;
     qos.resource_limits().max_samples = 64;
     qos.resource_limits().allocated_samples = 64;
+    if (!p.shared_memory()) qos.data_sharing().off();
     reader_ = p.subscriber().create_datareader(&t, qos, this);
     if (reader_ == nullptr) throw std::runtime_error("tap reader on " + topic);
   }
@@ -472,7 +473,7 @@ LoopRun RunLoop(const Options& o, const std::string& dir, bool lockstep, std::ui
       dir + "/" + tag + "_service.log");
   std::unique_ptr<Child> plant;
   {
-    rwbc::dds::Participant participant(o.domain, {Profile(), "", "bench_e2e"});
+    rwbc::dds::Participant participant(o.domain, {Profile(), ProfileName(), "bench_e2e"});
     ServiceClient client(participant);
     client.alive = [&] { return service.running() && (!plant || plant->running()); };
     if (!client.WaitFor([](const rwbc::ServiceStatus&) { return true; }, 120s)) {
@@ -854,7 +855,7 @@ void ReportRealtime(const LoopRun& run, double seconds, Checks& checks) {
 void Usage() {
   std::fprintf(stderr,
                "usage: bench_e2e [--steps N] [--realtime S] [--echo-samples N] [--domain D]\n"
-               "                 [--watchdog-ms MS] [--check] [--keep-logs]\n"
+               "                 [--watchdog-ms MS] [--shm] [--check] [--keep-logs]\n"
                "  --steps N         lock-step plant steps (default 20000; 0: no lock-step run)\n"
                "  --realtime S      real-time run, seconds after ACTIVE (default 60; 0: none)\n"
                "  --echo-samples N  bare echo round trips before and after (default 10000)\n"
@@ -862,6 +863,8 @@ void Usage() {
                "                    of the tests' pid-spread ids, for ctest)\n"
                "  --watchdog-ms MS  the service's sensor watchdog (default 500: host stalls of\n"
                "                    20-160 ms would trip the shipped 30 ms)\n"
+               "  --shm             everything on config/dds/loopback-shm.xml (shared memory and\n"
+               "                    data sharing) instead of the default loopback.xml (UDP)\n"
                "  --check           exit 1 unless the behaviour checks pass (never timing)\n"
                "  --keep-logs       keep the children's logs\n");
 }
@@ -892,6 +895,8 @@ int main(int argc, char** argv) {
         if (!o.auto_domain) o.domain = static_cast<std::uint32_t>(std::stoul(d));
       } else if (a == "--watchdog-ms") {
         o.watchdog_ms = std::stod(value());
+      } else if (a == "--shm") {
+        ::setenv(kShmProfileVariable, "1", 1);  // before any participant or child exists
       } else if (a == "--check") {
         o.check = true;
       } else if (a == "--keep-logs") {
@@ -940,8 +945,8 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "bench_e2e: no free domain; pick one with --domain\n");
     return 1;
   }
-  std::printf("bench_e2e: rwbc-plant + rwbc-service, DDS domain %u (loopback.xml), logs in %s\n",
-              o.domain, dir.c_str());
+  std::printf("bench_e2e: rwbc-plant + rwbc-service, DDS domain %u (%s), logs in %s\n", o.domain,
+              ProfileLabel().c_str(), dir.c_str());
   Checks checks;
   int rc = 0;
   {

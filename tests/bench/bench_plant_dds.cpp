@@ -8,7 +8,8 @@
 // the plant does. The echo (bare_echo.hpp) runs back to back before and after the plant, and once
 // more with the pinging thread busy between pings for as long as the plant's median apply + step
 // + publish: the same DDS path at the plant's duty cycle. Median, p99 (p99.9 for information). All
-// DDS on loopback (loopback.xml), one domain chosen from the pid.
+// DDS on loopback (loopback.xml, or loopback-shm.xml with RWBC_BENCH_SHM_PROFILE set), one domain
+// chosen from the pid.
 #include <signal.h>
 #include <unistd.h>
 
@@ -65,7 +66,7 @@ PlantRun LockStepPlant(std::uint32_t domain, const std::string& dir,
   if (!plant_config.empty()) args.insert(args.end(), {"--config", plant_config});
   Child plant(RWBC_PLANT_EXE, args, dir + "/plant_stderr.txt");
   {
-    rwbc::dds::Participant participant(domain, {Profile(), "", "bench_echo"});
+    rwbc::dds::Participant participant(domain, {Profile(), ProfileName(), "bench_echo"});
     rwbc::ActuatorCommand answer = MakeCommand(kJoints, kWheels);
     std::unique_ptr<rwbc::dds::Writer<rwbc::ActuatorCommand>> writer;
     std::atomic<std::uint64_t> last{0};
@@ -117,8 +118,8 @@ int main(int argc, char** argv) {
   char pattern[] = "/tmp/bench_plant_dds_XXXXXX";
   const std::string dir = ::mkdtemp(pattern) != nullptr ? pattern : "/tmp";
 
-  std::printf("bench_plant_dds: Justin, %zu joints, DDS domain %u (loopback.xml)\n", kJoints,
-              domain);
+  std::printf("bench_plant_dds: Justin, %zu joints, DDS domain %u (%s; %s set: loopback-shm.xml)\n",
+              kJoints, domain, ProfileLabel().c_str(), kShmProfileVariable);
   const std::vector<double> bare_before = BareEchoRoundTrips(domain, self, dir + "/echo1.txt");
   const PlantRun plant = LockStepPlant(domain, dir, plant_config);
   const std::vector<double> bare_after = BareEchoRoundTrips(domain, self, dir + "/echo2.txt");

@@ -32,6 +32,10 @@ inline std::uint32_t IntegrationDomain(std::uint32_t offset) {
 }
 
 inline std::string LoopbackProfile() { return std::string(RWBC_CONFIG_DIR) + "/dds/loopback.xml"; }
+/// The shared-memory variant of the loopback profile (for the tests of shared-memory cleanup).
+inline std::string LoopbackShmProfile() {
+  return std::string(RWBC_CONFIG_DIR) + "/dds/loopback-shm.xml";
+}
 
 /// A fresh directory under the system temp dir, removed with the object.
 class TempDir {
@@ -137,10 +141,11 @@ inline ::testing::AssertionResult CleanSharedMemoryAfterKill(pid_t pid) {
 /// segment (a test failure otherwise: it did not delete its DDS entities).
 class ChildProcess {
  public:
-  /// Starts \p exe with \p args; FASTRTPS_DEFAULT_PROFILES_FILE = the loopback profile;
-  /// stdout and stderr go to \p out_file and \p err_file.
+  /// Starts \p exe with \p args; FASTRTPS_DEFAULT_PROFILES_FILE = \p profile (the loopback
+  /// profile unless named); stdout and stderr go to \p out_file and \p err_file.
   ChildProcess(const std::string& exe, const std::vector<std::string>& args,
-               const std::string& out_file, const std::string& err_file) {
+               const std::string& out_file, const std::string& err_file,
+               const std::string& profile = LoopbackProfile()) {
     std::vector<std::string> argv_storage{exe};
     argv_storage.insert(argv_storage.end(), args.begin(), args.end());
     std::vector<char*> argv;
@@ -149,7 +154,7 @@ class ChildProcess {
     // The environment is built before fork(): this process runs DDS threads, so the child may
     // call only async-signal-safe functions (no setenv, no malloc) until execve.
     const std::string profile_var = "FASTRTPS_DEFAULT_PROFILES_FILE=";
-    std::vector<std::string> env_storage{profile_var + LoopbackProfile()};
+    std::vector<std::string> env_storage{profile_var + profile};
     for (char** e = environ; *e != nullptr; ++e) {
       if (std::string_view(*e).substr(0, profile_var.size()) != profile_var) {
         env_storage.emplace_back(*e);

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <limits>
 #include <map>
 #include <memory>
@@ -103,10 +104,11 @@ std::map<std::string, double> ReadStats(const std::string& path) {
 
 class PlantProcess : public ::testing::Test {
  protected:
-  std::unique_ptr<ChildProcess> Start(std::uint32_t domain, std::vector<std::string> args) {
+  std::unique_ptr<ChildProcess> Start(std::uint32_t domain, std::vector<std::string> args,
+                                      const std::string& profile = LoopbackProfile()) {
     args.insert(args.end(), {"--domain", std::to_string(domain), "--namespace", TestNamespace()});
     return std::make_unique<ChildProcess>(kPlantExe, args, dir_.File("stdout.txt"),
-                                          dir_.File("stderr.txt"));
+                                          dir_.File("stderr.txt"), profile);
   }
   std::string Stderr() const { return ReadFile(dir_.File("stderr.txt")); }
 
@@ -318,13 +320,65 @@ std::set<std::string> ShmPortFilesOfDomain(std::uint32_t domain) {
   return names;
 }
 
-TEST_F(PlantProcess, SigtermEndsCleanlyWithoutSharedMemoryLeftovers) {
+// \return the Fast DDS files in /dev/shm (transport ports, data-sharing segments) that process
+// \p pid maps or holds open now.
+std::set<std::string> FastDdsShmFilesOf(pid_t pid) {
+  std::set<std::string> names;
+  const std::string proc = "/proc/" + std::to_string(pid);
+  const auto add = [&](std::string path) {
+    if (path.rfind("/dev/shm/", 0) != 0) return;
+    path.erase(0, 9);
+    if (const auto space = path.find(' '); space != std::string::npos) path.resize(space);
+    if (path.find("fastrtps_") != std::string::npos ||
+        path.find("fast_datasharing_") != std::string::npos) {
+      names.insert(path);
+    }
+  };
+  std::ifstream maps(proc + "/maps");
+  for (std::string line; std::getline(maps, line);) {
+    if (const auto pos = line.find("/dev/shm/"); pos != std::string::npos) add(line.substr(pos));
+  }
+  std::error_code ec;
+  for (const auto& entry : std::filesystem::directory_iterator(proc + "/fd", ec)) {
+    const auto target = std::filesystem::read_symlink(entry.path(), ec).string();
+    if (!ec) add(target);
+  }
+  return names;
+}
+
+TEST_F(PlantProcess, DefaultProfileKillNineLeavesNoSharedMemory) {
+  // With loopback.xml no process maps anything from /dev/shm, so a kill -9 leaves no file and
+  // no locked shared mutex behind (Fast DDS 2.9's would make live peers terminate).
+  const std::uint32_t domain = IntegrationDomain(6);
+  auto plant = Start(domain, {});
+  {
+    Commander commander(domain, /*lockstep=*/false);
+    ASSERT_TRUE(commander.sensors.WaitForData(kDiscoveryTimeout)) << Stderr();
+    // The plant is up and publishing to this process: the check below is about a live process.
+    std::ifstream maps("/proc/" + std::to_string(plant->pid()) + "/maps");
+    ASSERT_TRUE(maps.good()) << "cannot read the plant's memory map";
+    EXPECT_TRUE(FastDdsShmFilesOf(plant->pid()).empty())
+        << ::testing::PrintToString(FastDdsShmFilesOf(plant->pid()));
+    EXPECT_TRUE(FastDdsShmFilesOf(::getpid()).empty())
+        << ::testing::PrintToString(FastDdsShmFilesOf(::getpid()));
+    EXPECT_TRUE(ShmPortFilesOfDomain(domain).empty())
+        << ::testing::PrintToString(ShmPortFilesOfDomain(domain));
+    plant->Signal(SIGKILL);
+    EXPECT_TRUE(plant->Wait(20s).has_value());
+  }
+  EXPECT_TRUE(rwbc::dds::DataSharingSegmentsOfPid(plant->pid()).empty());
+  EXPECT_TRUE(ShmPortFilesOfDomain(domain).empty())
+      << ::testing::PrintToString(ShmPortFilesOfDomain(domain));
+}
+
+TEST_F(PlantProcess, ShmProfileSigtermEndsCleanlyWithoutSharedMemoryLeftovers) {
   // Port files are counted per domain, so this test needs a domain no concurrent test uses:
   // every other test picks 10..232 from its pid; 7 is reserved for this one.
   const std::uint32_t domain = 7;
   // Segments left by a killed earlier run would be counted: remove stale (unused) ones first.
   ASSERT_TRUE(CleanSharedMemoryOfDeadProcesses());
-  auto plant = Start(domain, {});
+  // The shared-memory profile: the one that has something to leave behind.
+  auto plant = Start(domain, {}, LoopbackShmProfile());
   {
     Commander commander(domain, /*lockstep=*/false);
     ASSERT_TRUE(commander.sensors.WaitForData(kDiscoveryTimeout)) << Stderr();

@@ -7,7 +7,7 @@
 #
 # Network rule: every container uses the host network and host IPC with the loopback DDS profile
 # and a domain id of its own (230..232 by default; the other tests use 10..229), so DDS stays on
-# 127.0.0.1 and shared memory. The only traffic off the machine is debootstrap's and apt's, to the
+# 127.0.0.1 (UDP; the loopback profile uses no shared memory). The only traffic off the machine is debootstrap's and apt's, to the
 # Debian mirror configured in /etc/apt/sources.list.d/debian.sources (read here, never hard-coded).
 #
 # Environment:
@@ -70,7 +70,8 @@ cleanup() {
     [ "$("${PODMAN[@]}" inspect --format '{{.State.ExitCode}}' "$c" 2>/dev/null)" = 137 ] && killed=1
     "${PODMAN[@]}" rm -f "$c" >/dev/null 2>&1
   done
-  # A killed Fast DDS process leaves its shared-memory files behind (host IPC: they are ours).
+  # A killed Fast DDS process on loopback-shm.xml leaves its shared-memory files behind (host IPC:
+  # they are ours); with the default profile there are none and this finds nothing.
   # rwbc-shm-clean, run here on the host (it sees the containers' pid namespaces), removes its
   # data-sharing segments and runs `fastdds shm clean`; the latter alone leaves the segments.
   if [ "$killed" = 1 ]; then
@@ -239,7 +240,7 @@ plant="$NAME_PREFIX-plant-rt"
 "${PODMAN[@]}" run -d --name "$plant" "${RUN_FLAGS[@]}" "$IMAGE" plant --domain "$DOMAIN" >/dev/null ||
   fail "could not start the plant container"
 CONTAINERS+=("$plant")
-# A client container sees the plant's sensor samples: DDS between containers over loopback/SHM.
+# A client container sees the plant's sensor samples: DDS between containers over loopback UDP.
 if ! client echo-sensors echo plant/sensors --count 3 --timeout 30 --domain "$DOMAIN" >"$WORK/sensors.log" 2>&1; then
   show_log "$WORK/sensors.log"
   running "$plant" || fail "the plant container exited (its log is below)"
@@ -248,11 +249,11 @@ fi
 [ "$(grep -c '^{' "$WORK/sensors.log")" -ge 3 ] || { show_log "$WORK/sensors.log"; fail "rwbc-echo printed fewer than 3 sensor samples"; }
 echo "a client container received 3 rwbc/plant/sensors samples"
 if [ -n "$HOST_BIN" ] && [ -x "$HOST_BIN/rwbc-echo" ]; then
-  # The host's own build sees the container too (same host network and IPC). It runs as the
-  # image's user: Fast DDS's data-sharing segments in /dev/shm are opened read-write by both
-  # sides, so a host process of another user (root) is refused by the container's processes.
+  # The host's own build sees the container too (same host network), as root, not the image's
+  # user: loopback.xml shares nothing in /dev/shm, so the users need not match (with
+  # loopback-shm.xml they must: data-sharing segments are opened read-write by both sides).
   FASTRTPS_DEFAULT_PROFILES_FILE="$SRC/config/dds/loopback.xml" \
-    timeout 60 setpriv --reuid=10001 --regid=10001 --clear-groups "$HOST_BIN/rwbc-echo" plant/sensors --count 1 --timeout 30 --domain "$DOMAIN" \
+    timeout 60 "$HOST_BIN/rwbc-echo" plant/sensors --count 1 --timeout 30 --domain "$DOMAIN" \
     >"$WORK/host-sensors.log" 2>&1 || { show_log "$WORK/host-sensors.log"; fail "the host's rwbc-echo saw no sensor sample from the plant container"; }
   echo "the host's rwbc-echo received a rwbc/plant/sensors sample"
 fi

@@ -18,6 +18,12 @@ namespace rwbc::dds::detail {
 namespace fdds = eprosima::fastdds::dds;
 using eprosima::fastrtps::types::ReturnCode_t;
 
+namespace {
+DataSharing SharingOf(const Participant& participant) {
+  return participant.shared_memory() ? DataSharing::kAuto : DataSharing::kOff;
+}
+}  // namespace
+
 void MatchCounter::Set(std::int32_t count) {
   {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -54,8 +60,9 @@ WriterCore::WriterCore(Participant& participant, const std::string& topic_name,
                        std::unique_ptr<fdds::TopicDataType> type, const Qos& qos)
     : participant_(participant), listener_(std::make_unique<Listener>(matches_)) {
   fdds::Topic& topic = participant_.GetTopic(topic_name, std::move(type));
-  writer_ = participant_.publisher().create_datawriter(&topic, MakeWriterQos(qos), listener_.get(),
-                                                       fdds::StatusMask::publication_matched());
+  writer_ = participant_.publisher().create_datawriter(
+      &topic, MakeWriterQos(qos, SharingOf(participant_)), listener_.get(),
+      fdds::StatusMask::publication_matched());
   if (writer_ == nullptr) {
     throw std::runtime_error("rwbc::dds::Writer: cannot create a writer on '" + topic_name + "'");
   }
@@ -109,8 +116,8 @@ ReaderCore::ReaderCore(Participant& participant, const std::string& topic_name,
   if (buffer != nullptr) {
     mask << fdds::StatusMask::data_available();
   }
-  reader_ = participant_.subscriber().create_datareader(&topic, MakeReaderQos(qos), listener_.get(),
-                                                        mask);
+  reader_ = participant_.subscriber().create_datareader(
+      &topic, MakeReaderQos(qos, SharingOf(participant_)), listener_.get(), mask);
   if (reader_ == nullptr) {
     throw std::runtime_error("rwbc::dds::Reader: cannot create a reader on '" + topic_name + "'");
   }

@@ -1,5 +1,7 @@
 #include "rwbc/dds/participant.hpp"
 
+#include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
+
 #include <cstdio>
 #include <cstdlib>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
@@ -57,6 +59,19 @@ fdds::DomainParticipantQos LoadQos(const std::string& file, const ParticipantOpt
 
 }  // namespace
 
+bool UsesSharedMemory(const fdds::DomainParticipantQos& qos) {
+  if (qos.transport().use_builtin_transports) {
+    return true;
+  }
+  for (const auto& transport : qos.transport().user_transports) {
+    if (dynamic_cast<const eprosima::fastdds::rtps::SharedMemTransportDescriptor*>(
+            transport.get()) != nullptr) {
+      return true;
+    }
+  }
+  return false;
+}
+
 std::string DefaultProfileFile() {
   const char* env = std::getenv("FASTRTPS_DEFAULT_PROFILES_FILE");
   if (env != nullptr && *env != '\0') {
@@ -73,6 +88,7 @@ Participant::Participant(std::uint32_t domain_id, const ParticipantOptions& opti
                                 " out of range 0.." + std::to_string(kMaxDomainId));
   }
   const fdds::DomainParticipantQos qos = LoadQos(profile_file_, options);
+  shared_memory_ = UsesSharedMemory(qos);
   auto* factory = fdds::DomainParticipantFactory::get_instance();
   participant_ = factory->create_participant(domain_id_, qos);
   if (participant_ == nullptr) {

@@ -43,7 +43,7 @@ Policies PoliciesOf(const Qos& qos) {
 // Keep-last with one instance (no keys): limits sized to the depth, so Fast DDS does not
 // preallocate its default of 100 samples per endpoint (RobotDescription alone is ~300 KB).
 template <class EndpointQos>
-void ApplyHistory(EndpointQos& q, const Policies& p) {
+void ApplyHistory(EndpointQos& q, const Policies& p, DataSharing data_sharing) {
   q.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
   q.history().depth = p.depth;
   q.resource_limits().max_instances = 1;
@@ -52,14 +52,17 @@ void ApplyHistory(EndpointQos& q, const Policies& p) {
   q.resource_limits().allocated_samples = p.depth;
   q.reliability().kind = p.reliability;
   q.durability().kind = p.durability;
+  if (data_sharing == DataSharing::kOff) {
+    q.data_sharing().off();
+  }
 }
 
 }  // namespace
 
-fdds::DataWriterQos MakeWriterQos(const Qos& qos) {
+fdds::DataWriterQos MakeWriterQos(const Qos& qos, DataSharing data_sharing) {
   const Policies p = PoliciesOf(qos);
   fdds::DataWriterQos q = fdds::DATAWRITER_QOS_DEFAULT;
-  ApplyHistory(q, p);
+  ApplyHistory(q, p, data_sharing);
   if (p.reliability == fdds::RELIABLE_RELIABILITY_QOS) {
     // Default heartbeat period is 3 s: a lost fragment would stall a lock-step run that long.
     q.reliable_writer_qos().times.heartbeatPeriod = eprosima::fastrtps::Duration_t(0, 50'000'000);
@@ -67,10 +70,10 @@ fdds::DataWriterQos MakeWriterQos(const Qos& qos) {
   return q;
 }
 
-fdds::DataReaderQos MakeReaderQos(const Qos& qos) {
+fdds::DataReaderQos MakeReaderQos(const Qos& qos, DataSharing data_sharing) {
   const Policies p = PoliciesOf(qos);
   fdds::DataReaderQos q = fdds::DATAREADER_QOS_DEFAULT;
-  ApplyHistory(q, p);
+  ApplyHistory(q, p, data_sharing);
   return q;
 }
 

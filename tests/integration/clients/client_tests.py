@@ -376,10 +376,12 @@ def domain_transport_files(domain):
 
 
 def test_shm_clean(env):
-    """kill -9 of rwbc-service leaves, besides its own files, the ports of its live peers: it held
-    them open, so when a peer later closes its port it removes its lock file but not the port
+    """With the shared-memory profile (config/dds/loopback-shm.xml; the default loopback.xml uses
+    none), kill -9 of rwbc-service leaves, besides its own files, the ports of its live peers: it
+    held them open, so when a peer later closes its port it removes its lock file but not the port
     (Fast DDS counts the dead process's reference). `fastdds shm clean` looks only at ports with a
     lock file; `rwbc-shm-clean --idle-domain` removes these too."""
+    env.env["FASTRTPS_DEFAULT_PROFILES_FILE"] = os.path.join(env.config, "dds", "loopback-shm.xml")
     env.start_service()
     service = next(p for name, p, _ in env.children if name == "rwbc-service")
     plant = next(p for name, p, _ in env.children if name == "rwbc-plant")

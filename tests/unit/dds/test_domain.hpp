@@ -18,4 +18,11 @@ inline std::uint32_t TestDomain(std::uint32_t offset) {
 /// The loopback profile shipped in config/dds; tests always name it explicitly.
 inline std::string LoopbackProfile() { return std::string(RWBC_CONFIG_DIR) + "/dds/loopback.xml"; }
 
+/// The shared-memory variant, config/dds/loopback-shm.xml, and its participant profile (named,
+/// because a process that loads both files has one process-wide default profile).
+inline std::string LoopbackShmProfile() {
+  return std::string(RWBC_CONFIG_DIR) + "/dds/loopback-shm.xml";
+}
+inline constexpr const char* kLoopbackShmProfileName = "rwbc_loopback_shm";
+
 }  // namespace rwbc::dds::test

@@ -1,15 +1,20 @@
-// The default profile keeps DDS on loopback: read back from the participant's QoS and from what a
-// peer discovers; and a destroyed Participant leaves no shared-memory files behind.
+// The default profile keeps DDS on loopback and out of shared memory: read back from the
+// participant's QoS, from what a peer discovers and from what the process maps; the
+// shared-memory variant (loopback-shm.xml) stays on loopback too, and a destroyed Participant
+// leaves none of its shared-memory files behind.
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
 #include <fastrtps/utils/IPLocator.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cctype>
 #include <chrono>
 #include <condition_variable>
+#include <cstdio>
 #include <cstdlib>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/domain/DomainParticipantListener.hpp>
 #include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
 #include <filesystem>
@@ -31,46 +36,101 @@ namespace {
 namespace fdds = eprosima::fastdds::dds;
 using eprosima::fastrtps::rtps::IPLocator;
 using eprosima::fastrtps::rtps::Locator_t;
+using test::kLoopbackShmProfileName;
 using test::LoopbackProfile;
+using test::LoopbackShmProfile;
 using test::TestDomain;
 using namespace std::chrono_literals;
+
+struct Transports {
+  bool udp{false};
+  bool shm{false};
+};
+
+// Checks what both loopback profiles promise: no multicast, discovery and UDP on 127.0.0.1 only,
+// no built-in transports. \return the user transports found.
+Transports CheckLoopbackQos(const fdds::DomainParticipantQos& qos) {
+  const auto& builtin = qos.wire_protocol().builtin;
+  EXPECT_TRUE(builtin.metatrafficMulticastLocatorList.empty());
+  EXPECT_TRUE(qos.wire_protocol().default_multicast_locator_list.empty());
+  EXPECT_FALSE(builtin.metatrafficUnicastLocatorList.empty());
+  for (const Locator_t& l : builtin.metatrafficUnicastLocatorList) {
+    EXPECT_EQ(IPLocator::toIPv4string(l), "127.0.0.1");
+  }
+  EXPECT_FALSE(builtin.initialPeersList.empty());
+  for (const Locator_t& l : builtin.initialPeersList) {
+    EXPECT_FALSE(IPLocator::isMulticast(l));
+    EXPECT_EQ(IPLocator::toIPv4string(l), "127.0.0.1");
+  }
+  EXPECT_FALSE(qos.transport().use_builtin_transports);
+  Transports found;
+  for (const auto& t : qos.transport().user_transports) {
+    if (const auto* udp =
+            dynamic_cast<const eprosima::fastdds::rtps::UDPv4TransportDescriptor*>(t.get())) {
+      found.udp = true;
+      EXPECT_EQ(udp->interfaceWhiteList, std::vector<std::string>{"127.0.0.1"});
+      EXPECT_GE(udp->maxInitialPeersRange, 32U) << "unicast discovery must reach many participants";
+    } else if (dynamic_cast<const eprosima::fastdds::rtps::SharedMemTransportDescriptor*>(
+                   t.get()) != nullptr) {
+      found.shm = true;
+    } else {
+      ADD_FAILURE() << "unexpected transport";
+    }
+  }
+  return found;
+}
 
 TEST(LoopbackProfile, ParticipantQosHasNoMulticastAndLoopbackWhitelist) {
   Participant p(TestDomain(0), {LoopbackProfile(), "", "qos_check"});
   const fdds::DomainParticipantQos qos = p.native().get_qos();
   EXPECT_EQ(qos.name().to_string(), "qos_check");
+  const Transports t = CheckLoopbackQos(qos);
+  EXPECT_TRUE(t.udp);
+  EXPECT_FALSE(t.shm) << "loopback.xml must not use Fast DDS's shared-memory transport";
+  EXPECT_FALSE(UsesSharedMemory(qos));
+  EXPECT_FALSE(p.shared_memory());
+}
 
-  const auto& builtin = qos.wire_protocol().builtin;
-  EXPECT_TRUE(builtin.metatrafficMulticastLocatorList.empty());
-  EXPECT_TRUE(qos.wire_protocol().default_multicast_locator_list.empty());
-  ASSERT_FALSE(builtin.metatrafficUnicastLocatorList.empty());
-  for (const Locator_t& l : builtin.metatrafficUnicastLocatorList) {
-    EXPECT_EQ(IPLocator::toIPv4string(l), "127.0.0.1");
-  }
-  ASSERT_FALSE(builtin.initialPeersList.empty());
-  for (const Locator_t& l : builtin.initialPeersList) {
-    EXPECT_FALSE(IPLocator::isMulticast(l));
-    EXPECT_EQ(IPLocator::toIPv4string(l), "127.0.0.1");
-  }
+TEST(LoopbackProfile, ShmVariantAddsSharedMemoryAndStaysOnLoopback) {
+  Participant p(TestDomain(0), {LoopbackShmProfile(), kLoopbackShmProfileName, "qos_check_shm"});
+  const fdds::DomainParticipantQos qos = p.native().get_qos();
+  const Transports t = CheckLoopbackQos(qos);
+  EXPECT_TRUE(t.udp) << "UDP is needed for Cyclone DDS peers";
+  EXPECT_TRUE(t.shm);
+  EXPECT_TRUE(p.shared_memory());
+}
 
-  EXPECT_FALSE(qos.transport().use_builtin_transports);
-  bool has_udp = false;
-  bool has_shm = false;
-  for (const auto& t : qos.transport().user_transports) {
-    if (const auto* udp =
-            dynamic_cast<const eprosima::fastdds::rtps::UDPv4TransportDescriptor*>(t.get())) {
-      has_udp = true;
-      EXPECT_EQ(udp->interfaceWhiteList, std::vector<std::string>{"127.0.0.1"});
-      EXPECT_GE(udp->maxInitialPeersRange, 32U) << "unicast discovery must reach many participants";
-    } else if (dynamic_cast<const eprosima::fastdds::rtps::SharedMemTransportDescriptor*>(
-                   t.get()) != nullptr) {
-      has_shm = true;
-    } else {
-      ADD_FAILURE() << "unexpected transport in loopback.xml";
-    }
-  }
-  EXPECT_TRUE(has_udp);
-  EXPECT_TRUE(has_shm);
+// Loads lan.xml and checks its participant profile; exits 0 if it is UDP only with multicast
+// discovery. Runs in a death-test child: loading lan.xml makes its profile the process-wide
+// default, and a participant created from that default would multicast on the host.
+[[noreturn]] void CheckLanProfileAndExit() {
+  auto* factory = fdds::DomainParticipantFactory::get_instance();
+  const std::string file = std::string(RWBC_CONFIG_DIR) + "/dds/lan.xml";
+  fdds::DomainParticipantQos qos;
+  const bool ok =
+      factory->load_XML_profiles_file(file) == ReturnCode_t::RETCODE_OK &&
+      factory->get_participant_qos_from_profile("rwbc_lan", qos) == ReturnCode_t::RETCODE_OK &&
+      !qos.transport().use_builtin_transports && qos.transport().user_transports.size() == 1 &&
+      dynamic_cast<const eprosima::fastdds::rtps::UDPv4TransportDescriptor*>(
+          qos.transport().user_transports[0].get()) != nullptr &&
+      !UsesSharedMemory(qos) &&
+      !qos.wire_protocol().builtin.metatrafficMulticastLocatorList.empty();
+  std::fprintf(stderr, "lan.xml: %s\n", ok ? "UDP only, multicast discovery" : "not as expected");
+  std::_Exit(ok ? 0 : 1);
+}
+
+TEST(LanProfile, UsesUdpOnlyWithMulticastDiscovery) {
+  // Read only, in a child process (see above); no participant is created.
+  GTEST_FLAG_SET(death_test_style, "threadsafe");
+  EXPECT_EXIT(CheckLanProfileAndExit(), ::testing::ExitedWithCode(0), "UDP only");
+}
+
+TEST(LoopbackProfile, BuiltinTransportsCountAsSharedMemory) {
+  fdds::DomainParticipantQos qos;
+  qos.transport().use_builtin_transports = true;
+  EXPECT_TRUE(UsesSharedMemory(qos)) << "Fast DDS's built-in transports include shared memory";
+  qos.transport().use_builtin_transports = false;
+  EXPECT_FALSE(UsesSharedMemory(qos));
 }
 
 TEST(LoopbackProfile, DefaultFileHonoursEnvironment) {
@@ -128,20 +188,33 @@ class DiscoveryRecorder : public fdds::DomainParticipantListener {
   std::set<std::string> udp_addresses_;
 };
 
-TEST(LoopbackProfile, AnnouncedLocatorsAreLoopbackUnicastOnly) {
+// \return how often shared-memory locators appeared in what a participant of \p profile
+// announced to an observer of the same profile (Fast DDS drops locators of transports the
+// receiver lacks). Checks the UDP side: 127.0.0.1 unicast only.
+std::size_t AnnouncedShmLocators(const std::string& file, const std::string& profile) {
   DiscoveryRecorder recorder;
-  Participant observer(TestDomain(9), {LoopbackProfile(), "", "observer"});
-  ASSERT_EQ(observer.native().set_listener(&recorder), ReturnCode_t::RETCODE_OK);
+  Participant observer(TestDomain(9), {file, profile, "observer"});
+  EXPECT_EQ(observer.native().set_listener(&recorder), ReturnCode_t::RETCODE_OK);
   {
-    Participant announcer(TestDomain(9), {LoopbackProfile(), "", "announcer"});
-    ASSERT_TRUE(recorder.Wait(10s)) << "announcer not discovered";
+    Participant announcer(TestDomain(9), {file, profile, "announcer"});
+    EXPECT_TRUE(recorder.Wait(10s)) << "announcer not discovered";
   }
   observer.native().set_listener(nullptr);
   std::lock_guard<std::mutex> lock(recorder.mutex_);
+  EXPECT_TRUE(recorder.seen_);
   EXPECT_EQ(recorder.multicast_, 0U);
   EXPECT_EQ(recorder.other_, 0U);
   EXPECT_EQ(recorder.udp_addresses_, std::set<std::string>{"127.0.0.1"});
-  EXPECT_GT(recorder.shm_, 0U) << "user data should also be offered over shared memory";
+  return recorder.shm_;
+}
+
+TEST(LoopbackProfile, AnnouncedLocatorsAreLoopbackUnicastOnly) {
+  EXPECT_EQ(AnnouncedShmLocators(LoopbackProfile(), ""), 0U);
+}
+
+TEST(LoopbackProfile, ShmVariantAlsoOffersSharedMemory) {
+  EXPECT_GT(AnnouncedShmLocators(LoopbackShmProfile(), kLoopbackShmProfileName), 0U)
+      << "loopback-shm.xml should offer user data over shared memory too";
 }
 
 std::set<std::string> FastrtpsShmFiles() {
@@ -196,12 +269,77 @@ bool IsPortFileOfDomain(const std::string& name, std::uint32_t domain) {
   return port >= first && port < first + 250;
 }
 
-TEST(LoopbackProfile, DestructionLeavesNoSharedMemoryFiles) {
+// Fast DDS's files in /dev/shm: the transport's (fastrtps_*) and data-sharing segments
+// (fast_datasharing_*).
+bool IsFastDdsShmFile(const std::string& name) {
+  return name.find("fastrtps_") != std::string::npos ||
+         name.find("fast_datasharing_") != std::string::npos;
+}
+
+// \return the Fast DDS files in /dev/shm this process maps or holds open while a writer of
+// \p profile sends a sensor sample (a bounded type, eligible for data-sharing delivery) and a
+// command (an unbounded one) to a reader of the same profile in this process.
+std::set<std::string> FastDdsShmFilesWhileExchanging(const std::string& file,
+                                                     const std::string& profile) {
+  Participant a(TestDomain(8), {file, profile, "exchange_a"});
+  Participant b(TestDomain(8), {file, profile, "exchange_b"});
+  Writer<rwbc::SensorState> sensor_writer(a, TopicName("", topics::kPlantSensors), SensorQos());
+  Reader<rwbc::SensorState> sensor_reader(b, TopicName("", topics::kPlantSensors), SensorQos());
+  Writer<rwbc::ServiceCommand> command_writer(a, TopicName("", topics::kCommand), ReliableQos());
+  Reader<rwbc::ServiceCommand> command_reader(b, TopicName("", topics::kCommand), ReliableQos());
+  EXPECT_TRUE(sensor_writer.WaitForMatch(10s));
+  EXPECT_TRUE(sensor_reader.WaitForMatch(10s));
+  EXPECT_TRUE(command_writer.WaitForMatch(10s));
+  EXPECT_TRUE(command_reader.WaitForMatch(10s));
+  rwbc::SensorState sensors;
+  sensors.step(41);
+  rwbc::ServiceCommand command;
+  command.request_id(7);
+  // Best effort: repeat until one arrives (bounded).
+  for (int i = 0; i < 100 && !sensor_reader.WaitForData(50ms); ++i) {
+    EXPECT_TRUE(sensor_writer.Write(sensors));
+  }
+  EXPECT_TRUE(command_writer.Write(command));
+  EXPECT_TRUE(command_reader.WaitForData(10s));
+  rwbc::SensorState got_sensors;
+  EXPECT_TRUE(sensor_reader.Take(got_sensors));
+  EXPECT_EQ(got_sensors.step(), 41U);
+  rwbc::ServiceCommand got_command;
+  EXPECT_TRUE(command_reader.Take(got_command));
+  EXPECT_EQ(got_command.request_id(), 7U);
+  std::set<std::string> files;
+  for (const std::string& name : ShmFilesOfThisProcess()) {
+    if (IsFastDdsShmFile(name)) files.insert(name);
+  }
+  return files;
+}
+
+TEST(LoopbackProfile, DefaultProfileUsesNoSharedMemoryAtAll) {
+  // Over loopback.xml the process maps and opens no Fast DDS file in /dev/shm, so a kill -9 of
+  // it can leave none locked or behind.
+  const std::set<std::string> files = FastDdsShmFilesWhileExchanging(LoopbackProfile(), "");
+  EXPECT_TRUE(files.empty()) << "mapped or open with loopback.xml: "
+                             << ::testing::PrintToString(files);
+}
+
+TEST(LoopbackProfile, ShmVariantUsesTransportAndDataSharingSegments) {
+  // The other side of the check above: with loopback-shm.xml the same exchange does use both.
+  const std::set<std::string> files =
+      FastDdsShmFilesWhileExchanging(LoopbackShmProfile(), kLoopbackShmProfileName);
+  const auto has = [&](const char* tag) {
+    return std::any_of(files.begin(), files.end(),
+                       [&](const std::string& n) { return n.find(tag) != std::string::npos; });
+  };
+  EXPECT_TRUE(has("fastrtps_")) << ::testing::PrintToString(files);
+  EXPECT_TRUE(has("fast_datasharing_")) << ::testing::PrintToString(files);
+}
+
+TEST(LoopbackProfile, ShmVariantDestructionLeavesNoSharedMemoryFiles) {
   const std::set<std::string> before = FastrtpsShmFiles();
   std::set<std::string> ours;
   {
-    Participant a(TestDomain(8), {LoopbackProfile(), "", "shm_a"});
-    Participant b(TestDomain(8), {LoopbackProfile(), "", "shm_b"});
+    Participant a(TestDomain(8), {LoopbackShmProfile(), kLoopbackShmProfileName, "shm_a"});
+    Participant b(TestDomain(8), {LoopbackShmProfile(), kLoopbackShmProfileName, "shm_b"});
     const std::string topic = TopicName("", topics::kCommand);
     Writer<rwbc::ServiceCommand> writer(a, topic, ReliableQos());
     Reader<rwbc::ServiceCommand> reader(b, topic, ReliableQos());

@@ -199,7 +199,8 @@ TEST(PubSub, BadDomainAndProfileThrow) {
   EXPECT_THROW(Participant(TestDomain(8), {"/nonexistent/rwbc.xml", "", ""}), std::runtime_error);
   EXPECT_THROW(Participant(TestDomain(8), {LoopbackProfile(), "no_such_profile", ""}),
                std::runtime_error);
-  EXPECT_THROW((void)MakeWriterQos({QosKind::kReliable, 0, false}), std::invalid_argument);
+  EXPECT_THROW((void)MakeWriterQos({QosKind::kReliable, 0, false}, DataSharing::kOff),
+               std::invalid_argument);
 }
 
 }  // namespace

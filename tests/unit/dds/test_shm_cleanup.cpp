@@ -364,11 +364,13 @@ TEST_F(FakeHost, RefusesWithoutAUsableProcessTable) {
       std::runtime_error);
 }
 
-// Creates a data-sharing writer and reader and waits to be killed; only as the child of
+// Creates a data-sharing writer and reader (loopback-shm.xml: data sharing is used only with a
+// shared-memory profile) and waits to be killed; only as the child of
 // KilledChildSegmentsAreRemoved.
 TEST(ShmCleanupChild, HoldSegmentsUntilKilled) {
   if (std::getenv(kChildEnv) == nullptr) GTEST_SKIP() << "runs only as a child of ShmCleanup";
-  Participant p(test::TestDomain(8), {test::LoopbackProfile(), "", "shm_cleanup_child"});
+  Participant p(test::TestDomain(8),
+                {test::LoopbackShmProfile(), test::kLoopbackShmProfileName, "shm_cleanup_child"});
   Writer<rwbc::SensorState> writer(p, TopicName("shm_cleanup", topics::kPlantSensors),
                                    SensorQos(true));
   Reader<rwbc::ActuatorCommand> reader(p, TopicName("shm_cleanup", topics::kPlantCommand),
@@ -379,7 +381,8 @@ TEST(ShmCleanupChild, HoldSegmentsUntilKilled) {
 
 TEST(ShmCleanup, OwnSegmentsAreKeptAndAKilledChildsAreRemoved) {
   // This process's own live segments: created by Fast DDS, decoded as ours, never removed.
-  Participant p(test::TestDomain(8), {test::LoopbackProfile(), "", "shm_cleanup_parent"});
+  Participant p(test::TestDomain(8),
+                {test::LoopbackShmProfile(), test::kLoopbackShmProfileName, "shm_cleanup_parent"});
   Writer<rwbc::SensorState> writer(p, TopicName("shm_cleanup", topics::kPlantSensors),
                                    SensorQos(true));
   const std::vector<std::string> own = DataSharingSegmentsOfPid(::getpid());
@@ -445,6 +448,9 @@ TEST(ShmCleanup, OwnSegmentsAreKeptAndAKilledChildsAreRemoved) {
   for (const std::string& n : own) {
     EXPECT_TRUE(fs::exists(fs::path(kShmDirectory) / n)) << "own live segment " << n << " removed";
   }
+  // The killed child's transport files (its port and segment, with their lock files) are
+  // `fastdds shm clean`'s part, not under test here: remove them so that the test leaves nothing.
+  EXPECT_EQ(std::system("fastdds shm clean > /dev/null 2>&1"), 0);
 }
 
 }  // namespace

@@ -10,6 +10,7 @@
 
 namespace eprosima::fastdds::dds {
 class DomainParticipant;
+class DomainParticipantQos;
 class Publisher;
 class Subscriber;
 class Topic;
@@ -25,6 +26,10 @@ inline constexpr const char* kLoopbackProfileName = "rwbc_loopback";
 /// $FASTRTPS_DEFAULT_PROFILES_FILE if set and non-empty, else config/dds/loopback.xml (its path
 /// is fixed at build time).
 std::string DefaultProfileFile();
+
+/// \return true if a participant with \p qos uses Fast DDS's shared-memory transport: it keeps
+/// the built-in transports (which include it) or names a shared-memory user transport.
+bool UsesSharedMemory(const eprosima::fastdds::dds::DomainParticipantQos& qos);
 
 /// How a Participant finds its QoS.
 struct ParticipantOptions {
@@ -69,6 +74,9 @@ class Participant {
   [[nodiscard]] std::uint32_t domain_id() const { return domain_id_; }
   /// \return the profile file that was loaded.
   [[nodiscard]] const std::string& profile_file() const { return profile_file_; }
+  /// \return UsesSharedMemory() of the profile. Writers and readers created on this participant
+  ///   use data-sharing delivery only then, so with loopback.xml nothing lives in /dev/shm.
+  [[nodiscard]] bool shared_memory() const { return shared_memory_; }
 
   /// Bookkeeping for Writer/Reader lifetimes; not for users.
   void AddEndpoint() { endpoints_.fetch_add(1); }
@@ -77,6 +85,7 @@ class Participant {
  private:
   std::uint32_t domain_id_{0};
   std::string profile_file_;
+  bool shared_memory_{false};
   eprosima::fastdds::dds::DomainParticipant* participant_{nullptr};
   eprosima::fastdds::dds::Publisher* publisher_{nullptr};
   eprosima::fastdds::dds::Subscriber* subscriber_{nullptr};

@@ -32,10 +32,16 @@ constexpr Qos LatchedQos() { return {QosKind::kLatched, 1, false}; }
 /// \return the preset for best-effort streams where only the newest sample matters.
 constexpr Qos BestEffortQos() { return {QosKind::kBestEffort, 1, false}; }
 
+/// Whether an endpoint may use Fast DDS's data-sharing delivery (segments in /dev/shm).
+enum class DataSharing : std::uint8_t {
+  kOff,   ///< never: a dead peer cannot leave a shared mutex locked (see loopback.xml)
+  kAuto,  ///< Fast DDS's default: on for peers on this host when the type allows it
+};
+
 /// \return DataWriter QoS for \p qos. \throws std::invalid_argument if depth < 1.
-eprosima::fastdds::dds::DataWriterQos MakeWriterQos(const Qos& qos);
-/// \return DataReader QoS for \p qos, compatible with MakeWriterQos(qos).
+eprosima::fastdds::dds::DataWriterQos MakeWriterQos(const Qos& qos, DataSharing data_sharing);
+/// \return DataReader QoS for \p qos, compatible with MakeWriterQos(qos, data_sharing).
 /// \throws std::invalid_argument if depth < 1.
-eprosima::fastdds::dds::DataReaderQos MakeReaderQos(const Qos& qos);
+eprosima::fastdds::dds::DataReaderQos MakeReaderQos(const Qos& qos, DataSharing data_sharing);
 
 }  // namespace rwbc::dds
