@@ -2,7 +2,8 @@
 <!--
   Cyclone DDS profile for rwbc clients on this host (the counterpart of loopback.xml): only the
   loopback interface, no multicast, unicast discovery of peers on 127.0.0.1 (Fast DDS peers
-  included: loopback.xml keeps UDP on 127.0.0.1 next to its shared memory).
+  included: loopback.xml is UDP on 127.0.0.1; loopback-shm.xml keeps that UDP transport next to
+  its shared memory).
   Select it with CYCLONEDDS_URI=file://<path>/cyclone-loopback.xml; rwbc-cyclone-goal uses it
   when CYCLONEDDS_URI is unset.
 -->

@@ -321,7 +321,7 @@ std::set<std::string> ShmPortFilesOfDomain(std::uint32_t domain) {
 }
 
 // \return the Fast DDS files in /dev/shm (transport ports, data-sharing segments) that process
-// \p pid maps or holds open now.
+// \p pid maps or holds open now. Fails the test if its memory map or open files cannot be read.
 std::set<std::string> FastDdsShmFilesOf(pid_t pid) {
   std::set<std::string> names;
   const std::string proc = "/proc/" + std::to_string(pid);
@@ -335,13 +335,17 @@ std::set<std::string> FastDdsShmFilesOf(pid_t pid) {
     }
   };
   std::ifstream maps(proc + "/maps");
+  EXPECT_TRUE(maps.good()) << "cannot read " << proc << "/maps";
   for (std::string line; std::getline(maps, line);) {
     if (const auto pos = line.find("/dev/shm/"); pos != std::string::npos) add(line.substr(pos));
   }
   std::error_code ec;
-  for (const auto& entry : std::filesystem::directory_iterator(proc + "/fd", ec)) {
-    const auto target = std::filesystem::read_symlink(entry.path(), ec).string();
-    if (!ec) add(target);
+  std::filesystem::directory_iterator fds(proc + "/fd", ec);
+  EXPECT_FALSE(ec) << "cannot list " << proc << "/fd: " << ec.message();
+  for (const auto& entry : fds) {
+    std::error_code link_ec;
+    const auto target = std::filesystem::read_symlink(entry.path(), link_ec).string();
+    if (!link_ec) add(target);  // an fd closed meanwhile
   }
   return names;
 }
@@ -355,8 +359,6 @@ TEST_F(PlantProcess, DefaultProfileKillNineLeavesNoSharedMemory) {
     Commander commander(domain, /*lockstep=*/false);
     ASSERT_TRUE(commander.sensors.WaitForData(kDiscoveryTimeout)) << Stderr();
     // The plant is up and publishing to this process: the check below is about a live process.
-    std::ifstream maps("/proc/" + std::to_string(plant->pid()) + "/maps");
-    ASSERT_TRUE(maps.good()) << "cannot read the plant's memory map";
     EXPECT_TRUE(FastDdsShmFilesOf(plant->pid()).empty())
         << ::testing::PrintToString(FastDdsShmFilesOf(plant->pid()));
     EXPECT_TRUE(FastDdsShmFilesOf(::getpid()).empty())

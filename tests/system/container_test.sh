@@ -7,8 +7,9 @@
 #
 # Network rule: every container uses the host network and host IPC with the loopback DDS profile
 # and a domain id of its own (230..232 by default; the other tests use 10..229), so DDS stays on
-# 127.0.0.1 (UDP; the loopback profile uses no shared memory). The only traffic off the machine is debootstrap's and apt's, to the
-# Debian mirror configured in /etc/apt/sources.list.d/debian.sources (read here, never hard-coded).
+# 127.0.0.1 (UDP; the loopback profile uses no shared memory). The only traffic off the machine
+# is debootstrap's and apt's, to the Debian mirror configured in
+# /etc/apt/sources.list.d/debian.sources (read here, never hard-coded).
 #
 # Environment:
 #   RWBC_CONTAINER_KEEP=1         keep the base image and the build cache (faster repeated runs)

@@ -380,7 +380,10 @@ def test_shm_clean(env):
     none), kill -9 of rwbc-service leaves, besides its own files, the ports of its live peers: it
     held them open, so when a peer later closes its port it removes its lock file but not the port
     (Fast DDS counts the dead process's reference). `fastdds shm clean` looks only at ports with a
-    lock file; `rwbc-shm-clean --idle-domain` removes these too."""
+    lock file; `rwbc-shm-clean --idle-domain` removes these too.
+    The kill -9 of a shared-memory peer is what this test is about, so it keeps the hazard that
+    made loopback.xml drop shared memory: if the service dies holding a port mutex, the plant can
+    terminate ("owner died", exit -6) and this test fails (ctest retries it once)."""
     env.env["FASTRTPS_DEFAULT_PROFILES_FILE"] = os.path.join(env.config, "dds", "loopback-shm.xml")
     env.start_service()
     service = next(p for name, p, _ in env.children if name == "rwbc-service")
