@@ -118,8 +118,8 @@ int main(int argc, char** argv) {
   char pattern[] = "/tmp/bench_plant_dds_XXXXXX";
   const std::string dir = ::mkdtemp(pattern) != nullptr ? pattern : "/tmp";
 
-  std::printf("bench_plant_dds: Justin, %zu joints, DDS domain %u (%s; %s set: loopback-shm.xml)\n",
-              kJoints, domain, ProfileLabel().c_str(), kShmProfileVariable);
+  std::printf("bench_plant_dds: Justin, %zu joints, DDS domain %u (%s)\n", kJoints, domain,
+              ProfileLabel().c_str());
   const std::vector<double> bare_before = BareEchoRoundTrips(domain, self, dir + "/echo1.txt");
   const PlantRun plant = LockStepPlant(domain, dir, plant_config);
   const std::vector<double> bare_after = BareEchoRoundTrips(domain, self, dir + "/echo2.txt");
