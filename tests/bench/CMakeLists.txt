@@ -38,3 +38,8 @@ add_dependencies(bench_e2e rwbc-plant rwbc-service)
 add_test(NAME bench.e2e_smoke
   COMMAND bench_e2e --steps 2000 --realtime 3 --echo-samples 500 --domain auto --check)
 set_tests_properties(bench.e2e_smoke PROPERTIES LABELS bench TIMEOUT 600)
+# The same loop on config/dds/loopback-shm.xml (shared memory and data sharing), the opt-in
+# profile: plant, service and the bench's own endpoints all on it, no kill.
+add_test(NAME bench.e2e_smoke_shm
+  COMMAND bench_e2e --shm --steps 2000 --realtime 3 --echo-samples 500 --domain auto --check)
+set_tests_properties(bench.e2e_smoke_shm PROPERTIES LABELS bench TIMEOUT 600)

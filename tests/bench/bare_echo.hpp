@@ -157,6 +157,7 @@ class Child {
     }
   }
   ~Child() { Stop(5s); }
+  [[nodiscard]] pid_t pid() const { return pid_; }
   Child(const Child&) = delete;
   Child& operator=(const Child&) = delete;
   Child(Child&&) = delete;

@@ -438,6 +438,10 @@ struct Rig {
 
 struct LoopRun {
   bool ok{false};
+  // Fast DDS files in /dev/shm (fastrtps_*, fast_datasharing_*) the service and the plant mapped
+  // once ACTIVE, read from /proc/<pid>/maps; -1 if that could not be read.
+  int service_shm_maps{-1};
+  int plant_shm_maps{-1};
   std::string failure;
   std::vector<StepRecord> steps;
   std::vector<ServiceClient::Diag> diagnostics;
@@ -455,6 +459,21 @@ struct LoopRun {
   rwbc::ActuatorCommand command_sample;
   bool have_samples{false};
 };
+
+/// \return how many mappings of Fast DDS files in /dev/shm process \p pid has, -1 if its memory map
+/// cannot be read.
+int FastDdsShmMappings(pid_t pid) {
+  std::ifstream maps("/proc/" + std::to_string(pid) + "/maps");
+  if (!maps.good()) return -1;
+  int n = 0;
+  for (std::string line; std::getline(maps, line);) {
+    if (line.find("/dev/shm/fastrtps_") != std::string::npos ||
+        line.find("/dev/shm/fast_datasharing_") != std::string::npos) {
+      ++n;
+    }
+  }
+  return n;
+}
 
 /// Starts the service and the plant (lock-step with \p plant_steps, or real time), activates the
 /// service, and records the loop: until the plant stops (lock-step) or for \p realtime_s seconds.
@@ -501,6 +520,8 @@ LoopRun RunLoop(const Options& o, const std::string& dir, bool lockstep, std::ui
       return fail("the service did not become ACTIVE");
     }
     run.active_ns = RealtimeNs();
+    run.service_shm_maps = FastDdsShmMappings(service.pid());
+    run.plant_shm_maps = FastDdsShmMappings(plant->pid());
     client.alive = [&] { return service.running(); };
 
     if (lockstep) {
@@ -723,6 +744,13 @@ void ReportLockstep(const LoopRun& run, const EchoRun& before, const EchoRun& af
   checks.Expect(CountFaults(run.statuses, run.active_ns, run.end_ns) == 0,
                 "lock-step: the service stayed ACTIVE (no FAULT) until the plant finished");
   checks.Expect(!compute.empty(), "lock-step: diagnostics named ACTIVE steps");
+  std::printf("  Fast DDS files in /dev/shm mapped once ACTIVE: service %d, plant %d (%s)\n",
+              run.service_shm_maps, run.plant_shm_maps, ProfileLabel().c_str());
+  const bool shm = ShmProfileSelected();
+  checks.Expect(run.service_shm_maps >= 0 && run.plant_shm_maps >= 0 &&
+                    (run.service_shm_maps > 0) == shm && (run.plant_shm_maps > 0) == shm,
+                shm ? "lock-step: service and plant used shared memory (loopback-shm.xml)"
+                    : "lock-step: service and plant mapped nothing from /dev/shm (loopback.xml)");
 }
 
 void ReportRealtime(const LoopRun& run, double seconds, Checks& checks) {
