@@ -237,9 +237,7 @@ class BareEndpoint : public fdds::DataReaderListener {
     subscriber_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
     // The same QoS as the plant's and the service's endpoints, data-sharing included.
     const rwbc::dds::Qos q = rwbc::dds::SensorQos(/*lock_step=*/true);
-    const rwbc::dds::DataSharing sharing = rwbc::dds::UsesSharedMemory(qos)
-                                               ? rwbc::dds::DataSharing::kAuto
-                                               : rwbc::dds::DataSharing::kOff;
+    const rwbc::dds::DataSharing sharing = rwbc::dds::DataSharingFor(qos);
     writer_ = publisher_->create_datawriter(out_topic_, rwbc::dds::MakeWriterQos(q, sharing));
     reader_ = subscriber_->create_datareader(in_topic_, rwbc::dds::MakeReaderQos(q, sharing), this);
     if (writer_ == nullptr || reader_ == nullptr) throw std::runtime_error("bare endpoints");

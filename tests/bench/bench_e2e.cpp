@@ -202,7 +202,7 @@ class Tap : public fdds::DataReaderListener {
     qos.resource_limits().max_samples_per_instance = 64;
     qos.resource_limits().max_samples = 64;
     qos.resource_limits().allocated_samples = 64;
-    if (!p.shared_memory()) qos.data_sharing().off();
+    if (p.data_sharing() == rwbc::dds::DataSharing::kOff) qos.data_sharing().off();
     reader_ = p.subscriber().create_datareader(&t, qos, this);
     if (reader_ == nullptr) throw std::runtime_error("tap reader on " + topic);
   }

@@ -18,12 +18,6 @@ namespace rwbc::dds::detail {
 namespace fdds = eprosima::fastdds::dds;
 using eprosima::fastrtps::types::ReturnCode_t;
 
-namespace {
-DataSharing SharingOf(const Participant& participant) {
-  return participant.shared_memory() ? DataSharing::kAuto : DataSharing::kOff;
-}
-}  // namespace
-
 void MatchCounter::Set(std::int32_t count) {
   {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -61,7 +55,7 @@ WriterCore::WriterCore(Participant& participant, const std::string& topic_name,
     : participant_(participant), listener_(std::make_unique<Listener>(matches_)) {
   fdds::Topic& topic = participant_.GetTopic(topic_name, std::move(type));
   writer_ = participant_.publisher().create_datawriter(
-      &topic, MakeWriterQos(qos, SharingOf(participant_)), listener_.get(),
+      &topic, MakeWriterQos(qos, participant_.data_sharing()), listener_.get(),
       fdds::StatusMask::publication_matched());
   if (writer_ == nullptr) {
     throw std::runtime_error("rwbc::dds::Writer: cannot create a writer on '" + topic_name + "'");
@@ -117,7 +111,7 @@ ReaderCore::ReaderCore(Participant& participant, const std::string& topic_name,
     mask << fdds::StatusMask::data_available();
   }
   reader_ = participant_.subscriber().create_datareader(
-      &topic, MakeReaderQos(qos, SharingOf(participant_)), listener_.get(), mask);
+      &topic, MakeReaderQos(qos, participant_.data_sharing()), listener_.get(), mask);
   if (reader_ == nullptr) {
     throw std::runtime_error("rwbc::dds::Reader: cannot create a reader on '" + topic_name + "'");
   }

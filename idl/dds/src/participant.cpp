@@ -72,6 +72,10 @@ bool UsesSharedMemory(const fdds::DomainParticipantQos& qos) {
   return false;
 }
 
+DataSharing DataSharingFor(const fdds::DomainParticipantQos& qos) {
+  return UsesSharedMemory(qos) ? DataSharing::kAuto : DataSharing::kOff;
+}
+
 std::string DefaultProfileFile() {
   const char* env = std::getenv("FASTRTPS_DEFAULT_PROFILES_FILE");
   if (env != nullptr && *env != '\0') {

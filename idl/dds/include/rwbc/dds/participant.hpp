@@ -8,6 +8,8 @@
 #include <mutex>
 #include <string>
 
+#include "rwbc/dds/qos.hpp"
+
 namespace eprosima::fastdds::dds {
 class DomainParticipant;
 class DomainParticipantQos;
@@ -30,6 +32,10 @@ std::string DefaultProfileFile();
 /// \return true if a participant with \p qos uses Fast DDS's shared-memory transport: it keeps
 /// the built-in transports (which include it) or names a shared-memory user transport.
 bool UsesSharedMemory(const eprosima::fastdds::dds::DomainParticipantQos& qos);
+
+/// \return the data-sharing choice of endpoints on a participant with \p qos: kAuto exactly when
+/// UsesSharedMemory(qos), else kOff (so with loopback.xml nothing lives in /dev/shm).
+DataSharing DataSharingFor(const eprosima::fastdds::dds::DomainParticipantQos& qos);
 
 /// How a Participant finds its QoS.
 struct ParticipantOptions {
@@ -74,9 +80,12 @@ class Participant {
   [[nodiscard]] std::uint32_t domain_id() const { return domain_id_; }
   /// \return the profile file that was loaded.
   [[nodiscard]] const std::string& profile_file() const { return profile_file_; }
-  /// \return UsesSharedMemory() of the profile. Writers and readers created on this participant
-  ///   use data-sharing delivery only then, so with loopback.xml nothing lives in /dev/shm.
+  /// \return UsesSharedMemory() of the profile.
   [[nodiscard]] bool shared_memory() const { return shared_memory_; }
+  /// \return DataSharingFor() the profile: what Writers and Readers on this participant use.
+  [[nodiscard]] DataSharing data_sharing() const {
+    return shared_memory_ ? DataSharing::kAuto : DataSharing::kOff;
+  }
 
   /// Bookkeeping for Writer/Reader lifetimes; not for users.
   void AddEndpoint() { endpoints_.fetch_add(1); }
