@@ -888,7 +888,7 @@ void Usage() {
                "  --realtime S      real-time run, seconds after ACTIVE (default 60; 0: none)\n"
                "  --echo-samples N  bare echo round trips before and after (default 10000)\n"
                "  --domain D|auto   DDS domain (default 8, which no test uses; auto: a free one\n"
-               "                    of the tests' pid-spread ids, for ctest)\n"
+               "                    of 1..6, which no test uses either, for ctest)\n"
                "  --watchdog-ms MS  the service's sensor watchdog (default 500: host stalls of\n"
                "                    20-160 ms would trip the shipped 30 ms)\n"
                "  --shm             everything on config/dds/loopback-shm.xml (shared memory and\n"
@@ -948,16 +948,16 @@ int main(int argc, char** argv) {
   if (::mkdtemp(pattern) == nullptr) return 1;
   const std::string dir = pattern;
 
-  // --domain auto: the pid-spread ids of the tests (10 + 10 * (pid % 22) + 8), moving on to the
-  // next block while one is in use.
+  // --domain auto: first ids 1..6, which no test uses (the tests take 10..229 from their pid, 7
+  // and 230..232; a test starting later on the bench's domain would count as foreign and fail
+  // the run), starting at pid % 6; then the tests' pid-spread ids 10 + 10 * (pid % 22) + 8.
   std::unique_ptr<DomainGuard> guard;
-  const int tries = o.auto_domain ? 22 : 1;
+  const int tries = o.auto_domain ? 6 + 22 : 1;
   for (int t = 0; t < tries && !guard && !StopFlag().load(); ++t) {
     if (o.auto_domain) {
-      o.domain =
-          10U +
-          10U * ((static_cast<std::uint32_t>(::getpid()) + static_cast<std::uint32_t>(t)) % 22U) +
-          8U;
+      const auto pid = static_cast<std::uint32_t>(::getpid());
+      const auto u = static_cast<std::uint32_t>(t);
+      o.domain = t < 6 ? 1U + (pid + u) % 6U : 10U + 10U * ((pid + u) % 22U) + 8U;
     }
     auto candidate = std::make_unique<DomainGuard>(o.domain);
     std::this_thread::sleep_for(1500ms);  // discovery of anything already on the domain
