@@ -38,6 +38,11 @@ bool MatchCounter::WaitFor(std::int32_t at_least, std::chrono::milliseconds time
 
 // ---- writer ------------------------------------------------------------------------------------
 
+namespace {
+// Three heartbeat periods (qos.cpp: 50 ms): room for a reader to match and acknowledge.
+const eprosima::fastrtps::Duration_t kFlushTimeout{0, 150'000'000};
+}  // namespace
+
 class WriterCore::Listener final : public fdds::DataWriterListener {
  public:
   explicit Listener(MatchCounter& matches) : matches_(matches) {}
@@ -64,7 +69,18 @@ WriterCore::WriterCore(Participant& participant, const std::string& topic_name,
 }
 
 WriterCore::~WriterCore() {
-  Teardown("DataWriter", [&] { participant_.publisher().delete_datawriter(writer_); });
+  // A reliable sample written just before the writer goes (a lock-step plant's last sensor
+  // sample, a final status) can be lost if the writer is deleted at once: a reader that learns
+  // of the writer's removal (discovery traffic, another socket and thread) before it has
+  // processed the data, or that has not matched the writer yet, drops the sample, and nobody is
+  // left to repair it. Seen over UDP: PlantProcess.MalformedCommands... lost step 40 in about
+  // one run of five. So wait, bounded, until every matched reader has acknowledged what was
+  // written. A dead reader costs at most kFlushTimeout; a best-effort writer or one without
+  // readers returns at once.
+  Teardown("DataWriter", [&] {
+    writer_->wait_for_acknowledgments(kFlushTimeout);
+    participant_.publisher().delete_datawriter(writer_);
+  });
   participant_.RemoveEndpoint();
 }
 

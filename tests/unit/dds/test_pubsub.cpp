@@ -116,6 +116,37 @@ TEST(PubSub, CallbackReaderSkipsNothingReliable) {
   EXPECT_EQ(last_request.load(), 10U);
 }
 
+// A lock-step plant writes its last sensor sample and exits at once; the reader must still get
+// it. Each round a stand-in for the plant (participant + writer) writes one sample as soon as the
+// writer has matched, and is destroyed right away, often before the reader has matched the
+// writer. Without the writer's teardown waiting for acknowledgements this lost a sample in 4
+// of 10 runs.
+TEST(PubSub, ReliableSampleWrittenJustBeforeTheWriterGoesArrives) {
+  Participant service(TestDomain(0), Loopback("service"));
+  const std::string topic = TopicName("", topics::kPlantSensors);
+  Reader<rwbc::SensorState> reader(service, topic, SensorQos(/*lock_step=*/true));
+  constexpr std::uint64_t kRounds = 12;
+  std::uint64_t delivered = 0;
+  for (std::uint64_t k = 1; k <= kRounds; ++k) {
+    {
+      Participant plant(TestDomain(0), Loopback("plant"));
+      Writer<rwbc::SensorState> writer(plant, topic, SensorQos(true));
+      ASSERT_TRUE(writer.WaitForMatch(kMatchTimeout)) << k;
+      ASSERT_TRUE(writer.Write(Sensors(k)));
+    }
+    rwbc::SensorState taken;
+    if (reader.WaitForData(2s) && reader.Take(taken)) {
+      EXPECT_EQ(taken.step(), k);
+      ++delivered;
+    }
+    while (reader.Take(taken)) {
+    }
+    // The next round starts when the reader has seen this writer go.
+    ASSERT_TRUE(WaitUntil([&] { return reader.matched_count() == 0; }, kMatchTimeout)) << k;
+  }
+  EXPECT_EQ(delivered, kRounds);
+}
+
 TEST(PubSub, LatchedDeliversLastSampleToLateJoiner) {
   Participant service(TestDomain(4), Loopback("service"));
   const std::string topic = TopicName("", topics::kStatus);
