@@ -77,8 +77,14 @@ WriterCore::~WriterCore() {
   // one run of five. So wait, bounded, until every matched reader has acknowledged what was
   // written. A dead reader costs at most kFlushTimeout; a best-effort writer or one without
   // readers returns at once.
+  // Not with shared memory (loopback-shm.xml): after a peer's kill -9 the wait for its
+  // acknowledgements made the plant's teardown crash inside Fast DDS's shared-memory transport
+  // (SIGSEGV in SharedMemTransport::delete_input_channel) in 2 of 30 clients.shm_clean rounds,
+  // against 1 in 85 without it. That profile keeps the loss the wait prevents.
   Teardown("DataWriter", [&] {
-    writer_->wait_for_acknowledgments(kFlushTimeout);
+    if (!participant_.shared_memory()) {
+      writer_->wait_for_acknowledgments(kFlushTimeout);
+    }
     participant_.publisher().delete_datawriter(writer_);
   });
   participant_.RemoveEndpoint();
