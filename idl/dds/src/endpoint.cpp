@@ -70,13 +70,13 @@ WriterCore::WriterCore(Participant& participant, const std::string& topic_name,
 
 WriterCore::~WriterCore() {
   // A reliable sample written just before the writer goes (a lock-step plant's last sensor
-  // sample, a final status) can be lost if the writer is deleted at once: a reader that learns
-  // of the writer's removal (discovery traffic, another socket and thread) before it has
-  // processed the data, or that has not matched the writer yet, drops the sample, and nobody is
-  // left to repair it. Seen over UDP: PlantProcess.MalformedCommands... lost step 40 in about
-  // one run of five. So wait, bounded, until every matched reader has acknowledged what was
-  // written. A dead reader costs at most kFlushTimeout; a best-effort writer or one without
-  // readers returns at once.
+  // sample, a final status) can be lost if the writer is deleted at once, and nobody is left to
+  // repair it. A reader that has not matched the writer yet drops it (PubSub.ReliableSample...,
+  // 4 runs of 10); and PlantProcess.MalformedCommands... lost step 40 in about one run of five
+  // although both sides had long matched, presumably because the reader processed the writer's
+  // removal (discovery traffic: another socket and thread) before the data. So wait, bounded,
+  // until every matched reader has acknowledged what was written. A dead reader costs at most
+  // kFlushTimeout; a best-effort writer or one without readers returns at once.
   // Not with shared memory (loopback-shm.xml): after a peer's kill -9 the wait for its
   // acknowledgements made the plant's teardown crash inside Fast DDS's shared-memory transport
   // (SIGSEGV in SharedMemTransport::delete_input_channel) in 2 of 30 clients.shm_clean rounds,
