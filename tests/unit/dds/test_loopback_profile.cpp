@@ -48,9 +48,15 @@ struct Transports {
 };
 
 // Checks what both loopback profiles promise: no multicast, discovery and UDP on 127.0.0.1 only,
-// no built-in transports. \return the user transports found.
+// no built-in transports, announcements every 0.5 s (a starting client is matched within about
+// that, not Fast DDS's 3 s) well inside the lease. \return the user transports found.
 Transports CheckLoopbackQos(const fdds::DomainParticipantQos& qos) {
   const auto& builtin = qos.wire_protocol().builtin;
+  const auto& discovery = builtin.discovery_config;
+  EXPECT_EQ(discovery.leaseDuration_announcementperiod,
+            eprosima::fastrtps::Duration_t(0, 500'000'000));
+  EXPECT_GE(discovery.leaseDuration.to_ns(),
+            10 * discovery.leaseDuration_announcementperiod.to_ns());
   EXPECT_TRUE(builtin.metatrafficMulticastLocatorList.empty());
   EXPECT_TRUE(qos.wire_protocol().default_multicast_locator_list.empty());
   EXPECT_FALSE(builtin.metatrafficUnicastLocatorList.empty());
