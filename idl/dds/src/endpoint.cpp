@@ -70,20 +70,23 @@ WriterCore::WriterCore(Participant& participant, const std::string& topic_name,
 
 WriterCore::~WriterCore() {
   // A reliable sample written just before the writer goes (a lock-step plant's last sensor
-  // sample, a final status) can be lost if the writer is deleted at once, and nobody is left to
-  // repair it. A reader that has not matched the writer yet drops it (PubSub.ReliableSample...,
-  // 4 runs of 10); and PlantProcess.MalformedCommands... lost step 40 in about one run of five
-  // although both sides had long matched, presumably because the reader processed the writer's
-  // removal (discovery traffic: another socket and thread) before the data. So wait, bounded,
-  // until every matched reader has acknowledged what was written. A dead reader costs at most
-  // kFlushTimeout; a best-effort writer or one without readers returns at once.
+  // sample before it exits) can be lost if the writer is deleted at once, and nobody is left to
+  // repair it. A reader that has not matched the writer yet drops it (PubSub.ReliableSample...:
+  // 4 runs of 10 without this wait); and PlantProcess.MalformedCommands... lost step 40 in about
+  // one run of five although both sides had long matched, presumably because the reader
+  // processed the writer's removal (discovery traffic: another socket and thread) before the
+  // data. So wait, bounded, until every matched reader has acknowledged what was written; both
+  // tests then passed every time (10 and 180 runs). An acknowledgement is not proof of delivery:
+  // a volatile reader that matches late may acknowledge a sample as history and drop it (see
+  // plant_node.cpp's disturbance reader). A dead reader costs at most kFlushTimeout, silently; a
+  // best-effort writer or one without readers returns at once.
   // Not with shared memory (loopback-shm.xml): after a peer's kill -9 the wait for its
   // acknowledgements made the plant's teardown crash inside Fast DDS's shared-memory transport
   // (SIGSEGV in SharedMemTransport::delete_input_channel) in 2 of 30 clients.shm_clean rounds,
   // against 1 in 85 without it. That profile keeps the loss the wait prevents.
   Teardown("DataWriter", [&] {
     if (!participant_.shared_memory()) {
-      writer_->wait_for_acknowledgments(kFlushTimeout);
+      (void)writer_->wait_for_acknowledgments(kFlushTimeout);  // a timeout is no error here
     }
     participant_.publisher().delete_datawriter(writer_);
   });

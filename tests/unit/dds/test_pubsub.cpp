@@ -3,6 +3,8 @@
 
 #include <chrono>
 #include <cstdint>
+#include <cstdio>
+#include <cstdlib>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
 #include <optional>
@@ -116,35 +118,51 @@ TEST(PubSub, CallbackReaderSkipsNothingReliable) {
   EXPECT_EQ(last_request.load(), 10U);
 }
 
-// A lock-step plant writes its last sensor sample and exits at once; the reader must still get
-// it. Each round a stand-in for the plant (participant + writer) writes one sample as soon as the
-// writer has matched, and is destroyed right away, often before the reader has matched the
-// writer. Without the writer's teardown waiting for acknowledgements this lost a sample in 4
-// of 10 runs.
-TEST(PubSub, ReliableSampleWrittenJustBeforeTheWriterGoesArrives) {
-  Participant service(TestDomain(0), Loopback("service"));
-  const std::string topic = TopicName("", topics::kPlantSensors);
-  Reader<rwbc::SensorState> reader(service, topic, SensorQos(/*lock_step=*/true));
+// A writer that writes one reliable sample and is deleted at once (a lock-step plant's last
+// sensor sample before it exits): the reader must still get it. Each round a fresh participant
+// and writer write as soon as the writer has matched the reader, often before the reader has
+// matched the writer, and are destroyed right away. Without the writer's teardown waiting for
+// acknowledgements this lost a sample in 4 of 10 runs. (The same with one writer participant
+// for all rounds lost nothing, so each round needs its own.) Run in a child process: a process
+// gets 32 participant ids (loopback.xml), and the rest of this binary, run directly, needs
+// its own.
+[[noreturn]] void WriteLastSamplesAndExit() {
   constexpr std::uint64_t kRounds = 12;
   std::uint64_t delivered = 0;
-  for (std::uint64_t k = 1; k <= kRounds; ++k) {
-    {
-      Participant plant(TestDomain(0), Loopback("plant"));
-      Writer<rwbc::SensorState> writer(plant, topic, SensorQos(true));
-      ASSERT_TRUE(writer.WaitForMatch(kMatchTimeout)) << k;
-      ASSERT_TRUE(writer.Write(Sensors(k)));
+  {
+    Participant service(TestDomain(0), Loopback("service"));
+    const std::string topic = TopicName("", topics::kPlantSensors);
+    Reader<rwbc::SensorState> reader(service, topic, SensorQos(/*lock_step=*/true));
+    for (std::uint64_t k = 1; k <= kRounds; ++k) {
+      {
+        Participant plant(TestDomain(0), Loopback("plant"));
+        Writer<rwbc::SensorState> writer(plant, topic, SensorQos(/*lock_step=*/true));
+        if (!writer.WaitForMatch(kMatchTimeout) || !writer.Write(Sensors(k))) {
+          std::fprintf(stderr, "round %llu: no match or write failed\n",
+                       static_cast<unsigned long long>(k));
+          std::_Exit(2);
+        }
+      }
+      rwbc::SensorState taken;
+      if (reader.WaitForData(2s) && reader.Take(taken) && taken.step() == k) ++delivered;
+      while (reader.Take(taken)) {
+      }
+      // The next round starts when the reader has seen this writer go.
+      if (!WaitUntil([&] { return reader.matched_count() == 0; }, kMatchTimeout)) {
+        std::fprintf(stderr, "round %llu: the writer did not go\n",
+                     static_cast<unsigned long long>(k));
+        std::_Exit(3);
+      }
     }
-    rwbc::SensorState taken;
-    if (reader.WaitForData(2s) && reader.Take(taken)) {
-      EXPECT_EQ(taken.step(), k);
-      ++delivered;
-    }
-    while (reader.Take(taken)) {
-    }
-    // The next round starts when the reader has seen this writer go.
-    ASSERT_TRUE(WaitUntil([&] { return reader.matched_count() == 0; }, kMatchTimeout)) << k;
   }
-  EXPECT_EQ(delivered, kRounds);
+  std::fprintf(stderr, "delivered %llu of %llu\n", static_cast<unsigned long long>(delivered),
+               static_cast<unsigned long long>(kRounds));
+  std::_Exit(delivered == kRounds ? 0 : 1);
+}
+
+TEST(PubSub, ReliableSampleWrittenJustBeforeTheWriterGoesArrives) {
+  GTEST_FLAG_SET(death_test_style, "threadsafe");
+  EXPECT_EXIT(WriteLastSamplesAndExit(), ::testing::ExitedWithCode(0), "delivered 12 of 12");
 }
 
 TEST(PubSub, LatchedDeliversLastSampleToLateJoiner) {
