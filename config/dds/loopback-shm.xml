@@ -41,13 +41,8 @@
           <transport_id>rwbc_shm_profile_udp</transport_id>
         </userTransports>
         <builtin>
-          <!-- Announce every 0.5 s instead of Fast DDS's 3 s. A new participant (a client that
-               starts) was often not matched until the next periodic announcement: `rwbc-cmd
-               status` against a running service took 1.6-3.0 s in 7 of 20 runs, otherwise
-               ~150 ms; with 0.5 s at most 0.6 s in 60 runs (measured on loopback.xml). More initial announcements
-               (20 at 50 ms, tried in place of this) still stalled up to 3.0 s in 4 of 20 runs.
-               Cost: each participant sends its announcement to its 32 initial-peer ports and
-               its known peers six times as often, on loopback. The lease stays Fast DDS's 20 s. -->
+          <!-- Announce every 0.5 s instead of Fast DDS's 3 s, as loopback.xml does (why and what
+               it costs: see there). -->
           <discovery_config>
             <leaseAnnouncement>
               <sec>0</sec>
