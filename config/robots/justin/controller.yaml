@@ -53,21 +53,31 @@ manipulability:
   # m0 = 15 % quantile of the right arm's manipulability over 4000 uniform samples inside the
   # torso and arm limits (tests/unit/controller/test_passivity.cpp, ThresholdIsTheFifteenPercentQuantile:
   # 0.001205; median 0.0039).
-  threshold: 0.0012  # m^6, [1e-9, 10.0]: activation threshold m0 of sqrt(det(J J^T)) (scaled arm Jacobian)
+  threshold: 0.0012  # m^6, [1e-9, 10.0]: threshold m0 of sqrt(det(J J^T)) (scaled arm Jacobian): the arm stays above it
   # k_m = 150 (was 50, before that 10): the potential must keep a stretched arm out of the grad m
   # row's band. At 50 Fig. 16 as the service runs it (1 m forward, 6 s) cycled at the far point,
-  # the base swinging 0.58..0.92 m with the row at activation 0.4..0.59; at 150 it settles with
-  # m / m0 >= 0.79 (tests/closed_loop/controller/test_fig16_service.cpp). Far-goal test: min
-  # m / m0 was 0.32 at 10, 0.56 / 0.60 at 50, 0.58 / 0.73 at 150; Fig. 14, 16, 17 unchanged.
+  # the base swinging 0.58..0.92 m with the row at activation 0.4..0.59; at 150 it settled
+  # (tests/closed_loop/controller/test_fig16_service.cpp). These figures are from before the
+  # onset factor, with the potential and the row starting at m0 itself.
   gain: 150.0  # Nm, [0.0, 200.0]: manipulability potential gain k_m
   length_scale: 0.4  # m, [0.01, 5.0]: length that scales the angular rows of the arm Jacobian
   damping_ratio: 0.7  # 1, [0.0, 2.0]: manipulability damping ratio
   weight: 1.0  # 1, [0.0, 1.0]: manipulability avoidance on / off
-  # Below m0 each arm's row grad m enters the continuous null-space projector above the TCP
-  # impedances (METHOD.md §4, §10) with a = smoothstep((m0 - m)/(m0 - m1)), m1 = floor_fraction * m0,
-  # so a goal outside the workspace cannot stretch the arm below m1 (closed-loop far-goal test).
-  floor_fraction: 0.4  # 1, [0.05, 0.95]: hard floor m1 = fraction * m0: the row grad m is fully in the continuous projector there
-  activation_time: 0.05  # s, [0.01, 2.0]: continuous projector: activation rate limit of the grad m rows, |da/dt| <= 1/T
+  # Below m_on = onset_factor * m0 the potential acts and each arm's row grad m enters the
+  # continuous null-space projector above the TCP impedances (METHOD.md §4, §10) with
+  # a = smoothstep((m_on - d)/(m_on - m0)), d = m + anticipation_time * min(0, dm/dt), fully
+  # active at m0; while it is active a one-sided damper decelerates a falling m at a * brake_rate
+  # (ManipulabilityTask in service/core/include/rwbc/core/tasks.hpp). So a goal outside the
+  # workspace cannot stretch the arm below m0 (closed-loop far-goal tests, five step goals
+  # 1.5-2 m away): min m 1.05 m0. Before (potential and row from m0, the row full at 0.4 m0, no
+  # anticipation or damper, activation_time 0.05 s) those arms fell to 0.54 m0.
+  # Tried: onset 2 m0 alone kept 1.15 m0 but trapped Fig. 18's reach over the table in the band
+  # (0.11 m short); 1.25 m0 with anticipation 0.05 s trapped it too. 1.2 m0 with anticipation
+  # 0.1 s reaches Fig. 18 as before and costs Fig. 16 0.146 -> 0.151 m of tracking error.
+  onset_factor: 1.2  # 1, [1.05, 10.0]: potential and grad m row start at m_on = factor * m0; the row is fully active at m0
+  activation_time: 0.01  # s, [0.005, 2.0]: continuous projector: activation rate limit of the grad m rows, |da/dt| <= 1/T
+  anticipation_time: 0.1  # s, [0.0, 1.0]: the grad m row's activation is taken at m + T min(0, dm/dt)
+  brake_rate: 50.0  # 1/s, [0.0, 1000.0]: while the row is active, one-sided damping decelerates a falling m at this rate
 
 nullspace_damping:
   gain: 2.0  # Nms/rad, [0.0, 200.0]: null-space damping D_n (upper body)

@@ -306,17 +306,18 @@ double ManipulabilityTask::Manipulability(const Eigen::Ref<const Matrix6Xd>& J_W
 }
 
 double ManipulabilityTask::TargetActivation(const ParameterSet& p) const noexcept {
-  // METHOD.md §4 activation with d = m, d₀ = m₀, d₁ = m₁ = floor_fraction · m₀ [chosen].
-  // Anticipating m + t_p min(0, ṁ) and a faster rate limit were tried on the far-goal test and
-  // went deeper below m₀: the row also removes the TCP damping along ∇m, which was braking.
+  // METHOD.md §4 activation with d = m + T_p min(0, ṁ), d₀ = m_on = onset_factor · m₀,
+  // d₁ = m₀ [chosen; see the class comment].
   const double m0 = p[ParamId::kManipulabilityThreshold];
-  const double m1 = p[ParamId::kManipulabilityFloorFraction] * m0;
-  return p[ParamId::kManipulabilityWeight] * Smoothstep5((m0 - m_) / (m0 - m1));
+  const double m_on = p[ParamId::kManipulabilityOnsetFactor] * m0;
+  const double d = m_ + p[ParamId::kManipulabilityAnticipationTime] * std::min(0.0, m_dot_);
+  return p[ParamId::kManipulabilityWeight] * Smoothstep5((m_on - d) / (m_on - m0));
 }
 
 void ManipulabilityTask::ResetActivation(const TaskContext& ctx,
                                          const Eigen::Ref<const Matrix6Xd>& J_WF) noexcept {
   m_ = Manipulability(J_WF, arm_, ctx.p[ParamId::kManipulabilityLengthScale], grad_);
+  m_dot_ = grad_.dot(ctx.v);
   activation_ = TargetActivation(ctx.p);
 }
 
@@ -324,11 +325,12 @@ void ManipulabilityTask::Compute(const TaskContext& ctx,
                                  const Eigen::Ref<const Matrix6Xd>& J_WF) noexcept {
   const ParameterSet& p = ctx.p;
   const double weight = p[ParamId::kManipulabilityWeight];
-  const double m0 = p[ParamId::kManipulabilityThreshold];
+  const double m_on = p[ParamId::kManipulabilityOnsetFactor] * p[ParamId::kManipulabilityThreshold];
   const double k_m = p[ParamId::kManipulabilityGain];
   m_ = Manipulability(J_WF, arm_, p[ParamId::kManipulabilityLengthScale], grad_);
-  const double mu = m_ / m0;
-  grad_ /= m0;  // ∇μ = ∇m / m₀
+  m_dot_ = grad_.dot(ctx.v);
+  const double mu = m_ / m_on;
+  grad_ /= m_on;  // ∇μ = ∇m / m_on
   const double rate = ctx.dt / p[ParamId::kManipulabilityActivationTime];
   activation_ += std::clamp(TargetActivation(p) - activation_, -rate, rate);
   if (activation_ < 1e-12) activation_ = 0.0;
@@ -350,6 +352,14 @@ void ManipulabilityTask::Compute(const TaskContext& ctx,
     const double f = weight * (spring - damping * grad_.dot(ctx.v));
     spring_power_ = weight * spring * grad_.dot(ctx.measured_v());
     tau_.noalias() = f * grad_;
+    report_.active = true;
+  }
+  const double mu_dot = m_dot_ / m_on;
+  const double brake_rate = p[ParamId::kManipulabilityBrakeRate];
+  if (activation_ > 0.0 && brake_rate > 0.0 && mu_dot < 0.0) {
+    // One-sided damper along ∇μ (class comment): μ̈ = ∇μ M̃⁻¹ τ_brake = −a r μ̇.
+    const double lambda = 1.0 / std::max(grad_.dot(Minv_j_), 1e-12);
+    tau_.noalias() += (-activation_ * lambda * brake_rate * mu_dot) * grad_;
     report_.active = true;
   }
   report_.torque_norm = tau_.norm();

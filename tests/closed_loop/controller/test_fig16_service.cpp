@@ -3,9 +3,13 @@
 // activation (left TCP, torso frame, base pose held in the world), the right TCP 1 m forward at
 // the start height on a 6 s cubic, held, and back on a 6 s cubic.
 //
-// Measured history: with manipulability.gain k_m = 50 the right arm sat on its manipulability
-// band (∇m row activation 0.4-0.59, m/m0 down to 0.67) at the far point and the base swung
-// 0.58..0.92 m with a period of about 6 s, never settling; the return then ended 0.116 m off.
+// Now (manipulability.onset_factor 1.2 with anticipation and brake, controller.yaml) it settles
+// with the base at 0.670 m, the right TCP 0.149 m short of the far point, m/m0 >= 1.06, the row
+// at activation <= 0.84, and returns within 4.9 mm; the largest tracking error is 0.168 m.
+// Measured history, all of it from before manipulability.onset_factor, when the potential and
+// the row started at m0 itself: with manipulability.gain k_m = 50 the right arm sat on its
+// manipulability band (∇m row activation 0.4-0.59, m/m0 down to 0.67) at the far point and the base
+// swung 0.58..0.92 m with a period of about 6 s, never settling; the return then ended 0.116 m off.
 // The base's stiction is not the cause (force_threshold 0: it settles at 0.93 m, but the return
 // still ends 0.115 m off); the row of the continuous projector is: with the row gone
 // (manipulability_constraint false, the paper's level-2 manipulability) it settles but the arm

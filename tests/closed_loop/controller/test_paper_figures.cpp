@@ -46,7 +46,10 @@ std::filesystem::path OutputDir() {
   return dir;
 }
 
-// Fig. 16: the right TCP 1 m forward and back on cubic trajectories (2 s each way).
+// Fig. 16: the right TCP 1 m forward and back on cubic trajectories (2 s each way). The largest
+// tracking error was 0.146 m while the manipulability potential and row started at m₀; from
+// 1.2 m₀ (manipulability.onset_factor, which keeps far goals above m₀) it is 0.151 m, from 2 m₀
+// it was 0.178 m: the arm stretches less, and the hand waits for the base.
 TEST_F(Loop, Fig16OneMetreForwardAndBack) {
   const double dt = plant_->time_step();
   const int tcp = model_->FrameIndex("right_tcp");
@@ -115,7 +118,7 @@ TEST_F(Loop, Fig16OneMetreForwardAndBack) {
       max_error, final_error, state_.q(model_->CoordinateIndex("base_x_joint")), worst_violation,
       worst_joint >= 0 ? model_->coordinate_names()[worst_joint].c_str() : "-", reconfiguration,
       max_limit_torque_out, max_limit_torque_back, csv_path.c_str());
-  EXPECT_LT(max_error, 0.15);
+  EXPECT_LT(max_error, 0.16);
   EXPECT_LT(final_error, 0.02);
   EXPECT_LE(worst_violation, 0.5 * kDeg);
   EXPECT_GT(reconfiguration, 0.05);
@@ -188,19 +191,29 @@ TEST_F(Loop, Fig17PushesOnTheRightTcp) {
   }
 }
 
-// Goals far outside the workspace (both TCPs 1 m forward and 1.5 m up / 1 m out and down):
+// Goals far outside the workspace, set as steps 1.5–2 m away (the arms are flung at them):
 // limits, manipulability, torques and finiteness on the plant. The ∇m rows of the continuous
-// projector (METHOD.md §4, §10) keep both arms above the floor m₁ = floor_fraction · m₀.
-TEST_F(Loop, GoalsOutsideTheWorkspace) {
+// projector (METHOD.md §4, §10), fully active at m₀, anticipated and braked
+// (ManipulabilityTask), keep both arms above the threshold m₀.
+struct FarGoal {
+  const char* name;
+  Eigen::Vector3d right;  // offsets from the TCPs' start positions, world, m
+  Eigen::Vector3d left;
+};
+
+class FarGoals : public rwbc_test::JustinClosedLoop,
+                 public ::testing::WithParamInterface<FarGoal> {};
+
+TEST_P(FarGoals, LimitsManipulabilityAndTorquesHold) {
   const double dt = plant_->time_step();
   core::Pose right = refs_.tcp[0].target();
-  right.p_W += Eigen::Vector3d(1.0, -0.5, 1.5);
+  right.p_W += GetParam().right;
   core::Pose left = refs_.tcp[1].target();
-  left.p_W += Eigen::Vector3d(0.5, 1.5, -1.0);
+  left.p_W += GetParam().left;
   refs_.tcp[0].SetPoint(right);
   refs_.tcp[1].SetPoint(left);
   const double m0 = params_.target()[core::ParamId::kManipulabilityThreshold];
-  const double m1 = params_.target()[core::ParamId::kManipulabilityFloorFraction] * m0;
+  const double m_on = params_.target()[core::ParamId::kManipulabilityOnsetFactor] * m0;
   double worst_violation = -1e9;
   int worst_joint = -1;
   double min_m[2] = {1e9, 1e9};
@@ -209,7 +222,7 @@ TEST_F(Loop, GoalsOutsideTheWorkspace) {
   double max_ratio = 0.0;
   int saturated_steps = 0;
   bool finite = true;
-  for (int i = 0; i < static_cast<int>(2.5 / dt); ++i) {
+  for (int i = 0; i < static_cast<int>(4.0 / dt); ++i) {
     ASSERT_EQ(Tick(), core::Status::kOk) << "at t = " << state_.time;
     const auto& d = command_.diagnostics;
     finite = finite && command_.tau.allFinite() && command_.base_velocity_P.allFinite() &&
@@ -236,21 +249,31 @@ TEST_F(Loop, GoalsOutsideTheWorkspace) {
     }
   }
   std::printf(
-      "Far goals: worst limit violation %.5f rad (%s); min manipulability right %.3g at t = "
-      "%.3f s, left %.3g at t = %.3f s (m0 = %.3g, ratio %.2f / %.2f, floor %.2f); max "
+      "Far goals (%s): worst limit violation %.5f rad (%s); min manipulability right %.3g at t "
+      "= %.3f s, left %.3g at t = %.3f s (m / m0 %.2f / %.2f, m0 = %.3g, onset %.2f m0); max "
       "activation of the grad m rows %.2f / %.2f; max |tau|/limit %.3f; steps with saturation "
       "%d\n",
-      worst_violation, worst_joint >= 0 ? model_->coordinate_names()[worst_joint].c_str() : "-",
-      min_m[0], t_min_m[0], min_m[1], t_min_m[1], m0, min_m[0] / m0, min_m[1] / m0, m1 / m0,
-      max_a[0], max_a[1], max_ratio, saturated_steps);
+      GetParam().name, worst_violation,
+      worst_joint >= 0 ? model_->coordinate_names()[worst_joint].c_str() : "-", min_m[0],
+      t_min_m[0], min_m[1], t_min_m[1], min_m[0] / m0, min_m[1] / m0, m0, m_on / m0, max_a[0],
+      max_a[1], max_ratio, saturated_steps);
   EXPECT_TRUE(finite);
   // The end stops are bounded potentials (τ_max at the limit) above the TCP impedances; the
-  // measured overshoot into the plant's hard stop was 0.55° (torso_joint_3) at the last run.
+  // largest overshoot into the plant's hard stop measured over these goals was 0.41° (a finger).
   EXPECT_LE(worst_violation, 1.0 * kDeg);
   EXPECT_LE(max_ratio, 1.0 + 1e-9);
   // Measured on the diagnostics of every step (the m of the state the controller saw).
-  EXPECT_GE(min_m[0], m1);
-  EXPECT_GE(min_m[1], m1);
+  EXPECT_GE(min_m[0], m0);
+  EXPECT_GE(min_m[1], m0);
 }
+
+INSTANTIATE_TEST_SUITE_P(
+    Loop, FarGoals,
+    ::testing::Values(FarGoal{"up_and_out", {1.0, -0.5, 1.5}, {0.5, 1.5, -1.0}},
+                      FarGoal{"both_forward", {1.5, 0.0, 0.0}, {1.5, 0.0, 0.0}},
+                      FarGoal{"both_sideways_out", {0.0, -1.5, 0.0}, {0.0, 1.5, 0.0}},
+                      FarGoal{"down_and_up", {0.3, -0.3, -1.5}, {0.3, 0.3, 1.5}},
+                      FarGoal{"behind_and_forward", {-0.5, -1.0, 0.5}, {2.0, 0.0, 0.0}}),
+    [](const ::testing::TestParamInfo<FarGoal>& p) { return std::string(p.param.name); });
 
 }  // namespace

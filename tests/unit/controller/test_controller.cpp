@@ -311,12 +311,12 @@ TEST(Controller, GoalsOutsideTheWorkspaceStayFiniteAndWithinLimits) {
   EXPECT_LE(std::hypot(f.command.base_velocity_P.x(), f.command.base_velocity_P.y()), 1.0 + 1e-12);
 }
 
-// METHOD.md §4, §10: below the floor m₁ the right arm's ∇m row is fully active in the
+// METHOD.md §4, §10: below the threshold m₀ the right arm's ∇m row is fully active in the
 // continuous projector, so nothing passed through it (TCP impedances, level 2) accelerates m:
 // at rest, ∇m · M̃⁻¹ (τ − g) is exactly the manipulability potential's own k_m (1 − μ)² ∇μ
-// M̃⁻¹ ∇m, although the TCP spring pulls. Without the row (manipulability_constraint = false)
-// the TCP pull shows up along ∇m.
-TEST(Controller, ManipulabilityRowStopsTheTcpPullBelowTheFloor) {
+// M̃⁻¹ ∇m (μ = m / m_on), although the TCP spring pulls. Without the row
+// (manipulability_constraint = false) the TCP pull shows up along ∇m.
+TEST(Controller, ManipulabilityRowStopsTheTcpPullBelowTheThreshold) {
   const Model& model = Justin();
   Eigen::VectorXd q = BentPose(model);
   q(model.CoordinateIndex("right_arm_joint_4")) = 0.05;  // nearly straight elbow
@@ -334,9 +334,10 @@ TEST(Controller, ManipulabilityRowStopsTheTcpPullBelowTheFloor) {
   const double m = ManipulabilityTask::Manipulability(
       J, arm, defaults[ParamId::kManipulabilityLengthScale], grad);
   const double m0 = defaults[ParamId::kManipulabilityThreshold];
-  const double mu = m / m0;
+  const double m_on = defaults[ParamId::kManipulabilityOnsetFactor] * m0;
+  const double mu = m / m_on;
   ASSERT_GT(m, 0.0);
-  ASSERT_LT(m, defaults[ParamId::kManipulabilityFloorFraction] * m0) << "pose not below m1";
+  ASSERT_LT(m, m0) << "pose not below m0";
 
   double along[2] = {0.0, 0.0};  // ∇m · M̃⁻¹ (τ − g), with / without the row
   double expected = 0.0;         // the potential's share, with the row
@@ -376,16 +377,106 @@ TEST(Controller, ManipulabilityRowStopsTheTcpPullBelowTheFloor) {
       EXPECT_EQ(guard.count(), 0u);
       EXPECT_GT(scratch.diagnostics.manipulability_activation[0], 0.99);
       expected =
-          set[ParamId::kManipulabilityGain] * (1.0 - mu) * (1.0 - mu) / m0 * grad.dot(Minv_grad);
+          set[ParamId::kManipulabilityGain] * (1.0 - mu) * (1.0 - mu) / m_on * grad.dot(Minv_grad);
     }
   }
   std::printf(
-      "m / m0 = %.3f; grad m . M^-1 (tau - g): with the row %.6g (potential alone %.6g), "
+      "m / m_on = %.3f; grad m . M^-1 (tau - g): with the row %.6g (potential alone %.6g), "
       "without %.6g\n",
       mu, along[0], expected, along[1]);
   EXPECT_GT(expected, 0.0);
   EXPECT_NEAR(along[0], expected, 1e-6 * expected);
   EXPECT_GT(std::abs(along[1] - expected), 0.05 * expected);
+}
+
+// The ∇m row's anticipation and one-sided damper (ManipulabilityTask, tasks.hpp), at the nearly
+// straight elbow of the test above. Anticipation: with m above the onset m_on the row is off
+// at rest, and fully on when m falls fast enough that m + T_p ṁ < m₀. Damper: with the row
+// active, switching manipulability.brake_rate from 0 to r adds Δτ with ∇m M̃⁻¹ Δτ = −a r ∇m q̇
+// (the deceleration of m) and q̇ᵀ Δτ < 0 while m falls, and adds nothing while m rises.
+TEST(Controller, ManipulabilityRowAnticipatesAFallingMAndItsDamperBrakesIt) {
+  const Model& model = Justin();
+  Eigen::VectorXd q = BentPose(model);
+  q(model.CoordinateIndex("right_arm_joint_4")) = 0.05;
+  const int tcp = model.FrameIndex("right_tcp");
+  std::array<int, 7> arm{};
+  for (int i = 0; i < 7; ++i) {
+    arm[i] = model.CoordinateIndex("right_arm_joint_" + std::to_string(i + 1));
+  }
+  Workspace ws(model);
+  ForwardKinematics(model, ws, q);
+  Matrix6Xd J(6, model.nv());
+  ComputeFrameJacobian(model, ws, tcp, J);
+  Eigen::VectorXd grad(model.nv());
+  // A weaker potential than the default so that no joint saturates at this pose.
+  ParameterSet defaults = ParameterSet::Defaults();
+  defaults[ParamId::kManipulabilityGain] = 10.0;
+  const double m = ManipulabilityTask::Manipulability(
+      J, arm, defaults[ParamId::kManipulabilityLengthScale], grad);
+  ASSERT_LT(m, defaults[ParamId::kManipulabilityThreshold]) << "pose not below m0";
+
+  Controller controller = Controller::Configure(model, ControllerConfig{});
+  // One step from `v` with `set`: the command, the right arm's row activation, the joints
+  // at their torque limit.
+  int saturated = 0;
+  const auto step = [&](const ParameterSet& set, const Eigen::VectorXd& v, double* activation) {
+    RampedParameters params(set);
+    RobotState state = controller.MakeState();
+    state.q = q;
+    state.v = v;
+    References refs = controller.MakeReferences();
+    Command command = controller.MakeCommand();
+    EXPECT_EQ(controller.Activate(model, state, params, ws, refs), Status::kOk);
+    EXPECT_EQ(controller.Step(model, state, refs, params, ws, command), Status::kOk);
+    *activation = command.diagnostics.manipulability_activation[0];
+    saturated = command.diagnostics.saturated_joints;
+    return command.tau;
+  };
+  const Eigen::VectorXd zero = Eigen::VectorXd::Zero(model.nv());
+  double a = -1.0;
+  step(defaults, zero, &a);  // M̃ at q
+  Eigen::LLT<Eigen::MatrixXd> llt(controller.Mt());
+  const Eigen::VectorXd Minv_grad = llt.solve(grad);
+
+  // Anticipation: m₀ = m / 1.5, so m is above m_on = 1.2 m₀ = 0.8 m; ṁ = −10 m/s brings
+  // m + T_p ṁ (T_p = 0.1 s) to 0, below m₀.
+  ParameterSet above = defaults;
+  above[ParamId::kManipulabilityThreshold] = m / 1.5;
+  above[ParamId::kManipulabilityBrakeRate] = 0.0;
+  const Eigen::VectorXd falling_fast = (-10.0 * m / grad.dot(Minv_grad)) * Minv_grad;
+  step(above, zero, &a);
+  EXPECT_EQ(a, 0.0) << "at rest above the onset";
+  step(above, falling_fast, &a);
+  EXPECT_EQ(a, 1.0) << "falling fast above the onset";
+  ParameterSet no_anticipation = above;
+  no_anticipation[ParamId::kManipulabilityAnticipationTime] = 0.0;
+  step(no_anticipation, falling_fast, &a);
+  EXPECT_EQ(a, 0.0) << "falling fast, anticipation off";
+
+  // Damper, below m₀ (row fully active): ṁ = ∓0.01 m₀ / s.
+  const double rate = defaults[ParamId::kManipulabilityBrakeRate];
+  ParameterSet no_brake = defaults;
+  no_brake[ParamId::kManipulabilityBrakeRate] = 0.0;
+  const double m0 = defaults[ParamId::kManipulabilityThreshold];
+  for (const double sign : {-1.0, 1.0}) {
+    const Eigen::VectorXd v = (sign * 0.01 * m0 / grad.dot(Minv_grad)) * Minv_grad;
+    double a_brake = -1.0;
+    const Eigen::VectorXd tau_brake = step(defaults, v, &a_brake);
+    ASSERT_EQ(saturated, 0);
+    const Eigen::VectorXd dtau = tau_brake - step(no_brake, v, &a);
+    ASSERT_EQ(saturated, 0);
+    ASSERT_EQ(a_brake, 1.0);
+    const double m_dot = grad.dot(v);
+    std::printf("m dot %+.3g m0/s: grad m . M^-1 dtau %.6g (expected %.6g), qdot . dtau %.3g W\n",
+                m_dot / m0, grad.dot(llt.solve(dtau)), sign < 0.0 ? -rate * m_dot : 0.0,
+                v.dot(dtau));
+    if (sign < 0.0) {
+      EXPECT_NEAR(grad.dot(llt.solve(dtau)), -rate * m_dot, 1e-6 * rate * std::abs(m_dot));
+      EXPECT_LT(v.dot(dtau), 0.0);
+    } else {
+      EXPECT_EQ(dtau.norm(), 0.0) << "a rising m is not braked";
+    }
+  }
 }
 
 TEST(Controller, SingularArmStaysFinite) {

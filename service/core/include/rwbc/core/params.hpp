@@ -70,7 +70,7 @@ namespace rwbc::core {
     "continuous projector: activation rate limit, |da/dt| <= 1/T")                                \
   X(kJointLimitsWeight, "joint_limits.weight", "1", 0.0, 1.0, 1.0, "end stops on / off")          \
   X(kManipulabilityThreshold, "manipulability.threshold", "m^6", 1e-9, 10.0, 1.2e-3,              \
-    "activation threshold m0 of sqrt(det(J J^T)) (scaled arm Jacobian)")                          \
+    "threshold m0 of sqrt(det(J J^T)) (scaled arm Jacobian): the arm stays above it")             \
   X(kManipulabilityGain, "manipulability.gain", "Nm", 0.0, 200.0, 150.0,                          \
     "manipulability potential gain k_m")                                                          \
   X(kManipulabilityLengthScale, "manipulability.length_scale", "m", 0.01, 5.0, 0.4,               \
@@ -79,10 +79,14 @@ namespace rwbc::core {
     "manipulability damping ratio")                                                               \
   X(kManipulabilityWeight, "manipulability.weight", "1", 0.0, 1.0, 1.0,                           \
     "manipulability avoidance on / off")                                                          \
-  X(kManipulabilityFloorFraction, "manipulability.floor_fraction", "1", 0.05, 0.95, 0.4,          \
-    "hard floor m1 = fraction * m0: the row grad m is fully in the continuous projector there")   \
-  X(kManipulabilityActivationTime, "manipulability.activation_time", "s", 0.01, 2.0, 0.05,        \
+  X(kManipulabilityOnsetFactor, "manipulability.onset_factor", "1", 1.05, 10.0, 1.2,              \
+    "potential and grad m row start at m_on = factor * m0; the row is fully active at m0")        \
+  X(kManipulabilityActivationTime, "manipulability.activation_time", "s", 0.005, 2.0, 0.01,       \
     "continuous projector: activation rate limit of the grad m rows, |da/dt| <= 1/T")             \
+  X(kManipulabilityAnticipationTime, "manipulability.anticipation_time", "s", 0.0, 1.0, 0.1,      \
+    "the grad m row's activation is taken at m + T min(0, dm/dt)")                                \
+  X(kManipulabilityBrakeRate, "manipulability.brake_rate", "1/s", 0.0, 1000.0, 50.0,              \
+    "while the row is active, one-sided damping decelerates a falling m at this rate")            \
   X(kNullspaceDampingGain, "nullspace_damping.gain", "Nms/rad", 0.0, 200.0, 2.0,                  \
     "null-space damping D_n (upper body)")                                                        \
   X(kHierarchyRegularisation, "hierarchy.regularisation", "1/kg", 0.0, 1.0, 1e-8,                 \

@@ -268,13 +268,24 @@ class JointLimitTask {
 /// Arm manipulability avoidance (METHOD.md §10): m = √det(J_s J_sᵀ) of the arm's TCP Jacobian
 /// columns with the angular rows scaled by a length ℓ; analytic ∂m/∂q_k = m tr(∂J_s/∂q_k J_s⁺)
 /// from ∂J_i/∂q_k = [z_k × J_v,i; z_k × z_i] (k ≤ i), [z_i × J_v,k; 0] (k > i); potential
-/// V = (k_m/3)(1 − μ)³, μ = m/m₀ < 1 ([chosen], normalised), τ = k_m (1 − μ)² ∇μ, damped along
-/// j = ∇μ with the 1-D design of §1 (k = 2 k_m (1 − μ)).
+/// V = (k_m/3)(1 − μ)³, μ = m/m_on < 1 ([chosen], normalised), τ = k_m (1 − μ)² ∇μ, damped
+/// along j = ∇μ with the 1-D design of §1 (k = 2 k_m (1 − μ)).
 ///
 /// Also provides j = ∇μ as a unilateral row of the continuous projector (§4) with activation
-/// a = smoothstep((m₀ − m)/(m₀ − m₁)), m₁ = floor_fraction · m₀, rate-limited to |ȧ| ≤ 1/T
+/// a = smoothstep((m_on − m)/(m_on − m₀)), rate-limited to |ȧ| ≤ 1/T
 /// (manipulability.activation_time): with the row fully active, the torques passed through the
 /// projector (the TCP impedances) cannot accelerate along ∇μ, only the potential above it can.
+///
+/// m₀ (manipulability.threshold, the 15 % quantile of §10) is where the row is fully active;
+/// the potential and the row start a little above it, at m_on = onset_factor · m₀ [chosen], so
+/// that an arm pulled towards a goal outside the workspace stays above m₀. A step goal about
+/// 2 m away flings the arm: m fell by 0.7 m₀ in 10 ms in the far-goal tests. So [chosen]:
+///   - the row's activation is evaluated at m + T_p min(0, ṁ) (manipulability.anticipation_time):
+///     a fast-falling m activates the row early, a slow reach sees the band only at m_on;
+///   - while the row is active, a one-sided damper −a λ r min(0, ∇μ q̇) ∇μ (λ = 1/(∇μ M̃⁻¹ ∇μᵀ),
+///     r = manipulability.brake_rate) decelerates a falling m at the rate a r. Its power is
+///     −a λ r (∇μ q̇)² ≤ 0: dissipative. The row itself removes the TCP damping along ∇m, which
+///     was braking; without the damper, anticipation and a faster activation went deeper.
 class ManipulabilityTask {
  public:
   static constexpr int kArmJoints = 7;
@@ -316,9 +327,10 @@ class ManipulabilityTask {
 
   std::array<int, kArmJoints> arm_{};
   Eigen::VectorXd tau_;
-  Eigen::VectorXd grad_;    // ∇μ = ∇m / m₀
+  Eigen::VectorXd grad_;    // ∇μ = ∇m / m_on
   Eigen::VectorXd Minv_j_;  // M̃⁻¹ ∇μ
   double m_{0.0};
+  double m_dot_{0.0};  // ṁ = ∇m q̇
   double activation_{0.0};
   TaskReport report_;
   double energy_{0.0};
