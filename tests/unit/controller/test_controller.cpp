@@ -311,6 +311,29 @@ TEST(Controller, GoalsOutsideTheWorkspaceStayFiniteAndWithinLimits) {
   EXPECT_LE(std::hypot(f.command.base_velocity_P.x(), f.command.base_velocity_P.y()), 1.0 + 1e-12);
 }
 
+// The bent pose with a nearly straight right elbow (m below m₀), its right-arm manipulability
+// and ∇m (nv).
+struct StraightElbow {
+  Eigen::VectorXd q;
+  Eigen::VectorXd grad;
+  double m{0.0};
+};
+StraightElbow StraightRightElbow(const Model& model) {
+  StraightElbow pose{BentPose(model), Eigen::VectorXd(model.nv()), 0.0};
+  pose.q(model.CoordinateIndex("right_arm_joint_4")) = 0.05;
+  std::array<int, 7> arm{};
+  for (int i = 0; i < 7; ++i) {
+    arm[i] = model.CoordinateIndex("right_arm_joint_" + std::to_string(i + 1));
+  }
+  Workspace ws(model);
+  ForwardKinematics(model, ws, pose.q);
+  Matrix6Xd J(6, model.nv());
+  ComputeFrameJacobian(model, ws, model.FrameIndex("right_tcp"), J);
+  pose.m = ManipulabilityTask::Manipulability(
+      J, arm, ParameterSet::Defaults()[ParamId::kManipulabilityLengthScale], pose.grad);
+  return pose;
+}
+
 // METHOD.md §4, §10: below the threshold m₀ the right arm's ∇m row is fully active in the
 // continuous projector, so nothing passed through it (TCP impedances, level 2) accelerates m:
 // at rest, ∇m · M̃⁻¹ (τ − g) is exactly the manipulability potential's own k_m (1 − μ)² ∇μ
@@ -318,21 +341,9 @@ TEST(Controller, GoalsOutsideTheWorkspaceStayFiniteAndWithinLimits) {
 // (manipulability_constraint = false) the TCP pull shows up along ∇m.
 TEST(Controller, ManipulabilityRowStopsTheTcpPullBelowTheThreshold) {
   const Model& model = Justin();
-  Eigen::VectorXd q = BentPose(model);
-  q(model.CoordinateIndex("right_arm_joint_4")) = 0.05;  // nearly straight elbow
-  const int tcp = model.FrameIndex("right_tcp");
-  std::array<int, 7> arm{};
-  for (int i = 0; i < 7; ++i) {
-    arm[i] = model.CoordinateIndex("right_arm_joint_" + std::to_string(i + 1));
-  }
+  const auto [q, grad, m] = StraightRightElbow(model);
   Workspace ws(model);
-  ForwardKinematics(model, ws, q);
-  Matrix6Xd J(6, model.nv());
-  ComputeFrameJacobian(model, ws, tcp, J);
-  Eigen::VectorXd grad(model.nv());
   const ParameterSet defaults = ParameterSet::Defaults();
-  const double m = ManipulabilityTask::Manipulability(
-      J, arm, defaults[ParamId::kManipulabilityLengthScale], grad);
   const double m0 = defaults[ParamId::kManipulabilityThreshold];
   const double m_on = defaults[ParamId::kManipulabilityOnsetFactor] * m0;
   const double mu = m / m_on;
@@ -396,23 +407,11 @@ TEST(Controller, ManipulabilityRowStopsTheTcpPullBelowTheThreshold) {
 // (the deceleration of m) and q̇ᵀ Δτ < 0 while m falls, and adds nothing while m rises.
 TEST(Controller, ManipulabilityRowAnticipatesAFallingMAndItsDamperBrakesIt) {
   const Model& model = Justin();
-  Eigen::VectorXd q = BentPose(model);
-  q(model.CoordinateIndex("right_arm_joint_4")) = 0.05;
-  const int tcp = model.FrameIndex("right_tcp");
-  std::array<int, 7> arm{};
-  for (int i = 0; i < 7; ++i) {
-    arm[i] = model.CoordinateIndex("right_arm_joint_" + std::to_string(i + 1));
-  }
+  const auto [q, grad, m] = StraightRightElbow(model);
   Workspace ws(model);
-  ForwardKinematics(model, ws, q);
-  Matrix6Xd J(6, model.nv());
-  ComputeFrameJacobian(model, ws, tcp, J);
-  Eigen::VectorXd grad(model.nv());
   // A weaker potential than the default so that no joint saturates at this pose.
   ParameterSet defaults = ParameterSet::Defaults();
   defaults[ParamId::kManipulabilityGain] = 10.0;
-  const double m = ManipulabilityTask::Manipulability(
-      J, arm, defaults[ParamId::kManipulabilityLengthScale], grad);
   ASSERT_LT(m, defaults[ParamId::kManipulabilityThreshold]) << "pose not below m0";
 
   Controller controller = Controller::Configure(model, ControllerConfig{});
