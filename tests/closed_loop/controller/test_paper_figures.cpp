@@ -191,7 +191,7 @@ TEST_F(Loop, Fig17PushesOnTheRightTcp) {
   }
 }
 
-// Goals far outside the workspace, set as steps 1.5–2 m away (the arms are flung at them):
+// Goals far outside the workspace, set as steps 1.2–2 m away (the arms are flung at them):
 // limits, manipulability, torques and finiteness on the plant. The ∇m rows of the continuous
 // projector (METHOD.md §4, §10), fully active at m₀, anticipated and braked
 // (ManipulabilityTask), keep both arms above the threshold m₀.
