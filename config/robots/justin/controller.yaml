@@ -67,15 +67,16 @@ manipulability:
   # continuous null-space projector above the TCP impedances (METHOD.md §4, §10) with
   # a = smoothstep((m_on - d)/(m_on - m0)), d = m + anticipation_time * min(0, dm/dt), fully
   # active at m0; while it is active a one-sided damper decelerates a falling m at a * brake_rate
-  # (ManipulabilityTask in service/core/include/rwbc/core/tasks.hpp). So a goal outside the
-  # workspace cannot stretch the arm below m0 (closed-loop far-goal tests, five step goals
-  # 1.2-2 m away): min m 1.05 m0. Before (potential and row from m0, the row full at 0.4 m0, no
+  # (ManipulabilityTask in service/core/include/rwbc/core/tasks.hpp). The closed-loop far-goal
+  # tests (five step goals 1.2-2 m away) assert m >= m0 on both arms; the lowest was 1.05 m0. Before (potential and row from m0, the row full at 0.4 m0, no
   # anticipation or damper, activation_time 0.05 s) those arms fell to 0.54 m0.
   # Tried: onset 2 m0 alone kept 1.15 m0 but trapped Fig. 18's reach over the table in the band
   # (0.11 m short); 1.25 and 1.5 m0 with anticipation 0.05 s trapped it too (0.13-0.17 m).
   # 1.2 m0 with anticipation 0.1 s reaches Fig. 18 as before and costs Fig. 16 0.146 -> 0.151 m
   # of tracking error.
   onset_factor: 1.2  # 1, [1.05, 10.0]: potential and grad m row start at m_on = factor * m0; the row is fully active at m0
+  # activation_time 0.01 s is shorter than METHOD.md §4's 0.1-0.3 s: at 0.05 s the row was only
+  # at 0.6 when a flung arm's m turned.
   activation_time: 0.01  # s, [0.005, 2.0]: continuous projector: activation rate limit of the grad m rows, |da/dt| <= 1/T
   anticipation_time: 0.1  # s, [0.0, 1.0]: the grad m row's activation is taken at m + T min(0, dm/dt)
   brake_rate: 50.0  # 1/s, [0.0, 1000.0]: while the row is active, one-sided damping decelerates a falling m at this rate

@@ -578,7 +578,7 @@ Status Controller::Step(const Model& model, const RobotState& state, const Refer
     diag.tasks[slot] = TaskReport{};
     diag.manipulability_activation[s] = 0.0;
     if (!has_arm_[s]) continue;
-    manipulability_[s].Compute(ctx, J_tcp_.middleRows<6>(6 * s));
+    manipulability_[s].Compute(ctx, J_tcp_.middleRows<6>(6 * s), manipulability_constraint);
     (manipulability_constraint ? tau_constraint_ : tau_rest_) += manipulability_[s].torque();
     diag.tasks[slot] = manipulability_[s].report();
     diag.manipulability[s] = manipulability_[s].manipulability();

@@ -321,8 +321,8 @@ void ManipulabilityTask::ResetActivation(const TaskContext& ctx,
   activation_ = TargetActivation(ctx.p);
 }
 
-void ManipulabilityTask::Compute(const TaskContext& ctx,
-                                 const Eigen::Ref<const Matrix6Xd>& J_WF) noexcept {
+void ManipulabilityTask::Compute(const TaskContext& ctx, const Eigen::Ref<const Matrix6Xd>& J_WF,
+                                 bool row_in_projector) noexcept {
   const ParameterSet& p = ctx.p;
   const double weight = p[ParamId::kManipulabilityWeight];
   const double m_on = p[ParamId::kManipulabilityOnsetFactor] * p[ParamId::kManipulabilityThreshold];
@@ -356,7 +356,7 @@ void ManipulabilityTask::Compute(const TaskContext& ctx,
   }
   const double mu_dot = m_dot_ / m_on;
   const double brake_rate = p[ParamId::kManipulabilityBrakeRate];
-  if (activation_ > 0.0 && brake_rate > 0.0 && mu_dot < 0.0) {
+  if (row_in_projector && activation_ > 0.0 && brake_rate > 0.0 && mu_dot < 0.0) {
     // One-sided damper along ∇μ (class comment): μ̈ = ∇μ M̃⁻¹ τ_brake = −a r μ̇.
     const double lambda = 1.0 / std::max(grad_.dot(Minv_j_), 1e-12);
     tau_.noalias() += (-activation_ * lambda * brake_rate * mu_dot) * grad_;

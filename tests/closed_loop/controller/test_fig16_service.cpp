@@ -20,7 +20,7 @@
 // 4.9 mm.
 // Not cured, only kept away: at k_m = 150 the cycle comes back when the torso impedance is off
 // (torso.weight 0: base 0.51..0.81 m; with base_pose.weight 0 as well: 0.63..0.82 m). Tried
-// there, none settles: base stiction 0; k_m 200; the row's onset moved to 0.6 m0 (the row never
+// there, none settles: base stiction 0; k_m 200; the row's band moved below 0.6 m0 (the row never
 // activates, the base still cycles 0.60..0.80 m: the potential above the TCPs is enough);
 // passing the TCP damping around N_c. manipulability.weight 0 settles (m/m0 0.013). So the loop
 // is the arm's manipulability potential, the TCP spring and the velocity-commanded base, not

@@ -401,10 +401,12 @@ TEST(Controller, ManipulabilityRowStopsTheTcpPullBelowTheThreshold) {
 }
 
 // The ∇m row's anticipation and one-sided damper (ManipulabilityTask, tasks.hpp), at the nearly
-// straight elbow of the test above. Anticipation: with m above the onset m_on the row is off
-// at rest, and fully on when m falls fast enough that m + T_p ṁ < m₀. Damper: with the row
-// active, switching manipulability.brake_rate from 0 to r adds Δτ with ∇m M̃⁻¹ Δτ = −a r ∇m q̇
-// (the deceleration of m) and q̇ᵀ Δτ < 0 while m falls, and adds nothing while m rises.
+// straight elbow of the test above, one Step after Activate (at rest unless said otherwise).
+// Anticipation: with m above the onset m_on the row stays off at rest and starts (rate-limited)
+// when m falls fast enough that m + T_p ṁ < m₀; a rising m does not delay it. Damper:
+// switching manipulability.brake_rate from 0 to r adds Δτ with ∇m M̃⁻¹ Δτ = −a r ∇m q̇ (the
+// deceleration of m) and q̇ᵀ Δτ < 0 while m falls; nothing while m rises or the row is off.
+// The braking Step allocates nothing.
 TEST(Controller, ManipulabilityRowAnticipatesAFallingMAndItsDamperBrakesIt) {
   const Model& model = Justin();
   const auto [q, grad, m] = StraightRightElbow(model);
@@ -415,65 +417,92 @@ TEST(Controller, ManipulabilityRowAnticipatesAFallingMAndItsDamperBrakesIt) {
   ASSERT_LT(m, defaults[ParamId::kManipulabilityThreshold]) << "pose not below m0";
 
   Controller controller = Controller::Configure(model, ControllerConfig{});
-  // One step from `v` with `set`: the command, the right arm's row activation, the joints
-  // at their torque limit.
-  int saturated = 0;
-  const auto step = [&](const ParameterSet& set, const Eigen::VectorXd& v, double* activation) {
+  struct Result {
+    Eigen::VectorXd tau;
+    double activation{-1.0};  // the right arm's row, after the Step
+    int saturated{-1};
+    std::size_t allocations{0};  // by the Step
+  };
+  const auto step = [&](const ParameterSet& set, const Eigen::VectorXd& v_activate,
+                        const Eigen::VectorXd& v) {
     RampedParameters params(set);
     RobotState state = controller.MakeState();
     state.q = q;
-    state.v = v;
+    state.v = v_activate;
     References refs = controller.MakeReferences();
     Command command = controller.MakeCommand();
     EXPECT_EQ(controller.Activate(model, state, params, ws, refs), Status::kOk);
-    EXPECT_EQ(controller.Step(model, state, refs, params, ws, command), Status::kOk);
-    *activation = command.diagnostics.manipulability_activation[0];
-    saturated = command.diagnostics.saturated_joints;
-    return command.tau;
+    state.v = v;
+    Result r;
+    Status status = Status::kNotActive;
+    {
+      test::CountAllocations guard;
+      status = controller.Step(model, state, refs, params, ws, command);
+      r.allocations = guard.count();
+    }
+    EXPECT_EQ(status, Status::kOk);
+    r.tau = command.tau;
+    r.activation = command.diagnostics.manipulability_activation[0];
+    r.saturated = command.diagnostics.saturated_joints;
+    return r;
   };
   const Eigen::VectorXd zero = Eigen::VectorXd::Zero(model.nv());
-  double a = -1.0;
-  step(defaults, zero, &a);  // M̃ at q
+  step(defaults, zero, zero);  // M̃ at q
   Eigen::LLT<Eigen::MatrixXd> llt(controller.Mt());
   const Eigen::VectorXd Minv_grad = llt.solve(grad);
+  // q̇ along M̃⁻¹ ∇m with ∇m q̇ = m_dot.
+  const auto along = [&](double m_dot) -> Eigen::VectorXd {
+    return (m_dot / grad.dot(Minv_grad)) * Minv_grad;
+  };
+  const double step_rate =
+      defaults[ParamId::kControlPeriod] / defaults[ParamId::kManipulabilityActivationTime];
 
-  // Anticipation: m₀ = m / 1.5, so m is above m_on = 1.2 m₀ = 0.8 m; ṁ = −10 m/s brings
+  // Anticipation. m₀ = m / 1.5: m is above m_on = 1.2 m₀ = 0.8 m. ṁ = −10 m per second brings
   // m + T_p ṁ (T_p = 0.1 s) to 0, below m₀.
   ParameterSet above = defaults;
   above[ParamId::kManipulabilityThreshold] = m / 1.5;
-  above[ParamId::kManipulabilityBrakeRate] = 0.0;
-  const Eigen::VectorXd falling_fast = (-10.0 * m / grad.dot(Minv_grad)) * Minv_grad;
-  step(above, zero, &a);
-  EXPECT_EQ(a, 0.0) << "at rest above the onset";
-  step(above, falling_fast, &a);
-  EXPECT_EQ(a, 1.0) << "falling fast above the onset";
+  EXPECT_EQ(step(above, zero, zero).activation, 0.0) << "at rest above the onset";
+  EXPECT_EQ(step(above, zero, along(-10.0 * m)).activation, step_rate)
+      << "falling fast above the onset: the row starts, rate-limited";
+  EXPECT_EQ(step(above, zero, along(10.0 * m)).activation, 0.0) << "rising fast";
   ParameterSet no_anticipation = above;
   no_anticipation[ParamId::kManipulabilityAnticipationTime] = 0.0;
-  step(no_anticipation, falling_fast, &a);
-  EXPECT_EQ(a, 0.0) << "falling fast, anticipation off";
+  EXPECT_EQ(step(no_anticipation, zero, along(-10.0 * m)).activation, 0.0)
+      << "falling fast, anticipation off";
+  // m₀ = m / 1.1: m is inside the band, a = smoothstep(1/2) = 1/2 at rest.
+  ParameterSet inside = defaults;
+  inside[ParamId::kManipulabilityThreshold] = m / 1.1;
+  const double a_rest = step(inside, zero, zero).activation;
+  EXPECT_NEAR(a_rest, 0.5, 1e-9);
+  EXPECT_EQ(step(inside, zero, along(10.0 * m)).activation, a_rest) << "rising fast inside";
 
-  // Damper, below m₀ (row fully active): ṁ = ∓0.01 m₀ / s.
+  // Damper, with the row fully active (below m₀), half active (inside the band) and off
+  // (above the onset): ṁ = ∓0.01 m₀ per second.
   const double rate = defaults[ParamId::kManipulabilityBrakeRate];
-  ParameterSet no_brake = defaults;
-  no_brake[ParamId::kManipulabilityBrakeRate] = 0.0;
-  const double m0 = defaults[ParamId::kManipulabilityThreshold];
-  for (const double sign : {-1.0, 1.0}) {
-    const Eigen::VectorXd v = (sign * 0.01 * m0 / grad.dot(Minv_grad)) * Minv_grad;
-    double a_brake = -1.0;
-    const Eigen::VectorXd tau_brake = step(defaults, v, &a_brake);
-    ASSERT_EQ(saturated, 0);
-    const Eigen::VectorXd dtau = tau_brake - step(no_brake, v, &a);
-    ASSERT_EQ(saturated, 0);
-    ASSERT_EQ(a_brake, 1.0);
-    const double m_dot = grad.dot(v);
-    std::printf("m dot %+.3g m0/s: grad m . M^-1 dtau %.6g (expected %.6g), qdot . dtau %.3g W\n",
-                m_dot / m0, grad.dot(llt.solve(dtau)), sign < 0.0 ? -rate * m_dot : 0.0,
-                v.dot(dtau));
-    if (sign < 0.0) {
-      EXPECT_NEAR(grad.dot(llt.solve(dtau)), -rate * m_dot, 1e-6 * rate * std::abs(m_dot));
-      EXPECT_LT(v.dot(dtau), 0.0);
-    } else {
-      EXPECT_EQ(dtau.norm(), 0.0) << "a rising m is not braked";
+  for (const ParameterSet* set : {&defaults, &inside, &above}) {
+    ParameterSet no_brake = *set;
+    no_brake[ParamId::kManipulabilityBrakeRate] = 0.0;
+    const double m0 = (*set)[ParamId::kManipulabilityThreshold];
+    for (const double sign : {-1.0, 1.0}) {
+      const Eigen::VectorXd v = along(sign * 0.01 * m0);
+      const Result braked = step(*set, v, v);
+      const Result free = step(no_brake, v, v);
+      ASSERT_EQ(braked.saturated, 0);
+      ASSERT_EQ(free.saturated, 0);
+      EXPECT_EQ(braked.allocations, 0u);
+      const Eigen::VectorXd dtau = braked.tau - free.tau;
+      const double m_dot = grad.dot(v);
+      const double expected = sign < 0.0 ? -braked.activation * rate * m_dot : 0.0;
+      std::printf(
+          "m0 = m / %.2f, a %.3f, m dot %+.3g m0/s: grad m . M^-1 dtau %.6g (expected %.6g), "
+          "qdot . dtau %.3g W\n",
+          m / m0, braked.activation, m_dot / m0, grad.dot(llt.solve(dtau)), expected, v.dot(dtau));
+      if (sign < 0.0 && braked.activation > 0.0) {
+        EXPECT_NEAR(grad.dot(llt.solve(dtau)), expected, 1e-6 * std::abs(expected));
+        EXPECT_LT(v.dot(dtau), 0.0);
+      } else {
+        EXPECT_EQ(dtau.norm(), 0.0) << "a rising m, or the row off: no braking";
+      }
     }
   }
 }

@@ -282,10 +282,15 @@ class JointLimitTask {
 /// 2 m away flings the arm: m fell by 0.7 m₀ in 10 ms in the far-goal tests. So [chosen]:
 ///   - the row's activation is evaluated at m + T_p min(0, ṁ) (manipulability.anticipation_time):
 ///     a fast-falling m activates the row early, a slow reach sees the band only at m_on;
+///   - the activation rate limit is 0.01 s (manipulability.activation_time), shorter than the
+///     0.1–0.3 s of METHOD.md §4: at 0.05 s the row was at 0.6 when m turned;
 ///   - while the row is active, a one-sided damper −a λ r min(0, ∇μ q̇) ∇μ (λ = 1/(∇μ M̃⁻¹ ∇μᵀ),
 ///     r = manipulability.brake_rate) decelerates a falling m at the rate a r. Its power is
 ///     −a λ r (∇μ q̇)² ≤ 0: dissipative. The row itself removes the TCP damping along ∇m, which
 ///     was braking; without the damper, anticipation and a faster activation went deeper.
+///     The controller adds it unprojected with the row (limits_above_tcp, the default); with
+///     limits_above_tcp false it passes through N with the rest of level 2, and its power then
+///     has no sign.
 class ManipulabilityTask {
  public:
   static constexpr int kArmJoints = 7;
@@ -298,7 +303,10 @@ class ManipulabilityTask {
         Minv_j_(Eigen::VectorXd::Zero(nv)) {}
 
   /// \param J_WF TCP Jacobian of this arm, 6 × nv, world-aligned
-  void Compute(const TaskContext& ctx, const Eigen::Ref<const Matrix6Xd>& J_WF) noexcept;
+  /// \param row_in_projector the ∇μ row goes into the continuous projector
+  ///        (ControllerConfig::manipulability_constraint); the damper acts only then
+  void Compute(const TaskContext& ctx, const Eigen::Ref<const Matrix6Xd>& J_WF,
+               bool row_in_projector) noexcept;
   /// Sets the projector activation to its target without rate limit (on activation).
   void ResetActivation(const TaskContext& ctx, const Eigen::Ref<const Matrix6Xd>& J_WF) noexcept;
 
