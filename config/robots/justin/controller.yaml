@@ -68,8 +68,9 @@ manipulability:
   # a = smoothstep((m_on - d)/(m_on - m0)), d = m + anticipation_time * min(0, dm/dt), fully
   # active at m0; while it is active a one-sided damper decelerates a falling m at a * brake_rate
   # (ManipulabilityTask in service/core/include/rwbc/core/tasks.hpp). The closed-loop far-goal
-  # tests (five step goals 1.2-2 m away) assert m >= m0 on both arms; the lowest was 1.05 m0. Before (potential and row from m0, the row full at 0.4 m0, no
-  # anticipation or damper, activation_time 0.05 s) those arms fell to 0.54 m0.
+  # tests (five step goals 1.2-2 m away) assert m >= m0 on both arms; the lowest was 1.05 m0.
+  # Before (potential and row from m0, the row full at 0.4 m0, no anticipation or damper,
+  # activation_time 0.05 s) those arms fell to 0.54 m0.
   # Tried: onset 2 m0 alone kept 1.15 m0 but trapped Fig. 18's reach over the table in the band
   # (0.11 m short); 1.25 and 1.5 m0 with anticipation 0.05 s trapped it too (0.13-0.17 m).
   # 1.2 m0 with anticipation 0.1 s reaches Fig. 18 as before and costs Fig. 16 0.146 -> 0.151 m
