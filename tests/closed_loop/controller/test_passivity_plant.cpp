@@ -198,8 +198,10 @@ class PlantPassivity : public rwbc_test::JustinClosedLoop {
 // to 1.80 s, at most 4.4 mW, while the robot creeps with E within 1 mJ of its end value: E
 // passes 0.79430 J at t = 1.26 s and ends at 0.79543 J. The law's equilibrium, Jᵀ F₁ + N τ₂ = 0
 // with τ₂ ≠ 0, is not the minimum of E, so E cannot be a Lyapunov function near it; added
-// damping does not make it one. Tried: −α D q̇ (posture and base damping) whenever Π > 0, with
-// α = Π / q̇ᵀ D q̇ capped: cap 1, rise 1.38 mJ; cap 3, 1.74 mJ (Π ~ |q̇| there, q̇ᵀ D q̇ ~ |q̇|²).
+// damping does not make it one (from rest at the minimum of E every law of the hierarchy raises
+// E by 0.1 J: Passivity.NoStrictHierarchyKeepsTheTotalEnergyFromRising). Tried: −α D q̇
+// (posture and base damping) whenever Π > 0, with α = Π / q̇ᵀ D q̇ capped: cap 1, rise 1.38 mJ;
+// cap 3, 1.74 mJ (Π ~ |q̇| there, q̇ᵀ D q̇ ~ |q̇|²).
 TEST_F(PlantPassivity, TotalEnergyNeverIncreasesOnThePlant) {
   ASSERT_EQ(plant_->config().solver, rwbc::plant_sim::Solver::kWorldStep);
   const double duration = 10.0;

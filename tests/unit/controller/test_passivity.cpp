@@ -87,10 +87,21 @@ struct EnergyRun {
   // max over t of W(t) − min_{s ≤ t} W(s) for W = ∫ q̇ᵀ (N − I) τ_rest dt: the work the level-1
   // projection does on the (unprojected) level-2 impedance torques, J
   double projection_work_rise{0.0};
+  // With ControllerConfig::energy_tank: max over t of the rise of E + T above its running
+  // minimum (T the tank before the step that pays for the coming interval), J.
+  double max_rise_with_tank{0.0};
+  int blended_steps{0};  // steps on which the tank made the hierarchy yield
+  // The last state, its kinetic energy and the larger TCP position error of the two sides.
+  Eigen::VectorXd q_end;
+  Eigen::VectorXd v_end;
+  double kinetic_end{0.0};
+  double tcp_error_end{0.0};
 };
 
+// `from`: start at the last state of that run (same goals, posture latched at BentPose)
+// instead of at rest at BentPose.
 EnergyRun RunFromOffsetGoals(const ParameterSet& set, const ControllerConfig& config, double dt,
-                             double duration) {
+                             double duration, const EnergyRun* from = nullptr) {
   const Model& model = Justin();
   Controller controller = Controller::Configure(model, config);
   Workspace ws(model);
@@ -109,6 +120,10 @@ EnergyRun RunFromOffsetGoals(const ParameterSet& set, const ControllerConfig& co
                 goal.q_WF;
     refs.tcp[s].SetPoint(goal);
   }
+  if (from != nullptr) {
+    state.q = from->q_end;
+    state.v = from->v_end;
+  }
   const Eigen::VectorXd& free = controller.torque_mask();
   std::vector<int> idx;
   for (int k = 0; k < n; ++k) {
@@ -123,16 +138,25 @@ EnergyRun RunFromOffsetGoals(const ParameterSet& set, const ControllerConfig& co
   double e_min = 0.0;
   double work = 0.0;
   double work_min = 0.0;
+  double s_min = 0.0;  // running minimum of E + T
   for (int i = 0; i <= static_cast<int>(duration / dt); ++i) {
+    const double tank = controller.tank_energy();
     EXPECT_EQ(controller.Step(model, state, refs, params, ws, command), Status::kOk)
         << "t = " << state.time;
+    run.blended_steps += command.diagnostics.tank_blend > 0.0 ? 1 : 0;
     NonlinearEffects(model, sim, state.q, state.v);
     ComputeMassMatrix(model, sim);
     const double energy = KineticEnergy(sim, state.v) + controller.PotentialEnergy();
     if (i == 0) {
       run.e0 = energy;
       e_min = energy;
+      s_min = energy + tank;
     }
+    run.max_rise_with_tank = std::max(run.max_rise_with_tank, energy + tank - s_min);
+    s_min = std::min(s_min, energy + tank);
+    run.kinetic_end = KineticEnergy(sim, state.v);
+    run.tcp_error_end = std::max(command.diagnostics.tcp_position_error[0],
+                                 command.diagnostics.tcp_position_error[1]);
     if (energy - e_min > run.max_rise) {
       run.max_rise = energy - e_min;
       run.t_worst = state.time;
@@ -153,6 +177,8 @@ EnergyRun RunFromOffsetGoals(const ParameterSet& set, const ControllerConfig& co
     state.q += dt * state.v;
     state.time += dt;
   }
+  run.q_end = state.q;
+  run.v_end = state.v;
   return run;
 }
 
@@ -172,7 +198,8 @@ void Report(const char* what, const EnergyRun& r, double duration) {
 // a measurement build): N = I 0, level 2 off 36 µJ (the integrator), posture off 27 µJ, torso
 // off 0.17 mJ, static N 4.4 mJ, level-2 damping ratios 0 4.8 mJ, end stops, manipulability,
 // N_c, frozen activations: unchanged (no row is active here). Tolerance 3e-4 E(0): 2.5 times
-// the measured rise, a regression of the projection shows; it is not a passivity guarantee.
+// the measured rise, a regression of the projection shows; it is not a passivity guarantee
+// (none exists for this hierarchy: NoStrictHierarchyKeepsTheTotalEnergyFromRising).
 TEST(Passivity, TotalEnergyNeverIncreases) {
   const double duration = 10.0;
   const EnergyRun r =
@@ -220,6 +247,69 @@ TEST(Passivity, ProjectedLevel2SpringsAreNotPassiveInGeneral) {
   EXPECT_GT(r.max_rise, 1e-3 * r.e0) << "passive now? update the comments here and above";
   EXPECT_LT(r.max_rise, r.projection_work_rise + 1e-5 * r.e0);
   EXPECT_LT(r.e_end, 0.2 * r.e0);
+}
+
+// Why no tolerance makes the hierarchy passive in E = ½ q̇ᵀ M q̇ + Σ task potentials, whatever its
+// damping. With the level-2 tasks superposed (N = I) the law is −∂V/∂q − D q̇: E never rises and
+// the robot comes to rest at a minimum q* of V, the compromise between the offset TCP goals and
+// the latched posture, with the TCPs off their goals where the posture pulls them. A law of the
+// hierarchy started at rest at q* must restore the TCPs' priority: it carries the robot to its
+// own rest point (TCPs at their goals, the posture as close as the null space allows), where V
+// is higher since q* is V's minimum. At rest at both ends, E rises by that difference on the way,
+// whatever the damping. So no law with the hierarchy's rest point is passive in E; only a
+// storage outside E can pay for the rise (the energy tank: E + T).
+//
+// Measured (1 kHz): N = I settles at E = 0.7013 J (never rises, TCP error 13.0 mm, kinetic
+// 5e-14 J). From rest there the paper's law, the passive option and the energy tank all end at
+// rest at E = 0.7954 J (TCP error 0.9 mm): E rises by 0.100 J, 14 % of E(q*), against the 1.3e-4
+// E(0) of TotalEnergyNeverIncreases, whose start is far above both rest points. With the tank
+// E + T rises by 4.0 mJ (0.92 mJ at 4 kHz): Π is sampled at the start of each step while the
+// torque, held over the step, accelerates the robot; the tank pays the other 96 % and the blend
+// never acts.
+TEST(Passivity, NoStrictHierarchyKeepsTheTotalEnergyFromRising) {
+  const double dt = 1e-3;
+  const double duration = 10.0;
+  ControllerConfig superposed;
+  superposed.projector = ProjectorType::kNone;
+  const EnergyRun minimum = RunFromOffsetGoals(ParameterSet::Defaults(), superposed, dt, duration);
+  Report("Level 2 superposed (N = I)", minimum, duration);
+  std::printf("  at rest at the minimum of V: E = %.6f J, kinetic %.3g J, TCP error %.4f m\n",
+              minimum.e_end, minimum.kinetic_end, minimum.tcp_error_end);
+  EXPECT_LT(minimum.max_rise, 1e-5 * minimum.e0);
+  EXPECT_LT(minimum.kinetic_end, 1e-9);
+  EXPECT_GT(minimum.tcp_error_end, 5e-3) << "the posture no longer pulls the TCPs: no conflict";
+
+  ParameterSet passive_set = ParameterSet::Defaults();
+  passive_set[ParamId::kPostureJointDampingFraction] = 0.2;
+  ControllerConfig passive;
+  passive.nullspace_velocity_damping = true;
+  ControllerConfig tank;
+  tank.energy_tank = true;
+  struct Law {
+    const char* name;
+    ParameterSet set;
+    ControllerConfig config;
+  };
+  for (const Law& law : {Law{"The paper's law", ParameterSet::Defaults(), ControllerConfig{}},
+                         Law{"The passive option", passive_set, passive},
+                         Law{"The energy tank", ParameterSet::Defaults(), tank}}) {
+    SCOPED_TRACE(law.name);
+    const EnergyRun r = RunFromOffsetGoals(law.set, law.config, dt, duration, &minimum);
+    Report(law.name, r, duration);
+    std::printf(
+        "  from rest at the minimum of V: E %.6f -> %.6f J (kinetic %.3g J), TCP error %.4f -> "
+        "%.4f m; rise of E + T %.3g J, %d blended steps\n",
+        r.e0, r.e_end, r.kinetic_end, minimum.tcp_error_end, r.tcp_error_end, r.max_rise_with_tank,
+        r.blended_steps);
+    EXPECT_NEAR(r.e0, minimum.e_end, 1e-9);
+    EXPECT_LT(r.kinetic_end, 1e-9);                           // at rest again ...
+    EXPECT_LT(r.tcp_error_end, 0.2 * minimum.tcp_error_end);  // ... with the TCPs at their goals
+    EXPECT_GT(r.e_end - r.e0, 0.1 * r.e0);                    // and E higher by 14 %
+    if (law.config.energy_tank) {
+      EXPECT_EQ(r.blended_steps, 0);
+      EXPECT_LT(r.max_rise_with_tank, 0.05 * r.max_rise);
+    }
+  }
 }
 
 // With the level-2 springs at rest (goals and posture at the current state), N τ_rest is pure
