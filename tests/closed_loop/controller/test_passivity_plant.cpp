@@ -202,7 +202,7 @@ class PlantPassivity : public rwbc_test::JustinClosedLoop {
 // E by 0.1 J: Passivity.NoStrictHierarchyKeepsTheTotalEnergyFromRising). Tried: −α D q̇
 // (posture and base damping) whenever Π > 0, with α = Π / q̇ᵀ D q̇ capped: cap 1, rise 1.38 mJ;
 // cap 3, 1.74 mJ (Π ~ |q̇| there, q̇ᵀ D q̇ ~ |q̇|²).
-TEST_F(PlantPassivity, TotalEnergyNeverIncreasesOnThePlant) {
+TEST_F(PlantPassivity, TotalEnergyRiseFromOffsetGoalsIsBoundedOnThePlant) {
   ASSERT_EQ(plant_->config().solver, rwbc::plant_sim::Solver::kWorldStep);
   const double duration = 10.0;
   const EnergyTrace t = Run(duration);
@@ -219,7 +219,7 @@ TEST_F(PlantPassivity, TotalEnergyNeverIncreasesOnThePlant) {
 // non-increasing at every step of 10 s). Tolerance 1e-5 E(0) (0.1 mJ): the core model's
 // integrator share (36 µJ with level 2 off) with margin. The springs' share (previous test)
 // stays: it is absorbed here by the TCP damping at the paper's ζ = 0.7, not in general.
-TEST_F(PlantPassivity, TotalEnergyNeverIncreasesWithNullSpaceVelocityDamping) {
+TEST_F(PlantPassivity, TotalEnergyBarelyRisesFromOffsetGoalsWithNullSpaceVelocityDamping) {
   core::ControllerConfig config;
   config.nullspace_velocity_damping = true;
   UseController(config);
@@ -231,7 +231,7 @@ TEST_F(PlantPassivity, TotalEnergyNeverIncreasesWithNullSpaceVelocityDamping) {
 // Measured: max rise 19 µJ (1.9e-6 E(0)) at t = 9.978 s, when E is within 1 mJ of its
 // final value; ∫ max(Π, 0) dt = 19 µJ: the projected springs' share, as above. Tolerance
 // 1e-5 E(0).
-TEST_F(PlantPassivity, PassiveOptionTotalEnergyNeverIncreases) {
+TEST_F(PlantPassivity, PassiveOptionTotalEnergyBarelyRisesFromOffsetGoals) {
   UsePassiveOption();
   ExpectPassive(1e-5);
 }

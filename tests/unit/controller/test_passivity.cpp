@@ -200,7 +200,7 @@ void Report(const char* what, const EnergyRun& r, double duration) {
 // N_c, frozen activations: unchanged (no row is active here). Tolerance 3e-4 E(0): 2.5 times
 // the measured rise, a regression of the projection shows; it is not a passivity guarantee
 // (none exists for this hierarchy: NoStrictHierarchyKeepsTheTotalEnergyFromRising).
-TEST(Passivity, TotalEnergyNeverIncreases) {
+TEST(Passivity, TotalEnergyRiseFromOffsetGoalsIsBounded) {
   const double duration = 10.0;
   const EnergyRun r =
       RunFromOffsetGoals(ParameterSet::Defaults(), ControllerConfig{}, 2.5e-4, duration);
@@ -216,7 +216,7 @@ TEST(Passivity, TotalEnergyNeverIncreases) {
 // −N D Nᵀ q̇ on the upper body. Measured: rise 7 µJ (7e-7 E(0), the late settling, at the
 // level of the integrator). Tolerance 2e-5 E(0) (0.2 mJ): above the integrator's share, six
 // times below the rise of the paper's law.
-TEST(Passivity, TotalEnergyNeverIncreasesWithNullSpaceVelocityDamping) {
+TEST(Passivity, TotalEnergyBarelyRisesFromOffsetGoalsWithNullSpaceVelocityDamping) {
   ControllerConfig config;
   config.nullspace_velocity_damping = true;
   const double duration = 10.0;
@@ -261,11 +261,11 @@ TEST(Passivity, ProjectedLevel2SpringsAreNotPassiveInGeneral) {
 //
 // Measured (1 kHz): N = I settles at E = 0.7013 J (never rises, TCP error 13.0 mm, kinetic
 // 5e-14 J). From rest there the paper's law, the passive option and the energy tank all end at
-// rest at E = 0.7954 J (TCP error 0.9 mm): E rises by 0.100 J, 14 % of E(q*), against the 1.3e-4
-// E(0) of TotalEnergyNeverIncreases, whose start is far above both rest points. With the tank
-// E + T rises by 4.0 mJ (0.92 mJ at 4 kHz): Π is sampled at the start of each step while the
-// torque, held over the step, accelerates the robot; the tank pays the other 96 % and the blend
-// never acts.
+// rest at E = 0.7954 J (TCP error 0.9 mm): E rises by 0.100 J, 14 % of E(q*), against the
+// 1.2e-4 E(0) of TotalEnergyRiseFromOffsetGoalsIsBounded, whose start is far above both rest
+// points. With the tank E + T rises by 4.0 mJ (0.92 mJ at 4 kHz): Π is sampled at the start of
+// each step while the torque, held over the step, accelerates the robot; the tank pays the other
+// 96 % and the blend never acts.
 TEST(Passivity, NoStrictHierarchyKeepsTheTotalEnergyFromRising) {
   const double dt = 1e-3;
   const double duration = 10.0;

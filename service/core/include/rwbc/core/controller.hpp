@@ -104,7 +104,8 @@ struct ControllerConfig {
   /// 10 s). The base rows keep −N D q̇ (they drive the admittance). false (default, with
   /// posture.joint_damping_fraction γ = 0): the paper's law, D q̇ everywhere.
   /// The passive option: true with γ = 0.2 (a passive −γ D q̇ of the posture, unprojected):
-  /// plant energy rise 19 µJ (1.9e-6 E(0); paper's law 1.34 mJ), Fig. 14 settles (7.1 mm after
+  /// plant energy rise from offset goals 19 µJ (1.9e-6 E(0); paper's law 1.34 mJ; from rest at
+  /// the minimum of the potentials both rise by 0.1 J, see README), Fig. 14 settles (7.1 mm after
   /// 0.5 s; with γ = 0 it overshoots 12.9 mm, 16 mm after 0.5 s), Fig. 16's max error 0.146 →
   /// 0.116 m, Fig. 17, far goals and Fig. 18 pass. Not the default: with the left TCP, torso
   /// frame and base pose held in the world while the right TCP goes 1 m forward
