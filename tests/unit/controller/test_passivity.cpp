@@ -285,6 +285,7 @@ TEST(Passivity, NoStrictHierarchyKeepsTheTotalEnergyFromRising) {
   passive.nullspace_velocity_damping = true;
   ControllerConfig tank;
   tank.energy_tank = true;
+  double rest_energy = -1.0;  // E at the hierarchy's rest point, from the first law
   struct Law {
     const char* name;
     ParameterSet set;
@@ -305,6 +306,8 @@ TEST(Passivity, NoStrictHierarchyKeepsTheTotalEnergyFromRising) {
     EXPECT_LT(r.kinetic_end, 1e-9);                           // at rest again ...
     EXPECT_LT(r.tcp_error_end, 0.2 * minimum.tcp_error_end);  // ... with the TCPs at their goals
     EXPECT_GT(r.e_end - r.e0, 0.1 * r.e0);                    // and E higher by 14 %
+    if (rest_energy < 0.0) rest_energy = r.e_end;
+    EXPECT_NEAR(r.e_end, rest_energy, 1e-5) << "not the rest point of the first law";
     if (law.config.energy_tank) {
       EXPECT_EQ(r.blended_steps, 0);
       EXPECT_LT(r.max_rise_with_tank, 0.05 * r.max_rise);
