@@ -690,11 +690,14 @@ void ReportLockstep(const LoopRun& run, const EchoRun& before, const EchoRun& af
   std::printf("  %-50s %12.2f %12.2f   target <= 1.2\n", "ratio loop / bare echo",
               Ratio(loop.median, bare.median), Ratio(loop.p99, bare.p99));
   // The loop is an echo's two hops with the control step in between, so its ratio to the echo
-  // cannot be below 1 + compute / echo, whatever the service's own overhead.
-  const double compute_median = Percentiles(compute).median;
-  std::printf("  %-50s %12.2f %12s   (compute median %.1f us)\n",
-              "floor of that ratio: (echo + compute) / echo",
-              Ratio(bare.median + compute_median, bare.median), "", 1e6 * compute_median);
+  // is at least about 1 + compute / echo, whatever the service's own overhead (medians of
+  // separate samples: an estimate).
+  if (!compute.empty()) {
+    const double compute_median = Percentiles(compute).median;
+    std::printf("  %-50s %12.2f %12s   (compute median %.1f us)\n",
+                "floor of that ratio: (echo + compute) / echo",
+                Ratio(bare.median + compute_median, bare.median), "", 1e6 * compute_median);
+  }
   const Figures bare_loaded = Percentiles(loaded.woken_s);
   std::printf(
       "  the echo with the loop's work (pinger busy %.1f us between pings, echo busy %.1f us\n"

@@ -91,6 +91,9 @@ struct EnergyRun {
   // minimum (T the tank before the step that pays for the coming interval), J.
   double max_rise_with_tank{0.0};
   int blended_steps{0};  // steps on which the tank made the hierarchy yield
+  // Rows of the continuous projector seen active (end stops, ∇m): N_c = I while both are 0.
+  int max_limit_rows{0};
+  double max_manipulability_activation{0.0};
   // The last state, its kinetic energy and the larger TCP position error of the two sides.
   Eigen::VectorXd q_end;
   Eigen::VectorXd v_end;
@@ -144,6 +147,10 @@ EnergyRun RunFromOffsetGoals(const ParameterSet& set, const ControllerConfig& co
     EXPECT_EQ(controller.Step(model, state, refs, params, ws, command), Status::kOk)
         << "t = " << state.time;
     run.blended_steps += command.diagnostics.tank_blend > 0.0 ? 1 : 0;
+    run.max_limit_rows = std::max(run.max_limit_rows, command.diagnostics.limit_rows_in_projector);
+    for (const double a : command.diagnostics.manipulability_activation) {
+      run.max_manipulability_activation = std::max(run.max_manipulability_activation, a);
+    }
     NonlinearEffects(model, sim, state.q, state.v);
     ComputeMassMatrix(model, sim);
     const double energy = KineticEnergy(sim, state.v) + controller.PotentialEnergy();
@@ -250,22 +257,24 @@ TEST(Passivity, ProjectedLevel2SpringsAreNotPassiveInGeneral) {
 }
 
 // Why no tolerance makes the hierarchy passive in E = ½ q̇ᵀ M q̇ + Σ task potentials, whatever its
-// damping. With the level-2 tasks superposed (N = I) the law is −∂V/∂q − D q̇: E never rises and
-// the robot comes to rest at a minimum q* of V, the compromise between the offset TCP goals and
-// the latched posture, with the TCPs off their goals where the posture pulls them. A law of the
-// hierarchy started at rest at q* must restore the TCPs' priority: it carries the robot to its
-// own rest point (TCPs at their goals, the posture as close as the null space allows), where V
-// is higher since q* is V's minimum. At rest at both ends, E rises by that difference on the way,
-// whatever the damping. So no law with the hierarchy's rest point is passive in E; only a
-// storage outside E can pay for the rise (the energy tank: E + T).
+// damping (core model, base and neck locked, no collision hulls: every potential of the law is
+// in PotentialEnergy()). With the level-2 tasks superposed (N = I; no end-stop or ∇m row active,
+// so N_c = I too) the law is −∂V/∂q − D q̇: E never rises and the robot comes to rest at a local
+// minimum q* of V, the compromise between the offset TCP goals and the latched posture, with the
+// TCPs off their goals where the posture pulls them. There ∂V/∂q = 0, so at rest a law of the
+// hierarchy applies −∂V₁/∂q − N ∂V₂/∂q = −(I − N) ∂V₁/∂q ≠ 0 (V₁ the TCP springs): the robot
+// moves. Near q* V ≥ V(q*) = E(0), so E = ½ q̇ᵀ M q̇ + V > E(0) as soon as it does: E rises,
+// whatever the damping (zero at rest). So no law with the hierarchy's priorities is passive in E
+// from every start; only a storage outside E can pay for the rise (the energy tank: E + T).
 //
 // Measured (1 kHz): N = I settles at E = 0.7013 J (never rises, TCP error 13.0 mm, kinetic
-// 5e-14 J). From rest there the paper's law, the passive option and the energy tank all end at
-// rest at E = 0.7954 J (TCP error 0.9 mm): E rises by 0.100 J, 14 % of E(q*), against the
-// 1.2e-4 E(0) of TotalEnergyRiseFromOffsetGoalsIsBounded, whose start is far above both rest
-// points. With the tank E + T rises by 4.0 mJ (0.92 mJ at 4 kHz): Π is sampled at the start of
-// each step while the torque, held over the step, accelerates the robot; the tank pays the other
-// 96 % and the blend never acts.
+// 5e-14 J). From rest there the paper's law, the passive option and the energy tank all come to
+// rest at the same configuration with E = 0.7954 J (TCP error 0.9 mm): E peaks 0.100 J above
+// E(q*) on the way and ends 0.094 J (13 %) above it, against the 1.2e-4 E(0) of
+// TotalEnergyRiseFromOffsetGoalsIsBounded, whose start is far above both rest points. With the
+// tank E + T rises by 4.0 mJ (0.92 mJ with dt = 0.25 ms, measured once): Π is sampled at the
+// start of each step while the torque, held over the step, accelerates the robot; the tank pays
+// the other 96 %, and the blend never acts because the tank's 0.5 J at the start exceeds the rise.
 TEST(Passivity, NoStrictHierarchyKeepsTheTotalEnergyFromRising) {
   const double dt = 1e-3;
   const double duration = 10.0;
@@ -278,6 +287,8 @@ TEST(Passivity, NoStrictHierarchyKeepsTheTotalEnergyFromRising) {
   EXPECT_LT(minimum.max_rise, 1e-5 * minimum.e0);
   EXPECT_LT(minimum.kinetic_end, 1e-9);
   EXPECT_GT(minimum.tcp_error_end, 5e-3) << "the posture no longer pulls the TCPs: no conflict";
+  EXPECT_EQ(minimum.max_limit_rows, 0);
+  EXPECT_EQ(minimum.max_manipulability_activation, 0.0);
 
   ParameterSet passive_set = ParameterSet::Defaults();
   passive_set[ParamId::kPostureJointDampingFraction] = 0.2;
@@ -285,7 +296,8 @@ TEST(Passivity, NoStrictHierarchyKeepsTheTotalEnergyFromRising) {
   passive.nullspace_velocity_damping = true;
   ControllerConfig tank;
   tank.energy_tank = true;
-  double rest_energy = -1.0;  // E at the hierarchy's rest point, from the first law
+  Eigen::VectorXd rest_q;  // the hierarchy's rest point and its E, from the first law
+  double rest_energy = 0.0;
   struct Law {
     const char* name;
     ParameterSet set;
@@ -305,9 +317,18 @@ TEST(Passivity, NoStrictHierarchyKeepsTheTotalEnergyFromRising) {
     EXPECT_NEAR(r.e0, minimum.e_end, 1e-9);
     EXPECT_LT(r.kinetic_end, 1e-9);                           // at rest again ...
     EXPECT_LT(r.tcp_error_end, 0.2 * minimum.tcp_error_end);  // ... with the TCPs at their goals
-    EXPECT_GT(r.e_end - r.e0, 0.1 * r.e0);                    // and E higher by 14 %
-    if (rest_energy < 0.0) rest_energy = r.e_end;
-    EXPECT_NEAR(r.e_end, rest_energy, 1e-5) << "not the rest point of the first law";
+    EXPECT_GT(r.e_end - r.e0, 0.1 * r.e0);                    // and E higher by 13 %
+    EXPECT_EQ(r.max_limit_rows, 0);
+    EXPECT_EQ(r.max_manipulability_activation, 0.0);
+    if (rest_q.size() == 0) {
+      rest_q = r.q_end;
+      rest_energy = r.e_end;
+    } else {
+      const double dq = (r.q_end - rest_q).lpNorm<Eigen::Infinity>();
+      std::printf("  rest point: max |q - q(the paper's law)| = %.3g rad\n", dq);
+      EXPECT_LT(dq, 1e-3) << "not the rest point of the paper's law";
+      EXPECT_NEAR(r.e_end, rest_energy, 1e-5);
+    }
     if (law.config.energy_tank) {
       EXPECT_EQ(r.blended_steps, 0);
       EXPECT_LT(r.max_rise_with_tank, 0.05 * r.max_rise);

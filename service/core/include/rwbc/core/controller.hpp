@@ -120,7 +120,8 @@ struct ControllerConfig {
   /// unchanged. When it cannot, the level-1/2 task torque is blended towards the unprojected
   /// one (whose Π is the tasks' damping power, ≤ 0), τ = (1 − β) τ_proj + β τ_u, with the
   /// smallest β that keeps T ≥ 0: the hierarchy yields for that step. E + T then never
-  /// increases on the model; with σ = 0 and an empty tank, E itself. That holds for fixed
+  /// increases on the model, up to Π being sampled once per step (4 mJ of a 0.1 J rise at
+  /// 1 kHz); with σ = 0 and an empty tank, E itself. That holds for fixed
   /// goals: while a TCP or torso trajectory runs (or a streamed set-point carries a twist),
   /// Π also carries the power with which the moving set-point drives the robot, a planner's
   /// input, not the projection's; the tank then neither pays nor fills and the law is the
