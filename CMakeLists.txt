@@ -20,7 +20,15 @@ target_compile_options(rwbc_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow
 
 # Paths the tests and tools use to find the shipped configuration.
 set(RWBC_CONFIG_DIR ${CMAKE_CURRENT_SOURCE_DIR}/config)
-set(RWBC_SHARED_DIR ${CMAKE_CURRENT_SOURCE_DIR}/../shared)
+# Third-party URDFs for the model tests live outside this repository, in <shared>/models
+# (SOURCES.md there names each file's origin and licence).
+set(RWBC_SHARED_DIR ${CMAKE_CURRENT_SOURCE_DIR}/../shared
+    CACHE PATH "Folder whose models/ holds the third-party URDFs of the model tests")
+if(RWBC_BUILD_TESTS AND NOT EXISTS ${RWBC_SHARED_DIR}/models/SOURCES.md)
+  message(WARNING "RWBC_SHARED_DIR=${RWBC_SHARED_DIR} has no models/SOURCES.md: the tests on "
+                  "third-party URDFs (SharedModels.*, Models/*, PlantSimIiwa.*) will fail. Pass "
+                  "-DRWBC_SHARED_DIR=<folder that holds models/>.")
+endif()
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 add_subdirectory(idl)
