@@ -153,7 +153,8 @@ EnergyRun RunFromOffsetGoals(const ParameterSet& set, const ControllerConfig& co
     }
     NonlinearEffects(model, sim, state.q, state.v);
     ComputeMassMatrix(model, sim);
-    const double energy = KineticEnergy(sim, state.v) + controller.PotentialEnergy();
+    run.kinetic_end = KineticEnergy(sim, state.v);
+    const double energy = run.kinetic_end + controller.PotentialEnergy();
     if (i == 0) {
       run.e0 = energy;
       e_min = energy;
@@ -161,7 +162,6 @@ EnergyRun RunFromOffsetGoals(const ParameterSet& set, const ControllerConfig& co
     }
     run.max_rise_with_tank = std::max(run.max_rise_with_tank, energy + tank - s_min);
     s_min = std::min(s_min, energy + tank);
-    run.kinetic_end = KineticEnergy(sim, state.v);
     run.tcp_error_end = std::max(command.diagnostics.tcp_position_error[0],
                                  command.diagnostics.tcp_position_error[1]);
     if (energy - e_min > run.max_rise) {
