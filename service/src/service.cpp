@@ -9,7 +9,6 @@
 #include <ctime>
 #include <fstream>
 #include <optional>
-#include <semaphore>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -23,6 +22,7 @@
 #include "rwbc/dds/participant.hpp"
 #include "rwbc/dds/reader.hpp"
 #include "rwbc/dds/topic_name.hpp"
+#include "rwbc/dds/wake_signal.hpp"
 #include "rwbc/dds/writer.hpp"
 #include "rwbc/service/convert.hpp"
 #include "rwbc/service/gaze.hpp"
@@ -176,7 +176,7 @@ class Service::Impl {
         sensor_reader_(participant_, Topic(dds::topics::kPlantSensors), dds::SensorQos(true),
                        [this](const rwbc::SensorState& s) {
                          sensors_.Publish(s);
-                         sensor_signal_.release();
+                         sensor_signal_.Notify();
                        }),
         plant_description_reader_(participant_, Topic(kPlantDescription), dds::LatchedQos(),
                                   plant_description_),
@@ -340,7 +340,7 @@ class Service::Impl {
 
   // Hand-off from DDS threads (declared before the readers that fill them).
   dds::LatestValue<rwbc::SensorState> sensors_;
-  std::counting_semaphore<> sensor_signal_{0};
+  dds::WakeSignal sensor_signal_;
   dds::LatestValue<rwbc::RobotDescription> plant_description_;
   Mailbox<rwbc::ServiceCommand> commands_{kMailboxCapacity};
   Mailbox<rwbc::TcpGoal> tcp_goals_{kMailboxCapacity};
@@ -451,11 +451,7 @@ void Service::Impl::Run(const std::atomic<bool>& stop) {
   rwbc::GainUpdate gains;
 
   while (!stop.load()) {
-    const bool signalled = sensor_signal_.try_acquire_for(kPollPeriod);
-    if (signalled) {
-      while (sensor_signal_.try_acquire()) {
-      }
-    }
+    const bool signalled = sensor_signal_.WaitFor(kPollPeriod);
     if (plant_description_.TryTake(description)) HandleDescription(description);
     // Lifecycle commands first (an ACTIVATE latches the state of the previous sample), then gains
     // and goals, then the step for the newest sample.

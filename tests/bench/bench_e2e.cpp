@@ -8,8 +8,10 @@
 //     <-> a child) of samples of the same types and sizes, measured the same way, before and after
 //     (back to back) and once more with the loop's work around the same DDS path (the pinger busy
 //     between pings for the plant's median apply + step + publish, the echo busy for the
-//     service's median compute before it answers); ratios to both, target <= 1.2. Where the time
-//     goes comes from a tap in this process (best-effort readers of rwbc/plant/sensors and
+//     service's median compute before it answers); ratios to both, target <= 1.2. The headline
+//     run has no third reader, so each writer has one reader, as in the echo; a second run
+//     with the tap follows (a tap makes each writer send every sample twice). Where the time
+//     goes comes from that tap in this process (best-effort readers of rwbc/plant/sensors and
 //     rwbc/plant/command, so no writer waits for it): the writers' DDS source timestamps
 //     (CLOCK_REALTIME, one host) give sensors written -> command written per ACTIVE step;
 //     rwbc/diagnostics names the CPU time of every 100th step (paired per step) and rwbc/status the
@@ -477,10 +479,12 @@ int FastDdsShmMappings(pid_t pid) {
 
 /// Starts the service and the plant (lock-step with \p plant_steps, or real time), activates the
 /// service, and records the loop: until the plant stops (lock-step) or for \p realtime_s seconds.
+/// With \p tapped false there is no tap: the plant's and the service's writers then have one
+/// reader each, as the bare echo's writers do (run.steps stays empty, no samples).
 LoopRun RunLoop(const Options& o, const std::string& dir, bool lockstep, std::uint64_t plant_steps,
-                double realtime_s) {
+                double realtime_s, bool tapped = true) {
   LoopRun run;
-  const std::string tag = lockstep ? "lockstep" : "realtime";
+  const std::string tag = !lockstep ? "realtime" : tapped ? "lockstep" : "lockstep_untapped";
   const std::string stats_file = dir + "/" + tag + "_plant_stats.txt";
   auto fail = [&](const std::string& why) {
     run.failure = why + " (logs in " + dir + ")";
@@ -510,10 +514,13 @@ LoopRun RunLoop(const Options& o, const std::string& dir, bool lockstep, std::ui
     }
     // The tap joins once the plant is stepping (so it cannot be the reader that lets a lock-step
     // plant start before the service's reader has matched).
-    LoopTap tap(participant, static_cast<std::size_t>(plant_steps) + 1);
-    if (!WaitUntil([&] { return tap.Matched() && tap.sensor_samples() > 10; }, 60s) ||
-        !client.alive()) {
-      return fail("the tap did not match the plant and the service");
+    std::optional<LoopTap> tap;
+    if (tapped) {
+      tap.emplace(participant, static_cast<std::size_t>(plant_steps) + 1);
+      if (!WaitUntil([&] { return tap->Matched() && tap->sensor_samples() > 10; }, 60s) ||
+          !client.alive()) {
+        return fail("the tap did not match the plant and the service");
+      }
     }
     if (!client.Send(rwbc::COMMAND_KIND_ACTIVATE) ||
         !client.WaitForMode(rwbc::SERVICE_MODE_ACTIVE, 60s)) {
@@ -554,8 +561,10 @@ LoopRun RunLoop(const Options& o, const std::string& dir, bool lockstep, std::ui
     }
     if (StopFlag().load()) return fail("stopped by a signal");
     std::this_thread::sleep_for(200ms);  // late samples reach the tap
-    run.have_samples = tap.Samples(run.sensor_sample, run.command_sample);
-    run.steps = tap.Records();
+    if (tap) {
+      run.have_samples = tap->Samples(run.sensor_sample, run.command_sample);
+      run.steps = tap->Records();
+    }
     run.diagnostics = client.Diagnostics();
     run.statuses = client.Statuses();
   }
@@ -635,9 +644,43 @@ EchoLoad LoopLoad(const LoopRun& run) {
   return load;
 }
 
-void ReportLockstep(const LoopRun& run, const EchoRun& before, const EchoRun& after,
-                    const EchoRun& loaded, const EchoLoad& load, std::uint64_t steps,
-                    Checks& checks) {
+/// The loop's figures from the plant's stats file (every step of the run).
+Figures PlantLoop(const LoopRun& run) {
+  const auto& s = run.plant_stats;
+  return {static_cast<std::size_t>(std::max(0.0, Stat(s, "round_trip_samples"))),
+          Stat(s, "round_trip_median_s"), Stat(s, "round_trip_p99_s"),
+          Stat(s, "round_trip_p999_s")};
+}
+
+/// What must hold for any lock-step run, from the plant's and the service's own reports.
+void CheckLockstepRun(const LoopRun& run, std::uint64_t steps, const std::string& what,
+                      Checks& checks) {
+  const auto& s = run.plant_stats;
+  // Step 0 may time out: the plant starts once its endpoints matched the service's, and the
+  // service's reader can match a moment later (plant_node.hpp, "Lock-step start").
+  const std::vector<std::uint64_t> timed_out = TimedOutSteps(run.plant_log);
+  const bool only_step0 =
+      std::all_of(timed_out.begin(), timed_out.end(), [](std::uint64_t k) { return k == 0; });
+  const double timeouts = Stat(s, "lockstep_timeouts");
+  checks.Expect(run.plant_exit == 0 && Stat(s, "steps") == static_cast<double>(steps),
+                what + ": the plant ran all " + std::to_string(steps) + " steps and exited 0");
+  checks.Expect(timeouts >= 0.0 && timeouts <= 1.0 && only_step0 &&
+                    static_cast<double>(timed_out.size()) == timeouts &&
+                    Stat(s, "rejected_commands") == 0.0,
+                what + ": every step after step 0 answered (no timeout, no rejected command)");
+  checks.Expect(Stat(s, "round_trip_samples") == static_cast<double>(steps) - timeouts,
+                what + ": the plant timed every answered step");
+  const auto last = LastStatusIn(run.statuses, rwbc::SERVICE_MODE_ACTIVE, 0);
+  checks.Expect(last && last->loop().steps() > 0 && last->loop().sensor_samples_missed() == 0,
+                what + ": the service computed steps and missed no sensor sample");
+  checks.Expect(CountFaults(run.statuses, run.active_ns, run.end_ns) == 0,
+                what + ": the service stayed ACTIVE (no FAULT) until the plant finished");
+}
+
+/// \p untapped: the same lock-step run without the tap (the headline loop); \p run: with it.
+void ReportLockstep(const LoopRun& untapped, const LoopRun& run, const EchoRun& before,
+                    const EchoRun& after, const EchoRun& loaded, const EchoLoad& load,
+                    std::uint64_t steps, Checks& checks) {
   std::vector<double> tap_active;
   std::vector<double> service_side;  // sensor write -> command write (source timestamps)
   std::map<std::uint64_t, double> service_side_of_step;
@@ -673,11 +716,10 @@ void ReportLockstep(const LoopRun& run, const EchoRun& before, const EchoRun& af
   std::vector<double> bare_woken = before.woken_s;
   bare_woken.insert(bare_woken.end(), after.woken_s.begin(), after.woken_s.end());
   const auto& s = run.plant_stats;
-  const Figures loop{static_cast<std::size_t>(std::max(0.0, Stat(s, "round_trip_samples"))),
-                     Stat(s, "round_trip_median_s"), Stat(s, "round_trip_p99_s"),
-                     Stat(s, "round_trip_p999_s")};
+  const Figures loop = PlantLoop(untapped);
+  const Figures loop_tapped = PlantLoop(run);
   const Figures bare = Percentiles(bare_woken);
-  const double braked = Stat(s, "braked_steps");
+  const double braked = Stat(untapped.plant_stats, "braked_steps");
 
   std::printf("\n== lock-step: %llu plant steps, service ACTIVE ==\n",
               static_cast<unsigned long long>(steps));
@@ -709,7 +751,13 @@ void ReportLockstep(const LoopRun& run, const EchoRun& before, const EchoRun& af
               Ratio(loop.median, bare_loaded.median), Ratio(loop.p99, bare_loaded.p99));
   std::printf(
       "  (the plant's figure covers every step: %.0f braked steps before ACTIVE, %.2f %%)\n",
-      braked, 100.0 * braked / std::max(1.0, Stat(s, "steps")));
+      braked, 100.0 * braked / std::max(1.0, Stat(untapped.plant_stats, "steps")));
+  std::printf(
+      "  the same run again with the tap, a third process reading both topics (each writer\n"
+      "  then sends every sample twice; the rows below come from this run):\n");
+  Row("loop with the tap (the plant's figure)", loop_tapped);
+  std::printf("  %-50s %12.2f %12.2f\n", "ratio loop with the tap / bare echo",
+              Ratio(loop_tapped.median, bare.median), Ratio(loop_tapped.p99, bare.p99));
   std::printf("  where the time goes, ACTIVE steps (writers' source timestamps):\n");
   Row("sensor write -> command write (service side)", Percentiles(service_side));
   Row("  minus compute, same step (diagnostics steps)", Percentiles(service_minus_compute));
@@ -731,28 +779,11 @@ void ReportLockstep(const LoopRun& run, const EchoRun& before, const EchoRun& af
       static_cast<unsigned long long>(sensors_seen), static_cast<unsigned long long>(steps),
       static_cast<unsigned long long>(braking_answers),
       static_cast<unsigned long long>(torque_answers), static_cast<unsigned long long>(duplicates));
-  const auto last = LastStatusIn(run.statuses, rwbc::SERVICE_MODE_ACTIVE, 0);
-  // Step 0 may time out: the plant starts once its endpoints matched the service's, and the
-  // service's reader can match a moment later (plant_node.hpp, "Lock-step start").
-  const std::vector<std::uint64_t> timed_out = TimedOutSteps(run.plant_log);
-  const bool only_step0 =
-      std::all_of(timed_out.begin(), timed_out.end(), [](std::uint64_t k) { return k == 0; });
-  const double timeouts = Stat(s, "lockstep_timeouts");
-  checks.Expect(run.plant_exit == 0 && Stat(s, "steps") == static_cast<double>(steps),
-                "lock-step plant ran all " + std::to_string(steps) + " steps and exited 0");
-  checks.Expect(timeouts >= 0.0 && timeouts <= 1.0 && only_step0 &&
-                    static_cast<double>(timed_out.size()) == timeouts &&
-                    Stat(s, "rejected_commands") == 0.0,
-                "lock-step: every step after step 0 answered (no timeout, no rejected command)");
-  checks.Expect(Stat(s, "round_trip_samples") == static_cast<double>(steps) - timeouts,
-                "lock-step: the plant timed every answered step");
+  CheckLockstepRun(untapped, steps, "lock-step", checks);
+  CheckLockstepRun(run, steps, "lock-step with the tap", checks);
   checks.Expect(torque_answers > steps / 2,
-                "lock-step: the tap saw torque commands for most steps");
-  checks.Expect(last && last->loop().steps() > 0 && last->loop().sensor_samples_missed() == 0,
-                "lock-step: the service computed steps and missed no sensor sample");
-  checks.Expect(CountFaults(run.statuses, run.active_ns, run.end_ns) == 0,
-                "lock-step: the service stayed ACTIVE (no FAULT) until the plant finished");
-  checks.Expect(!compute.empty(), "lock-step: diagnostics named ACTIVE steps");
+                "lock-step with the tap: the tap saw torque commands for most steps");
+  checks.Expect(!compute.empty(), "lock-step with the tap: diagnostics named ACTIVE steps");
   std::printf("  Fast DDS files in /dev/shm mapped once ACTIVE: service %d, plant %d (%s)\n",
               run.service_shm_maps, run.plant_shm_maps, ProfileLabel().c_str());
   const bool shm = ShmProfileSelected();
@@ -993,10 +1024,13 @@ int main(int argc, char** argv) {
       const EchoRun before =
           BareEchoRun(o.domain, self, dir + "/echo_before.log", kEchoTopics,
                       MakeSensors(kJoints, kWheels), kJoints, kWheels, o.echo_samples);
+      const LoopRun untapped = RunLoop(o, dir, /*lockstep=*/true, o.steps, 0.0, /*tapped=*/false);
       const LoopRun run = RunLoop(o, dir, /*lockstep=*/true, o.steps, 0.0);
-      if (!before.ok || !run.ok) {
+      if (!before.ok || !untapped.ok || !run.ok) {
         std::fprintf(stderr, "bench_e2e: lock-step run failed: %s\n",
-                     run.ok ? "bare echo (before)" : run.failure.c_str());
+                     !before.ok     ? "bare echo (before)"
+                     : !untapped.ok ? untapped.failure.c_str()
+                                    : run.failure.c_str());
         return 1;
       }
       // The second echo with the plant's own sample and the service's command sizes.
@@ -1026,7 +1060,7 @@ int main(int argc, char** argv) {
           "(service) / %u B (echo after) / %u B (echo before)\n",
           Bytes(ping), Bytes(synthetic_s), Bytes(answer), Bytes(synthetic_c),
           Bytes(synthetic_before));
-      ReportLockstep(run, before, after, loaded, load, o.steps, checks);
+      ReportLockstep(untapped, run, before, after, loaded, load, o.steps, checks);
       checks.Expect(run.have_samples && Bytes(ping) == Bytes(synthetic_s) &&
                         Bytes(answer) == Bytes(synthetic_before),
                     "the echo's samples have the sizes of the plant's and the service's");

@@ -5,7 +5,8 @@ add_executable(test_dds
   test_pubsub.cpp
   test_serialization.cpp
   test_shm_cleanup.cpp
-  test_topic_name.cpp)
+  test_topic_name.cpp
+  test_wake_signal.cpp)
 target_link_libraries(test_dds PRIVATE rwbc::dds GTest::gtest_main rwbc::warnings)
 target_compile_definitions(test_dds PRIVATE ${RWBC_TEST_DEFINITIONS})
 # Each test process gets its own DDS domains (see test_domain.hpp); tests in one process run in
