@@ -143,7 +143,7 @@ ServiceConfig LoadServiceConfig(const std::string& path) {
   const Node root{LoadYaml(path), &path, ""};
   RejectUnknownKeys(
       root, {"robot_namespace", "domain", "urdf", "model", "collision", "controller", "rates",
-             "watchdog", "goals", "ramps", "gaze", "obstacles", "hierarchy"});
+             "watchdog", "goals", "ramps", "gaze", "obstacles", "hierarchy", "control_thread"});
   const std::filesystem::path base = std::filesystem::path(path).parent_path();
   config.urdf_path = ReadPath(root, "urdf", base);
   config.model_path = ReadPath(root, "model", base);
@@ -173,6 +173,18 @@ ServiceConfig LoadServiceConfig(const std::string& path) {
     ReadPositive(w, "timeout_ms", ms);
     config.watchdog_timeout_s = ms * 1e-3;
     ReadBool(w, "resume_on_recovery", config.resume_on_recovery);
+  }
+  if (root.Has("control_thread")) {
+    const Node t = root.Key("control_thread");
+    RejectUnknownKeys(t, {"priority"});
+    if (t.Has("priority")) {
+      const Node n = t.Key("priority");
+      const double p = Number(n);
+      if (p < 0 || p > 99 || p != std::floor(p)) {
+        Fail(n, "expected an integer in [0, 99] (0: the default scheduler)");
+      }
+      config.control_thread_priority = static_cast<int>(p);
+    }
   }
   if (root.Has("ramps")) {
     const Node r = root.Key("ramps");

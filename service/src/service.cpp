@@ -1,5 +1,7 @@
 #include "rwbc/service/service.hpp"
 
+#include <pthread.h>
+#include <sched.h>
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
@@ -11,6 +13,7 @@
 #include <optional>
 #include <sstream>
 #include <string>
+#include <system_error>
 #include <vector>
 
 #include "rwbc/config/robot_config.hpp"
@@ -81,6 +84,17 @@ double ThreadCpuSeconds() {
   timespec ts{};
   clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
   return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+/// Names the calling thread "rwbc-control" (as `top -H` and /proc show it) and, for a priority
+/// above 0, moves it to SCHED_FIFO with that priority. \return "" or why the priority was refused.
+std::string ConfigureControlThread(int priority) {
+  pthread_setname_np(pthread_self(), "rwbc-control");
+  if (priority <= 0) return "";
+  sched_param param{};
+  param.sched_priority = priority;
+  const int rc = pthread_setschedparam(pthread_self(), SCHED_FIFO, &param);
+  return rc == 0 ? "" : std::system_category().message(rc);
 }
 
 std::uint64_t RealtimeNs() {
@@ -436,6 +450,15 @@ class Service::Impl {
 // ----------------------------------------------------------------------------------- loop
 
 void Service::Impl::Run(const std::atomic<bool>& stop) {
+  const int priority = config_.control_thread_priority;
+  if (const std::string why = ConfigureControlThread(priority); !why.empty()) {
+    spdlog::warn(
+        "control_thread.priority {}: SCHED_FIFO refused ({}); the control thread runs at the "
+        "default scheduler",
+        priority, why);
+  } else if (priority > 0) {
+    spdlog::info("control thread: SCHED_FIFO, priority {}", priority);
+  }
   PublishDescription();
   PublishGainStatus(0, true, "start-up values from " + config_.controller_path);
   PublishStatus();

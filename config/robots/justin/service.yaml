@@ -19,6 +19,12 @@ watchdog:
   timeout_ms: 30           # no sensor sample for this long -> FAULT (stop commanding)
   resume_on_recovery: false  # false: re-latch and wait for ACTIVATE when sensors return
 
+control_thread:
+  # SCHED_FIFO priority of the thread that runs one control step per sensor sample (1..99; 0: the
+  # default scheduler). It needs CAP_SYS_NICE or an RLIMIT_RTPRIO that high; without either the
+  # service logs a warning and runs at the default scheduler.
+  priority: 50
+
 ramps:
   mode_s: 0.5              # Cartesian/posture stiffness into / out of GRAVITY_COMPENSATION
   task_s: 0.2              # task weight on ENABLE_TASK / DISABLE_TASK

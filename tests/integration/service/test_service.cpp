@@ -1,6 +1,8 @@
 // rwbc-service against the real rwbc-plant (lock-step), both as child processes, over DDS on
 // loopback with a domain of its own per test. Every wait is on a condition with a timeout.
 #include <gtest/gtest.h>
+#include <pthread.h>
+#include <sched.h>
 #include <signal.h>
 
 #include <chrono>
@@ -9,8 +11,12 @@
 #include <filesystem>
 #include <limits>
 #include <memory>
+#include <optional>
 #include <set>
+#include <sstream>
 #include <string>
+#include <thread>
+#include <vector>
 
 #include "service_fixture.hpp"
 
@@ -670,6 +676,89 @@ TEST_F(ServiceTest, GazeGoalPointsTheHead) {
   const rwbc::GoalStatus accepted = c.WaitForGoal(13, {rwbc::GOAL_STATE_ACCEPTED}, kLong);
   EXPECT_NE(accepted.reason().to_string().find("outside the neck's range"), std::string::npos)
       << accepted.reason();
+}
+
+/// Scheduling of the thread named \p name in process \p pid, from /proc/<pid>/task/*/stat
+/// (fields 40 rt_priority and 41 policy); nullopt if no thread has that name.
+struct ThreadScheduling {
+  int policy{-1};
+  int priority{-1};
+};
+std::optional<ThreadScheduling> SchedulingOfThread(pid_t pid, const std::string& name) {
+  const std::filesystem::path tasks = "/proc/" + std::to_string(pid) + "/task";
+  std::error_code ec;
+  for (const auto& task : std::filesystem::directory_iterator(tasks, ec)) {
+    std::string comm = ReadFile((task.path() / "comm").string());
+    while (!comm.empty() && comm.back() == '\n') comm.pop_back();
+    if (comm != name) continue;
+    const std::string stat = ReadFile((task.path() / "stat").string());
+    const auto close = stat.rfind(')');  // the name in parentheses may hold spaces
+    if (close == std::string::npos) return std::nullopt;
+    std::istringstream fields(stat.substr(close + 2));
+    std::vector<std::string> f;
+    for (std::string x; fields >> x;) f.push_back(x);
+    if (f.size() < 39) return std::nullopt;
+    return ThreadScheduling{std::stoi(f[41 - 3]), std::stoi(f[40 - 3])};
+  }
+  return std::nullopt;
+}
+
+// The shipped service.yaml asks for SCHED_FIFO 50 on the control thread: granted where this
+// host lets a process raise it (root here), else a warning and the default scheduler.
+TEST_F(ServiceTest, ControlThreadRunsAtTheConfiguredFifoPriority) {
+  Start(1);
+  ChildProcess& service = processes_->StartService("", "service");
+  RobotClient& c = Client("");
+  ASSERT_TRUE(c.WaitFor([](const Observed& o) { return o.have_status; }, kLong))
+      << processes_->Log("service");
+  // May this host grant it? The same request from a thread of this test process.
+  int granted = -1;
+  std::thread probe([&] {
+    sched_param param{};
+    param.sched_priority = 50;
+    granted = pthread_setschedparam(pthread_self(), SCHED_FIFO, &param);
+  });
+  probe.join();
+  const std::optional<ThreadScheduling> s = SchedulingOfThread(service.pid(), "rwbc-control");
+  ASSERT_TRUE(s.has_value()) << "no thread named rwbc-control in the service";
+  std::printf("control thread: policy %d, rt_priority %d (this host %s SCHED_FIFO)\n", s->policy,
+              s->priority, granted == 0 ? "grants" : "refuses");
+  if (granted == 0) {
+    EXPECT_EQ(s->policy, SCHED_FIFO);
+    EXPECT_EQ(s->priority, 50);
+    EXPECT_NE(processes_->Log("service").find("SCHED_FIFO, priority 50"), std::string::npos)
+        << processes_->Log("service");
+  } else {
+    EXPECT_EQ(s->policy, SCHED_OTHER);
+    EXPECT_NE(processes_->Log("service").find("control_thread.priority 50: SCHED_FIFO refused"),
+              std::string::npos)
+        << processes_->Log("service");
+  }
+}
+
+// Without the right to raise the priority (CAP_SYS_NICE dropped from the bounding set with
+// util-linux's setpriv, RLIMIT_RTPRIO 0): a warning naming the key, and the service runs on at
+// the default scheduler and still answers an ACTIVATE with the plant.
+TEST_F(ServiceTest, ControlThreadPriorityRefusedWarnsAndTheServiceRunsOn) {
+  if (!std::filesystem::exists("/usr/bin/setpriv")) GTEST_SKIP() << "no /usr/bin/setpriv";
+  Start(2);
+  TempDir dir;
+  ChildProcess service("/usr/bin/setpriv",
+                       {"--bounding-set", "-sys_nice", RWBC_SERVICE_EXE, "--domain",
+                        std::to_string(domain_), "--watchdog-ms", "500"},
+                       dir.File("service.out"), dir.File("service.err"));
+  processes_->StartPlant("", "plant");
+  RobotClient& c = Client("");
+  ASSERT_TRUE(c.Activate()) << ReadFile(dir.File("service.err"));
+  const std::optional<ThreadScheduling> s = SchedulingOfThread(service.pid(), "rwbc-control");
+  ASSERT_TRUE(s.has_value()) << "no thread named rwbc-control in the service";
+  EXPECT_EQ(s->policy, SCHED_OTHER);
+  const std::string log = ReadFile(dir.File("service.err"));
+  EXPECT_NE(log.find("control_thread.priority 50: SCHED_FIFO refused (Operation not permitted)"),
+            std::string::npos)
+      << log;
+  EXPECT_TRUE(c.WaitForDiagnostics([](const rwbc::Diagnostics&) { return true; }, kLong))
+      << "the service computes steps (rwbc/diagnostics) at the default scheduler";
 }
 
 TEST(ServiceProcess, BadConfigExitsNonZeroWithTheReason) {

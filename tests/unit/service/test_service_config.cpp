@@ -127,6 +127,33 @@ TEST(ServiceConfig, HierarchySection) {
   }
 }
 
+TEST(ServiceConfig, ControlThreadPriority) {
+  EXPECT_EQ(LoadServiceConfig(kDir + "/service.yaml").control_thread_priority, 50);
+  {
+    TempServiceYaml y("");
+    EXPECT_EQ(LoadServiceConfig(y.path()).control_thread_priority, 0)
+        << "without the key: the default scheduler";
+  }
+  {
+    TempServiceYaml y("control_thread: {priority: 0}\n");
+    EXPECT_EQ(LoadServiceConfig(y.path()).control_thread_priority, 0);
+  }
+  {
+    TempServiceYaml y("control_thread: {priority: 99}\n");
+    EXPECT_EQ(LoadServiceConfig(y.path()).control_thread_priority, 99);
+  }
+  for (const char* bad : {"100", "-1", "12.5", "high"}) {
+    TempServiceYaml y(std::string("control_thread: {priority: ") + bad + "}\n");
+    const std::string e = ErrorOf([&] { LoadServiceConfig(y.path()); });
+    EXPECT_NE(e.find(std::string("control_thread.priority = ") + bad), std::string::npos) << e;
+  }
+  {
+    TempServiceYaml y("control_thread: {prio: 10}\n");
+    EXPECT_NE(ErrorOf([&] { LoadServiceConfig(y.path()); }).find("control_thread.prio"),
+              std::string::npos);
+  }
+}
+
 TEST(ServiceConfig, MissingRobotFileIsNamed) {
   const std::string path =
       (std::filesystem::temp_directory_path() / "rwbc_bad_paths.yaml").string();

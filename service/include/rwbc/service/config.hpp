@@ -70,9 +70,12 @@ struct ServiceConfig {
   double status_rate_hz{2.0};        ///< periodic rwbc/status (it is also sent on every change)
   double watchdog_timeout_s{0.03};   ///< no sensor sample for this long → FAULT
   bool resume_on_recovery{false};    ///< after a watchdog fault: ACTIVE again when sensors return
-  double mode_ramp_s{0.5};           ///< stiffness ramp into / out of GRAVITY_COMPENSATION, s
-  double task_ramp_s{0.2};           ///< weight ramp of ENABLE_TASK / DISABLE_TASK, s
-  double max_gain_ramp_s{30.0};      ///< longest GainUpdate.ramp_time_s accepted
+  /// SCHED_FIFO priority of the control thread, 1..99; 0 keeps the default scheduler. When the
+  /// process may not raise it (no CAP_SYS_NICE, no RLIMIT_RTPRIO), the service warns and runs on.
+  int control_thread_priority{0};
+  double mode_ramp_s{0.5};       ///< stiffness ramp into / out of GRAVITY_COMPENSATION, s
+  double task_ramp_s{0.2};       ///< weight ramp of ENABLE_TASK / DISABLE_TASK, s
+  double max_gain_ramp_s{30.0};  ///< longest GainUpdate.ramp_time_s accepted
   GoalLimits goals;
   GazeConfig gaze;
   bool use_plant_obstacles{true};  ///< merge rwbc/plant/obstacles (ToF) with rwbc/obstacles
