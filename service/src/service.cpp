@@ -88,6 +88,10 @@ double ThreadCpuSeconds() {
 
 /// Names the calling thread "rwbc-control" (as `top -H` and /proc show it) and, for a priority
 /// above 0, moves it to SCHED_FIFO with that priority. \return "" or why the priority was refused.
+/// Threads it starts later inherit the policy: the service starts none, but Fast DDS starts its
+/// log thread on its first log entry, possibly from this thread (that thread sleeps between
+/// entries). The thread shares short critical sections with DDS threads (mailboxes, the wake
+/// signal, Fast DDS's writer mutexes), none with priority inheritance.
 std::string ConfigureControlThread(int priority) {
   pthread_setname_np(pthread_self(), "rwbc-control");
   if (priority <= 0) return "";

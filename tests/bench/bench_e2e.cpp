@@ -736,7 +736,7 @@ void ReportLockstep(const LoopRun& untapped, const LoopRun& run, const EchoRun& 
   // separate samples: an estimate).
   if (!compute.empty()) {
     const double compute_median = Percentiles(compute).median;
-    std::printf("  %-50s %12.2f %12s   (compute median %.1f us)\n",
+    std::printf("  %-50s %12.2f %12s   (compute median %.1f us, run with the tap)\n",
                 "floor of that ratio: (echo + compute) / echo",
                 Ratio(bare.median + compute_median, bare.median), "", 1e6 * compute_median);
   }
@@ -744,7 +744,7 @@ void ReportLockstep(const LoopRun& untapped, const LoopRun& run, const EchoRun& 
   std::printf(
       "  the echo with the loop's work (pinger busy %.1f us between pings, echo busy %.1f us\n"
       "  before answering: the plant's median apply + step + publish, the service's median\n"
-      "  compute):\n",
+      "  compute, both from the run with the tap):\n",
       1e6 * load.ping_gap_s, 1e6 * load.echo_work_s);
   Row("bare Fast DDS echo with the loop's work", bare_loaded);
   std::printf("  %-50s %12.2f %12.2f   target <= 1.2\n", "ratio loop / that echo",
@@ -770,9 +770,9 @@ void ReportLockstep(const LoopRun& untapped, const LoopRun& run, const EchoRun& 
   Row("bare Fast DDS echo, listener arrival, both", Percentiles(bare_listener));
   std::printf(
       "  plant: %g steps in %.2f s wall (real-time factor %.2f), %g lock-step timeouts, "
-      "%g commands rejected, %g braked steps\n",
+      "%g commands rejected, %g braked steps (the run with the tap)\n",
       Stat(s, "steps"), Stat(s, "wall_time_s"), Stat(s, "real_time_factor"),
-      Stat(s, "lockstep_timeouts"), Stat(s, "rejected_commands"), braked);
+      Stat(s, "lockstep_timeouts"), Stat(s, "rejected_commands"), Stat(s, "braked_steps"));
   std::printf(
       "  tap: %llu of %llu sensor samples seen; answers seen: %llu braking (before "
       "ACTIVE), %llu torque, %llu duplicates\n",
@@ -784,13 +784,17 @@ void ReportLockstep(const LoopRun& untapped, const LoopRun& run, const EchoRun& 
   checks.Expect(torque_answers > steps / 2,
                 "lock-step with the tap: the tap saw torque commands for most steps");
   checks.Expect(!compute.empty(), "lock-step with the tap: diagnostics named ACTIVE steps");
-  std::printf("  Fast DDS files in /dev/shm mapped once ACTIVE: service %d, plant %d (%s)\n",
-              run.service_shm_maps, run.plant_shm_maps, ProfileLabel().c_str());
   const bool shm = ShmProfileSelected();
-  checks.Expect(run.service_shm_maps >= 0 && run.plant_shm_maps >= 0 &&
-                    (run.service_shm_maps > 0) == shm && (run.plant_shm_maps > 0) == shm,
-                shm ? "lock-step: service and plant used shared memory (loopback-shm.xml)"
-                    : "lock-step: service and plant mapped nothing from /dev/shm (loopback.xml)");
+  for (const auto& [r, what] : {std::pair<const LoopRun*, const char*>{&untapped, "lock-step"},
+                                {&run, "lock-step with the tap"}}) {
+    std::printf("  %s: Fast DDS files in /dev/shm mapped once ACTIVE: service %d, plant %d (%s)\n",
+                what, r->service_shm_maps, r->plant_shm_maps, ProfileLabel().c_str());
+    checks.Expect(r->service_shm_maps >= 0 && r->plant_shm_maps >= 0 &&
+                      (r->service_shm_maps > 0) == shm && (r->plant_shm_maps > 0) == shm,
+                  std::string(what) +
+                      (shm ? ": service and plant used shared memory (loopback-shm.xml)"
+                           : ": service and plant mapped nothing from /dev/shm (loopback.xml)"));
+  }
 }
 
 void ReportRealtime(const LoopRun& run, double seconds, Checks& checks) {

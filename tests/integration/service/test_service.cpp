@@ -4,6 +4,8 @@
 #include <pthread.h>
 #include <sched.h>
 #include <signal.h>
+#include <sys/resource.h>
+#include <unistd.h>
 
 #include <chrono>
 #include <cmath>
@@ -736,16 +738,29 @@ TEST_F(ServiceTest, ControlThreadRunsAtTheConfiguredFifoPriority) {
   }
 }
 
-// Without the right to raise the priority (CAP_SYS_NICE dropped from the bounding set with
-// util-linux's setpriv, RLIMIT_RTPRIO 0): a warning naming the key, and the service runs on at
-// the default scheduler and still answers an ACTIVATE with the plant.
+// Without the right to raise the priority (root with CAP_SYS_NICE dropped from the bounding and
+// inheritable sets by util-linux's setpriv, and a soft RLIMIT_RTPRIO of 0): a warning naming the
+// key, and the service runs on at the default scheduler and still answers an ACTIVATE.
 TEST_F(ServiceTest, ControlThreadPriorityRefusedWarnsAndTheServiceRunsOn) {
   if (!std::filesystem::exists("/usr/bin/setpriv")) GTEST_SKIP() << "no /usr/bin/setpriv";
+  // Dropping a capability from the bounding set needs CAP_SETPCAP: root. Elsewhere the service
+  // has no CAP_SYS_NICE anyway, and ControlThreadRunsAtTheConfiguredFifoPriority checks the
+  // refusal.
+  if (::geteuid() != 0) GTEST_SKIP() << "not root";
+  rlimit rtprio{};
+  ASSERT_EQ(::getrlimit(RLIMIT_RTPRIO, &rtprio), 0);
+  const rlimit saved = rtprio;
+  rtprio.rlim_cur = 0;  // lowering the soft limit needs no privilege; the child inherits it
+  ASSERT_EQ(::setrlimit(RLIMIT_RTPRIO, &rtprio), 0);
+  struct Restore {
+    rlimit limit;
+    ~Restore() { ::setrlimit(RLIMIT_RTPRIO, &limit); }
+  } restore{saved};
   Start(2);
   TempDir dir;
   ChildProcess service("/usr/bin/setpriv",
-                       {"--bounding-set", "-sys_nice", RWBC_SERVICE_EXE, "--domain",
-                        std::to_string(domain_), "--watchdog-ms", "500"},
+                       {"--bounding-set", "-sys_nice", "--inh-caps", "-sys_nice", RWBC_SERVICE_EXE,
+                        "--domain", std::to_string(domain_), "--watchdog-ms", "500"},
                        dir.File("service.out"), dir.File("service.err"));
   processes_->StartPlant("", "plant");
   RobotClient& c = Client("");
