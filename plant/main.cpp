@@ -63,6 +63,8 @@ void WriteStats(const rwbc::plant::RunStats& s, const std::string& path) {
       << "rejected_commands " << s.rejected_commands << "\n"
       << "lockstep_timeouts " << s.lockstep_timeouts << "\n"
       << "realtime_overruns " << s.realtime_overruns << "\n"
+      << "realtime_judged_steps " << s.realtime_judged_steps << "\n"
+      << "realtime_in_time_steps " << s.realtime_in_time_steps << "\n"
       << "round_trip_samples " << s.round_trip_s.size() << "\n"
       << "round_trip_median_s " << Percentile(s.round_trip_s, 0.5) << "\n"
       << "round_trip_p99_s " << Percentile(s.round_trip_s, 0.99) << "\n"

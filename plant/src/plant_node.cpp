@@ -306,6 +306,10 @@ RunStats RunPlant(plant_sim::PlantSim& sim, const PlantProcessConfig& config,
       }
     } else {
       have_command = commands.TryTake(command) || have_command;
+      if (have_command && k > 0) {
+        ++stats.realtime_judged_steps;
+        if (command.step() + 1 == k || command.step() == k) ++stats.realtime_in_time_steps;
+      }
       if (have_command) {
         const bool is_new = commands.taken_sequence() != last_counted_command;
         if (command.step() > k) {

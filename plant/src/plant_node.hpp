@@ -56,6 +56,11 @@ struct RunStats {
   std::uint64_t rejected_commands{0};
   std::uint64_t lockstep_timeouts{0};
   std::uint64_t realtime_overruns{0};  ///< real-time ticks skipped after a stall
+  /// Real time: steps k ≥ 1 once a first command has arrived, and of those the steps whose
+  /// newest command, taken right after sensors k were written, answered sensors k − 1 (or k):
+  /// answered in time.
+  std::uint64_t realtime_judged_steps{0};
+  std::uint64_t realtime_in_time_steps{0};
   /// Lock-step: wall time from writing sensors k to holding command k, s (the DDS round trip
   /// plant → commander → plant, commander's work included). At most the last 2^20 samples.
   std::vector<double> round_trip_s;

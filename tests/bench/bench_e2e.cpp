@@ -17,7 +17,9 @@
 //     rwbc/diagnostics names the CPU time of every 100th step (paired per step) and rwbc/status the
 //     median and p99 of the last 1024.
 //  2. Real time (--realtime S): rwbc-plant at 1 kHz wall clock + rwbc-service, S seconds after
-//     ACTIVE. Per plant step k: in time if command k was there before the plant wrote sensors k+1
+//     ACTIVE, twice: first without the tap, judged by the plant's own count (its --stats-file:
+//     steps whose newest command, taken right after sensors k were written, answers k - 1), then
+//     with it. Per plant step k: in time if command k was there before the plant wrote sensors k+1
 //     (right after that write it takes the newest command), bounded below by the tap's arrival
 //     (a third process) and above by the service's write; missed if no command answers k (the
 //     service answers the newest sample only). Plant braking steps (SensorState.braking), compute
@@ -484,7 +486,8 @@ int FastDdsShmMappings(pid_t pid) {
 LoopRun RunLoop(const Options& o, const std::string& dir, bool lockstep, std::uint64_t plant_steps,
                 double realtime_s, bool tapped = true) {
   LoopRun run;
-  const std::string tag = !lockstep ? "realtime" : tapped ? "lockstep" : "lockstep_untapped";
+  const std::string tag =
+      std::string(lockstep ? "lockstep" : "realtime") + (tapped ? "" : "_untapped");
   const std::string stats_file = dir + "/" + tag + "_plant_stats.txt";
   auto fail = [&](const std::string& why) {
     run.failure = why + " (logs in " + dir + ")";
@@ -797,6 +800,38 @@ void ReportLockstep(const LoopRun& untapped, const LoopRun& run, const EchoRun& 
   }
 }
 
+/// The plant's own count of steps answered in time (real time, whole run).
+void PrintPlantInTime(const std::map<std::string, double>& s) {
+  const double judged = Stat(s, "realtime_judged_steps");
+  const double in_time = Stat(s, "realtime_in_time_steps");
+  std::printf(
+      "  the plant's own count (whole run from the first command, start and stop included):\n"
+      "  command k-1 in hand when the plant wrote sensors k:  %8.0f of %.0f  %6.2f %%\n",
+      in_time, judged, judged > 0 ? 100.0 * in_time / judged : 0.0);
+}
+
+/// The real-time run without the tap (each writer has one reader): the plant's own count and
+/// the service's report.
+void ReportRealtimeUntapped(const LoopRun& run, double seconds, Checks& checks) {
+  const auto& s = run.plant_stats;
+  std::printf("\n== real time without the tap: plant at 1 kHz wall clock, %.0f s after ACTIVE ==\n",
+              seconds);
+  PrintPlantInTime(s);
+  PrintStatusWindow("compute, rwbc/status window at the end",
+                    LastStatusIn(run.statuses, rwbc::SERVICE_MODE_ACTIVE, 0));
+  std::printf(
+      "  watchdog FAULTs after ACTIVE: %zu, re-activations: %zu; plant: %g braked steps, %g "
+      "real-time overruns (stalls > 20 ms), %g rejected\n",
+      CountFaults(run.statuses, run.active_ns, run.end_ns), run.reactivations,
+      Stat(s, "braked_steps"), Stat(s, "realtime_overruns"), Stat(s, "rejected_commands"));
+  checks.Expect(run.plant_exit == 0,
+                "real time without the tap: the plant stopped cleanly on SIGTERM");
+  checks.Expect(Stat(s, "realtime_judged_steps") > 0.0,
+                "real time without the tap: the plant received commands and judged steps");
+  checks.Expect(Stat(s, "rejected_commands") == 0.0,
+                "real time without the tap: the plant rejected no command");
+}
+
 void ReportRealtime(const LoopRun& run, double seconds, Checks& checks) {
   // Steps whose sensor sample the plant wrote inside the window.
   std::uint64_t first = 0;
@@ -908,6 +943,7 @@ void ReportRealtime(const LoopRun& run, double seconds, Checks& checks) {
       "braked, %g real-time overruns (stalls > 20 ms), %g rejected\n",
       Stat(s, "steps"), Stat(s, "wall_time_s"), Stat(s, "real_time_factor"),
       Stat(s, "braked_steps"), Stat(s, "realtime_overruns"), Stat(s, "rejected_commands"));
+  PrintPlantInTime(s);
   checks.Expect(run.plant_exit == 0, "real time: the plant stopped cleanly on SIGTERM");
   checks.Expect(plant_steps > 0 && sensors_seen > 0, "real time: the plant stepped and published");
   checks.Expect(in_time + late > 0 && braking_answers < in_time + late,
@@ -1071,6 +1107,13 @@ int main(int argc, char** argv) {
     }
     if (o.realtime_s > 0) {
       const auto plant_steps = static_cast<std::uint64_t>((o.realtime_s + 120.0) * 1000.0);
+      const LoopRun untapped =
+          RunLoop(o, dir, /*lockstep=*/false, plant_steps, o.realtime_s, /*tapped=*/false);
+      if (!untapped.ok) {
+        std::fprintf(stderr, "bench_e2e: real-time run failed: %s\n", untapped.failure.c_str());
+        return 1;
+      }
+      ReportRealtimeUntapped(untapped, o.realtime_s, checks);
       const LoopRun run = RunLoop(o, dir, /*lockstep=*/false, plant_steps, o.realtime_s);
       if (!run.ok) {
         std::fprintf(stderr, "bench_e2e: real-time run failed: %s\n", run.failure.c_str());

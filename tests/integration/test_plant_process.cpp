@@ -159,7 +159,8 @@ TEST_F(PlantProcess, LockStepDeliversOneSamplePerCommandOver10000Steps) {
 
 TEST_F(PlantProcess, RealTimeBrakesWithin50msWhenCommandsStop) {
   const std::uint32_t domain = IntegrationDomain(2);
-  auto plant = Start(domain, {});
+  const std::string stats_file = dir_.File("stats.txt");
+  auto plant = Start(domain, {"--stats-file", stats_file});
   Commander commander(domain, /*lockstep=*/false);
   ASSERT_TRUE(commander.Connect()) << Stderr();
 
@@ -205,6 +206,17 @@ TEST_F(PlantProcess, RealTimeBrakesWithin50msWhenCommandsStop) {
   plant->Signal(SIGTERM);
   EXPECT_EQ(plant->Wait(20s), 0) << Stderr();
   EXPECT_NE(Stderr().find("braking"), std::string::npos) << Stderr();
+
+  // The plant's own in-time count: every step after our last answer is judged and late (its
+  // newest command answers an older step), so at least the 100 braked steps are.
+  const auto stats = ReadStats(stats_file);
+  const double judged = stats.at("realtime_judged_steps");
+  const double in_time = stats.at("realtime_in_time_steps");
+  std::printf("plant: %.0f steps judged, %.0f answered in time (%.1f %%)\n", judged, in_time,
+              judged > 0 ? 100.0 * in_time / judged : 0.0);
+  EXPECT_GE(judged, 300.0 + 100.0);
+  EXPECT_LE(in_time, judged);
+  EXPECT_GE(judged - in_time, 100.0) << "the steps after the commander fell silent are late";
 }
 
 struct BadInput {
