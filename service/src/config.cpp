@@ -61,6 +61,17 @@ double Number(const Node& n) {
   return value;
 }
 
+/// \return \p n as an integer in [lo, hi]; else fails with "expected an integer in [lo, hi]"
+/// and \p note.
+int IntegerIn(const Node& n, int lo, int hi, const std::string& note = "") {
+  const double value = Number(n);
+  if (value < lo || value > hi || value != std::floor(value)) {
+    Fail(n,
+         "expected an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]" + note);
+  }
+  return static_cast<int>(value);
+}
+
 void ReadPositive(const Node& parent, const std::string& key, double& value) {
   if (!parent.Has(key)) return;
   const Node n = parent.Key(key);
@@ -154,10 +165,7 @@ ServiceConfig LoadServiceConfig(const std::string& path) {
     Fail(root.Key("robot_namespace"), why);
   }
   if (root.Has("domain")) {
-    const Node n = root.Key("domain");
-    const double d = Number(n);
-    if (d < 0 || d > 232 || d != std::floor(d)) Fail(n, "expected an integer in [0, 232]");
-    config.domain_id = static_cast<std::uint32_t>(d);
+    config.domain_id = static_cast<std::uint32_t>(IntegerIn(root.Key("domain"), 0, 232));
   }
   if (root.Has("rates")) {
     const Node r = root.Key("rates");
@@ -178,12 +186,8 @@ ServiceConfig LoadServiceConfig(const std::string& path) {
     const Node t = root.Key("control_thread");
     RejectUnknownKeys(t, {"priority"});
     if (t.Has("priority")) {
-      const Node n = t.Key("priority");
-      const double p = Number(n);
-      if (p < 0 || p > 99 || p != std::floor(p)) {
-        Fail(n, "expected an integer in [0, 99] (0: the default scheduler)");
-      }
-      config.control_thread_priority = static_cast<int>(p);
+      config.control_thread_priority =
+          IntegerIn(t.Key("priority"), 0, 99, " (0: the default scheduler)");
     }
   }
   if (root.Has("ramps")) {
