@@ -66,6 +66,22 @@ void FromTree(const Model& model, const Eigen::VectorXd& tau_tree, Eigen::Vector
   }
 }
 
+// The factorisation pattern: each coordinate's chain of ancestors in the model's coordinate tree,
+// without the coordinates in `decoupled` (and empty for those).
+void SetFactorPattern(const Model& model, const std::vector<bool>& decoupled, Workspace& ws) {
+  const int nv = model.nv();
+  ws.factor_begin.assign(nv + 1, 0);
+  ws.factor_ancestors.clear();
+  for (int k = 0; k < nv; ++k) {
+    ws.factor_begin[k] = static_cast<int>(ws.factor_ancestors.size());
+    if (decoupled[k]) continue;
+    for (int a = model.coordinate_parent(k); a >= 0; a = model.coordinate_parent(a)) {
+      if (!decoupled[a]) ws.factor_ancestors.push_back(a);
+    }
+  }
+  ws.factor_begin[nv] = static_cast<int>(ws.factor_ancestors.size());
+}
+
 }  // namespace
 
 Workspace::Workspace(const Model& model) {
@@ -95,6 +111,7 @@ Workspace::Workspace(const Model& model) {
   J_WF.assign(model.num_frames(), Matrix6Xd::Zero(6, nv));
   M = Eigen::MatrixXd::Zero(nv, nv);
   M_ltdl = Eigen::MatrixXd::Zero(nv, nv);
+  SetFactorPattern(model, std::vector<bool>(nv, false), *this);
   // Computed once on the identity: Eigen leaves the status unset until compute(), and copying a
   // Workspace with it unset is undefined behaviour.
   M_llt.compute(Eigen::MatrixXd::Identity(nv, nv));
@@ -348,19 +365,29 @@ bool FactorizeMassMatrix(const Model& model, Workspace& ws) {
     ws.M_llt.compute(ws.M);
     return ws.M_llt.info() == Eigen::Success;
   }
-  // Featherstone, RBDA §6.5: M = Lᵀ D L with L unit lower triangular on the tree pattern.
+  // Featherstone, RBDA §6.5: M = Lᵀ D L with L unit lower triangular on the tree pattern. The
+  // ancestors of an ancestor a of k are the rest of k's chain after a.
   Eigen::MatrixXd& H = ws.M_ltdl;
   H = ws.M;
+  const int* const chain = ws.factor_ancestors.data();
   for (int k = model.nv() - 1; k >= 0; --k) {
     const double d = H(k, k);
     if (!(d > 0.0)) return false;
-    for (int a = model.coordinate_parent(k); a >= 0; a = model.coordinate_parent(a)) {
+    const int end = ws.factor_begin[k + 1];
+    for (int p = ws.factor_begin[k]; p < end; ++p) {
+      const int a = chain[p];
       const double t = H(k, a) / d;
-      for (int i = a; i >= 0; i = model.coordinate_parent(i)) H(a, i) -= H(k, i) * t;
+      for (int r = p; r < end; ++r) H(a, chain[r]) -= H(k, chain[r]) * t;
       H(k, a) = t;
     }
   }
   return true;
+}
+
+void DecoupleCoordinates(const Model& model, Workspace& ws, const std::vector<int>& coordinates) {
+  std::vector<bool> decoupled(model.nv(), false);
+  for (int k : coordinates) decoupled.at(k) = true;
+  SetFactorPattern(model, decoupled, ws);
 }
 
 void SolveMassMatrix(const Model& model, const Workspace& ws, Eigen::Ref<Eigen::MatrixXd> B) {
@@ -370,19 +397,20 @@ void SolveMassMatrix(const Model& model, const Workspace& ws, Eigen::Ref<Eigen::
   }
   const Eigen::MatrixXd& H = ws.M_ltdl;
   const int n = model.nv();
+  const int* const chain = ws.factor_ancestors.data();
+  const int* const begin = ws.factor_begin.data();
   for (int c = 0; c < B.cols(); ++c) {
     auto x = B.col(c);
     // Lᵀ y = b (leaves to root), then D z = y, then L x = z (root to leaves).
     for (int k = n - 1; k >= 0; --k) {
-      for (int i = model.coordinate_parent(k); i >= 0; i = model.coordinate_parent(i)) {
-        x(i) -= H(k, i) * x(k);
-      }
+      const double xk = x(k);
+      for (int p = begin[k]; p < begin[k + 1]; ++p) x(chain[p]) -= H(k, chain[p]) * xk;
     }
     for (int k = 0; k < n; ++k) x(k) /= H(k, k);
     for (int k = 0; k < n; ++k) {
-      for (int i = model.coordinate_parent(k); i >= 0; i = model.coordinate_parent(i)) {
-        x(k) -= H(k, i) * x(i);
-      }
+      double xk = x(k);
+      for (int p = begin[k]; p < begin[k + 1]; ++p) xk -= H(k, chain[p]) * x(chain[p]);
+      x(k) = xk;
     }
   }
 }

@@ -113,19 +113,18 @@ double ThreadCpuNs() noexcept {
 // SolveMassMatrix run on whole columns of Y (R contiguous doubles per coordinate), so the
 // parent chain is walked once for all right-hand sides instead of once per column.
 template <int R>
-void SolveRowsOnTree(const Model& model, const Eigen::MatrixXd& H,
+void SolveRowsOnTree(const Model& model, const Workspace& ws,
                      Eigen::Matrix<double, R, Eigen::Dynamic>& Y) noexcept {
+  const Eigen::MatrixXd& H = ws.M_ltdl;
   const int n = model.nv();
+  const int* const chain = ws.factor_ancestors.data();
+  const int* const begin = ws.factor_begin.data();
   for (int k = n - 1; k >= 0; --k) {
-    for (int i = model.coordinate_parent(k); i >= 0; i = model.coordinate_parent(i)) {
-      Y.col(i) -= H(k, i) * Y.col(k);
-    }
+    for (int p = begin[k]; p < begin[k + 1]; ++p) Y.col(chain[p]) -= H(k, chain[p]) * Y.col(k);
   }
   for (int k = 0; k < n; ++k) Y.col(k) /= H(k, k);
   for (int k = 0; k < n; ++k) {
-    for (int i = model.coordinate_parent(k); i >= 0; i = model.coordinate_parent(i)) {
-      Y.col(k) -= H(k, i) * Y.col(i);
-    }
+    for (int p = begin[k]; p < begin[k + 1]; ++p) Y.col(k) -= H(k, chain[p]) * Y.col(chain[p]);
   }
 }
 
@@ -288,6 +287,9 @@ Controller Controller::Configure(const Model& model, const ControllerConfig& con
   c.continuous_ = ContinuousProjector(n, std::max(1, num_rows + kNumSides));
   c.p_ = ParameterSet::Defaults();
   c.mt_ws_.emplace(model);
+  // M̃ has the base rows and columns zero but for the admittance's masses (Kinematics): its
+  // factorisation and solves skip them.
+  if (c.has_base_) DecoupleCoordinates(model, *c.mt_ws_, {c.base_.begin(), c.base_.end()});
   c.J_tcp_ = Matrix12Xd::Zero(kMaxTaskRows, n);
   c.Minv_JtcpT_ = MatrixX12d::Zero(n, kMaxTaskRows);
   c.J_torso_ = Matrix6Xd::Zero(6, n);
@@ -359,7 +361,7 @@ bool Controller::Kinematics(const Model& model, const RobotState& state, const P
   if (model.has_tree_sparse_mass_matrix()) {
     rows_.topRows<kMaxTaskRows>() = J_tcp_;
     rows_.bottomRows<6>() = J_torso_;  // zero without a torso task
-    SolveRowsOnTree(model, mt_ws_->M_ltdl, rows_);
+    SolveRowsOnTree(model, *mt_ws_, rows_);
     Minv_JtcpT_ = rows_.topRows<kMaxTaskRows>().transpose();
     if (torso_frame_ >= 0) Minv_JtorsoT_ = rows_.bottomRows<6>().transpose();
   } else {

@@ -71,6 +71,49 @@ bool DampingDesign6::ComputeSquareRootForm(const Matrix6d& K, const Matrix6d& La
   return true;
 }
 
+bool DampingDesign6::ComputeDiagonalStiffness(const Eigen::Matrix<double, 6, 1>& k,
+                                              const Matrix6d& Lambda_inv, double eps2, double zeta,
+                                              Matrix6d& D) noexcept {
+  if (k == last_k_ && Lambda_inv == last_Lambda_inv_ && eps2 == last_eps2_ && zeta == last_zeta_) {
+    D = last_D_;
+    return last_ok_;
+  }
+  last_k_ = k;
+  last_Lambda_inv_ = Lambda_inv;
+  last_eps2_ = eps2;
+  last_zeta_ = zeta;
+  // S = K^{1/2} (Λ⁻¹ + ε² I) K^{1/2}: with K diagonal a scaling of rows and columns.
+  const Eigen::Matrix<double, 6, 1> k_half = k.cwiseMax(0.0).cwiseSqrt();
+  Matrix6d G = Symmetrised(Lambda_inv);
+  G.diagonal().array() += eps2;
+  const Matrix6d S = k_half.asDiagonal() * G * k_half.asDiagonal();
+  eig_.compute(S);
+  if (eig_.info() != Eigen::Success) {
+    D.setZero();
+    for (int i = 0; i < 6; ++i) {
+      const double g = G(i, i);
+      D(i, i) = g > 0.0 ? 2.0 * zeta * k_half(i) / std::sqrt(g) : 0.0;
+    }
+    last_D_ = D;
+    last_ok_ = false;
+    return false;
+  }
+  // Eigenvalues ascend; those below a relative threshold belong to modes without stiffness.
+  const double s_max = eig_.eigenvalues()(5);
+  const double tiny = 1e-12 * s_max;
+  Eigen::Matrix<double, 6, 1> s_inv_sqrt;
+  for (int i = 0; i < 6; ++i) {
+    const double s = eig_.eigenvalues()(i);
+    s_inv_sqrt(i) = s > tiny && s > 0.0 ? 2.0 * zeta / std::sqrt(s) : 0.0;
+  }
+  // D = K^{1/2} V diag(2ζ / √s) Vᵀ K^{1/2} = Wᵀ diag(2ζ / √s) W with W = Vᵀ K^{1/2}.
+  const Matrix6d W = eig_.eigenvectors().transpose() * k_half.asDiagonal();
+  D.noalias() = W.transpose() * s_inv_sqrt.asDiagonal() * W;
+  last_D_ = D;
+  last_ok_ = true;
+  return true;
+}
+
 double DampingDesign1(double k, double j_Minv_jT, double zeta, double floor) noexcept {
   // METHOD.md §1, one-dimensional case.
   const double lambda = 1.0 / std::max(j_Minv_jT, floor);

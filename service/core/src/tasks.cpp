@@ -70,10 +70,10 @@ void SpatialImpedanceTask::Compute(const TaskContext& ctx, const Eigen::Ref<cons
   wrench_ << f, m;
 
   // Damping by double diagonalisation (§1) on K = blkdiag(R_d K_t R_dᵀ, R K_o Rᵀ).
-  Matrix6d K = Matrix6d::Zero();
-  K.diagonal() << k_t, k_t, k_t, k_r, k_r, k_r;
+  Vector6d K;
+  K << k_t, k_t, k_t, k_r, k_r, k_r;
   Matrix6d D;
-  damping_.ComputeFromInverseInertia(
+  damping_.ComputeDiagonalStiffness(
       K, Lambda_inv, p[ParamId::kCartesianInverseInertiaRegularisation], p[ids_.damping_ratio], D);
   const Vector6d xdot = J_WF * ctx.v;
   const Vector6d xdot_err = xdot - desired.twist_W;

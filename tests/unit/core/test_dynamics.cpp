@@ -209,6 +209,32 @@ TEST_P(Dynamics, CholeskySolvesWithM) {
   EXPECT_LT((ws_->M * B - Eigen::MatrixXd::Identity(m.nv(), m.nv())).norm(), 1e-8);
 }
 
+// M̃ = blkdiag(M_b, M_ub) with the decoupled coordinates' rows and columns zeroed: the pruned
+// tree factorisation solves like a dense Cholesky of the same matrix, for a root coordinate and
+// one inside the tree alike, and its chains are shorter.
+TEST_P(Dynamics, DecoupledCoordinatesSolveLikeADenseFactor) {
+  const Model& m = *model_;
+  if (m.nv() < 2 || !m.has_tree_sparse_mass_matrix()) GTEST_SKIP() << "needs a tree-sparse M";
+  const std::vector<int> decoupled{0, m.nv() / 2};
+  Workspace ws(m);
+  DecoupleCoordinates(m, ws, decoupled);
+  EXPECT_LE(ws.factor_ancestors.size(), ws_->factor_ancestors.size());
+  for (int k : decoupled) EXPECT_EQ(ws.factor_begin[k], ws.factor_begin[k + 1]);
+  for (int trial = 0; trial < 3; ++trial) {
+    Crba(m, ws, RandomConfiguration(m, rng_));
+    for (int k : decoupled) {
+      ws.M.row(k).setZero();
+      ws.M.col(k).setZero();
+      ws.M(k, k) = 2.0 + k;
+    }
+    ASSERT_TRUE(FactorizeMassMatrix(m, ws));
+    Eigen::MatrixXd B = Eigen::MatrixXd::Identity(m.nv(), m.nv());
+    SolveMassMatrix(m, ws, B);
+    const Eigen::MatrixXd dense = ws.M.llt().solve(Eigen::MatrixXd::Identity(m.nv(), m.nv()));
+    EXPECT_LT((B - dense).norm(), 1e-9 * dense.norm()) << "trial " << trial;
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(Models, Dynamics, ::testing::ValuesIn(Models()),
                          [](const ::testing::TestParamInfo<NamedModel>& param_info) {
                            std::string s = param_info.param.label;

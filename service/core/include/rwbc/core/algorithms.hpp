@@ -62,6 +62,11 @@ struct Workspace {
   std::vector<Matrix6Xd> J_WF;  ///< all frame Jacobians (ComputeAllFrameJacobians)
   Eigen::MatrixXd M;            ///< joint-space inertia matrix (ComputeMassMatrix)
   Eigen::MatrixXd M_ltdl;       ///< tree factorisation M = Lᵀ D L: D on the diagonal, L below
+  /// Pattern of the tree factorisation: the ancestors of coordinate k that M couples it to,
+  /// nearest first, are factor_ancestors[factor_begin[k] .. factor_begin[k + 1]). The model's
+  /// coordinate tree by default; DecoupleCoordinates prunes it.
+  std::vector<int> factor_begin;
+  std::vector<int> factor_ancestors;
   Eigen::LLT<Eigen::MatrixXd> M_llt;  ///< dense Cholesky, used when M is not tree-sparse
   Eigen::VectorXd tau;                ///< RNEA result
   Eigen::VectorXd g;                  ///< gravity torques
@@ -127,6 +132,13 @@ const Eigen::VectorXd& NonlinearEffects(const Model& model, Workspace& ws,
 /// for depth d) into ws.M_ltdl, or a dense Cholesky into ws.M_llt when couplings break the
 /// tree pattern. \return false if M is not positive definite.
 bool FactorizeMassMatrix(const Model& model, Workspace& ws);
+
+/// Prunes the factorisation pattern of ws for matrices ws.M whose rows and columns of the given
+/// coordinates are zero but for their diagonal entries (M̃ = blkdiag(M_b, M_ub), METHOD.md §3,
+/// with the base coordinates at the roots). Their couplings leave every ancestor chain, so
+/// FactorizeMassMatrix and SolveMassMatrix skip the zeros. Allocates (configure time).
+/// \warning the caller must keep those rows and columns zero in every M it factorises.
+void DecoupleCoordinates(const Model& model, Workspace& ws, const std::vector<int>& coordinates);
 
 /// Solves M X = B in place, column by column. \warning call FactorizeMassMatrix first.
 /// \param B nv × k right-hand sides, overwritten with M⁻¹ B

@@ -42,6 +42,17 @@ class DampingDesign6 {
   bool ComputeSquareRootForm(const Matrix6d& K, const Matrix6d& Lambda_inv, double zeta,
                              Matrix6d& D, double tiny = 1e-12) noexcept;
 
+  /// The regularised design of ComputeFromInverseInertia for a diagonal stiffness K = diag(k),
+  /// k ≥ 0, in the square-root form: D = 2ζ K^{1/2} S^{+1/2} K^{1/2}, S = K^{1/2} (Λ⁻¹ + ε² I)
+  /// K^{1/2}, one 6 × 6 eigen-solve and no inversion (the Cartesian impedances' case, which the
+  /// control step takes). Zero stiffnesses are allowed: modes without stiffness get no damping,
+  /// as in the generalised form (S^{+1/2} is the pseudo-inverse square root). The result of the
+  /// last call is kept, so a second call with the same arguments (the torso's damping, designed
+  /// twice per step) costs a comparison. \return false if the eigen-solver failed (then
+  /// D = 2ζ diag(√(k_i / (Λ⁻¹_ii + ε²)))).
+  bool ComputeDiagonalStiffness(const Eigen::Matrix<double, 6, 1>& k, const Matrix6d& Lambda_inv,
+                                double eps2, double zeta, Matrix6d& D) noexcept;
+
  private:
   void InitialiseSolvers() noexcept {
     const Matrix6d I = Matrix6d::Identity();
@@ -52,6 +63,13 @@ class DampingDesign6 {
   Eigen::GeneralizedSelfAdjointEigenSolver<Matrix6d> gen_{6};
   Eigen::SelfAdjointEigenSolver<Matrix6d> eig_{6};
   Eigen::LDLT<Matrix6d> ldlt_{6};
+  // The arguments and the result of the last ComputeDiagonalStiffness.
+  Eigen::Matrix<double, 6, 1> last_k_{Eigen::Matrix<double, 6, 1>::Constant(-1.0)};
+  Matrix6d last_Lambda_inv_{Matrix6d::Zero()};
+  double last_eps2_{-1.0};
+  double last_zeta_{-1.0};
+  Matrix6d last_D_{Matrix6d::Zero()};
+  bool last_ok_{false};
 };
 
 /// One-dimensional damping (METHOD.md §1): λ = 1 / (j M⁻¹ jᵀ), D = 2 ζ √(λ k).
