@@ -128,6 +128,20 @@ void SolveRowsOnTree(const Model& model, const Workspace& ws,
   }
 }
 
+// The coordinates in which a frame's Jacobian can have nonzero columns: those of the tree joints
+// between the frame's body and the root (ComputePointJacobian).
+std::vector<int> JacobianSupport(const Model& model, int frame) {
+  std::vector<int> support;
+  for (int j = model.frame(frame).body; j > 0; j = model.parent(j)) {
+    for (const Model::TreeTerm& t : model.tree_terms(j)) {
+      if (std::find(support.begin(), support.end(), t.coordinate) == support.end()) {
+        support.push_back(t.coordinate);
+      }
+    }
+  }
+  return support;
+}
+
 }  // namespace
 
 // Attributes the thread-CPU time since the last mark to a stage; does nothing without a timer.
@@ -165,8 +179,12 @@ Controller Controller::Configure(const Model& model, const ControllerConfig& con
     if (config.tcp_frames[s].empty()) continue;
     c.tcp_frame_[s] = model.FrameIndex(config.tcp_frames[s]);
     c.has_tcp_[s] = true;
+    c.tcp_support_[s] = JacobianSupport(model, c.tcp_frame_[s]);
   }
-  if (!config.torso_frame.empty()) c.torso_frame_ = model.FrameIndex(config.torso_frame);
+  if (!config.torso_frame.empty()) {
+    c.torso_frame_ = model.FrameIndex(config.torso_frame);
+    c.torso_support_ = JacobianSupport(model, c.torso_frame_);
+  }
 
   const int named_base =
       static_cast<int>(std::count_if(config.base_joints.begin(), config.base_joints.end(),
@@ -372,7 +390,14 @@ bool Controller::Kinematics(const Model& model, const RobotState& state, const P
       Mt_factor_.solveInPlace(Minv_JtorsoT_);
     }
   }
-  G_tcp_.noalias() = J_tcp_ * Minv_JtcpT_;
+  // G = J M̃⁻¹ Jᵀ over the Jacobians' nonzero columns.
+  G_tcp_.setZero();
+  for (int s = 0; s < kNumSides; ++s) {
+    const auto J = J_tcp_.middleRows<6>(6 * s);
+    for (int c : tcp_support_[s]) {
+      G_tcp_.middleRows<6>(6 * s).noalias() += J.col(c) * Minv_JtcpT_.row(c);
+    }
+  }
   if (clock != nullptr) clock->Mark(Stage::kFactorisation);
   return true;
 }
@@ -495,8 +520,8 @@ Status Controller::Step(const Model& model, const RobotState& state, const Refer
   Eigen::Matrix<double, kMaxTaskRows, 1> tcp_activation;
   tcp_activation.head<6>().setConstant(p_[ParamId::kCartesianRightWeight]);
   tcp_activation.tail<6>().setConstant(p_[ParamId::kCartesianLeftWeight]);
-  projector_.UpdateWithMinvJT(J_tcp_, Minv_JtcpT_, config_.projector,
-                              p_[ParamId::kHierarchyRegularisation], tcp_activation);
+  projector_.UpdateWithProducts(J_tcp_, Minv_JtcpT_, G_tcp_, config_.projector,
+                                p_[ParamId::kHierarchyRegularisation], tcp_activation);
   clock.Mark(Stage::kProjector);
 
   // Level 1: gravity and both Cartesian impedances (§2), superposed.
@@ -536,7 +561,8 @@ Status Controller::Step(const Model& model, const RobotState& state, const Refer
   tau_base_drive_.setZero();
   diag.tasks[Slot(TaskId::kTorso)] = TaskReport{};
   if (torso_frame_ >= 0) {
-    const Matrix6d Lambda_inv = J_torso_ * Minv_JtorsoT_;
+    Matrix6d Lambda_inv = Matrix6d::Zero();
+    for (int c : torso_support_) Lambda_inv.noalias() += J_torso_.col(c) * Minv_JtorsoT_.row(c);
     const PoseSample desired = references.torso.Sample(state.time);
     if (base_drive) {
       torso_.Compute(ctx, J_torso_, Lambda_inv, desired);

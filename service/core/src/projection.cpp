@@ -38,6 +38,26 @@ bool TaskSpaceProjector::UpdateWithMinvJT(
     Minv_JT_ = Minv_JT;
   }
   G_.noalias() = J_ * Minv_JT_;
+  return Factorize(eps2);
+}
+
+bool TaskSpaceProjector::UpdateWithProducts(
+    const Eigen::Ref<const Matrix12Xd>& J, const Eigen::Ref<const MatrixX12d>& Minv_JT,
+    const Matrix12d& G, ProjectorType type, double eps2,
+    const Eigen::Matrix<double, kMaxTaskRows, 1>& a) noexcept {
+  if (type != ProjectorType::kDynamicallyConsistent) {
+    return UpdateWithMinvJT(J, Minv_JT, type, eps2, a);
+  }
+  type_ = type;
+  a_ = a.cwiseMax(0.0).cwiseMin(1.0);
+  valid_ = false;
+  J_ = J;
+  if (Minv_JT.data() != Minv_JT_.data()) Minv_JT_ = Minv_JT;
+  G_ = G;
+  return Factorize(eps2);
+}
+
+bool TaskSpaceProjector::Factorize(double eps2) noexcept {
   // B = A G A + (I − A) diag(G) (§4 with the task weights as activations; B = G at A = I).
   Matrix12d B = a_.asDiagonal() * (0.5 * (G_ + G_.transpose())) * a_.asDiagonal();
   for (int r = 0; r < kMaxTaskRows; ++r) {

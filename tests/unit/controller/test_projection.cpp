@@ -142,6 +142,24 @@ TEST(Projection, TaskWeightsActivateTheirRowsContinuously) {
   EXPECT_LT((v - expected).norm(), 1e-10);
 }
 
+// With the caller's G = J M̃⁻¹ Jᵀ the projector is the one it computes itself; for the static
+// projector the caller's G is not J M̃⁻¹ Jᵀ and is ignored.
+TEST(Projection, TheCallersProductsGiveTheSameProjector) {
+  const Problem p = MakeProblem(9);
+  Eigen::Matrix<double, kMaxTaskRows, 1> a = Eigen::Matrix<double, kMaxTaskRows, 1>::Ones();
+  a.tail<6>().setConstant(0.4);
+  const MatrixX12d Minv_JT = p.llt.solve(p.J.transpose());
+  const Matrix12d G = p.J * Minv_JT;
+  for (ProjectorType type : {ProjectorType::kDynamicallyConsistent, ProjectorType::kStatic}) {
+    TaskSpaceProjector own(kN);
+    TaskSpaceProjector given(kN);
+    ASSERT_TRUE(own.UpdateWithMinvJT(p.J, Minv_JT, type, 1e-4, a));
+    ASSERT_TRUE(given.UpdateWithProducts(p.J, Minv_JT, G, type, 1e-4, a));
+    EXPECT_LT((Dense(own) - Dense(given)).norm(), 1e-12);
+    EXPECT_LT((own.Lambda_inv() - given.Lambda_inv()).norm(), 1e-12);
+  }
+}
+
 Eigen::MatrixXd DenseContinuous(ContinuousProjector& C) {
   Eigen::MatrixXd N = Eigen::MatrixXd::Identity(kN, kN);
   for (int c = 0; c < kN; ++c) {

@@ -343,6 +343,9 @@ class Controller {
   int nv_{0};
   std::array<int, kNumSides> tcp_frame_{-1, -1};
   int torso_frame_{-1};
+  // The coordinates where the TCP and torso Jacobians can be nonzero (their frames' ancestors).
+  std::array<std::vector<int>, kNumSides> tcp_support_;
+  std::vector<int> torso_support_;
   bool has_base_{false};
   std::array<int, 3> base_{-1, -1, -1};
   std::vector<int> pc_;

@@ -47,6 +47,13 @@ class TaskSpaceProjector {
   bool UpdateWithMinvJT(const Eigen::Ref<const Matrix12Xd>& J,
                         const Eigen::Ref<const MatrixX12d>& Minv_JT, ProjectorType type,
                         double eps2, const Eigen::Matrix<double, kMaxTaskRows, 1>& a) noexcept;
+  /// As the weighted UpdateWithMinvJT, with G = J M̃⁻¹ Jᵀ (12 × 12) already computed by the
+  /// caller too (the Cartesian tasks need it as well); G is ignored unless the projector is
+  /// dynamically consistent.
+  bool UpdateWithProducts(const Eigen::Ref<const Matrix12Xd>& J,
+                          const Eigen::Ref<const MatrixX12d>& Minv_JT, const Matrix12d& G,
+                          ProjectorType type, double eps2,
+                          const Eigen::Matrix<double, kMaxTaskRows, 1>& a) noexcept;
 
   /// tau ← N tau. \warning call Update first.
   void Apply(Eigen::Ref<Eigen::VectorXd> tau) const noexcept;
@@ -65,6 +72,8 @@ class TaskSpaceProjector {
   Matrix12d G_{Matrix12d::Zero()};
   Eigen::LDLT<Matrix12d> Lambda_ldlt_{kMaxTaskRows};
   Eigen::Matrix<double, kMaxTaskRows, 1> a_{Eigen::Matrix<double, kMaxTaskRows, 1>::Ones()};
+  // B from G_ and a_ (set by the caller), then its factorisation; a_ of zero rows set to 0.
+  bool Factorize(double eps2) noexcept;
   ProjectorType type_{ProjectorType::kNone};
   bool valid_{false};
 };
