@@ -402,8 +402,10 @@ void SolveMassMatrix(const Model& model, const Workspace& ws, Eigen::Ref<Eigen::
   for (int c = 0; c < B.cols(); ++c) {
     auto x = B.col(c);
     // Lᵀ y = b (leaves to root), then D z = y, then L x = z (root to leaves).
+    // A zero x(k) changes nothing (a Jacobian column is zero on the coordinates past its body).
     for (int k = n - 1; k >= 0; --k) {
       const double xk = x(k);
+      if (xk == 0.0) continue;
       for (int p = begin[k]; p < begin[k + 1]; ++p) x(chain[p]) -= H(k, chain[p]) * xk;
     }
     for (int k = 0; k < n; ++k) x(k) /= H(k, k);

@@ -120,6 +120,7 @@ void SolveRowsOnTree(const Model& model, const Workspace& ws,
   const int* const chain = ws.factor_ancestors.data();
   const int* const begin = ws.factor_begin.data();
   for (int k = n - 1; k >= 0; --k) {
+    if ((Y.col(k).array() == 0.0).all()) continue;  // past every row's body: changes nothing
     for (int p = begin[k]; p < begin[k + 1]; ++p) Y.col(chain[p]) -= H(k, chain[p]) * Y.col(k);
   }
   for (int k = 0; k < n; ++k) Y.col(k) /= H(k, k);

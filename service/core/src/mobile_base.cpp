@@ -260,9 +260,18 @@ Eigen::Vector2d MobileBase::WheelPosition(int i) const noexcept {
 }
 
 void MobileBase::UpdateGeometry(double length_scale, const ParameterSet& p) noexcept {
-  for (int i = 0; i < n_; ++i) wheels_P_[i] = WheelPosition(i);
-  BuildIcrFieldGeometry(wheels_P_, n_, length_scale, p[ParamId::kIcrExtentFraction],
-                        p[ParamId::kIcrMaxExtent], geometry_);
+  bool same = geometry_valid_;
+  for (int i = 0; i < n_; ++i) {
+    const Eigen::Vector2d w = WheelPosition(i);
+    same = same && w == wheels_P_[i];
+    wheels_P_[i] = w;
+  }
+  const std::array<double, 3> args{length_scale, p[ParamId::kIcrExtentFraction],
+                                   p[ParamId::kIcrMaxExtent]};
+  if (same && args == geometry_args_) return;
+  BuildIcrFieldGeometry(wheels_P_, n_, args[0], args[1], args[2], geometry_);
+  geometry_args_ = args;
+  geometry_valid_ = true;
 }
 
 const Eigen::Vector3d& MobileBase::ComputeIcrForce(const Eigen::Vector3d& nu_P,

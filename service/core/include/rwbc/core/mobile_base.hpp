@@ -231,6 +231,10 @@ class MobileBase {
   std::array<Eigen::Vector2d, kMaxWheels> last_v_{};
   bool have_last_v_{false};
   IcrFieldGeometry geometry_;
+  // The arguments geometry_ was built from (UpdateGeometry rebuilds it only when they change:
+  // while the legs rest, twice of its three calls a step).
+  std::array<double, 3> geometry_args_{-1.0, -1.0, -1.0};
+  bool geometry_valid_{false};
   IcrFieldResult field_;
   Eigen::Vector3d force_{Eigen::Vector3d::Zero()};
   Eigen::Vector2d last_icr_{Eigen::Vector2d::Zero()};
