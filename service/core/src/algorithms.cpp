@@ -256,24 +256,33 @@ const Eigen::MatrixXd& ComputeMassMatrix(const Model& model, Workspace& ws) {
     ws.c_h_W[p] += ws.c_h_W[b];
     ws.c_I_O[p] += ws.c_I_O[b];
   }
-  ws.M.setZero();
+  // Only the tree's pattern of M is written below: with it, zero only that (M(k, a), a an
+  // ancestor of k); entries outside it stay zero from the constructor.
+  if (model.has_tree_sparse_mass_matrix()) {
+    for (int k = 0; k < model.nv(); ++k) {
+      ws.M(k, k) = 0.0;
+      for (int a = model.coordinate_parent(k); a >= 0; a = model.coordinate_parent(a)) {
+        ws.M(k, a) = 0.0;
+        ws.M(a, k) = 0.0;
+      }
+    }
+  } else {
+    ws.M.setZero();
+  }
   for (int i = 1; i < nb; ++i) {
     const Vector6d Fi = InertiaTimes(ws.c_mass[i], ws.c_h_W[i], ws.c_I_O[i], ws.S[i]);
-    const auto& terms_i = model.tree_terms(i);
-    const bool simple_i = terms_i.size() == 1 && terms_i[0].multiplier == 1.0;
+    const int a = model.tree_coordinate(i);
     for (int j = i; j > 0; j = model.parent(j)) {
       const double m_ij = ws.S[j].dot(Fi);
-      const auto& terms_j = model.tree_terms(j);
-      if (simple_i && terms_j.size() == 1 && terms_j[0].multiplier == 1.0) {
+      const int c = model.tree_coordinate(j);
+      if (a >= 0 && c >= 0) {
         // Fast path: both tree joints are plain coordinates.
-        const int a = terms_i[0].coordinate;
-        const int c = terms_j[0].coordinate;
         ws.M(a, c) += m_ij;
         if (j != i) ws.M(c, a) += m_ij;
         continue;
       }
-      for (const Model::TreeTerm& ti : terms_i) {
-        for (const Model::TreeTerm& tj : terms_j) {
+      for (const Model::TreeTerm& ti : model.tree_terms(i)) {
+        for (const Model::TreeTerm& tj : model.tree_terms(j)) {
           const double value = ti.multiplier * tj.multiplier * m_ij;
           ws.M(ti.coordinate, tj.coordinate) += value;
           if (j != i) ws.M(tj.coordinate, ti.coordinate) += value;

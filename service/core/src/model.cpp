@@ -390,6 +390,12 @@ class ModelBuilder {
         }
       }
     }
+    m_.tree_coordinate_.assign(nb, -1);
+    for (int b = 1; b < nb; ++b) {
+      const std::vector<Model::TreeTerm>& terms = m_.tree_terms_[b];
+      if (terms.size() == 1 && terms[0].multiplier == 1.0)
+        m_.tree_coordinate_[b] = terms[0].coordinate;
+    }
     m_.tree_sparse_ = true;
     for (int b = 1; b < nb; ++b) {
       if (coord_of_body[b] >= 0) continue;

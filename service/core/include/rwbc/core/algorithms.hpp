@@ -101,8 +101,10 @@ void ComputeAllFrameJacobians(const Model& model, Workspace& ws);
 /// \warning call ForwardKinematics and ForwardVelocities first.
 Vector6d FrameJdotQdot(const Model& model, const Workspace& ws, int f);
 
-/// Joint-space inertia matrix M(q) by the composite-rigid-body algorithm into ws.M.
-/// \warning call ForwardKinematics first.
+/// Joint-space inertia matrix M(q) by the composite-rigid-body algorithm into ws.M. For a
+/// tree-sparse model only the tree's pattern of ws.M is written (M(k, a), a an ancestor of k);
+/// the entries outside it are zero from the constructor. \warning call ForwardKinematics
+/// first, and write no nonzero outside the pattern of ws.M.
 const Eigen::MatrixXd& ComputeMassMatrix(const Model& model, Workspace& ws);
 
 /// ForwardKinematics + ComputeMassMatrix. \return ws.M

@@ -136,6 +136,8 @@ class Model {
   /// Terms mapping coordinates to tree joint b: q_tree[b] = offset + Σ multiplier q[coordinate].
   [[nodiscard]] const std::vector<TreeTerm>& tree_terms(int b) const { return tree_terms_[b]; }
   [[nodiscard]] double tree_offset(int b) const { return tree_offset_[b]; }
+  /// The coordinate k when tree joint b moves with it alone (q̇_tree[b] = q̇[k]), else −1.
+  [[nodiscard]] int tree_coordinate(int b) const { return tree_coordinate_[b]; }
   /// Nearest ancestor coordinate of coordinate k in the tree (−1 at the root): the sparsity
   /// pattern of M(q) that the tree factorisation uses.
   [[nodiscard]] int coordinate_parent(int k) const { return coordinate_parent_[k]; }
@@ -165,6 +167,7 @@ class Model {
   std::vector<Inertia> inertia_;
   std::vector<std::vector<TreeTerm>> tree_terms_;
   std::vector<double> tree_offset_;
+  std::vector<int> tree_coordinate_;
   std::vector<int> subtree_end_;  // bodies [b, subtree_end_[b]) form b's subtree (DFS order)
   // Per coordinate.
   std::vector<std::string> coordinate_names_;
