@@ -224,6 +224,19 @@ void ComputePointJacobian(const Model& model, const Workspace& ws, int body, con
   }
 }
 
+void AddProjectedPointJacobian(const Model& model, const Workspace& ws, int body,
+                               const Vector3d& p_W, const Vector3d& n_W, double s,
+                               Eigen::Ref<Eigen::VectorXd> j) {
+  // Column of joint i: nᵀ z_i (prismatic), nᵀ (z_i × (p − p_i)) = (p − p_i) · (n × z_i) (revolute).
+  for (int b = body; b > 0; b = model.parent(b)) {
+    const double value = model.tree_joint_type(b) == JointType::kPrismatic
+                             ? n_W.dot(ws.z_W[b])
+                             : (p_W - ws.p_WB[b]).dot(n_W.cross(ws.z_W[b]));
+    for (const Model::TreeTerm& t : model.tree_terms(b))
+      j(t.coordinate) += s * t.multiplier * value;
+  }
+}
+
 void ComputeFrameJacobian(const Model& model, const Workspace& ws, int f,
                           Eigen::Ref<Matrix6Xd> J_WF) {
   ComputePointJacobian(model, ws, model.frame(f).body, ws.X_WF[f].translation(), J_WF);
@@ -424,6 +437,28 @@ void SolveMassMatrix(const Model& model, const Workspace& ws, Eigen::Ref<Eigen::
       x(k) = xk;
     }
   }
+}
+
+double InverseQuadraticForm(const Model& model, const Workspace& ws,
+                            const Eigen::Ref<const Eigen::VectorXd>& j,
+                            Eigen::Ref<Eigen::VectorXd> y) {
+  y = j;
+  if (!model.has_tree_sparse_mass_matrix()) {
+    ws.M_llt.matrixL().solveInPlace(y);
+    return y.squaredNorm();
+  }
+  const Eigen::MatrixXd& H = ws.M_ltdl;
+  const int* const chain = ws.factor_ancestors.data();
+  const int* const begin = ws.factor_begin.data();
+  double sum = 0.0;
+  // Lᵀ y = j from the leaves to the root: y(k) is final once every descendant of k is done.
+  for (int k = model.nv() - 1; k >= 0; --k) {
+    const double yk = y(k);
+    if (yk == 0.0) continue;
+    sum += yk * yk / H(k, k);
+    for (int p = begin[k]; p < begin[k + 1]; ++p) y(chain[p]) -= H(k, chain[p]) * yk;
+  }
+  return sum;
 }
 
 double PotentialEnergy(const Model& model, const Workspace& ws) {

@@ -394,37 +394,28 @@ int HullSet::Find(const std::string& name) const noexcept {
 // ---------------------------------------------------------------------------------------------
 
 void DistanceJacobian(const Model& model, const Workspace& ws, int body_a, int body_b,
-                      const HullDistance& d, Eigen::Ref<Matrix6Xd> J_a, Eigen::Ref<Matrix6Xd> J_b,
-                      Eigen::Ref<Eigen::VectorXd> j) noexcept {
+                      const HullDistance& d, Eigen::Ref<Eigen::VectorXd> j) noexcept {
   // ḋ = nᵀ (ṗ_A − ṗ_B) with p_A, p_B the core witnesses fixed to their bodies (the change of the
   // witnesses themselves is orthogonal to n at the optimum).
-  ComputePointJacobian(model, ws, body_a, d.p_A_W, J_a);
-  j.noalias() = J_a.topRows<3>().transpose() * d.normal_W;
-  if (body_b > 0) {
-    ComputePointJacobian(model, ws, body_b, d.p_B_W, J_b);
-    j.noalias() -= J_b.topRows<3>().transpose() * d.normal_W;
-  }
+  j.setZero();
+  AddProjectedPointJacobian(model, ws, body_a, d.p_A_W, d.normal_W, 1.0, j);
+  if (body_b > 0) AddProjectedPointJacobian(model, ws, body_b, d.p_B_W, d.normal_W, -1.0, j);
 }
 
 RepulsionAccumulator::RepulsionAccumulator(int nv)
-    : J_a_(Matrix6Xd::Zero(6, nv)),
-      J_b_(Matrix6Xd::Zero(6, nv)),
-      j_(Eigen::VectorXd::Zero(nv)),
-      Minv_j_(Eigen::VectorXd::Zero(nv)) {}
+    : j_(Eigen::VectorXd::Zero(nv)), scratch_(Eigen::VectorXd::Zero(nv)) {}
 
 double RepulsionAccumulator::Add(const TaskContext& ctx, const CollisionGains& gains, int body_a,
                                  int body_b, const HullDistance& d,
                                  Eigen::Ref<Eigen::VectorXd> tau) noexcept {
   const double d0 = gains.activation_distance;
   if (!(d.distance < d0) || !(d0 > 0.0)) return 0.0;
-  DistanceJacobian(ctx.model, ctx.ws, body_a, body_b, d, J_a_, J_b_, j_);
+  DistanceJacobian(ctx.model, ctx.ws, body_a, body_b, d, j_);
   // Penetration (d ≤ 0) saturates at the value at contact.
   const double s = 1.0 - std::max(d.distance, 0.0) / d0;
   const double force = gains.max_force * s * s;
   const double stiffness = 2.0 * gains.max_force / d0 * s;
-  Minv_j_ = j_;
-  ctx.Mt_llt.solveInPlace(Minv_j_);
-  const double inverse_mass = j_.dot(Minv_j_);
+  const double inverse_mass = ctx.Mt_llt.InverseQuadraticForm(j_, scratch_);
   // A pair whose distance no coordinate moves (j ≈ 0) gets no damping; its torque is ≈ 0 anyway.
   const double damping =
       inverse_mass > 1e-12 ? 2.0 * gains.damping_ratio * std::sqrt(stiffness / inverse_mass) : 0.0;

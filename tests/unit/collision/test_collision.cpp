@@ -334,8 +334,6 @@ TEST_F(Justin, DistanceJacobianMatchesFiniteDifferences) {
   const auto configs = CloseConfigurations(j, 40, rng);
   const auto pairs = j.collision.CandidatePairs();
   const int n = j.model.nv();
-  core::Matrix6Xd Ja(6, n);
-  core::Matrix6Xd Jb(6, n);
   Eigen::VectorXd jd(n);
   std::normal_distribution<double> g(0.0, 1.0);
   double worst = 0.0;
@@ -346,8 +344,7 @@ TEST_F(Justin, DistanceJacobianMatchesFiniteDifferences) {
     for (const auto& [a, b] : pairs) {
       const core::HullDistance d = j.hulls.Distance(a, b);
       if (!(d.distance < 0.15) || d.cores_intersect) continue;
-      core::DistanceJacobian(j.model, ws, j.hulls.hull(a).body, j.hulls.hull(b).body, d, Ja, Jb,
-                             jd);
+      core::DistanceJacobian(j.model, ws, j.hulls.hull(a).body, j.hulls.hull(b).body, d, jd);
       Eigen::VectorXd dq(n);
       for (int k = 0; k < n; ++k) dq(k) = g(rng);
       dq.normalize();

@@ -235,6 +235,32 @@ TEST_P(Dynamics, DecoupledCoordinatesSolveLikeADenseFactor) {
   }
 }
 
+// The two shortcuts of the collision tasks: nᵀ Jᵥ without the 6 × nv Jacobian, and jᵀ M⁻¹ j
+// from half a solve (tree factor, or the dense Cholesky of models with couplings).
+TEST_P(Dynamics, ProjectedJacobianAndInverseQuadraticFormMatchTheFullOnes) {
+  const Model& m = *model_;
+  Matrix6Xd J(6, m.nv());
+  Eigen::VectorXd j(m.nv()), y(m.nv()), x(m.nv());
+  for (int trial = 0; trial < 5; ++trial) {
+    Crba(m, *ws_, RandomConfiguration(m, rng_));
+    ASSERT_TRUE(FactorizeMassMatrix(m, *ws_));
+    const int body = 1 + trial * (m.num_bodies() - 2) / 4;
+    const Eigen::Vector3d p = ws_->p_WB[body] + Eigen::Vector3d(RandomVector(3, 0.2, rng_));
+    const Eigen::Vector3d n = Eigen::Vector3d(RandomVector(3, 1.0, rng_)).normalized();
+    ComputePointJacobian(m, *ws_, body, p, J);
+    j = Eigen::VectorXd::Constant(m.nv(), 0.5);
+    AddProjectedPointJacobian(m, *ws_, body, p, n, -2.0, j);
+    const Eigen::VectorXd expected =
+        Eigen::VectorXd::Constant(m.nv(), 0.5) - 2.0 * J.topRows<3>().transpose() * n;
+    EXPECT_LT((j - expected).norm(), 1e-12 * (1.0 + expected.norm())) << "body " << body;
+
+    x = j;
+    SolveMassMatrix(m, *ws_, x);
+    const double full = j.dot(x);
+    EXPECT_NEAR(InverseQuadraticForm(m, *ws_, j, y), full, 1e-10 * full);
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(Models, Dynamics, ::testing::ValuesIn(Models()),
                          [](const ::testing::TestParamInfo<NamedModel>& param_info) {
                            std::string s = param_info.param.label;

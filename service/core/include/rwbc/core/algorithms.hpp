@@ -94,6 +94,13 @@ void ComputeFrameJacobian(const Model& model, const Workspace& ws, int f,
 void ComputePointJacobian(const Model& model, const Workspace& ws, int body,
                           const Eigen::Vector3d& p_W, Eigen::Ref<Matrix6Xd> J);
 
+/// j += s Jᵥᵀ n: the gradient of nᵀ p_W for a point p_W fixed to body b, scaled by s, without
+/// forming the 6 × nv Jacobian (a distance Jacobian is nᵀ (J_{p_A} − J_{p_B})).
+/// \warning call ForwardKinematics first. \param j nv, accumulated into
+void AddProjectedPointJacobian(const Model& model, const Workspace& ws, int body,
+                               const Eigen::Vector3d& p_W, const Eigen::Vector3d& n_W, double s,
+                               Eigen::Ref<Eigen::VectorXd> j);
+
 /// All frame Jacobians into ws.J_WF. \warning call ForwardKinematics first.
 void ComputeAllFrameJacobians(const Model& model, Workspace& ws);
 
@@ -145,6 +152,13 @@ void DecoupleCoordinates(const Model& model, Workspace& ws, const std::vector<in
 /// Solves M X = B in place, column by column. \warning call FactorizeMassMatrix first.
 /// \param B nv × k right-hand sides, overwritten with M⁻¹ B
 void SolveMassMatrix(const Model& model, const Workspace& ws, Eigen::Ref<Eigen::MatrixXd> B);
+
+/// jᵀ M⁻¹ j from the factor of FactorizeMassMatrix, with half the work of a solve: yᵀ D⁻¹ y for
+/// Lᵀ y = j (tree factor), ‖L⁻¹ j‖² for the dense Cholesky M = L Lᵀ.
+/// \param y nv scratch, overwritten. \warning call FactorizeMassMatrix first.
+double InverseQuadraticForm(const Model& model, const Workspace& ws,
+                            const Eigen::Ref<const Eigen::VectorXd>& j,
+                            Eigen::Ref<Eigen::VectorXd> y);
 
 /// Potential energy of gravity, J (zero at the world origin). \warning call ForwardKinematics
 /// first.

@@ -176,17 +176,14 @@ class RepulsionAccumulator {
   [[nodiscard]] const Eigen::VectorXd& distance_jacobian() const noexcept { return j_; }
 
  private:
-  Matrix6Xd J_a_;
-  Matrix6Xd J_b_;
   Eigen::VectorXd j_;
-  Eigen::VectorXd Minv_j_;
+  Eigen::VectorXd scratch_;
 };
 
 /// Computes the distance Jacobian j_d = nᵀ (J_{p_A} − J_{p_B}) into j (nv).
-/// \warning call ForwardKinematics first. J_a, J_b are 6 × nv scratch.
+/// \warning call ForwardKinematics first.
 void DistanceJacobian(const Model& model, const Workspace& ws, int body_a, int body_b,
-                      const HullDistance& d, Eigen::Ref<Matrix6Xd> J_a, Eigen::Ref<Matrix6Xd> J_b,
-                      Eigen::Ref<Eigen::VectorXd> j) noexcept;
+                      const HullDistance& d, Eigen::Ref<Eigen::VectorXd> j) noexcept;
 
 /// Self-collision avoidance (METHOD.md §5): every candidate pair of the collision model, culled
 /// by CullingLowerBound against d₀, repelled with the C² potential and per-pair damping from the

@@ -38,6 +38,11 @@ class MassMatrixFactor {
   void solveInPlace(Eigen::Ref<Eigen::MatrixXd> B) const noexcept {
     SolveMassMatrix(*model_, *ws_, B);
   }
+  /// jᵀ M̃⁻¹ j (half a solve). \param scratch nv, overwritten
+  [[nodiscard]] double InverseQuadraticForm(const Eigen::Ref<const Eigen::VectorXd>& j,
+                                            Eigen::Ref<Eigen::VectorXd> scratch) const noexcept {
+    return core::InverseQuadraticForm(*model_, *ws_, j, scratch);
+  }
 
  private:
   const Model* model_{nullptr};
