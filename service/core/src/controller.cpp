@@ -143,6 +143,23 @@ std::vector<int> JacobianSupport(const Model& model, int frame) {
   return support;
 }
 
+// Y M̃⁻¹ Yᵀ (R × R) for rows Y with half of SolveRowsOnTree: W D⁻¹ Wᵀ for Lᵀ Wᵀ = Yᵀ, the
+// leaves-to-root pass (on a Jacobian's support only). Y is overwritten with W.
+template <int R>
+Eigen::Matrix<double, R, R> RowsInverseQuadraticForm(
+    const Model& model, const Workspace& ws, Eigen::Matrix<double, R, Eigen::Dynamic>& Y) noexcept {
+  const Eigen::MatrixXd& H = ws.M_ltdl;
+  const int* const chain = ws.factor_ancestors.data();
+  const int* const begin = ws.factor_begin.data();
+  Eigen::Matrix<double, R, R> G = Eigen::Matrix<double, R, R>::Zero();
+  for (int k = model.nv() - 1; k >= 0; --k) {
+    if ((Y.col(k).array() == 0.0).all()) continue;
+    G.noalias() += (Y.col(k) / H(k, k)) * Y.col(k).transpose();
+    for (int p = begin[k]; p < begin[k + 1]; ++p) Y.col(chain[p]) -= H(k, chain[p]) * Y.col(k);
+  }
+  return G;
+}
+
 }  // namespace
 
 // Attributes the thread-CPU time since the last mark to a stage; does nothing without a timer.
@@ -182,10 +199,7 @@ Controller Controller::Configure(const Model& model, const ControllerConfig& con
     c.has_tcp_[s] = true;
     c.tcp_support_[s] = JacobianSupport(model, c.tcp_frame_[s]);
   }
-  if (!config.torso_frame.empty()) {
-    c.torso_frame_ = model.FrameIndex(config.torso_frame);
-    c.torso_support_ = JacobianSupport(model, c.torso_frame_);
-  }
+  if (!config.torso_frame.empty()) c.torso_frame_ = model.FrameIndex(config.torso_frame);
 
   const int named_base =
       static_cast<int>(std::count_if(config.base_joints.begin(), config.base_joints.end(),
@@ -313,7 +327,8 @@ Controller Controller::Configure(const Model& model, const ControllerConfig& con
   c.Minv_JtcpT_ = MatrixX12d::Zero(n, kMaxTaskRows);
   c.J_torso_ = Matrix6Xd::Zero(6, n);
   c.Minv_JtorsoT_ = Eigen::Matrix<double, Eigen::Dynamic, 6>::Zero(n, 6);
-  c.rows_ = Eigen::Matrix<double, kMaxTaskRows + 6, Eigen::Dynamic>::Zero(kMaxTaskRows + 6, n);
+  c.rows_ = Matrix12Xd::Zero(kMaxTaskRows, n);
+  c.torso_rows_ = Matrix6Xd::Zero(6, n);
   c.tau_level1_ = Eigen::VectorXd::Zero(n);
   c.tau_level2_ = Eigen::VectorXd::Zero(n);
   c.tau_rest_ = Eigen::VectorXd::Zero(n);
@@ -362,33 +377,54 @@ bool Controller::Kinematics(const Model& model, const RobotState& state, const P
 
   if (clock != nullptr) clock->Mark(Stage::kDynamics);
 
-  // M̃ = blkdiag(M_b, M_ub) (METHOD.md §3): the base moves through its admittance. Zeroing the
-  // base rows keeps the tree pattern (the base joints are the roots), so the tree LᵀDL applies.
+  // M̃ = blkdiag(M_b, M_ub) (METHOD.md §3): the base moves through its admittance. Its base rows
+  // are zero but for the admittance's masses (the base joints are the roots), so the tree LᵀDL
+  // applies, on mt_ws_'s pattern without them (Configure): only that pattern is copied, and the
+  // base couplings stay zero from the constructor.
   Eigen::MatrixXd& Mt = mt_ws_->M;
-  Mt = ws.M;
-  if (has_base_) {
-    for (int b : base_) {
-      Mt.row(b).setZero();
-      Mt.col(b).setZero();
+  const bool tree = model.has_tree_sparse_mass_matrix();
+  if (tree) {
+    const int* const chain = mt_ws_->factor_ancestors.data();
+    const int* const begin = mt_ws_->factor_begin.data();
+    for (int k = 0; k < nv_; ++k) {
+      Mt(k, k) = ws.M(k, k);
+      for (int q = begin[k]; q < begin[k + 1]; ++q) {
+        Mt(k, chain[q]) = ws.M(k, chain[q]);
+        Mt(chain[q], k) = ws.M(chain[q], k);
+      }
     }
+  } else {
+    Mt = ws.M;
+    if (has_base_) {
+      for (int b : base_) {
+        Mt.row(b).setZero();
+        Mt.col(b).setZero();
+      }
+    }
+  }
+  if (has_base_) {
     Mt(base_[0], base_[0]) = p[ParamId::kBaseMassTranslational];
     Mt(base_[1], base_[1]) = p[ParamId::kBaseMassTranslational];
     Mt(base_[2], base_[2]) = p[ParamId::kBaseInertiaRotational];
   }
   Mt_factor_.Bind(model, *mt_ws_);
   if (!FactorizeMassMatrix(model, *mt_ws_)) return false;
-  if (model.has_tree_sparse_mass_matrix()) {
-    rows_.topRows<kMaxTaskRows>() = J_tcp_;
-    rows_.bottomRows<6>() = J_torso_;  // zero without a torso task
+  if (tree) {
+    rows_ = J_tcp_;
     SolveRowsOnTree(model, *mt_ws_, rows_);
-    Minv_JtcpT_ = rows_.topRows<kMaxTaskRows>().transpose();
-    if (torso_frame_ >= 0) Minv_JtorsoT_ = rows_.bottomRows<6>().transpose();
+    Minv_JtcpT_ = rows_.transpose();
+    // The torso task needs only its inverse inertia J M̃⁻¹ Jᵀ: half a solve.
+    if (torso_frame_ >= 0) {
+      torso_rows_ = J_torso_;
+      Lambda_inv_torso_ = RowsInverseQuadraticForm(model, *mt_ws_, torso_rows_);
+    }
   } else {
     Minv_JtcpT_ = J_tcp_.transpose();
     Mt_factor_.solveInPlace(Minv_JtcpT_);
     if (torso_frame_ >= 0) {
       Minv_JtorsoT_ = J_torso_.transpose();
       Mt_factor_.solveInPlace(Minv_JtorsoT_);
+      Lambda_inv_torso_.noalias() = J_torso_ * Minv_JtorsoT_;
     }
   }
   // G = J M̃⁻¹ Jᵀ over the Jacobians' nonzero columns.
@@ -562,8 +598,7 @@ Status Controller::Step(const Model& model, const RobotState& state, const Refer
   tau_base_drive_.setZero();
   diag.tasks[Slot(TaskId::kTorso)] = TaskReport{};
   if (torso_frame_ >= 0) {
-    Matrix6d Lambda_inv = Matrix6d::Zero();
-    for (int c : torso_support_) Lambda_inv.noalias() += J_torso_.col(c) * Minv_JtorsoT_.row(c);
+    const Matrix6d& Lambda_inv = Lambda_inv_torso_;
     const PoseSample desired = references.torso.Sample(state.time);
     if (base_drive) {
       torso_.Compute(ctx, J_torso_, Lambda_inv, desired);

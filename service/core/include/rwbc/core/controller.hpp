@@ -343,9 +343,8 @@ class Controller {
   int nv_{0};
   std::array<int, kNumSides> tcp_frame_{-1, -1};
   int torso_frame_{-1};
-  // The coordinates where the TCP and torso Jacobians can be nonzero (their frames' ancestors).
+  // The coordinates where the TCP Jacobians can be nonzero (their frames' ancestors).
   std::array<std::vector<int>, kNumSides> tcp_support_;
-  std::vector<int> torso_support_;
   bool has_base_{false};
   std::array<int, 3> base_{-1, -1, -1};
   std::vector<int> pc_;
@@ -382,7 +381,9 @@ class Controller {
   Matrix12d G_tcp_{Matrix12d::Zero()};
   Matrix6Xd J_torso_;
   Eigen::Matrix<double, Eigen::Dynamic, 6> Minv_JtorsoT_;
-  Eigen::Matrix<double, kMaxTaskRows + 6, Eigen::Dynamic> rows_;  ///< [J_tcp; J_torso] M̃⁻¹
+  Matrix12Xd rows_;                              ///< J_tcp M̃⁻¹ (tree solve scratch)
+  Matrix6Xd torso_rows_;                         ///< scratch of the torso's inverse inertia
+  Matrix6d Lambda_inv_torso_{Matrix6d::Zero()};  ///< J_torso M̃⁻¹ J_torsoᵀ
   Eigen::VectorXd tau_level1_;
   Eigen::VectorXd tau_level2_;
   Eigen::VectorXd tau_rest_;
