@@ -284,7 +284,23 @@ double ManipulabilityTask::Manipulability(const Eigen::Ref<const Matrix6Xd>& J_W
     for (int i = 0; i < 6; ++i) m *= llt.matrixLLT()(i, i);
   }
   if (!(m > 0.0)) return 0.0;
-  const Matrix67 Winv_Js = llt.solve(Js);  // (J_s⁺)ᵀ
+  // (J_s⁺)ᵀ = W⁻¹ J_s by substitution with L Lᵀ = W (Eigen's triangular solve for a 6 × 7
+  // right-hand side goes through its blocked kernel and costs several times as much).
+  const Matrix6d& L = llt.matrixLLT();  // lower triangle holds L
+  Matrix67 Winv_Js = Js;
+  for (int c = 0; c < kArmJoints; ++c) {
+    auto x = Winv_Js.col(c);
+    for (int i = 0; i < 6; ++i) {
+      double v = x(i);
+      for (int j = 0; j < i; ++j) v -= L(i, j) * x(j);
+      x(i) = v / L(i, i);
+    }
+    for (int i = 5; i >= 0; --i) {
+      double v = x(i);
+      for (int j = i + 1; j < 6; ++j) v -= L(j, i) * x(j);
+      x(i) = v / L(i, i);
+    }
+  }
   for (int k = 0; k < kArmJoints; ++k) {
     const Eigen::Vector3d z_k = J_WF.col(arm[k]).tail<3>();
     const Eigen::Vector3d Jv_k = J_WF.col(arm[k]).head<3>();
