@@ -298,6 +298,16 @@ double CullingLowerBound(const PlacedHull& a, const PlacedHull& b) noexcept {
   return std::max(sphere, gap.norm());
 }
 
+bool Culled(const PlacedHull& a, const PlacedHull& b, double d0) noexcept {
+  // Sphere gap ‖c_a − c_b‖ − r_a − r_b ≥ d₀ ⇔ ‖c_a − c_b‖² ≥ (d₀ + r_a + r_b)², both sides ≥ 0.
+  if (!(d0 >= 0.0)) return CullingLowerBound(a, b) >= d0;
+  const double reach = d0 + a.bound_radius + b.bound_radius;
+  if ((a.centre_W - b.centre_W).squaredNorm() >= reach * reach) return true;
+  const Vector3d gap =
+      (a.aabb_min_W - b.aabb_max_W).cwiseMax(b.aabb_min_W - a.aabb_max_W).cwiseMax(0.0);
+  return gap.squaredNorm() >= d0 * d0;
+}
+
 HullDistance PlacedHullDistance(const PlacedHull& a, const Vector3d* points_a, const PlacedHull& b,
                                 const Vector3d* points_b) noexcept {
   HullDistance d;
@@ -470,7 +480,7 @@ void SelfCollisionTask::Compute(const TaskContext& ctx, const HullSet& hulls,
   for (const auto& [a, b] : pairs_) {
     const PlacedHull& ha = hulls.hull(a);
     const PlacedHull& hb = hulls.hull(b);
-    if (CullingLowerBound(ha, hb) >= d0) continue;
+    if (Culled(ha, hb, d0)) continue;
     const HullDistance d = hulls.Distance(a, b);
     TrackMin(diag_, a, b, d.distance);
     if (!(d.distance < d0)) continue;
@@ -559,7 +569,7 @@ void ObstacleTask::Compute(const TaskContext& ctx, const HullSet& hulls, const O
   auto repel = [&](const std::vector<int>& group, const PlacedHull& obstacle, int o) {
     for (int i : group) {
       const PlacedHull& h = hulls.hull(i);
-      if (CullingLowerBound(h, obstacle) >= d0) continue;
+      if (Culled(h, obstacle, d0)) continue;
       const HullDistance d = PlacedHullDistance(h, hulls.points(i), obstacle, points.data());
       TrackMin(diag_, i, o, d.distance);
       if (!(d.distance < d0)) continue;

@@ -261,6 +261,10 @@ TEST_F(Justin, CullingNeverDropsAPairCloserThanActivation) {
       worst = std::max(worst, bound - std::max(d.distance, 0.0));
       if (d.distance < d0) ++close;
       if (bound >= d0) ++culled;
+      // The square-root-free predicate of the control step agrees (off a rounding band).
+      if (std::abs(bound - d0) > 1e-12) {
+        ASSERT_EQ(core::Culled(j.hulls.hull(a), j.hulls.hull(b), d0), bound >= d0);
+      }
       ASSERT_FALSE(d.distance < d0 && bound >= d0)
           << j.hulls.name(a) << " / " << j.hulls.name(b) << " d " << d.distance;
     }

@@ -85,6 +85,10 @@ struct PlacedHull {
 /// culled by `bound >= d₀`).
 double CullingLowerBound(const PlacedHull& a, const PlacedHull& b) noexcept;
 
+/// CullingLowerBound(a, b) >= d0, for d0 ≥ 0, decided without square roots (the control step
+/// asks it of every candidate pair).
+bool Culled(const PlacedHull& a, const PlacedHull& b, double d0) noexcept;
+
 /// Distance of two placed hulls whose core points are given.
 HullDistance PlacedHullDistance(const PlacedHull& a, const Eigen::Vector3d* points_a,
                                 const PlacedHull& b, const Eigen::Vector3d* points_b) noexcept;
