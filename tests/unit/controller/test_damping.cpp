@@ -63,17 +63,25 @@ TEST(Damping, SquareRootAndRegularisedFormsAgree) {
   }
 }
 
-TEST(Damping, SingularInverseInertiaStaysFinite) {
-  // Λ⁻¹ of rank 5 (a kinematic singularity): the regularised design stays finite and bounded.
+// Λ⁻¹ = diag(1, 1, 0, 1, 1, 1) (rank 5, a kinematic singularity), K = 500 I, ε² = 1e-4, ζ = 0.7:
+// the regularised design stays finite, bounded by the inertia 1/ε² in the singular direction.
+Matrix6d SingularInverseInertia() {
   Matrix6d Lambda_inv = Matrix6d::Identity();
   Lambda_inv(2, 2) = 0.0;
-  const Matrix6d K = 500.0 * Matrix6d::Identity();
-  DampingDesign6 design;
-  Matrix6d D;
-  ASSERT_TRUE(design.ComputeFromInverseInertia(K, Lambda_inv, 1e-4, 0.7, D));
+  return Lambda_inv;
+}
+void ExpectSingularDesign(const Matrix6d& D) {
   EXPECT_TRUE(D.allFinite());
   EXPECT_NEAR(D(2, 2), 2.0 * 0.7 * std::sqrt(500.0 / 1e-4), 1e-6 * D(2, 2));
   EXPECT_NEAR(D(0, 0), 2.0 * 0.7 * std::sqrt(500.0 / (1.0 + 1e-4)), 1e-9);
+}
+
+TEST(Damping, SingularInverseInertiaStaysFinite) {
+  DampingDesign6 design;
+  Matrix6d D;
+  ASSERT_TRUE(design.ComputeFromInverseInertia(500.0 * Matrix6d::Identity(),
+                                               SingularInverseInertia(), 1e-4, 0.7, D));
+  ExpectSingularDesign(D);
 }
 
 // The design for K = diag(k) with half of k zero: no damping on the modes without stiffness, and
@@ -126,15 +134,12 @@ TEST(Damping, DiagonalStiffnessFormAgreesWithTheRegularisedForm) {
 }
 
 TEST(Damping, DiagonalStiffnessFormAtASingularity) {
-  Matrix6d Lambda_inv = Matrix6d::Identity();
-  Lambda_inv(2, 2) = 0.0;
-  Eigen::Matrix<double, 6, 1> k = Eigen::Matrix<double, 6, 1>::Constant(500.0);
+  const Matrix6d Lambda_inv = SingularInverseInertia();
   DampingDesign6 design;
   Matrix6d D;
-  ASSERT_TRUE(design.ComputeDiagonalStiffness(k, Lambda_inv, 1e-4, 0.7, D));
-  EXPECT_TRUE(D.allFinite());
-  EXPECT_NEAR(D(2, 2), 2.0 * 0.7 * std::sqrt(500.0 / 1e-4), 1e-6 * D(2, 2));
-  EXPECT_NEAR(D(0, 0), 2.0 * 0.7 * std::sqrt(500.0 / (1.0 + 1e-4)), 1e-9);
+  ASSERT_TRUE(design.ComputeDiagonalStiffness(Eigen::Matrix<double, 6, 1>::Constant(500.0),
+                                              Lambda_inv, 1e-4, 0.7, D));
+  ExpectSingularDesign(D);
   // No stiffness at all: no damping.
   ASSERT_TRUE(design.ComputeDiagonalStiffness(Eigen::Matrix<double, 6, 1>::Zero(), Lambda_inv, 1e-4,
                                               0.7, D));
