@@ -12,7 +12,7 @@ target_compile_definitions(bench_dynamics PRIVATE ${RWBC_TEST_DEFINITIONS})
 
 # The rwbc-plant process over DDS: lock-step real-time factor, round trip vs a bare Fast DDS echo.
 add_executable(bench_plant_dds bench_plant_dds.cpp)
-target_link_libraries(bench_plant_dds PRIVATE rwbc::dds rwbc::warnings)
+target_link_libraries(bench_plant_dds PRIVATE rwbc::dds rwbc_test_domain rwbc::warnings)
 target_compile_definitions(bench_plant_dds PRIVATE ${RWBC_TEST_DEFINITIONS}
   RWBC_PLANT_EXE="$<TARGET_FILE:rwbc-plant>")
 add_dependencies(bench_plant_dds rwbc-plant)

@@ -31,6 +31,7 @@
 #include "rwbc/dds/reader.hpp"
 #include "rwbc/dds/topic_name.hpp"
 #include "rwbc/dds/writer.hpp"
+#include "test_domain_block.hpp"
 
 namespace {
 
@@ -113,7 +114,7 @@ int main(int argc, char** argv) {
     return 2;
   }
   ::setenv("FASTRTPS_DEFAULT_PROFILES_FILE", Profile().c_str(), 1);
-  const std::uint32_t domain = 10U + 10U * (static_cast<std::uint32_t>(::getpid()) % 22U) + 9U;
+  const std::uint32_t domain = rwbc::test::TestDomain(9);  // a block no test on the host holds
   const std::string self = std::filesystem::read_symlink("/proc/self/exe").string();
   char pattern[] = "/tmp/bench_plant_dds_XXXXXX";
   const std::string dir = ::mkdtemp(pattern) != nullptr ? pattern : "/tmp";

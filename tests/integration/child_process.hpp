@@ -23,13 +23,13 @@
 #include <vector>
 
 #include "rwbc/dds/shm_cleanup.hpp"
+#include "test_domain_block.hpp"
 
 namespace rwbc::test {
 
-/// A DDS domain id for one test: pid-spread like tests/unit/dds/test_domain.hpp, in 10..229.
-inline std::uint32_t IntegrationDomain(std::uint32_t offset) {
-  return 10U + 10U * (static_cast<std::uint32_t>(::getpid()) % 22U) + (offset % 10U);
-}
+/// A DDS domain id for one test, in 10..229: from the block of ids this test process holds alone
+/// among the tests on this host (test_domain_block.hpp), plus \p offset (0..9).
+inline std::uint32_t IntegrationDomain(std::uint32_t offset) { return TestDomain(offset); }
 
 inline std::string LoopbackProfile() { return std::string(RWBC_CONFIG_DIR) + "/dds/loopback.xml"; }
 /// The shared-memory variant of the loopback profile (for the tests of shared-memory cleanup).

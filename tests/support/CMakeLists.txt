@@ -3,3 +3,8 @@
 add_library(rwbc_test_support STATIC alloc_guard.cpp)
 target_include_directories(rwbc_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(rwbc_test_support PRIVATE rwbc::warnings)
+
+# The DDS domain ids of a test process, each block held by one test at a time on the host
+# (test_domain_block.hpp). Header only.
+add_library(rwbc_test_domain INTERFACE)
+target_include_directories(rwbc_test_domain INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})

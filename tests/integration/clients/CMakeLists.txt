@@ -4,8 +4,8 @@
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
 
 set(_driver ${CMAKE_CURRENT_SOURCE_DIR}/client_tests.py)
-# Each test takes its domain from its pid (as tests/integration/child_process.hpp does) plus its
-# own offset, so concurrent runs on this shared host rarely meet.
+# Each test takes its domain from a block no other test on the host holds (client_tests.py, as
+# tests/support/test_domain_block.hpp does for C++) plus its own offset.
 set(_offset 0)
 foreach(test IN ITEMS help bad_args push_moves_link cyclone_to_fastdds goal cyclone_goal record
                       scenario shm_clean)

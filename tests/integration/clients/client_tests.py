@@ -8,6 +8,7 @@ killed one cleaned. Exit 0 = pass, 77 = skipped (ctest SKIP_RETURN_CODE), else f
 """
 
 import argparse
+import fcntl
 import json
 import math
 import os
@@ -422,6 +423,57 @@ TESTS = {
 }
 
 
+DOMAIN_BLOCKS = 22
+DOMAIN_BLOCK_ENV = "RWBC_TEST_DOMAIN_BLOCK"
+_domain_lock_fd = None  # held open: the block is ours until this process exits
+
+
+def domain_block():
+    """The block of DDS domain ids (10 + 10 b .. 19 + 10 b) this test holds alone on the host.
+
+    The same lock files as tests/support/test_domain_block.hpp, so C++ and Python tests running at
+    once never share a domain: an exclusive flock on <tmp>/rwbc-test-domains/block-<b>.lock, the
+    first free block from pid mod 22. Falls back to pid mod 22 (with a line saying so) if no block
+    is free within two minutes or the files cannot be opened."""
+    global _domain_lock_fd
+    inherited = os.environ.get(DOMAIN_BLOCK_ENV)
+    if inherited is not None and inherited.isdigit() and int(inherited) < DOMAIN_BLOCKS:
+        return int(inherited)
+    folder = os.path.join(tempfile.gettempdir(), "rwbc-test-domains")
+    try:
+        os.makedirs(folder)
+        os.chmod(folder, 0o1777)
+    except OSError:
+        pass
+    pid = os.getpid()
+    give_up = time.monotonic() + 120
+    opened_any = True
+    while opened_any and time.monotonic() < give_up:
+        opened_any = False
+        for i in range(DOMAIN_BLOCKS):
+            b = (pid + i) % DOMAIN_BLOCKS
+            path = os.path.join(folder, f"block-{b}.lock")
+            try:
+                fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o666)
+            except OSError:
+                try:
+                    fd = os.open(path, os.O_RDONLY)
+                except OSError:
+                    continue
+            opened_any = True
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError:
+                os.close(fd)
+                continue
+            _domain_lock_fd = fd
+            return b
+        time.sleep(0.1)
+    print(f"no DDS domain block free or lockable in {folder}; using pid mod {DOMAIN_BLOCKS}, "
+          "which another test may share", file=sys.stderr)
+    return pid % DOMAIN_BLOCKS
+
+
 def main():
     parser = argparse.ArgumentParser()
     parser.add_argument("test", choices=sorted(TESTS))
@@ -429,8 +481,8 @@ def main():
     parser.add_argument("--config", required=True)
     parser.add_argument("--domain-offset", type=int, required=True)
     args = parser.parse_args()
-    # pid-spread in 10..229 like tests/integration/child_process.hpp's IntegrationDomain.
-    args.domain = 10 + 10 * (os.getpid() % 22) + args.domain_offset % 10
+    # In 10..229, from a block no other test on the host holds (as IntegrationDomain in C++).
+    args.domain = 10 + 10 * domain_block() + args.domain_offset % 10
     with tempfile.TemporaryDirectory(prefix="rwbc_clients_") as tmp:
         env = Env(args, tmp)
         try:

@@ -1,21 +1,16 @@
 #pragma once
 
-#include <unistd.h>
-
 #include <cstdint>
 #include <string>
 
+#include "test_domain_block.hpp"
+
 namespace rwbc::dds::test {
 
-/// A DDS domain id for process \p pid: 10 + 10 * (pid mod 22) + offset, in 10..229.
-/// Unicast discovery on 127.0.0.1 finds every participant of a domain on the host, so two test
-/// processes (ctest -j, another engineer's run) must not share a domain; the pid spreads them over
-/// 22 blocks of 10 ids and \p offset (0..9) separates the tests of one process.
-inline std::uint32_t TestDomainOf(pid_t pid, std::uint32_t offset) {
-  return 10U + 10U * (static_cast<std::uint32_t>(pid) % 22U) + (offset % 10U);
-}
-/// TestDomainOf() this process.
-inline std::uint32_t TestDomain(std::uint32_t offset) { return TestDomainOf(::getpid(), offset); }
+/// A DDS domain id of this test process (10..229), from the block of ids it holds alone among
+/// the tests on this host (tests/support/test_domain_block.hpp); \p offset (0..9) separates the
+/// tests of one process.
+using rwbc::test::TestDomain;
 
 /// The loopback profile shipped in config/dds; tests always name it explicitly.
 inline std::string LoopbackProfile() { return std::string(RWBC_CONFIG_DIR) + "/dds/loopback.xml"; }

@@ -371,7 +371,8 @@ TEST(ShmCleanupChild, HoldSegmentsUntilKilled) {
   if (std::getenv(kChildEnv) == nullptr) GTEST_SKIP() << "runs only as a child of ShmCleanup";
   // Not the parent's domain: the two must not be peers, or a shared-memory mutex the child holds
   // when it is killed could make the parent terminate (why loopback.xml has no shared memory).
-  Participant p(test::TestDomainOf(::getppid(), 9),
+  // The child inherits the parent's block through the environment; the parent uses offset 8.
+  Participant p(test::TestDomain(9),
                 {test::LoopbackShmProfile(), test::kLoopbackShmProfileName, "shm_cleanup_child"});
   Writer<rwbc::SensorState> writer(p, TopicName("shm_cleanup", topics::kPlantSensors),
                                    SensorQos(true));
