@@ -388,19 +388,24 @@ bool FactorizeMassMatrix(const Model& model, Workspace& ws) {
     return ws.M_llt.info() == Eigen::Success;
   }
   // Featherstone, RBDA §6.5: M = Lᵀ D L with L unit lower triangular on the tree pattern. The
-  // ancestors of an ancestor a of k are the rest of k's chain after a.
+  // ancestors of an ancestor a of k are the rest of k's chain after a. Worked in the upper
+  // triangle (M is symmetric): row k of L is column k of H, so every inner loop runs down columns.
   Eigen::MatrixXd& H = ws.M_ltdl;
   H = ws.M;
   const int* const chain = ws.factor_ancestors.data();
+  double* const h = H.data();
+  const Eigen::Index ld = H.outerStride();
   for (int k = model.nv() - 1; k >= 0; --k) {
-    const double d = H(k, k);
+    double* const hk = h + k * ld;
+    const double d = hk[k];
     if (!(d > 0.0)) return false;
     const int end = ws.factor_begin[k + 1];
     for (int p = ws.factor_begin[k]; p < end; ++p) {
       const int a = chain[p];
-      const double t = H(k, a) / d;
-      for (int r = p; r < end; ++r) H(a, chain[r]) -= H(k, chain[r]) * t;
-      H(k, a) = t;
+      double* const ha = h + a * ld;
+      const double t = hk[a] / d;
+      for (int r = p; r < end; ++r) ha[chain[r]] -= hk[chain[r]] * t;
+      hk[a] = t;
     }
   }
   return true;
@@ -428,12 +433,14 @@ void SolveMassMatrix(const Model& model, const Workspace& ws, Eigen::Ref<Eigen::
     for (int k = n - 1; k >= 0; --k) {
       const double xk = x(k);
       if (xk == 0.0) continue;
-      for (int p = begin[k]; p < begin[k + 1]; ++p) x(chain[p]) -= H(k, chain[p]) * xk;
+      const double* const lk = H.col(k).data();
+      for (int p = begin[k]; p < begin[k + 1]; ++p) x(chain[p]) -= lk[chain[p]] * xk;
     }
     for (int k = 0; k < n; ++k) x(k) /= H(k, k);
     for (int k = 0; k < n; ++k) {
+      const double* const lk = H.col(k).data();
       double xk = x(k);
-      for (int p = begin[k]; p < begin[k + 1]; ++p) xk -= H(k, chain[p]) * x(chain[p]);
+      for (int p = begin[k]; p < begin[k + 1]; ++p) xk -= lk[chain[p]] * x(chain[p]);
       x(k) = xk;
     }
   }
@@ -456,7 +463,8 @@ double InverseQuadraticForm(const Model& model, const Workspace& ws,
     const double yk = y(k);
     if (yk == 0.0) continue;
     sum += yk * yk / H(k, k);
-    for (int p = begin[k]; p < begin[k + 1]; ++p) y(chain[p]) -= H(k, chain[p]) * yk;
+    const double* const lk = H.col(k).data();
+    for (int p = begin[k]; p < begin[k + 1]; ++p) y(chain[p]) -= lk[chain[p]] * yk;
   }
   return sum;
 }

@@ -121,11 +121,11 @@ void SolveRowsOnTree(const Model& model, const Workspace& ws,
   const int* const begin = ws.factor_begin.data();
   for (int k = n - 1; k >= 0; --k) {
     if ((Y.col(k).array() == 0.0).all()) continue;  // past every row's body: changes nothing
-    for (int p = begin[k]; p < begin[k + 1]; ++p) Y.col(chain[p]) -= H(k, chain[p]) * Y.col(k);
+    for (int p = begin[k]; p < begin[k + 1]; ++p) Y.col(chain[p]) -= H(chain[p], k) * Y.col(k);
   }
   for (int k = 0; k < n; ++k) Y.col(k) /= H(k, k);
   for (int k = 0; k < n; ++k) {
-    for (int p = begin[k]; p < begin[k + 1]; ++p) Y.col(k) -= H(k, chain[p]) * Y.col(chain[p]);
+    for (int p = begin[k]; p < begin[k + 1]; ++p) Y.col(k) -= H(chain[p], k) * Y.col(chain[p]);
   }
 }
 
@@ -155,7 +155,7 @@ Eigen::Matrix<double, R, R> RowsInverseQuadraticForm(
   for (int k = model.nv() - 1; k >= 0; --k) {
     if ((Y.col(k).array() == 0.0).all()) continue;
     G.noalias() += (Y.col(k) / H(k, k)) * Y.col(k).transpose();
-    for (int p = begin[k]; p < begin[k + 1]; ++p) Y.col(chain[p]) -= H(k, chain[p]) * Y.col(k);
+    for (int p = begin[k]; p < begin[k + 1]; ++p) Y.col(chain[p]) -= H(chain[p], k) * Y.col(k);
   }
   return G;
 }

@@ -61,7 +61,7 @@ struct Workspace {
   // Results.
   std::vector<Matrix6Xd> J_WF;  ///< all frame Jacobians (ComputeAllFrameJacobians)
   Eigen::MatrixXd M;            ///< joint-space inertia matrix (ComputeMassMatrix)
-  Eigen::MatrixXd M_ltdl;       ///< tree factorisation M = Lᵀ D L: D on the diagonal, L below
+  Eigen::MatrixXd M_ltdl;       ///< tree factorisation M = Lᵀ D L: D on the diagonal, Lᵀ above
   /// Pattern of the tree factorisation: the ancestors of coordinate k that M couples it to,
   /// nearest first, are factor_ancestors[factor_begin[k] .. factor_begin[k + 1]). The model's
   /// coordinate tree by default; DecoupleCoordinates prunes it.
