@@ -17,6 +17,9 @@
 #   RWBC_CONTAINER_BASE_IMAGE     base image name (default localhost/rwbc-base:bookworm); used
 #                                 as it is when it exists, else made with debootstrap
 #   RWBC_CONTAINER_BUILD_TIMEOUT  seconds for the image build (default 2100)
+#   RWBC_CONTAINER_RT_RUNTIME_US  real-time budget per second asked for the service container
+#                                 (--cpu-rt-runtime) where the kernel groups real-time time by
+#                                 cgroup (default 500000)
 set -uo pipefail
 
 if [ $# -lt 1 ] || [ ! -f "$1/docker/Dockerfile" ]; then
@@ -288,10 +291,30 @@ for p in service goal cmd; do
     fail "rwbc-$p is not in the image: the plant works in a container, but the goal round trip needs rwbc-service, rwbc-cmd and rwbc-goal (missing: ${missing[*]})"
 done
 service="$NAME_PREFIX-service"
+# SCHED_FIFO for the control thread (service.yaml: control_thread.priority 50) needs CAP_SYS_NICE
+# in the container and, where the kernel groups real-time time by cgroup (CONFIG_RT_GROUP_SCHED on
+# cgroup v1), a real-time budget for the container's cgroup, which podman can give only out of
+# its parent cgroup's budget. chrt in the image, as the image's user, finds out which flags work
+# here; the service must then log that its control thread runs on SCHED_FIFO. Where none work it
+# must say that SCHED_FIFO was refused and run on (the README's "Deployment in containers").
+RT_RUNTIME=${RWBC_CONTAINER_RT_RUNTIME_US:-500000}
+RT_FLAGS=()
+rt_how="none: SCHED_FIFO refused in a container here"
+for flags in "--cap-add=SYS_NICE --cpu-rt-runtime=$RT_RUNTIME" "--cap-add=SYS_NICE"; do
+  # shellcheck disable=SC2086 # the flags are words
+  if "${PODMAN[@]}" run --rm "${RUN_FLAGS[@]}" $flags --entrypoint /usr/bin/chrt "$IMAGE" \
+      -f 50 /bin/true >"$WORK/rt_probe.log" 2>&1; then
+    read -r -a RT_FLAGS <<<"$flags"
+    rt_how="$flags"
+    break
+  fi
+  echo "SCHED_FIFO probe with $flags: $(tail -n 1 "$WORK/rt_probe.log" | head -c 200)"
+done
+echo "SCHED_FIFO in the service container: $rt_how"
 # The service's 30 ms sensor watchdog is the real robot's; a lock-step plant on a loaded CI machine
 # pauses longer than that between steps (a stall FAULTed one run mid-goal), so the test allows 2 s,
 # as the integration tests do.
-"${PODMAN[@]}" run -d --name "$service" "${RUN_FLAGS[@]}" "$IMAGE" service --domain "$DOMAIN" --watchdog-ms 2000 >/dev/null ||
+"${PODMAN[@]}" run -d --name "$service" "${RUN_FLAGS[@]}" "${RT_FLAGS[@]}" "$IMAGE" service --domain "$DOMAIN" --watchdog-ms 2000 >/dev/null ||
   fail "could not start the service container"
 CONTAINERS+=("$service")
 if ! client status echo status --count 1 --timeout 60 --domain "$DOMAIN" >"$WORK/status.log" 2>&1; then
@@ -300,6 +323,16 @@ if ! client status echo status --count 1 --timeout 60 --domain "$DOMAIN" >"$WORK
   fail "no rwbc/status sample from the service container within 60 s"
 fi
 echo "rwbc/status: $(head -c 300 "$WORK/status.log")"
+"${PODMAN[@]}" logs "$service" >"$WORK/service.log" 2>&1
+if [ ${#RT_FLAGS[@]} -gt 0 ]; then
+  grep -q "control thread: SCHED_FIFO, priority 50" "$WORK/service.log" ||
+    { show_log "$WORK/service.log"; fail "chrt got SCHED_FIFO with $rt_how, but the service did not log its control thread on SCHED_FIFO 50"; }
+  echo "service: $(grep -o "control thread: SCHED_FIFO, priority 50" "$WORK/service.log") ($rt_how)"
+else
+  grep -q "control_thread.priority 50: SCHED_FIFO refused" "$WORK/service.log" ||
+    { show_log "$WORK/service.log"; fail "SCHED_FIFO is refused here, but the service did not say so"; }
+  echo "service: $(grep -o "control_thread.priority 50: SCHED_FIFO refused ([^)]*)" "$WORK/service.log"), runs on"
+fi
 # The compose file's health check, run inside the service container as the engine would: it
 # passes once the service sees the plant (plant_link_ok) and is not in FAULT.
 health=$(compose_sh health) || fail "could not read the health check from docker/compose.yaml"
