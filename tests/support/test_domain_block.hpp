@@ -21,6 +21,15 @@ inline constexpr std::uint32_t kDomainBlocks = 22;
 /// Environment variable through which a test hands its block to the processes it starts.
 inline constexpr const char* kDomainBlockEnv = "RWBC_TEST_DOMAIN_BLOCK";
 
+/// Where the blocks' lock files are: `<tmp>/rwbc-test-domains`, with /tmp if TMPDIR names no
+/// directory (rather than the working directory).
+inline std::filesystem::path DomainLockDir() {
+  std::error_code ec;
+  std::filesystem::path tmp = std::filesystem::temp_directory_path(ec);
+  if (ec) tmp = "/tmp";
+  return tmp / "rwbc-test-domains";
+}
+
 /// The block of DDS domain ids this test process holds, the same on every call.
 ///
 /// Unicast discovery on 127.0.0.1 finds every participant of a domain on the host, so two test
@@ -49,9 +58,8 @@ inline std::uint32_t DomainBlock() {
                    kDomainBlocks - 1);
     }
     const auto pid = static_cast<std::uint32_t>(::getpid());
+    const std::filesystem::path dir = DomainLockDir();
     std::error_code ec;
-    const std::filesystem::path dir =
-        std::filesystem::temp_directory_path(ec) / "rwbc-test-domains";
     if (std::filesystem::create_directories(dir, ec)) {
       ::chmod(dir.c_str(), 01777);  // any user's tests share the blocks
     }

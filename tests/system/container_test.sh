@@ -296,7 +296,7 @@ service="$NAME_PREFIX-service"
 # cgroup v1), a real-time budget for the container's cgroup, which podman can give only out of
 # its parent cgroup's budget. chrt in the image, as the image's user, finds out which flags work
 # here; the service must then log that its control thread runs on SCHED_FIFO. Where none work it
-# must say that SCHED_FIFO was refused and run on (the README's "Deployment in containers").
+# must say that SCHED_FIFO was refused and run on (README: "Real-time scheduling in a container").
 RT_RUNTIME=${RWBC_CONTAINER_RT_RUNTIME_US:-500000}
 RT_FLAGS=()
 rt_how="none: SCHED_FIFO refused in a container here"

@@ -13,8 +13,8 @@ gtest_discover_tests(test_service_integration
 # Repeated goals and commands (clients re-send an unanswered request): same processes. Links
 # rwbc::service only for its header rwbc/service/repeats.hpp (the repeat key, unit-tested here).
 add_executable(test_service_resend test_service_resend.cpp)
-target_link_libraries(test_service_resend PRIVATE rwbc::service rwbc::dds rwbc_test_domain GTest::gtest_main
-  rwbc::warnings)
+target_link_libraries(test_service_resend PRIVATE rwbc::service rwbc::dds rwbc_test_domain
+  GTest::gtest_main rwbc::warnings)
 target_compile_definitions(test_service_resend PRIVATE ${RWBC_TEST_DEFINITIONS}
   RWBC_PLANT_EXE="$<TARGET_FILE:rwbc-plant>"
   RWBC_SERVICE_EXE="$<TARGET_FILE:rwbc-service>")

@@ -20,9 +20,7 @@ namespace {
 constexpr const char* kChildEnv = "RWBC_DOMAIN_BLOCK_TEST_CHILD";
 
 std::string LockFile(std::uint32_t block) {
-  return (std::filesystem::temp_directory_path() / "rwbc-test-domains" /
-          ("block-" + std::to_string(block) + ".lock"))
-      .string();
+  return (rwbc::test::DomainLockDir() / ("block-" + std::to_string(block) + ".lock")).string();
 }
 
 TEST(TestDomainBlock, TheBlockIsHeldAndHandedToChildren) {
