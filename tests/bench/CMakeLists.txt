@@ -29,7 +29,7 @@ target_compile_definitions(bench_controller PRIVATE ${RWBC_TEST_DEFINITIONS})
 # The whole loop with the real processes (issue 6): plant -> service -> plant in lock-step vs a
 # bare Fast DDS echo, and a real-time 1 kHz run (share of steps answered in time, compute time).
 add_executable(bench_e2e bench_e2e.cpp)
-target_link_libraries(bench_e2e PRIVATE rwbc::dds rwbc::warnings)
+target_link_libraries(bench_e2e PRIVATE rwbc::dds rwbc_test_domain rwbc::warnings)
 target_compile_definitions(bench_e2e PRIVATE ${RWBC_TEST_DEFINITIONS}
   RWBC_PLANT_EXE="$<TARGET_FILE:rwbc-plant>" RWBC_SERVICE_EXE="$<TARGET_FILE:rwbc-service>")
 add_dependencies(bench_e2e rwbc-plant rwbc-service)

@@ -69,6 +69,7 @@
 #include "rwbc/dds/reader.hpp"
 #include "rwbc/dds/topic_name.hpp"
 #include "rwbc/dds/writer.hpp"
+#include "test_domain_block.hpp"
 
 namespace {
 
@@ -682,8 +683,8 @@ void CheckLockstepRun(const LoopRun& run, std::uint64_t steps, const std::string
 
 /// \p untapped: the same lock-step run without the tap (the headline loop); \p run: with it.
 void ReportLockstep(const LoopRun& untapped, const LoopRun& run, const EchoRun& before,
-                    const EchoRun& after, const EchoRun& loaded, const EchoLoad& load,
-                    std::uint64_t steps, Checks& checks) {
+                    const EchoRun& after, const EchoRun& loaded, const EchoRun& plant_only,
+                    const EchoLoad& load, std::uint64_t steps, Checks& checks) {
   std::vector<double> tap_active;
   std::vector<double> service_side;  // sensor write -> command write (source timestamps)
   std::map<std::uint64_t, double> service_side_of_step;
@@ -752,6 +753,19 @@ void ReportLockstep(const LoopRun& untapped, const LoopRun& run, const EchoRun& 
   Row("bare Fast DDS echo with the loop's work", bare_loaded);
   std::printf("  %-50s %12.2f %12.2f   target <= 1.2\n", "ratio loop / that echo",
               Ratio(loop.median, bare_loaded.median), Ratio(loop.p99, bare_loaded.p99));
+  // The plant's half of that work alone: what no change in the service can take off the loop.
+  // loop / bare echo = (this echo / bare echo) x (loop / this echo); the second factor is the
+  // service's share (its compute and its own path).
+  const Figures bare_plant_only = Percentiles(plant_only.woken_s);
+  std::printf(
+      "  the echo with the plant's work only (pinger busy %.1f us, the echo answers at once):\n",
+      1e6 * load.ping_gap_s);
+  Row("bare Fast DDS echo with the plant's work", bare_plant_only);
+  std::printf("  %-50s %12.2f %12.2f   (the plant's duty cycle alone)\n",
+              "ratio that echo / bare echo", Ratio(bare_plant_only.median, bare.median),
+              Ratio(bare_plant_only.p99, bare.p99));
+  std::printf("  %-50s %12.2f %12.2f   (the service's share)\n", "ratio loop / that echo",
+              Ratio(loop.median, bare_plant_only.median), Ratio(loop.p99, bare_plant_only.p99));
   std::printf(
       "  (the plant's figure covers every step: %.0f braked steps before ACTIVE, %.2f %%)\n",
       braked, 100.0 * braked / std::max(1.0, Stat(untapped.plant_stats, "steps")));
@@ -967,8 +981,9 @@ void Usage() {
                "  --steps N         lock-step plant steps (default 20000; 0: no lock-step run)\n"
                "  --realtime S      real-time run, seconds after ACTIVE (default 60; 0: none)\n"
                "  --echo-samples N  bare echo round trips before and after (default 10000)\n"
-               "  --domain D|auto   DDS domain (default 8, which no test uses; auto: a free one\n"
-               "                    of 1..6, which no test uses either, for ctest)\n"
+               "  --domain D|auto   DDS domain (default 8, which no test uses; auto, for ctest:\n"
+               "                    one in a block of test domains this run holds alone, else a\n"
+               "                    free one of 1..6)\n"
                "  --watchdog-ms MS  the service's sensor watchdog (default 500: host stalls of\n"
                "                    20-160 ms would trip the shipped 30 ms)\n"
                "  --shm             everything on config/dds/loopback-shm.xml (shared memory and\n"
@@ -1028,16 +1043,16 @@ int main(int argc, char** argv) {
   if (::mkdtemp(pattern) == nullptr) return 1;
   const std::string dir = pattern;
 
-  // --domain auto: first ids 1..6, which no test uses (the tests take 10..229 from their pid, 7
-  // and 230..232; a test starting later on the bench's domain would count as foreign and fail
-  // the run), starting at pid % 6; then the tests' pid-spread ids 10 + 10 * (pid % 22) + 8.
+  // --domain auto: first the bench's id in a block of test domains that this process holds
+  // alone (the lock files of tests/support/test_domain_block.hpp: no test on the host takes it
+  // while the bench runs), then ids 1..6, which no test uses, from pid % 6.
   std::unique_ptr<DomainGuard> guard;
-  const int tries = o.auto_domain ? 6 + 22 : 1;
+  const int tries = o.auto_domain ? 1 + 6 : 1;
   for (int t = 0; t < tries && !guard && !StopFlag().load(); ++t) {
     if (o.auto_domain) {
       const auto pid = static_cast<std::uint32_t>(::getpid());
       const auto u = static_cast<std::uint32_t>(t);
-      o.domain = t < 6 ? 1U + (pid + u) % 6U : 10U + 10U * ((pid + u) % 22U) + 8U;
+      o.domain = t == 0 ? rwbc::test::TestDomain(8) : 1U + (pid + u) % 6U;
     }
     auto candidate = std::make_unique<DomainGuard>(o.domain);
     std::this_thread::sleep_for(1500ms);  // discovery of anything already on the domain
@@ -1088,8 +1103,13 @@ int main(int argc, char** argv) {
       const EchoLoad load = LoopLoad(run);
       const EchoRun loaded = BareEchoRun(o.domain, self, dir + "/echo_loaded.log", kEchoTopics,
                                          ping, joints, wheels, o.echo_samples, load);
-      if (!after.ok || !loaded.ok) {
-        std::fprintf(stderr, "bench_e2e: bare echo (after) failed\n");
+      // And with the plant's work alone (the echo answers at once).
+      const EchoRun plant_only =
+          BareEchoRun(o.domain, self, dir + "/echo_plant_only.log", kEchoTopics, ping, joints,
+                      wheels, o.echo_samples, EchoLoad{load.ping_gap_s, 0.0});
+      if (!after.ok || !loaded.ok || !plant_only.ok) {
+        std::fprintf(stderr,
+                     "bench_e2e: bare echo (after, with the loop's work or the plant's) failed\n");
         return 1;
       }
       rwbc::SensorState synthetic_s = MakeSensors(kJoints, kWheels);
@@ -1100,7 +1120,7 @@ int main(int argc, char** argv) {
           "(service) / %u B (echo after) / %u B (echo before)\n",
           Bytes(ping), Bytes(synthetic_s), Bytes(answer), Bytes(synthetic_c),
           Bytes(synthetic_before));
-      ReportLockstep(untapped, run, before, after, loaded, load, o.steps, checks);
+      ReportLockstep(untapped, run, before, after, loaded, plant_only, load, o.steps, checks);
       checks.Expect(run.have_samples && Bytes(ping) == Bytes(synthetic_s) &&
                         Bytes(answer) == Bytes(synthetic_before),
                     "the echo's samples have the sizes of the plant's and the service's");
