@@ -241,7 +241,7 @@ void OursCholesky(benchmark::State& st) {
   rwbc::core::Crba(f.model, f.ws, f.qs[0]);
   Timed(st, "cholesky/ours", [&](int) {
     rwbc::core::FactorizeMassMatrix(f.model, f.ws);
-    benchmark::DoNotOptimize(f.ws.M_ltdl.data());
+    benchmark::DoNotOptimize(f.ws.factor_l.data());
   });
 }
 void MujocoCholesky(benchmark::State& st) {

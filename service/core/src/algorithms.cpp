@@ -80,6 +80,8 @@ void SetFactorPattern(const Model& model, const std::vector<bool>& decoupled, Wo
     }
   }
   ws.factor_begin[nv] = static_cast<int>(ws.factor_ancestors.size());
+  ws.factor_d = Eigen::VectorXd::Ones(nv);
+  ws.factor_l = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(ws.factor_ancestors.size()));
 }
 
 }  // namespace
@@ -110,7 +112,6 @@ Workspace::Workspace(const Model& model) {
   tau_tree = Eigen::VectorXd::Zero(nb);
   J_WF.assign(model.num_frames(), Matrix6Xd::Zero(6, nv));
   M = Eigen::MatrixXd::Zero(nv, nv);
-  M_ltdl = Eigen::MatrixXd::Zero(nv, nv);
   SetFactorPattern(model, std::vector<bool>(nv, false), *this);
   // Computed once on the identity: Eigen leaves the status unset until compute(), and copying a
   // Workspace with it unset is undefined behaviour.
@@ -387,25 +388,31 @@ bool FactorizeMassMatrix(const Model& model, Workspace& ws) {
     ws.M_llt.compute(ws.M);
     return ws.M_llt.info() == Eigen::Success;
   }
-  // Featherstone, RBDA §6.5: M = Lᵀ D L with L unit lower triangular on the tree pattern. The
-  // ancestors of an ancestor a of k are the rest of k's chain after a. Worked in the upper
-  // triangle (M is symmetric): row k of L is column k of H, so every inner loop runs down columns.
-  Eigen::MatrixXd& H = ws.M_ltdl;
-  H = ws.M;
+  // Featherstone, RBDA §6.5: M = Lᵀ D L with L unit lower triangular on the tree pattern, packed
+  // (Workspace::factor_l). The ancestors of an ancestor a = chain[p] of k are the rest of k's
+  // chain after p, so a's packed entries line up with k's from p + 1 on: every inner loop is a
+  // contiguous axpy.
+  const int n = model.nv();
   const int* const chain = ws.factor_ancestors.data();
-  double* const h = H.data();
-  const Eigen::Index ld = H.outerStride();
-  for (int k = model.nv() - 1; k >= 0; --k) {
-    double* const hk = h + k * ld;
-    const double d = hk[k];
-    if (!(d > 0.0)) return false;
-    const int end = ws.factor_begin[k + 1];
-    for (int p = ws.factor_begin[k]; p < end; ++p) {
-      const int a = chain[p];
-      double* const ha = h + a * ld;
-      const double t = hk[a] / d;
-      for (int r = p; r < end; ++r) ha[chain[r]] -= hk[chain[r]] * t;
-      hk[a] = t;
+  const int* const begin = ws.factor_begin.data();
+  double* const d = ws.factor_d.data();
+  double* const l = ws.factor_l.data();
+  for (int k = 0; k < n; ++k) {
+    d[k] = ws.M(k, k);
+    const double* const mk = ws.M.col(k).data();
+    for (int p = begin[k]; p < begin[k + 1]; ++p) l[p] = mk[chain[p]];
+  }
+  for (int k = n - 1; k >= 0; --k) {
+    const double dk = d[k];
+    if (!(dk > 0.0)) return false;
+    const int end = begin[k + 1];
+    for (int p = begin[k]; p < end; ++p) {
+      const double lkp = l[p];
+      const double t = lkp / dk;
+      d[chain[p]] -= lkp * t;
+      double* const la = l + begin[chain[p]] - (p + 1);  // la[r] is L(a, chain[r]) for r > p
+      for (int r = p + 1; r < end; ++r) la[r] -= l[r] * t;
+      l[p] = t;
     }
   }
   return true;
@@ -422,10 +429,11 @@ void SolveMassMatrix(const Model& model, const Workspace& ws, Eigen::Ref<Eigen::
     ws.M_llt.solveInPlace(B);
     return;
   }
-  const Eigen::MatrixXd& H = ws.M_ltdl;
   const int n = model.nv();
   const int* const chain = ws.factor_ancestors.data();
   const int* const begin = ws.factor_begin.data();
+  const double* const d = ws.factor_d.data();
+  const double* const l = ws.factor_l.data();
   for (int c = 0; c < B.cols(); ++c) {
     auto x = B.col(c);
     // Lᵀ y = b (leaves to root), then D z = y, then L x = z (root to leaves).
@@ -433,14 +441,12 @@ void SolveMassMatrix(const Model& model, const Workspace& ws, Eigen::Ref<Eigen::
     for (int k = n - 1; k >= 0; --k) {
       const double xk = x(k);
       if (xk == 0.0) continue;
-      const double* const lk = H.col(k).data();
-      for (int p = begin[k]; p < begin[k + 1]; ++p) x(chain[p]) -= lk[chain[p]] * xk;
+      for (int p = begin[k]; p < begin[k + 1]; ++p) x(chain[p]) -= l[p] * xk;
     }
-    for (int k = 0; k < n; ++k) x(k) /= H(k, k);
+    for (int k = 0; k < n; ++k) x(k) /= d[k];
     for (int k = 0; k < n; ++k) {
-      const double* const lk = H.col(k).data();
       double xk = x(k);
-      for (int p = begin[k]; p < begin[k + 1]; ++p) xk -= lk[chain[p]] * x(chain[p]);
+      for (int p = begin[k]; p < begin[k + 1]; ++p) xk -= l[p] * x(chain[p]);
       x(k) = xk;
     }
   }
@@ -454,17 +460,17 @@ double InverseQuadraticForm(const Model& model, const Workspace& ws,
     ws.M_llt.matrixL().solveInPlace(y);
     return y.squaredNorm();
   }
-  const Eigen::MatrixXd& H = ws.M_ltdl;
   const int* const chain = ws.factor_ancestors.data();
   const int* const begin = ws.factor_begin.data();
+  const double* const d = ws.factor_d.data();
+  const double* const l = ws.factor_l.data();
   double sum = 0.0;
   // Lᵀ y = j from the leaves to the root: y(k) is final once every descendant of k is done.
   for (int k = model.nv() - 1; k >= 0; --k) {
     const double yk = y(k);
     if (yk == 0.0) continue;
-    sum += yk * yk / H(k, k);
-    const double* const lk = H.col(k).data();
-    for (int p = begin[k]; p < begin[k + 1]; ++p) y(chain[p]) -= lk[chain[p]] * yk;
+    sum += yk * yk / d[k];
+    for (int p = begin[k]; p < begin[k + 1]; ++p) y(chain[p]) -= l[p] * yk;
   }
   return sum;
 }

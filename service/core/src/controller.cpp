@@ -109,23 +109,24 @@ double ThreadCpuNs() noexcept {
 }
 
 // X ← Y M̃⁻¹ for the rows Y (R × nv) with M̃ = Lᵀ D L factorised on the tree pattern
-// (ws.M_ltdl, FactorizeMassMatrix). Since M̃ is symmetric, Xᵀ = M̃⁻¹ Yᵀ: the recurrences of
-// SolveMassMatrix run on whole columns of Y (R contiguous doubles per coordinate), so the
-// parent chain is walked once for all right-hand sides instead of once per column.
+// (ws.factor_d, ws.factor_l; FactorizeMassMatrix). Since M̃ is symmetric, Xᵀ = M̃⁻¹ Yᵀ: the
+// recurrences of SolveMassMatrix run on whole columns of Y (R contiguous doubles per coordinate),
+// so the parent chain is walked once for all right-hand sides instead of once per column.
 template <int R>
 void SolveRowsOnTree(const Model& model, const Workspace& ws,
                      Eigen::Matrix<double, R, Eigen::Dynamic>& Y) noexcept {
-  const Eigen::MatrixXd& H = ws.M_ltdl;
   const int n = model.nv();
   const int* const chain = ws.factor_ancestors.data();
   const int* const begin = ws.factor_begin.data();
+  const double* const d = ws.factor_d.data();
+  const double* const l = ws.factor_l.data();
   for (int k = n - 1; k >= 0; --k) {
     if ((Y.col(k).array() == 0.0).all()) continue;  // past every row's body: changes nothing
-    for (int p = begin[k]; p < begin[k + 1]; ++p) Y.col(chain[p]) -= H(chain[p], k) * Y.col(k);
+    for (int p = begin[k]; p < begin[k + 1]; ++p) Y.col(chain[p]) -= l[p] * Y.col(k);
   }
-  for (int k = 0; k < n; ++k) Y.col(k) /= H(k, k);
+  for (int k = 0; k < n; ++k) Y.col(k) /= d[k];
   for (int k = 0; k < n; ++k) {
-    for (int p = begin[k]; p < begin[k + 1]; ++p) Y.col(k) -= H(chain[p], k) * Y.col(chain[p]);
+    for (int p = begin[k]; p < begin[k + 1]; ++p) Y.col(k) -= l[p] * Y.col(chain[p]);
   }
 }
 
@@ -148,14 +149,15 @@ std::vector<int> JacobianSupport(const Model& model, int frame) {
 template <int R>
 Eigen::Matrix<double, R, R> RowsInverseQuadraticForm(
     const Model& model, const Workspace& ws, Eigen::Matrix<double, R, Eigen::Dynamic>& Y) noexcept {
-  const Eigen::MatrixXd& H = ws.M_ltdl;
   const int* const chain = ws.factor_ancestors.data();
   const int* const begin = ws.factor_begin.data();
+  const double* const d = ws.factor_d.data();
+  const double* const l = ws.factor_l.data();
   Eigen::Matrix<double, R, R> G = Eigen::Matrix<double, R, R>::Zero();
   for (int k = model.nv() - 1; k >= 0; --k) {
     if ((Y.col(k).array() == 0.0).all()) continue;
-    G.noalias() += (Y.col(k) / H(k, k)) * Y.col(k).transpose();
-    for (int p = begin[k]; p < begin[k + 1]; ++p) Y.col(chain[p]) -= H(chain[p], k) * Y.col(k);
+    G.noalias() += (Y.col(k) / d[k]) * Y.col(k).transpose();
+    for (int p = begin[k]; p < begin[k + 1]; ++p) Y.col(chain[p]) -= l[p] * Y.col(k);
   }
   return G;
 }

@@ -61,12 +61,16 @@ struct Workspace {
   // Results.
   std::vector<Matrix6Xd> J_WF;  ///< all frame Jacobians (ComputeAllFrameJacobians)
   Eigen::MatrixXd M;            ///< joint-space inertia matrix (ComputeMassMatrix)
-  Eigen::MatrixXd M_ltdl;       ///< tree factorisation M = Lᵀ D L: D on the diagonal, Lᵀ above
   /// Pattern of the tree factorisation: the ancestors of coordinate k that M couples it to,
   /// nearest first, are factor_ancestors[factor_begin[k] .. factor_begin[k + 1]). The model's
-  /// coordinate tree by default; DecoupleCoordinates prunes it.
+  /// coordinate tree by default; DecoupleCoordinates prunes it. The ancestors of an ancestor
+  /// factor_ancestors[p] of k are the rest of k's range after p.
   std::vector<int> factor_begin;
   std::vector<int> factor_ancestors;
+  /// Tree factorisation M = Lᵀ D L (FactorizeMassMatrix), packed on that pattern: D in factor_d,
+  /// L(k, factor_ancestors[p]) in factor_l[p] for p in k's range (L unit lower triangular).
+  Eigen::VectorXd factor_d;
+  Eigen::VectorXd factor_l;
   Eigen::LLT<Eigen::MatrixXd> M_llt;  ///< dense Cholesky, used when M is not tree-sparse
   Eigen::VectorXd tau;                ///< RNEA result
   Eigen::VectorXd g;                  ///< gravity torques
@@ -138,8 +142,8 @@ const Eigen::VectorXd& NonlinearEffects(const Model& model, Workspace& ws,
                                         const Eigen::Ref<const Eigen::VectorXd>& v);
 
 /// Factorises ws.M: M = Lᵀ D L exploiting the tree's sparsity (Featherstone's LTDL, O(n·d²)
-/// for depth d) into ws.M_ltdl, or a dense Cholesky into ws.M_llt when couplings break the
-/// tree pattern. \return false if M is not positive definite.
+/// for depth d) into ws.factor_d and ws.factor_l, or a dense Cholesky into ws.M_llt when couplings
+/// break the tree pattern. \return false if M is not positive definite.
 bool FactorizeMassMatrix(const Model& model, Workspace& ws);
 
 /// Prunes the factorisation pattern of ws for matrices ws.M whose rows and columns of the given

@@ -371,8 +371,8 @@ class Controller {
   TaskSpaceProjector projector_;
   ContinuousProjector continuous_;
 
-  // Buffers. M̃ lives in mt_ws_->M and is factorised there by the tree LᵀDL (only M, M_ltdl
-  // and M_llt of that workspace are used).
+  // Buffers. M̃ lives in mt_ws_->M and is factorised there by the tree LᵀDL (only M, the
+  // factor's pattern and values, and M_llt of that workspace are used).
   ParameterSet p_;
   std::optional<Workspace> mt_ws_;
   MassMatrixFactor Mt_factor_;

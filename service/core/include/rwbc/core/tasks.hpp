@@ -28,7 +28,7 @@ struct TaskReport {
 class MassMatrixFactor {
  public:
   MassMatrixFactor() = default;
-  /// Binds the model and the workspace whose M_ltdl (or M_llt) holds the factor of M̃.
+  /// Binds the model and the workspace whose factor_d and factor_l (or M_llt) hold the factor of M̃.
   void Bind(const Model& model, const Workspace& ws) noexcept {
     model_ = &model;
     ws_ = &ws;
