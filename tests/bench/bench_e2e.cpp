@@ -8,14 +8,15 @@
 //     <-> a child) of samples of the same types and sizes, measured the same way, before and after
 //     (back to back) and once more with the loop's work around the same DDS path (the pinger busy
 //     between pings for the plant's median apply + step + publish, the echo busy for the
-//     service's median compute before it answers); ratios to both, target <= 1.2. The headline
-//     run has no third reader, so each writer has one reader, as in the echo; a second run
-//     with the tap follows (a tap makes each writer send every sample twice). Where the time
-//     goes comes from that tap in this process (best-effort readers of rwbc/plant/sensors and
-//     rwbc/plant/command, so no writer waits for it): the writers' DDS source timestamps
-//     (CLOCK_REALTIME, one host) give sensors written -> command written per ACTIVE step;
-//     rwbc/diagnostics names the CPU time of every 100th step (paired per step) and rwbc/status the
-//     median and p99 of the last 1024.
+//     service's median compute before it answers), and with the plant's work alone (the echo
+//     answering at once: the part of the ratio no change in the service can remove); ratios to
+//     each, target <= 1.2. The headline run has no third reader, so each writer has one reader,
+//     as in the echo; a second run with the tap follows (a tap makes each writer send every
+//     sample twice). Where the time goes comes from that tap in this process (best-effort
+//     readers of rwbc/plant/sensors and rwbc/plant/command, so no writer waits for it): the
+//     writers' DDS source timestamps (CLOCK_REALTIME, one host) give sensors written -> command
+//     written per ACTIVE step; rwbc/diagnostics names the CPU time of every 100th step (paired
+//     per step) and rwbc/status the median and p99 of the last 1024.
 //  2. Real time (--realtime S): rwbc-plant at 1 kHz wall clock + rwbc-service, S seconds after
 //     ACTIVE, twice: first without the tap, judged by the plant's own count (its --stats-file:
 //     steps whose newest command, taken right after sensors k were written, answers k - 1), then
@@ -762,10 +763,11 @@ void ReportLockstep(const LoopRun& untapped, const LoopRun& run, const EchoRun& 
       1e6 * load.ping_gap_s);
   Row("bare Fast DDS echo with the plant's work", bare_plant_only);
   std::printf("  %-50s %12.2f %12.2f   (the plant's duty cycle alone)\n",
-              "ratio that echo / bare echo", Ratio(bare_plant_only.median, bare.median),
-              Ratio(bare_plant_only.p99, bare.p99));
-  std::printf("  %-50s %12.2f %12.2f   (the service's share)\n", "ratio loop / that echo",
-              Ratio(loop.median, bare_plant_only.median), Ratio(loop.p99, bare_plant_only.p99));
+              "ratio echo with the plant's work / bare echo",
+              Ratio(bare_plant_only.median, bare.median), Ratio(bare_plant_only.p99, bare.p99));
+  std::printf("  %-50s %12.2f %12.2f   (the service's share)\n",
+              "ratio loop / echo with the plant's work", Ratio(loop.median, bare_plant_only.median),
+              Ratio(loop.p99, bare_plant_only.p99));
   std::printf(
       "  (the plant's figure covers every step: %.0f braked steps before ACTIVE, %.2f %%)\n",
       braked, 100.0 * braked / std::max(1.0, Stat(untapped.plant_stats, "steps")));
