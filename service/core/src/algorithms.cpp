@@ -1,6 +1,8 @@
 #include "rwbc/core/algorithms.hpp"
 
 #include <cmath>
+#include <stdexcept>
+#include <string>
 
 namespace rwbc::core {
 namespace {
@@ -80,6 +82,8 @@ void SetFactorPattern(const Model& model, const std::vector<bool>& decoupled, Wo
     }
   }
   ws.factor_begin[nv] = static_cast<int>(ws.factor_ancestors.size());
+  const std::string violation = CheckFactorPattern(nv, ws.factor_begin, ws.factor_ancestors);
+  if (!violation.empty()) throw std::logic_error("tree factorisation pattern: " + violation);
   ws.factor_d = Eigen::VectorXd::Ones(nv);
   ws.factor_l = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(ws.factor_ancestors.size()));
 }
@@ -422,6 +426,50 @@ void DecoupleCoordinates(const Model& model, Workspace& ws, const std::vector<in
   std::vector<bool> decoupled(model.nv(), false);
   for (int k : coordinates) decoupled.at(k) = true;
   SetFactorPattern(model, decoupled, ws);
+}
+
+std::string CheckFactorPattern(int nv, const std::vector<int>& begin,
+                               const std::vector<int>& ancestors) {
+  const auto num = [](auto x) { return std::to_string(x); };
+  if (nv < 0) return "nv is negative (" + num(nv) + ")";
+  if (begin.size() != static_cast<std::size_t>(nv) + 1) {
+    return "factor_begin has " + num(begin.size()) + " offsets, expected nv + 1 = " + num(nv + 1);
+  }
+  if (begin.front() != 0) return "factor_begin[0] is " + num(begin.front()) + ", expected 0";
+  if (begin.back() != static_cast<int>(ancestors.size())) {
+    return "factor_begin[nv] is " + num(begin.back()) + ", expected the " + num(ancestors.size()) +
+           " entries of factor_ancestors";
+  }
+  for (int k = 0; k < nv; ++k) {
+    if (begin[k + 1] < begin[k]) {
+      return "factor_begin decreases at coordinate " + num(k) + " (" + num(begin[k]) + " > " +
+             num(begin[k + 1]) + ")";
+    }
+  }
+  for (int k = 0; k < nv; ++k) {
+    const int end = begin[k + 1];
+    for (int p = begin[k]; p < end; ++p) {
+      const int a = ancestors[p];
+      if (a < 0 || a >= k) {
+        return "coordinate " + num(k) + " lists ancestor " + num(a) +
+               ", not a coordinate before it";
+      }
+      // a's chain must be k's chain after p, entry for entry: the factorisation's inner loop
+      // writes a's entries at the offsets of k's.
+      if (begin[a + 1] - begin[a] != end - (p + 1)) {
+        return "ancestor " + num(a) + " of coordinate " + num(k) + " has " +
+               num(begin[a + 1] - begin[a]) + " ancestors, but " + num(k) + " lists " +
+               num(end - (p + 1)) + " after it";
+      }
+      for (int r = p + 1; r < end; ++r) {
+        if (ancestors[begin[a] + (r - p - 1)] != ancestors[r]) {
+          return "the ancestors of " + num(a) + " differ from those coordinate " + num(k) +
+                 " lists after it";
+        }
+      }
+    }
+  }
+  return {};
 }
 
 void SolveMassMatrix(const Model& model, const Workspace& ws, Eigen::Ref<Eigen::MatrixXd> B) {

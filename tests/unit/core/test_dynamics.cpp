@@ -235,6 +235,38 @@ TEST_P(Dynamics, DecoupledCoordinatesSolveLikeADenseFactor) {
   }
 }
 
+// The packed factor's invariant holds on every model's pattern, full and pruned.
+TEST_P(Dynamics, FactorPatternsKeepThePackedInvariant) {
+  const Model& m = *model_;
+  EXPECT_EQ(CheckFactorPattern(m.nv(), ws_->factor_begin, ws_->factor_ancestors), "");
+  if (m.nv() < 2) return;
+  Workspace ws(m);
+  DecoupleCoordinates(m, ws, {0, m.nv() / 2, m.nv() - 1});
+  EXPECT_EQ(CheckFactorPattern(m.nv(), ws.factor_begin, ws.factor_ancestors), "");
+}
+
+// The chain 0 ← 1 ← 2 and each way a pattern can break the packed indexing, named.
+TEST(FactorPattern, EachViolationIsNamed) {
+  const std::vector<int> begin{0, 0, 1, 3};
+  const std::vector<int> chain{0, 1, 0};
+  EXPECT_EQ(CheckFactorPattern(3, begin, chain), "");
+  const auto violation = [](const std::vector<int>& b, const std::vector<int>& a) {
+    return CheckFactorPattern(3, b, a);
+  };
+  EXPECT_NE(violation({0, 0, 1}, chain).find("expected nv + 1 = 4"), std::string::npos);
+  EXPECT_NE(violation({1, 1, 1, 3}, chain).find("factor_begin[0] is 1"), std::string::npos);
+  EXPECT_NE(violation({0, 0, 1, 2}, chain).find("expected the 3 entries"), std::string::npos);
+  EXPECT_NE(violation({0, 2, 1, 3}, chain).find("decreases at coordinate 1"), std::string::npos);
+  // Coordinate 1 names itself, or a later coordinate, as its ancestor.
+  EXPECT_NE(violation(begin, {1, 1, 0}).find("coordinate 1 lists ancestor 1"), std::string::npos);
+  EXPECT_NE(violation(begin, {2, 1, 0}).find("coordinate 1 lists ancestor 2"), std::string::npos);
+  // Coordinate 2 skips 0 after 1, though 1's chain holds 0.
+  EXPECT_NE(violation({0, 0, 1, 2}, {0, 1}).find("ancestor 1 of coordinate 2 has 1 ancestors"),
+            std::string::npos);
+  // Equal lengths, different entries: 2 lists 1 then 1 again, where 1's chain is 0.
+  EXPECT_NE(violation(begin, {0, 1, 1}).find("the ancestors of 1 differ"), std::string::npos);
+}
+
 // The two shortcuts of the collision tasks: nᵀ Jᵥ without the 6 × nv Jacobian, and jᵀ M⁻¹ j
 // from half a solve (tree factor, or the dense Cholesky of models with couplings).
 TEST_P(Dynamics, ProjectedJacobianAndInverseQuadraticFormMatchTheFullOnes) {

@@ -10,6 +10,7 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
+#include <string>
 #include <vector>
 
 #include "rwbc/core/model.hpp"
@@ -152,6 +153,15 @@ bool FactorizeMassMatrix(const Model& model, Workspace& ws);
 /// FactorizeMassMatrix and SolveMassMatrix skip the zeros. Allocates (configure time).
 /// \warning the caller must keep those rows and columns zero in every M it factorises.
 void DecoupleCoordinates(const Model& model, Workspace& ws, const std::vector<int>& coordinates);
+
+/// Checks a factorisation pattern (Workspace::factor_begin, factor_ancestors) for the invariants
+/// that FactorizeMassMatrix and the solves index by without checking: nv + 1 non-decreasing
+/// offsets from 0 to the number of entries; every listed ancestor a of k with 0 <= a < k; and
+/// the ancestors of k's entry p equal to the rest of k's range after p. The Workspace and
+/// DecoupleCoordinates check the patterns they build and throw std::logic_error if one breaks.
+/// \return an empty string, or the first violation found
+std::string CheckFactorPattern(int nv, const std::vector<int>& begin,
+                               const std::vector<int>& ancestors);
 
 /// Solves M X = B in place, column by column. \warning call FactorizeMassMatrix first.
 /// \param B nv × k right-hand sides, overwritten with M⁻¹ B
