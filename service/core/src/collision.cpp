@@ -415,6 +415,14 @@ void DistanceJacobian(const Model& model, const Workspace& ws, int body_a, int b
 RepulsionAccumulator::RepulsionAccumulator(int nv)
     : j_(Eigen::VectorXd::Zero(nv)), scratch_(Eigen::VectorXd::Zero(nv)) {}
 
+double RepulsionPotential(const CollisionGains& gains, double distance) noexcept {
+  const double d0 = gains.activation_distance;
+  if (!(distance < d0) || !(d0 > 0.0)) return 0.0;
+  const double s = 1.0 - std::max(distance, 0.0) / d0;
+  const double inside = gains.max_force * d0 / 3.0 * s * s * s;
+  return gains.weight * (distance < 0.0 ? inside - gains.max_force * distance : inside);
+}
+
 double RepulsionAccumulator::Add(const TaskContext& ctx, const CollisionGains& gains, int body_a,
                                  int body_b, const HullDistance& d,
                                  Eigen::Ref<Eigen::VectorXd> tau) noexcept {
@@ -475,6 +483,7 @@ SelfCollisionTask::SelfCollisionTask(const Model& model, const CollisionModel& c
 void SelfCollisionTask::Compute(const TaskContext& ctx, const HullSet& hulls,
                                 const CollisionGains& gains) noexcept {
   tau_.setZero();
+  energy_ = 0.0;
   Reset(diag_);
   const double d0 = gains.activation_distance;
   for (const auto& [a, b] : pairs_) {
@@ -494,6 +503,7 @@ void SelfCollisionTask::Compute(const TaskContext& ctx, const HullSet& hulls,
     } else {
       f = acc_.Add(ctx, gains, ha.body, hb.body, d, tau_);
     }
+    energy_ += RepulsionPotential(gains, d.distance);
     Record(diag_, a, b, d.distance, f);
   }
   report_ = TaskReport{tau_.norm(), diag_.active_pairs > 0};
@@ -562,6 +572,7 @@ ObstacleTask::ObstacleTask(const Model& model, const HullSet& hulls,
 void ObstacleTask::Compute(const TaskContext& ctx, const HullSet& hulls, const Obstacles& obstacles,
                            const CollisionGains& gains, bool arms_enabled) noexcept {
   tau_.setZero();
+  energy_ = 0.0;
   Reset(diag_);
   const double d0 = gains.activation_distance;
   const int count = std::clamp(obstacles.count, 0, Obstacles::kCapacity);
@@ -574,6 +585,7 @@ void ObstacleTask::Compute(const TaskContext& ctx, const HullSet& hulls, const O
       TrackMin(diag_, i, o, d.distance);
       if (!(d.distance < d0)) continue;
       const double f = acc_.Add(ctx, gains, h.body, 0, d, tau_);
+      energy_ += RepulsionPotential(gains, d.distance);
       Record(diag_, i, o, d.distance, f);
     }
   };

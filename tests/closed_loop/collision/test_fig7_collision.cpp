@@ -1,7 +1,9 @@
 // Paper Fig. 7 (METHOD.md §5, §13): gravity-compensation mode (all impedances off) with the
 // safety tasks on; the left forearm is pushed onto the right one for ζ ∈ {0, 0.3, 0.7, 1.0, 1.3}
 // → every hull distance stays > 0; the peak repulsive force and the rebound speed fall as ζ
-// rises.
+// rises. After the push, E = ½ q̇ᵀ M q̇ + PotentialEnergy() + CollisionPotentialEnergy() never
+// rises for ζ > 0 and is kept by the undamped repulsion (ζ = 0); without the collision
+// potentials it would rise by a third.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -44,6 +46,11 @@ struct ThrowResult {
   double rebound_speed{0.0};   // largest +ḋ after the closest approach, m/s
   bool penetration{false};
   bool ok{true};
+  // Storage after the push, E = ½ q̇ᵀ M q̇ + PotentialEnergy() + CollisionPotentialEnergy(): its
+  // largest rise above its running minimum, and the same without the collision potentials, J.
+  double energy_after_push{0.0};
+  double energy_rise{0.0};
+  double energy_rise_without_collision{0.0};
 };
 
 ThrowResult Throw(double zeta) {
@@ -113,6 +120,9 @@ ThrowResult Throw(double zeta) {
   plant->ApplyDisturbance(push);
 
   const double dt = plant->time_step();
+  core::Workspace energy_ws(j.model);
+  double energy_min = 0.0;
+  double energy_min_without = 0.0;
   double d_prev = d_start.distance;
   double t_min = -1.0;
   bool entered = false;
@@ -120,6 +130,24 @@ ThrowResult Throw(double zeta) {
     if (controller->Step(j.model, state, refs, params, ws, command) != core::Status::kOk) {
       run.ok = false;
       break;
+    }
+    // E of the state the controller was given (its potentials are those of that state), after
+    // the push has ended.
+    if (state.time > kPushDuration) {
+      core::Crba(j.model, energy_ws, state.q);
+      const double kinetic = 0.5 * state.v.dot(energy_ws.M * state.v);
+      const double without = kinetic + controller->PotentialEnergy();
+      const double energy = without + controller->CollisionPotentialEnergy();
+      if (run.energy_after_push == 0.0) {
+        run.energy_after_push = energy;
+        energy_min = energy;
+        energy_min_without = without;
+      }
+      energy_min = std::min(energy_min, energy);
+      energy_min_without = std::min(energy_min_without, without);
+      run.energy_rise = std::max(run.energy_rise, energy - energy_min);
+      run.energy_rise_without_collision =
+          std::max(run.energy_rise_without_collision, without - energy_min_without);
     }
     rwbc_test::WriteCommand(command, index, input, false);
     if (!plant->Step(input).ok) {
@@ -167,12 +195,30 @@ TEST(Fig7, ForearmThrownOntoForearmNeverTouches) {
     std::printf("  %5.2f | %12.3f | %16.4f | %11.4f | %12.1f | %11.3f\n", r.zeta, r.approach_speed,
                 r.min_forearms, r.min_distance, r.peak_force, r.rebound_speed);
   }
+  std::printf(
+      "after the push, E = kinetic + PotentialEnergy + CollisionPotentialEnergy:\n"
+      "   zeta | E at push end J | largest rise of E J | the same without collision J\n");
+  for (const ThrowResult& r : runs) {
+    std::printf("  %5.2f | %15.4f | %19.3g | %28.3g\n", r.zeta, r.energy_after_push, r.energy_rise,
+                r.energy_rise_without_collision);
+  }
   for (const ThrowResult& r : runs) {
     EXPECT_TRUE(r.ok) << "zeta " << r.zeta;
     EXPECT_FALSE(r.penetration) << "zeta " << r.zeta;
     EXPECT_GT(r.min_distance, 0.0) << "zeta " << r.zeta;
     EXPECT_LT(r.min_forearms, 0.15) << "the push must reach the activation zone, zeta " << r.zeta;
   }
+  // The repulsion's potential closes the energy account: with ζ = 0 E gains only what the 1 kHz
+  // sampling and the plant's integration add (measured 3.3 mJ of 4.0 J), with ζ > 0 the damping
+  // only takes from it (measured 0), and the account without the collision potentials misses
+  // what the repulsion stores (measured 1.51 J with ζ = 0).
+  for (const ThrowResult& r : runs) {
+    ASSERT_GT(r.energy_after_push, 0.0) << "zeta " << r.zeta;
+    const double tolerance = r.zeta > 0.0 ? 1e-6 : 1e-2;
+    EXPECT_LE(r.energy_rise, tolerance * r.energy_after_push) << "zeta " << r.zeta;
+  }
+  EXPECT_GT(runs.front().energy_rise_without_collision, 0.1 * runs.front().energy_after_push);
+
   // Loose trend: the most damped run rebounds slower and more gently than the undamped one.
   EXPECT_LT(runs.back().rebound_speed, runs.front().rebound_speed);
   EXPECT_LE(runs.back().rebound_speed, 0.7 * runs.front().rebound_speed);

@@ -15,6 +15,7 @@
 #include "justin_collision.hpp"
 #include "rwbc/core/algorithms.hpp"
 #include "rwbc/core/collision.hpp"
+#include "rwbc/core/controller.hpp"
 #include "rwbc/core/params.hpp"
 #include "rwbc/core/tasks.hpp"
 
@@ -407,6 +408,9 @@ TEST_F(Justin, SelfCollisionTorqueIsTheNegativePotentialGradient) {
     task.Compute(ctx, j.hulls, gains);
     ASSERT_GT(task.diagnostics().active_pairs, 0);
     const Eigen::VectorXd tau = task.torque();
+    const double energy = task.energy();
+    EXPECT_NEAR(energy, potential(q), 1e-12 * energy);
+    EXPECT_GT(energy, 0.0);
     Eigen::VectorXd grad(n);
     for (int k = 0; k < n; ++k) {
       Eigen::VectorXd qp = q;
@@ -417,6 +421,69 @@ TEST_F(Justin, SelfCollisionTorqueIsTheNegativePotentialGradient) {
     }
     EXPECT_LE((tau + grad).norm(), 1e-4 * std::max(1.0, tau.norm()))
         << "tau " << tau.transpose() << "\n-grad " << -grad.transpose();
+  }
+}
+
+// Controller::CollisionPotentialEnergy is the sum of the pairs' potentials the step reported
+// (self-collision and one obstacle box at the base), and 0 without a collision model.
+TEST_F(Justin, ControllerReportsTheCollisionPotentials) {
+  std::mt19937_64 rng(11);
+  const Eigen::VectorXd q = CloseConfigurations(j, 1, rng).front();
+  core::ControllerConfig config;
+  config.collision = j.collision;
+  const core::Controller with = core::Controller::Configure(j.model, config);
+  const core::Controller without = core::Controller::Configure(j.model, core::ControllerConfig{});
+  const core::ParameterSet p = core::ParameterSet::Defaults();
+  const core::RampedParameters params(p);
+  for (const bool has_collision : {true, false}) {
+    core::Controller controller = has_collision ? with : without;
+    core::Workspace ws(j.model);
+    core::RobotState state = controller.MakeState();
+    core::References refs = controller.MakeReferences();
+    core::Command command = controller.MakeCommand();
+    state.q = q;
+    ASSERT_EQ(controller.Activate(j.model, state, params, ws, refs), core::Status::kOk);
+    refs.obstacles.count = 1;
+    refs.obstacles.items[0].type = core::ObstacleShape::Type::kBox;
+    refs.obstacles.items[0].half_extents = Vector3d(0.1, 0.5, 0.5);
+    // 0.1 m ahead of the platform's front face (as in ObstacleTask.BoxRepelsABaseHull).
+    const Eigen::Matrix3d R_WB =
+        Eigen::AngleAxisd(q(j.model.CoordinateIndex("base_theta_joint")), Vector3d::UnitZ())
+            .toRotationMatrix();
+    refs.obstacles.items[0].X_WO.linear() = R_WB;
+    refs.obstacles.items[0].X_WO.translation() =
+        Vector3d(q(j.model.CoordinateIndex("base_x_joint")),
+                 q(j.model.CoordinateIndex("base_y_joint")), 0.0) +
+        R_WB * Vector3d(0.55, 0.0, 0.5);
+    ASSERT_EQ(controller.Step(j.model, state, refs, params, ws, command), core::Status::kOk);
+    const core::Diagnostics& diag = command.diagnostics;
+    if (!has_collision) {
+      EXPECT_EQ(diag.self_collision.computed_pairs, 0);
+      EXPECT_EQ(controller.CollisionPotentialEnergy(), 0.0) << "no collision model";
+      continue;
+    }
+    const core::CollisionGains self{p[core::ParamId::kSelfCollisionMaxForce],
+                                    p[core::ParamId::kSelfCollisionActivationDistance],
+                                    p[core::ParamId::kSelfCollisionDampingRatio],
+                                    p[core::ParamId::kSelfCollisionWeight]};
+    const core::CollisionGains external{
+        p[core::ParamId::kObstaclesMaxForce], p[core::ParamId::kObstaclesActivationDistance],
+        p[core::ParamId::kObstaclesDampingRatio], p[core::ParamId::kObstaclesWeight]};
+    ASSERT_GT(diag.self_collision.active_pairs, 0);
+    ASSERT_GT(diag.obstacles.active_pairs, 0);
+    ASSERT_LE(diag.self_collision.active_pairs, core::kMaxReportedPairs);
+    ASSERT_LE(diag.obstacles.active_pairs, core::kMaxReportedPairs);
+    double expected = 0.0;
+    for (int k = 0; k < diag.self_collision.active_pairs; ++k) {
+      expected += core::RepulsionPotential(
+          self, diag.self_collision.pairs[static_cast<std::size_t>(k)].distance);
+    }
+    for (int k = 0; k < diag.obstacles.active_pairs; ++k) {
+      expected += core::RepulsionPotential(
+          external, diag.obstacles.pairs[static_cast<std::size_t>(k)].distance);
+    }
+    EXPECT_GT(expected, 0.0);
+    EXPECT_NEAR(controller.CollisionPotentialEnergy(), expected, 1e-12 * expected);
   }
 }
 
@@ -542,6 +609,33 @@ TEST(ObstacleTask, BoxRepelsABaseHull) {
   EXPECT_NEAR(diag.min_distance, 0.1, 1e-9);
   const int x = j.model.CoordinateIndex("base_x_joint");
   EXPECT_NEAR(task.torque()(x), -100.0 * (1.0 - 0.1 / 0.15) * (1.0 - 0.1 / 0.15), 1e-6);
+  EXPECT_NEAR(task.energy(), 100.0 * 0.15 / 3.0 * std::pow(1.0 - 0.1 / 0.15, 3), 1e-9);
+}
+
+// V(d) of one pair: −dV/dd is the force Add applies (inside the band and in penetration), V is
+// continuous at d = 0 and zero from d₀ on, scales with the weight, and is zero for d₀ ≤ 0.
+TEST(RepulsionPotential, IsTheIntegralOfTheRepulsiveForce) {
+  const core::CollisionGains gains{100.0, 0.15, 0.7, 0.5};
+  const auto force = [&](double d) {
+    const double s = 1.0 - std::max(d, 0.0) / gains.activation_distance;
+    return gains.weight * gains.max_force * s * s;
+  };
+  const double h = 1e-7;
+  for (double d : {-0.05, -0.001, 0.001, 0.03, 0.1, 0.149}) {
+    const double dV =
+        (core::RepulsionPotential(gains, d + h) - core::RepulsionPotential(gains, d - h)) /
+        (2.0 * h);
+    EXPECT_NEAR(-dV, force(d), 1e-6 * gains.max_force) << "d = " << d;
+  }
+  EXPECT_NEAR(core::RepulsionPotential(gains, 0.0), 0.5 * 100.0 * 0.15 / 3.0, 1e-12);
+  EXPECT_NEAR(core::RepulsionPotential(gains, -1e-12), core::RepulsionPotential(gains, 0.0), 1e-9);
+  EXPECT_NEAR(core::RepulsionPotential(gains, 0.15 - 1e-9), 0.0, 1e-12);
+  EXPECT_EQ(core::RepulsionPotential(gains, 0.15), 0.0);
+  EXPECT_EQ(core::RepulsionPotential(gains, 1.0), 0.0);
+  EXPECT_EQ(core::RepulsionPotential({100.0, 0.0, 0.7, 1.0}, -0.1), 0.0);
+  const core::CollisionGains full{100.0, 0.15, 0.7, 1.0};
+  EXPECT_NEAR(core::RepulsionPotential(full, 0.05), 2.0 * core::RepulsionPotential(gains, 0.05),
+              1e-12);
 }
 
 }  // namespace

@@ -167,6 +167,12 @@ struct CollisionDiagnostics {
   double max_force{0.0};    ///< largest |force| among active pairs, N
 };
 
+/// The potential of one pair whose repulsion is F(d) = F_max s², s = 1 − max(d, 0)/d₀ (§5),
+/// times the gains' weight: V = weight (F_max d₀ / 3) s³ for 0 ≤ d < d₀, continued linearly with
+/// the saturated force for d < 0, and 0 for d ≥ d₀ (or d₀ ≤ 0). −dV/dd is the force
+/// RepulsionAccumulator::Add applies before damping. J.
+[[nodiscard]] double RepulsionPotential(const CollisionGains& gains, double distance) noexcept;
+
 /// Accumulates τ += j_dᵀ (F(d) − D_d j_d q̇) for one pair; shared by both tasks.
 class RepulsionAccumulator {
  public:
@@ -205,11 +211,14 @@ class SelfCollisionTask {
   [[nodiscard]] const TaskReport& report() const noexcept { return report_; }
   [[nodiscard]] const CollisionDiagnostics& diagnostics() const noexcept { return diag_; }
   [[nodiscard]] const std::vector<std::pair<int, int>>& pairs() const noexcept { return pairs_; }
+  /// Σ RepulsionPotential over the pairs of the last Compute, J: with q̇ = 0, torque() = −∂/∂q.
+  [[nodiscard]] double energy() const noexcept { return energy_; }
 
  private:
   std::vector<std::pair<int, int>> pairs_;
   RepulsionAccumulator acc_;
   Eigen::VectorXd tau_;
+  double energy_{0.0};
   TaskReport report_;
   CollisionDiagnostics diag_;
 };
@@ -249,12 +258,16 @@ class ObstacleTask {
   [[nodiscard]] const TaskReport& report() const noexcept { return report_; }
   /// Pairs report (hull index, obstacle index).
   [[nodiscard]] const CollisionDiagnostics& diagnostics() const noexcept { return diag_; }
+  /// Σ RepulsionPotential over the (hull, obstacle) pairs of the last Compute, J, for the
+  /// obstacles where they were then.
+  [[nodiscard]] double energy() const noexcept { return energy_; }
 
  private:
   std::vector<int> base_;
   std::vector<int> arm_;
   RepulsionAccumulator acc_;
   Eigen::VectorXd tau_;
+  double energy_{0.0};
   TaskReport report_;
   CollisionDiagnostics diag_;
 };

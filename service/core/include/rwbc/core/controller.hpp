@@ -277,10 +277,18 @@ class Controller {
 
   /// Current M̃ (after a Step), nv × nv; for tests and diagnostics.
   [[nodiscard]] const Eigen::MatrixXd& Mt() const noexcept { return mt_ws_->M; }
-  /// Sum of the potentials of every task of the last Step (Cartesian, torso, base pose, posture,
-  /// end stops, manipulability), J. With ½ q̇ᵀ M q̇ it is the storage function of the closed
-  /// loop under gravity compensation (passivity test).
+  /// Sum of the potentials of the hierarchy's tasks in the last Step (Cartesian, torso, base
+  /// pose, posture, end stops, manipulability), J. With ½ q̇ᵀ M q̇ it is the storage function of
+  /// the closed loop under gravity compensation (passivity test), and the E of excess_power().
+  /// Without the collision tasks (CollisionPotentialEnergy) and the admittances' storage.
   [[nodiscard]] double PotentialEnergy() const noexcept;
+  /// The potentials of self-collision and obstacle avoidance in the last Step (§5, §6), J; 0
+  /// without a collision model. The tasks sit above the hierarchy, unprojected, and their torque
+  /// is −∂/∂q of this plus a damping per pair, so adding it to the E of excess_power() adds only
+  /// that damping's power (≤ 0) to dE/dt (obstacles held where they are).
+  [[nodiscard]] double CollisionPotentialEnergy() const noexcept {
+    return has_collision_ ? self_collision_.energy() + obstacles_.energy() : 0.0;
+  }
   /// Attaches a stage timer (nullptr detaches; the default). Not owned; must outlive its use.
   void SetStageTimer(StageTimer* timer) noexcept { timer_ = timer; }
   /// The level-1 projector of the last Step.
