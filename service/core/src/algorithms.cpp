@@ -433,7 +433,8 @@ std::string CheckFactorPattern(int nv, const std::vector<int>& begin,
   const auto num = [](auto x) { return std::to_string(x); };
   if (nv < 0) return "nv is negative (" + num(nv) + ")";
   if (begin.size() != static_cast<std::size_t>(nv) + 1) {
-    return "factor_begin has " + num(begin.size()) + " offsets, expected nv + 1 = " + num(nv + 1);
+    return "factor_begin has " + num(begin.size()) +
+           " offsets, expected nv + 1 = " + num(static_cast<long long>(nv) + 1);
   }
   if (begin.front() != 0) return "factor_begin[0] is " + num(begin.front()) + ", expected 0";
   if (begin.back() != static_cast<int>(ancestors.size())) {

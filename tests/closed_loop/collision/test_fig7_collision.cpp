@@ -3,7 +3,7 @@
 // → every hull distance stays > 0; the peak repulsive force and the rebound speed fall as ζ
 // rises. After the push, E = ½ q̇ᵀ M q̇ + PotentialEnergy() + CollisionPotentialEnergy() never
 // rises for ζ > 0 and is kept by the undamped repulsion (ζ = 0); without the collision
-// potentials it would rise by a third.
+// potentials it would rise, by a third of E with ζ = 0.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -48,6 +48,7 @@ struct ThrowResult {
   bool ok{true};
   // Storage after the push, E = ½ q̇ᵀ M q̇ + PotentialEnergy() + CollisionPotentialEnergy(): its
   // largest rise above its running minimum, and the same without the collision potentials, J.
+  bool energy_started{false};
   double energy_after_push{0.0};
   double energy_rise{0.0};
   double energy_rise_without_collision{0.0};
@@ -138,7 +139,8 @@ ThrowResult Throw(double zeta) {
       const double kinetic = 0.5 * state.v.dot(energy_ws.M * state.v);
       const double without = kinetic + controller->PotentialEnergy();
       const double energy = without + controller->CollisionPotentialEnergy();
-      if (run.energy_after_push == 0.0) {
+      if (!run.energy_started) {
+        run.energy_started = true;
         run.energy_after_push = energy;
         energy_min = energy;
         energy_min_without = without;
@@ -211,13 +213,16 @@ TEST(Fig7, ForearmThrownOntoForearmNeverTouches) {
   // The repulsion's potential closes the energy account: with ζ = 0 E gains only what the 1 kHz
   // sampling and the plant's integration add (measured 3.3 mJ of 4.0 J), with ζ > 0 the damping
   // only takes from it (measured 0), and the account without the collision potentials misses
-  // what the repulsion stores (measured 1.51 J with ζ = 0).
+  // what the repulsion stores (measured 1.51 J with ζ = 0, 0.151 J with ζ = 0.3).
   for (const ThrowResult& r : runs) {
+    ASSERT_TRUE(r.energy_started) << "zeta " << r.zeta;
     ASSERT_GT(r.energy_after_push, 0.0) << "zeta " << r.zeta;
     const double tolerance = r.zeta > 0.0 ? 1e-6 : 1e-2;
     EXPECT_LE(r.energy_rise, tolerance * r.energy_after_push) << "zeta " << r.zeta;
   }
-  EXPECT_GT(runs.front().energy_rise_without_collision, 0.1 * runs.front().energy_after_push);
+  EXPECT_GT(runs[0].energy_rise_without_collision, 0.1 * runs[0].energy_after_push);
+  EXPECT_GT(runs[1].energy_rise_without_collision, 0.01 * runs[1].energy_after_push)
+      << "zeta 0.3 (measured 0.151 J of 3.83 J)";
 
   // Loose trend: the most damped run rebounds slower and more gently than the undamped one.
   EXPECT_LT(runs.back().rebound_speed, runs.front().rebound_speed);

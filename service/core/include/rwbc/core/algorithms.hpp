@@ -22,6 +22,8 @@ using Vector6d = Eigen::Matrix<double, 6, 1>;
 
 /// Every buffer the algorithms write. Sized once from a model; one per thread.
 struct Workspace {
+  /// Throws std::logic_error if the factorisation pattern built from the model's coordinate tree
+  /// fails CheckFactorPattern (not for a Model: its coordinates come in tree order).
   explicit Workspace(const Model& model);
 
   // Tree-joint state (index = body), filled from q, q̇ by the algorithms.
@@ -150,7 +152,9 @@ bool FactorizeMassMatrix(const Model& model, Workspace& ws);
 /// Prunes the factorisation pattern of ws for matrices ws.M whose rows and columns of the given
 /// coordinates are zero but for their diagonal entries (M̃ = blkdiag(M_b, M_ub), METHOD.md §3,
 /// with the base coordinates at the roots). Their couplings leave every ancestor chain, so
-/// FactorizeMassMatrix and SolveMassMatrix skip the zeros. Allocates (configure time).
+/// FactorizeMassMatrix and SolveMassMatrix skip the zeros. Allocates (configure time); throws
+/// std::out_of_range for a coordinate outside [0, nv), std::logic_error if the pruned pattern
+/// fails CheckFactorPattern.
 /// \warning the caller must keep those rows and columns zero in every M it factorises.
 void DecoupleCoordinates(const Model& model, Workspace& ws, const std::vector<int>& coordinates);
 
@@ -159,6 +163,8 @@ void DecoupleCoordinates(const Model& model, Workspace& ws, const std::vector<in
 /// offsets from 0 to the number of entries; every listed ancestor a of k with 0 <= a < k; and
 /// the ancestors of k's entry p equal to the rest of k's range after p. The Workspace and
 /// DecoupleCoordinates check the patterns they build and throw std::logic_error if one breaks.
+/// It checks the indexing only, not that the pattern covers the non-zeros of M: an empty
+/// pattern passes, and factorises only a diagonal M correctly.
 /// \return an empty string, or the first violation found
 std::string CheckFactorPattern(int nv, const std::vector<int>& begin,
                                const std::vector<int>& ancestors);

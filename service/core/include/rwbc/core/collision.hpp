@@ -211,7 +211,8 @@ class SelfCollisionTask {
   [[nodiscard]] const TaskReport& report() const noexcept { return report_; }
   [[nodiscard]] const CollisionDiagnostics& diagnostics() const noexcept { return diag_; }
   [[nodiscard]] const std::vector<std::pair<int, int>>& pairs() const noexcept { return pairs_; }
-  /// Σ RepulsionPotential over the pairs of the last Compute, J: with q̇ = 0, torque() = −∂/∂q.
+  /// Σ RepulsionPotential over the pairs of the last Compute, J: with q̇ = 0 and no two hull
+  /// cores intersecting, torque() = −∂/∂q of it.
   [[nodiscard]] double energy() const noexcept { return energy_; }
 
  private:

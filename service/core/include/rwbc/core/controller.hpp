@@ -252,7 +252,8 @@ class StageClock;  // controller.cpp: fills a StageTimer
 class Controller {
  public:
   /// Resolves names, sizes every buffer. Throws ModelError naming any unknown joint or frame,
-  /// std::invalid_argument for inconsistent configuration.
+  /// std::invalid_argument for inconsistent configuration (std::logic_error only if a
+  /// factorisation pattern breaks CheckFactorPattern, which a Model's cannot).
   static Controller Configure(const Model& model, const ControllerConfig& config);
 
   [[nodiscard]] References MakeReferences() const;
@@ -282,10 +283,13 @@ class Controller {
   /// the closed loop under gravity compensation (passivity test), and the E of excess_power().
   /// Without the collision tasks (CollisionPotentialEnergy) and the admittances' storage.
   [[nodiscard]] double PotentialEnergy() const noexcept;
-  /// The potentials of self-collision and obstacle avoidance in the last Step (§5, §6), J; 0
-  /// without a collision model. The tasks sit above the hierarchy, unprojected, and their torque
-  /// is −∂/∂q of this plus a damping per pair, so adding it to the E of excess_power() adds only
-  /// that damping's power (≤ 0) to dE/dt (obstacles held where they are).
+  /// The potentials of self-collision and obstacle avoidance in the last Step that reached the
+  /// collision tasks (§5, §6), J; 0 without a collision model. The tasks sit above the
+  /// hierarchy, unprojected, and their torque is −∂/∂q of this plus a damping per pair (while
+  /// the hulls' cores are apart). So on the torque-controlled joints, with the gains constant
+  /// and the obstacles still, adding it to the E of excess_power() adds only that damping's
+  /// power (≤ 0) to dE/dt. Its base and neck components go to the admittances, whose storage
+  /// neither function counts.
   [[nodiscard]] double CollisionPotentialEnergy() const noexcept {
     return has_collision_ ? self_collision_.energy() + obstacles_.energy() : 0.0;
   }
