@@ -219,6 +219,8 @@ std::vector<std::string> DiagnosticsHeader(const rwbc::Diagnostics& d) {
                              "injected_energy_j",
                              "tank_energy_j",
                              "tank_blend_max",
+                             "potential_energy_j",
+                             "collision_potential_energy_j",
                              "min_self_collision_distance_m",
                              "min_obstacle_distance_m",
                              "icr_x",
@@ -243,7 +245,8 @@ void DiagnosticsRow(const rwbc::Diagnostics& d, std::vector<Cell>& v) {
            {static_cast<double>(d.header().stamp_ns()) * 1e-9, Cell::Exact(d.header().stamp_ns()),
             Cell::Exact(d.header().seq()), Cell::Exact(d.step()), d.compute_time_s(),
             d.compute_time_max_s(), d.excess_power_max_w(), d.injected_energy_j(),
-            d.tank_energy_j(), d.tank_blend_max(), d.min_self_collision_distance_m(),
+            d.tank_energy_j(), d.tank_blend_max(), d.potential_energy_j(),
+            d.collision_potential_energy_j(), d.min_self_collision_distance_m(),
             d.min_obstacle_distance_m(), d.icr_sphere().x(), d.icr_sphere().y(), d.icr_sphere().z(),
             d.icr_singularity_distance(), static_cast<double>(d.active_collision_pairs().size())});
   v.insert(v.end(), d.manipulability().begin(), d.manipulability().end());

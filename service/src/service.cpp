@@ -1344,6 +1344,8 @@ void Service::Impl::PublishDiagnostics(std::uint64_t step) {
   m.injected_energy_j(injected_since_diag_);
   m.tank_energy_j(d.tank_energy);
   m.tank_blend_max(tank_blend_max_since_diag_);
+  m.potential_energy_j(d.potential_energy);
+  m.collision_potential_energy_j(d.collision_potential_energy);
   tank_blend_max_since_diag_ = 0.0;
   excess_power_max_since_diag_ = 0.0;
   steps_since_diag_ = 0;

@@ -315,7 +315,9 @@ nlohmann::json ToJson(const rwbc::Diagnostics& m) {
           {"excess_power_max_w", m.excess_power_max_w()},
           {"injected_energy_j", m.injected_energy_j()},
           {"tank_energy_j", m.tank_energy_j()},
-          {"tank_blend_max", m.tank_blend_max()}};
+          {"tank_blend_max", m.tank_blend_max()},
+          {"potential_energy_j", m.potential_energy_j()},
+          {"collision_potential_energy_j", m.collision_potential_energy_j()}};
 }
 
 nlohmann::json ToJson(const rwbc::RobotDescription& m, bool with_urdf) {

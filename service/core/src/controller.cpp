@@ -714,6 +714,7 @@ Status Controller::Step(const Model& model, const RobotState& state, const Refer
   diag.tank_blend = config_.energy_tank ? UpdateEnergyTank(state, references, dt) : 0.0;
   diag.tank_energy = tank_energy_;
   diag.excess_power = excess_power_;
+  diag.potential_energy = PotentialEnergy();
   clock.Mark(Stage::kProjection);
 
   // Safety tasks (§5, §6) above the hierarchy, superposed unprojected; their base and neck
@@ -738,6 +739,7 @@ Status Controller::Step(const Model& model, const RobotState& state, const Refer
     diag.self_collision = self_collision_.diagnostics();
     diag.obstacles = obstacles_.diagnostics();
   }
+  diag.collision_potential_energy = CollisionPotentialEnergy();
   clock.Mark(Stage::kCollision);
 
   // Base admittance (§7): M_b v̇ + D_b v = τ_b in world with virtual stiction (implicit Coulomb

@@ -54,6 +54,11 @@ struct Observed {
   // The passivity observer summed over the samples received (best effort: a lower bound).
   double injected_energy{0.0};
   double excess_power_max{0.0};
+  // The controller's potentials over the samples received: largest values, and whether every
+  // sample had both finite and non-negative.
+  double potential_energy_max{0.0};
+  double collision_potential_energy_max{0.0};
+  bool potentials_valid{true};
 };
 
 class RobotClient {
@@ -103,6 +108,13 @@ class RobotClient {
                          ++o.diagnostics_count;
                          o.injected_energy += d.injected_energy_j();
                          o.excess_power_max = std::max(o.excess_power_max, d.excess_power_max_w());
+                         const double v = d.potential_energy_j();
+                         const double vc = d.collision_potential_energy_j();
+                         o.potentials_valid = o.potentials_valid && std::isfinite(v) &&
+                                              std::isfinite(vc) && v >= 0.0 && vc >= 0.0;
+                         o.potential_energy_max = std::max(o.potential_energy_max, v);
+                         o.collision_potential_energy_max =
+                             std::max(o.collision_potential_energy_max, vc);
                        });
                      }),
         plant_command_(p, Name(topics::kPlantCommand), rwbc::dds::SensorQos(true),

@@ -18,6 +18,7 @@
 #include <sstream>
 #include <string>
 #include <thread>
+#include <tuple>
 #include <vector>
 
 #include "service_fixture.hpp"
@@ -110,6 +111,15 @@ TEST_F(ServiceTest, TcpGoalIsReachedAndSigtermExitsCleanly) {
   EXPECT_GT(power_max, 0.0);
   EXPECT_EQ(c.With([](Observed& o) { return o.diagnostics.tank_energy_j(); }), 0.0)
       << "no energy tank in the shipped service.yaml";
+  // The controller's potentials reach rwbc/diagnostics: the TCP spring is loaded while the
+  // set-point moves ahead of the hand.
+  const auto [potentials_valid, potential_max, collision_max] = c.With([](Observed& o) {
+    return std::tuple{o.potentials_valid, o.potential_energy_max, o.collision_potential_energy_max};
+  });
+  std::printf("potentials in rwbc/diagnostics: largest %.4g J (tasks), %.4g J (collision)\n",
+              potential_max, collision_max);
+  EXPECT_TRUE(potentials_valid) << "a sample had a negative or non-finite potential";
+  EXPECT_GT(potential_max, 0.0);
 
   service.Signal(SIGTERM);
   const auto rc = service.Wait(20s);

@@ -190,6 +190,8 @@ TEST(Serialization, Diagnostics) {
   d.injected_energy_j(1.36e-3);
   d.tank_energy_j(0.5);
   d.tank_blend_max(0.25);
+  d.potential_energy_j(1.25);
+  d.collision_potential_energy_j(0.0625);
   EXPECT_EQ(RoundTrip(d), d);
 }
 

@@ -182,6 +182,9 @@ struct Diagnostics {
   double excess_power{0.0};  ///< Π of this step (Controller::excess_power()), W
   double tank_energy{0.0};   ///< energy tank T after this step, J (ControllerConfig::energy_tank)
   double tank_blend{0.0};    ///< β of this step: 0 = the projected law, 1 = unprojected
+  double potential_energy{0.0};  ///< Controller::PotentialEnergy() of this step, J
+  /// Controller::CollisionPotentialEnergy() of this step, J (0 without a collision model)
+  double collision_potential_energy{0.0};
   CollisionDiagnostics self_collision;  ///< hull pairs (HullSet indices), min distance (§5)
   CollisionDiagnostics obstacles;       ///< (hull, obstacle index) pairs (§6)
   MobileBaseDiagnostics base;           ///< ICR, implied steering rates, leg lengths (§7)
