@@ -98,7 +98,7 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    return app.exit(e) == 0 ? kExitOk : kExitError;  // --help: 0; CLI11's own codes: 1
   }
 
   rwbc::GainUpdate update;

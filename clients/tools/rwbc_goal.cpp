@@ -290,6 +290,11 @@ int RunPosture(const Options& o) {
     goal.base_pose().y_m(o.base[1]);
     goal.base_pose().theta_rad(o.base[2]);
   }
+  if (!o.torso_quaternion.empty() && o.torso_position.empty()) {
+    return Fail(kTool,
+                "posture: --torso-quaternion needs --torso-position (a torso goal is a whole "
+                "pose, world frame; rwbc-echo state shows where the torso frame is now)");
+  }
   if (!o.torso_position.empty()) {
     if (o.torso_quaternion.empty()) {
       return Fail(kTool, "posture: --torso-position needs --torso-quaternion");
@@ -374,7 +379,7 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    return app.exit(e) == 0 ? kExitOk : kExitError;  // --help: 0; CLI11's own codes: 1
   }
   InstallStopHandlers();
   try {

@@ -1,9 +1,11 @@
 // rwbc-push: applies an external wrench to a link of the plant (rwbc/plant/disturbance).
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "rwbc/clients/common.hpp"
@@ -23,6 +25,23 @@ rwbc::Vector3 ToVector(const std::vector<double>& a) {
 
 bool AllFinite(const std::vector<double>& a) {
   return a.size() == 3 && std::isfinite(a[0]) && std::isfinite(a[1]) && std::isfinite(a[2]);
+}
+
+/// The names of the <link> elements of a URDF text (a scan, not a parser: enough to tell a
+/// mistyped link before the plant drops the push with only a line in its log).
+std::vector<std::string> UrdfLinkNames(const std::string& urdf) {
+  std::vector<std::string> names;
+  for (std::size_t at = urdf.find("<link"); at != std::string::npos;
+       at = urdf.find("<link", at + 5)) {
+    const std::size_t end = urdf.find('>', at);
+    const std::size_t name = urdf.find("name=", at);
+    if (name == std::string::npos || end == std::string::npos || name > end) continue;
+    const char quote = urdf[name + 5];
+    const std::size_t close = urdf.find(quote, name + 6);
+    if (close == std::string::npos || close > end) continue;
+    names.push_back(urdf.substr(name + 6, close - name - 6));
+  }
+  return names;
 }
 }  // namespace
 
@@ -57,13 +76,16 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    return app.exit(e) == 0 ? kExitOk : kExitError;  // --help: 0; CLI11's own codes: 1
   }
   if (!AllFinite(force) || !AllFinite(torque) || !AllFinite(point)) {
     return Fail(kTool, "--force, --torque and --point must be finite numbers");
   }
   if (link.empty() || link.size() > 64) {
     return Fail(kTool, "--link must have 1..64 characters, got " + std::to_string(link.size()));
+  }
+  if (app.count("--force") == 0 && app.count("--torque") == 0) {
+    return Fail(kTool, "give --force and/or --torque: without either the push is a zero wrench");
   }
 
   InstallStopHandlers();
@@ -83,6 +105,32 @@ int main(int argc, char** argv) {
       }
     }
     if (StopRequested()) return kExitError;
+
+    // The plant drops a push on a link it does not have (with a line in its own log only), so
+    // the link is looked up first in the URDF of the plant's description (latched).
+    {
+      rwbc::dds::Reader<rwbc::RobotDescription> description(
+          *participant, Topic(connection, kPlantDescription), rwbc::dds::LatchedQos());
+      rwbc::RobotDescription d;
+      const Deadline deadline(std::min(connection.timeout_s, 3.0));
+      bool have = false;
+      while (!StopRequested() && !(have = description.Take(d)) && !deadline.expired()) {
+        description.WaitForData(deadline.Remaining(std::chrono::milliseconds(50)));
+      }
+      if (have) {
+        const std::string urdf(d.urdf_utf8().begin(), d.urdf_utf8().end());
+        const std::vector<std::string> links = UrdfLinkNames(urdf);
+        if (!links.empty() && std::find(links.begin(), links.end(), link) == links.end()) {
+          std::string known;
+          for (const std::string& l : links) known += (known.empty() ? "" : ", ") + l;
+          return Fail(kTool, "--link '" + link +
+                                 "': the plant has no such link (its links: " + known + ")");
+        }
+      } else {
+        std::fprintf(stderr, "%s: warning: no %s from the plant: --link '%s' not checked\n", kTool,
+                     Topic(connection, kPlantDescription).c_str(), link.c_str());
+      }
+    }
 
     // --at-time: the plant holds the push until its sim time reaches T (start_time_s), so it
     // starts at T however long discovery took, provided it arrives before T. The plant's time

@@ -156,17 +156,24 @@ def test_bad_args(env):
         ("rwbc-cyclone-goal", ["--position", "1", "x", "0"], "position"),
         ("rwbc-cyclone-goal", ["--bogus"], "option"),
         ("rwbc-echo", ["state", "--namespace", "9bad"], "namespace"),
+        ("rwbc-push", ["--link", "right_tcp"], "--force"),
+        ("rwbc-goal", ["posture", "--torso-quaternion", "0", "0", "0", "1"], "--torso-position"),
+        ("rwbc-cmd", [], "required"),
     ]
     for tool, argv, word in cases:
         r = env.run(tool, *argv, "--timeout", "1", timeout=30) if tool == "rwbc-echo" and \
             "--namespace" in argv else env.run(tool, *argv, timeout=30)
         check(r.returncode != 0, f"{tool} {argv}: exit 0 on bad arguments")
+        # The Fast DDS clients' documented code for bad arguments (CLI11's own codes are mapped).
+        check(tool == "rwbc-cyclone-goal" or r.returncode == 1,
+              f"{tool} {argv}: exit {r.returncode} on bad arguments, expected 1")
         text = (r.stderr + r.stdout).lower()
         check(word.lower() in text, f"{tool} {argv}: the reason does not mention '{word}'")
     # Nobody on the domain: a client times out with a reason instead of hanging.
     r = env.run("rwbc-cmd", "activate", *env.dom(), "--timeout", "1", timeout=30)
     check(r.returncode == 4 and "not found" in r.stderr, "rwbc-cmd without a service: exit 4")
-    r = env.run("rwbc-push", "--link", "right_tcp", *env.dom(), "--timeout", "1", timeout=30)
+    r = env.run("rwbc-push", "--link", "right_tcp", "--force", "1", "0", "0", *env.dom(),
+                "--timeout", "1", timeout=30)
     check(r.returncode == 4 and "no plant" in r.stderr, "rwbc-push without a plant: exit 4")
 
 
@@ -203,6 +210,12 @@ def test_push_moves_link(env):
         _, p = truth_link(env, "right_tcp")
         moved = math.dist(p, p0)
     check(moved >= 0.005, f"right_tcp moved only {1000 * moved:.2f} mm after the scheduled push")
+
+    # A link the plant does not have: refused by the client (the plant would drop it silently).
+    r = env.run("rwbc-push", "--link", "no_such_link", "--force", "0", "0", "-300", *env.dom(),
+                "--timeout", "20")
+    check(r.returncode == 1 and "no such link" in r.stderr and "right_tcp" in r.stderr,
+          "rwbc-push on an unknown link: exit 1 naming the plant's links")
 
     # An immediate push (no --at-time).
     t0, p0 = truth_link(env, "right_tcp")
