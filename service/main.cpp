@@ -38,7 +38,7 @@ int main(int argc, char** argv) {
                  "robot namespace (topic prefix), overrides "
                  "service.yaml");
   app.add_option("--watchdog-ms", watchdog_ms, "sensor watchdog in ms, overrides service.yaml")
-      ->check(CLI::Range(1.0, 60000.0));
+      ->check(CLI::Range(2.0, 60000.0));
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

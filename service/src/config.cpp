@@ -80,6 +80,20 @@ void ReadPositive(const Node& parent, const std::string& key, double& value) {
   value = v;
 }
 
+/// A number in [lo, hi]; \p note says why the bounds are what they are.
+void ReadInRange(const Node& parent, const std::string& key, double lo, double hi,
+                 const std::string& note, double& value) {
+  if (!parent.Has(key)) return;
+  const Node n = parent.Key(key);
+  const double v = Number(n);
+  if (!(v >= lo && v <= hi)) {
+    std::ostringstream s;
+    s << "expected a number in [" << lo << ", " << hi << "]" << note;
+    Fail(n, s.str());
+  }
+  value = v;
+}
+
 void ReadNonNegative(const Node& parent, const std::string& key, double& value) {
   if (!parent.Has(key)) return;
   const Node n = parent.Key(key);
@@ -170,15 +184,21 @@ ServiceConfig LoadServiceConfig(const std::string& path) {
   if (root.Has("rates")) {
     const Node r = root.Key("rates");
     RejectUnknownKeys(r, {"state_hz", "diagnostics_hz", "status_hz"});
-    ReadPositive(r, "state_hz", config.state_rate_hz);
-    ReadPositive(r, "diagnostics_hz", config.diagnostics_rate_hz);
-    ReadPositive(r, "status_hz", config.status_rate_hz);
+    // From once a minute to every step of a 1 kHz loop (and beyond: faster is every step).
+    const std::string why =
+        " (Hz; slower than 1/60 Hz would overflow the period, faster than "
+        "the control rate publishes every step)";
+    ReadInRange(r, "state_hz", 1.0 / 60.0, 1e4, why, config.state_rate_hz);
+    ReadInRange(r, "diagnostics_hz", 1.0 / 60.0, 1e4, why, config.diagnostics_rate_hz);
+    ReadInRange(r, "status_hz", 1.0 / 60.0, 1e4, why, config.status_rate_hz);
   }
   if (root.Has("watchdog")) {
     const Node w = root.Key("watchdog");
     RejectUnknownKeys(w, {"timeout_ms", "resume_on_recovery"});
     double ms = config.watchdog_timeout_s * 1e3;
-    ReadPositive(w, "timeout_ms", ms);
+    // As the command line's --watchdog-ms. The control thread looks every 2 ms, so a shorter
+    // limit would trip between two samples of a 1 kHz plant.
+    ReadInRange(w, "timeout_ms", 2.0, 60000.0, " (ms; as --watchdog-ms)", ms);
     config.watchdog_timeout_s = ms * 1e-3;
     ReadBool(w, "resume_on_recovery", config.resume_on_recovery);
   }
@@ -199,11 +219,12 @@ ServiceConfig LoadServiceConfig(const std::string& path) {
   }
   if (root.Has("goals")) {
     const Node g = root.Key("goals");
-    RejectUnknownKeys(g, {"max_distance_m", "reach_frame", "min_duration_s", "max_duration_s",
-                          "position_tolerance_m", "orientation_tolerance_rad",
+    RejectUnknownKeys(g, {"max_distance_m", "max_base_distance_m", "reach_frame", "min_duration_s",
+                          "max_duration_s", "position_tolerance_m", "orientation_tolerance_rad",
                           "joint_tolerance_rad", "settle_timeout_s"});
     GoalLimits& l = config.goals;
     ReadPositive(g, "max_distance_m", l.max_distance_m);
+    ReadPositive(g, "max_base_distance_m", l.max_base_distance_m);
     ReadString(g, "reach_frame", l.reach_frame);
     ReadPositive(g, "min_duration_s", l.min_duration_s);
     ReadPositive(g, "max_duration_s", l.max_duration_s);

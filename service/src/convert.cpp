@@ -168,14 +168,17 @@ std::string SensorsToState(const rwbc::SensorState& sensors, const JointMapping&
       return "velocities_rad_per_s[" + std::to_string(i) + "] (" + map.plant_names[i] + ") is " +
              Num(v);
     }
-    state.q(map.coordinate_of_plant[i]) = q;
-    state.v(map.coordinate_of_plant[i]) = v;
   }
   const auto& o = sensors.base_odometry();
   const auto& t = sensors.base_twist();
   for (double x :
        {o.x_m(), o.y_m(), o.theta_rad(), t.vx_m_per_s(), t.vy_m_per_s(), t.vtheta_rad_per_s()}) {
     if (!std::isfinite(x)) return "base_odometry / base_twist holds " + Num(x);
+  }
+  // Only a sample found whole is written: a rejected one leaves `state` as it was.
+  for (std::size_t i = 0; i < n; ++i) {
+    state.q(map.coordinate_of_plant[i]) = sensors.positions_rad()[i];
+    state.v(map.coordinate_of_plant[i]) = sensors.velocities_rad_per_s()[i];
   }
   OdometryToBase(o, t, map.base_coordinates, state);
   state.time = sensors.sim_time_s();
@@ -317,7 +320,8 @@ std::optional<std::string> ToTcpTarget(const rwbc::TcpGoal& goal, const TcpGoalC
 std::optional<std::string> ToPostureTarget(const rwbc::PostureGoal& goal, const core::Model& model,
                                            const std::array<int, 3>& base, bool has_torso,
                                            const GoalLimits& limits, PostureTarget& out,
-                                           const std::array<int, 2>* gaze_coordinates) {
+                                           const std::array<int, 2>* gaze_coordinates,
+                                           const PostureReach* reach) {
   if (goal.goal_id() == 0) return "goal_id = 0: expected > 0";
   PostureTarget t;
   if (goal.use_torso_pose()) {
@@ -332,6 +336,14 @@ std::optional<std::string> ToPostureTarget(const rwbc::PostureGoal& goal, const 
     }
     t.use_torso = true;
     t.torso_W = ToCorePose(goal.torso_pose());
+    if (reach != nullptr) {
+      const double distance = (t.torso_W.p_W - reach->reach_origin_W).stableNorm();
+      if (!(distance <= limits.max_distance_m)) {
+        return "torso_pose.position_m is " + Num(distance) + " m from the robot (" +
+               limits.reach_frame +
+               "): outside the workspace, expected <= " + Num(limits.max_distance_m) + " m";
+      }
+    }
   }
   if (goal.use_base_pose()) {
     if (base[0] < 0) return "use_base_pose: this robot has no mobile base";
@@ -339,6 +351,14 @@ std::optional<std::string> ToPostureTarget(const rwbc::PostureGoal& goal, const 
     if (!std::isfinite(b.x_m()) || !std::isfinite(b.y_m()) || !std::isfinite(b.theta_rad())) {
       return "base_pose = (" + Num(b.x_m()) + ", " + Num(b.y_m()) + ", " + Num(b.theta_rad()) +
              "): expected finite numbers";
+    }
+    if (reach != nullptr) {
+      const double distance = (Eigen::Vector2d(b.x_m(), b.y_m()) - reach->base_xy_W).norm();
+      if (!(distance <= limits.max_base_distance_m)) {
+        return "base_pose is " + Num(distance) +
+               " m from where the base is: expected <= " + Num(limits.max_base_distance_m) +
+               " m (goals.max_base_distance_m)";
+      }
     }
     t.use_base = true;
     t.base_W = {b.x_m(), b.y_m(), b.theta_rad()};

@@ -68,6 +68,7 @@ struct CommandAnswer {
 
 struct GainAnswer {
   std::uint64_t request_id{0};
+  std::uint64_t key{0};  ///< RepeatKey of the update
   bool accepted{false};
   std::string reason;
 };
@@ -305,7 +306,8 @@ class Service::Impl {
   void HandleTcpGoal(const rwbc::TcpGoal& goal);
   void HandlePostureGoal(const rwbc::PostureGoal& goal);
   void HandleGains(const rwbc::GainUpdate& update);
-  void AnswerGains(std::uint64_t request_id, bool accepted, const std::string& reason);
+  void AnswerGains(std::uint64_t request_id, std::uint64_t key, bool accepted,
+                   const std::string& reason);
   void HandleObstacles(std::size_t source, const rwbc::ObstacleArray& msg);
   void UpdatePostureReferences(double t);
   void TrackGoals(double t);
@@ -404,6 +406,7 @@ class Service::Impl {
   std::uint64_t steps_{0};
   std::uint64_t missed_{0};
   std::uint64_t bad_samples_{0};
+  std::uint64_t bad_samples_at_last_good_{0};  ///< bad_samples_ when the last sample was used
   std::array<double, kStatWindow> compute_ring_{};
   std::array<double, kStatWindow> compute_scratch_{};
   std::size_t compute_count_{0};
@@ -493,16 +496,27 @@ void Service::Impl::Run(const std::atomic<bool>& stop) {
       }
     }
 
+    if (signalled && sensors_.TryTake(sensor_msg_)) ControlStep(sensor_msg_);
+    // Looked at on every pass, whatever was taken: only a sample that was used moves
+    // last_sensor_wall_, so rejected samples (or samples before the joint order is known) count
+    // as missing and a stream of them trips the watchdog as silence does.
     const auto now = Clock::now();
-    if (signalled && sensors_.TryTake(sensor_msg_)) {
-      ControlStep(sensor_msg_);
-    } else if (link_ok_ && now - last_sensor_wall_ > watchdog) {
+    if (link_ok_ && now - last_sensor_wall_ > watchdog) {
       link_ok_ = false;
       link_lost_wall_ = now;
       const double ms = std::chrono::duration<double, std::milli>(now - last_sensor_wall_).count();
-      char text[160];
-      std::snprintf(text, sizeof text, "watchdog: no sensor sample for %.1f ms (limit %.1f ms)", ms,
-                    config_.watchdog_timeout_s * 1e3);
+      const std::uint64_t rejected = bad_samples_ - bad_samples_at_last_good_;
+      char text[200];
+      if (rejected > 0) {
+        std::snprintf(text, sizeof text,
+                      "watchdog: no valid sensor sample for %.1f ms (limit %.1f ms; %llu rejected "
+                      "meanwhile)",
+                      ms, config_.watchdog_timeout_s * 1e3,
+                      static_cast<unsigned long long>(rejected));
+      } else {
+        std::snprintf(text, sizeof text, "watchdog: no sensor sample for %.1f ms (limit %.1f ms)",
+                      ms, config_.watchdog_timeout_s * 1e3);
+      }
       if (Commanding()) {
         EnterFault(FaultKind::kWatchdog, text);
       } else {
@@ -564,11 +578,24 @@ void Service::Impl::ControlStep(const rwbc::SensorState& sensors) {
   }
   const auto now = Clock::now();
   last_sensor_wall_ = now;
+  bad_samples_at_last_good_ = bad_samples_;
   if (have_last_step_ && sensors.step() > last_step_ + 1)
     missed_ += sensors.step() - last_step_ - 1;
   if (have_last_step_ && sensors.step() < last_step_) {
-    spdlog::info("plant step went back from {} to {} (plant restarted)", last_step_,
-                 sensors.step());
+    char text[160];
+    std::snprintf(text, sizeof text, "plant step went back from %llu to %llu (plant restarted)",
+                  static_cast<unsigned long long>(last_step_),
+                  static_cast<unsigned long long>(sensors.step()));
+    if (Commanding() && link_ok_) {
+      // A plant restarted inside the watchdog's time: its clock, pose and joint state start over,
+      // so the goals, ramps and references of the old one must not carry over. Handled as a
+      // link that broke and came back with this sample: FAULT, then re-latched below.
+      EnterFault(FaultKind::kWatchdog, text);
+      link_ok_ = false;
+      link_lost_wall_ = now;
+    } else {
+      spdlog::info("{}", text);
+    }
   }
   last_step_ = sensors.step();
   have_last_step_ = true;
@@ -579,11 +606,13 @@ void Service::Impl::ControlStep(const rwbc::SensorState& sensors) {
     if (mode_ == rwbc::SERVICE_MODE_FAULT && fault_kind_ == FaultKind::kWatchdog) {
       // Re-latch: references = measured, ramps restarted in the plant's (possibly new) clock.
       params_ = core::RampedParameters(Effective(rwbc::SERVICE_MODE_ACTIVE));
-      const bool latched = Latch();
+      // A failed latch has gone to FAULT with its own reason (not a watchdog one, so the next
+      // sample does not come here again): that FAULT stands.
+      if (!Latch()) return;
       fault_kind_ = FaultKind::kNone;
       fault_reason_.clear();
       char text[200];
-      if (latched && config_.resume_on_recovery) {
+      if (config_.resume_on_recovery) {
         std::snprintf(text, sizeof text,
                       "sensors back after %.0f ms: desired poses re-latched to the measured ones, "
                       "resumed (resume_on_recovery)",
@@ -781,8 +810,12 @@ void Service::Impl::HandleCommand(const rwbc::ServiceCommand& c) {
         reason = std::string("HOLD rejected: the service is ") + ModeName(mode_);
       } else {
         AbortGoals("HOLD: desired poses re-latched");
-        Latch();
-        reason = "HOLD: desired poses re-latched to the measured ones";
+        if (Latch()) {
+          reason = "HOLD: desired poses re-latched to the measured ones";
+        } else {  // Latch() has gone to FAULT with its reason
+          accepted = false;
+          reason = "HOLD failed: " + fault_reason_;
+        }
       }
       break;
     case rwbc::COMMAND_KIND_ENABLE_TASK:
@@ -962,9 +995,14 @@ void Service::Impl::HandlePostureGoal(const rwbc::PostureGoal& goal) {
     return;
   }
   PostureTarget target;
+  PostureReach reach;
+  reach.reach_origin_W =
+      ws_.X_WF[static_cast<std::size_t>(goal_context_.reach_frame)].translation();
+  const auto& base = mapping_.base_coordinates;
+  if (base[0] >= 0 && base[1] >= 0) reach.base_xy_W = {state_.q(base[0]), state_.q(base[1])};
   if (const auto why =
-          ToPostureTarget(goal, model_, mapping_.base_coordinates, torso_frame_ >= 0, config_.goals,
-                          target, gaze_.configured() ? &gaze_.coordinates() : nullptr)) {
+          ToPostureTarget(goal, model_, base, torso_frame_ >= 0, config_.goals, target,
+                          gaze_.configured() ? &gaze_.coordinates() : nullptr, &reach)) {
     spdlog::warn("posture goal {} rejected: {}", goal.goal_id(), *why);
     SendGoalStatus(ref, rwbc::GOAL_KIND_POSTURE, rwbc::GOAL_STATE_REJECTED, *why);
     return;
@@ -1073,24 +1111,28 @@ void Service::Impl::TrackGoals(double t) {
   if (posture_.active && t >= posture_.t0 + posture_.duration) {
     const PostureTarget& target = posture_.target;
     double joint_error = 0.0;
-    std::string worst;
+    int worst = -1;  // the coordinate with the largest error (a name is looked up only to abort)
     for (std::size_t i = 0; i < target.coordinates.size(); ++i) {
       const double e = std::abs(state_.q(target.coordinates[i]) - target.positions[i]);
-      if (e > joint_error) {
+      if (worst < 0 || e > joint_error) {
         joint_error = e;
-        worst = model_.coordinate_names()[static_cast<std::size_t>(target.coordinates[i])];
+        worst = target.coordinates[i];
       }
     }
     double torso_error = 0.0;
+    double torso_angle = 0.0;
     if (target.use_torso && torso_frame_ >= 0) {
-      torso_error =
-          (ws_.X_WF[static_cast<std::size_t>(torso_frame_)].translation() - target.torso_W.p_W)
-              .norm();
+      const auto& X = ws_.X_WF[static_cast<std::size_t>(torso_frame_)];
+      torso_error = (X.translation() - target.torso_W.p_W).norm();
+      torso_angle = Eigen::Quaterniond(X.linear()).angularDistance(target.torso_W.q_WF);
     }
     double base_error = 0.0;
+    double base_angle = 0.0;
     if (target.use_base) {
-      base_error = std::hypot(state_.q(mapping_.base_coordinates[0]) - target.base_W.x(),
-                              state_.q(mapping_.base_coordinates[1]) - target.base_W.y());
+      const auto& b = mapping_.base_coordinates;
+      base_error =
+          std::hypot(state_.q(b[0]) - target.base_W.x(), state_.q(b[1]) - target.base_W.y());
+      if (b[2] >= 0) base_angle = std::abs(Wrap(state_.q(b[2]) - target.base_W.z()));
     }
     double gaze_error = 0.0;
     if (target.use_gaze) {
@@ -1099,23 +1141,33 @@ void Service::Impl::TrackGoals(double t) {
     }
     const bool ok =
         joint_error <= limits.joint_tolerance_rad && torso_error <= limits.position_tolerance_m &&
-        base_error <= limits.position_tolerance_m && gaze_error <= config_.gaze.tolerance_rad;
+        torso_angle <= limits.orientation_tolerance_rad &&
+        base_error <= limits.position_tolerance_m &&
+        base_angle <= limits.orientation_tolerance_rad && gaze_error <= config_.gaze.tolerance_rad;
+    // GoalStatus: position_error_m the torso's and the base's, orientation_error_rad the largest
+    // angle (joints, torso, base heading, gaze).
+    const double position_error = std::max(torso_error, base_error);
+    const double angle_error = std::max({joint_error, torso_angle, base_angle, gaze_error});
     if (ok) {
       posture_.active = false;
       SendGoalStatus(posture_.goal, rwbc::GOAL_KIND_POSTURE, rwbc::GOAL_STATE_SUCCEEDED, "", 1.0,
-                     std::max(torso_error, base_error), std::max(joint_error, gaze_error));
+                     position_error, angle_error);
     } else if (t > posture_.t0 + posture_.duration + limits.settle_timeout_s) {
       posture_.active = false;
-      char text[250];
+      char text[400];
       std::snprintf(
           text, sizeof text,
-          "not within tolerance after the trajectory ended: joint error %.4f (%s), "
-          "torso %.4f m, base %.4f m, gaze pointing error %.4f rad (tolerance %.4f)%s",
-          joint_error, worst.c_str(), torso_error, base_error, gaze_error,
-          config_.gaze.tolerance_rad,
+          "not within tolerance %.1f s after the trajectory ended:%s%s%s joint error %.4f "
+          "(tolerance %.4f), torso %.4f m / %.4f rad, base %.4f m / %.4f rad (tolerances "
+          "%.4f m, %.4f rad), gaze pointing error %.4f rad (tolerance %.4f)%s",
+          limits.settle_timeout_s, worst >= 0 ? " worst joint " : "",
+          worst >= 0 ? model_.coordinate_names()[static_cast<std::size_t>(worst)].c_str() : "",
+          worst >= 0 ? "," : "", joint_error, limits.joint_tolerance_rad, torso_error, torso_angle,
+          base_error, base_angle, limits.position_tolerance_m, limits.orientation_tolerance_rad,
+          gaze_error, config_.gaze.tolerance_rad,
           posture_.gaze.clamped[0] || posture_.gaze.clamped[1] ? ", neck at a limit" : "");
       SendGoalStatus(posture_.goal, rwbc::GOAL_KIND_POSTURE, rwbc::GOAL_STATE_ABORTED, text, 1.0,
-                     std::max(torso_error, base_error), std::max(joint_error, gaze_error));
+                     position_error, angle_error);
     }
   }
 }
@@ -1139,9 +1191,12 @@ void Service::Impl::HandleGains(const rwbc::GainUpdate& update) {
   // Clients write an unanswered update again (same request id) because a reliable volatile
   // reader can drop a sample written right after matching: answer a repeat with the first
   // answer rather than applying it (and restarting its ramp) twice.
+  // A repeat is the same id and the same content (RepeatKey): another client, or a restarted
+  // one, that uses the same id for other parameters is a new request.
+  const std::uint64_t key = RepeatKey(update);
   if (update.request_id() != 0) {
     for (const GainAnswer& a : gain_answers_) {
-      if (a.request_id == update.request_id()) {
+      if (a.request_id == update.request_id() && a.key == key) {
         spdlog::info("gain update {} repeated: answer re-sent", update.request_id());
         PublishGainStatus(a.request_id, a.accepted, a.reason);
         return;
@@ -1151,25 +1206,25 @@ void Service::Impl::HandleGains(const rwbc::GainUpdate& update) {
   core::ParameterSet next;
   if (const auto why = ToParameterSet(update, user_params_, config_.max_gain_ramp_s, next)) {
     spdlog::warn("gain update {} rejected: {}", update.request_id(), *why);
-    AnswerGains(update.request_id(), false, *why);
+    AnswerGains(update.request_id(), key, false, *why);
     return;
   }
   const core::ParameterSet previous = user_params_;
   user_params_ = next;
   if (const auto error = params_.Request(Effective(mode_), state_.time, update.ramp_time_s())) {
     user_params_ = previous;
-    AnswerGains(update.request_id(), false, error->field + ": " + error->reason);
+    AnswerGains(update.request_id(), key, false, error->field + ": " + error->reason);
     return;
   }
   spdlog::info("gain update {} accepted: {} parameters, ramp {} s", update.request_id(),
                update.parameters().size(), update.ramp_time_s());
-  AnswerGains(update.request_id(), true, "");
+  AnswerGains(update.request_id(), key, true, "");
 }
 
-void Service::Impl::AnswerGains(std::uint64_t request_id, bool accepted,
+void Service::Impl::AnswerGains(std::uint64_t request_id, std::uint64_t key, bool accepted,
                                 const std::string& reason) {
   if (request_id != 0) {
-    gain_answers_[gain_answer_next_] = {request_id, accepted, reason};
+    gain_answers_[gain_answer_next_] = {request_id, key, accepted, reason};
     gain_answer_next_ = (gain_answer_next_ + 1) % kGainAnswers;
   }
   PublishGainStatus(request_id, accepted, reason);
@@ -1336,7 +1391,9 @@ void Service::Impl::PublishDiagnostics(std::uint64_t step) {
   add_pairs(d.self_collision, false);
   add_pairs(d.obstacles, true);
   m.min_obstacle_distance_m(d.obstacles.min_distance);
-  m.manipulability({d.manipulability[0], d.manipulability[1]});
+  m.manipulability().resize(2);  // in place: no allocation after the first sample
+  m.manipulability()[0] = d.manipulability[0];
+  m.manipulability()[1] = d.manipulability[1];
   m.compute_time_s(compute_time_s_);
   m.compute_time_max_s(compute_max_since_diag_);
   compute_max_since_diag_ = 0.0;

@@ -31,7 +31,8 @@ ramps:
   max_gain_s: 30.0         # longest GainUpdate.ramp_time_s accepted
 
 goals:
-  max_distance_m: 2.5      # a TCP target farther than this from reach_frame is rejected
+  max_distance_m: 2.5      # a TCP or torso target farther than this from reach_frame is rejected
+  max_base_distance_m: 10.0  # a base pose target farther than this from the base now is rejected
   reach_frame: base_link
   min_duration_s: 0.05     # cubic / quintic goals
   max_duration_s: 60.0

@@ -87,6 +87,8 @@ const char* ToString(Status status) noexcept {
       return "invalid state (size or non-finite value)";
     case Status::kNumericalFailure:
       return "numerical failure (inertia not positive definite)";
+    case Status::kNonFiniteCommand:
+      return "non-finite command (a task's output overflowed; are the references in range?)";
   }
   return "unknown";
 }
@@ -344,6 +346,8 @@ Controller Controller::Configure(const Model& model, const ControllerConfig& con
   c.tau_cmd_ = Eigen::VectorXd::Zero(n);
   c.neck_q_ = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(c.pc_.size()));
   c.neck_qd_ = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(c.pc_.size()));
+  c.neck_q_before_ = c.neck_q_;
+  c.neck_qd_before_ = c.neck_qd_;
   return c;
 }
 
@@ -812,6 +816,8 @@ Status Controller::Step(const Model& model, const RobotState& state, const Refer
   // Neck admittance (§8): M_n q̈_d + D_n q̇_d + K_n (q_d − q_r) = τ_pc, implicit in D_n and K_n;
   // the torque on these joints excludes gravity (the position servo carries it).
   {
+    neck_q_before_ = neck_q_;
+    neck_qd_before_ = neck_qd_;
     const double m_n = p_[ParamId::kNeckInertia];
     const double d_n = p_[ParamId::kNeckDamping];
     const double k_n = p_[ParamId::kNeckStiffness];
@@ -851,6 +857,20 @@ Status Controller::Step(const Model& model, const RobotState& state, const Refer
       tau_cmd_(k) = std::clamp(tau_cmd_(k), -limit, limit);
       ++saturated;
     }
+  }
+  // A non-finite output (a reference so far away that a spring force overflows, say) is never
+  // handed out: the command keeps its previous torques and position commands, the base stops,
+  // and the admittances restart from where they were.
+  if (!tau_cmd_.allFinite() || !command.position.allFinite() || !command.velocity.allFinite() ||
+      !command.base_velocity_P.allFinite() || !command.leg_velocity.allFinite()) {
+    neck_q_ = neck_q_before_;
+    neck_qd_ = neck_qd_before_;
+    command.position = neck_q_before_;
+    command.velocity = neck_qd_before_;
+    base_velocity_W_.setZero();
+    command.base_velocity_P.setZero();
+    command.leg_velocity.setZero();
+    return Status::kNonFiniteCommand;
   }
   command.tau = tau_cmd_;
   diag.saturated_joints = saturated;

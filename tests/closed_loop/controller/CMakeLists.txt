@@ -16,3 +16,11 @@ target_compile_definitions(test_fig16_service_closed_loop PRIVATE ${RWBC_TEST_DE
   RWBC_TEST_OUTPUT_DIR="${CMAKE_BINARY_DIR}/test_output")
 gtest_discover_tests(test_fig16_service_closed_loop DISCOVERY_TIMEOUT 60
   PROPERTIES TIMEOUT 600 LABELS "closed_loop;controller")
+
+# The shipped set-up holding still with the command one and two steps late (real time).
+add_executable(test_command_delay_closed_loop test_command_delay.cpp)
+target_link_libraries(test_command_delay_closed_loop
+  PRIVATE rwbc::plant_sim rwbc::core rwbc::config GTest::gtest_main rwbc::warnings)
+target_compile_definitions(test_command_delay_closed_loop PRIVATE ${RWBC_TEST_DEFINITIONS})
+gtest_discover_tests(test_command_delay_closed_loop DISCOVERY_TIMEOUT 60
+  PROPERTIES TIMEOUT 600 LABELS "closed_loop;controller")

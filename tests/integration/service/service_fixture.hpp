@@ -309,8 +309,11 @@ class Processes {
  public:
   explicit Processes(std::uint32_t domain) : domain_(domain) {}
 
-  ChildProcess& StartPlant(const std::string& ns, const std::string& tag) {
-    std::vector<std::string> args{"--lockstep", "--domain", std::to_string(domain_)};
+  /// The plant in lock-step (every step waits for the command answering it), or with
+  /// \p lockstep false in real time at 1 kHz of wall clock, as it runs out of the box.
+  ChildProcess& StartPlant(const std::string& ns, const std::string& tag, bool lockstep = true) {
+    std::vector<std::string> args{"--domain", std::to_string(domain_)};
+    if (lockstep) args.insert(args.begin(), "--lockstep");
     if (!ns.empty()) args.insert(args.end(), {"--namespace", ns});
     children_.push_back(std::make_unique<ChildProcess>(
         RWBC_PLANT_EXE, args, dir_.File(tag + ".out"), dir_.File(tag + ".err")));

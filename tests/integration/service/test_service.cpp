@@ -7,6 +7,7 @@
 #include <sys/resource.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -125,6 +126,53 @@ TEST_F(ServiceTest, TcpGoalIsReachedAndSigtermExitsCleanly) {
   const auto rc = service.Wait(20s);
   ASSERT_TRUE(rc.has_value());
   EXPECT_EQ(*rc, 0) << processes_->Log("service");
+}
+
+// The plant in real time (1 kHz of wall clock, as `rwbc-plant` runs without --lockstep and as
+// docker/compose.yaml starts it): every command reaches it at least a step late. The hold after
+// ACTIVATE stays still and a TCP goal is reached. Until 2026-12-20 this failed: the finger
+// posture (hand_stiffness 1 Nm/rad) went unstable with the delay, the fingers swung at hundreds
+// of rad/s and took the arms with them (TCP errors up to 0.19 m; goals ABORTED), while every test
+// ran the plant in lock-step.
+TEST_F(ServiceTest, RealTimePlantHoldsStillAndReachesATcpGoal) {
+  Start(8);
+  processes_->StartPlant("", "plant", /*lockstep=*/false);
+  processes_->StartService("", "service", 500.0);  // host stalls would trip the shipped 30 ms
+  RobotClient& c = Client("");
+  ASSERT_TRUE(c.Activate()) << processes_->Log("service");
+  // Two seconds of holding: the largest TCP error over the state samples (100 Hz).
+  const auto largest_error = [&c](std::chrono::milliseconds span) {
+    double largest = 0.0;
+    const auto end = std::chrono::steady_clock::now() + span;
+    std::uint64_t seen = 0;
+    while (std::chrono::steady_clock::now() < end) {
+      c.WaitFor([seen](const Observed& o) { return o.states > seen; }, 100ms);
+      c.With([&](Observed& o) {
+        seen = o.states;
+        for (const auto& tcp : o.state.tcps()) {
+          const auto& e = tcp.position_error_m();
+          largest = std::max(largest, std::sqrt(e.x() * e.x() + e.y() * e.y() + e.z() * e.z()));
+        }
+        return 0;
+      });
+    }
+    return largest;
+  };
+  const double hold_error = largest_error(2s);
+  std::printf("real time: largest TCP error over 2 s of holding %.5f m\n", hold_error);
+  EXPECT_LT(hold_error, 0.005);
+  EXPECT_EQ(c.With([](Observed& o) { return o.status.mode(); }), rwbc::SERVICE_MODE_ACTIVE)
+      << processes_->Log("service");
+
+  const rwbc::Pose start = TcpPose(c);
+  ASSERT_TRUE(c.SendTcpGoal(Goal(1, Offset(start, 0.0, 0.0, 0.05), 2.0)));
+  const rwbc::GoalStatus done = c.WaitForGoal(
+      1, {rwbc::GOAL_STATE_SUCCEEDED, rwbc::GOAL_STATE_ABORTED, rwbc::GOAL_STATE_REJECTED}, kLong);
+  std::printf("real time: TCP goal %s, final error %.4f m, %.4f rad\n",
+              done.status() == rwbc::GOAL_STATE_SUCCEEDED ? "succeeded" : "not reached",
+              done.position_error_m(), done.orientation_error_rad());
+  ASSERT_EQ(done.status(), rwbc::GOAL_STATE_SUCCEEDED) << done.reason();
+  EXPECT_LT(done.position_error_m(), 0.01);
 }
 
 // hierarchy.energy_tank from a service.yaml: the tank holds energy_tank.initial_energy
@@ -472,6 +520,157 @@ TEST_F(ServiceTest, PlantKilledFaultThenRecoveryWithoutTorqueJump) {
   EXPECT_LT(handover, 3.0 * steady + 0.5);
   const rwbc::Pose p = TcpPose(c);
   EXPECT_TRUE(std::isfinite(p.position_m().x()));
+}
+
+// A plant restarted faster than the watchdog notices (here a 60 s watchdog): its step counter,
+// clock and pose start over. Until 2026-12-20 the service only logged "plant step went back" and
+// went on with the old plant's goals, ramps and references in the new clock. Now it is a link
+// that broke and came back: FAULT naming the restart, re-latched, waiting for ACTIVATE.
+TEST_F(ServiceTest, PlantRestartedInsideTheWatchdogTimeRelatches) {
+  Start(9);
+  ChildProcess* plant = &processes_->StartPlant("", "plant");
+  processes_->StartService("", "service", 60000.0);
+  RobotClient& c = Client("");
+  ASSERT_TRUE(c.Activate()) << processes_->Log("service");
+  ASSERT_TRUE(c.WaitSteps(300, kLong));
+  ::kill(plant->pid(), SIGKILL);
+  plant->Wait(5s);
+  ASSERT_TRUE(CleanSharedMemoryAfterKill(plant->pid()));
+  EXPECT_EQ(c.With([](Observed& o) { return o.status.mode(); }), rwbc::SERVICE_MODE_ACTIVE)
+      << "the 60 s watchdog tripped: the test needs the restart inside it";
+  plant = &processes_->StartPlant("", "plant2");
+  ASSERT_TRUE(c.WaitForMode(rwbc::SERVICE_MODE_FAULT, kLong)) << processes_->Log("service");
+  const std::string reason =
+      c.With([](Observed& o) { return o.status.fault_reason().to_string(); });
+  std::printf("restart inside the watchdog: FAULT (%s)\n", reason.c_str());
+  EXPECT_NE(reason.find("(plant restarted)"), std::string::npos) << reason;
+  ASSERT_TRUE(c.WaitFor(
+      [](const Observed& o) {
+        return o.status.mode() == rwbc::SERVICE_MODE_INACTIVE && o.status.plant_link_ok();
+      },
+      kLong))
+      << processes_->Log("service");
+  EXPECT_NE(c.With([](Observed& o) {
+               return o.status.last_command_reason().to_string();
+             }).find("re-latched"),
+            std::string::npos);
+  ASSERT_TRUE(c.WaitSteps(300, kLong));
+  c.SendCommand(rwbc::COMMAND_KIND_ACTIVATE);
+  ASSERT_TRUE(c.WaitForMode(rwbc::SERVICE_MODE_ACTIVE, kLong)) << processes_->Log("service");
+  ASSERT_TRUE(c.WaitSteps(200, kLong));
+  EXPECT_TRUE(std::isfinite(TcpPose(c).position_m().x()));
+}
+
+// A stream of sensor samples the service must reject (positions_rad[3] = NaN) counts as no
+// samples: the watchdog trips, and valid samples afterwards re-latch as after a silent link.
+// The real plant runs in namespace "raw" and the service in "relay"; this test forwards every
+// sample between them and, while it spoils, sends a NaN copy of the newest sensor sample every
+// 0.2 ms instead (faster than the control thread's 2 ms poll, so the service is rarely idle).
+// Before the fix the watchdog was looked at only on a pass without a sample: the service stayed
+// ACTIVE with the plant braking under it until a host stall happened to leave a pass empty
+// (with that loop put back: 1.5 s with 0.5 ms spoiling, 0.29 s with 0.2 ms; never with a steady
+// 1 kHz plant), and said "no sensor sample". Since then the FAULT comes at the watchdog's 200 ms
+// (200.0 ms in the run that checked this) and names the rejected samples. Which of the two
+// happened is told by the reason, not by the time: the stalls make time no witness here.
+TEST_F(ServiceTest, RejectedSensorSamplesTripTheWatchdogAndRecoveryRelatches) {
+  Start(4);
+  constexpr std::string_view kPlantDescription = "plant/description";  // as plant and service
+  processes_->StartPlant("raw", "plant");
+  processes_->StartService("relay", "service", 200.0);
+  std::mutex m;
+  rwbc::SensorState newest;  // the plant's newest sample, under m
+  bool have_newest = false;
+  std::atomic<bool> spoil{false};
+  rwbc::dds::Writer<rwbc::SensorState> sensors_to_service(
+      *participant_, rwbc::dds::TopicName("relay", topics::kPlantSensors),
+      rwbc::dds::SensorQos(true));
+  rwbc::dds::Writer<rwbc::RobotDescription> description_to_service(
+      *participant_, rwbc::dds::TopicName("relay", kPlantDescription), rwbc::dds::LatchedQos());
+  rwbc::dds::Writer<rwbc::ActuatorCommand> commands_to_plant(
+      *participant_, rwbc::dds::TopicName("raw", topics::kPlantCommand),
+      rwbc::dds::SensorQos(true));
+  rwbc::dds::Reader<rwbc::SensorState> sensors_from_plant(
+      *participant_, rwbc::dds::TopicName("raw", topics::kPlantSensors), rwbc::dds::SensorQos(true),
+      [&](const rwbc::SensorState& s) {
+        {
+          std::lock_guard<std::mutex> lock(m);
+          newest = s;
+          have_newest = true;
+        }
+        if (!spoil.load()) sensors_to_service.Write(s);
+      });
+  rwbc::dds::Reader<rwbc::RobotDescription> description_from_plant(
+      *participant_, rwbc::dds::TopicName("raw", kPlantDescription), rwbc::dds::LatchedQos(),
+      [&](const rwbc::RobotDescription& d) { description_to_service.Write(d); });
+  rwbc::dds::Reader<rwbc::ActuatorCommand> commands_from_service(
+      *participant_, rwbc::dds::TopicName("relay", topics::kPlantCommand),
+      rwbc::dds::SensorQos(true),
+      [&](const rwbc::ActuatorCommand& c) { commands_to_plant.Write(c); });
+
+  RobotClient& c = Client("relay");
+  ASSERT_TRUE(c.Activate()) << processes_->Log("service");
+  ASSERT_TRUE(c.WaitSteps(200, kLong));
+
+  const std::uint64_t torques_before = c.With([](Observed& o) { return o.torque_commands; });
+  spoil = true;
+  const auto t_spoil = std::chrono::steady_clock::now();
+  std::atomic<bool> stop{false};
+  std::uint64_t spoiled = 0;
+  std::thread spoiler([&] {
+    rwbc::SensorState bad;
+    std::uint64_t step = 0;
+    while (!stop.load()) {
+      {
+        std::lock_guard<std::mutex> lock(m);
+        if (have_newest) bad = newest;
+      }
+      if (bad.positions_rad().size() > 3) {
+        step = std::max<std::uint64_t>(step + 1, bad.step());
+        bad.step(step);
+        bad.positions_rad()[3] = std::numeric_limits<double>::quiet_NaN();
+        sensors_to_service.Write(bad);
+        ++spoiled;
+      }
+      std::this_thread::sleep_for(200us);
+    }
+  });
+  const bool faulted = c.WaitForMode(rwbc::SERVICE_MODE_FAULT, 20s);
+  const double fault_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_spoil).count();
+  const std::string reason =
+      c.With([](Observed& o) { return o.status.fault_reason().to_string(); });
+  // Still spoiling: the service stays in FAULT and commands no torques.
+  std::this_thread::sleep_for(300ms);
+  const rwbc::ServiceMode mode_while_spoiled = c.With([](Observed& o) { return o.status.mode(); });
+  const std::uint64_t torques_spoiled = c.With([](Observed& o) { return o.torque_commands; });
+  stop = true;
+  spoiler.join();
+  spoil = false;
+  std::printf("%llu NaN samples; FAULT after %.1f ms: %s\n",
+              static_cast<unsigned long long>(spoiled), fault_ms, reason.c_str());
+  ASSERT_TRUE(faulted) << "no FAULT while every sample was rejected\n"
+                       << processes_->Log("service");
+  EXPECT_NE(reason.find("watchdog: no valid sensor sample for"), std::string::npos) << reason;
+  EXPECT_NE(reason.find("rejected meanwhile"), std::string::npos) << reason;
+  EXPECT_EQ(mode_while_spoiled, rwbc::SERVICE_MODE_FAULT);
+  // A torque command or two may have been in flight when the spoiling began.
+  EXPECT_LE(torques_spoiled, torques_before + 2);
+  EXPECT_GT(spoiled, 100U);
+
+  // Valid samples again: re-latched, waiting for ACTIVATE (resume_on_recovery false).
+  ASSERT_TRUE(c.WaitFor(
+      [](const Observed& o) {
+        return o.status.mode() == rwbc::SERVICE_MODE_INACTIVE && o.status.plant_link_ok();
+      },
+      kLong))
+      << processes_->Log("service");
+  const std::string relatched =
+      c.With([](Observed& o) { return o.status.last_command_reason().to_string(); });
+  EXPECT_NE(relatched.find("re-latched"), std::string::npos) << relatched;
+  c.SendCommand(rwbc::COMMAND_KIND_ACTIVATE);
+  ASSERT_TRUE(c.WaitForMode(rwbc::SERVICE_MODE_ACTIVE, kLong)) << processes_->Log("service");
+  ASSERT_TRUE(c.WaitSteps(100, kLong));
+  EXPECT_TRUE(std::isfinite(TcpPose(c).position_m().x()));
 }
 
 TEST_F(ServiceTest, ServiceKilledPlantBrakes) {

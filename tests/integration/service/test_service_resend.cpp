@@ -84,6 +84,31 @@ TEST(RepeatKey, EveryOtherFieldChangesTheKey) {
   EXPECT_EQ(rwbc::service::RepeatKey(c), rwbc::service::RepeatKey(d));
   d.command(rwbc::COMMAND_KIND_ACTIVATE);
   EXPECT_NE(rwbc::service::RepeatKey(c), rwbc::service::RepeatKey(d));
+
+  // Gain updates: until 2026-12-20 a repeat was told by request_id alone, so a second client
+  // (or a restarted one) reusing id 1 for other parameters got the first answer, unapplied.
+  rwbc::GainUpdate u;
+  u.request_id(1);
+  u.ramp_time_s(0.5);
+  rwbc::Parameter par;
+  par.name("posture.stiffness");
+  par.values({20.0});
+  u.parameters({par});
+  rwbc::GainUpdate v = u;
+  v.header().seq(4);
+  EXPECT_EQ(rwbc::service::RepeatKey(u), rwbc::service::RepeatKey(v));
+  v = u;
+  v.parameters()[0].values()[0] = 30.0;
+  EXPECT_NE(rwbc::service::RepeatKey(u), rwbc::service::RepeatKey(v)) << "values";
+  v = u;
+  v.parameters()[0].name("posture.hand_stiffness");
+  EXPECT_NE(rwbc::service::RepeatKey(u), rwbc::service::RepeatKey(v)) << "names";
+  v = u;
+  v.ramp_time_s(1.0);
+  EXPECT_NE(rwbc::service::RepeatKey(u), rwbc::service::RepeatKey(v)) << "ramp";
+  v = u;
+  v.header().stamp_ns(5);
+  EXPECT_NE(rwbc::service::RepeatKey(u), rwbc::service::RepeatKey(v)) << "stamp";
 }
 
 TEST(RecentRequests, RemembersTheNewestNAndForgetsTheOldest) {

@@ -161,6 +161,10 @@ TEST(Controller, EmptyEnergyTankBlendsEveryInjectingStepAndAllocatesNothing) {
   ParameterSet set = ParameterSet::Defaults();
   set[ParamId::kEnergyTankFillFraction] = 0.0;
   set[ParamId::kEnergyTankInitialEnergy] = 0.0;
+  // The finger posture at 1 Nm/rad (the default before 2026-12-20): the light finger chains'
+  // damping is what the projection turns into injecting steps here; at the shipped 0.1 these
+  // 40 velocities inject nothing and the tank would have nothing to blend.
+  set[ParamId::kPostureHandStiffness] = 1.0;
   ASSERT_FALSE(f.params.Request(set, f.state.time, 0.0).has_value());
   // The tank is filled at Activate: again, with initial_energy 0 now in force.
   ASSERT_EQ(f.controller.Activate(f.model, f.state, f.params, f.ws, f.refs), Status::kOk);
@@ -529,6 +533,33 @@ TEST(Controller, InvalidStateIsRejected) {
   RobotState wrong(3);
   EXPECT_EQ(f.controller.Step(f.model, wrong, f.refs, f.params, f.ws, f.command),
             Status::kInvalidState);
+}
+
+// A torso set-point 1e307 m away makes the torso spring's force infinite (it has no
+// saturation), and 0 · inf in Jᵀ F makes NaN torques: the step says so and hands out nothing
+// of it; the previous command stands, the base stops, and the next sane step works again.
+TEST(Controller, NonFiniteCommandIsNeverHandedOut) {
+  Fixture f;
+  ASSERT_EQ(f.Step(), Status::kOk);
+  const Command good = f.command;
+  f.command.base_velocity_P << 0.1, 0.0, 0.0;  // as if the base were moving
+  Pose far = f.refs.torso.target();
+  const Pose held = far;
+  far.p_W.x() = 1e307;
+  f.refs.torso.SetPoint(far);
+  f.state.time += 1e-3;
+  EXPECT_EQ(f.Step(), Status::kNonFiniteCommand);
+  EXPECT_EQ(f.command.tau, good.tau);
+  EXPECT_EQ(f.command.position, good.position);
+  EXPECT_TRUE(f.command.velocity.allFinite());
+  EXPECT_EQ(f.command.base_velocity_P, Eigen::Vector3d::Zero());
+  EXPECT_STREQ(ToString(Status::kNonFiniteCommand),
+               "non-finite command (a task's output overflowed; are the references in range?)");
+  f.refs.torso.SetPoint(held);
+  f.state.time += 1e-3;
+  ASSERT_EQ(f.Step(), Status::kOk);
+  EXPECT_TRUE(f.command.tau.allFinite());
+  EXPECT_TRUE(f.command.position.allFinite());
 }
 
 TEST(Controller, BaseAdmittanceHasAForceThreshold) {

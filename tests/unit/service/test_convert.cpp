@@ -138,10 +138,23 @@ TEST_F(Convert, SensorsToStateMapsByNameAndRotatesTheBaseTwist) {
   EXPECT_NEAR(state.v(map.base_coordinates[1]), 0.5, 1e-12);
   EXPECT_EQ(state.v(map.base_coordinates[2]), 0.1);
 
+  // A rejected sample leaves the state as it was, also the joints before the bad entry.
   rwbc::SensorState bad = s;
+  for (std::size_t i = 0; i < map.size(); ++i) bad.positions_rad()[i] += 1.0;
+  bad.sim_time_s(2.0);
   bad.positions_rad()[5] = kNan;
+  const core::RobotState before = state;
   EXPECT_NE(svc::SensorsToState(bad, map, state).find("positions_rad[5] (" + map.plant_names[5]),
             std::string::npos);
+  EXPECT_EQ(state.q, before.q);
+  EXPECT_EQ(state.v, before.v);
+  EXPECT_EQ(state.time, before.time);
+  bad = s;
+  for (std::size_t i = 0; i < map.size(); ++i) bad.positions_rad()[i] += 1.0;
+  bad.base_twist().vy_m_per_s(kNan);
+  EXPECT_NE(svc::SensorsToState(bad, map, state).find("base_odometry / base_twist"),
+            std::string::npos);
+  EXPECT_EQ(state.q, before.q);
   bad = s;
   bad.velocities_rad_per_s().pop_back();
   EXPECT_NE(svc::SensorsToState(bad, map, state).find("velocities_rad_per_s has 42"),
@@ -255,6 +268,48 @@ TEST_F(Convert, PostureGoalValidation) {
   bad.joint_names({"neck_joint_1", "neck_joint_1"});
   EXPECT_NE(svc::ToPostureTarget(bad, *model_, base, true, {}, t)->find("repeated"),
             std::string::npos);
+}
+
+// Torso and base targets far away: without a bound, a torso target 1e307 m away made the torso
+// spring's force infinite (it has no saturation) and the step's torques NaN.
+TEST_F(Convert, PostureGoalTorsoAndBaseTargetsMustBeWithinReach) {
+  svc::GoalLimits limits;  // max_distance_m 2.5, max_base_distance_m 10
+  svc::PostureReach reach;
+  reach.reach_origin_W = {1.0, 2.0, 0.0};
+  reach.base_xy_W = {1.0, 2.0};
+  const auto base = Map().base_coordinates;
+  rwbc::PostureGoal g;
+  g.goal_id(4);
+  g.duration_s(1.0);
+  g.use_torso_pose(true);
+  g.torso_pose().orientation().w(1.0);
+  g.torso_pose().position_m().x(1.5);
+  g.torso_pose().position_m().y(2.0);
+  g.torso_pose().position_m().z(1.0);
+  g.use_base_pose(true);
+  g.base_pose().x_m(9.0);  // 8 m from the base
+  g.base_pose().y_m(2.0);
+  svc::PostureTarget t;
+  ASSERT_FALSE(svc::ToPostureTarget(g, *model_, base, true, limits, t, nullptr, &reach));
+  EXPECT_TRUE(t.use_torso);
+  EXPECT_TRUE(t.use_base);
+
+  rwbc::PostureGoal bad = g;
+  bad.torso_pose().position_m().x(1e307);
+  auto why = svc::ToPostureTarget(bad, *model_, base, true, limits, t, nullptr, &reach);
+  ASSERT_TRUE(why.has_value());
+  EXPECT_NE(why->find("torso_pose.position_m is 1e+307 m from the robot (base_link)"),
+            std::string::npos)
+      << *why;
+  bad = g;
+  bad.base_pose().x_m(12.0);  // 11 m
+  why = svc::ToPostureTarget(bad, *model_, base, true, limits, t, nullptr, &reach);
+  ASSERT_TRUE(why.has_value());
+  EXPECT_NE(why->find("base_pose is 11 m from where the base is: expected <= 10 m"),
+            std::string::npos)
+      << *why;
+  // Without a reach (the robot's position unknown) only the numbers are checked.
+  EXPECT_FALSE(svc::ToPostureTarget(bad, *model_, base, true, limits, t).has_value());
 }
 
 rwbc::Parameter P(const std::string& name, std::vector<double> v) {

@@ -63,6 +63,21 @@ TEST(ServiceConfig, ErrorsNameFileKeyAndValue) {
     EXPECT_NE(e.find("watchdog.timeout_ms = -3"), std::string::npos) << e;
     EXPECT_NE(e.find(y.path()), std::string::npos) << e;
   }
+  // Values that parse but would break the loop: a watchdog below the 2 ms poll or beyond the
+  // command line's 60 s (1e13 ms overflowed the clock's nanoseconds), rates that overflow the
+  // publishing period.
+  for (const char* bad : {"watchdog: {timeout_ms: 1}\n", "watchdog: {timeout_ms: 1e13}\n",
+                          "rates: {status_hz: 1e-300}\n", "rates: {state_hz: 1e9}\n"}) {
+    TempServiceYaml y(bad);
+    const std::string e = ErrorOf([&] { LoadServiceConfig(y.path()); });
+    EXPECT_NE(e.find("expected a number in ["), std::string::npos) << bad << ": " << e;
+  }
+  {
+    TempServiceYaml y("watchdog: {timeout_ms: 1e13}\n");
+    const std::string e = ErrorOf([&] { LoadServiceConfig(y.path()); });
+    EXPECT_NE(e.find("watchdog.timeout_ms"), std::string::npos) << e;
+    EXPECT_NE(e.find("[2, 60000]"), std::string::npos) << e;
+  }
   {
     TempServiceYaml y("rates: {state_hz: 10, bogus: 1}\n");
     const std::string e = ErrorOf([&] { LoadServiceConfig(y.path()); });

@@ -25,7 +25,8 @@ class ServiceConfigError : public std::runtime_error {
 
 /// Limits a goal must respect to be accepted.
 struct GoalLimits {
-  double max_distance_m{2.5};            ///< TCP target to the reach frame's origin, m
+  double max_distance_m{2.5};            ///< TCP and torso targets to the reach frame's origin, m
+  double max_base_distance_m{10.0};      ///< base pose target to the base's position now, m
   std::string reach_frame{"base_link"};  ///< model frame the distance is measured from
   double min_duration_s{0.05};           ///< interpolated goals, s
   double max_duration_s{60.0};           ///< s

@@ -116,15 +116,25 @@ struct PostureTarget {
   core::TimeLaw law{core::TimeLaw::kCubic};
 };
 
+/// Where the robot is now, for the distance checks of a posture goal.
+struct PostureReach {
+  Eigen::Vector3d reach_origin_W{Eigen::Vector3d::Zero()};  ///< GoalLimits::reach_frame's origin
+  Eigen::Vector2d base_xy_W{Eigen::Vector2d::Zero()};       ///< the base's measured x, y
+};
+
 /// Validates \p goal against \p model (joints must be controlled, non-base coordinates inside
 /// their limits; lengths equal; finite numbers; unit quaternion; no duplicates; a gaze point
 /// finite, only with \p gaze_coordinates (pan, tilt; nullptr: no gaze) and not together with a
-/// joint target for those joints). \return the rejection reason, or nullopt.
+/// joint target for those joints). With \p reach, a torso target must lie within
+/// GoalLimits::max_distance_m of the reach frame (as TCP targets do) and a base target within
+/// GoalLimits::max_base_distance_m of the base's position now. \return the rejection reason, or
+/// nullopt.
 std::optional<std::string> ToPostureTarget(const rwbc::PostureGoal& goal, const core::Model& model,
                                            const std::array<int, 3>& base_coordinates,
                                            bool has_torso, const GoalLimits& limits,
                                            PostureTarget& out,
-                                           const std::array<int, 2>* gaze_coordinates = nullptr);
+                                           const std::array<int, 2>* gaze_coordinates = nullptr,
+                                           const PostureReach* reach = nullptr);
 
 /// Obstacles of one source (rwbc/obstacles or rwbc/plant/obstacles) in world coordinates.
 /// Fixed capacity (the message's bound): filling one allocates nothing.

@@ -87,6 +87,18 @@ inline std::uint64_t RepeatKey(const rwbc::ServiceCommand& c) {
   return h.value();
 }
 
+/// \return the repeat key of \p u: every field but header.seq. Allocation-free.
+inline std::uint64_t RepeatKey(const rwbc::GainUpdate& u) {
+  ContentHash h;
+  h.Add(u.header().stamp_ns()).Add(u.request_id()).Add(u.ramp_time_s());
+  h.Add(static_cast<std::uint64_t>(u.parameters().size()));
+  for (const rwbc::Parameter& p : u.parameters()) {
+    h.Add(std::string_view(p.name().c_str())).Add(static_cast<std::uint64_t>(p.values().size()));
+    for (double v : p.values()) h.Add(v);
+  }
+  return h.value();
+}
+
 /// The answers to the last \p N requests, by (id, repeat key); the oldest is forgotten first.
 /// Fixed size: Find and Remember never allocate (given an \p Answer that does not, e.g.
 /// rwbc::GoalStatus, whose strings are fixed_string).

@@ -244,9 +244,11 @@ enum class Status : std::uint8_t {
   kNotActive,         ///< Activate was not called; command untouched
   kInvalidState,      ///< wrong size or non-finite q, q̇ or time
   kNumericalFailure,  ///< M̃ not positive definite
+  kNonFiniteCommand,  ///< a torque, position or velocity command came out non-finite
 };
-// On kInvalidState and kNumericalFailure the command keeps its previous torques and position
-// commands and its base velocity is set to zero; the caller is expected to go to FAULT.
+// On kInvalidState, kNumericalFailure and kNonFiniteCommand the command keeps its previous
+// torques and position commands and its base velocity is set to zero (kNonFiniteCommand: the leg
+// velocities too); the caller is expected to go to FAULT.
 [[nodiscard]] const char* ToString(Status status) noexcept;
 
 class StageClock;  // controller.cpp: fills a StageTimer
@@ -421,6 +423,8 @@ class Controller {
   Eigen::Vector3d base_velocity_W_{Eigen::Vector3d::Zero()};  ///< admittance state (world)
   Eigen::VectorXd neck_q_;                                    ///< position-controlled joints' q_d
   Eigen::VectorXd neck_qd_;                                   ///< their q̇_d
+  Eigen::VectorXd neck_q_before_;   ///< neck_q_ at the start of the step (restored on failure)
+  Eigen::VectorXd neck_qd_before_;  ///< neck_qd_ at the start of the step
 
   StageTimer* timer_{nullptr};  ///< not owned; null: no timing
 };

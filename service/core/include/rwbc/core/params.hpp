@@ -54,7 +54,7 @@ namespace rwbc::core {
   X(kBasePoseWeight, "base_pose.weight", "1", 0.0, 1.0, 1.0, "base pose impedance on / off")      \
   X(kPostureStiffness, "posture.stiffness", "Nm/rad", 0.0, 1000.0, 10.0,                          \
     "joint posture stiffness (torso, arms)")                                                      \
-  X(kPostureHandStiffness, "posture.hand_stiffness", "Nm/rad", 0.0, 100.0, 1.0,                   \
+  X(kPostureHandStiffness, "posture.hand_stiffness", "Nm/rad", 0.0, 100.0, 0.1,                   \
     "joint posture stiffness of the finger joints")                                               \
   X(kPostureDampingRatio, "posture.damping_ratio", "1", 0.0, 2.0, 0.7, "joint posture damping")   \
   X(kPostureWeight, "posture.weight", "1", 0.0, 1.0, 1.0, "joint posture on / off")               \
