@@ -407,6 +407,7 @@ class Service::Impl {
   std::uint64_t missed_{0};
   std::uint64_t bad_samples_{0};
   std::uint64_t bad_samples_at_last_good_{0};  ///< bad_samples_ when the last sample was used
+  char restart_text_[160]{};  ///< "plant step went back ..." until the re-latch reports it
   std::array<double, kStatWindow> compute_ring_{};
   std::array<double, kStatWindow> compute_scratch_{};
   std::size_t compute_count_{0};
@@ -591,6 +592,7 @@ void Service::Impl::ControlStep(const rwbc::SensorState& sensors) {
       // so the goals, ramps and references of the old one must not carry over. Handled as a
       // link that broke and came back with this sample: FAULT, then re-latched below.
       EnterFault(FaultKind::kWatchdog, text);
+      std::snprintf(restart_text_, sizeof restart_text_, "%s", text);
       link_ok_ = false;
       link_lost_wall_ = now;
     } else {
@@ -611,16 +613,24 @@ void Service::Impl::ControlStep(const rwbc::SensorState& sensors) {
       if (!Latch()) return;
       fault_kind_ = FaultKind::kNone;
       fault_reason_.clear();
-      char text[200];
+      // What came back: the sensors after a gap, or a restarted plant (its cause in the text:
+      // the FAULT before it and this status can be one latched sample apart).
+      char cause[200];
+      if (restart_text_[0] != '\0') {
+        std::snprintf(cause, sizeof cause, "%s", restart_text_);
+        restart_text_[0] = '\0';
+      } else {
+        std::snprintf(cause, sizeof cause, "sensors back after %.0f ms", ms);
+      }
+      char text[320];
       if (config_.resume_on_recovery) {
         std::snprintf(text, sizeof text,
-                      "sensors back after %.0f ms: desired poses re-latched to the measured ones, "
-                      "resumed (resume_on_recovery)",
-                      ms);
+                      "%s: desired poses re-latched to the measured ones, resumed "
+                      "(resume_on_recovery)",
+                      cause);
         SetMode(rwbc::SERVICE_MODE_ACTIVE, text);
       } else {
-        std::snprintf(text, sizeof text,
-                      "sensors back after %.0f ms: desired poses re-latched; send ACTIVATE", ms);
+        std::snprintf(text, sizeof text, "%s: desired poses re-latched; send ACTIVATE", cause);
         SetMode(rwbc::SERVICE_MODE_INACTIVE, text);
       }
     } else {

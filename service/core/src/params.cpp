@@ -75,24 +75,38 @@ std::optional<ParamError> RampedParameters::Request(const ParameterSet& target, 
     return ParamError{"ramp_time", reason.str()};
   }
   if (auto error = Validate(target)) return error;
+  // Each parameter whose target changes ramps from its value now; the others go on with the
+  // ramp they are on (a task switched off during a long gain ramp does not cut that ramp short,
+  // and a gain update does not cut short the ramp into gravity compensation).
   ParameterSet now;
   Evaluate(t_now, now);
-  from_ = now;
-  to_ = target;
-  t0_ = t_now;
-  duration_ = ramp_time;
+  for (std::size_t i = 0; i < kNumParams; ++i) {
+    if (target.values[i] == to_.values[i]) continue;
+    from_.values[i] = now.values[i];
+    to_.values[i] = target.values[i];
+    t0_[i] = t_now;
+    duration_[i] = ramp_time;
+  }
   return std::nullopt;
 }
 
 void RampedParameters::Evaluate(double t, ParameterSet& out) const noexcept {
-  if (duration_ <= 0.0 || t >= t0_ + duration_) {
-    out = to_;
-    return;
-  }
-  const double s = std::clamp((t - t0_) / duration_, 0.0, 1.0);
   for (std::size_t i = 0; i < kNumParams; ++i) {
-    out.values[i] = from_.values[i] + s * (to_.values[i] - from_.values[i]);
+    const double d = duration_[i];
+    if (d <= 0.0 || t >= t0_[i] + d) {
+      out.values[i] = to_.values[i];
+    } else {
+      const double s = std::clamp((t - t0_[i]) / d, 0.0, 1.0);
+      out.values[i] = from_.values[i] + s * (to_.values[i] - from_.values[i]);
+    }
   }
+}
+
+bool RampedParameters::Ramping(double t) const noexcept {
+  for (std::size_t i = 0; i < kNumParams; ++i) {
+    if (t < t0_[i] + duration_[i]) return true;
+  }
+  return false;
 }
 
 }  // namespace rwbc::core

@@ -539,21 +539,20 @@ TEST_F(ServiceTest, PlantRestartedInsideTheWatchdogTimeRelatches) {
   EXPECT_EQ(c.With([](Observed& o) { return o.status.mode(); }), rwbc::SERVICE_MODE_ACTIVE)
       << "the 60 s watchdog tripped: the test needs the restart inside it";
   plant = &processes_->StartPlant("", "plant2");
-  ASSERT_TRUE(c.WaitForMode(rwbc::SERVICE_MODE_FAULT, kLong)) << processes_->Log("service");
-  const std::string reason =
-      c.With([](Observed& o) { return o.status.fault_reason().to_string(); });
-  std::printf("restart inside the watchdog: FAULT (%s)\n", reason.c_str());
-  EXPECT_NE(reason.find("(plant restarted)"), std::string::npos) << reason;
+  // FAULT and the re-latch happen on the same sample, and rwbc/status keeps one sample: the
+  // INACTIVE status names the restart itself.
   ASSERT_TRUE(c.WaitFor(
       [](const Observed& o) {
         return o.status.mode() == rwbc::SERVICE_MODE_INACTIVE && o.status.plant_link_ok();
       },
       kLong))
       << processes_->Log("service");
-  EXPECT_NE(c.With([](Observed& o) {
-               return o.status.last_command_reason().to_string();
-             }).find("re-latched"),
-            std::string::npos);
+  const std::string reason =
+      c.With([](Observed& o) { return o.status.last_command_reason().to_string(); });
+  std::printf("restart inside the watchdog: %s\n", reason.c_str());
+  EXPECT_NE(reason.find("(plant restarted): desired poses re-latched"), std::string::npos)
+      << reason;
+  EXPECT_NE(processes_->Log("service").find("FAULT: plant step went back"), std::string::npos);
   ASSERT_TRUE(c.WaitSteps(300, kLong));
   c.SendCommand(rwbc::COMMAND_KIND_ACTIVATE);
   ASSERT_TRUE(c.WaitForMode(rwbc::SERVICE_MODE_ACTIVE, kLong)) << processes_->Log("service");

@@ -92,6 +92,39 @@ TEST(Params, RampInterpolatesAndRejectsAtomically) {
   EXPECT_TRUE(ramp.Request(target, 2.0, -1.0).has_value());
 }
 
+// Requests for different parameters keep each other's ramps (review finding, 2026-12-20: one
+// ramp for the whole set let a 0.2 s task switch finish a 20 s stiffness ramp at once, and a
+// gain update with ramp 0 during the ramp into gravity compensation step the stiffness to 0).
+TEST(Params, EachParameterKeepsItsOwnRamp) {
+  RampedParameters ramp;
+  ParameterSet target = ParameterSet::Defaults();
+  target[ParamId::kCartesianRightStiffnessTranslational] = 2500.0;  // 500 -> 2500 over 20 s
+  ASSERT_FALSE(ramp.Request(target, 0.0, 20.0).has_value());
+  target[ParamId::kTorsoWeight] = 0.0;  // a task switched off over 0.2 s, 1 s later
+  ASSERT_FALSE(ramp.Request(target, 1.0, 0.2).has_value());
+  ParameterSet now;
+  ramp.Evaluate(1.2, now);
+  EXPECT_DOUBLE_EQ(now[ParamId::kTorsoWeight], 0.0);
+  EXPECT_DOUBLE_EQ(now[ParamId::kCartesianRightStiffnessTranslational], 500.0 + 2000.0 * 0.06);
+  ramp.Evaluate(10.0, now);
+  EXPECT_DOUBLE_EQ(now[ParamId::kCartesianRightStiffnessTranslational], 1500.0);
+  EXPECT_TRUE(ramp.Ramping(10.0));
+  ramp.Evaluate(20.0, now);
+  EXPECT_DOUBLE_EQ(now[ParamId::kCartesianRightStiffnessTranslational], 2500.0);
+  EXPECT_FALSE(ramp.Ramping(20.0));
+
+  // Into gravity compensation (stiffness to 0 over 0.5 s), then an unrelated switch with
+  // ramp 0: the stiffness goes on ramping.
+  ParameterSet gc = target;
+  gc[ParamId::kCartesianRightStiffnessTranslational] = 0.0;
+  ASSERT_FALSE(ramp.Request(gc, 30.0, 0.5).has_value());
+  gc[ParamId::kPostureWeight] = 0.0;
+  ASSERT_FALSE(ramp.Request(gc, 30.1, 0.0).has_value());
+  ramp.Evaluate(30.25, now);
+  EXPECT_DOUBLE_EQ(now[ParamId::kCartesianRightStiffnessTranslational], 2500.0 * 0.5);
+  EXPECT_DOUBLE_EQ(now[ParamId::kPostureWeight], 0.0);
+}
+
 }  // namespace
 }  // namespace rwbc::core
 

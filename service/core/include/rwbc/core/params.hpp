@@ -230,8 +230,10 @@ class RampedParameters {
   RampedParameters() noexcept : RampedParameters(ParameterSet::Defaults()) {}
   explicit RampedParameters(const ParameterSet& set) noexcept : from_(set), to_(set) {}
 
-  /// Starts a ramp from the values in force at `t_now` to `target` over `ramp_time` seconds
-  /// (0 = switch now). The target is validated first; on error nothing changes.
+  /// Ramps to `target` over `ramp_time` seconds (0 = switch now): every parameter whose target
+  /// changes starts from its value in force at `t_now`; a parameter whose target stays goes on
+  /// with the ramp it is on, so requests for different parameters do not shorten or lengthen
+  /// each other's ramps. The target is validated first; on error nothing changes.
   /// \return the validation error, or nullopt.
   [[nodiscard]] std::optional<ParamError> Request(const ParameterSet& target, double t_now,
                                                   double ramp_time);
@@ -241,14 +243,14 @@ class RampedParameters {
 
   /// The set the ramp ends at (what a status report calls "now in force").
   [[nodiscard]] const ParameterSet& target() const noexcept { return to_; }
-  /// True while a ramp is in progress at time t.
-  [[nodiscard]] bool Ramping(double t) const noexcept { return t < t0_ + duration_; }
+  /// True while a ramp of any parameter is in progress at time t.
+  [[nodiscard]] bool Ramping(double t) const noexcept;
 
  private:
   ParameterSet from_;
   ParameterSet to_;
-  double t0_{0.0};
-  double duration_{0.0};
+  std::array<double, kNumParams> t0_{};        ///< each parameter's ramp start
+  std::array<double, kNumParams> duration_{};  ///< and its length (0: none)
 };
 
 }  // namespace rwbc::core
