@@ -151,7 +151,11 @@ int main(int argc, char** argv) {
       answered = true;
       if (status.last_command_result() == rwbc::COMMAND_RESULT_REJECTED) {
         Print(status, json);
-        return Fail(kTool, command + " rejected: " + status.last_command_reason().to_string(),
+        // The service's reasons mostly say "<COMMAND> rejected: ..." themselves.
+        const std::string reason = status.last_command_reason().to_string();
+        return Fail(kTool,
+                    reason.find("rejected") != std::string::npos ? reason
+                                                                 : command + " rejected: " + reason,
                     kExitRejected);
       }
       // Accepted: a mode change may be published a sample later; wait for it.

@@ -142,6 +142,13 @@ core::ControllerConfig MakeControllerConfig(const config::RobotDescriptionConfig
 
 double Wrap(double angle) { return std::remainder(angle, 2.0 * M_PI); }
 
+/// A duration for a message: "0.2 s", not std::to_string's "0.200000 s".
+std::string Seconds(double s) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%g s", s);
+  return text;
+}
+
 /// A goal as the service knows it in its status memory: id and repeat key.
 struct GoalRef {
   std::uint64_t id{0};
@@ -811,7 +818,7 @@ void Service::Impl::HandleCommand(const rwbc::ServiceCommand& c) {
         mode_ = rwbc::SERVICE_MODE_GRAVITY_COMPENSATION;
         RequestEffective(config_.mode_ramp_s);
         reason = "GRAVITY_COMPENSATION: Cartesian and posture stiffness ramp to 0 in " +
-                 std::to_string(config_.mode_ramp_s) + " s, safety tasks on";
+                 Seconds(config_.mode_ramp_s) + ", safety tasks on";
       }
       break;
     case rwbc::COMMAND_KIND_HOLD:
@@ -847,10 +854,26 @@ void Service::Impl::HandleCommand(const rwbc::ServiceCommand& c) {
                  "': " + (found < 0 ? "unknown task" : "this task cannot be switched") +
                  " (switchable: " + known + ")";
       } else {
-        task_disabled_[static_cast<std::size_t>(found)] = !enable;
+        // Tasks that share one weight parameter (manipulability.right and .left share
+        // manipulability.weight) are switched together, and the answer and rwbc/status say so.
+        const core::ParamId weight = *task_weight_[static_cast<std::size_t>(found)];
+        std::string also;
+        for (int t = 0; t < core::kNumTasks; ++t) {
+          const auto i = static_cast<std::size_t>(t);
+          if (!task_weight_[i] || *task_weight_[i] != weight) continue;
+          task_disabled_[i] = !enable;
+          if (t != found) {
+            also += (also.empty() ? "" : ", ") +
+                    std::string(core::TaskName(static_cast<core::TaskId>(t)));
+          }
+        }
         RequestEffective(config_.task_ramp_s);
         reason = std::string(enable ? "ENABLE_TASK " : "DISABLE_TASK ") + task_name +
-                 ": weight ramped over " + std::to_string(config_.task_ramp_s) + " s";
+                 ": weight ramped over " + Seconds(config_.task_ramp_s);
+        if (!also.empty()) {
+          reason += std::string("; ") + (enable ? "enabled" : "disabled") + " with it: " + also +
+                    " (they share " + std::string(core::Info(weight).name) + ")";
+        }
       }
       break;
     }

@@ -560,6 +560,75 @@ TEST_F(ServiceTest, PlantRestartedInsideTheWatchdogTimeRelatches) {
   EXPECT_TRUE(std::isfinite(TcpPose(c).position_m().x()));
 }
 
+// DISABLE_TASK / ENABLE_TASK: the status lists the switched tasks and the diagnostics show
+// them disabled. The two arms' manipulability tasks share manipulability.weight, so switching
+// one switches both, and the answer says so (until 2026-12-20 the other arm was switched off
+// silently and still reported enabled).
+TEST_F(ServiceTest, TasksAreSwitchedOffAndOnAndSharedWeightsSaySo) {
+  Start(3);
+  processes_->StartPlant("", "plant");
+  processes_->StartService("", "service");
+  RobotClient& c = Client("");
+  ASSERT_TRUE(c.Activate()) << processes_->Log("service");
+  const auto disabled = [](const Observed& o) {
+    std::set<std::string> names;
+    for (const auto& n : o.status.disabled_tasks()) names.insert(n.to_string());
+    return names;
+  };
+  const auto enabled_in_diagnostics = [](const rwbc::Diagnostics& d, const std::string& task) {
+    for (const auto& t : d.tasks()) {
+      if (t.name().to_string() == task) return t.enabled();
+    }
+    ADD_FAILURE() << "no task " << task << " in rwbc/diagnostics";
+    return true;
+  };
+
+  c.SendCommand(rwbc::COMMAND_KIND_DISABLE_TASK, "manipulability.right");
+  ASSERT_TRUE(c.WaitFor(
+      [&](const Observed& o) { return disabled(o).count("manipulability.right") > 0; }, kLong));
+  const auto [names, reason] = c.With([&](Observed& o) {
+    return std::pair{disabled(o), o.status.last_command_reason().to_string()};
+  });
+  std::printf("DISABLE_TASK manipulability.right: %s\n", reason.c_str());
+  EXPECT_EQ(names, (std::set<std::string>{"manipulability.left", "manipulability.right"}));
+  EXPECT_NE(reason.find("disabled with it: manipulability.left (they share "
+                        "manipulability.weight)"),
+            std::string::npos)
+      << reason;
+  EXPECT_TRUE(c.WaitForDiagnostics(
+      [&](const rwbc::Diagnostics& d) {
+        return !enabled_in_diagnostics(d, "manipulability.left") &&
+               !enabled_in_diagnostics(d, "manipulability.right") &&
+               enabled_in_diagnostics(d, "torso");
+      },
+      kLong));
+
+  c.SendCommand(rwbc::COMMAND_KIND_DISABLE_TASK, "torso");
+  ASSERT_TRUE(c.WaitFor([&](const Observed& o) { return disabled(o).count("torso") > 0; }, kLong));
+  c.SendCommand(rwbc::COMMAND_KIND_ENABLE_TASK, "manipulability.left");
+  ASSERT_TRUE(c.WaitFor(
+      [&](const Observed& o) { return disabled(o) == std::set<std::string>{"torso"}; }, kLong))
+      << "ENABLE_TASK manipulability.left must enable both arms' task";
+  EXPECT_TRUE(c.WaitForDiagnostics(
+      [&](const rwbc::Diagnostics& d) {
+        return enabled_in_diagnostics(d, "manipulability.right") &&
+               !enabled_in_diagnostics(d, "torso");
+      },
+      kLong));
+
+  c.SendCommand(rwbc::COMMAND_KIND_DISABLE_TASK, "no.such.task");
+  ASSERT_TRUE(c.WaitFor(
+      [](const Observed& o) {
+        return o.status.last_command_result() == rwbc::COMMAND_RESULT_REJECTED;
+      },
+      kLong));
+  EXPECT_NE(c.With([](Observed& o) {
+               return o.status.last_command_reason().to_string();
+             }).find("task_name = 'no.such.task': unknown task"),
+            std::string::npos);
+  EXPECT_EQ(c.With([](Observed& o) { return o.status.mode(); }), rwbc::SERVICE_MODE_ACTIVE);
+}
+
 // A stream of sensor samples the service must reject (positions_rad[3] = NaN) counts as no
 // samples: the watchdog trips, and valid samples afterwards re-latch as after a silent link.
 // The real plant runs in namespace "raw" and the service in "relay"; this test forwards every
