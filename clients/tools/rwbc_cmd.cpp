@@ -1,5 +1,6 @@
 // rwbc-cmd: lifecycle commands to rwbc-service (rwbc/command), answered on rwbc/status.
 #include <CLI/CLI.hpp>
+#include <cctype>
 #include <chrono>
 #include <cstdio>
 #include <iostream>
@@ -151,11 +152,13 @@ int main(int argc, char** argv) {
       answered = true;
       if (status.last_command_result() == rwbc::COMMAND_RESULT_REJECTED) {
         Print(status, json);
-        // The service's reasons mostly say "<COMMAND> rejected: ..." themselves.
+        // Most of the service's reasons start with the command's name ("HOLD rejected: ...",
+        // "ACTIVATE failed: ..."): those are printed as they are, the others after the command.
         const std::string reason = status.last_command_reason().to_string();
+        std::string upper = command;
+        for (char& ch : upper) ch = ch == '-' ? '_' : static_cast<char>(std::toupper(ch));
         return Fail(kTool,
-                    reason.find("rejected") != std::string::npos ? reason
-                                                                 : command + " rejected: " + reason,
+                    reason.rfind(upper + " ", 0) == 0 ? reason : command + " rejected: " + reason,
                     kExitRejected);
       }
       // Accepted: a mode change may be published a sample later; wait for it.

@@ -1,6 +1,7 @@
 // rwbc-push: applies an external wrench to a link of the plant (rwbc/plant/disturbance).
 #include <CLI/CLI.hpp>
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <fastdds/dds/publisher/DataWriter.hpp>
@@ -28,18 +29,31 @@ bool AllFinite(const std::vector<double>& a) {
 }
 
 /// The names of the <link> elements of a URDF text (a scan, not a parser: enough to tell a
-/// mistyped link before the plant drops the push with only a line in its log).
+/// mistyped link before the plant drops the push with only a line in its own log). Empty if any
+/// <link> element's name could not be read, so that a text this scan does not follow is never
+/// used to refuse a link.
 std::vector<std::string> UrdfLinkNames(const std::string& urdf) {
   std::vector<std::string> names;
+  const auto space = [&](std::size_t i) {
+    while (i < urdf.size() && std::isspace(static_cast<unsigned char>(urdf[i]))) ++i;
+    return i;
+  };
   for (std::size_t at = urdf.find("<link"); at != std::string::npos;
        at = urdf.find("<link", at + 5)) {
+    const std::size_t after = at + 5;
+    if (after >= urdf.size() || !std::isspace(static_cast<unsigned char>(urdf[after]))) {
+      continue;  // <links>, <link_...>: another element
+    }
     const std::size_t end = urdf.find('>', at);
-    const std::size_t name = urdf.find("name=", at);
-    if (name == std::string::npos || end == std::string::npos || name > end) continue;
-    const char quote = urdf[name + 5];
-    const std::size_t close = urdf.find(quote, name + 6);
-    if (close == std::string::npos || close > end) continue;
-    names.push_back(urdf.substr(name + 6, close - name - 6));
+    std::size_t i = urdf.find("name", after);
+    if (end == std::string::npos || i == std::string::npos || i > end) return {};
+    i = space(i + 4);
+    if (i >= end || urdf[i] != '=') return {};
+    i = space(i + 1);
+    if (i >= end || (urdf[i] != '"' && urdf[i] != '\'')) return {};
+    const std::size_t close = urdf.find(urdf[i], i + 1);
+    if (close == std::string::npos || close > end) return {};
+    names.push_back(urdf.substr(i + 1, close - i - 1));
   }
   return names;
 }

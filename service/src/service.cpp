@@ -613,32 +613,34 @@ void Service::Impl::ControlStep(const rwbc::SensorState& sensors) {
     link_ok_ = true;
     const double ms = std::chrono::duration<double, std::milli>(now - link_lost_wall_).count();
     if (mode_ == rwbc::SERVICE_MODE_FAULT && fault_kind_ == FaultKind::kWatchdog) {
-      // Re-latch: references = measured, ramps restarted in the plant's (possibly new) clock.
-      params_ = core::RampedParameters(Effective(rwbc::SERVICE_MODE_ACTIVE));
-      // A failed latch has gone to FAULT with its own reason (not a watchdog one, so the next
-      // sample does not come here again): that FAULT stands.
-      if (!Latch()) return;
-      fault_kind_ = FaultKind::kNone;
-      fault_reason_.clear();
       // What came back: the sensors after a gap, or a restarted plant (its cause in the text:
       // the FAULT before it and this status can be one latched sample apart).
       char cause[200];
       if (restart_text_[0] != '\0') {
         std::snprintf(cause, sizeof cause, "%s", restart_text_);
-        restart_text_[0] = '\0';
       } else {
         std::snprintf(cause, sizeof cause, "sensors back after %.0f ms", ms);
       }
-      char text[320];
-      if (config_.resume_on_recovery) {
-        std::snprintf(text, sizeof text,
-                      "%s: desired poses re-latched to the measured ones, resumed "
-                      "(resume_on_recovery)",
-                      cause);
-        SetMode(rwbc::SERVICE_MODE_ACTIVE, text);
-      } else {
-        std::snprintf(text, sizeof text, "%s: desired poses re-latched; send ACTIVATE", cause);
-        SetMode(rwbc::SERVICE_MODE_INACTIVE, text);
+      restart_text_[0] = '\0';
+      // Re-latch: references = measured, ramps restarted in the plant's (possibly new) clock.
+      // A failed latch has gone to FAULT with its own reason (not a watchdog one, so the next
+      // sample does not come here again): that FAULT stands, and this sample is answered with a
+      // brake below like any other in FAULT.
+      params_ = core::RampedParameters(Effective(rwbc::SERVICE_MODE_ACTIVE));
+      if (Latch()) {
+        fault_kind_ = FaultKind::kNone;
+        fault_reason_.clear();
+        char text[320];
+        if (config_.resume_on_recovery) {
+          std::snprintf(text, sizeof text,
+                        "%s: desired poses re-latched to the measured ones, resumed "
+                        "(resume_on_recovery)",
+                        cause);
+          SetMode(rwbc::SERVICE_MODE_ACTIVE, text);
+        } else {
+          std::snprintf(text, sizeof text, "%s: desired poses re-latched; send ACTIVATE", cause);
+          SetMode(rwbc::SERVICE_MODE_INACTIVE, text);
+        }
       }
     } else {
       spdlog::info("sensor link up (step {})", sensors.step());

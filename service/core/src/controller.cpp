@@ -714,6 +714,15 @@ Status Controller::Step(const Model& model, const RobotState& state, const Refer
       TaskReport{tau_damping_.norm(), p_[ParamId::kNullspaceDampingGain] > 0.0};
 
   tau_task_ = tau_level1_ + tau_level2_ + tau_damping_ + posture_.joint_damping();
+  // A task output that overflowed (a reference so far away that an unsaturated spring's force is
+  // infinite, say) stops the step here, before the tank, the admittances and the effort clamp
+  // see it (the clamp would turn ±inf into full effort). Nothing but the tasks' own filtered
+  // states has moved; the command keeps its previous torques and positions, the base stops.
+  if (!tau_task_.allFinite()) {
+    command.base_velocity_P.setZero();
+    command.leg_velocity.setZero();
+    return Status::kNonFiniteCommand;
+  }
   UpdateExcessPower(state);
   diag.tank_blend = config_.energy_tank ? UpdateEnergyTank(state, references, dt) : 0.0;
   diag.tank_energy = tank_energy_;
@@ -738,6 +747,11 @@ Status Controller::Step(const Model& model, const RobotState& state, const Refer
                        p_[ParamId::kObstaclesArms] > 0.5);
     tau_task_ += self_collision_.torque();
     tau_task_ += obstacles_.torque();
+    if (!tau_task_.allFinite()) {
+      command.base_velocity_P.setZero();
+      command.leg_velocity.setZero();
+      return Status::kNonFiniteCommand;
+    }
     diag.tasks[Slot(TaskId::kSelfCollision)] = self_collision_.report();
     diag.tasks[Slot(TaskId::kObstacles)] = obstacles_.report();
     diag.self_collision = self_collision_.diagnostics();
@@ -858,9 +872,10 @@ Status Controller::Step(const Model& model, const RobotState& state, const Refer
       ++saturated;
     }
   }
-  // A non-finite output (a reference so far away that a spring force overflows, say) is never
-  // handed out: the command keeps its previous torques and position commands, the base stops,
-  // and the admittances restart from where they were.
+  // The tasks' torques were finite (checked above); a non-finite output here would come from
+  // the admittances or the gravity torque. It is never handed out either: the command keeps its
+  // previous torques and position commands, the neck admittance goes back to where it was, the
+  // base stops. The caller goes to FAULT and activates again, which resets the rest.
   if (!tau_cmd_.allFinite() || !command.position.allFinite() || !command.velocity.allFinite() ||
       !command.base_velocity_P.allFinite() || !command.leg_velocity.allFinite()) {
     neck_q_ = neck_q_before_;

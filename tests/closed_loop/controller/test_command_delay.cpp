@@ -22,23 +22,15 @@
 #include <vector>
 
 #include "closed_loop_fixture.hpp"
-#include "rwbc/config/robot_config.hpp"
 #include "rwbc/core/algorithms.hpp"
 #include "rwbc/core/controller.hpp"
 #include "rwbc/core/model.hpp"
 #include "rwbc/plant_sim/plant_sim.hpp"
+#include "service_setup.hpp"
 
 namespace {
 
 namespace core = rwbc::core;
-
-// plant.yaml's initial_positions (torso_joint_4 = -q2 - q3).
-const std::vector<std::pair<std::string, double>> kServiceStart = {
-    {"torso_joint_1", 0.2},     {"torso_joint_2", 0.3},     {"torso_joint_3", 0.6},
-    {"torso_joint_4", -0.9},    {"right_arm_joint_1", 0.3}, {"right_arm_joint_2", 0.5},
-    {"right_arm_joint_4", 1.0}, {"right_arm_joint_6", 0.4}, {"left_arm_joint_1", -0.3},
-    {"left_arm_joint_2", 0.5},  {"left_arm_joint_4", 1.0},  {"left_arm_joint_6", -0.4},
-    {"neck_joint_2", 0.2}};
 
 /// What a hold with delayed commands did.
 struct Hold {
@@ -50,22 +42,7 @@ struct Hold {
 
 class CommandDelay : public rwbc_test::JustinClosedLoop {
  protected:
-  void SetUp() override {
-    rwbc::plant_sim::PlantConfig plant_config = rwbc_test::JustinPlant(kServiceStart);
-    // As plant.yaml: each finger on a kinematic copy of its hand.
-    for (const char* side : {"right", "left"}) {
-      for (int f = 1; f <= 4; ++f) {
-        plant_config.decoupled_joints.push_back(std::string(side) + "_hand_finger_" +
-                                                std::to_string(f) + "_joint_1");
-      }
-    }
-    Build(plant_config, [](const core::Model& model) {
-      core::ControllerConfig config;
-      config.collision = rwbc::config::LoadCollisionModel(
-          std::string(RWBC_CONFIG_DIR) + "/robots/justin/collision.yaml", model);
-      return config;
-    });
-  }
+  void SetUp() override { Build(rwbc_test::ServicePlant(), rwbc_test::ServiceController); }
 
   /// Sets posture.hand_stiffness (at once, before any step).
   void SetHandStiffness(double k) {
@@ -136,7 +113,8 @@ class CommandDelayOf : public CommandDelay, public ::testing::WithParamInterface
 
 TEST_P(CommandDelayOf, ShippedParametersHoldStill) {
   ASSERT_DOUBLE_EQ(params_.target()[core::ParamId::kPostureHandStiffness], 0.1)
-      << "controller.yaml's posture.hand_stiffness changed: check the delays again";
+      << "the default posture.hand_stiffness (code, = controller.yaml) changed: check the delays "
+         "again";
   const Hold h = RunHold(GetParam(), 4.0);
   ASSERT_TRUE(h.ok);
   EXPECT_LT(h.max_tcp_error_m, 1e-3);

@@ -54,6 +54,27 @@ class ServiceTest : public ::testing::Test {
     return c.With([i](Observed& o) { return o.state.tcps().at(i).actual_pose(); });
   }
 
+  /// After a link FAULT: waits for INACTIVE with the plant link up (re-latched, waiting for
+  /// ACTIVATE). \return the status reason, or nullopt on timeout.
+  std::optional<std::string> WaitForRelatch(RobotClient& c) {
+    if (!c.WaitFor(
+            [](const Observed& o) {
+              return o.status.mode() == rwbc::SERVICE_MODE_INACTIVE && o.status.plant_link_ok();
+            },
+            kLong)) {
+      return std::nullopt;
+    }
+    return c.With([](Observed& o) { return o.status.last_command_reason().to_string(); });
+  }
+
+  /// ACTIVATE again and \p steps steps of control with a finite TCP pose.
+  void Reactivate(RobotClient& c, std::uint64_t steps) {
+    c.SendCommand(rwbc::COMMAND_KIND_ACTIVATE);
+    ASSERT_TRUE(c.WaitForMode(rwbc::SERVICE_MODE_ACTIVE, kLong)) << processes_->Log("service");
+    ASSERT_TRUE(c.WaitSteps(steps, kLong));
+    EXPECT_TRUE(std::isfinite(TcpPose(c).position_m().x()));
+  }
+
   static rwbc::TcpGoal Goal(std::uint64_t id, const rwbc::Pose& target, double duration,
                             const std::string& tcp = "right") {
     rwbc::TcpGoal g;
@@ -541,23 +562,14 @@ TEST_F(ServiceTest, PlantRestartedInsideTheWatchdogTimeRelatches) {
   plant = &processes_->StartPlant("", "plant2");
   // FAULT and the re-latch happen on the same sample, and rwbc/status keeps one sample: the
   // INACTIVE status names the restart itself.
-  ASSERT_TRUE(c.WaitFor(
-      [](const Observed& o) {
-        return o.status.mode() == rwbc::SERVICE_MODE_INACTIVE && o.status.plant_link_ok();
-      },
-      kLong))
-      << processes_->Log("service");
-  const std::string reason =
-      c.With([](Observed& o) { return o.status.last_command_reason().to_string(); });
-  std::printf("restart inside the watchdog: %s\n", reason.c_str());
-  EXPECT_NE(reason.find("(plant restarted): desired poses re-latched"), std::string::npos)
-      << reason;
+  const auto reason = WaitForRelatch(c);
+  ASSERT_TRUE(reason.has_value()) << processes_->Log("service");
+  std::printf("restart inside the watchdog: %s\n", reason->c_str());
+  EXPECT_NE(reason->find("(plant restarted): desired poses re-latched"), std::string::npos)
+      << *reason;
   EXPECT_NE(processes_->Log("service").find("FAULT: plant step went back"), std::string::npos);
   ASSERT_TRUE(c.WaitSteps(300, kLong));
-  c.SendCommand(rwbc::COMMAND_KIND_ACTIVATE);
-  ASSERT_TRUE(c.WaitForMode(rwbc::SERVICE_MODE_ACTIVE, kLong)) << processes_->Log("service");
-  ASSERT_TRUE(c.WaitSteps(200, kLong));
-  EXPECT_TRUE(std::isfinite(TcpPose(c).position_m().x()));
+  Reactivate(c, 200);
 }
 
 // DISABLE_TASK / ENABLE_TASK: the status lists the switched tasks and the diagnostics show
@@ -726,19 +738,10 @@ TEST_F(ServiceTest, RejectedSensorSamplesTripTheWatchdogAndRecoveryRelatches) {
   EXPECT_GT(spoiled, 100U);
 
   // Valid samples again: re-latched, waiting for ACTIVATE (resume_on_recovery false).
-  ASSERT_TRUE(c.WaitFor(
-      [](const Observed& o) {
-        return o.status.mode() == rwbc::SERVICE_MODE_INACTIVE && o.status.plant_link_ok();
-      },
-      kLong))
-      << processes_->Log("service");
-  const std::string relatched =
-      c.With([](Observed& o) { return o.status.last_command_reason().to_string(); });
-  EXPECT_NE(relatched.find("re-latched"), std::string::npos) << relatched;
-  c.SendCommand(rwbc::COMMAND_KIND_ACTIVATE);
-  ASSERT_TRUE(c.WaitForMode(rwbc::SERVICE_MODE_ACTIVE, kLong)) << processes_->Log("service");
-  ASSERT_TRUE(c.WaitSteps(100, kLong));
-  EXPECT_TRUE(std::isfinite(TcpPose(c).position_m().x()));
+  const auto relatched = WaitForRelatch(c);
+  ASSERT_TRUE(relatched.has_value()) << processes_->Log("service");
+  EXPECT_NE(relatched->find("re-latched"), std::string::npos) << *relatched;
+  Reactivate(c, 100);
 }
 
 TEST_F(ServiceTest, ServiceKilledPlantBrakes) {

@@ -542,7 +542,6 @@ TEST(Controller, NonFiniteCommandIsNeverHandedOut) {
   Fixture f;
   ASSERT_EQ(f.Step(), Status::kOk);
   const Command good = f.command;
-  f.command.base_velocity_P << 0.1, 0.0, 0.0;  // as if the base were moving
   Pose far = f.refs.torso.target();
   const Pose held = far;
   far.p_W.x() = 1e307;
@@ -551,8 +550,9 @@ TEST(Controller, NonFiniteCommandIsNeverHandedOut) {
   EXPECT_EQ(f.Step(), Status::kNonFiniteCommand);
   EXPECT_EQ(f.command.tau, good.tau);
   EXPECT_EQ(f.command.position, good.position);
-  EXPECT_TRUE(f.command.velocity.allFinite());
+  EXPECT_EQ(f.command.velocity, good.velocity);
   EXPECT_EQ(f.command.base_velocity_P, Eigen::Vector3d::Zero());
+  EXPECT_TRUE(f.command.leg_velocity.isZero());
   EXPECT_STREQ(ToString(Status::kNonFiniteCommand),
                "non-finite command (a task's output overflowed; are the references in range?)");
   f.refs.torso.SetPoint(held);

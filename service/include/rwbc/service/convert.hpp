@@ -126,9 +126,10 @@ struct PostureReach {
 /// their limits; lengths equal; finite numbers; unit quaternion; no duplicates; a gaze point
 /// finite, only with \p gaze_coordinates (pan, tilt; nullptr: no gaze) and not together with a
 /// joint target for those joints). With \p reach, a torso target must lie within
-/// GoalLimits::max_distance_m of the reach frame (as TCP targets do) and a base target within
-/// GoalLimits::max_base_distance_m of the base's position now. \return the rejection reason, or
-/// nullopt.
+/// GoalLimits::max_distance_m of the reach frame where it is now (as TCP targets do; also when
+/// the same goal moves the base, so a torso target far along a base move needs a base goal
+/// first) and a base target within GoalLimits::max_base_distance_m of the base's position now.
+/// \return the rejection reason, or nullopt.
 std::optional<std::string> ToPostureTarget(const rwbc::PostureGoal& goal, const core::Model& model,
                                            const std::array<int, 3>& base_coordinates,
                                            bool has_torso, const GoalLimits& limits,

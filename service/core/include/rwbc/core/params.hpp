@@ -223,8 +223,12 @@ struct ParamError {
 [[nodiscard]] std::optional<ParamError> SetByName(ParameterSet& set, std::string_view name,
                                                   double value);
 
-/// Parameters switched atomically with a linear ramp: the values in force at time t are
-/// from + clamp((t − t0)/T, 0, 1) (to − from), so a gain change never makes the torque jump.
+/// Parameters switched atomically (a request is validated and taken as a whole) with a linear
+/// ramp per parameter: parameter i in force at time t is
+/// from_i + clamp((t − t0_i)/T_i, 0, 1) (to_i − from_i), so a gain change never makes the torque
+/// jump. A request restarts the ramps of the parameters whose target it changes, and only those:
+/// asking again for the target a parameter is already ramping to (even with ramp time 0) leaves
+/// that ramp as it is.
 class RampedParameters {
  public:
   RampedParameters() noexcept : RampedParameters(ParameterSet::Defaults()) {}
