@@ -34,7 +34,22 @@ target_link_libraries(rwbc_msgs PUBLIC fastrtps fastcdr)
 target_compile_features(rwbc_msgs PUBLIC cxx_std_20)
 set_target_properties(rwbc_msgs PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
+# The IDL's wire schema (bounds, enumerator counts, member order) for CheckCdr, read from the
+# IDL itself so that it cannot drift from the types.
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+set(RWBC_SCHEMA_SOURCE ${CMAKE_CURRENT_BINARY_DIR}/generated/rwbc_cdr_schema.cpp)
+add_custom_command(
+  OUTPUT ${RWBC_SCHEMA_SOURCE}
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/tools/cdr_schema.py
+          ${RWBC_IDL_FILES} ${RWBC_SCHEMA_SOURCE}
+  DEPENDS ${RWBC_IDL_FILES} ${CMAKE_CURRENT_SOURCE_DIR}/tools/cdr_schema.py
+  COMMENT "cdr_schema.py rwbc.idl"
+  VERBATIM)
+
 add_library(rwbc_dds
+  ${RWBC_SCHEMA_SOURCE}
+  dds/src/cdr_check.cpp
+  dds/src/checked_type.cpp
   dds/src/endpoint.cpp
   dds/src/enum_names.cpp
   dds/src/participant.cpp

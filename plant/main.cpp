@@ -61,6 +61,7 @@ void WriteStats(const rwbc::plant::RunStats& s, const std::string& path) {
       << "real_time_factor " << (s.wall_time_s > 0 ? s.sim_time_s / s.wall_time_s : 0.0) << "\n"
       << "braked_steps " << s.braked_steps << "\n"
       << "rejected_commands " << s.rejected_commands << "\n"
+      << "undecodable_samples " << s.undecodable_samples << "\n"
       << "lockstep_timeouts " << s.lockstep_timeouts << "\n"
       << "realtime_overruns " << s.realtime_overruns << "\n"
       << "realtime_judged_steps " << s.realtime_judged_steps << "\n"
@@ -149,10 +150,12 @@ int main(int argc, char** argv) {
     const rwbc::plant::RunStats stats = rwbc::plant::RunPlant(*sim, config, options, g_stop);
     spdlog::info(
         "stopped after {} steps: sim {:.3f} s in {:.3f} s wall (x{:.2f}), {} braked, {} "
-        "commands rejected, {} lock-step timeouts, {} real-time overruns",
+        "commands rejected, {} undecodable samples dropped, {} lock-step timeouts, {} real-time "
+        "overruns",
         stats.steps, stats.sim_time_s, stats.wall_time_s,
         stats.wall_time_s > 0 ? stats.sim_time_s / stats.wall_time_s : 0.0, stats.braked_steps,
-        stats.rejected_commands, stats.lockstep_timeouts, stats.realtime_overruns);
+        stats.rejected_commands, stats.undecodable_samples, stats.lockstep_timeouts,
+        stats.realtime_overruns);
     if (!stats_path.empty()) WriteStats(stats, stats_path);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "rwbc-plant: error: %s\n", e.what());

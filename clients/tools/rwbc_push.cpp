@@ -124,7 +124,8 @@ int main(int argc, char** argv) {
     // the link is looked up first in the URDF of the plant's description (latched).
     {
       rwbc::dds::Reader<rwbc::RobotDescription> description(
-          *participant, Topic(connection, kPlantDescription), rwbc::dds::LatchedQos());
+          *participant, Topic(connection, rwbc::dds::topics::kPlantDescription),
+          rwbc::dds::LatchedQos());
       rwbc::RobotDescription d;
       const Deadline deadline(std::min(connection.timeout_s, 3.0));
       bool have = false;
@@ -142,7 +143,7 @@ int main(int argc, char** argv) {
         }
       } else {
         std::fprintf(stderr, "%s: warning: no %s from the plant: --link '%s' not checked\n", kTool,
-                     Topic(connection, kPlantDescription).c_str(), link.c_str());
+                     Topic(connection, rwbc::dds::topics::kPlantDescription).c_str(), link.c_str());
       }
     }
 

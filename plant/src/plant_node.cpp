@@ -28,7 +28,6 @@ using namespace std::chrono_literals;
 
 /// Topic suffix of the plant's own latched description (the service republishes its own on
 /// rwbc/robot_description).
-constexpr std::string_view kPlantDescription = "plant/description";
 constexpr std::size_t kMaxStatSamples = std::size_t{1} << 20;
 /// Longest a blocking wait lasts before the stop flag is looked at again.
 constexpr auto kStopPollPeriod = 50ms;
@@ -158,7 +157,7 @@ RunStats RunPlant(plant_sim::PlantSim& sim, const PlantProcessConfig& config,
   dds::Writer<rwbc::SensorState> sensor_writer(
       participant, dds::TopicName(ns, dds::topics::kPlantSensors), dds::SensorQos(true));
   dds::Writer<rwbc::RobotDescription> description_writer(
-      participant, dds::TopicName(ns, kPlantDescription), dds::LatchedQos());
+      participant, dds::TopicName(ns, dds::topics::kPlantDescription), dds::LatchedQos());
   dds::Writer<rwbc::ObstacleArray> obstacle_writer(
       participant, dds::TopicName(ns, dds::topics::kPlantObstacles), dds::ReliableQos(1));
   dds::Writer<rwbc::PlantGroundTruth> truth_writer(
@@ -390,6 +389,7 @@ RunStats RunPlant(plant_sim::PlantSim& sim, const PlantProcessConfig& config,
     }
   }
   stats.wall_time_s = std::chrono::duration<double>(Clock::now() - t_start).count();
+  stats.undecodable_samples = participant.undecodable_samples();
   stats.sim_time_s = sim.sensors().time_s;
   return stats;
 }

@@ -54,6 +54,8 @@ struct RunStats {
   double wall_time_s{0.0};
   std::uint64_t braked_steps{0};
   std::uint64_t rejected_commands{0};
+  /// Samples on the plant's input topics (commands, disturbances) that did not decode.
+  std::uint64_t undecodable_samples{0};
   std::uint64_t lockstep_timeouts{0};
   std::uint64_t realtime_overruns{0};  ///< real-time ticks skipped after a stall
   /// Real time: steps k ≥ 1 once a first command has arrived, and of those the steps whose

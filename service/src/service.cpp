@@ -41,7 +41,6 @@ using dds::ModeName;
 using Clock = std::chrono::steady_clock;
 
 /// The plant's latched description (not in rwbc::dds::topics: a plant-side topic).
-constexpr std::string_view kPlantDescription = "plant/description";
 constexpr std::size_t kMailboxCapacity = 64;
 constexpr std::size_t kStatWindow = 1024;
 constexpr auto kPollPeriod = std::chrono::milliseconds(2);
@@ -204,8 +203,8 @@ class Service::Impl {
                          sensors_.Publish(s);
                          sensor_signal_.Notify();
                        }),
-        plant_description_reader_(participant_, Topic(kPlantDescription), dds::LatchedQos(),
-                                  plant_description_),
+        plant_description_reader_(participant_, Topic(dds::topics::kPlantDescription),
+                                  dds::LatchedQos(), plant_description_),
         command_reader_(participant_, Topic(dds::topics::kCommand), dds::ReliableQos(16),
                         [this](const rwbc::ServiceCommand& c) { commands_.Push(c); }),
         tcp_goal_reader_(participant_, Topic(dds::topics::kGoalTcp), dds::ReliableQos(32),
@@ -570,8 +569,10 @@ void Service::Impl::HandleDescription(const rwbc::RobotDescription& d) {
     }
     plant_mapping_ = true;
   } catch (const std::exception& e) {
-    plant_mapping_ = false;
-    EnterFault(FaultKind::kOther, std::string("plant description rejected: ") + e.what());
+    // Bad input loses nothing: the joint order in force (if any) stays, and so does the mode.
+    spdlog::error("plant description rejected ({}): {}",
+                  plant_mapping_ ? "the joint order in force stays" : "still no joint order",
+                  e.what());
   }
 }
 
@@ -1474,6 +1475,7 @@ void Service::Impl::PublishStatus() {
   }
   loop.sensor_age_s(std::chrono::duration<double>(Clock::now() - last_sensor_wall_).count());
   s.loop(loop);
+  s.undecodable_samples(participant_.undecodable_samples());
   for (int t = 0; t < core::kNumTasks; ++t) {
     if (task_disabled_[static_cast<std::size_t>(t)]) {
       s.disabled_tasks().push_back(core::TaskName(static_cast<core::TaskId>(t)));

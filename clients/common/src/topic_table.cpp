@@ -67,7 +67,8 @@ const std::vector<TopicEntry>& TopicTable() {
       {t::kPlantObstacles, "ObstacleArray", kReliableQueue, "plant: simulated ToF obstacles"},
       {t::kPlantGroundTruth, "PlantGroundTruth", kBestEffortQueue, "plant: exact poses (debug)"},
       {t::kPlantContacts, "ContactArray", kBestEffortQueue, "plant: contacts (debug)"},
-      {kPlantDescription, "RobotDescription", kLatched, "plant: URDF and joint order (latched)"},
+      {rwbc::dds::topics::kPlantDescription, "RobotDescription", kLatched,
+       "plant: URDF and joint order (latched)"},
   };
   return table;
 }

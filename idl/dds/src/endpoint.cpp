@@ -1,5 +1,7 @@
 #include "rwbc/dds/endpoint.hpp"
 
+#include "rwbc/dds/checked_type.hpp"
+
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/publisher/DataWriterListener.hpp>
@@ -10,6 +12,7 @@
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TopicDataType.hpp>
+#include <cstdio>
 #include <stdexcept>
 #include <utility>
 
@@ -102,8 +105,8 @@ bool WriterCore::Write(const void* sample) {
 
 class ReaderCore::Listener final : public fdds::DataReaderListener {
  public:
-  Listener(MatchCounter& matches, void* buffer, std::function<void()> on_sample)
-      : matches_(matches), buffer_(buffer), on_sample_(std::move(on_sample)) {}
+  Listener(ReaderCore& core, MatchCounter& matches, void* buffer, std::function<void()> on_sample)
+      : core_(core), matches_(matches), buffer_(buffer), on_sample_(std::move(on_sample)) {}
 
   void on_subscription_matched(fdds::DataReader* /*reader*/,
                                const fdds::SubscriptionMatchedStatus& status) override {
@@ -111,15 +114,11 @@ class ReaderCore::Listener final : public fdds::DataReaderListener {
   }
 
   void on_data_available(fdds::DataReader* reader) override {
-    fdds::SampleInfo info;
-    while (reader->take_next_sample(buffer_, &info) == ReturnCode_t::RETCODE_OK) {
-      if (info.valid_data) {
-        on_sample_();
-      }
-    }
+    while (core_.TakeNext(*reader, buffer_)) on_sample_();
   }
 
  private:
+  ReaderCore& core_;
   MatchCounter& matches_;
   void* buffer_{nullptr};
   std::function<void()> on_sample_;
@@ -129,7 +128,8 @@ ReaderCore::ReaderCore(Participant& participant, const std::string& topic_name,
                        std::unique_ptr<fdds::TopicDataType> type, const Qos& qos, void* buffer,
                        std::function<void()> on_sample)
     : participant_(participant),
-      listener_(std::make_unique<Listener>(matches_, buffer, std::move(on_sample))) {
+      topic_name_(topic_name),
+      listener_(std::make_unique<Listener>(*this, matches_, buffer, std::move(on_sample))) {
   fdds::Topic& topic = participant_.GetTopic(topic_name, std::move(type));
   fdds::StatusMask mask = fdds::StatusMask::subscription_matched();
   if (buffer != nullptr) {
@@ -148,14 +148,39 @@ ReaderCore::~ReaderCore() {
   participant_.RemoveEndpoint();
 }
 
-bool ReaderCore::Take(void* out) {
-  fdds::SampleInfo info;
-  while (reader_->take_next_sample(out, &info) == ReturnCode_t::RETCODE_OK) {
-    if (info.valid_data) {
-      return true;
+bool ReaderCore::Take(void* out) { return TakeNext(*reader_, out); }
+
+bool ReaderCore::TakeNext(fdds::DataReader& reader, void* out) {
+  DecodeFailures& failures = ThisThreadDecodeFailures();
+  for (;;) {
+    const std::uint64_t before = failures.count;
+    fdds::SampleInfo info;
+    const bool took = reader.take_next_sample(out, &info) == ReturnCode_t::RETCODE_OK;
+    if (failures.count != before) {
+      NoteUndecodable(failures.count - before, failures.last);
+      // Fast DDS 2.9 removes a sample that does not decode and goes on to the next one in the
+      // same call, so what it returned (if anything) decoded (ReaderCore.DropsWhatDoesNotDecode).
     }
+    if (!took) return false;
+    if (info.valid_data) return true;
   }
-  return false;
+}
+
+void ReaderCore::NoteUndecodable(std::uint64_t count, const CdrProblem& problem) {
+  undecodable_.fetch_add(count);
+  participant_.AddUndecodable(count);
+  const auto now = std::chrono::steady_clock::now();
+  std::lock_guard<std::mutex> lock(log_mutex_);
+  const std::uint64_t total = undecodable_.load();
+  if (undecodable_logged_ != 0 && now - last_log_ < std::chrono::seconds(1)) return;
+  const std::uint64_t unlogged = total - undecodable_logged_ - 1;
+  std::fprintf(stderr,
+               "rwbc::dds: %s: dropped a sample that does not decode: %s [%llu dropped on this "
+               "topic; %llu more since the last line]\n",
+               topic_name_.c_str(), problem.text, static_cast<unsigned long long>(total),
+               static_cast<unsigned long long>(unlogged));
+  undecodable_logged_ = total;
+  last_log_ = now;
 }
 
 bool ReaderCore::WaitForData(std::chrono::milliseconds timeout) {

@@ -22,3 +22,17 @@ add_dependencies(test_service_resend rwbc-plant rwbc-service)
 gtest_discover_tests(test_service_resend
   PROPERTIES LABELS integration TIMEOUT 300
   DISCOVERY_TIMEOUT 30)
+
+# Spoiled samples on every input topic of the service, the plant and rwbc-echo (issue: one
+# malformed sample aborted the service).
+add_executable(test_wire_fuzz test_wire_fuzz.cpp)
+target_link_libraries(test_wire_fuzz PRIVATE rwbc::dds rwbc_test_domain GTest::gtest_main
+  rwbc::warnings)
+target_compile_definitions(test_wire_fuzz PRIVATE ${RWBC_TEST_DEFINITIONS}
+  RWBC_PLANT_EXE="$<TARGET_FILE:rwbc-plant>"
+  RWBC_SERVICE_EXE="$<TARGET_FILE:rwbc-service>"
+  RWBC_ECHO_EXE="$<TARGET_FILE:rwbc-echo>")
+add_dependencies(test_wire_fuzz rwbc-plant rwbc-service rwbc-echo)
+gtest_discover_tests(test_wire_fuzz
+  PROPERTIES LABELS integration TIMEOUT 300
+  DISCOVERY_TIMEOUT 30)

@@ -311,10 +311,12 @@ class Processes {
 
   /// The plant in lock-step (every step waits for the command answering it), or with
   /// \p lockstep false in real time at 1 kHz of wall clock, as it runs out of the box.
-  ChildProcess& StartPlant(const std::string& ns, const std::string& tag, bool lockstep = true) {
+  ChildProcess& StartPlant(const std::string& ns, const std::string& tag, bool lockstep = true,
+                           const std::vector<std::string>& extra_args = {}) {
     std::vector<std::string> args{"--domain", std::to_string(domain_)};
     if (lockstep) args.insert(args.begin(), "--lockstep");
     if (!ns.empty()) args.insert(args.end(), {"--namespace", ns});
+    args.insert(args.end(), extra_args.begin(), extra_args.end());
     children_.push_back(std::make_unique<ChildProcess>(
         RWBC_PLANT_EXE, args, dir_.File(tag + ".out"), dir_.File(tag + ".err")));
     return *children_.back();
@@ -331,6 +333,17 @@ class Processes {
         RWBC_SERVICE_EXE, args, dir_.File(tag + ".out"), dir_.File(tag + ".err")));
     return *children_.back();
   }
+
+  /// A process of ours other than the plant and the service (a client), by its executable.
+  ChildProcess& Start(const std::string& exe, const std::vector<std::string>& args,
+                      const std::string& tag) {
+    children_.push_back(std::make_unique<ChildProcess>(exe, args, dir_.File(tag + ".out"),
+                                                       dir_.File(tag + ".err")));
+    return *children_.back();
+  }
+
+  /// The path of a file of this run's folder.
+  std::string File(const std::string& name) const { return dir_.File(name); }
 
   /// Writes \p text to a file of this run's folder. \return its path
   std::string WriteFile(const std::string& name, const std::string& text) const {

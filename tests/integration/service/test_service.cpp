@@ -654,7 +654,6 @@ TEST_F(ServiceTest, TasksAreSwitchedOffAndOnAndSharedWeightsSaySo) {
 // happened is told by the reason, not by the time: the stalls make time no witness here.
 TEST_F(ServiceTest, RejectedSensorSamplesTripTheWatchdogAndRecoveryRelatches) {
   Start(4);
-  constexpr std::string_view kPlantDescription = "plant/description";  // as plant and service
   processes_->StartPlant("raw", "plant");
   processes_->StartService("relay", "service", 200.0);
   std::mutex m;
@@ -665,7 +664,7 @@ TEST_F(ServiceTest, RejectedSensorSamplesTripTheWatchdogAndRecoveryRelatches) {
       *participant_, rwbc::dds::TopicName("relay", topics::kPlantSensors),
       rwbc::dds::SensorQos(true));
   rwbc::dds::Writer<rwbc::RobotDescription> description_to_service(
-      *participant_, rwbc::dds::TopicName("relay", kPlantDescription), rwbc::dds::LatchedQos());
+      *participant_, rwbc::dds::TopicName("relay", topics::kPlantDescription), rwbc::dds::LatchedQos());
   rwbc::dds::Writer<rwbc::ActuatorCommand> commands_to_plant(
       *participant_, rwbc::dds::TopicName("raw", topics::kPlantCommand),
       rwbc::dds::SensorQos(true));
@@ -680,7 +679,7 @@ TEST_F(ServiceTest, RejectedSensorSamplesTripTheWatchdogAndRecoveryRelatches) {
         if (!spoil.load()) sensors_to_service.Write(s);
       });
   rwbc::dds::Reader<rwbc::RobotDescription> description_from_plant(
-      *participant_, rwbc::dds::TopicName("raw", kPlantDescription), rwbc::dds::LatchedQos(),
+      *participant_, rwbc::dds::TopicName("raw", topics::kPlantDescription), rwbc::dds::LatchedQos(),
       [&](const rwbc::RobotDescription& d) { description_to_service.Write(d); });
   rwbc::dds::Reader<rwbc::ActuatorCommand> commands_from_service(
       *participant_, rwbc::dds::TopicName("relay", topics::kPlantCommand),

@@ -1,5 +1,6 @@
 add_executable(test_dds
   test_domain_block.cpp
+  test_cdr_check.cpp
   test_enum_names.cpp
   test_latest_value.cpp
   test_loopback_profile.cpp

@@ -144,9 +144,6 @@ int FindTcp(const rwbc::RobotState& state, const std::string& name);
 
 // ---- the topic table ------------------------------------------------------------------------
 
-/// Name of the plant's latched description topic (written by rwbc-plant).
-inline constexpr std::string_view kPlantDescription = "plant/description";
-
 /// A topic of DESIGN.md's table as clients read it.
 struct TopicEntry {
   std::string_view suffix;     ///< e.g. "state"

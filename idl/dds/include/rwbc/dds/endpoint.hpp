@@ -1,5 +1,6 @@
 #pragma once
 
+#include <atomic>
 #include <chrono>
 #include <condition_variable>
 #include <cstdint>
@@ -8,6 +9,7 @@
 #include <mutex>
 #include <string>
 
+#include "rwbc/dds/cdr_check.hpp"
 #include "rwbc/dds/participant.hpp"
 #include "rwbc/dds/qos.hpp"
 
@@ -69,17 +71,30 @@ class ReaderCore {
   ReaderCore(ReaderCore&&) = delete;
   ReaderCore& operator=(ReaderCore&&) = delete;
 
-  /// Takes the next valid sample into \p out (skipping disposals). \return false if none.
+  /// Takes the next valid sample into \p out (skipping disposals and samples that do not
+  /// decode). \return false if none.
   bool Take(void* out);
   /// Blocks up to \p timeout for an unread sample. \return true if one is there.
   bool WaitForData(std::chrono::milliseconds timeout);
   [[nodiscard]] const MatchCounter& matches() const { return matches_; }
+  /// \return the samples of this reader's topic that did not decode and were dropped.
+  [[nodiscard]] std::uint64_t undecodable_samples() const { return undecodable_.load(); }
   eprosima::fastdds::dds::DataReader& native() { return *reader_; }
 
  private:
   class Listener;
+  /// take_next_sample, counting (and logging, at most once a second) what did not decode.
+  /// \return true if it took a sample into \p out with valid data.
+  bool TakeNext(eprosima::fastdds::dds::DataReader& reader, void* out);
+  void NoteUndecodable(std::uint64_t count, const CdrProblem& problem);
+
   Participant& participant_;
+  std::string topic_name_;
   MatchCounter matches_;
+  std::atomic<std::uint64_t> undecodable_{0};
+  std::mutex log_mutex_;  // taken only when a sample did not decode
+  std::uint64_t undecodable_logged_{0};
+  std::chrono::steady_clock::time_point last_log_{};
   std::unique_ptr<Listener> listener_;
   eprosima::fastdds::dds::DataReader* reader_{nullptr};
 };

@@ -87,9 +87,14 @@ class Participant {
     return shared_memory_ ? DataSharing::kAuto : DataSharing::kOff;
   }
 
-  /// Bookkeeping for Writer/Reader lifetimes; not for users.
+  /// \return the samples that did not decode, summed over every Reader on this participant
+  /// (each was dropped; see CheckedType).
+  [[nodiscard]] std::uint64_t undecodable_samples() const { return undecodable_.load(); }
+
+  /// Bookkeeping for Writer/Reader lifetimes and drop counts; not for users.
   void AddEndpoint() { endpoints_.fetch_add(1); }
   void RemoveEndpoint() { endpoints_.fetch_sub(1); }
+  void AddUndecodable(std::uint64_t count) { undecodable_.fetch_add(count); }
 
  private:
   std::uint32_t domain_id_{0};
@@ -101,6 +106,7 @@ class Participant {
   std::mutex topics_mutex_;
   std::map<std::string, eprosima::fastdds::dds::Topic*> topics_;
   std::atomic<int> endpoints_{0};
+  std::atomic<std::uint64_t> undecodable_{0};
 };
 
 namespace detail {

@@ -24,7 +24,9 @@ namespace rwbc::dds {
 ///    takes from it without ever blocking;
 ///  - a callback, run on the DDS thread for each valid sample: it must only copy (e.g. into a
 ///    queue), never compute or block.
-/// Invalid samples (disposals, unregistrations; SampleInfo::valid_data false) are skipped.
+/// Invalid samples (disposals, unregistrations; SampleInfo::valid_data false) are skipped, and
+/// so are samples that do not decode: counted, with a log line on stderr at most once a second
+/// naming the topic and the reason.
 /// \warning Destroy before its Participant; a LatestValue or callback target must outlive it.
 template <class T, class PubSubT = typename TopicTraits<T>::PubSubType>
 class Reader {
@@ -58,6 +60,8 @@ class Reader {
   }
   /// \return the number of matched writers now.
   [[nodiscard]] std::int32_t matched_count() const { return core_.matches().count(); }
+  /// \return the samples that did not decode and were dropped (see CheckedType).
+  [[nodiscard]] std::uint64_t undecodable_samples() const { return core_.undecodable_samples(); }
 
   eprosima::fastdds::dds::DataReader& native() { return core_.native(); }
 
