@@ -86,7 +86,7 @@ class Walk {
         std::uint32_t v = 0;
         if (!ReadU32(v, CdrLeaf::Kind::kEnum, n.bound)) return false;
         if (v >= n.bound) {
-          return Fail("%u is not a %s (it has %u enumerators)", v, n.name, n.bound);
+          return Fail("%u is not an enumerator of %s (it has %u)", v, n.name, n.bound);
         }
         return true;
       }

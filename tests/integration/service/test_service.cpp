@@ -664,7 +664,8 @@ TEST_F(ServiceTest, RejectedSensorSamplesTripTheWatchdogAndRecoveryRelatches) {
       *participant_, rwbc::dds::TopicName("relay", topics::kPlantSensors),
       rwbc::dds::SensorQos(true));
   rwbc::dds::Writer<rwbc::RobotDescription> description_to_service(
-      *participant_, rwbc::dds::TopicName("relay", topics::kPlantDescription), rwbc::dds::LatchedQos());
+      *participant_, rwbc::dds::TopicName("relay", topics::kPlantDescription),
+      rwbc::dds::LatchedQos());
   rwbc::dds::Writer<rwbc::ActuatorCommand> commands_to_plant(
       *participant_, rwbc::dds::TopicName("raw", topics::kPlantCommand),
       rwbc::dds::SensorQos(true));
@@ -679,7 +680,8 @@ TEST_F(ServiceTest, RejectedSensorSamplesTripTheWatchdogAndRecoveryRelatches) {
         if (!spoil.load()) sensors_to_service.Write(s);
       });
   rwbc::dds::Reader<rwbc::RobotDescription> description_from_plant(
-      *participant_, rwbc::dds::TopicName("raw", topics::kPlantDescription), rwbc::dds::LatchedQos(),
+      *participant_, rwbc::dds::TopicName("raw", topics::kPlantDescription),
+      rwbc::dds::LatchedQos(),
       [&](const rwbc::RobotDescription& d) { description_to_service.Write(d); });
   rwbc::dds::Reader<rwbc::ActuatorCommand> commands_from_service(
       *participant_, rwbc::dds::TopicName("relay", topics::kPlantCommand),
@@ -864,7 +866,8 @@ TEST_F(ServiceTest, PlannerObstaclesAreAvoidedAndMalformedOnesRejected) {
   EXPECT_GT(d0, 0.0);
 
   // Malformed: a NaN radius, a negative box edge, an unknown kind. Each is rejected with the
-  // field named in the log; the sphere stays; control goes on.
+  // field named in the log (the unknown kind does not decode, so the reader drops it before the
+  // service's checks); the sphere stays; control goes on.
   rwbc::ObstacleArray nan_radius = OneSphere(0.0, 0.5, 0.2, std::nan(""), 43);
   rwbc::ObstacleArray negative_box = OneSphere(0.0, 0.5, 0.2, 0.1, 44);
   negative_box.obstacles()[0].kind(rwbc::OBSTACLE_KIND_BOX);
@@ -887,7 +890,10 @@ TEST_F(ServiceTest, PlannerObstaclesAreAvoidedAndMalformedOnesRejected) {
   EXPECT_NE(log.find("obstacles[0].dimensions_m.x = nan: sphere radius"), std::string::npos) << log;
   EXPECT_NE(log.find("obstacles[0].dimensions_m.z = -0.2: box edge length"), std::string::npos)
       << log;
-  EXPECT_NE(log.find("obstacles[0].kind = 7: unknown kind"), std::string::npos) << log;
+  EXPECT_NE(log.find("rwbc/obstacles: dropped a sample that does not decode: "
+                     "ObstacleArray.obstacles[0].kind: 7 is not an enumerator of ObstacleKind"),
+            std::string::npos)
+      << log;
 
   // An empty set removes it.
   rwbc::ObstacleArray none;

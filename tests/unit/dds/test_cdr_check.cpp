@@ -140,7 +140,8 @@ TEST(CdrCheck, NamesTheFieldAndTheReason) {
   {
     Bytes b = valid;
     rwbc::test::PutU32(b, find("PostureGoal.interpolation").offset, 77, true);
-    EXPECT_NE(Problem(type, b).find("PostureGoal.interpolation: 77 is not a Interpolation"),
+    EXPECT_NE(Problem(type, b).find(
+                  "PostureGoal.interpolation: 77 is not an enumerator of Interpolation (it has 3)"),
               std::string::npos)
         << Problem(type, b);
   }
@@ -176,7 +177,8 @@ TEST(CdrCheck, BigEndianSamplesAreReadInTheirOrder) {
   EXPECT_EQ(out.command(), rwbc::COMMAND_KIND_ENABLE_TASK);
   EXPECT_EQ(out.task_name().to_string(), "ab");
   b[4 + 24 + 3] = 7;  // 7 is past the last enumerator (6)
-  EXPECT_NE(Problem("rwbc::ServiceCommand", b).find("7 is not a CommandKind"), std::string::npos);
+  EXPECT_NE(Problem("rwbc::ServiceCommand", b).find("7 is not an enumerator of CommandKind"),
+            std::string::npos);
 }
 
 TEST(CdrCheck, TheGeneratedDecoderAloneThrowsWhereTheCheckedOneRefuses) {
