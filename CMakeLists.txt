@@ -25,9 +25,9 @@ set(RWBC_CONFIG_DIR ${CMAKE_CURRENT_SOURCE_DIR}/config)
 set(RWBC_SHARED_DIR ${CMAKE_CURRENT_SOURCE_DIR}/../shared
     CACHE PATH "Folder whose models/ holds the third-party URDFs of the model tests")
 if(RWBC_BUILD_TESTS AND NOT EXISTS ${RWBC_SHARED_DIR}/models/SOURCES.md)
-  message(WARNING "RWBC_SHARED_DIR=${RWBC_SHARED_DIR} has no models/SOURCES.md: the tests on "
-                  "third-party URDFs (SharedModels.*, Models/*, PlantSimIiwa.*) will fail. Pass "
-                  "-DRWBC_SHARED_DIR=<folder that holds models/>.")
+  message(STATUS "RWBC_SHARED_DIR=${RWBC_SHARED_DIR} has no models/SOURCES.md: the tests on "
+                 "third-party URDFs (SharedModels.*, Models/*, PlantSimIiwa.*) will skip unless "
+                 "RWBC_SHARED_DIR names such a folder when they run.")
 endif()
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)

@@ -8,7 +8,7 @@ gtest_discover_tests(test_core PROPERTIES LABELS "unit;core")
 
 add_executable(test_core_mujoco test_mujoco_oracle.cpp)
 target_compile_definitions(test_core_mujoco PRIVATE ${RWBC_TEST_DEFINITIONS})
-target_link_libraries(test_core_mujoco PRIVATE rwbc::core mujoco::mujoco tinyxml2::tinyxml2 GTest::gtest_main rwbc::warnings)
+target_link_libraries(test_core_mujoco PRIVATE rwbc::core rwbc_test_domain mujoco::mujoco tinyxml2::tinyxml2 GTest::gtest_main rwbc::warnings)
 gtest_discover_tests(test_core_mujoco PROPERTIES LABELS "unit;core;oracle")
 
 # rwbc::core must never depend on DDS, YAML or ODE (DESIGN.md): checked on its link closure.

@@ -21,6 +21,7 @@ struct NamedModel {
   std::string label;
   std::string path;
   ModelOptions options;
+  bool third_party{false};  ///< one of the shared models (skipped when absent)
 };
 void PrintTo(const NamedModel& m, std::ostream* os) { *os << m.label; }
 
@@ -29,7 +30,7 @@ std::vector<NamedModel> Models() {
   out.push_back({"justin_controller", test::JustinUrdf(), test::JustinControllerOptions()});
   out.push_back({"justin_full", test::JustinUrdf(), {}});
   for (const std::string& f : test::SharedModelFiles()) {
-    out.push_back({f, test::SharedModel(f), {}});
+    out.push_back({f, test::SharedModel(f), {}, true});
   }
   return out;
 }
@@ -37,6 +38,7 @@ std::vector<NamedModel> Models() {
 class Dynamics : public ::testing::TestWithParam<NamedModel> {
  protected:
   void SetUp() override {
+    if (GetParam().third_party) RWBC_SKIP_WITHOUT_SHARED_MODELS();
     model_ = std::make_unique<Model>(Model::FromUrdfFile(GetParam().path, GetParam().options));
     ws_ = std::make_unique<Workspace>(*model_);
   }

@@ -130,6 +130,7 @@ TEST(JustinModel, CouplingEqualsEliminationFromTheFullModel) {
 }
 
 TEST(SharedModels, LoadWithTheirJointCounts) {
+  RWBC_SKIP_WITHOUT_SHARED_MODELS();
   struct Expect {
     std::string file;
     int independent_joints;  // mimic joints coupled

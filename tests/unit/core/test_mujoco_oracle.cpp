@@ -19,11 +19,14 @@ namespace {
 struct OracleCase {
   std::string label;
   std::string path;
+  bool third_party{false};  ///< one of the shared models (skipped when absent)
 };
 
 std::vector<OracleCase> Cases() {
   std::vector<OracleCase> out = {{"justin", test::JustinUrdf()}};
-  for (const std::string& f : test::SharedModelFiles()) out.push_back({f, test::SharedModel(f)});
+  for (const std::string& f : test::SharedModelFiles()) {
+    out.push_back({f, test::SharedModel(f), true});
+  }
   return out;
 }
 
@@ -32,6 +35,7 @@ void PrintTo(const OracleCase& c, std::ostream* os) { *os << c.label; }
 class MujocoOracle : public ::testing::TestWithParam<OracleCase> {};
 
 TEST_P(MujocoOracle, MassMatrixAndBiasForcesAgreeAt100RandomStates) {
+  if (GetParam().third_party) RWBC_SKIP_WITHOUT_SHARED_MODELS();
   test::MujocoModel mj(GetParam().path);
   if (!mj.ok()) {
     ASSERT_NE(GetParam().label, "justin") << "MuJoCo must accept our own model: " << mj.error();

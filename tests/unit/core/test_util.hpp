@@ -7,14 +7,12 @@
 #include <vector>
 
 #include "rwbc/core/model.hpp"
+#include "shared_models.hpp"
 
 namespace rwbc::test {
 
 inline std::string JustinUrdf() {
   return std::string(RWBC_CONFIG_DIR) + "/robots/justin/justin.urdf";
-}
-inline std::string SharedModel(const std::string& file) {
-  return std::string(RWBC_SHARED_DIR) + "/models/" + file;
 }
 inline std::vector<std::string> SharedModelFiles() {
   return {"drake_iiwa14_spheres_collision.urdf", "erd_panda_collision.urdf", "erd_baxter.urdf",

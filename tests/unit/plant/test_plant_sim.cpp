@@ -6,6 +6,7 @@
 #include <string>
 
 #include "rwbc/plant_sim/plant_sim.hpp"
+#include "shared_models.hpp"
 
 namespace rwbc::plant_sim {
 namespace {
@@ -39,9 +40,7 @@ std::string PendulumUrdf(const std::string& limits = "lower=\"-3\" upper=\"3\"")
 </robot>)";
 }
 
-std::string IiwaPath() {
-  return std::string(RWBC_SHARED_DIR) + "/models/drake_iiwa14_spheres_collision.urdf";
-}
+std::string IiwaPath() { return test::SharedModel("drake_iiwa14_spheres_collision.urdf"); }
 
 // Gravity torque about +y at angle q: r × F with r = l (cos q, 0, −sin q), F = (0, 0, −m g).
 double GravityTorque(double q) { return kMass * kG * kLength * std::cos(q); }
@@ -102,6 +101,7 @@ TEST(PlantSimPendulum, MeasuredStopTorqueAtRestEqualsGravity) {
 }
 
 TEST(PlantSimIiwa, ZeroTorqueFalls) {
+  RWBC_SKIP_WITHOUT_SHARED_MODELS();
   PlantConfig config;
   config.initial_positions = {{"iiwa_joint_2", 0.6}, {"iiwa_joint_4", -0.8}};
   const auto plant = PlantSim::FromUrdfFile(IiwaPath(), config);
@@ -116,6 +116,7 @@ TEST(PlantSimIiwa, ZeroTorqueFalls) {
 }
 
 TEST(PlantSimIiwa, DisturbanceMovesTheNamedLink) {
+  RWBC_SKIP_WITHOUT_SHARED_MODELS();
   PlantConfig config;
   config.gravity_W.setZero();
   config.initial_positions = {{"iiwa_joint_2", 0.6}, {"iiwa_joint_4", -0.8}};
@@ -136,6 +137,7 @@ TEST(PlantSimIiwa, DisturbanceMovesTheNamedLink) {
 }
 
 TEST(PlantSimIiwa, BadCommandIsRejectedAndBrakes) {
+  RWBC_SKIP_WITHOUT_SHARED_MODELS();
   PlantConfig config;
   config.initial_positions = {{"iiwa_joint_2", 0.6}};
   const auto plant = PlantSim::FromUrdfFile(IiwaPath(), config);
@@ -167,6 +169,7 @@ TEST(PlantSimIiwa, BadCommandIsRejectedAndBrakes) {
 }
 
 TEST(PlantSimIiwa, ContactsWithWorldBoxesAreReported) {
+  RWBC_SKIP_WITHOUT_SHARED_MODELS();
   PlantConfig config;
   config.initial_positions = {{"iiwa_joint_2", 1.2}};
   WorldObject table;
