@@ -40,7 +40,6 @@ using dds::ModeName;
 
 using Clock = std::chrono::steady_clock;
 
-/// The plant's latched description (not in rwbc::dds::topics: a plant-side topic).
 constexpr std::size_t kMailboxCapacity = 64;
 constexpr std::size_t kStatWindow = 1024;
 constexpr auto kPollPeriod = std::chrono::milliseconds(2);

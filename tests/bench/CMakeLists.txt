@@ -43,3 +43,8 @@ set_tests_properties(bench.e2e_smoke PROPERTIES LABELS bench TIMEOUT 600)
 add_test(NAME bench.e2e_smoke_shm
   COMMAND bench_e2e --shm --steps 2000 --realtime 3 --echo-samples 500 --domain auto --check)
 set_tests_properties(bench.e2e_smoke_shm PROPERTIES LABELS bench TIMEOUT 600)
+
+# The check before decoding (CheckCdr) against the generated decoder alone.
+add_executable(bench_cdr_check bench_cdr_check.cpp)
+target_link_libraries(bench_cdr_check PRIVATE rwbc::dds rwbc_test_domain benchmark::benchmark
+  rwbc::warnings)

@@ -215,29 +215,37 @@ class Walk {
   int depth_{0};
 };
 
-bool Check(std::string_view type_name, const std::uint8_t* payload, std::size_t size,
-           CdrProblem* problem, std::vector<CdrLeaf>* leaves) noexcept {
-  auto fail = [&](const char* text) {
-    if (problem != nullptr) {
-      problem->offset = 0;
-      std::snprintf(problem->text, sizeof problem->text, "%.*s: %s",
-                    static_cast<int>(type_name.size()), type_name.data(), text);
-    }
-    return false;
-  };
-  const CdrStruct* s = FindStruct(detail::kIdlSchema, type_name);
-  if (s == nullptr) return fail("not a struct of the IDL");
-  if (payload == nullptr || size < kHeaderBytes) return fail("shorter than its 4-byte header");
+bool Fail(std::string_view type_name, const char* text, CdrProblem* problem) noexcept {
+  if (problem != nullptr) {
+    problem->offset = 0;
+    std::snprintf(problem->text, sizeof problem->text, "%.*s: %s",
+                  static_cast<int>(type_name.size()), type_name.data(), text);
+  }
+  return false;
+}
+
+bool Check(const CdrStruct& s, const std::uint8_t* payload, std::size_t size, CdrProblem* problem,
+           std::vector<CdrLeaf>* leaves) noexcept {
+  if (payload == nullptr || size < kHeaderBytes) {
+    return Fail(s.name, "shorter than its 4-byte header", problem);
+  }
   // Plain CDR only (the IDL's structs are @final, XCDR1): 0x0000 big, 0x0001 little endian.
   if (payload[0] != 0 || payload[1] > 1) {
     char text[96];
     std::snprintf(text, sizeof text, "encapsulation 0x%02x%02x is not plain CDR (0x0000, 0x0001)",
                   static_cast<unsigned>(payload[0]), static_cast<unsigned>(payload[1]));
-    return fail(text);
+    return Fail(s.name, text, problem);
   }
   Walk walk(detail::kIdlSchema, payload + kHeaderBytes, size - kHeaderBytes, payload[1] == 1,
             problem, leaves);
-  return walk.Root(*s);
+  return walk.Root(s);
+}
+
+bool Check(std::string_view type_name, const std::uint8_t* payload, std::size_t size,
+           CdrProblem* problem, std::vector<CdrLeaf>* leaves) noexcept {
+  const CdrStruct* s = FindStruct(detail::kIdlSchema, type_name);
+  if (s == nullptr) return Fail(type_name, "not a struct of the IDL", problem);
+  return Check(*s, payload, size, problem, leaves);
 }
 
 }  // namespace
@@ -246,6 +254,19 @@ bool CheckCdr(std::string_view type_name, const std::uint8_t* payload, std::size
               CdrProblem* problem) noexcept {
   return Check(type_name, payload, size, problem, nullptr);
 }
+
+namespace detail {
+
+const CdrStruct* FindCdrStruct(std::string_view type_name) noexcept {
+  return FindStruct(kIdlSchema, type_name);
+}
+
+bool CheckCdr(const CdrStruct& type, const std::uint8_t* payload, std::size_t size,
+              CdrProblem* problem) noexcept {
+  return Check(type, payload, size, problem, nullptr);
+}
+
+}  // namespace detail
 
 bool IsIdlStruct(std::string_view type_name) noexcept {
   return FindStruct(detail::kIdlSchema, type_name) != nullptr;

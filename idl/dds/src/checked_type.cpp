@@ -2,6 +2,8 @@
 
 #include <cstdio>
 #include <exception>
+#include <stdexcept>
+#include <string>
 
 namespace rwbc::dds::detail {
 
@@ -10,10 +12,19 @@ DecodeFailures& ThisThreadDecodeFailures() noexcept {
   return failures;
 }
 
-bool PassesSchema(std::string_view type_name,
+const CdrStruct& SchemaOf(std::string_view type_name) {
+  const CdrStruct* s = FindCdrStruct(type_name);
+  if (s == nullptr) {
+    throw std::logic_error("rwbc::dds::CheckedType: '" + std::string(type_name) +
+                           "' is not a struct of idl/rwbc.idl");
+  }
+  return *s;
+}
+
+bool PassesSchema(const CdrStruct& type,
                   const eprosima::fastrtps::rtps::SerializedPayload_t& payload) noexcept {
   DecodeFailures& f = ThisThreadDecodeFailures();
-  if (CheckCdr(type_name, payload.data, payload.length, &f.last)) return true;
+  if (CheckCdr(type, payload.data, payload.length, &f.last)) return true;
   ++f.count;
   return false;
 }

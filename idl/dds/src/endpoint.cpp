@@ -1,7 +1,6 @@
 #include "rwbc/dds/endpoint.hpp"
 
-#include "rwbc/dds/checked_type.hpp"
-
+#include <cstdio>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/publisher/DataWriterListener.hpp>
@@ -12,9 +11,10 @@
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TopicDataType.hpp>
-#include <cstdio>
 #include <stdexcept>
 #include <utility>
+
+#include "rwbc/dds/checked_type.hpp"
 
 namespace rwbc::dds::detail {
 

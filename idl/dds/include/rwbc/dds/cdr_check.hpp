@@ -86,5 +86,12 @@ struct CdrSchema {
 /// The schema of idl/rwbc.idl (generated at build time).
 extern const CdrSchema kIdlSchema;
 
+/// \return the struct \p type_name of kIdlSchema, or nullptr.
+const CdrStruct* FindCdrStruct(std::string_view type_name) noexcept;
+
+/// CheckCdr for a struct already looked up (what CheckedType calls per sample).
+bool CheckCdr(const CdrStruct& type, const std::uint8_t* payload, std::size_t size,
+              CdrProblem* problem) noexcept;
+
 }  // namespace detail
 }  // namespace rwbc::dds

@@ -20,8 +20,12 @@ struct DecodeFailures {
 };
 DecodeFailures& ThisThreadDecodeFailures() noexcept;
 
-/// \return CheckCdr() of \p payload for \p type_name; counts and keeps the problem if it fails.
-bool PassesSchema(std::string_view type_name,
+/// \return the IDL struct of a generated type's name. \throws std::logic_error if the IDL's
+/// schema has no such struct (a type that is not from idl/rwbc.idl).
+const CdrStruct& SchemaOf(std::string_view type_name);
+
+/// \return CheckCdr() of \p payload; counts and keeps the problem if it fails.
+bool PassesSchema(const CdrStruct& type,
                   const eprosima::fastrtps::rtps::SerializedPayload_t& payload) noexcept;
 /// Counts a failure of the generated decoder: \p what, or the exception now being handled.
 void NoteDecodeFailure(std::string_view type_name, const char* what) noexcept;
@@ -38,10 +42,10 @@ void NoteDecodeException(std::string_view type_name) noexcept;
 template <class Generated>
 class CheckedType final : public Generated {
  public:
-  CheckedType() : type_name_(this->getName()) {}
+  CheckedType() : type_name_(this->getName()), schema_(detail::SchemaOf(type_name_)) {}
 
   bool deserialize(eprosima::fastrtps::rtps::SerializedPayload_t* payload, void* data) override {
-    if (payload == nullptr || !detail::PassesSchema(type_name_, *payload)) return false;
+    if (payload == nullptr || !detail::PassesSchema(schema_, *payload)) return false;
     try {
       if (Generated::deserialize(payload, data)) return true;
       detail::NoteDecodeFailure(type_name_, "the generated decoder refused it");
@@ -53,6 +57,7 @@ class CheckedType final : public Generated {
 
  private:
   std::string_view type_name_;  // points into the base's name, which lives as long as *this
+  const detail::CdrStruct& schema_;
 };
 
 }  // namespace rwbc::dds

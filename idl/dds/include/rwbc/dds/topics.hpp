@@ -7,7 +7,7 @@
 #include "rwbc/dds/qos.hpp"
 #include "rwbcPubSubTypes.h"
 
-/// Topic suffixes of DESIGN.md's table (pass them to TopicName) and the C++ type of each topic.
+/// Topic suffixes of docs/api.md's table (pass them to TopicName) and the C++ type of each topic.
 namespace rwbc::dds::topics {
 
 inline constexpr std::string_view kPlantSensors = "plant/sensors";           ///< SensorState
