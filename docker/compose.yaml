@@ -1,6 +1,6 @@
 # rwbc on one host: the ODE plant, the whole-body control service and a demo client.
 #
-#   docker compose -f docker/compose.yaml up --build        (README.md, "Deployment in containers": podman, lan.xml)
+#   docker compose -f docker/compose.yaml up --build        (docs/containers.md: podman, lan.xml)
 #
 # Host networking and the host's IPC namespace: with the default loopback profile every DDS
 # sample stays on 127.0.0.1 (UDP, no shared memory), nothing multicasts, and planners running on
