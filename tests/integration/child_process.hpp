@@ -13,6 +13,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <mutex>
 #include <optional>
 #include <sstream>
@@ -70,6 +71,16 @@ inline std::string ReadFile(const std::string& path) {
   std::stringstream s;
   s << in.rdbuf();
   return s.str();
+}
+
+/// \return the "key value" lines of an rwbc-plant --stats-file.
+inline std::map<std::string, double> ReadStats(const std::string& path) {
+  std::map<std::string, double> stats;
+  std::istringstream in(ReadFile(path));
+  std::string key;
+  double value = 0.0;
+  while (in >> key >> value) stats[key] = value;
+  return stats;
 }
 
 /// Removes the shared-memory files of dead processes (what `rwbc-shm-clean` does): their

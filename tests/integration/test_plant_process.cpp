@@ -93,15 +93,6 @@ class Commander {
   std::unique_ptr<dds::Writer<rwbc::ActuatorCommand>> commands_;
 };
 
-std::map<std::string, double> ReadStats(const std::string& path) {
-  std::map<std::string, double> stats;
-  std::istringstream in(ReadFile(path));
-  std::string key;
-  double value = 0.0;
-  while (in >> key >> value) stats[key] = value;
-  return stats;
-}
-
 class PlantProcess : public ::testing::Test {
  protected:
   std::unique_ptr<ChildProcess> Start(std::uint32_t domain, std::vector<std::string> args,

@@ -32,15 +32,6 @@ constexpr auto kLong = 90s;
 constexpr std::uint32_t kSeed = 20261221;
 constexpr int kRandomPerTopic = 25;  // of each random kind; about half survive the filter
 
-std::map<std::string, double> ReadStats(const std::string& path) {
-  std::map<std::string, double> stats;
-  std::istringstream in(ReadFile(path));
-  std::string key;
-  double value = 0.0;
-  while (in >> key >> value) stats[key] = value;
-  return stats;
-}
-
 /// One topic to spoil: its suffix, the IDL type and a valid sample's bytes.
 struct Target {
   std::string_view suffix;
