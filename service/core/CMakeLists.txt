@@ -9,6 +9,7 @@ add_library(rwbc_core
   src/algorithms.cpp
   src/collision_model.cpp
   src/params.cpp
+  src/task_table.cpp
   src/damping.cpp
   src/trajectory.cpp
   src/projection.cpp

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <set>
 #include <sstream>
 #include <stdexcept>
@@ -175,7 +176,22 @@ std::string SensorsToState(const rwbc::SensorState& sensors, const JointMapping&
        {o.x_m(), o.y_m(), o.theta_rad(), t.vx_m_per_s(), t.vy_m_per_s(), t.vtheta_rad_per_s()}) {
     if (!std::isfinite(x)) return "base_odometry / base_twist holds " + Num(x);
   }
+  // Leg lengths: one per wheel module, or none (a plant that does not measure them: the leg
+  // admittance then runs on its own desired lengths).
+  const auto& legs = sensors.leg_lengths_m();
+  if (!legs.empty() && legs.size() != map.num_wheels) {
+    return "leg_lengths_m has " + std::to_string(legs.size()) + " entries, expected 0 or " +
+           std::to_string(map.num_wheels);
+  }
+  for (std::size_t i = 0; i < legs.size(); ++i) {
+    if (!std::isfinite(legs[i]))
+      return "leg_lengths_m[" + std::to_string(i) + "] is " + Num(legs[i]);
+  }
   // Only a sample found whole is written: a rejected one leaves `state` as it was.
+  for (Eigen::Index i = 0; i < state.leg_length.size(); ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    state.leg_length(i) = k < legs.size() ? legs[k] : std::numeric_limits<double>::quiet_NaN();
+  }
   for (std::size_t i = 0; i < n; ++i) {
     state.q(map.coordinate_of_plant[i]) = sensors.positions_rad()[i];
     state.v(map.coordinate_of_plant[i]) = sensors.velocities_rad_per_s()[i];
@@ -207,7 +223,13 @@ void CommandToActuator(const core::Command& command, const JointMapping& map, st
   out.base_velocity().vx_m_per_s(command.base_velocity_P.x());
   out.base_velocity().vy_m_per_s(command.base_velocity_P.y());
   out.base_velocity().vtheta_rad_per_s(command.base_velocity_P.z());
-  out.leg_velocities_m_per_s().assign(map.num_wheels, 0.0);
+  // The leg admittance's velocities (leg repulsion, Fig. 13), one per wheel module.
+  out.leg_velocities_m_per_s().resize(map.num_wheels);
+  for (std::size_t i = 0; i < map.num_wheels; ++i) {
+    const auto k = static_cast<Eigen::Index>(i);
+    out.leg_velocities_m_per_s()[i] =
+        k < command.leg_velocity.size() ? command.leg_velocity(k) : 0.0;
+  }
 }
 
 void BrakeActuator(const JointMapping& map, std::uint64_t step, rwbc::ActuatorCommand& out) {
@@ -612,13 +634,6 @@ std::vector<rwbc::Parameter> ToMsgParameters(const core::ParameterSet& set) {
     out.push_back(std::move(p));
   }
   return out;
-}
-
-std::optional<core::ParamId> TaskWeightParameter(const std::string& task_name) {
-  if (auto id = core::FindParameter(task_name + ".weight")) return id;
-  const auto dot = task_name.rfind('.');
-  if (dot != std::string::npos) return core::FindParameter(task_name.substr(0, dot) + ".weight");
-  return std::nullopt;
 }
 
 }  // namespace rwbc::service

@@ -111,30 +111,17 @@ std::string Truncate(std::string s, std::size_t n) {
   return s;
 }
 
-/// The controller's configure-time structure from model.yaml (TCPs named "right" / "left") and
-/// service.yaml's hierarchy section.
+/// The controller's configure-time structure from model.yaml and service.yaml's hierarchy
+/// section.
 core::ControllerConfig MakeControllerConfig(const config::RobotDescriptionConfig& description,
                                             const HierarchyConfig& hierarchy,
-                                            const std::string& source) {
-  core::ControllerConfig c;
+                                            const std::string& source, const core::Model& model) {
+  core::ControllerConfig c = config::ControllerStructure(description, model, source);
   c.projector = hierarchy.projector;
   c.limits_above_tcp = hierarchy.limits_above_tcp;
   c.manipulability_constraint = hierarchy.manipulability_constraint;
   c.nullspace_velocity_damping = hierarchy.nullspace_velocity_damping;
   c.energy_tank = hierarchy.energy_tank;
-  c.tcp_frames = {"", ""};
-  for (const config::TcpFrameConfig& tcp : description.tcp_frames) {
-    if (tcp.name == "right") {
-      c.tcp_frames[static_cast<std::size_t>(core::Side::kRight)] = tcp.frame;
-    } else if (tcp.name == "left") {
-      c.tcp_frames[static_cast<std::size_t>(core::Side::kLeft)] = tcp.frame;
-    } else {
-      throw ServiceConfigError(source + ": tcp_frames." + tcp.name + ": expected the TCP names " +
-                               "right and left (the controller has two arms)");
-    }
-  }
-  c.torso_frame = description.torso_frame;
-  c.position_controlled_joints = description.position_controlled_joints;
   return c;
 }
 
@@ -187,7 +174,7 @@ class Service::Impl {
         model_(core::Model::FromUrdfString(urdf_text_, model_options_)),
         collision_(config::LoadCollisionModel(config.collision_path, model_)),
         controller_config_(WithCollision(
-            MakeControllerConfig(description_config_, config.hierarchy, config.model_path),
+            MakeControllerConfig(description_config_, config.hierarchy, config.model_path, model_),
             collision_)),
         controller_(Configure()),
         ws_(model_),
@@ -250,17 +237,10 @@ class Service::Impl {
     goal_context_.X_WF = &ws_.X_WF;
     goal_context_.reach_frame = *reach;
     goal_context_.limits = config_.goals;
-    for (const char* name :
-         {"cartesian.right.stiffness_translational", "cartesian.right.stiffness_rotational",
-          "cartesian.left.stiffness_translational", "cartesian.left.stiffness_rotational",
-          "torso.stiffness_translational", "torso.stiffness_rotational",
-          "base_pose.stiffness_translational", "base_pose.stiffness_rotational",
-          "posture.stiffness", "posture.hand_stiffness"}) {
-      if (const auto id = core::FindParameter(name)) gravity_compensation_zero_.push_back(*id);
-    }
-    for (int t = 0; t < core::kNumTasks; ++t) {
-      task_weight_[static_cast<std::size_t>(t)] =
-          TaskWeightParameter(core::TaskName(static_cast<core::TaskId>(t)));
+    for (const core::TaskInfo& task : core::TaskTable()) {
+      for (const auto& spring : task.springs) {
+        if (spring) gravity_compensation_zero_.push_back(*spring);
+      }
     }
     const double period = user_params_[core::ParamId::kControlPeriod];
     state_every_ = std::max<std::uint64_t>(
@@ -360,7 +340,6 @@ class Service::Impl {
   int torso_frame_{-1};
   TcpGoalContext goal_context_;
   std::vector<core::ParamId> gravity_compensation_zero_;
-  std::array<std::optional<core::ParamId>, core::kNumTasks> task_weight_{};
   std::array<bool, core::kNumTasks> task_disabled_{};
 
   // Hand-off from DDS threads (declared before the readers that fill them).
@@ -707,7 +686,8 @@ core::ParameterSet Service::Impl::Effective(rwbc::ServiceMode mode) const {
   core::ParameterSet p = user_params_;
   for (int t = 0; t < core::kNumTasks; ++t) {
     const auto i = static_cast<std::size_t>(t);
-    if (task_disabled_[i] && task_weight_[i]) p[*task_weight_[i]] = 0.0;
+    const auto& weight = core::TaskTable()[i].weight;
+    if (task_disabled_[i] && weight) p[*weight] = 0.0;
   }
   if (mode == rwbc::SERVICE_MODE_GRAVITY_COMPENSATION) {
     for (core::ParamId id : gravity_compensation_zero_) p[id] = 0.0;
@@ -841,33 +821,25 @@ void Service::Impl::HandleCommand(const rwbc::ServiceCommand& c) {
     case rwbc::COMMAND_KIND_DISABLE_TASK: {
       const bool enable = c.command() == rwbc::COMMAND_KIND_ENABLE_TASK;
       const std::string task_name = c.task_name().to_string();
-      int found = -1;
+      const std::optional<core::TaskId> found = core::FindTask(task_name);
       std::string known;
-      for (int t = 0; t < core::kNumTasks; ++t) {
-        const char* name = core::TaskName(static_cast<core::TaskId>(t));
-        if (task_weight_[static_cast<std::size_t>(t)]) {
-          known += (known.empty() ? "" : ", ") + std::string(name);
-        }
-        if (task_name == name) found = t;
+      for (const core::TaskInfo& task : core::TaskTable()) {
+        if (task.weight) known += (known.empty() ? "" : ", ") + std::string(task.name);
       }
-      if (found < 0 || !task_weight_[static_cast<std::size_t>(found)]) {
+      if (!found || !core::Info(*found).weight) {
         accepted = false;
         reason = "task_name = '" + task_name +
-                 "': " + (found < 0 ? "unknown task" : "this task cannot be switched") +
+                 "': " + (!found ? "unknown task" : "this task cannot be switched") +
                  " (switchable: " + known + ")";
       } else {
         // Tasks that share one weight parameter (manipulability.right and .left share
         // manipulability.weight) are switched together, and the answer and rwbc/status say so.
-        const core::ParamId weight = *task_weight_[static_cast<std::size_t>(found)];
+        const core::ParamId weight = *core::Info(*found).weight;
         std::string also;
-        for (int t = 0; t < core::kNumTasks; ++t) {
-          const auto i = static_cast<std::size_t>(t);
-          if (!task_weight_[i] || *task_weight_[i] != weight) continue;
-          task_disabled_[i] = !enable;
-          if (t != found) {
-            also += (also.empty() ? "" : ", ") +
-                    std::string(core::TaskName(static_cast<core::TaskId>(t)));
-          }
+        for (const core::TaskInfo& task : core::TaskTable()) {
+          if (task.weight != weight) continue;
+          task_disabled_[static_cast<std::size_t>(task.id)] = !enable;
+          if (task.id != *found) also += (also.empty() ? "" : ", ") + std::string(task.name);
         }
         RequestEffective(config_.task_ramp_s);
         reason = std::string(enable ? "ENABLE_TASK " : "DISABLE_TASK ") + task_name +
@@ -1387,12 +1359,8 @@ void Service::Impl::PublishDiagnostics(std::uint64_t step) {
     const auto i = static_cast<std::size_t>(t);
     rwbc::TaskDiagnostics& task = m.tasks()[i];
     task.name(core::TaskName(static_cast<core::TaskId>(t)));
-    const auto level = static_cast<core::TaskId>(t);
-    task.priority_level(level == core::TaskId::kCartesianRight ||
-                                level == core::TaskId::kCartesianLeft ||
-                                level == core::TaskId::kGravity
-                            ? 1
-                            : 2);
+    task.priority_level(
+        static_cast<std::uint16_t>(controller_.PriorityLevel(static_cast<core::TaskId>(t))));
     task.torque_norm_nm(d.tasks[i].torque_norm);
     task.active(d.tasks[i].active);
     task.enabled(!task_disabled_[i]);

@@ -129,7 +129,10 @@ int main(int argc, char** argv) {
   core::Workspace ws(model);
   // The complete controller as rwbc-service runs it: with Justin's 28 collision hulls
   // (self-collision and obstacle avoidance on). `--no-collision` times part 1 alone.
-  core::ControllerConfig config;
+  core::ControllerConfig config =
+      config::ControllerStructure(config::LoadRobotDescriptionConfig(std::string(RWBC_CONFIG_DIR) +
+                                                                     "/robots/justin/model.yaml"),
+                                  model);
   const bool with_collision = !(argc > 2 && std::string(argv[2]) == "--no-collision");
   if (with_collision) {
     config.collision = config::LoadCollisionModel(

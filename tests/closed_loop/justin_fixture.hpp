@@ -6,6 +6,7 @@
 #include <utility>
 #include <vector>
 
+#include "justin_config.hpp"
 #include "rwbc/core/controller.hpp"
 #include "rwbc/core/model.hpp"
 #include "rwbc/plant_sim/plant_sim.hpp"

@@ -8,3 +8,8 @@ target_link_libraries(rwbc_test_support PRIVATE rwbc::warnings)
 # (test_domain_block.hpp). Header only.
 add_library(rwbc_test_domain INTERFACE)
 target_include_directories(rwbc_test_domain INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
+
+# Justin's configuration as the service reads it (justin_config.hpp). Header only.
+add_library(rwbc_test_justin INTERFACE)
+target_include_directories(rwbc_test_justin INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(rwbc_test_justin INTERFACE rwbc::config)

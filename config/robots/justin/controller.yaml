@@ -23,12 +23,14 @@ torso:
   stiffness_translational: 100.0  # N/m, [0.0, 5000.0]: torso frame translational stiffness (level 2)
   stiffness_rotational: 30.0  # Nm/rad, [0.0, 500.0]: torso frame rotational stiffness (level 2)
   damping_ratio: 0.7  # 1, [0.0, 2.0]: torso frame damping ratio
+  max_force: 100.0  # N, [1.0, 2000.0]: torso frame spring force saturation (goals far away)
   weight: 1.0  # 1, [0.0, 1.0]: torso impedance on / off, ramped
 
 base_pose:
   stiffness_translational: 20.0  # N/m, [0.0, 5000.0]: base pose translational stiffness (level 2)
   stiffness_rotational: 10.0  # Nm/rad, [0.0, 1000.0]: base pose rotational stiffness (level 2)
   damping_ratio: 0.7  # 1, [0.0, 2.0]: base pose damping ratio
+  max_force: 100.0  # N, [1.0, 2000.0]: base pose spring force saturation (goals far away)
   weight: 1.0  # 1, [0.0, 1.0]: base pose impedance on / off
 
 posture:
@@ -117,12 +119,16 @@ neck:
 
 self_collision:
   max_force: 100.0  # N, [0.0, 1000.0]: self-collision repulsion F_max at contact (F = F_max (1 - d/d0)^2)
+  barrier_force: 1500.0  # N, [0.0, 20000.0]: safety barrier F_b at contact (F_b (1 - d/d_b)^2 on top); >= 2 x the saturated springs
+  barrier_distance: 0.05  # m, [0.005, 0.2]: safety barrier layer d_b
   activation_distance: 0.15  # m, [0.01, 0.5]: self-collision activation distance d0
   damping_ratio: 0.7  # 1, [0.0, 2.0]: self-collision damping ratio per pair
   weight: 1.0  # 1, [0.0, 1.0]: self-collision avoidance on / off, ramped
 
 obstacles:
   max_force: 100.0  # N, [0.0, 1000.0]: obstacle repulsion F_max at contact
+  barrier_force: 1500.0  # N, [0.0, 20000.0]: safety barrier F_b at contact (F_b (1 - d/d_b)^2 on top); >= 2 x the saturated springs
+  barrier_distance: 0.05  # m, [0.005, 0.2]: safety barrier layer d_b
   activation_distance: 0.2  # m, [0.01, 1.0]: obstacle activation distance d0
   damping_ratio: 0.7  # 1, [0.0, 2.0]: obstacle repulsion damping ratio
   arms: 1.0  # 1, [0.0, 1.0]: also repel the arm hulls from obstacles (> 0.5), else the base hulls only

@@ -6,6 +6,7 @@
 #include <fstream>
 #include <initializer_list>
 #include <map>
+#include <optional>
 #include <set>
 #include <sstream>
 #include <string_view>
@@ -446,6 +447,45 @@ core::CollisionModel ParseCollisionModel(const std::string& yaml_text, const std
 
 core::CollisionModel LoadCollisionModel(const std::string& path, const core::Model& model) {
   return ParseCollisionModel(ReadFile(path), path, model);
+}
+
+core::ControllerConfig ControllerStructure(const RobotDescriptionConfig& description,
+                                           const core::Model& model, const std::string& source) {
+  core::ControllerConfig c;
+  c.tcp_frames = {"", ""};
+  for (const TcpFrameConfig& tcp : description.tcp_frames) {
+    if (tcp.name == "right") {
+      c.tcp_frames[static_cast<std::size_t>(core::Side::kRight)] = tcp.frame;
+    } else if (tcp.name == "left") {
+      c.tcp_frames[static_cast<std::size_t>(core::Side::kLeft)] = tcp.frame;
+    } else {
+      throw ConfigError(source + ": tcp_frames." + tcp.name +
+                        ": expected the TCP names right and left (the controller has two arms)");
+    }
+  }
+  c.torso_frame = description.torso_frame;
+  c.position_controlled_joints = description.position_controlled_joints;
+  for (std::size_t i = 0; i < description.base_wheels.size(); ++i) {
+    const WheelModuleConfig& w = description.base_wheels[i];
+    core::WheelConfig wheel;
+    wheel.name = w.name;
+    wheel.nominal_xy_P = w.nominal_xy_B;
+    wheel.wheel_radius = w.wheel_radius;
+    // The leg joint is locked in the controller's model (the plant moves it) or a coordinate.
+    std::optional<std::pair<double, double>> stroke = model.LockedJointLimits(w.leg_joint);
+    if (const auto k = model.FindCoordinate(w.leg_joint)) {
+      stroke = {model.lower_limits()(*k), model.upper_limits()(*k)};
+    }
+    if (!stroke || !std::isfinite(stroke->first) || !std::isfinite(stroke->second)) {
+      throw ConfigError(source + ": base_wheels[" + std::to_string(i) +
+                        "].leg_joint = " + w.leg_joint +
+                        ": expected a joint of the URDF with finite limits (the leg stroke)");
+    }
+    wheel.leg_lower = stroke->first;
+    wheel.leg_upper = stroke->second;
+    c.wheels.push_back(std::move(wheel));
+  }
+  return c;
 }
 
 }  // namespace rwbc::config

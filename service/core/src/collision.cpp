@@ -415,24 +415,42 @@ void DistanceJacobian(const Model& model, const Workspace& ws, int body_a, int b
 RepulsionAccumulator::RepulsionAccumulator(int nv)
     : j_(Eigen::VectorXd::Zero(nv)), scratch_(Eigen::VectorXd::Zero(nv)) {}
 
+namespace {
+
+/// V of one quadratic layer F (1 − d/r)² below r, linear (force F) in penetration.
+double LayerPotential(double force, double range, double distance) noexcept {
+  if (!(distance < range) || !(range > 0.0)) return 0.0;
+  const double s = 1.0 - std::max(distance, 0.0) / range;
+  const double inside = force * range / 3.0 * s * s * s;
+  return distance < 0.0 ? inside - force * distance : inside;
+}
+
+/// Force and stiffness −dF/dd of one layer at `distance` (saturated at contact).
+void AddLayer(double force, double range, double distance, double& f, double& k) noexcept {
+  if (!(distance < range) || !(range > 0.0)) return;
+  const double s = 1.0 - std::max(distance, 0.0) / range;
+  f += force * s * s;
+  k += 2.0 * force / range * s;
+}
+
+}  // namespace
+
 double RepulsionPotential(const CollisionGains& gains, double distance) noexcept {
-  const double d0 = gains.activation_distance;
-  if (!(distance < d0) || !(d0 > 0.0)) return 0.0;
-  const double s = 1.0 - std::max(distance, 0.0) / d0;
-  const double inside = gains.max_force * d0 / 3.0 * s * s * s;
-  return gains.weight * (distance < 0.0 ? inside - gains.max_force * distance : inside);
+  return gains.weight * (LayerPotential(gains.max_force, gains.activation_distance, distance) +
+                         LayerPotential(gains.barrier_force, gains.barrier_distance, distance));
 }
 
 double RepulsionAccumulator::Add(const TaskContext& ctx, const CollisionGains& gains, int body_a,
                                  int body_b, const HullDistance& d,
                                  Eigen::Ref<Eigen::VectorXd> tau) noexcept {
-  const double d0 = gains.activation_distance;
+  const double d0 = std::max(gains.activation_distance, gains.barrier_distance);
   if (!(d.distance < d0) || !(d0 > 0.0)) return 0.0;
   DistanceJacobian(ctx.model, ctx.ws, body_a, body_b, d, j_);
   // Penetration (d ≤ 0) saturates at the value at contact.
-  const double s = 1.0 - std::max(d.distance, 0.0) / d0;
-  const double force = gains.max_force * s * s;
-  const double stiffness = 2.0 * gains.max_force / d0 * s;
+  double force = 0.0;
+  double stiffness = 0.0;
+  AddLayer(gains.max_force, gains.activation_distance, d.distance, force, stiffness);
+  AddLayer(gains.barrier_force, gains.barrier_distance, d.distance, force, stiffness);
   const double inverse_mass = ctx.Mt_llt.InverseQuadraticForm(j_, scratch_);
   // A pair whose distance no coordinate moves (j ≈ 0) gets no damping; its torque is ≈ 0 anyway.
   const double damping =
@@ -485,7 +503,7 @@ void SelfCollisionTask::Compute(const TaskContext& ctx, const HullSet& hulls,
   tau_.setZero();
   energy_ = 0.0;
   Reset(diag_);
-  const double d0 = gains.activation_distance;
+  const double d0 = std::max(gains.activation_distance, gains.barrier_distance);
   for (const auto& [a, b] : pairs_) {
     const PlacedHull& ha = hulls.hull(a);
     const PlacedHull& hb = hulls.hull(b);
@@ -574,7 +592,7 @@ void ObstacleTask::Compute(const TaskContext& ctx, const HullSet& hulls, const O
   tau_.setZero();
   energy_ = 0.0;
   Reset(diag_);
-  const double d0 = gains.activation_distance;
+  const double d0 = std::max(gains.activation_distance, gains.barrier_distance);
   const int count = std::clamp(obstacles.count, 0, Obstacles::kCapacity);
   std::array<Vector3d, 8> points{};
   auto repel = [&](const std::vector<int>& group, const PlacedHull& obstacle, int o) {

@@ -9,40 +9,19 @@
 
 namespace rwbc::core {
 
-const char* TaskName(TaskId id) noexcept {
-  switch (id) {
-    case TaskId::kGravity:
-      return "gravity";
-    case TaskId::kCartesianRight:
-      return "cartesian.right";
-    case TaskId::kCartesianLeft:
-      return "cartesian.left";
-    case TaskId::kTorso:
-      return "torso";
-    case TaskId::kBasePose:
-      return "base_pose";
-    case TaskId::kPosture:
-      return "posture";
-    case TaskId::kJointLimits:
-      return "joint_limits";
-    case TaskId::kManipulabilityRight:
-      return "manipulability.right";
-    case TaskId::kManipulabilityLeft:
-      return "manipulability.left";
-    case TaskId::kNullspaceDamping:
-      return "nullspace_damping";
-    case TaskId::kIcr:
-      return "icr";
-    case TaskId::kLegs:
-      return "legs";
-    case TaskId::kSelfCollision:
-      return "self_collision";
-    case TaskId::kObstacles:
-      return "obstacles";
-    case TaskId::kCount:
-      break;
+int Controller::PriorityLevel(TaskId id) const noexcept {
+  switch (Info(id).placement) {
+    case TaskPlacement::kSuperposed:
+    case TaskPlacement::kTcp:
+      return 1;
+    case TaskPlacement::kNullSpace:
+      return 2;
+    case TaskPlacement::kConstraint: {
+      const bool constraint = id == TaskId::kJointLimits || config_.manipulability_constraint;
+      return constraint && config_.limits_above_tcp ? 0 : 2;
+    }
   }
-  return "unknown";
+  return 2;
 }
 
 const char* StageName(Stage stage) noexcept {
@@ -303,8 +282,8 @@ Controller Controller::Configure(const Model& model, const ControllerConfig& con
                              ParamId::kTorsoStiffnessRotational,
                              ParamId::kTorsoDampingRatio,
                              ParamId::kTorsoWeight,
-                             ParamId::kTorsoWeight,
-                             false};
+                             ParamId::kTorsoMaxForce,
+                             true};
   c.cartesian_[0] = SpatialImpedanceTask(n, c.tcp_frame_[0], right);
   c.cartesian_[1] = SpatialImpedanceTask(n, c.tcp_frame_[1], left);
   c.torso_ = SpatialImpedanceTask(n, c.torso_frame_, torso);
@@ -737,12 +716,14 @@ Status Controller::Step(const Model& model, const RobotState& state, const Refer
   if (has_collision_) {
     hulls_.Update(ws);
     const CollisionGains self{
-        p_[ParamId::kSelfCollisionMaxForce], p_[ParamId::kSelfCollisionActivationDistance],
-        p_[ParamId::kSelfCollisionDampingRatio], p_[ParamId::kSelfCollisionWeight]};
+        p_[ParamId::kSelfCollisionMaxForce],     p_[ParamId::kSelfCollisionActivationDistance],
+        p_[ParamId::kSelfCollisionDampingRatio], p_[ParamId::kSelfCollisionWeight],
+        p_[ParamId::kSelfCollisionBarrierForce], p_[ParamId::kSelfCollisionBarrierDistance]};
     self_collision_.Compute(ctx, hulls_, self);
     const CollisionGains external{
-        p_[ParamId::kObstaclesMaxForce], p_[ParamId::kObstaclesActivationDistance],
-        p_[ParamId::kObstaclesDampingRatio], p_[ParamId::kObstaclesWeight]};
+        p_[ParamId::kObstaclesMaxForce],     p_[ParamId::kObstaclesActivationDistance],
+        p_[ParamId::kObstaclesDampingRatio], p_[ParamId::kObstaclesWeight],
+        p_[ParamId::kObstaclesBarrierForce], p_[ParamId::kObstaclesBarrierDistance]};
     obstacles_.Compute(ctx, hulls_, references.obstacles, external,
                        p_[ParamId::kObstaclesArms] > 0.5);
     tau_task_ += self_collision_.torque();

@@ -192,19 +192,6 @@ Eigen::Vector3d IcrRateLimiterForce(const std::array<Eigen::Vector2d, kMaxWheels
   return f;
 }
 
-std::vector<WheelConfig> JustinWheels() {
-  const char* const names[] = {"fl", "fr", "rl", "rr"};
-  const double xy[4][2] = {{0.343, 0.257}, {0.343, -0.257}, {-0.343, 0.257}, {-0.343, -0.257}};
-  std::vector<WheelConfig> wheels;
-  for (int i = 0; i < 4; ++i) {
-    WheelConfig w;
-    w.name = names[i];
-    w.nominal_xy_P = {xy[i][0], xy[i][1]};
-    wheels.push_back(w);
-  }
-  return wheels;
-}
-
 MobileBase MobileBase::Configure(const std::vector<WheelConfig>& wheels) {
   if (wheels.size() > static_cast<std::size_t>(kMaxWheels)) {
     throw std::invalid_argument("mobile base: at most " + std::to_string(kMaxWheels) +

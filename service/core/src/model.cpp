@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <set>
 #include <sstream>
@@ -135,6 +136,10 @@ class ModelBuilder {
         throw ModelError("model options: locked joint '" + lj.joint + "' is already fixed");
       }
       locked_[lj.joint] = lj.position;
+      const double inf = std::numeric_limits<double>::infinity();
+      const bool limited = j->limits && j->type != urdf::Joint::CONTINUOUS;
+      m_.locked_limits_.push_back(
+          {lj.joint, {limited ? j->limits->lower : -inf, limited ? j->limits->upper : inf}});
     }
     for (const JointCoupling& c : options_.couplings) {
       if (!urdf_.getJoint(c.joint)) {
@@ -448,6 +453,14 @@ Model Model::FromUrdfFile(const std::string& path, const ModelOptions& options) 
   } catch (const ModelError& e) {
     throw ModelError(path + ": " + e.what());
   }
+}
+
+std::optional<std::pair<double, double>> Model::LockedJointLimits(
+    std::string_view joint_name) const {
+  for (const auto& [name, limits] : locked_limits_) {
+    if (name == joint_name) return limits;
+  }
+  return std::nullopt;
 }
 
 std::optional<int> Model::FindCoordinate(std::string_view joint_name) const {

@@ -56,6 +56,19 @@ std::optional<ParamError> Validate(const ParameterSet& set) {
   for (const ParamInfo& info : ParameterTable()) {
     if (auto error = CheckValue(info, set[info.id])) return error;
   }
+  const double springs = set[ParamId::kCartesianRightMaxForce] +
+                         set[ParamId::kCartesianLeftMaxForce] + set[ParamId::kTorsoMaxForce] +
+                         set[ParamId::kBasePoseMaxForce];
+  for (const ParamId safety :
+       {ParamId::kSelfCollisionBarrierForce, ParamId::kObstaclesBarrierForce}) {
+    if (set[safety] >= kSafetyForceMargin * springs) continue;
+    std::ostringstream reason;
+    reason << "value " << set[safety] << " N is below " << kSafetyForceMargin
+           << " x (cartesian.right.max_force + cartesian.left.max_force + torso.max_force + "
+              "base_pose.max_force) = "
+           << kSafetyForceMargin * springs << " N: the barrier must outplay every saturated spring";
+    return ParamError{std::string(Info(safety).name), reason.str()};
+  }
   return std::nullopt;
 }
 

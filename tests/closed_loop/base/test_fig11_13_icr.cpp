@@ -80,6 +80,7 @@ core::ControllerConfig BaseController() {
   config.arm_joints = {std::vector<std::string>{}, std::vector<std::string>{}};
   config.hand_joint_prefixes.clear();
   config.linear_limits.clear();
+  config.wheels = rwbc_test::JustinWheels();
   return config;
 }
 
@@ -132,6 +133,10 @@ RunResult Simulate(bool icr, bool legs, double icr_gain = 3000.0, double legs_ga
   core::ParameterSet p = core::ParameterSet::Defaults();
   p[core::ParamId::kBasePoseStiffnessTranslational] = 3000.0;
   p[core::ParamId::kBasePoseStiffnessRotational] = 1000.0;
+  // A stiff tracking spring, unsaturated (and the safety barriers above it, core::Validate).
+  p[core::ParamId::kBasePoseMaxForce] = 2000.0;
+  p[core::ParamId::kSelfCollisionBarrierForce] = 6000.0;
+  p[core::ParamId::kObstaclesBarrierForce] = 6000.0;
   p[core::ParamId::kBaseDampingTranslational] = 1.0;
   p[core::ParamId::kBaseDampingRotational] = 0.1;
   p[core::ParamId::kBaseForceThreshold] = 0.0;

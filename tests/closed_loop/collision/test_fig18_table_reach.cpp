@@ -106,6 +106,7 @@ struct Loop {
       : plant(PlantSim::FromUrdfFile(rwbc_test::kUrdf, PlantFor(table, reach))) {
     core::ControllerConfig config;
     config.collision = j.collision;
+    config.wheels = rwbc_test::JustinWheels();
     if (reach) {
       std::erase_if(config.obstacle_arm_hulls, [](const std::string& name) {
         return name == "right_palm" || name == "right_fingers";

@@ -59,6 +59,7 @@ ThrowResult Throw(double zeta) {
   auto plant = PlantSim::FromUrdfFile(rwbc_test::kUrdf, rwbc_test::JustinPlant(kInitial));
   core::ControllerConfig config;
   config.collision = j.collision;
+  config.wheels = rwbc_test::JustinWheels();
   auto controller =
       std::make_unique<core::Controller>(core::Controller::Configure(j.model, config));
   core::Workspace ws(j.model);

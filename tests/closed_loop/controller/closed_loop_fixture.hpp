@@ -26,6 +26,12 @@ class JustinClosedLoop : public ::testing::Test {
  protected:
   void SetUp() override { Build(JustinPlant(kArmsInFront), core::ControllerConfig{}); }
 
+  // model.yaml's wheel modules unless `config` names its own (the plant has Justin's).
+  static core::ControllerConfig WithWheels(core::ControllerConfig config) {
+    if (config.wheels.empty()) config.wheels = rwbc_test::JustinWheels();
+    return config;
+  }
+
   // Plant, model and controller; `config` may be a function of the model (collision hulls).
   void Build(const PlantConfig& plant_config, const core::ControllerConfig& config) {
     Build(plant_config, [&config](const core::Model&) { return config; });
@@ -36,7 +42,7 @@ class JustinClosedLoop : public ::testing::Test {
     model_ = std::make_unique<core::Model>(core::Model::FromUrdfFile(kUrdf, JustinModel()));
     ws_ = std::make_unique<core::Workspace>(*model_);
     controller_ = std::make_unique<core::Controller>(
-        core::Controller::Configure(*model_, config_for_model(*model_)));
+        core::Controller::Configure(*model_, WithWheels(config_for_model(*model_))));
     for (int k = 0; k < model_->nv(); ++k) {
       const auto j = plant_->FindJoint(model_->coordinate_names()[k]);
       ASSERT_TRUE(j.has_value()) << model_->coordinate_names()[k];
@@ -54,7 +60,8 @@ class JustinClosedLoop : public ::testing::Test {
 
   // Reconfigures the controller (same model) and re-activates it on the current state.
   void UseController(const core::ControllerConfig& config) {
-    controller_ = std::make_unique<core::Controller>(core::Controller::Configure(*model_, config));
+    controller_ = std::make_unique<core::Controller>(
+        core::Controller::Configure(*model_, WithWheels(config)));
     ASSERT_EQ(controller_->Activate(*model_, state_, params_, *ws_, refs_), core::Status::kOk);
   }
 

@@ -36,3 +36,13 @@ add_dependencies(test_wire_fuzz rwbc-plant rwbc-service rwbc-echo)
 gtest_discover_tests(test_wire_fuzz
   PROPERTIES LABELS integration TIMEOUT 300
   DISCOVERY_TIMEOUT 30)
+
+# The safety tasks against goals into the robot's own hulls and into the table.
+add_executable(test_safety test_safety.cpp)
+target_link_libraries(test_safety PRIVATE rwbc::dds rwbc_test_domain GTest::gtest_main
+  rwbc::warnings)
+target_compile_definitions(test_safety PRIVATE ${RWBC_TEST_DEFINITIONS}
+  RWBC_PLANT_EXE="$<TARGET_FILE:rwbc-plant>"
+  RWBC_SERVICE_EXE="$<TARGET_FILE:rwbc-service>")
+add_dependencies(test_safety rwbc-plant rwbc-service)
+gtest_discover_tests(test_safety PROPERTIES LABELS integration TIMEOUT 300 DISCOVERY_TIMEOUT 30)

@@ -9,6 +9,7 @@
 #include <condition_variable>
 #include <fstream>
 #include <functional>
+#include <limits>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -59,6 +60,9 @@ struct Observed {
   double potential_energy_max{0.0};
   double collision_potential_energy_max{0.0};
   bool potentials_valid{true};
+  // Smallest distances over the diagnostics samples received since ResetDistances(), m.
+  double min_self_collision_distance{std::numeric_limits<double>::infinity()};
+  double min_obstacle_distance{std::numeric_limits<double>::infinity()};
 };
 
 class RobotClient {
@@ -115,6 +119,10 @@ class RobotClient {
                          o.potential_energy_max = std::max(o.potential_energy_max, v);
                          o.collision_potential_energy_max =
                              std::max(o.collision_potential_energy_max, vc);
+                         o.min_self_collision_distance = std::min(
+                             o.min_self_collision_distance, d.min_self_collision_distance_m());
+                         o.min_obstacle_distance =
+                             std::min(o.min_obstacle_distance, d.min_obstacle_distance_m());
                        });
                      }),
         plant_command_(p, Name(topics::kPlantCommand), rwbc::dds::SensorQos(true),

@@ -13,6 +13,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <limits>
+#include <map>
 #include <memory>
 #include <optional>
 #include <set>
@@ -594,6 +595,24 @@ TEST_F(ServiceTest, TasksAreSwitchedOffAndOnAndSharedWeightsSaySo) {
     ADD_FAILURE() << "no task " << task << " in rwbc/diagnostics";
     return true;
   };
+
+  // The levels are the controller's: the collision tasks are added unprojected (level 1; until
+  // the task table the service reported them at 2), the end stops sit above the TCPs
+  // (limits_above_tcp, the Justin default: 0).
+  std::map<std::string, int> levels;
+  ASSERT_TRUE(c.WaitForDiagnostics(
+      [&](const rwbc::Diagnostics& d) {
+        for (const auto& t : d.tasks()) levels[t.name().to_string()] = t.priority_level();
+        return !d.tasks().empty();
+      },
+      kLong));
+  EXPECT_EQ(levels["gravity"], 1);
+  EXPECT_EQ(levels["cartesian.right"], 1);
+  EXPECT_EQ(levels["self_collision"], 1);
+  EXPECT_EQ(levels["obstacles"], 1);
+  EXPECT_EQ(levels["joint_limits"], 0);
+  EXPECT_EQ(levels["torso"], 2);
+  EXPECT_EQ(levels["posture"], 2);
 
   c.SendCommand(rwbc::COMMAND_KIND_DISABLE_TASK, "manipulability.right");
   ASSERT_TRUE(c.WaitFor(

@@ -10,6 +10,7 @@
 #include <stdexcept>
 
 #include "alloc_guard.hpp"
+#include "justin_config.hpp"
 #include "rwbc/core/mobile_base.hpp"
 #include "rwbc/core/params.hpp"
 
@@ -331,20 +332,20 @@ TEST(Legs, NoForceAtRestOrWithTheIcrOnTheWheel) {
 }
 
 TEST(MobileBase, ConfigureRejectsBadWheels) {
-  std::vector<WheelConfig> wheels = JustinWheels();
+  std::vector<WheelConfig> wheels = rwbc_test::JustinWheels();
   EXPECT_NO_THROW(MobileBase::Configure(wheels));
   wheels[1].wheel_radius = 0.0;
   EXPECT_THROW(MobileBase::Configure(wheels), std::invalid_argument);
-  wheels = JustinWheels();
+  wheels = rwbc_test::JustinWheels();
   wheels[2].leg_lower = 0.2;
   EXPECT_THROW(MobileBase::Configure(wheels), std::invalid_argument);
-  wheels = JustinWheels();
+  wheels = rwbc_test::JustinWheels();
   wheels.push_back(wheels[0]);
   EXPECT_THROW(MobileBase::Configure(wheels), std::invalid_argument);
 }
 
 TEST(MobileBase, LegsMoveAwayFromTheIcrStayInLimitsAndAllocateNothing) {
-  MobileBase base = MobileBase::Configure(JustinWheels());
+  MobileBase base = MobileBase::Configure(rwbc_test::JustinWheels());
   const ParameterSet p = ParameterSet::Defaults();
   base.Reset(Eigen::VectorXd());
   Eigen::VectorXd leg_velocity = Eigen::VectorXd::Zero(4);
@@ -380,7 +381,7 @@ TEST(MobileBase, LegsMoveAwayFromTheIcrStayInLimitsAndAllocateNothing) {
 TEST(MobileBase, SteeringRateDiagnosticMatchesTheIcrBound) {
   // ICR moving along x past wheel fl at distance 0.1 m with speed 0.5 m/s, ω fixed:
   // |β̇| = ‖ċ‖ / ‖p − c‖ when ċ ⟂ (p − c), i.e. at the closest approach.
-  MobileBase base = MobileBase::Configure(JustinWheels());
+  MobileBase base = MobileBase::Configure(rwbc_test::JustinWheels());
   ParameterSet p = ParameterSet::Defaults();
   p[ParamId::kLegsWeight] = 0.0;
   base.Reset(Eigen::VectorXd());
@@ -449,7 +450,7 @@ TEST(IcrRateLimiter, ClipsTheSteeringStepWithoutWorkAndOnlyWhenNeeded) {
 
 TEST(IcrRateLimiter, MobileBaseKeepsTheDemandedRateAndAllocatesNothing) {
   // The admittance's step is emulated: ν changes by the external push plus M⁻¹ f dt.
-  MobileBase base = MobileBase::Configure(JustinWheels());
+  MobileBase base = MobileBase::Configure(rwbc_test::JustinWheels());
   ParameterSet p = ParameterSet::Defaults();
   p[ParamId::kLegsWeight] = 0.0;
   p[ParamId::kIcrGain] = 0.0;  // the limiter alone

@@ -465,10 +465,13 @@ TEST_F(Justin, ControllerReportsTheCollisionPotentials) {
     const core::CollisionGains self{p[core::ParamId::kSelfCollisionMaxForce],
                                     p[core::ParamId::kSelfCollisionActivationDistance],
                                     p[core::ParamId::kSelfCollisionDampingRatio],
-                                    p[core::ParamId::kSelfCollisionWeight]};
+                                    p[core::ParamId::kSelfCollisionWeight],
+                                    p[core::ParamId::kSelfCollisionBarrierForce],
+                                    p[core::ParamId::kSelfCollisionBarrierDistance]};
     const core::CollisionGains external{
-        p[core::ParamId::kObstaclesMaxForce], p[core::ParamId::kObstaclesActivationDistance],
-        p[core::ParamId::kObstaclesDampingRatio], p[core::ParamId::kObstaclesWeight]};
+        p[core::ParamId::kObstaclesMaxForce],     p[core::ParamId::kObstaclesActivationDistance],
+        p[core::ParamId::kObstaclesDampingRatio], p[core::ParamId::kObstaclesWeight],
+        p[core::ParamId::kObstaclesBarrierForce], p[core::ParamId::kObstaclesBarrierDistance]};
     ASSERT_GT(diag.self_collision.active_pairs, 0);
     ASSERT_GT(diag.obstacles.active_pairs, 0);
     ASSERT_LE(diag.self_collision.active_pairs, core::kMaxReportedPairs);
@@ -633,6 +636,20 @@ TEST(RepulsionPotential, IsTheIntegralOfTheRepulsiveForce) {
   EXPECT_EQ(core::RepulsionPotential(gains, 0.15), 0.0);
   EXPECT_EQ(core::RepulsionPotential(gains, 1.0), 0.0);
   EXPECT_EQ(core::RepulsionPotential({100.0, 0.0, 0.7, 1.0}, -0.1), 0.0);
+  // The safety barrier adds a second layer of the same shape near contact.
+  const core::CollisionGains barrier{100.0, 0.15, 0.7, 0.5, 1500.0, 0.05};
+  const auto barrier_force = [&](double d) {
+    const double s = 1.0 - std::max(d, 0.0) / 0.05;
+    return force(d) + (d < 0.05 ? barrier.weight * 1500.0 * s * s : 0.0);
+  };
+  for (double d : {-0.02, 0.001, 0.02, 0.049, 0.051, 0.1}) {
+    const double dV =
+        (core::RepulsionPotential(barrier, d + h) - core::RepulsionPotential(barrier, d - h)) /
+        (2.0 * h);
+    EXPECT_NEAR(-dV, barrier_force(d), 1e-6 * 1500.0) << "d = " << d;
+  }
+  EXPECT_NEAR(core::RepulsionPotential(barrier, 0.0) - core::RepulsionPotential(gains, 0.0),
+              0.5 * 1500.0 * 0.05 / 3.0, 1e-9);
   const core::CollisionGains full{100.0, 0.15, 0.7, 1.0};
   EXPECT_NEAR(core::RepulsionPotential(full, 0.05), 2.0 * core::RepulsionPotential(gains, 0.05),
               1e-12);

@@ -84,6 +84,43 @@ TEST(ModelYaml, RobotDescription) {
   EXPECT_NO_THROW(ValidateRobotDescription(d, JustinControllerModel()));
 }
 
+// The controller runs on model.yaml's wheel modules (until the fix it ran on a copy compiled into
+// C++ and used model.yaml's base_wheels only for their count and names): a module moved in the
+// file moves in the controller's configuration, and the leg stroke is the URDF's.
+TEST(ModelYaml, ControllerStructureTakesTheWheelsFromTheFile) {
+  RobotDescriptionConfig d = LoadRobotDescriptionConfig(kJustinDir + "/model.yaml");
+  const core::ControllerConfig c = ControllerStructure(d, JustinControllerModel());
+  EXPECT_EQ(c.tcp_frames[0], "right_tcp");
+  EXPECT_EQ(c.tcp_frames[1], "left_tcp");
+  EXPECT_EQ(c.torso_frame, "torso_frame");
+  ASSERT_EQ(c.wheels.size(), 4u);
+  for (std::size_t i = 0; i < 4; ++i) {
+    EXPECT_EQ(c.wheels[i].name, d.base_wheels[i].name);
+    EXPECT_EQ(c.wheels[i].nominal_xy_P, d.base_wheels[i].nominal_xy_B);
+    EXPECT_DOUBLE_EQ(c.wheels[i].wheel_radius, 0.08);
+    EXPECT_DOUBLE_EQ(c.wheels[i].leg_lower, -0.05);  // justin.urdf leg_*_joint limits
+    EXPECT_DOUBLE_EQ(c.wheels[i].leg_upper, 0.1);
+  }
+  d.base_wheels[1].nominal_xy_B = {0.5, -0.4};
+  d.base_wheels[1].wheel_radius = 0.1;
+  const core::ControllerConfig moved = ControllerStructure(d, JustinControllerModel());
+  EXPECT_EQ(moved.wheels[1].nominal_xy_P, Eigen::Vector2d(0.5, -0.4));
+  EXPECT_DOUBLE_EQ(moved.wheels[1].wheel_radius, 0.1);
+  // A leg joint that is not in the URDF is an error naming the key.
+  d.base_wheels[2].leg_joint = "no_such_joint";
+  try {
+    static_cast<void>(ControllerStructure(d, JustinControllerModel(), "model.yaml"));
+    FAIL() << "expected ConfigError";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("model.yaml: base_wheels[2].leg_joint = no_such_joint"),
+              std::string::npos)
+        << e.what();
+  }
+  d = LoadRobotDescriptionConfig(kJustinDir + "/model.yaml");
+  d.tcp_frames[0].name = "third";
+  EXPECT_THROW(static_cast<void>(ControllerStructure(d, JustinControllerModel())), ConfigError);
+}
+
 TEST(ModelYaml, JustinControllerModelHas46Dof) {
   EXPECT_EQ(JustinPlantModel().nv(), 58);  // 59 movable joints, torso_joint_4 coupled
   EXPECT_EQ(JustinControllerModel().nv(), 46);

@@ -1,5 +1,6 @@
 add_executable(test_controller
   test_params.cpp
+  test_task_table.cpp
   test_damping.cpp
   test_trajectory.cpp
   test_projection.cpp

@@ -61,6 +61,32 @@ Eigen::VectorXd BentPose(const Model& model) {
   return q;
 }
 
+// Before the table, rwbc/diagnostics reported self_collision and obstacles at level 2 (the
+// service's own ternary) although the controller adds them unprojected.
+TEST(Controller, PriorityLevelsFollowTheHierarchy) {
+  ControllerConfig config;
+  config.limits_above_tcp = true;
+  config.manipulability_constraint = true;
+  const Controller above = Controller::Configure(Justin(), config);
+  EXPECT_EQ(above.PriorityLevel(TaskId::kGravity), 1);
+  EXPECT_EQ(above.PriorityLevel(TaskId::kSelfCollision), 1);
+  EXPECT_EQ(above.PriorityLevel(TaskId::kObstacles), 1);
+  EXPECT_EQ(above.PriorityLevel(TaskId::kCartesianRight), 1);
+  EXPECT_EQ(above.PriorityLevel(TaskId::kJointLimits), 0);
+  EXPECT_EQ(above.PriorityLevel(TaskId::kManipulabilityLeft), 0);
+  EXPECT_EQ(above.PriorityLevel(TaskId::kTorso), 2);
+  EXPECT_EQ(above.PriorityLevel(TaskId::kPosture), 2);
+  config.manipulability_constraint = false;
+  const Controller potential = Controller::Configure(Justin(), config);
+  EXPECT_EQ(potential.PriorityLevel(TaskId::kJointLimits), 0);
+  EXPECT_EQ(potential.PriorityLevel(TaskId::kManipulabilityLeft), 2);
+  config.limits_above_tcp = false;
+  config.manipulability_constraint = true;
+  const Controller inside = Controller::Configure(Justin(), config);
+  EXPECT_EQ(inside.PriorityLevel(TaskId::kJointLimits), 2);
+  EXPECT_EQ(inside.PriorityLevel(TaskId::kManipulabilityRight), 2);
+}
+
 struct Fixture {
   explicit Fixture(const ControllerConfig& config = {})
       : controller(Controller::Configure(model, config)) {
@@ -302,6 +328,8 @@ TEST(Controller, GoalsOutsideTheWorkspaceStayFiniteAndWithinLimits) {
   ParameterSet stiff = ParameterSet::Defaults();
   stiff[ParamId::kCartesianRightStiffnessTranslational] = 5000.0;
   stiff[ParamId::kCartesianRightMaxForce] = 2000.0;
+  stiff[ParamId::kSelfCollisionBarrierForce] = 6000.0;  // the safety margin: >= 2 (2000 + 450) N
+  stiff[ParamId::kObstaclesBarrierForce] = 6000.0;
   ASSERT_FALSE(f.params.Request(stiff, 0.0, 0.0).has_value());
   f.state.v.setConstant(1.0);
   ASSERT_EQ(f.Step(), Status::kOk);

@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <cctype>
 #include <set>
 #include <string>
 
@@ -50,6 +51,37 @@ TEST(Params, ValidationNamesFieldAndReason) {
   ASSERT_TRUE(nan_error.has_value());
   EXPECT_EQ(nan_error->field, "base.mass_translational");
   EXPECT_NE(nan_error->reason.find("not finite"), std::string::npos);
+}
+
+TEST(Params, SafetyBarriersMustOutplayEverySaturatedSpring) {
+  ParameterSet p = ParameterSet::Defaults();
+  ASSERT_FALSE(Validate(p).has_value());
+  // 2 (250 + 250 + 100 + 100) N = 1400 N.
+  for (const ParamId safety :
+       {ParamId::kSelfCollisionBarrierForce, ParamId::kObstaclesBarrierForce}) {
+    p = ParameterSet::Defaults();
+    p[safety] = 1399.0;
+    auto error = Validate(p);
+    ASSERT_TRUE(error.has_value());
+    EXPECT_EQ(error->field, Info(safety).name);
+    EXPECT_NE(error->reason.find("below 2 x (cartesian.right.max_force + "
+                                 "cartesian.left.max_force + torso.max_force + "
+                                 "base_pose.max_force) = 1400 N"),
+              std::string::npos)
+        << error->reason;
+    p[safety] = 1400.0;
+    EXPECT_FALSE(Validate(p).has_value());
+  }
+  // A stronger spring of any of the four needs a stronger repulsion.
+  for (const ParamId spring : {ParamId::kCartesianRightMaxForce, ParamId::kCartesianLeftMaxForce,
+                               ParamId::kTorsoMaxForce, ParamId::kBasePoseMaxForce}) {
+    p = ParameterSet::Defaults();
+    p[spring] += 60.0;  // 2 (700 + 60) N = 1520 N > 1500 N
+    EXPECT_TRUE(Validate(p).has_value()) << Info(spring).name;
+    p[ParamId::kSelfCollisionBarrierForce] = 1520.0;
+    p[ParamId::kObstaclesBarrierForce] = 1520.0;
+    EXPECT_FALSE(Validate(p).has_value()) << Info(spring).name;
+  }
 }
 
 TEST(Params, SetByName) {
@@ -167,6 +199,47 @@ TEST(Params, ControllerYamlMatchesDefaults) {
     const auto it = values.find(std::string(info.name));
     ASSERT_NE(it, values.end()) << info.name << " missing in controller.yaml";
     EXPECT_DOUBLE_EQ(it->second, defaults[info.id]) << info.name;
+  }
+}
+
+// docs/configuration.md's parameter table lists exactly the parameters of the code, with their
+// units, ranges, defaults and descriptions (rows "| `name` | unit | [min, max] | default | ... |",
+// Markdown escapes undone).
+TEST(Params, ConfigurationDocMatchesTable) {
+  std::ifstream in(std::string(RWBC_CONFIG_DIR) + "/../docs/configuration.md");
+  ASSERT_TRUE(in.good());
+  std::map<std::string, std::vector<std::string>> rows;
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.rfind("| `", 0) != 0) continue;
+    std::vector<std::string> cells;
+    std::string cell;
+    for (std::size_t i = 1; i < line.size(); ++i) {
+      if (line[i] == '\\' && i + 1 < line.size() && std::ispunct(line[i + 1]) != 0) {
+        cell += line[++i];  // a Markdown escape, \| or \*
+      } else if (line[i] == '|') {
+        cells.push_back(cell.substr(1, cell.size() - 2));  // one space either side
+        cell.clear();
+      } else {
+        cell += line[i];
+      }
+    }
+    if (cells.size() != 5 || cells[2].front() != '[') continue;  // other tables of the file
+    rows[cells[0].substr(1, cells[0].size() - 2)] = cells;
+  }
+  EXPECT_EQ(rows.size(), kNumParams);
+  for (const ParamInfo& info : ParameterTable()) {
+    const auto it = rows.find(std::string(info.name));
+    ASSERT_NE(it, rows.end()) << info.name << " missing in docs/configuration.md";
+    const std::vector<std::string>& c = it->second;
+    EXPECT_EQ(c[1], info.unit) << info.name;
+    const std::string& range = c[2];
+    const auto comma = range.find(',');
+    ASSERT_NE(comma, std::string::npos) << info.name;
+    EXPECT_DOUBLE_EQ(std::stod(range.substr(1, comma - 1)), info.min) << info.name;
+    EXPECT_DOUBLE_EQ(std::stod(range.substr(comma + 1)), info.max) << info.name;
+    EXPECT_DOUBLE_EQ(std::stod(c[3]), info.default_value) << info.name;
+    EXPECT_EQ(c[4], info.description) << info.name;
   }
 }
 

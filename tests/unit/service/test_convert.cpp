@@ -26,8 +26,9 @@ class Convert : public ::testing::Test {
   static void SetUpTestSuite() {
     model_ = std::make_unique<core::Model>(core::Model::FromUrdfFile(
         kDir + "/justin.urdf", rwbc::config::LoadModelOptions(kDir + "/model.yaml", true)));
-    controller_ = std::make_unique<core::Controller>(
-        core::Controller::Configure(*model_, core::ControllerConfig{}));
+    controller_ = std::make_unique<core::Controller>(core::Controller::Configure(
+        *model_, rwbc::config::ControllerStructure(
+                     rwbc::config::LoadRobotDescriptionConfig(kDir + "/model.yaml"), *model_)));
     ws_ = std::make_unique<core::Workspace>(*model_);
   }
   static void TearDownTestSuite() {
@@ -159,6 +160,24 @@ TEST_F(Convert, SensorsToStateMapsByNameAndRotatesTheBaseTwist) {
   bad.velocities_rad_per_s().pop_back();
   EXPECT_NE(svc::SensorsToState(bad, map, state).find("velocities_rad_per_s has 42"),
             std::string::npos);
+  // The measured leg lengths reach the controller's state (the ICR geometry and the leg
+  // admittance follow them); none = not measured; a wrong count or a NaN is refused.
+  ASSERT_EQ(state.leg_length.size(), 4);
+  EXPECT_FALSE(state.leg_length.allFinite()) << "the sample has no leg lengths: not measured";
+  rwbc::SensorState legs = s;
+  legs.leg_lengths_m({0.01, 0.02, 0.03, 0.04});
+  EXPECT_EQ(svc::SensorsToState(legs, map, state), "");
+  EXPECT_EQ(state.leg_length(2), 0.03);
+  legs.leg_lengths_m({0.01, 0.02});
+  EXPECT_NE(
+      svc::SensorsToState(legs, map, state).find("leg_lengths_m has 2 entries, expected 0 or 4"),
+      std::string::npos);
+  EXPECT_EQ(state.leg_length(2), 0.03);
+  legs.leg_lengths_m({0.01, kNan, 0.03, 0.04});
+  EXPECT_NE(svc::SensorsToState(legs, map, state).find("leg_lengths_m[1] is"), std::string::npos);
+  legs.leg_lengths_m({});
+  EXPECT_EQ(svc::SensorsToState(legs, map, state), "");
+  EXPECT_FALSE(state.leg_length.allFinite());
 }
 
 TEST_F(Convert, CommandToActuatorTorquesNeckPositionsBaseVelocity) {
@@ -182,8 +201,16 @@ TEST_F(Convert, CommandToActuatorTorquesNeckPositionsBaseVelocity) {
     EXPECT_EQ(out.modes()[i], map.plant_modes[i]);
   }
   EXPECT_EQ(out.base_velocity().vy_m_per_s(), -0.2);
-  EXPECT_EQ(out.leg_velocities_m_per_s().size(), 4U);
+  // The leg admittance's velocities reach the plant (until the fix they were always 0, so the
+  // leg repulsion of Fig. 13 never moved a leg through the service).
+  ASSERT_EQ(cmd.leg_velocity.size(), 4);
+  cmd.leg_velocity << 0.01, -0.02, 0.03, -0.04;
+  svc::CommandToActuator(cmd, map, 42, out);
+  ASSERT_EQ(out.leg_velocities_m_per_s().size(), 4U);
+  EXPECT_EQ(out.leg_velocities_m_per_s()[1], -0.02);
+  EXPECT_EQ(out.leg_velocities_m_per_s()[3], -0.04);
   svc::BrakeActuator(map, 43, out);
+  EXPECT_EQ(out.leg_velocities_m_per_s()[1], 0.0);
   EXPECT_TRUE(out.brake());
   EXPECT_EQ(out.step(), 43U);
 }
@@ -366,11 +393,7 @@ TEST(GainConvert, ValidSetAppliedInvalidSetsRejectedWhole) {
   EXPECT_TRUE(svc::ToParameterSet(empty, current, 10.0, out).has_value());
 }
 
-TEST(GainConvert, TaskWeightsAndParameterMessages) {
-  EXPECT_EQ(svc::TaskWeightParameter("cartesian.right"), core::ParamId::kCartesianRightWeight);
-  EXPECT_EQ(svc::TaskWeightParameter("manipulability.left"), core::ParamId::kManipulabilityWeight);
-  EXPECT_EQ(svc::TaskWeightParameter("posture"), core::ParamId::kPostureWeight);
-  EXPECT_FALSE(svc::TaskWeightParameter("gravity").has_value());
+TEST(GainConvert, ParameterMessages) {
   const auto msgs = svc::ToMsgParameters(core::ParameterSet::Defaults());
   EXPECT_EQ(msgs.size(), std::min<std::size_t>(core::kNumParams, rwbc::MAX_PARAMS));
   EXPECT_EQ(msgs[0].values().size(), 1U);

@@ -181,8 +181,4 @@ std::optional<std::string> ToParameterSet(const rwbc::GainUpdate& update,
 /// Every parameter of \p set (table order, at most MAX_PARAMS) as messages.
 std::vector<rwbc::Parameter> ToMsgParameters(const core::ParameterSet& set);
 
-/// The weight parameter that switches task \p task_name on and off: "<name>.weight", else
-/// "<parent>.weight" ("manipulability.right" → "manipulability.weight"). nullopt if none.
-std::optional<core::ParamId> TaskWeightParameter(const std::string& task_name);
-
 }  // namespace rwbc::service

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "rwbc/core/collision_model.hpp"
+#include "rwbc/core/controller.hpp"
 #include "rwbc/core/model.hpp"
 
 namespace rwbc::config {
@@ -60,6 +61,14 @@ RobotDescriptionConfig LoadRobotDescriptionConfig(const std::string& model_yaml_
 /// model locks them. Throws ConfigError.
 void ValidateRobotDescription(const RobotDescriptionConfig& description, const core::Model& model,
                               const std::string& source = "model.yaml");
+
+/// The controller's robot structure from model.yaml's description (the hierarchy options keep
+/// their defaults): the TCP frames (named "right" and "left"), the torso frame, the
+/// position-controlled joints and the wheel modules, whose leg stroke is the URDF limit of the
+/// leg joint. `source` names the file in messages. Throws ConfigError.
+core::ControllerConfig ControllerStructure(const RobotDescriptionConfig& description,
+                                           const core::Model& model,
+                                           const std::string& source = "model.yaml");
 
 /// Reads collision.yaml and validates it against `model` (links resolved to frames, exclusions
 /// expanded to hull index pairs, same-body pairs excluded). Throws ConfigError.

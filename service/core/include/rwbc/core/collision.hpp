@@ -134,12 +134,17 @@ class HullSet {
 };
 
 /// Gains of a repulsive potential (METHOD.md §5): F = F_max (1 − d/d₀)², k = 2 F_max/d₀ (1 − d/d₀),
-/// D = 2 ζ √(k / (j M̃⁻¹ jᵀ)).
+/// D = 2 ζ √(k / (j M̃⁻¹ jᵀ)), plus a safety barrier of the same shape in a thin layer near
+/// contact, F_b (1 − d/d_b)² for d < d_b (stiffness and damping likewise): F_b is chosen above
+/// every force a goal can push with (core::Validate), so no goal outplays the repulsion, while
+/// the paper's F_max keeps its behaviour outside the layer.
 struct CollisionGains {
   double max_force{100.0};           ///< F_max, N
   double activation_distance{0.15};  ///< d₀, m
   double damping_ratio{0.7};         ///< ζ
   double weight{1.0};                ///< torque scale in [0, 1] (ramped on / off)
+  double barrier_force{0.0};         ///< F_b, N (0: no barrier)
+  double barrier_distance{0.0};      ///< d_b, m (0: no barrier)
 };
 
 /// One active pair in the diagnostics.

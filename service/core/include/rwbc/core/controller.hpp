@@ -13,6 +13,7 @@
 #include <Eigen/Core>
 #include <array>
 #include <cstdint>
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -23,6 +24,7 @@
 #include "rwbc/core/model.hpp"
 #include "rwbc/core/params.hpp"
 #include "rwbc/core/projection.hpp"
+#include "rwbc/core/task_table.hpp"
 #include "rwbc/core/tasks.hpp"
 #include "rwbc/core/trajectory.hpp"
 
@@ -31,28 +33,6 @@ namespace rwbc::core {
 /// The two TCPs.
 enum class Side : int { kRight = 0, kLeft = 1 };
 inline constexpr int kNumSides = 2;
-
-/// Tasks reported in the diagnostics, in this order.
-enum class TaskId : int {
-  kGravity,
-  kCartesianRight,
-  kCartesianLeft,
-  kTorso,
-  kBasePose,
-  kPosture,
-  kJointLimits,
-  kManipulabilityRight,
-  kManipulabilityLeft,
-  kNullspaceDamping,
-  kIcr,            ///< ICR singularity avoidance on the base admittance (§7)
-  kLegs,           ///< leg repulsion (§7)
-  kSelfCollision,  ///< self-collision avoidance (§5), above the hierarchy
-  kObstacles,      ///< external collision avoidance (§6), above the hierarchy
-  kCount
-};
-inline constexpr int kNumTasks = static_cast<int>(TaskId::kCount);
-/// Stable lower-case name of a task (for diagnostics).
-[[nodiscard]] const char* TaskName(TaskId id) noexcept;
 
 /// A linear joint limit sum(coefficient · q[joint]) ∈ [lower, upper] beyond the per-joint ones.
 struct LinearLimitConfig {
@@ -142,7 +122,7 @@ struct ControllerConfig {
       "right_palm",        "right_fingers"};
   /// Wheel modules of the base, in the plant's order (ICR and leg repulsion, §7); empty or no
   /// base joints = neither.
-  std::vector<WheelConfig> wheels{JustinWheels()};
+  std::vector<WheelConfig> wheels;
 };
 
 /// Measured robot state in the model's coordinate order.
@@ -263,7 +243,14 @@ class Controller {
 
   [[nodiscard]] References MakeReferences() const;
   [[nodiscard]] Command MakeCommand() const;
-  [[nodiscard]] RobotState MakeState() const { return RobotState(nv_); }
+  /// A state sized for this controller; leg_length holds one NaN per wheel module ("not
+  /// measured") until a sensor sample fills it.
+  [[nodiscard]] RobotState MakeState() const {
+    RobotState state(nv_);
+    state.leg_length.setConstant(mobile_base_.num_wheels(),
+                                 std::numeric_limits<double>::quiet_NaN());
+    return state;
+  }
 
   /// Latches the measured state: desired TCP and torso frames, base pose and posture become the
   /// measured ones; base admittance at rest; neck position commands = measured; end-stop
@@ -317,6 +304,11 @@ class Controller {
   [[nodiscard]] int nv() const noexcept { return nv_; }
   /// The robot's hulls as placed in the last Step (empty without a collision model).
   [[nodiscard]] const HullSet& hulls() const noexcept { return hulls_; }
+  /// Priority level of a task in this configuration, as rwbc/diagnostics reports it: 0 = above
+  /// level 1 (the TCP impedances act in its null space: end stops and the manipulability
+  /// constraint with limits_above_tcp), 1 = superposed unprojected (gravity, the TCPs, collision
+  /// avoidance, the base and leg admittances' own terms), 2 = in the null space of level 1.
+  [[nodiscard]] int PriorityLevel(TaskId id) const noexcept;
 
   /// Torque terms of the last Step (nv each), for energy accounting: the applied task torque
   /// is level1_torque() + level2_torque() + damping_torque() + joint_damping_torque() (+ collision,

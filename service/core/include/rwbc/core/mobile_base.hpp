@@ -159,9 +159,6 @@ struct WheelConfig {
   double leg_upper{0.10};     ///< m (URDF limit)
 };
 
-/// Justin's four modules (config/robots/justin/model.yaml, URDF leg limits).
-[[nodiscard]] std::vector<WheelConfig> JustinWheels();
-
 /// Per-step diagnostics of the base.
 struct MobileBaseDiagnostics {
   Eigen::Vector3d icr_direction_P{Eigen::Vector3d::Zero()};  ///< h (zero at rest)

@@ -8,6 +8,7 @@
 #include <stdexcept>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 namespace rwbc::core {
@@ -151,6 +152,10 @@ class Model {
   [[nodiscard]] double total_mass() const { return total_mass_; }
   /// Non-fatal findings while loading (e.g. an inertia violating the triangle inequality).
   [[nodiscard]] const std::vector<std::string>& warnings() const { return warnings_; }
+  /// URDF position limits {lower, upper} of a joint that ModelOptions::locked_joints locked (the
+  /// controller's model holds it still, the robot moves it: legs, steering), or nullopt.
+  [[nodiscard]] std::optional<std::pair<double, double>> LockedJointLimits(
+      std::string_view joint_name) const;
 
  private:
   friend class ModelBuilder;
@@ -182,6 +187,7 @@ class Model {
   Eigen::Vector3d gravity_W_{0.0, 0.0, -9.81};
   double total_mass_{0.0};
   std::vector<std::string> warnings_;
+  std::vector<std::pair<std::string, std::pair<double, double>>> locked_limits_;
 };
 
 }  // namespace rwbc::core

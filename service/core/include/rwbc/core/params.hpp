@@ -44,6 +44,8 @@ namespace rwbc::core {
   X(kTorsoStiffnessRotational, "torso.stiffness_rotational", "Nm/rad", 0.0, 500.0, 30.0,          \
     "torso frame rotational stiffness (level 2)")                                                 \
   X(kTorsoDampingRatio, "torso.damping_ratio", "1", 0.0, 2.0, 0.7, "torso frame damping ratio")   \
+  X(kTorsoMaxForce, "torso.max_force", "N", 1.0, 2000.0, 100.0,                                   \
+    "torso frame spring force saturation (goals far away)")                                       \
   X(kTorsoWeight, "torso.weight", "1", 0.0, 1.0, 1.0, "torso impedance on / off, ramped")         \
   X(kBasePoseStiffnessTranslational, "base_pose.stiffness_translational", "N/m", 0.0, 5000.0,     \
     20.0, "base pose translational stiffness (level 2)")                                          \
@@ -51,6 +53,8 @@ namespace rwbc::core {
     "base pose rotational stiffness (level 2)")                                                   \
   X(kBasePoseDampingRatio, "base_pose.damping_ratio", "1", 0.0, 2.0, 0.7,                         \
     "base pose damping ratio")                                                                    \
+  X(kBasePoseMaxForce, "base_pose.max_force", "N", 1.0, 2000.0, 100.0,                            \
+    "base pose spring force saturation (goals far away)")                                         \
   X(kBasePoseWeight, "base_pose.weight", "1", 0.0, 1.0, 1.0, "base pose impedance on / off")      \
   X(kPostureStiffness, "posture.stiffness", "Nm/rad", 0.0, 1000.0, 10.0,                          \
     "joint posture stiffness (torso, arms)")                                                      \
@@ -119,6 +123,10 @@ namespace rwbc::core {
     "neck admittance stiffness K_n towards q_r")                                                  \
   X(kSelfCollisionMaxForce, "self_collision.max_force", "N", 0.0, 1000.0, 100.0,                  \
     "self-collision repulsion F_max at contact (F = F_max (1 - d/d0)^2)")                         \
+  X(kSelfCollisionBarrierForce, "self_collision.barrier_force", "N", 0.0, 20000.0, 1500.0,        \
+    "safety barrier F_b at contact (F_b (1 - d/d_b)^2 on top); >= 2 x the saturated springs")     \
+  X(kSelfCollisionBarrierDistance, "self_collision.barrier_distance", "m", 0.005, 0.2, 0.05,      \
+    "safety barrier layer d_b")                                                                   \
   X(kSelfCollisionActivationDistance, "self_collision.activation_distance", "m", 0.01, 0.5, 0.15, \
     "self-collision activation distance d0")                                                      \
   X(kSelfCollisionDampingRatio, "self_collision.damping_ratio", "1", 0.0, 2.0, 0.7,               \
@@ -127,6 +135,10 @@ namespace rwbc::core {
     "self-collision avoidance on / off, ramped")                                                  \
   X(kObstaclesMaxForce, "obstacles.max_force", "N", 0.0, 1000.0, 100.0,                           \
     "obstacle repulsion F_max at contact")                                                        \
+  X(kObstaclesBarrierForce, "obstacles.barrier_force", "N", 0.0, 20000.0, 1500.0,                 \
+    "safety barrier F_b at contact (F_b (1 - d/d_b)^2 on top); >= 2 x the saturated springs")     \
+  X(kObstaclesBarrierDistance, "obstacles.barrier_distance", "m", 0.005, 0.2, 0.05,               \
+    "safety barrier layer d_b")                                                                   \
   X(kObstaclesActivationDistance, "obstacles.activation_distance", "m", 0.01, 1.0, 0.2,           \
     "obstacle activation distance d0")                                                            \
   X(kObstaclesDampingRatio, "obstacles.damping_ratio", "1", 0.0, 2.0, 0.7,                        \
@@ -215,7 +227,17 @@ struct ParamError {
   std::string reason;  ///< with the offending value and the expected range
 };
 
-/// Checks every value: finite and inside its range. \return the first error, or nullopt.
+/// The safety tasks must be able to outplay every goal (Sec. IV of the paper: the Cartesian
+/// impedance "is designed to be outplayed by the safety tasks if necessary"). Every spring a goal
+/// drives is saturated (cartesian.*.max_force, torso.max_force, base_pose.max_force), and the
+/// barriers self_collision.barrier_force and obstacles.barrier_force must each be at least
+/// kSafetyForceMargin times the sum of those saturations: all goals pushing one pair of hulls
+/// together at once meet the barrier F_b (1 - d/d_b)^2 at d >= (1 - 1/sqrt(2)) d_b = 0.29 d_b,
+/// not inside each other.
+inline constexpr double kSafetyForceMargin = 2.0;
+
+/// Checks every value (finite and inside its range), then the safety margin above.
+/// \return the first error, or nullopt.
 [[nodiscard]] std::optional<ParamError> Validate(const ParameterSet& set);
 
 /// Sets a parameter by name on `set` after checking name and range (configure / update time, not

@@ -1,0 +1,65 @@
+#pragma once
+/// \file
+/// The one list of the controller's tasks: id, name, where its torque enters the control law, the
+/// weight parameter ENABLE_TASK / DISABLE_TASK ramp and the spring stiffnesses gravity
+/// compensation switches off. The diagnostics, the service's task commands, its
+/// gravity-compensation mode and the priority levels all read this table.
+
+#include <array>
+#include <optional>
+#include <string_view>
+
+#include "rwbc/core/params.hpp"
+
+namespace rwbc::core {
+
+/// Tasks reported in the diagnostics, in this order.
+enum class TaskId : int {
+  kGravity,
+  kCartesianRight,
+  kCartesianLeft,
+  kTorso,
+  kBasePose,
+  kPosture,
+  kJointLimits,
+  kManipulabilityRight,
+  kManipulabilityLeft,
+  kNullspaceDamping,
+  kIcr,            ///< ICR singularity avoidance on the base admittance (§7)
+  kLegs,           ///< leg repulsion (§7)
+  kSelfCollision,  ///< self-collision avoidance (§5)
+  kObstacles,      ///< external collision avoidance (§6)
+  kCount
+};
+inline constexpr int kNumTasks = static_cast<int>(TaskId::kCount);
+
+/// Where a task's torque enters the control law.
+enum class TaskPlacement {
+  kSuperposed,  ///< added unprojected (gravity, collision avoidance, base and leg admittances)
+  kTcp,         ///< the Cartesian impedances, level 1
+  kConstraint,  ///< end stops and manipulability: above level 1 or inside level 2, by config
+  kNullSpace,   ///< level 2, in the null space of level 1
+};
+
+/// One row of the task table.
+struct TaskInfo {
+  TaskId id{};
+  std::string_view name;  ///< stable lower-case name (diagnostics, task commands)
+  TaskPlacement placement{};
+  /// Weight parameter ramped by ENABLE_TASK / DISABLE_TASK; nullopt: the task cannot be switched.
+  /// Tasks may share one (both arms' manipulability).
+  std::optional<ParamId> weight;
+  /// Stiffnesses set to 0 in gravity-compensation mode (the task's springs), unused slots nullopt.
+  std::array<std::optional<ParamId>, 2> springs{};
+};
+
+/// All tasks, indexed by TaskId.
+[[nodiscard]] const std::array<TaskInfo, kNumTasks>& TaskTable() noexcept;
+/// The row of one task.
+[[nodiscard]] const TaskInfo& Info(TaskId id) noexcept;
+/// Stable lower-case name of a task.
+[[nodiscard]] const char* TaskName(TaskId id) noexcept;
+/// The task of that name, or nullopt.
+[[nodiscard]] std::optional<TaskId> FindTask(std::string_view name) noexcept;
+
+}  // namespace rwbc::core

@@ -1,0 +1,31 @@
+#pragma once
+// Justin's controller structure as rwbc-service reads it: config/robots/justin/model.yaml through
+// rwbc::config (the TCP and torso frames, the position-controlled joints, the wheel modules with
+// the URDF's leg strokes). Tests take the robot's facts from its configuration, never from a copy.
+#include <string>
+#include <vector>
+
+#include "rwbc/config/robot_config.hpp"
+#include "rwbc/core/controller.hpp"
+#include "rwbc/core/model.hpp"
+
+namespace rwbc_test {
+
+inline const std::string kJustinModelYaml =
+    std::string(RWBC_CONFIG_DIR) + "/robots/justin/model.yaml";
+inline const std::string kJustinUrdf = std::string(RWBC_CONFIG_DIR) + "/robots/justin/justin.urdf";
+
+/// The structure of the controller for `model` (a Justin model whose wheel joints are locked).
+inline rwbc::core::ControllerConfig JustinControllerStructure(const rwbc::core::Model& model) {
+  return rwbc::config::ControllerStructure(
+      rwbc::config::LoadRobotDescriptionConfig(kJustinModelYaml), model, kJustinModelYaml);
+}
+
+/// Justin's wheel modules in the plant's order.
+inline std::vector<rwbc::core::WheelConfig> JustinWheels() {
+  static const rwbc::core::Model model = rwbc::core::Model::FromUrdfFile(
+      kJustinUrdf, rwbc::config::LoadModelOptions(kJustinModelYaml, true));
+  return JustinControllerStructure(model).wheels;
+}
+
+}  // namespace rwbc_test
