@@ -1,6 +1,6 @@
 # Paper figures with the whole-body controller on the ODE plant (one process, no DDS).
 add_executable(test_controller_closed_loop test_fig14_step.cpp test_paper_figures.cpp
-  test_passivity_plant.cpp)
+  test_passivity_plant.cpp test_determinism.cpp)
 target_link_libraries(test_controller_closed_loop
   PRIVATE rwbc::plant_sim rwbc::core rwbc_test_justin GTest::gtest_main rwbc::warnings)
 target_compile_definitions(test_controller_closed_loop PRIVATE ${RWBC_TEST_DEFINITIONS}

@@ -43,6 +43,7 @@ class JustinClosedLoop : public ::testing::Test {
     ws_ = std::make_unique<core::Workspace>(*model_);
     controller_ = std::make_unique<core::Controller>(
         core::Controller::Configure(*model_, WithWheels(config_for_model(*model_))));
+    index_.clear();  // Build may run more than once per test
     for (int k = 0; k < model_->nv(); ++k) {
       const auto j = plant_->FindJoint(model_->coordinate_names()[k]);
       ASSERT_TRUE(j.has_value()) << model_->coordinate_names()[k];
