@@ -513,29 +513,9 @@ Status Controller::Activate(const Model& model, const RobotState& state,
   return Status::kOk;
 }
 
-Status Controller::Step(const Model& model, const RobotState& state, const References& references,
-                        const RampedParameters& params, Workspace& ws, Command& command) noexcept {
-  if (!active_) return Status::kNotActive;
-  if (!StateValid(state) || references.q_posture.size() != nv_ || command.tau.size() != nv_ ||
-      command.position.size() != static_cast<Eigen::Index>(pc_.size())) {
-    command.base_velocity_P.setZero();
-    return Status::kInvalidState;
-  }
-  params.Evaluate(state.time, p_);
-  const double nominal_dt = p_[ParamId::kControlPeriod];
-  double dt = have_last_time_ ? state.time - last_time_ : nominal_dt;
-  if (!(dt > 0.0 && dt <= 0.1)) dt = nominal_dt;
-  last_time_ = state.time;
-  have_last_time_ = true;
-
-  StageClock clock(timer_);
-  if (!Kinematics(model, state, p_, ws, &clock)) {
-    command.base_velocity_P.setZero();
-    return Status::kNumericalFailure;
-  }
-  const TaskContext ctx{model, ws, mt_ws_->M, Mt_factor_, state.q, state.v, p_, dt};
-  Diagnostics& diag = command.diagnostics;
-
+// Level 1 (§2, §3): the TCP projector, gravity and both Cartesian impedances.
+void Controller::ComputeLevel1(const TaskContext& ctx, const References& references, double time,
+                               Diagnostics& diag, StageClock& clock) noexcept {
   // Level-1 projector of the stacked TCP Jacobian (§3), each TCP's rows activated by its
   // weight: a TCP switched off (cartesian.*.weight 0) hands its arm to level 2 (posture)
   // instead of leaving it free in its task space.
@@ -554,7 +534,7 @@ Status Controller::Step(const Model& model, const RobotState& state, const Refer
     const std::size_t slot = Slot(s == 0 ? TaskId::kCartesianRight : TaskId::kCartesianLeft);
     diag.tasks[slot] = TaskReport{};
     if (!has_tcp_[s]) continue;
-    const PoseSample desired = references.tcp[s].Sample(state.time);
+    const PoseSample desired = references.tcp[s].Sample(time);
     const Matrix6d Lambda_inv = G_tcp_.block<6, 6>(6 * s, 6 * s);
     cartesian_[s].Compute(ctx, J_tcp_.middleRows<6>(6 * s), Lambda_inv, desired);
     tau_level1_ += cartesian_[s].torque();
@@ -564,7 +544,13 @@ Status Controller::Step(const Model& model, const RobotState& state, const Refer
   }
 
   clock.Mark(Stage::kCartesian);
+}
 
+// The level-2 tasks and the constraints (end stops, manipulability) into tau_rest_,
+// tau_constraint_ and tau_base_drive_.
+void Controller::ComputeLevel2(const TaskContext& ctx, const RobotState& state,
+                               const References& references, double dt, Diagnostics& diag,
+                               StageClock& clock) noexcept {
   // Level 2 (§9, §10, §11): end stops above the rest through the continuous projector (§4).
   // The torso and posture impedances damp the null-space velocity v_N = Nᵀ q̇, so that their
   // damping reaches the upper body as −N D Nᵀ q̇ (§11, dissipative for any N); with D q̇ it
@@ -575,7 +561,7 @@ Status Controller::Step(const Model& model, const RobotState& state, const Refer
   const bool null_damping = config_.nullspace_velocity_damping;
   v_null_ = state.v;
   projector_.ApplyTranspose(v_null_);
-  const TaskContext ctx_null{model,      ws,      mt_ws_->M,
+  const TaskContext ctx_null{ctx.model,  ctx.ws,  mt_ws_->M,
                              Mt_factor_, state.q, null_damping ? v_null_ : state.v,
                              p_,         dt,      null_damping ? &state.v : nullptr};
   const bool base_drive = null_damping && has_base_;
@@ -633,7 +619,13 @@ Status Controller::Step(const Model& model, const RobotState& state, const Refer
     diag.manipulability[s] = manipulability_[s].manipulability();
   }
   clock.Mark(Stage::kManipulability);
+}
 
+// The hierarchy (§3, §4): projects the level-2 torques and the null-space damping, sums
+// tau_task_, the excess power and the tank. \return false if a task torque is not finite.
+bool Controller::ComposeHierarchy(const RobotState& state, const References& references, double dt,
+                                  Diagnostics& diag, StageClock& clock) noexcept {
+  const bool base_drive = config_.nullspace_velocity_damping && has_base_;
   // The continuous projector (§4) over the end-stop rows and the arms' ∇m rows.
   const bool is_static = config_.projector == ProjectorType::kStatic;
   continuous_.Clear();
@@ -646,7 +638,7 @@ Status Controller::Step(const Model& model, const RobotState& state, const Refer
       if (continuous_.AddRow(JT.col(i), Minv_JT.col(i), a(i))) ++diag.limit_rows_in_projector;
     }
   }
-  if (manipulability_constraint) {
+  if (config_.manipulability_constraint) {
     for (int s = 0; s < kNumSides; ++s) {
       if (!has_arm_[s]) continue;
       const ManipulabilityTask& task = manipulability_[s];
@@ -698,9 +690,7 @@ Status Controller::Step(const Model& model, const RobotState& state, const Refer
   // see it (the clamp would turn ±inf into full effort). Nothing but the tasks' own filtered
   // states has moved; the command keeps its previous torques and positions, the base stops.
   if (!tau_task_.allFinite()) {
-    command.base_velocity_P.setZero();
-    command.leg_velocity.setZero();
-    return Status::kNonFiniteCommand;
+    return false;
   }
   UpdateExcessPower(state);
   diag.tank_blend = config_.energy_tank ? UpdateEnergyTank(state, references, dt) : 0.0;
@@ -708,13 +698,18 @@ Status Controller::Step(const Model& model, const RobotState& state, const Refer
   diag.excess_power = excess_power_;
   diag.potential_energy = PotentialEnergy();
   clock.Mark(Stage::kProjection);
+  return true;
+}
 
+// The safety tasks (§5, §6), added to tau_task_. \return false if the sum is not finite.
+bool Controller::ComputeSafety(const TaskContext& ctx, const References& references,
+                               Diagnostics& diag, StageClock& clock) noexcept {
   // Safety tasks (§5, §6) above the hierarchy, superposed unprojected; their base and neck
   // components reach the admittances below with the rest of tau_task_.
   diag.tasks[Slot(TaskId::kSelfCollision)] = TaskReport{};
   diag.tasks[Slot(TaskId::kObstacles)] = TaskReport{};
   if (has_collision_) {
-    hulls_.Update(ws);
+    hulls_.Update(ctx.ws);
     const CollisionGains self{
         p_[ParamId::kSelfCollisionMaxForce],     p_[ParamId::kSelfCollisionActivationDistance],
         p_[ParamId::kSelfCollisionDampingRatio], p_[ParamId::kSelfCollisionWeight],
@@ -729,9 +724,7 @@ Status Controller::Step(const Model& model, const RobotState& state, const Refer
     tau_task_ += self_collision_.torque();
     tau_task_ += obstacles_.torque();
     if (!tau_task_.allFinite()) {
-      command.base_velocity_P.setZero();
-      command.leg_velocity.setZero();
-      return Status::kNonFiniteCommand;
+      return false;
     }
     diag.tasks[Slot(TaskId::kSelfCollision)] = self_collision_.report();
     diag.tasks[Slot(TaskId::kObstacles)] = obstacles_.report();
@@ -740,7 +733,11 @@ Status Controller::Step(const Model& model, const RobotState& state, const Refer
   }
   diag.collision_potential_energy = CollisionPotentialEnergy();
   clock.Mark(Stage::kCollision);
+  return true;
+}
 
+void Controller::UpdateBaseAdmittance(const RobotState& state, double dt, Command& command,
+                                      Diagnostics& diag) noexcept {
   // Base admittance (§7): M_b v̇ + D_b v = τ_b in world with virtual stiction (implicit Coulomb
   // friction: at rest while |τ| < F_s, and the friction never injects energy).
   diag.base_at_rest = true;
@@ -807,36 +804,42 @@ Status Controller::Step(const Model& model, const RobotState& state, const Refer
     }
     diag.tasks[Slot(TaskId::kLegs)] = TaskReport{std::sqrt(leg_force), leg_force > 0.0};
   }
+}
 
+void Controller::UpdateNeckAdmittance(const Model& model, const References& references, double dt,
+                                      Command& command) noexcept {
   // Neck admittance (§8): M_n q̈_d + D_n q̇_d + K_n (q_d − q_r) = τ_pc, implicit in D_n and K_n;
   // the torque on these joints excludes gravity (the position servo carries it).
-  {
-    neck_q_before_ = neck_q_;
-    neck_qd_before_ = neck_qd_;
-    const double m_n = p_[ParamId::kNeckInertia];
-    const double d_n = p_[ParamId::kNeckDamping];
-    const double k_n = p_[ParamId::kNeckStiffness];
-    for (std::size_t i = 0; i < pc_.size(); ++i) {
-      const auto ii = static_cast<Eigen::Index>(i);
-      const int k = pc_[i];
-      double q_d = neck_q_(ii);
-      double qd_d = neck_qd_(ii);
-      qd_d = (m_n * qd_d + dt * (tau_task_(k) - k_n * (q_d - references.q_posture(k)))) /
-             (m_n + dt * d_n + dt * dt * k_n);
-      q_d += dt * qd_d;
-      const double lo = model.lower_limits()(k);
-      const double hi = model.upper_limits()(k);
-      if (q_d < lo || q_d > hi) {
-        q_d = std::clamp(q_d, lo, hi);
-        qd_d = 0.0;
-      }
-      neck_q_(ii) = q_d;
-      neck_qd_(ii) = qd_d;
-      command.position(ii) = q_d;
-      command.velocity(ii) = qd_d;
+  neck_q_before_ = neck_q_;
+  neck_qd_before_ = neck_qd_;
+  const double m_n = p_[ParamId::kNeckInertia];
+  const double d_n = p_[ParamId::kNeckDamping];
+  const double k_n = p_[ParamId::kNeckStiffness];
+  for (std::size_t i = 0; i < pc_.size(); ++i) {
+    const auto ii = static_cast<Eigen::Index>(i);
+    const int k = pc_[i];
+    double q_d = neck_q_(ii);
+    double qd_d = neck_qd_(ii);
+    qd_d = (m_n * qd_d + dt * (tau_task_(k) - k_n * (q_d - references.q_posture(k)))) /
+           (m_n + dt * d_n + dt * dt * k_n);
+    q_d += dt * qd_d;
+    const double lo = model.lower_limits()(k);
+    const double hi = model.upper_limits()(k);
+    if (q_d < lo || q_d > hi) {
+      q_d = std::clamp(q_d, lo, hi);
+      qd_d = 0.0;
     }
+    neck_q_(ii) = q_d;
+    neck_qd_(ii) = qd_d;
+    command.position(ii) = q_d;
+    command.velocity(ii) = qd_d;
   }
+}
 
+// The command: gravity plus the tasks on the torque-controlled joints, clipped at the effort
+// limits; nothing non-finite is handed out.
+Status Controller::Saturate(const Model& model, Command& command, Diagnostics& diag,
+                            StageClock& clock) noexcept {
   // Torques on the torque-controlled joints, clipped at the effort limits.
   tau_cmd_ = torque_mask_.cwiseProduct(gravity_.torque() + tau_task_);
   const double fraction = p_[ParamId::kSaturationEffortFraction];
@@ -873,6 +876,44 @@ Status Controller::Step(const Model& model, const RobotState& state, const Refer
   diag.max_effort_ratio = max_ratio;
   clock.Mark(Stage::kAdmittance);
   return Status::kOk;
+}
+
+Status Controller::Step(const Model& model, const RobotState& state, const References& references,
+                        const RampedParameters& params, Workspace& ws, Command& command) noexcept {
+  if (!active_) return Status::kNotActive;
+  if (!StateValid(state) || references.q_posture.size() != nv_ || command.tau.size() != nv_ ||
+      command.position.size() != static_cast<Eigen::Index>(pc_.size())) {
+    command.base_velocity_P.setZero();
+    return Status::kInvalidState;
+  }
+  params.Evaluate(state.time, p_);
+  const double nominal_dt = p_[ParamId::kControlPeriod];
+  double dt = have_last_time_ ? state.time - last_time_ : nominal_dt;
+  if (!(dt > 0.0 && dt <= 0.1)) dt = nominal_dt;
+  last_time_ = state.time;
+  have_last_time_ = true;
+
+  StageClock clock(timer_);
+  if (!Kinematics(model, state, p_, ws, &clock)) {
+    command.base_velocity_P.setZero();
+    return Status::kNumericalFailure;
+  }
+  const TaskContext ctx{model, ws, mt_ws_->M, Mt_factor_, state.q, state.v, p_, dt};
+  Diagnostics& diag = command.diagnostics;
+
+  ComputeLevel1(ctx, references, state.time, diag, clock);
+  ComputeLevel2(ctx, state, references, dt, diag, clock);
+  if (!ComposeHierarchy(state, references, dt, diag, clock) ||
+      !ComputeSafety(ctx, references, diag, clock)) {
+    // A task output that overflowed stops the step here, before the admittances and the effort
+    // clamp see it: the command keeps its previous torques and positions, the base stops.
+    command.base_velocity_P.setZero();
+    command.leg_velocity.setZero();
+    return Status::kNonFiniteCommand;
+  }
+  UpdateBaseAdmittance(state, dt, command, diag);
+  UpdateNeckAdmittance(model, references, dt, command);
+  return Saturate(model, command, diag, clock);
 }
 
 }  // namespace rwbc::core

@@ -346,6 +346,21 @@ class Controller {
                           double dt) noexcept;
   bool Kinematics(const Model& model, const RobotState& state, const ParameterSet& p, Workspace& ws,
                   StageClock* clock = nullptr) noexcept;
+  // The stages of Step, in order.
+  void ComputeLevel1(const TaskContext& ctx, const References& references, double time,
+                     Diagnostics& diag, StageClock& clock) noexcept;
+  void ComputeLevel2(const TaskContext& ctx, const RobotState& state, const References& references,
+                     double dt, Diagnostics& diag, StageClock& clock) noexcept;
+  bool ComposeHierarchy(const RobotState& state, const References& references, double dt,
+                        Diagnostics& diag, StageClock& clock) noexcept;
+  bool ComputeSafety(const TaskContext& ctx, const References& references, Diagnostics& diag,
+                     StageClock& clock) noexcept;
+  void UpdateBaseAdmittance(const RobotState& state, double dt, Command& command,
+                            Diagnostics& diag) noexcept;
+  void UpdateNeckAdmittance(const Model& model, const References& references, double dt,
+                            Command& command) noexcept;
+  Status Saturate(const Model& model, Command& command, Diagnostics& diag,
+                  StageClock& clock) noexcept;
   bool StateValid(const RobotState& state) const noexcept;
 
   ControllerConfig config_;
