@@ -21,11 +21,14 @@ inline rwbc::core::ControllerConfig JustinControllerStructure(const rwbc::core::
       rwbc::config::LoadRobotDescriptionConfig(kJustinModelYaml), model, kJustinModelYaml);
 }
 
-/// Justin's wheel modules in the plant's order.
-inline std::vector<rwbc::core::WheelConfig> JustinWheels() {
+/// Justin's controller structure (hierarchy options at their defaults, no collision model).
+inline rwbc::core::ControllerConfig JustinController() {
   static const rwbc::core::Model model = rwbc::core::Model::FromUrdfFile(
       kJustinUrdf, rwbc::config::LoadModelOptions(kJustinModelYaml, true));
-  return JustinControllerStructure(model).wheels;
+  return JustinControllerStructure(model);
 }
+
+/// Justin's wheel modules in the plant's order.
+inline std::vector<rwbc::core::WheelConfig> JustinWheels() { return JustinController().wheels; }
 
 }  // namespace rwbc_test

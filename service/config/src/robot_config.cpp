@@ -166,7 +166,8 @@ ModelYaml ParseModelYaml(const std::string& path) {
   Node root = LoadDocument(text, path);
   root.file = &path;
   ExpectMap(root, {"couplings", "controller_locked_joints", "position_controlled_joints",
-                   "tcp_frames", "torso_frame", "base_wheels"});
+                   "tcp_frames", "torso_frame", "base_wheels", "base_joints", "arm_joints",
+                   "hand_joint_prefixes", "linear_limits"});
   ModelYaml result;
 
   if (root.Has("couplings")) {
@@ -242,6 +243,52 @@ ModelYaml ParseModelYaml(const std::string& path) {
   }
   if (root.Has("torso_frame")) {
     d.torso_frame = String(root.Key("torso_frame"));
+  }
+  if (root.Has("base_joints")) {
+    const Node list = root.Key("base_joints");
+    if (!list.node.IsSequence() || list.node.size() != 3) {
+      Fail(list, "expected a sequence of 3 joint names [x, y, theta]");
+    }
+    for (std::size_t i = 0; i < 3; ++i) d.base_joints[i] = String(list.Index(i));
+  }
+  if (root.Has("arm_joints")) {
+    const Node map = root.Key("arm_joints");
+    if (!map.node.IsMap()) Fail(map, "expected a map {tcp name: [joints shoulder to wrist]}");
+    for (const auto& kv : map.node) {
+      ArmJointsConfig arm;
+      arm.name = kv.first.as<std::string>();
+      const Node list = map.Key(arm.name);
+      ExpectSequence(list);
+      for (std::size_t i = 0; i < list.node.size(); ++i) arm.joints.push_back(String(list.Index(i)));
+      d.arm_joints.push_back(std::move(arm));
+    }
+  }
+  if (root.Has("hand_joint_prefixes")) {
+    const Node list = root.Key("hand_joint_prefixes");
+    ExpectSequence(list);
+    for (std::size_t i = 0; i < list.node.size(); ++i) {
+      d.hand_joint_prefixes.push_back(String(list.Index(i)));
+    }
+  }
+  if (root.Has("linear_limits")) {
+    const Node list = root.Key("linear_limits");
+    ExpectSequence(list);
+    for (std::size_t i = 0; i < list.node.size(); ++i) {
+      const Node l = list.Index(i);
+      ExpectMap(l, {"terms", "lower", "upper"});
+      core::LinearLimitConfig limit;
+      const Node terms = Required(l, "terms");
+      ExpectSequence(terms);
+      for (std::size_t k = 0; k < terms.node.size(); ++k) {
+        const Node t = terms.Index(k);
+        ExpectMap(t, {"joint", "coefficient"});
+        limit.terms.emplace_back(String(Required(t, "joint")), Number(Required(t, "coefficient")));
+      }
+      limit.lower = Number(Required(l, "lower"));
+      limit.upper = Number(Required(l, "upper"));
+      if (!(limit.lower <= limit.upper)) Fail(l.Key("upper"), "expected upper >= lower");
+      d.linear_limits.push_back(std::move(limit));
+    }
   }
   if (root.Has("base_wheels")) {
     const Node list = root.Key("base_wheels");
@@ -374,7 +421,7 @@ core::CollisionModel ParseCollisionModel(const std::string& yaml_text, const std
                                          const core::Model& model) {
   Node root = LoadDocument(yaml_text, source);
   root.file = &source;
-  ExpectMap(root, {"activation_distance", "hulls", "excluded_pairs"});
+  ExpectMap(root, {"activation_distance", "hulls", "excluded_pairs", "obstacle_hulls"});
   core::CollisionModel collision;
   if (root.Has("activation_distance")) {
     const Node d0 = root.Key("activation_distance");
@@ -405,6 +452,24 @@ core::CollisionModel ParseCollisionModel(const std::string& yaml_text, const std
                  "\" is also a link carrying other hulls: ambiguous in "
                  "excluded_pairs");
     }
+  }
+
+  if (root.Has("obstacle_hulls")) {
+    const Node groups = root.Key("obstacle_hulls");
+    ExpectMap(groups, {"base", "arms"});
+    const auto names = [&](const char* key, std::vector<std::string>& out) {
+      if (!groups.Has(key)) return;
+      const Node list = groups.Key(key);
+      ExpectSequence(list);
+      for (std::size_t i = 0; i < list.node.size(); ++i) {
+        const Node entry = list.Index(i);
+        const std::string name = String(entry);
+        if (by_name.count(name) == 0) Fail(entry, "expected the name of a hull of this file");
+        out.push_back(name);
+      }
+    };
+    names("base", collision.obstacle_base_hulls);
+    names("arms", collision.obstacle_arm_hulls);
   }
 
   if (root.Has("excluded_pairs")) {
@@ -464,7 +529,19 @@ core::ControllerConfig ControllerStructure(const RobotDescriptionConfig& descrip
     }
   }
   c.torso_frame = description.torso_frame;
+  c.base_joints = description.base_joints;
   c.position_controlled_joints = description.position_controlled_joints;
+  c.arm_joints = {};
+  for (const ArmJointsConfig& arm : description.arm_joints) {
+    if (arm.name != "right" && arm.name != "left") {
+      throw ConfigError(source + ": arm_joints." + arm.name +
+                        ": expected the arm names right and left (as tcp_frames)");
+    }
+    c.arm_joints[static_cast<std::size_t>(arm.name == "right" ? core::Side::kRight
+                                                              : core::Side::kLeft)] = arm.joints;
+  }
+  c.hand_joint_prefixes = description.hand_joint_prefixes;
+  c.linear_limits = description.linear_limits;
   for (std::size_t i = 0; i < description.base_wheels.size(); ++i) {
     const WheelModuleConfig& w = description.base_wheels[i];
     core::WheelConfig wheel;

@@ -295,7 +295,8 @@ Controller Controller::Configure(const Model& model, const ControllerConfig& con
     c.hulls_ = HullSet(model, config.collision);
     c.self_collision_ = SelfCollisionTask(model, config.collision);
     c.obstacles_ =
-        ObstacleTask(model, c.hulls_, config.obstacle_base_hulls, config.obstacle_arm_hulls);
+        ObstacleTask(model, c.hulls_, config.collision.obstacle_base_hulls,
+                     config.collision.obstacle_arm_hulls);
     c.has_collision_ = true;
   }
 

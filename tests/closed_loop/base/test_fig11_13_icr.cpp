@@ -73,14 +73,13 @@ PlantConfig BasePlant() {
 }
 
 core::ControllerConfig BaseController() {
-  core::ControllerConfig config;
+  core::ControllerConfig config = rwbc_test::JustinController();
   config.tcp_frames = {"", ""};
   config.torso_frame = "";
   config.position_controlled_joints.clear();
   config.arm_joints = {std::vector<std::string>{}, std::vector<std::string>{}};
   config.hand_joint_prefixes.clear();
   config.linear_limits.clear();
-  config.wheels = rwbc_test::JustinWheels();
   return config;
 }
 

@@ -104,11 +104,10 @@ PlantConfig PlantFor(bool table, bool reach) {
 struct Loop {
   Loop(bool table, bool reach)
       : plant(PlantSim::FromUrdfFile(rwbc_test::kUrdf, PlantFor(table, reach))) {
-    core::ControllerConfig config;
+    core::ControllerConfig config = rwbc_test::JustinController();
     config.collision = j.collision;
-    config.wheels = rwbc_test::JustinWheels();
-    if (reach) {
-      std::erase_if(config.obstacle_arm_hulls, [](const std::string& name) {
+      if (reach) {
+      std::erase_if(config.collision.obstacle_arm_hulls, [](const std::string& name) {
         return name == "right_palm" || name == "right_fingers";
       });
     }

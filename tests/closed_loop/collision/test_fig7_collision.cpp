@@ -57,9 +57,8 @@ struct ThrowResult {
 ThrowResult Throw(double zeta) {
   rwbc::test::JustinCollision j;
   auto plant = PlantSim::FromUrdfFile(rwbc_test::kUrdf, rwbc_test::JustinPlant(kInitial));
-  core::ControllerConfig config;
+  core::ControllerConfig config = rwbc_test::JustinController();
   config.collision = j.collision;
-  config.wheels = rwbc_test::JustinWheels();
   auto controller =
       std::make_unique<core::Controller>(core::Controller::Configure(j.model, config));
   core::Workspace ws(j.model);

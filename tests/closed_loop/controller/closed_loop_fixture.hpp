@@ -24,13 +24,7 @@ namespace core = rwbc::core;
 
 class JustinClosedLoop : public ::testing::Test {
  protected:
-  void SetUp() override { Build(JustinPlant(kArmsInFront), core::ControllerConfig{}); }
-
-  // model.yaml's wheel modules unless `config` names its own (the plant has Justin's).
-  static core::ControllerConfig WithWheels(core::ControllerConfig config) {
-    if (config.wheels.empty()) config.wheels = rwbc_test::JustinWheels();
-    return config;
-  }
+  void SetUp() override { Build(JustinPlant(kArmsInFront), rwbc_test::JustinController()); }
 
   // Plant, model and controller; `config` may be a function of the model (collision hulls).
   void Build(const PlantConfig& plant_config, const core::ControllerConfig& config) {
@@ -42,7 +36,7 @@ class JustinClosedLoop : public ::testing::Test {
     model_ = std::make_unique<core::Model>(core::Model::FromUrdfFile(kUrdf, JustinModel()));
     ws_ = std::make_unique<core::Workspace>(*model_);
     controller_ = std::make_unique<core::Controller>(
-        core::Controller::Configure(*model_, WithWheels(config_for_model(*model_))));
+        core::Controller::Configure(*model_, config_for_model(*model_)));
     index_.clear();  // Build may run more than once per test
     for (int k = 0; k < model_->nv(); ++k) {
       const auto j = plant_->FindJoint(model_->coordinate_names()[k]);
@@ -62,14 +56,14 @@ class JustinClosedLoop : public ::testing::Test {
   // Reconfigures the controller (same model) and re-activates it on the current state.
   void UseController(const core::ControllerConfig& config) {
     controller_ = std::make_unique<core::Controller>(
-        core::Controller::Configure(*model_, WithWheels(config)));
+        core::Controller::Configure(*model_, config));
     ASSERT_EQ(controller_->Activate(*model_, state_, params_, *ws_, refs_), core::Status::kOk);
   }
 
   // The passive option (ControllerConfig::nullspace_velocity_damping): level-2 damping on
   // Nᵀ q̇ and posture.joint_damping_fraction 0.2 (service.yaml / controller.yaml comments).
   void UsePassiveOption() {
-    core::ControllerConfig config;
+    core::ControllerConfig config = rwbc_test::JustinController();
     config.nullspace_velocity_damping = true;
     UseController(config);
     core::ParameterSet set = params_.target();

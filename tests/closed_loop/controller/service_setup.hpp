@@ -37,8 +37,7 @@ inline rwbc::plant_sim::PlantConfig ServicePlant() {
 
 /// The controller as the service configures it by default: collision.yaml's hulls.
 inline rwbc::core::ControllerConfig ServiceController(const rwbc::core::Model& model) {
-  rwbc::core::ControllerConfig config;
-  config.wheels = JustinWheels();
+  rwbc::core::ControllerConfig config = rwbc_test::JustinController();
   config.collision = rwbc::config::LoadCollisionModel(
       std::string(RWBC_CONFIG_DIR) + "/robots/justin/collision.yaml", model);
   return config;

@@ -20,7 +20,7 @@ class Scenario : public rwbc_test::JustinClosedLoop {
   Trace Run(std::uint32_t seed) {
     rwbc::plant_sim::PlantConfig plant = rwbc_test::JustinPlant(rwbc_test::kArmsInFront);
     plant.seed = seed;
-    Build(plant, core::ControllerConfig{});
+    Build(plant, rwbc_test::JustinController());
     Trace trace;
     const double dt = plant_->time_step();
     for (int i = 0; i < static_cast<int>(1.5 / dt); ++i) {

@@ -138,7 +138,7 @@ class PlantPassivity : public rwbc_test::JustinClosedLoop {
   // 10 s with ControllerConfig::energy_tank (activated with the parameters in force): the base
   // held and E down to a fifth.
   EnergyTrace RunWithEnergyTank(const char* label) {
-    core::ControllerConfig config;
+    core::ControllerConfig config = rwbc_test::JustinController();
     config.energy_tank = true;
     UseController(config);
     const double duration = 10.0;
@@ -180,7 +180,7 @@ class PlantPassivity : public rwbc_test::JustinClosedLoop {
 
 // The plant at its default 1 kHz with dWorldStep (the exact LCP solver; PlantConfig's default).
 //
-// The paper's law (ControllerConfig{}). Measured: max rise 1.34 mJ (1.3e-4 E(0)) at t = 1.80 s
+// The paper's law (rwbc_test::JustinController()). Measured: max rise 1.34 mJ (1.3e-4 E(0)) at t = 1.80 s
 // at 1 kHz, 1.36 mJ at 4 kHz (DISABLED_TotalEnergyAtFourKilohertz), 1.22 mJ at t = 1.79 s on
 // the core's own rigid-body model at 4 kHz (unit Passivity tests): the rise does not shrink
 // with the step, so it is neither dWorldStep's integration error nor the 1 kHz sampling. It is
@@ -220,7 +220,7 @@ TEST_F(PlantPassivity, TotalEnergyRiseFromOffsetGoalsIsBoundedOnThePlant) {
 // integrator share (36 µJ with level 2 off) with margin. The springs' share (previous test)
 // stays: it is absorbed here by the TCP damping at the paper's ζ = 0.7, not in general.
 TEST_F(PlantPassivity, TotalEnergyBarelyRisesFromOffsetGoalsWithNullSpaceVelocityDamping) {
-  core::ControllerConfig config;
+  core::ControllerConfig config = rwbc_test::JustinController();
   config.nullspace_velocity_damping = true;
   UseController(config);
   ExpectPassive(1e-5);

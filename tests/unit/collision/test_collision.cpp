@@ -11,6 +11,7 @@
 #include <random>
 #include <vector>
 
+#include "justin_config.hpp"
 #include "alloc_guard.hpp"
 #include "justin_collision.hpp"
 #include "rwbc/core/algorithms.hpp"
@@ -429,10 +430,10 @@ TEST_F(Justin, SelfCollisionTorqueIsTheNegativePotentialGradient) {
 TEST_F(Justin, ControllerReportsTheCollisionPotentials) {
   std::mt19937_64 rng(11);
   const Eigen::VectorXd q = CloseConfigurations(j, 1, rng).front();
-  core::ControllerConfig config;
+  core::ControllerConfig config = rwbc_test::JustinController();
   config.collision = j.collision;
   const core::Controller with = core::Controller::Configure(j.model, config);
-  const core::Controller without = core::Controller::Configure(j.model, core::ControllerConfig{});
+  const core::Controller without = core::Controller::Configure(j.model, rwbc_test::JustinController());
   const core::ParameterSet p = core::ParameterSet::Defaults();
   const core::RampedParameters params(p);
   for (const bool has_collision : {true, false}) {

@@ -7,5 +7,5 @@ add_executable(test_controller
   test_controller.cpp
   test_passivity.cpp)
 target_compile_definitions(test_controller PRIVATE ${RWBC_TEST_DEFINITIONS})
-target_link_libraries(test_controller PRIVATE rwbc::core rwbc_test_support GTest::gtest_main rwbc::warnings)
+target_link_libraries(test_controller PRIVATE rwbc::core rwbc_test_justin rwbc_test_support GTest::gtest_main rwbc::warnings)
 gtest_discover_tests(test_controller PROPERTIES LABELS "unit;controller")

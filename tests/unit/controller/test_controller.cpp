@@ -7,6 +7,7 @@
 #include <string>
 #include <type_traits>
 
+#include "justin_config.hpp"
 #include "alloc_guard.hpp"
 #include "rwbc/core/algorithms.hpp"
 #include "rwbc/core/controller.hpp"
@@ -64,7 +65,7 @@ Eigen::VectorXd BentPose(const Model& model) {
 // Before the table, rwbc/diagnostics reported self_collision and obstacles at level 2 (the
 // service's own ternary) although the controller adds them unprojected.
 TEST(Controller, PriorityLevelsFollowTheHierarchy) {
-  ControllerConfig config;
+  ControllerConfig config = rwbc_test::JustinController();
   config.limits_above_tcp = true;
   config.manipulability_constraint = true;
   const Controller above = Controller::Configure(Justin(), config);
@@ -88,7 +89,7 @@ TEST(Controller, PriorityLevelsFollowTheHierarchy) {
 }
 
 struct Fixture {
-  explicit Fixture(const ControllerConfig& config = {})
+  explicit Fixture(const ControllerConfig& config = rwbc_test::JustinController())
       : controller(Controller::Configure(model, config)) {
     state.q = BentPose(model);
     EXPECT_EQ(controller.Activate(model, state, params, ws, refs), Status::kOk);
@@ -115,7 +116,7 @@ TEST(Controller, StepIsNoexcept) {
 
 TEST(Controller, NotActiveBeforeActivate) {
   const Model& model = Justin();
-  Controller controller = Controller::Configure(model, ControllerConfig{});
+  Controller controller = Controller::Configure(model, rwbc_test::JustinController());
   Workspace ws(model);
   RampedParameters params;
   RobotState state = controller.MakeState();
@@ -125,10 +126,10 @@ TEST(Controller, NotActiveBeforeActivate) {
 }
 
 TEST(Controller, UnknownNamesThrowAtConfigure) {
-  ControllerConfig config;
+  ControllerConfig config = rwbc_test::JustinController();
   config.tcp_frames[0] = "right_tcpx";
   EXPECT_THROW((void)Controller::Configure(Justin(), config), ModelError);
-  config = ControllerConfig{};
+  config = rwbc_test::JustinController();
   config.base_joints[1] = "";
   EXPECT_THROW((void)Controller::Configure(Justin(), config), std::invalid_argument);
 }
@@ -169,7 +170,7 @@ TEST(Controller, StepAllocatesNothing) {
 }
 
 TEST(Controller, EnergyTankExcludesTheNullSpaceVelocityDamping) {
-  ControllerConfig config;
+  ControllerConfig config = rwbc_test::JustinController();
   config.energy_tank = true;
   config.nullspace_velocity_damping = true;
   EXPECT_THROW((void)Controller::Configure(Justin(), config), std::invalid_argument);
@@ -181,7 +182,7 @@ TEST(Controller, EnergyTankExcludesTheNullSpaceVelocityDamping) {
 // The state walks through velocities of both signs with a level-2 goal (posture) and a TCP
 // goal off their set-points, so the projection injects on some steps and not on others.
 TEST(Controller, EmptyEnergyTankBlendsEveryInjectingStepAndAllocatesNothing) {
-  ControllerConfig config;
+  ControllerConfig config = rwbc_test::JustinController();
   config.energy_tank = true;
   Fixture f(config);
   ParameterSet set = ParameterSet::Defaults();
@@ -385,7 +386,7 @@ TEST(Controller, ManipulabilityRowStopsTheTcpPullBelowTheThreshold) {
   double along[2] = {0.0, 0.0};  // ∇m · M̃⁻¹ (τ − g), with / without the row
   double expected = 0.0;         // the potential's share, with the row
   for (int variant = 0; variant < 2; ++variant) {
-    ControllerConfig config;
+    ControllerConfig config = rwbc_test::JustinController();
     config.manipulability_constraint = variant == 0;
     Controller controller = Controller::Configure(model, config);
     // A weaker potential than the default so that no joint saturates at this pose.
@@ -448,7 +449,7 @@ TEST(Controller, ManipulabilityRowAnticipatesAFallingMAndItsDamperBrakesIt) {
   defaults[ParamId::kManipulabilityGain] = 10.0;
   ASSERT_LT(m, defaults[ParamId::kManipulabilityThreshold]) << "pose not below m0";
 
-  Controller controller = Controller::Configure(model, ControllerConfig{});
+  Controller controller = Controller::Configure(model, rwbc_test::JustinController());
   struct Result {
     Eigen::VectorXd tau;
     double activation{-1.0};  // the right arm's row, after the Step
@@ -657,7 +658,7 @@ TEST(Controller, EndStopPushesAwayFromTheLimit) {
 // spring power must still use q̇).
 TEST(Controller, ExcessPowerSpringShareIsTheRateOfThePotentials) {
   for (const bool null_damping : {false, true}) {
-    ControllerConfig config;
+    ControllerConfig config = rwbc_test::JustinController();
     config.nullspace_velocity_damping = null_damping;
     Fixture f(config);
     const Model& model = f.model;

@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "justin_config.hpp"
 #include "rwbc/core/algorithms.hpp"
 #include "rwbc/core/controller.hpp"
 #include "rwbc/core/model.hpp"
@@ -59,7 +60,7 @@ Eigen::VectorXd BentPose(const Model& model) {
 
 struct Fixture {
   const Model& model = Justin();
-  Controller controller = Controller::Configure(model, ControllerConfig{});
+  Controller controller = Controller::Configure(model, rwbc_test::JustinController());
   Workspace ws{model};
   RampedParameters params;
   RobotState state = controller.MakeState();
@@ -197,7 +198,7 @@ void Report(const char* what, const EnergyRun& r, double duration) {
       r.projection_work_rise);
 }
 
-// Paper gains (ζ = 0.7), 4 kHz, the paper's law (ControllerConfig{}): the projected level-2
+// Paper gains (ζ = 0.7), 4 kHz, the paper's law (rwbc_test::JustinController()): the projected level-2
 // impedances damp q̇, so their damping reaches the joints as −N D q̇, whose power q̇ᵀ N D q̇
 // has no sign while the TCPs move (ProjectedDampingOfLevel2IsDissipative), and their springs
 // pass through N too (next test). Measured: rise 1.22 mJ (1.2e-4 E(0)) at t = 1.78 s, 1.19 mJ
@@ -210,7 +211,7 @@ void Report(const char* what, const EnergyRun& r, double duration) {
 TEST(Passivity, TotalEnergyRiseFromOffsetGoalsIsBounded) {
   const double duration = 10.0;
   const EnergyRun r =
-      RunFromOffsetGoals(ParameterSet::Defaults(), ControllerConfig{}, 2.5e-4, duration);
+      RunFromOffsetGoals(ParameterSet::Defaults(), rwbc_test::JustinController(), 2.5e-4, duration);
   Report("Passivity", r, duration);
   EXPECT_GT(r.e0, 1.0);
   // It settles (the remaining energy is the potential of the compromise between the offset TCP
@@ -224,7 +225,7 @@ TEST(Passivity, TotalEnergyRiseFromOffsetGoalsIsBounded) {
 // level of the integrator). Tolerance 2e-5 E(0) (0.2 mJ): above the integrator's share, six
 // times below the rise of the paper's law.
 TEST(Passivity, TotalEnergyBarelyRisesFromOffsetGoalsWithNullSpaceVelocityDamping) {
-  ControllerConfig config;
+  ControllerConfig config = rwbc_test::JustinController();
   config.nullspace_velocity_damping = true;
   const double duration = 10.0;
   const EnergyRun r = RunFromOffsetGoals(ParameterSet::Defaults(), config, 2.5e-4, duration);
@@ -246,7 +247,7 @@ TEST(Passivity, ProjectedLevel2SpringsAreNotPassiveInGeneral) {
   ParameterSet set = ParameterSet::Defaults();
   set[ParamId::kCartesianRightDampingRatio] = 0.1;
   set[ParamId::kCartesianLeftDampingRatio] = 0.1;
-  ControllerConfig config;
+  ControllerConfig config = rwbc_test::JustinController();
   config.nullspace_velocity_damping = true;
   const double duration = 10.0;
   const EnergyRun r = RunFromOffsetGoals(set, config, 1e-3, duration);
@@ -278,7 +279,7 @@ TEST(Passivity, ProjectedLevel2SpringsAreNotPassiveInGeneral) {
 TEST(Passivity, NoStrictHierarchyKeepsTheTotalEnergyFromRising) {
   const double dt = 1e-3;
   const double duration = 10.0;
-  ControllerConfig superposed;
+  ControllerConfig superposed = rwbc_test::JustinController();
   superposed.projector = ProjectorType::kNone;
   const EnergyRun minimum = RunFromOffsetGoals(ParameterSet::Defaults(), superposed, dt, duration);
   Report("Level 2 superposed (N = I)", minimum, duration);
@@ -292,18 +293,18 @@ TEST(Passivity, NoStrictHierarchyKeepsTheTotalEnergyFromRising) {
 
   ParameterSet passive_set = ParameterSet::Defaults();
   passive_set[ParamId::kPostureJointDampingFraction] = 0.2;
-  ControllerConfig passive;
+  ControllerConfig passive = rwbc_test::JustinController();
   passive.nullspace_velocity_damping = true;
-  ControllerConfig tank;
+  ControllerConfig tank = rwbc_test::JustinController();
   tank.energy_tank = true;
   Eigen::VectorXd rest_q;  // the hierarchy's rest point and its E, from the first law
   double rest_energy = 0.0;
   struct Law {
     const char* name;
     ParameterSet set;
-    ControllerConfig config;
+    ControllerConfig config = rwbc_test::JustinController();
   };
-  for (const Law& law : {Law{"The paper's law", ParameterSet::Defaults(), ControllerConfig{}},
+  for (const Law& law : {Law{"The paper's law", ParameterSet::Defaults(), rwbc_test::JustinController()},
                          Law{"The passive option", passive_set, passive},
                          Law{"The energy tank", ParameterSet::Defaults(), tank}}) {
     SCOPED_TRACE(law.name);
@@ -341,7 +342,7 @@ TEST(Passivity, NoStrictHierarchyKeepsTheTotalEnergyFromRising) {
 // damping on q̇ instead (nullspace_velocity_damping = false) some q̇ make it positive.
 TEST(Passivity, ProjectedDampingOfLevel2IsDissipative) {
   for (const bool on_null_velocity : {true, false}) {
-    ControllerConfig config;
+    ControllerConfig config = rwbc_test::JustinController();
     config.nullspace_velocity_damping = on_null_velocity;
     const Model& model = Justin();
     Controller controller = Controller::Configure(model, config);

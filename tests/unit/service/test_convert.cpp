@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "justin_config.hpp"
 #include "rwbc/config/robot_config.hpp"
 #include "rwbc/core/algorithms.hpp"
 #include "rwbc/core/controller.hpp"
@@ -37,7 +38,7 @@ class Convert : public ::testing::Test {
     model_.reset();
   }
   svc::JointMapping Map() const {
-    return svc::JointMapping::FromModel(*model_, *controller_, core::ControllerConfig{}, 4);
+    return svc::JointMapping::FromModel(*model_, *controller_, rwbc_test::JustinController(), 4);
   }
   svc::TcpGoalContext Context() const {
     core::ForwardKinematics(*model_, *ws_, Eigen::VectorXd::Zero(model_->nv()));
@@ -89,27 +90,31 @@ TEST_F(Convert, JointMappingRejectsUnknownMissingAndModeMismatch) {
   auto names = ok.plant_names;
   auto modes = ok.plant_modes;
   names[3] = "no_such_joint";
-  EXPECT_THROW(svc::JointMapping::Resolve(*model_, *controller_, {}, names, modes, 4),
+  EXPECT_THROW(svc::JointMapping::Resolve(*model_, *controller_, rwbc_test::JustinController(),
+                                          names, modes, 4),
                std::invalid_argument);
   names = ok.plant_names;
   names.pop_back();
   modes.pop_back();
   try {
-    svc::JointMapping::Resolve(*model_, *controller_, {}, names, modes, 4);
+    svc::JointMapping::Resolve(*model_, *controller_, rwbc_test::JustinController(), names, modes,
+                               4);
     FAIL() << "a missing joint was accepted";
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find(ok.plant_names.back()), std::string::npos) << e.what();
   }
   modes = ok.plant_modes;
   modes[0] = rwbc::JOINT_MODE_POSITION;
-  EXPECT_THROW(svc::JointMapping::Resolve(*model_, *controller_, {}, ok.plant_names, modes, 4),
+  EXPECT_THROW(svc::JointMapping::Resolve(*model_, *controller_, rwbc_test::JustinController(),
+                                          ok.plant_names, modes, 4),
                std::invalid_argument);
   // Another order is fine and maps by name.
   names = ok.plant_names;
   modes = ok.plant_modes;
   std::swap(names[0], names[1]);
   std::swap(modes[0], modes[1]);
-  const auto swapped = svc::JointMapping::Resolve(*model_, *controller_, {}, names, modes, 4);
+  const auto swapped = svc::JointMapping::Resolve(*model_, *controller_,
+                                                  rwbc_test::JustinController(), names, modes, 4);
   EXPECT_EQ(swapped.coordinate_of_plant[0], ok.coordinate_of_plant[1]);
 }
 

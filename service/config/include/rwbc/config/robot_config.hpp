@@ -7,6 +7,7 @@
 /// `collision.yaml: hulls[3].radius = -0.1: expected a number >= 0`.
 
 #include <Eigen/Core>
+#include <array>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -40,12 +41,23 @@ struct WheelModuleConfig {
   double wheel_radius{0.0};      ///< m, > 0
 };
 
+/// The joints of one arm, shoulder to wrist (its manipulability task), named like its TCP.
+struct ArmJointsConfig {
+  std::string name;                 ///< "right" or "left"
+  std::vector<std::string> joints;  ///< 7, URDF joint names
+};
+
 /// The parts of model.yaml that are not model options.
 struct RobotDescriptionConfig {
   std::vector<std::string> position_controlled_joints;  ///< joints commanded by position (neck)
   std::vector<TcpFrameConfig> tcp_frames;               ///< in file order
   std::string torso_frame;                              ///< frame of the torso posture task
   std::vector<WheelModuleConfig> base_wheels;           ///< in file order
+  /// Virtual planar base joints x, y, θ; all "" = a fixed base.
+  std::array<std::string, 3> base_joints{};
+  std::vector<ArmJointsConfig> arm_joints;        ///< in file order
+  std::vector<std::string> hand_joint_prefixes;   ///< finger joints (their own posture stiffness)
+  std::vector<core::LinearLimitConfig> linear_limits;  ///< row limits beyond the URDF's
 };
 
 /// Reads the model options from model.yaml: the couplings and, if `for_controller`, the
@@ -63,9 +75,10 @@ void ValidateRobotDescription(const RobotDescriptionConfig& description, const c
                               const std::string& source = "model.yaml");
 
 /// The controller's robot structure from model.yaml's description (the hierarchy options keep
-/// their defaults): the TCP frames (named "right" and "left"), the torso frame, the
-/// position-controlled joints and the wheel modules, whose leg stroke is the URDF limit of the
-/// leg joint. `source` names the file in messages. Throws ConfigError.
+/// their defaults): the TCP frames and arm joints (named "right" and "left"), the torso frame,
+/// the base joints, the position-controlled joints, the hand joint prefixes, the linear limits
+/// and the wheel modules, whose leg stroke is the URDF limit of the leg joint. `source` names the
+/// file in messages. Throws ConfigError.
 core::ControllerConfig ControllerStructure(const RobotDescriptionConfig& description,
                                            const core::Model& model,
                                            const std::string& source = "model.yaml");

@@ -41,29 +41,22 @@ struct LinearLimitConfig {
   double upper{0.0};                                  ///< rad or m
 };
 
-/// Configure-time structure of the controller (names are resolved once in Configure).
-/// The defaults describe the Justin-like robot of config/robots/justin/.
+/// Configure-time structure of the controller (names are resolved once in Configure). The
+/// defaults describe no robot: a fixed base without TCPs, torso task, arms or wheels.
+/// config::ControllerStructure fills the robot's part from its model.yaml.
 struct ControllerConfig {
-  std::array<std::string, kNumSides> tcp_frames{"right_tcp", "left_tcp"};  ///< "" = no TCP
-  std::string torso_frame{"torso_frame"};                                  ///< "" = no torso task
+  std::array<std::string, kNumSides> tcp_frames{};  ///< "" = no TCP
+  std::string torso_frame;                          ///< "" = no torso task
   /// Virtual base joints x, y (prismatic, world) and θ (about z); all "" = fixed base.
-  std::array<std::string, 3> base_joints{"base_x_joint", "base_y_joint", "base_theta_joint"};
+  std::array<std::string, 3> base_joints{};
   /// Joints without torque control (torques → admittance → position command).
-  std::vector<std::string> position_controlled_joints{"neck_joint_1", "neck_joint_2"};
+  std::vector<std::string> position_controlled_joints;
   /// Arm joints from shoulder to wrist, per side (7 each, or empty: no manipulability task).
-  std::array<std::vector<std::string>, kNumSides> arm_joints{
-      std::vector<std::string>{"right_arm_joint_1", "right_arm_joint_2", "right_arm_joint_3",
-                               "right_arm_joint_4", "right_arm_joint_5", "right_arm_joint_6",
-                               "right_arm_joint_7"},
-      std::vector<std::string>{"left_arm_joint_1", "left_arm_joint_2", "left_arm_joint_3",
-                               "left_arm_joint_4", "left_arm_joint_5", "left_arm_joint_6",
-                               "left_arm_joint_7"}};
+  std::array<std::vector<std::string>, kNumSides> arm_joints{};
   /// Joint-name prefixes of finger joints (own posture stiffness).
-  std::vector<std::string> hand_joint_prefixes{"right_hand_", "left_hand_"};
-  /// Extra row limits. Justin: torso_joint_2 + torso_joint_3 ∈ [0, 135°] (the coupled
-  /// torso_joint_4 = −q2 − q3 and its URDF limit [−135°, 0]).
-  std::vector<LinearLimitConfig> linear_limits{
-      LinearLimitConfig{{{"torso_joint_2", 1.0}, {"torso_joint_3", 1.0}}, 0.0, 2.356194490192345}};
+  std::vector<std::string> hand_joint_prefixes;
+  /// Extra row limits (Justin: torso_joint_2 + torso_joint_3, the coupled torso_joint_4's range).
+  std::vector<LinearLimitConfig> linear_limits;
   ProjectorType projector{ProjectorType::kDynamicallyConsistent};
   /// Level 2 split: end stops above the other level-2 tasks through the continuous projector.
   bool continuous_limit_projection{true};
@@ -111,15 +104,6 @@ struct ControllerConfig {
   /// Sphere-swept hulls (validated by ValidateCollisionModel, e.g. from LoadCollisionModel);
   /// no hulls = no self-collision and no obstacle avoidance.
   CollisionModel collision;
-  /// Hulls repelled from References::obstacles (§6): always these base hulls ...
-  std::vector<std::string> obstacle_base_hulls{"base_platform", "base_wheel_fl", "base_wheel_fr",
-                                               "base_wheel_rl", "base_wheel_rr"};
-  /// ... and these arm hulls while obstacles.arms > 0.5.
-  std::vector<std::string> obstacle_arm_hulls{
-      "left_upper_arm_1",  "left_upper_arm_2", "left_forearm_1",  "left_forearm_2",
-      "left_wrist",        "left_palm",        "left_fingers",    "right_upper_arm_1",
-      "right_upper_arm_2", "right_forearm_1",  "right_forearm_2", "right_wrist",
-      "right_palm",        "right_fingers"};
   /// Wheel modules of the base, in the plant's order (ICR and leg repulsion, §7); empty or no
   /// base joints = neither.
   std::vector<WheelConfig> wheels;
