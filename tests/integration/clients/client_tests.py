@@ -395,20 +395,33 @@ def test_shm_clean(env):
     held them open, so when a peer later closes its port it removes its lock file but not the port
     (Fast DDS counts the dead process's reference). `fastdds shm clean` looks only at ports with a
     lock file; `rwbc-shm-clean --idle-domain` removes these too.
-    The kill -9 of a shared-memory peer is what this test is about, so it keeps the hazard that
-    made loopback.xml drop shared memory: if the service dies holding a port mutex, the plant can
-    terminate ("owner died", exit -6) and this test fails (ctest retries it once)."""
+    The kill -9 of a shared-memory peer is what this test is about, so it meets the hazard that
+    made loopback.xml drop shared memory: a service killed while it holds a port mutex leaves the
+    plant to terminate at its exit (Fast DDS: "Interprocess mutex timeout when locking. Possible
+    deadlock: owner died without unlocking?", exit -6; 2 runs in 15 on a loaded host). Which of
+    the two exits happens depends on where the kill lands, so both are accepted, the abort only
+    with that message; the ports and their cleanup are checked either way. (Stopping the plant
+    with SIGSTOP before the kill did not avoid it: 2 aborts in 12, one of them EINTR.)"""
     env.env["FASTRTPS_DEFAULT_PROFILES_FILE"] = os.path.join(env.config, "dds", "loopback-shm.xml")
     env.start_service()
     service = next(p for name, p, _ in env.children if name == "rwbc-service")
-    plant = next(p for name, p, _ in env.children if name == "rwbc-plant")
+    plant, plant_log = next((p, log) for name, p, log in env.children if name == "rwbc-plant")
     r = env.run("rwbc-echo", "state", "--count", "1", *env.dom(), "--timeout", "20")
     check(r.returncode == 0, "no state from the service before the kill")
     service.kill()
     service.wait(timeout=10)
     plant.send_signal(signal.SIGINT)
     plant.wait(timeout=20)
-    check(plant.returncode == 0, f"rwbc-plant exited {plant.returncode} after SIGINT")
+    if plant.returncode != 0:
+        plant_log.flush()
+        with open(plant_log.name, "rb") as f:
+            text = f.read().decode(errors="replace")
+        owner_died = "owner died without unlocking" in text
+        check(plant.returncode == -signal.SIGABRT and owner_died,
+              f"rwbc-plant exited {plant.returncode} after SIGINT, and not the known abort on the "
+              f"dead service's port mutex:\n{text[-2000:]}")
+        print("rwbc-plant aborted at its exit on the dead service's port mutex (the known hazard)",
+              flush=True)
     # Every process of the domain has exited (the clients ran to their end).
     ports, names = domain_transport_files(env.domain)
     print(f"domain {env.domain} after the kill and the plant's exit: {names}", flush=True)
