@@ -34,9 +34,9 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 add_subdirectory(idl)
 
 add_subdirectory(service/core)
+add_subdirectory(service/config)
 add_subdirectory(plant/sim)
 add_subdirectory(plant)
-add_subdirectory(service/config)
 add_subdirectory(service)
 add_subdirectory(clients)
 

@@ -13,8 +13,8 @@ add_library(rwbc::plant_node ALIAS rwbc_plant_node)
 target_include_directories(rwbc_plant_node PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_compile_features(rwbc_plant_node PUBLIC cxx_std_20)
 target_link_libraries(rwbc_plant_node
-  PUBLIC rwbc::plant_sim rwbc::dds
-  PRIVATE yaml-cpp spdlog::spdlog rwbc::warnings)
+  PUBLIC rwbc::plant_sim rwbc::dds rwbc::yaml
+  PRIVATE spdlog::spdlog rwbc::warnings)
 
 add_executable(rwbc-plant main.cpp)
 target_link_libraries(rwbc-plant PRIVATE rwbc::plant_node spdlog::spdlog CLI11::CLI11 rwbc::warnings)

@@ -20,7 +20,7 @@ target_include_directories(rwbc_service PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/inclu
 target_compile_features(rwbc_service PUBLIC cxx_std_20)
 target_link_libraries(rwbc_service
   PUBLIC rwbc::core rwbc::config rwbc::dds
-  PRIVATE yaml-cpp spdlog::spdlog rwbc::warnings)
+  PRIVATE rwbc::yaml spdlog::spdlog rwbc::warnings)
 
 add_executable(rwbc-service main.cpp)
 target_link_libraries(rwbc-service PRIVATE rwbc::service spdlog::spdlog CLI11::CLI11 rwbc::warnings)

@@ -1,7 +1,5 @@
 #include "plant_yaml.hpp"
 
-#include <yaml-cpp/yaml.h>
-
 #include <Eigen/Geometry>
 #include <cmath>
 #include <fstream>
@@ -11,79 +9,23 @@
 #include <sstream>
 #include <string_view>
 
+#include "rwbc/config/yaml_node.hpp"
+
 namespace rwbc::plant {
 namespace {
 
-// A node and where it sits: the file and the key path from the document root.
-struct Node {
-  YAML::Node node;
-  const std::string* file{nullptr};
-  std::string path;
+using config::yaml::Bool;
+using config::yaml::ExpectMap;
+using config::yaml::ExpectSequence;
+using config::yaml::Fail;
+using config::yaml::Integer;
+using config::yaml::Node;
+using config::yaml::ReadFile;
+using config::yaml::String;
 
-  // yaml-cpp returns an invalid "zombie" node for a missing key, which throws on every use but
-  // IsDefined(); replace it with a valid, undefined node (reported as "null").
-  static YAML::Node Defined(const YAML::Node& n) {
-    return n.IsDefined() ? n : YAML::Node(YAML::NodeType::Undefined);
-  }
-  [[nodiscard]] Node Key(const std::string& key) const {
-    const YAML::Node& n = node;
-    return {Defined(n[key]), file, path.empty() ? key : path + "." + key};
-  }
-  [[nodiscard]] Node Index(std::size_t i) const {
-    const YAML::Node& n = node;
-    return {Defined(n[i]), file, path + "[" + std::to_string(i) + "]"};
-  }
-  [[nodiscard]] bool Has(const std::string& key) const {
-    const YAML::Node& n = node;
-    return n.IsMap() && n[key].IsDefined();
-  }
-};
-
-std::string Show(const YAML::Node& node) {
-  if (!node.IsDefined() || node.IsNull()) return "null";
-  if (node.IsScalar()) return node.Scalar();
-  YAML::Emitter out;
-  out.SetSeqFormat(YAML::Flow);
-  out.SetMapFormat(YAML::Flow);
-  out << node;
-  return out.c_str();
-}
-
-std::string Where(const Node& n) {
-  std::string line;
-  if (n.node.IsDefined() && n.node.Mark().line >= 0) {
-    line = " (line " + std::to_string(n.node.Mark().line + 1) + ")";
-  }
-  return line;
-}
-
-[[noreturn]] void Fail(const Node& n, const std::string& expected) {
-  throw ConfigError(*n.file + ": " + (n.path.empty() ? "<document>" : n.path) + " = " +
-                    Show(n.node) + ": " + expected + Where(n));
-}
-
-void ExpectMap(const Node& n, std::initializer_list<std::string_view> allowed) {
-  if (!n.node.IsMap()) Fail(n, "expected a map");
-  for (const auto& kv : n.node) {
-    const std::string key = kv.first.as<std::string>();
-    bool known = false;
-    for (std::string_view a : allowed) known = known || key == a;
-    if (!known) {
-      std::string list;
-      for (std::string_view a : allowed) list += (list.empty() ? "" : ", ") + std::string(a);
-      throw ConfigError(*n.file + ": " + (n.path.empty() ? key : n.path + "." + key) +
-                        ": unknown key (expected one of: " + list + ")" +
-                        Where({kv.first, n.file, n.path}));
-    }
-  }
-}
-
-double Number(const Node& n, double min = -std::numeric_limits<double>::infinity(),
-              double max = std::numeric_limits<double>::infinity(), bool min_exclusive = false) {
-  double v = 0.0;
-  if (!n.node.IsScalar() || !YAML::convert<double>::decode(n.node, v) || !std::isfinite(v)) {
-    Fail(n, "expected a finite number");
-  }
+double Range(const Node& n, double min = -std::numeric_limits<double>::infinity(),
+             double max = std::numeric_limits<double>::infinity(), bool min_exclusive = false) {
+  const double v = config::yaml::Number(n, "expected a finite number");
   if (v < min || (min_exclusive && v == min) || v > max) {
     std::ostringstream range;
     range << "expected a number";
@@ -94,56 +36,19 @@ double Number(const Node& n, double min = -std::numeric_limits<double>::infinity
   return v;
 }
 
-std::int64_t Integer(const Node& n, std::int64_t min, std::int64_t max) {
-  std::int64_t v = 0;
-  if (!n.node.IsScalar() || !YAML::convert<std::int64_t>::decode(n.node, v) || v < min || v > max) {
-    Fail(n, "expected an integer in [" + std::to_string(min) + ", " + std::to_string(max) + "]");
-  }
-  return v;
-}
-
-bool Bool(const Node& n) {
-  bool v = false;
-  if (!n.node.IsScalar() || !YAML::convert<bool>::decode(n.node, v)) {
-    Fail(n, "expected true or false");
-  }
-  return v;
-}
-
-std::string String(const Node& n) {
-  if (!n.node.IsScalar() || n.node.Scalar().empty()) Fail(n, "expected a non-empty string");
-  return n.node.Scalar();
-}
-
 Eigen::Vector3d Vector3(const Node& n, double min = -std::numeric_limits<double>::infinity(),
                         bool min_exclusive = false) {
   if (!n.node.IsSequence() || n.node.size() != 3) Fail(n, "expected a list of 3 numbers");
   Eigen::Vector3d v;
   for (std::size_t i = 0; i < 3; ++i) {
     v[static_cast<Eigen::Index>(i)] =
-        Number(n.Index(i), min, std::numeric_limits<double>::infinity(), min_exclusive);
+        Range(n.Index(i), min, std::numeric_limits<double>::infinity(), min_exclusive);
   }
   return v;
 }
 
-void ExpectSequence(const Node& n) {
-  if (!n.node.IsSequence()) Fail(n, "expected a list");
-}
-
 YAML::Node LoadText(const std::string& text, const std::string& source) {
-  try {
-    return YAML::Load(text);
-  } catch (const YAML::Exception& e) {
-    throw ConfigError(source + ": invalid YAML: " + e.what());
-  }
-}
-
-std::string ReadFile(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw ConfigError(path + ": cannot open the file");
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
+  return config::yaml::LoadDocument(text, source).node;
 }
 
 // ------------------------------------------------------------------------------- plant.yaml
@@ -164,8 +69,8 @@ void ParseSolver(const Node& n, plant_sim::PlantConfig& sim) {
   if (n.Has("iterations")) {
     sim.quickstep_iterations = static_cast<int>(Integer(n.Key("iterations"), 1, 10000));
   }
-  if (n.Has("erp")) sim.erp = Number(n.Key("erp"), 0.0, 1.0);
-  if (n.Has("cfm")) sim.cfm = Number(n.Key("cfm"), 0.0, 1.0);
+  if (n.Has("erp")) sim.erp = Range(n.Key("erp"), 0.0, 1.0);
+  if (n.Has("cfm")) sim.cfm = Range(n.Key("cfm"), 0.0, 1.0);
 }
 
 plant_sim::WorldObject ParseWorldObject(const Node& n, std::set<std::string>& names) {
@@ -190,13 +95,13 @@ plant_sim::WorldObject ParseWorldObject(const Node& n, std::set<std::string>& na
     forbid("length_m");
   } else if (kind == "sphere") {
     o.shape = plant_sim::ShapeKind::kSphere;
-    o.radius_m = Number(require("radius_m"), 0.0, 1e3, true);
+    o.radius_m = Range(require("radius_m"), 0.0, 1e3, true);
     forbid("size_m");
     forbid("length_m");
   } else if (kind == "capsule") {
     o.shape = plant_sim::ShapeKind::kCapsule;
-    o.radius_m = Number(require("radius_m"), 0.0, 1e3, true);
-    o.length_m = Number(require("length_m"), 0.0, 1e3);
+    o.radius_m = Range(require("radius_m"), 0.0, 1e3, true);
+    o.length_m = Range(require("length_m"), 0.0, 1e3);
     forbid("size_m");
   } else {
     Fail(shape, "expected box, sphere or capsule");
@@ -241,7 +146,7 @@ void ParsePlant(const Node& root, PlantProcessConfig& c) {
                    "decoupled_joints"});
   plant_sim::PlantConfig& sim = c.sim;
   if (root.Has("robot_name")) c.robot_name = String(root.Key("robot_name"));
-  if (root.Has("time_step_s")) sim.time_step_s = Number(root.Key("time_step_s"), 1e-5, 0.01);
+  if (root.Has("time_step_s")) sim.time_step_s = Range(root.Key("time_step_s"), 1e-5, 0.01);
   if (root.Has("solver")) ParseSolver(root.Key("solver"), sim);
   if (root.Has("gravity_m_per_s2")) sim.gravity_W = Vector3(root.Key("gravity_m_per_s2"));
   if (root.Has("seed")) {
@@ -251,7 +156,7 @@ void ParsePlant(const Node& root, PlantProcessConfig& c) {
   if (root.Has("contacts")) {
     const Node n = root.Key("contacts");
     ExpectMap(n, {"mu", "max_per_pair", "self_collision"});
-    if (n.Has("mu")) sim.contact_mu = Number(n.Key("mu"), 0.0, 1e3);
+    if (n.Has("mu")) sim.contact_mu = Range(n.Key("mu"), 0.0, 1e3);
     if (n.Has("max_per_pair")) {
       sim.max_contacts_per_pair = static_cast<int>(Integer(n.Key("max_per_pair"), 1, 64));
     }
@@ -273,7 +178,7 @@ void ParsePlant(const Node& root, PlantProcessConfig& c) {
       if (!n.node.IsMap()) Fail(n, "expected a map joint name → position (rad or m)");
       for (const auto& kv : n.node) {
         const std::string joint = kv.first.as<std::string>();
-        sim.initial_positions.emplace_back(joint, Number(n.Key(joint)));
+        sim.initial_positions.emplace_back(joint, Range(n.Key(joint)));
       }
     }
   }
@@ -281,20 +186,20 @@ void ParsePlant(const Node& root, PlantProcessConfig& c) {
     const Node n = root.Key("brake");
     ExpectMap(n, {"torque_fraction"});
     if (n.Has("torque_fraction")) {
-      sim.brake_torque_fraction = Number(n.Key("torque_fraction"), 0.0, 1.0, true);
+      sim.brake_torque_fraction = Range(n.Key("torque_fraction"), 0.0, 1.0, true);
     }
   }
   double servo_gain = 40.0;
   if (root.Has("position_servo_gain_per_s")) {
-    servo_gain = Number(root.Key("position_servo_gain_per_s"), 0.0, 1e4, true);
+    servo_gain = Range(root.Key("position_servo_gain_per_s"), 0.0, 1e4, true);
   }
   for (auto& p : sim.position_joints) p.servo_gain_per_s = servo_gain;
   if (root.Has("coupling")) {
     const Node n = root.Key("coupling");
     ExpectMap(n, {"gain_per_s", "max_torque_nm"});
-    if (n.Has("gain_per_s")) sim.coupling_gain_per_s = Number(n.Key("gain_per_s"), 0.0, 1e4);
+    if (n.Has("gain_per_s")) sim.coupling_gain_per_s = Range(n.Key("gain_per_s"), 0.0, 1e4);
     if (n.Has("max_torque_nm")) {
-      sim.coupling_max_torque_nm = Number(n.Key("max_torque_nm"), 0.0, 1e9, true);
+      sim.coupling_max_torque_nm = Range(n.Key("max_torque_nm"), 0.0, 1e9, true);
     }
   }
   if (root.Has("wheel_modules")) {
@@ -304,25 +209,25 @@ void ParsePlant(const Node& root, PlantProcessConfig& c) {
     for (auto& m : sim.wheel_modules) {
       if (n.Has("steering_rate_limit_rad_per_s")) {
         m.steering_rate_limit_rad_per_s =
-            Number(n.Key("steering_rate_limit_rad_per_s"), 0.0, 1e3, true);
+            Range(n.Key("steering_rate_limit_rad_per_s"), 0.0, 1e3, true);
       }
       if (n.Has("wheel_speed_limit_m_per_s")) {
-        m.wheel_speed_limit_m_per_s = Number(n.Key("wheel_speed_limit_m_per_s"), 0.0, 1e3, true);
+        m.wheel_speed_limit_m_per_s = Range(n.Key("wheel_speed_limit_m_per_s"), 0.0, 1e3, true);
       }
       if (n.Has("steering_gain_per_s")) {
-        m.steering_gain_per_s = Number(n.Key("steering_gain_per_s"), 0.0, 1e4, true);
+        m.steering_gain_per_s = Range(n.Key("steering_gain_per_s"), 0.0, 1e4, true);
       }
       if (n.Has("steering_hysteresis_rad")) {
-        m.steering_hysteresis_rad = Number(n.Key("steering_hysteresis_rad"), 0.0, 3.2);
+        m.steering_hysteresis_rad = Range(n.Key("steering_hysteresis_rad"), 0.0, 3.2);
       }
     }
   }
-  if (root.Has("tof_range_m")) c.tof_range_m = Number(root.Key("tof_range_m"), 0.0, 100.0);
+  if (root.Has("tof_range_m")) c.tof_range_m = Range(root.Key("tof_range_m"), 0.0, 100.0);
   if (root.Has("realtime")) {
     const Node n = root.Key("realtime");
     ExpectMap(n, {"command_max_age_s"});
     if (n.Has("command_max_age_s")) {
-      c.command_max_age_s = Number(n.Key("command_max_age_s"), 0.0, 10.0, true);
+      c.command_max_age_s = Range(n.Key("command_max_age_s"), 0.0, 10.0, true);
     }
   }
   if (root.Has("lockstep")) {
@@ -366,17 +271,17 @@ void ParsePlant(const Node& root, PlantProcessConfig& c) {
     const Node n = root.Key("log");
     ExpectMap(n, {"invalid_command_period_s"});
     if (n.Has("invalid_command_period_s")) {
-      c.invalid_command_log_period_s = Number(n.Key("invalid_command_period_s"), 0.0, 3600.0);
+      c.invalid_command_log_period_s = Range(n.Key("invalid_command_period_s"), 0.0, 3600.0);
     }
   }
   if (root.Has("default_effort_limit")) {
-    sim.default_effort_limit = Number(root.Key("default_effort_limit"), 0.0, 1e6, true);
+    sim.default_effort_limit = Range(root.Key("default_effort_limit"), 0.0, 1e6, true);
   }
   if (root.Has("min_body_mass_kg")) {
-    sim.min_body_mass_kg = Number(root.Key("min_body_mass_kg"), 0.0, 1e3, true);
+    sim.min_body_mass_kg = Range(root.Key("min_body_mass_kg"), 0.0, 1e3, true);
   }
   if (root.Has("fallback_capsule_radius_m")) {
-    sim.fallback_capsule_radius_m = Number(root.Key("fallback_capsule_radius_m"), 0.0, 1.0, true);
+    sim.fallback_capsule_radius_m = Range(root.Key("fallback_capsule_radius_m"), 0.0, 1.0, true);
   }
 }
 
@@ -394,13 +299,13 @@ void ParseModel(const Node& root, PlantProcessConfig& c) {
       ExpectMap(n, {"joint", "offset", "terms"});
       plant_sim::Coupling coupling;
       coupling.joint = String(n.Key("joint"));
-      if (n.Has("offset")) coupling.offset = Number(n.Key("offset"));
+      if (n.Has("offset")) coupling.offset = Range(n.Key("offset"));
       const Node terms = n.Key("terms");
       ExpectSequence(terms);
       for (std::size_t t = 0; t < terms.node.size(); ++t) {
         const Node term = terms.Index(t);
         ExpectMap(term, {"source", "multiplier"});
-        coupling.terms.emplace_back(String(term.Key("source")), Number(term.Key("multiplier")));
+        coupling.terms.emplace_back(String(term.Key("source")), Range(term.Key("multiplier")));
       }
       sim.couplings.push_back(coupling);
     }
@@ -427,8 +332,8 @@ void ParseModel(const Node& root, PlantProcessConfig& c) {
       m.wheel_joint = String(n.Key("wheel_joint"));
       const Node xy = n.Key("nominal_xy");
       if (!xy.node.IsSequence() || xy.node.size() != 2) Fail(xy, "expected a list of 2 numbers");
-      m.nominal_contact_xy_m = {Number(xy.Index(0)), Number(xy.Index(1))};
-      m.wheel_radius_m = Number(n.Key("wheel_radius"), 0.0, 10.0, true);
+      m.nominal_contact_xy_m = {Range(xy.Index(0)), Range(xy.Index(1))};
+      m.wheel_radius_m = Range(n.Key("wheel_radius"), 0.0, 10.0, true);
       sim.wheel_modules.push_back(m);
     }
   }

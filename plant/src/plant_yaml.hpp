@@ -9,15 +9,13 @@
 #include <string>
 #include <vector>
 
+#include "rwbc/config/config_error.hpp"
 #include "rwbc/plant_sim/plant_config.hpp"
 
 namespace rwbc::plant {
 
-/// Thrown for unreadable, malformed or invalid configuration; the message says where and why.
-class ConfigError : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
+/// Thrown for unreadable, malformed or invalid configuration (the one configuration error type).
+using ConfigError = config::ConfigError;
 
 /// Everything the plant process reads from its YAML files.
 struct PlantProcessConfig {

@@ -1,70 +1,31 @@
 #include "rwbc/service/config.hpp"
 
-#include <yaml-cpp/yaml.h>
-
 #include <cmath>
 #include <filesystem>
 #include <fstream>
-#include <set>
+#include <initializer_list>
 #include <sstream>
+#include <string_view>
 
+#include "rwbc/config/yaml_node.hpp"
 #include "rwbc/dds/topic_name.hpp"
 
 namespace rwbc::service {
 namespace {
 
-/// A node with the file and the key path from the document root, for error messages.
-struct Node {
-  YAML::Node node;
-  const std::string* file{nullptr};
-  std::string path;
+using config::yaml::Fail;
+using config::yaml::Node;
 
-  [[nodiscard]] Node Key(const std::string& key) const {
-    return {node[key], file, path.empty() ? key : path + "." + key};
-  }
-  [[nodiscard]] bool Has(const std::string& key) const { return node.IsMap() && node[key]; }
-};
-
-std::string Show(const YAML::Node& node) {
-  if (!node.IsDefined() || node.IsNull()) return "null";
-  if (node.IsScalar()) return node.Scalar();
-  YAML::Emitter out;
-  out.SetSeqFormat(YAML::Flow);
-  out.SetMapFormat(YAML::Flow);
-  out << node;
-  return out.c_str();
+void RejectUnknownKeys(const Node& n, std::initializer_list<std::string_view> known) {
+  config::yaml::ExpectMap(n, known);
 }
 
-[[noreturn]] void Fail(const Node& n, const std::string& expected) {
-  throw ServiceConfigError(*n.file + ": " + (n.path.empty() ? "<document>" : n.path) + " = " +
-                           Show(n.node) + ": " + expected);
-}
-
-void RejectUnknownKeys(const Node& n, const std::set<std::string>& known) {
-  if (!n.node.IsMap()) Fail(n, "expected a map");
-  for (const auto& entry : n.node) {
-    const std::string key = entry.first.as<std::string>();
-    if (known.count(key) == 0) {
-      std::string list;
-      for (const std::string& k : known) list += (list.empty() ? "" : ", ") + k;
-      Fail(n.Key(key), "unknown key (expected one of: " + list + ")");
-    }
-  }
-}
-
-double Number(const Node& n) {
-  double value = 0.0;
-  if (!n.node.IsScalar() || !YAML::convert<double>::decode(n.node, value) ||
-      !std::isfinite(value)) {
-    Fail(n, "expected a finite number");
-  }
-  return value;
-}
+double Finite(const Node& n) { return config::yaml::Number(n, "expected a finite number"); }
 
 /// \return \p n as an integer in [lo, hi]; else fails with "expected an integer in [lo, hi]"
 /// and \p note.
 int IntegerIn(const Node& n, int lo, int hi, const std::string& note = "") {
-  const double value = Number(n);
+  const double value = Finite(n);
   if (value < lo || value > hi || value != std::floor(value)) {
     Fail(n,
          "expected an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]" + note);
@@ -75,7 +36,7 @@ int IntegerIn(const Node& n, int lo, int hi, const std::string& note = "") {
 void ReadPositive(const Node& parent, const std::string& key, double& value) {
   if (!parent.Has(key)) return;
   const Node n = parent.Key(key);
-  const double v = Number(n);
+  const double v = Finite(n);
   if (!(v > 0.0)) Fail(n, "expected a number > 0");
   value = v;
 }
@@ -85,7 +46,7 @@ void ReadInRange(const Node& parent, const std::string& key, double lo, double h
                  const std::string& note, double& value) {
   if (!parent.Has(key)) return;
   const Node n = parent.Key(key);
-  const double v = Number(n);
+  const double v = Finite(n);
   if (!(v >= lo && v <= hi)) {
     std::ostringstream s;
     s << "expected a number in [" << lo << ", " << hi << "]" << note;
@@ -97,7 +58,7 @@ void ReadInRange(const Node& parent, const std::string& key, double lo, double h
 void ReadNonNegative(const Node& parent, const std::string& key, double& value) {
   if (!parent.Has(key)) return;
   const Node n = parent.Key(key);
-  const double v = Number(n);
+  const double v = Finite(n);
   if (v < 0.0) Fail(n, "expected a number >= 0");
   value = v;
 }
@@ -105,10 +66,7 @@ void ReadNonNegative(const Node& parent, const std::string& key, double& value) 
 void ReadBool(const Node& parent, const std::string& key, bool& value) {
   if (!parent.Has(key)) return;
   const Node n = parent.Key(key);
-  bool v = false;
-  if (!n.node.IsScalar() || !YAML::convert<bool>::decode(n.node, v))
-    Fail(n, "expected true or false");
-  value = v;
+  value = config::yaml::Bool(n);
 }
 
 void ReadString(const Node& parent, const std::string& key, std::string& value) {
@@ -135,14 +93,9 @@ std::string ReadPath(const Node& parent, const std::string& key,
   return p.lexically_normal().string();
 }
 
-YAML::Node LoadYaml(const std::string& path) {
-  try {
-    return YAML::LoadFile(path);
-  } catch (const YAML::BadFile&) {
-    throw ServiceConfigError(path + ": cannot open the file");
-  } catch (const YAML::Exception& e) {
-    throw ServiceConfigError(path + ": malformed YAML: " + e.what());
-  }
+Node LoadYaml(const std::string& path) {
+  Node root = config::yaml::LoadDocument(config::yaml::ReadFile(path), path);
+  return root;
 }
 
 void CollectParameters(const Node& n, core::ParameterSet& set) {
@@ -153,7 +106,7 @@ void CollectParameters(const Node& n, core::ParameterSet& set) {
     return;
   }
   if (n.path.empty()) Fail(n, "expected a map of parameter sections");
-  const double value = Number(n);
+  const double value = Finite(n);
   if (!core::FindParameter(n.path)) {
     Fail(n, "unknown parameter '" + n.path + "' (see rwbc/core/params.hpp for the names)");
   }
@@ -165,7 +118,8 @@ void CollectParameters(const Node& n, core::ParameterSet& set) {
 ServiceConfig LoadServiceConfig(const std::string& path) {
   ServiceConfig config;
   config.source = path;
-  const Node root{LoadYaml(path), &path, ""};
+  Node root = LoadYaml(path);
+  root.file = &path;
   RejectUnknownKeys(
       root, {"robot_namespace", "domain", "urdf", "model", "collision", "controller", "rates",
              "watchdog", "goals", "ramps", "gaze", "obstacles", "hierarchy", "control_thread"});
@@ -256,7 +210,7 @@ ServiceConfig LoadServiceConfig(const std::string& path) {
       if (!n.node.IsSequence() || n.node.size() != 3) Fail(n, "expected [x, y, z]");
       for (std::size_t i = 0; i < 3; ++i) {
         v(static_cast<Eigen::Index>(i)) =
-            Number(Node{n.node[i], n.file, n.path + "[" + std::to_string(i) + "]"});
+            Finite(Node{n.node[i], n.file, n.path + "[" + std::to_string(i) + "]"});
       }
     };
     read_vector("eye_m", gaze.eye_F);
@@ -300,15 +254,10 @@ ServiceConfig LoadServiceConfig(const std::string& path) {
 
 core::ParameterSet ParseControllerParameters(const std::string& yaml_text,
                                              const std::string& source) {
-  YAML::Node doc;
-  try {
-    doc = YAML::Load(yaml_text);
-  } catch (const YAML::Exception& e) {
-    throw ServiceConfigError(source + ": malformed YAML: " + e.what());
-  }
+  Node root = config::yaml::LoadDocument(yaml_text, source);
+  root.file = &source;
   core::ParameterSet set = core::ParameterSet::Defaults();
-  const Node root{doc, &source, ""};
-  if (!doc.IsMap()) Fail(root, "expected a map of parameter sections");
+  if (!root.node.IsMap()) Fail(root, "expected a map of parameter sections");
   CollectParameters(root, set);
   if (const auto error = core::Validate(set)) {
     throw ServiceConfigError(source + ": " + error->field + ": " + error->reason);
@@ -317,11 +266,7 @@ core::ParameterSet ParseControllerParameters(const std::string& yaml_text,
 }
 
 core::ParameterSet LoadControllerParameters(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw ServiceConfigError(path + ": cannot open the file");
-  std::stringstream text;
-  text << in.rdbuf();
-  return ParseControllerParameters(text.str(), path);
+  return ParseControllerParameters(config::yaml::ReadFile(path), path);
 }
 
 }  // namespace rwbc::service

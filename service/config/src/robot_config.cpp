@@ -1,7 +1,5 @@
 #include "rwbc/config/robot_config.hpp"
 
-#include <yaml-cpp/yaml.h>
-
 #include <cmath>
 #include <fstream>
 #include <initializer_list>
@@ -12,114 +10,23 @@
 #include <string_view>
 #include <utility>
 
+#include "rwbc/config/yaml_node.hpp"
+
 namespace rwbc::config {
 namespace {
 
 // ----------------------------------------------------------------------------- YAML helpers
 
-/// A node together with where it sits: the file and the key path from the document root.
-struct Node {
-  YAML::Node node;
-  const std::string* file{nullptr};
-  std::string path;
-
-  [[nodiscard]] Node Key(const std::string& key) const {
-    return {node[key], file, path.empty() ? key : path + "." + key};
-  }
-  [[nodiscard]] Node Index(std::size_t i) const {
-    return {node[i], file, path + "[" + std::to_string(i) + "]"};
-  }
-  [[nodiscard]] bool Has(const std::string& key) const { return node.IsMap() && node[key]; }
-};
-
-bool IsNumber(const YAML::Node& node) {
-  if (!node.IsScalar()) {
-    return false;
-  }
-  double value = 0.0;
-  return YAML::convert<double>::decode(node, value);
-}
-
-/// The value as it reads in the file: numbers bare, strings quoted, collections in flow style.
-std::string Show(const YAML::Node& node) {
-  if (!node.IsDefined() || node.IsNull()) {
-    return "null";
-  }
-  if (node.IsScalar()) {
-    return IsNumber(node) ? node.Scalar() : "\"" + node.Scalar() + "\"";
-  }
-  YAML::Emitter out;
-  out.SetSeqFormat(YAML::Flow);
-  out.SetMapFormat(YAML::Flow);
-  out << node;
-  return out.c_str();
-}
-
-[[noreturn]] void Fail(const Node& n, const std::string& expected) {
-  std::ostringstream out;
-  out << *n.file << ": " << (n.path.empty() ? "<document>" : n.path) << " = " << Show(n.node)
-      << ": " << expected;
-  if (n.node.IsDefined() && n.node.Mark().line >= 0) {
-    out << " (line " << n.node.Mark().line + 1 << ")";
-  }
-  throw ConfigError(out.str());
-}
-
-[[noreturn]] void FailAt(const Node& n, const std::string& problem) {
-  std::ostringstream out;
-  out << *n.file << ": " << (n.path.empty() ? "<document>" : n.path) << ": " << problem;
-  if (n.node.IsDefined() && n.node.Mark().line >= 0) {
-    out << " (line " << n.node.Mark().line + 1 << ")";
-  }
-  throw ConfigError(out.str());
-}
-
-void ExpectMap(const Node& n, std::initializer_list<std::string_view> allowed) {
-  if (!n.node.IsMap()) {
-    Fail(n, "expected a map");
-  }
-  for (const auto& kv : n.node) {
-    const std::string key = kv.first.as<std::string>();
-    bool known = false;
-    std::string list;
-    for (const std::string_view a : allowed) {
-      known = known || key == a;
-      list += (list.empty() ? "" : ", ") + std::string(a);
-    }
-    if (!known) {
-      FailAt(n, "unknown key \"" + key + "\" (expected one of: " + list + ")");
-    }
-  }
-}
-
-Node Required(const Node& n, const std::string& key) {
-  if (!n.Has(key)) {
-    FailAt(n, "missing key \"" + key + "\"");
-  }
-  return n.Key(key);
-}
-
-void ExpectSequence(const Node& n) {
-  if (!n.node.IsSequence()) {
-    Fail(n, "expected a sequence");
-  }
-}
-
-double Number(const Node& n, const std::string& expected = "expected a number") {
-  double value = 0.0;
-  if (!n.node.IsScalar() || !YAML::convert<double>::decode(n.node, value) ||
-      !std::isfinite(value)) {
-    Fail(n, expected);
-  }
-  return value;
-}
-
-std::string String(const Node& n) {
-  if (!n.node.IsScalar() || n.node.Scalar().empty()) {
-    Fail(n, "expected a non-empty string");
-  }
-  return n.node.Scalar();
-}
+using yaml::ExpectMap;
+using yaml::ExpectSequence;
+using yaml::Fail;
+using yaml::FailAt;
+using yaml::LoadDocument;
+using yaml::Node;
+using yaml::Number;
+using yaml::ReadFile;
+using yaml::Required;
+using yaml::String;
 
 Eigen::Vector3d Vector3(const Node& n) {
   if (!n.node.IsSequence() || n.node.size() != 3) {
@@ -130,27 +37,6 @@ Eigen::Vector3d Vector3(const Node& n) {
     v[static_cast<Eigen::Index>(i)] = Number(n.Index(i));
   }
   return v;
-}
-
-Node LoadDocument(const std::string& text, const std::string& file) {
-  try {
-    return {YAML::Load(text), nullptr, ""};
-  } catch (const YAML::Exception& e) {
-    std::ostringstream out;
-    out << file << ": YAML syntax error at line " << e.mark.line + 1 << ", column "
-        << e.mark.column + 1 << ": " << e.msg;
-    throw ConfigError(out.str());
-  }
-}
-
-std::string ReadFile(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) {
-    throw ConfigError(path + ": cannot open file");
-  }
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
 }
 
 // ----------------------------------------------------------------------------- model.yaml
@@ -259,7 +145,8 @@ ModelYaml ParseModelYaml(const std::string& path) {
       arm.name = kv.first.as<std::string>();
       const Node list = map.Key(arm.name);
       ExpectSequence(list);
-      for (std::size_t i = 0; i < list.node.size(); ++i) arm.joints.push_back(String(list.Index(i)));
+      for (std::size_t i = 0; i < list.node.size(); ++i)
+        arm.joints.push_back(String(list.Index(i)));
       d.arm_joints.push_back(std::move(arm));
     }
   }

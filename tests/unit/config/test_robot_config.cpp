@@ -211,7 +211,7 @@ TEST(CollisionYaml, EmptyHull) {
 
 TEST(CollisionYaml, UnknownKey) {
   const std::string e = CollisionError("unknown_key.yaml");
-  EXPECT_NE(e.find("hulls[0]: unknown key \"colour\""), std::string::npos) << e;
+  EXPECT_NE(e.find("hulls[0].colour: unknown key (expected one of:"), std::string::npos) << e;
 }
 
 TEST(CollisionYaml, WrongType) {

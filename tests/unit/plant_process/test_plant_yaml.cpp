@@ -60,7 +60,7 @@ TEST(PlantYaml, ErrorsNameFileKeyValueAndExpectation) {
   EXPECT_EQ(ErrorOf("time_step_s: 0.5\n"),
             "plant.yaml: time_step_s = 0.5: expected a number >= 1e-05 and <= 0.01 (line 1)");
   EXPECT_EQ(ErrorOf("floor: maybe\n"),
-            "plant.yaml: floor = maybe: expected true or false (line 1)");
+            "plant.yaml: floor = \"maybe\": expected true or false (line 1)");
   EXPECT_EQ(ErrorOf("realtime: {command_max_age_s: 0}\n"),
             "plant.yaml: realtime.command_max_age_s = 0: expected a number > 0 and <= 10 (line 1)");
   EXPECT_NE(ErrorOf("world_objects:\n  - {name: c, shape: capsule, radius_m: 0.1, position_m: "

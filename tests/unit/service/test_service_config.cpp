@@ -157,7 +157,8 @@ TEST(ServiceConfig, ControlThreadPriority) {
     TempServiceYaml y("control_thread: {priority: 99}\n");
     EXPECT_EQ(LoadServiceConfig(y.path()).control_thread_priority, 99);
   }
-  for (const char* bad : {"100", "-1", "12.5", "high"}) {
+  // Values as they read in the file: numbers bare, strings quoted.
+  for (const char* bad : {"100", "-1", "12.5", "\"high\""}) {
     TempServiceYaml y(std::string("control_thread: {priority: ") + bad + "}\n");
     const std::string e = ErrorOf([&] { LoadServiceConfig(y.path()); });
     EXPECT_NE(e.find(std::string("control_thread.priority = ") + bad), std::string::npos) << e;
@@ -175,7 +176,8 @@ TEST(ServiceConfig, MissingRobotFileIsNamed) {
   std::ofstream(path) << "urdf: nowhere.urdf\n";
   const std::string e = ErrorOf([&] { LoadServiceConfig(path); });
   std::filesystem::remove(path);
-  EXPECT_NE(e.find("urdf = nowhere.urdf"), std::string::npos) << e;
+  EXPECT_NE(e.find("urdf = \"nowhere.urdf\""), std::string::npos) << e;
+  EXPECT_NE(e.find("(line 1)"), std::string::npos) << e;
   EXPECT_NE(e.find("no such file"), std::string::npos) << e;
 }
 
@@ -201,7 +203,7 @@ TEST(ControllerParameters, UnknownNameOutOfRangeAndNonNumberAreErrors) {
   e = ErrorOf([] { ParseControllerParameters("posture: {stiffness: soft}\n", "c.yaml"); });
   EXPECT_NE(e.find("expected a finite number"), std::string::npos) << e;
   e = ErrorOf([] { ParseControllerParameters("posture: [1, 2\n", "c.yaml"); });
-  EXPECT_NE(e.find("malformed YAML"), std::string::npos) << e;
+  EXPECT_NE(e.find("c.yaml: YAML syntax error at line 2"), std::string::npos) << e;
 }
 
 }  // namespace

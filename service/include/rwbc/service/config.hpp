@@ -12,16 +12,15 @@
 #include <stdexcept>
 #include <string>
 
+#include "rwbc/config/config_error.hpp"
 #include "rwbc/core/params.hpp"
 #include "rwbc/core/projection.hpp"
 
 namespace rwbc::service {
 
-/// Thrown for unreadable, malformed or invalid service configuration.
-class ServiceConfigError : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
+/// Thrown for unreadable, malformed or invalid service configuration (the one configuration
+/// error type, rwbc/config/config_error.hpp).
+using ServiceConfigError = config::ConfigError;
 
 /// Limits a goal must respect to be accepted.
 struct GoalLimits {

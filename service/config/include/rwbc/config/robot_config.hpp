@@ -12,17 +12,12 @@
 #include <string>
 #include <vector>
 
+#include "rwbc/config/config_error.hpp"
 #include "rwbc/core/collision_model.hpp"
 #include "rwbc/core/controller.hpp"
 #include "rwbc/core/model.hpp"
 
 namespace rwbc::config {
-
-/// Thrown for unreadable, malformed or invalid configuration; the message says where and why.
-class ConfigError : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
 
 /// A named TCP (Cartesian impedance end point) and the model frame it is.
 struct TcpFrameConfig {
@@ -55,8 +50,8 @@ struct RobotDescriptionConfig {
   std::vector<WheelModuleConfig> base_wheels;           ///< in file order
   /// Virtual planar base joints x, y, θ; all "" = a fixed base.
   std::array<std::string, 3> base_joints{};
-  std::vector<ArmJointsConfig> arm_joints;        ///< in file order
-  std::vector<std::string> hand_joint_prefixes;   ///< finger joints (their own posture stiffness)
+  std::vector<ArmJointsConfig> arm_joints;       ///< in file order
+  std::vector<std::string> hand_joint_prefixes;  ///< finger joints (their own posture stiffness)
   std::vector<core::LinearLimitConfig> linear_limits;  ///< row limits beyond the URDF's
 };
 
