@@ -9,6 +9,7 @@
 #include <sstream>
 #include <string_view>
 
+#include "rwbc/config/robot_config.hpp"
 #include "rwbc/config/yaml_node.hpp"
 
 namespace rwbc::plant {
@@ -288,54 +289,35 @@ void ParsePlant(const Node& root, PlantProcessConfig& c) {
 // ------------------------------------------------------------------------------- model.yaml
 
 // Only the keys the plant uses; the rest of model.yaml belongs to the controller.
-void ParseModel(const Node& root, PlantProcessConfig& c) {
-  if (!root.node.IsMap()) Fail(root, "expected a map");
+// model.yaml through the one parser of both processes (rwbc::config); the plant takes the
+// couplings, the position-controlled joints and the wheel modules.
+void ApplyModel(const config::ModelYaml& model, const std::string& source, PlantProcessConfig& c) {
   plant_sim::PlantConfig& sim = c.sim;
-  if (root.Has("couplings")) {
-    const Node list = root.Key("couplings");
-    ExpectSequence(list);
-    for (std::size_t i = 0; i < list.node.size(); ++i) {
-      const Node n = list.Index(i);
-      ExpectMap(n, {"joint", "offset", "terms"});
-      plant_sim::Coupling coupling;
-      coupling.joint = String(n.Key("joint"));
-      if (n.Has("offset")) coupling.offset = Range(n.Key("offset"));
-      const Node terms = n.Key("terms");
-      ExpectSequence(terms);
-      for (std::size_t t = 0; t < terms.node.size(); ++t) {
-        const Node term = terms.Index(t);
-        ExpectMap(term, {"source", "multiplier"});
-        coupling.terms.emplace_back(String(term.Key("source")), Range(term.Key("multiplier")));
-      }
-      sim.couplings.push_back(coupling);
-    }
+  for (const core::JointCoupling& jc : model.couplings) {
+    plant_sim::Coupling coupling;
+    coupling.joint = jc.joint;
+    coupling.offset = jc.offset;
+    for (const core::CouplingTerm& t : jc.terms)
+      coupling.terms.emplace_back(t.source, t.multiplier);
+    sim.couplings.push_back(coupling);
   }
-  if (root.Has("position_controlled_joints")) {
-    const Node list = root.Key("position_controlled_joints");
-    ExpectSequence(list);
-    for (std::size_t i = 0; i < list.node.size(); ++i) {
-      sim.position_joints.push_back({String(list.Index(i)), 40.0});
-    }
+  for (const std::string& joint : model.description.position_controlled_joints) {
+    sim.position_joints.push_back({joint, 40.0});
   }
-  if (root.Has("base_wheels")) {
-    const Node list = root.Key("base_wheels");
-    ExpectSequence(list);
-    if (list.node.size() > 8) Fail(list, "expected at most 8 wheel modules (MAX_WHEELS)");
-    for (std::size_t i = 0; i < list.node.size(); ++i) {
-      const Node n = list.Index(i);
-      ExpectMap(n,
-                {"name", "leg_joint", "steer_joint", "wheel_joint", "nominal_xy", "wheel_radius"});
-      plant_sim::WheelModule m;
-      c.wheel_module_names.push_back(String(n.Key("name")));
-      m.leg_joint = String(n.Key("leg_joint"));
-      m.steer_joint = String(n.Key("steer_joint"));
-      m.wheel_joint = String(n.Key("wheel_joint"));
-      const Node xy = n.Key("nominal_xy");
-      if (!xy.node.IsSequence() || xy.node.size() != 2) Fail(xy, "expected a list of 2 numbers");
-      m.nominal_contact_xy_m = {Range(xy.Index(0)), Range(xy.Index(1))};
-      m.wheel_radius_m = Range(n.Key("wheel_radius"), 0.0, 10.0, true);
-      sim.wheel_modules.push_back(m);
-    }
+  const auto& wheels = model.description.base_wheels;
+  if (wheels.size() > 8) {
+    throw ConfigError(source + ": base_wheels: " + std::to_string(wheels.size()) +
+                      " modules, expected at most 8 (MAX_WHEELS)");
+  }
+  for (const config::WheelModuleConfig& w : wheels) {
+    plant_sim::WheelModule m;
+    c.wheel_module_names.push_back(w.name);
+    m.leg_joint = w.leg_joint;
+    m.steer_joint = w.steer_joint;
+    m.wheel_joint = w.wheel_joint;
+    m.nominal_contact_xy_m = {w.nominal_xy_B.x(), w.nominal_xy_B.y()};
+    m.wheel_radius_m = w.wheel_radius;
+    sim.wheel_modules.push_back(m);
   }
 }
 
@@ -347,7 +329,7 @@ PlantProcessConfig ParsePlantProcessConfig(const std::string& plant_yaml,
                                            const std::string& model_source) {
   PlantProcessConfig c;
   // model.yaml first: plant.yaml's servo and wheel settings apply to what it declares.
-  ParseModel({LoadText(model_yaml, model_source), &model_source, ""}, c);
+  ApplyModel(config::ParseModelYaml(model_yaml, model_source), model_source, c);
   ParsePlant({LoadText(plant_yaml, plant_source), &plant_source, ""}, c);
   return c;
 }

@@ -41,16 +41,71 @@ Eigen::Vector3d Vector3(const Node& n) {
 
 // ----------------------------------------------------------------------------- model.yaml
 
-struct ModelYaml {
-  std::vector<core::JointCoupling> couplings;
-  std::vector<core::LockedJoint> locked;
-  RobotDescriptionConfig description;
-};
+// ----------------------------------------------------------------------------- collision.yaml
 
-ModelYaml ParseModelYaml(const std::string& path) {
-  const std::string text = ReadFile(path);
-  Node root = LoadDocument(text, path);
-  root.file = &path;
+core::CollisionHull::Shape ParseShape(const Node& n) {
+  const std::string s = n.node.IsScalar() ? n.node.Scalar() : "";
+  if (s == "point") {
+    return core::CollisionHull::Shape::kPoint;
+  }
+  if (s == "segment") {
+    return core::CollisionHull::Shape::kSegment;
+  }
+  if (s == "points") {
+    return core::CollisionHull::Shape::kConvex;
+  }
+  Fail(n, "expected one of point, segment, points");
+}
+
+core::CollisionHull ParseHull(const Node& h, const core::Model& model) {
+  ExpectMap(h, {"name", "link", "shape", "point", "points", "radius"});
+  core::CollisionHull hull;
+  hull.name = String(Required(h, "name"));
+  const Node link = Required(h, "link");
+  hull.link = String(link);
+  const auto frame = model.FindFrame(hull.link);
+  if (!frame) {
+    Fail(link, "unknown link (not a link of robot \"" + model.robot_name() + "\")");
+  }
+  hull.frame = *frame;
+  const Node shape = Required(h, "shape");
+  hull.shape = ParseShape(shape);
+  const Node radius = Required(h, "radius");
+  hull.radius = Number(radius, "expected a number >= 0");
+  if (hull.radius < 0.0) {
+    Fail(radius, "expected a number >= 0");
+  }
+  if (hull.shape == core::CollisionHull::Shape::kPoint) {
+    if (h.Has("points")) {
+      FailAt(h, "shape point takes key \"point: [x, y, z]\", not \"points\"");
+    }
+    hull.points_F.push_back(Vector3(Required(h, "point")));
+    return hull;
+  }
+  if (h.Has("point")) {
+    FailAt(h, "shape " + shape.node.Scalar() + " takes key \"points\", not \"point\"");
+  }
+  const Node points = Required(h, "points");
+  if (!points.node.IsSequence()) {
+    Fail(points, "expected a sequence of points [x, y, z]");
+  }
+  if (points.node.size() == 0) {
+    Fail(points, "expected at least one point (an empty hull)");
+  }
+  if (hull.shape == core::CollisionHull::Shape::kSegment && points.node.size() != 2) {
+    Fail(points, "expected exactly 2 points for a segment");
+  }
+  for (std::size_t k = 0; k < points.node.size(); ++k) {
+    hull.points_F.push_back(Vector3(points.Index(k)));
+  }
+  return hull;
+}
+
+}  // namespace
+
+ModelYaml ParseModelYaml(const std::string& text, const std::string& source) {
+  Node root = LoadDocument(text, source);
+  root.file = &source;
   ExpectMap(root, {"couplings", "controller_locked_joints", "position_controlled_joints",
                    "tcp_frames", "torso_frame", "base_wheels", "base_joints", "arm_joints",
                    "hand_joint_prefixes", "linear_limits"});
@@ -205,70 +260,8 @@ ModelYaml ParseModelYaml(const std::string& path) {
   return result;
 }
 
-// ----------------------------------------------------------------------------- collision.yaml
-
-core::CollisionHull::Shape ParseShape(const Node& n) {
-  const std::string s = n.node.IsScalar() ? n.node.Scalar() : "";
-  if (s == "point") {
-    return core::CollisionHull::Shape::kPoint;
-  }
-  if (s == "segment") {
-    return core::CollisionHull::Shape::kSegment;
-  }
-  if (s == "points") {
-    return core::CollisionHull::Shape::kConvex;
-  }
-  Fail(n, "expected one of point, segment, points");
-}
-
-core::CollisionHull ParseHull(const Node& h, const core::Model& model) {
-  ExpectMap(h, {"name", "link", "shape", "point", "points", "radius"});
-  core::CollisionHull hull;
-  hull.name = String(Required(h, "name"));
-  const Node link = Required(h, "link");
-  hull.link = String(link);
-  const auto frame = model.FindFrame(hull.link);
-  if (!frame) {
-    Fail(link, "unknown link (not a link of robot \"" + model.robot_name() + "\")");
-  }
-  hull.frame = *frame;
-  const Node shape = Required(h, "shape");
-  hull.shape = ParseShape(shape);
-  const Node radius = Required(h, "radius");
-  hull.radius = Number(radius, "expected a number >= 0");
-  if (hull.radius < 0.0) {
-    Fail(radius, "expected a number >= 0");
-  }
-  if (hull.shape == core::CollisionHull::Shape::kPoint) {
-    if (h.Has("points")) {
-      FailAt(h, "shape point takes key \"point: [x, y, z]\", not \"points\"");
-    }
-    hull.points_F.push_back(Vector3(Required(h, "point")));
-    return hull;
-  }
-  if (h.Has("point")) {
-    FailAt(h, "shape " + shape.node.Scalar() + " takes key \"points\", not \"point\"");
-  }
-  const Node points = Required(h, "points");
-  if (!points.node.IsSequence()) {
-    Fail(points, "expected a sequence of points [x, y, z]");
-  }
-  if (points.node.size() == 0) {
-    Fail(points, "expected at least one point (an empty hull)");
-  }
-  if (hull.shape == core::CollisionHull::Shape::kSegment && points.node.size() != 2) {
-    Fail(points, "expected exactly 2 points for a segment");
-  }
-  for (std::size_t k = 0; k < points.node.size(); ++k) {
-    hull.points_F.push_back(Vector3(points.Index(k)));
-  }
-  return hull;
-}
-
-}  // namespace
-
 core::ModelOptions LoadModelOptions(const std::string& model_yaml_path, bool for_controller) {
-  ModelYaml parsed = ParseModelYaml(model_yaml_path);
+  ModelYaml parsed = ParseModelYaml(ReadFile(model_yaml_path), model_yaml_path);
   core::ModelOptions options;
   options.couplings = std::move(parsed.couplings);
   if (for_controller) {
@@ -278,7 +271,7 @@ core::ModelOptions LoadModelOptions(const std::string& model_yaml_path, bool for
 }
 
 RobotDescriptionConfig LoadRobotDescriptionConfig(const std::string& model_yaml_path) {
-  return ParseModelYaml(model_yaml_path).description;
+  return ParseModelYaml(ReadFile(model_yaml_path), model_yaml_path).description;
 }
 
 void ValidateRobotDescription(const RobotDescriptionConfig& description, const core::Model& model,

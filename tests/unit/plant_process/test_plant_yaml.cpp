@@ -81,7 +81,8 @@ TEST(PlantYaml, ModelYamlErrorsNameModelYaml) {
     ParsePlantProcessConfig("{}", "plant.yaml", "base_wheels: [{name: fl}]", "model.yaml");
     FAIL() << "no error";
   } catch (const ConfigError& e) {
-    EXPECT_NE(std::string(e.what()).find("model.yaml: base_wheels[0].leg_joint = null"),
+    // model.yaml goes through the service's parser (rwbc::config::ParseModelYaml): one parser.
+    EXPECT_NE(std::string(e.what()).find("model.yaml: base_wheels[0]: missing key \"leg_joint\""),
               std::string::npos)
         << e.what();
   }

@@ -55,6 +55,16 @@ struct RobotDescriptionConfig {
   std::vector<core::LinearLimitConfig> linear_limits;  ///< row limits beyond the URDF's
 };
 
+/// Everything model.yaml says, as parsed (both processes read it through this one parser).
+struct ModelYaml {
+  std::vector<core::JointCoupling> couplings;
+  std::vector<core::LockedJoint> locked;  ///< controller_locked_joints
+  RobotDescriptionConfig description;
+};
+
+/// Parses model.yaml text; `source` names it in messages. Throws ConfigError.
+ModelYaml ParseModelYaml(const std::string& text, const std::string& source);
+
 /// Reads the model options from model.yaml: the couplings and, if `for_controller`, the
 /// controller's locked joints (the plant simulates them). Gravity and mimic mode keep their
 /// defaults. Throws ConfigError.
