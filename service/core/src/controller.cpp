@@ -294,9 +294,8 @@ Controller Controller::Configure(const Model& model, const ControllerConfig& con
   if (!config.collision.hulls.empty()) {
     c.hulls_ = HullSet(model, config.collision);
     c.self_collision_ = SelfCollisionTask(model, config.collision);
-    c.obstacles_ =
-        ObstacleTask(model, c.hulls_, config.collision.obstacle_base_hulls,
-                     config.collision.obstacle_arm_hulls);
+    c.obstacles_ = ObstacleTask(model, c.hulls_, config.collision.obstacle_base_hulls,
+                                config.collision.obstacle_arm_hulls);
     c.has_collision_ = true;
   }
 
@@ -739,8 +738,8 @@ bool Controller::ComputeSafety(const TaskContext& ctx, const References& referen
 
 void Controller::UpdateBaseAdmittance(const RobotState& state, double dt, Command& command,
                                       Diagnostics& diag) noexcept {
-  // Base admittance (§7): M_b v̇ + D_b v = τ_b in world with virtual stiction (implicit Coulomb
-  // friction: at rest while |τ| < F_s, and the friction never injects energy).
+  // Base admittance (§7, StepBaseAdmittance in mobile_base.cpp) on the base rows of the task
+  // torque plus the ICR force, then the leg admittance.
   diag.base_at_rest = true;
   diag.base_wrench_P.setZero();
   command.base_velocity_P.setZero();
@@ -762,39 +761,8 @@ void Controller::UpdateBaseAdmittance(const RobotState& state, double dt, Comman
                               Eigen::Vector2d(tau_task_(base_[0]), tau_task_(base_[1])),
         tau_task_(base_[2]);
 
-    const double mass = p_[ParamId::kBaseMassTranslational];
-    const double damping_t = p_[ParamId::kBaseDampingTranslational];
-    Eigen::Vector2d momentum = mass * base_velocity_W_.head<2>() + dt * f_W;
-    const double friction_t = dt * p_[ParamId::kBaseForceThreshold];
-    const double momentum_norm = momentum.norm();
-    bool rest_t = true;
-    if (momentum_norm > friction_t) {
-      momentum *= 1.0 - friction_t / momentum_norm;
-      rest_t = false;
-    } else {
-      momentum.setZero();
-    }
-    Eigen::Vector2d v_xy = momentum / (mass + dt * damping_t);
-    const double v_max = p_[ParamId::kBaseMaxVelocityTranslational];
-    if (v_xy.norm() > v_max) v_xy *= v_max / v_xy.norm();
-
-    const double inertia = p_[ParamId::kBaseInertiaRotational];
-    const double damping_r = p_[ParamId::kBaseDampingRotational];
-    double momentum_r = inertia * base_velocity_W_(2) + dt * m_z;
-    const double friction_r = dt * p_[ParamId::kBaseMomentThreshold];
-    bool rest_r = true;
-    if (std::abs(momentum_r) > friction_r) {
-      momentum_r -= std::copysign(friction_r, momentum_r);
-      rest_r = false;
-    } else {
-      momentum_r = 0.0;
-    }
-    const double w_max = p_[ParamId::kBaseMaxVelocityRotational];
-    const double omega = std::clamp(momentum_r / (inertia + dt * damping_r), -w_max, w_max);
-
-    base_velocity_W_ << v_xy, omega;
-    command.base_velocity_P << R_WP.inverse() * v_xy, omega;
-    diag.base_at_rest = rest_t && rest_r;
+    diag.base_at_rest = StepBaseAdmittance(f_W, m_z, dt, p_, base_velocity_W_);
+    command.base_velocity_P << R_WP.inverse() * base_velocity_W_.head<2>(), base_velocity_W_(2);
 
     // Leg repulsion (§7): the leg admittance moves each wheel away from the new ICR.
     mobile_base_.UpdateLegs(command.base_velocity_P, state.leg_length, p_, dt, command.leg_velocity,

@@ -192,6 +192,42 @@ Eigen::Vector3d IcrRateLimiterForce(const std::array<Eigen::Vector2d, kMaxWheels
   return f;
 }
 
+bool StepBaseAdmittance(const Eigen::Vector2d& f_W, double m_z, double dt, const ParameterSet& p,
+                        Eigen::Vector3d& velocity_W) noexcept {
+  const double mass = p[ParamId::kBaseMassTranslational];
+  const double damping_t = p[ParamId::kBaseDampingTranslational];
+  Eigen::Vector2d momentum = mass * velocity_W.head<2>() + dt * f_W;
+  const double friction_t = dt * p[ParamId::kBaseForceThreshold];
+  const double momentum_norm = momentum.norm();
+  bool rest_t = true;
+  if (momentum_norm > friction_t) {
+    momentum *= 1.0 - friction_t / momentum_norm;
+    rest_t = false;
+  } else {
+    momentum.setZero();
+  }
+  Eigen::Vector2d v_xy = momentum / (mass + dt * damping_t);
+  const double v_max = p[ParamId::kBaseMaxVelocityTranslational];
+  if (v_xy.norm() > v_max) v_xy *= v_max / v_xy.norm();
+
+  const double inertia = p[ParamId::kBaseInertiaRotational];
+  const double damping_r = p[ParamId::kBaseDampingRotational];
+  double momentum_r = inertia * velocity_W(2) + dt * m_z;
+  const double friction_r = dt * p[ParamId::kBaseMomentThreshold];
+  bool rest_r = true;
+  if (std::abs(momentum_r) > friction_r) {
+    momentum_r -= std::copysign(friction_r, momentum_r);
+    rest_r = false;
+  } else {
+    momentum_r = 0.0;
+  }
+  const double w_max = p[ParamId::kBaseMaxVelocityRotational];
+  const double omega = std::clamp(momentum_r / (inertia + dt * damping_r), -w_max, w_max);
+
+  velocity_W << v_xy, omega;
+  return rest_t && rest_r;
+}
+
 MobileBase MobileBase::Configure(const std::vector<WheelConfig>& wheels) {
   if (wheels.size() > static_cast<std::size_t>(kMaxWheels)) {
     throw std::invalid_argument("mobile base: at most " + std::to_string(kMaxWheels) +

@@ -487,3 +487,29 @@ TEST(IcrRateLimiter, MobileBaseKeepsTheDemandedRateAndAllocatesNothing) {
 
 }  // namespace
 }  // namespace rwbc::core
+
+namespace rwbc::core {
+namespace {
+
+// The base admittance step (§7): held by the stiction below F_s and M_s; above, one implicit
+// step from rest gives v = (|f| − F_s) dt / (M_b + dt D_b) along f, and the limits clip.
+TEST(BaseAdmittance, StictionHoldsThenImplicitStepAndLimits) {
+  ParameterSet p = ParameterSet::Defaults();
+  const double dt = 1e-3;
+  const double f_s = p[ParamId::kBaseForceThreshold];
+  Eigen::Vector3d v = Eigen::Vector3d::Zero();
+  EXPECT_TRUE(StepBaseAdmittance({0.9 * f_s, 0.0}, 0.0, dt, p, v));
+  EXPECT_TRUE(v.isZero());
+  EXPECT_FALSE(StepBaseAdmittance({0.0, 3.0 * f_s}, 0.0, dt, p, v));
+  const double m = p[ParamId::kBaseMassTranslational];
+  const double d = p[ParamId::kBaseDampingTranslational];
+  EXPECT_NEAR(v.y(), 2.0 * f_s * dt / (m + dt * d), 1e-15);
+  EXPECT_EQ(v.x(), 0.0);
+  EXPECT_EQ(v.z(), 0.0);
+  p[ParamId::kBaseMaxVelocityTranslational] = 0.01;
+  for (int i = 0; i < 1000; ++i) StepBaseAdmittance({0.0, 500.0}, 0.0, dt, p, v);
+  EXPECT_NEAR(v.head<2>().norm(), 0.01, 1e-12);
+}
+
+}  // namespace
+}  // namespace rwbc::core

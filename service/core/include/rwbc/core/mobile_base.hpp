@@ -159,6 +159,14 @@ struct WheelConfig {
   double leg_upper{0.10};     ///< m (URDF limit)
 };
 
+/// One implicit step of the base admittance (METHOD.md §7): M_b v̇ + D_b v = (f_W, m_z) in world
+/// with virtual stiction, an implicit Coulomb friction (at rest while |f| < F_s, |m_z| < M_s; the
+/// friction never injects energy), and the velocity limits (base.* parameters).
+/// \param velocity_W the admittance's state (x, y, θ rates, world), advanced by dt
+/// \return true if the stiction holds both translation and rotation
+bool StepBaseAdmittance(const Eigen::Vector2d& f_W, double m_z, double dt, const ParameterSet& p,
+                        Eigen::Vector3d& velocity_W) noexcept;
+
 /// Per-step diagnostics of the base.
 struct MobileBaseDiagnostics {
   Eigen::Vector3d icr_direction_P{Eigen::Vector3d::Zero()};  ///< h (zero at rest)
