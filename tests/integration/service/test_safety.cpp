@@ -1,7 +1,7 @@
 // The safety tasks outplay every goal: through rwbc-service and the real plant, a TCP sent onto
-// the other TCP, into the torso and into the table of Fig. 18 never drives hulls into each other
-// or into the table: the smallest distance the controller reports stays positive and the plant
-// reports no contact of the robot with itself or the table.
+// the other TCP, into the torso and into the table of Fig. 18, and the base sent into the table,
+// never drive hulls into each other or into the table: the smallest distance the controller reports
+// stays positive and the plant reports no contact of the robot with itself or the table.
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -84,6 +84,38 @@ Outcome Drive(RobotClient& c, ContactWatch& contacts, std::uint64_t id, const rw
   return out;
 }
 
+/// Sends the base to (x, y) (odometry frame) over \p duration, waits for its end and 3 s more.
+Outcome DriveBase(RobotClient& c, ContactWatch& contacts, std::uint64_t id, double x, double y,
+                  double duration) {
+  c.With([](Observed& o) {
+    o.min_self_collision_distance = std::numeric_limits<double>::infinity();
+    o.min_obstacle_distance = std::numeric_limits<double>::infinity();
+    return 0;
+  });
+  contacts.Clear();
+  rwbc::PostureGoal g;
+  g.goal_id(id);
+  g.use_base_pose(true);
+  g.base_pose().x_m(x);
+  g.base_pose().y_m(y);
+  g.base_pose().theta_rad(0.0);
+  g.duration_s(duration);
+  g.interpolation(rwbc::INTERPOLATION_CUBIC);
+  EXPECT_TRUE(c.SendPostureGoal(g));
+  const rwbc::GoalStatus done = c.WaitForGoal(
+      id, {rwbc::GOAL_STATE_SUCCEEDED, rwbc::GOAL_STATE_ABORTED, rwbc::GOAL_STATE_REJECTED}, kLong);
+  EXPECT_TRUE(c.WaitSteps(3000, kLong));
+  Outcome out;
+  out.goal = std::to_string(done.status()) + " " + done.reason().to_string();
+  c.With([&](Observed& o) {
+    out.min_self = o.min_self_collision_distance;
+    out.min_obstacle = o.min_obstacle_distance;
+    return 0;
+  });
+  out.contacts = contacts.Pairs();
+  return out;
+}
+
 TEST(Safety, NoGoalDrivesHullsIntoEachOtherOrIntoTheTable) {
   const std::uint32_t domain = IntegrationDomain(1);
   CleanOrphanedPortsAtExit(domain);
@@ -133,13 +165,26 @@ TEST(Safety, NoGoalDrivesHullsIntoEachOtherOrIntoTheTable) {
   table.position_m().y(-0.2);
   table.position_m().z(0.5);
   const Outcome t = Drive(c, contacts, 3, table, 4.0);
-  std::printf("into the table: min obstacle distance %.4f m, min self-collision %.4f m, contacts "
-              "%zu, goal %s\n",
-              t.min_obstacle, t.min_self, t.contacts.size(), t.goal.c_str());
+  std::printf(
+      "into the table: min obstacle distance %.4f m, min self-collision %.4f m, contacts "
+      "%zu, goal %s\n",
+      t.min_obstacle, t.min_self, t.contacts.size(), t.goal.c_str());
   for (const auto& p : t.contacts) std::printf("  contact %s\n", p.c_str());
   EXPECT_GT(t.min_obstacle, 0.0);
   EXPECT_GT(t.min_self, 0.0);
   EXPECT_TRUE(t.contacts.empty());
+
+  // The base pose goal into the middle of the table (its spring saturated at base_pose.max_force,
+  // the obstacle barrier above it): the base and the arms stop short of the table.
+  const Outcome base = DriveBase(c, contacts, 4, 1.7, -0.2, 4.0);
+  std::printf(
+      "base into the table: min obstacle distance %.4f m, min self-collision %.4f m, "
+      "contacts %zu, goal %s\n",
+      base.min_obstacle, base.min_self, base.contacts.size(), base.goal.c_str());
+  for (const auto& p : base.contacts) std::printf("  contact %s\n", p.c_str());
+  EXPECT_GT(base.min_obstacle, 0.0);
+  EXPECT_GT(base.min_self, 0.0);
+  EXPECT_TRUE(base.contacts.empty());
 }
 
 }  // namespace
