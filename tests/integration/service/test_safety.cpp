@@ -53,23 +53,18 @@ struct Outcome {
   std::string goal;
 };
 
-/// Sends the right TCP to \p target (world) over \p duration, waits for its end and 3 s more.
-Outcome Drive(RobotClient& c, ContactWatch& contacts, std::uint64_t id, const rwbc::Pose& target,
-              double duration) {
+/// Clears the smallest distances and the contacts seen so far.
+void Reset(RobotClient& c, ContactWatch& contacts) {
   c.With([](Observed& o) {
     o.min_self_collision_distance = std::numeric_limits<double>::infinity();
     o.min_obstacle_distance = std::numeric_limits<double>::infinity();
     return 0;
   });
   contacts.Clear();
-  rwbc::TcpGoal g;
-  g.goal_id(id);
-  g.tcp_name("right");
-  g.target_pose(target);
-  g.reference_frame("world");
-  g.duration_s(duration);
-  g.interpolation(rwbc::INTERPOLATION_CUBIC);
-  EXPECT_TRUE(c.SendTcpGoal(g));
+}
+
+/// Waits for goal \p id to end and 3 s more; what was seen since Reset.
+Outcome Finish(RobotClient& c, ContactWatch& contacts, std::uint64_t id) {
   const rwbc::GoalStatus done = c.WaitForGoal(
       id, {rwbc::GOAL_STATE_SUCCEEDED, rwbc::GOAL_STATE_ABORTED, rwbc::GOAL_STATE_REJECTED}, kLong);
   EXPECT_TRUE(c.WaitSteps(3000, kLong));
@@ -84,15 +79,25 @@ Outcome Drive(RobotClient& c, ContactWatch& contacts, std::uint64_t id, const rw
   return out;
 }
 
-/// Sends the base to (x, y) (odometry frame) over \p duration, waits for its end and 3 s more.
+/// Sends the right TCP to \p target (world) over \p duration.
+Outcome Drive(RobotClient& c, ContactWatch& contacts, std::uint64_t id, const rwbc::Pose& target,
+              double duration) {
+  Reset(c, contacts);
+  rwbc::TcpGoal g;
+  g.goal_id(id);
+  g.tcp_name("right");
+  g.target_pose(target);
+  g.reference_frame("world");
+  g.duration_s(duration);
+  g.interpolation(rwbc::INTERPOLATION_CUBIC);
+  EXPECT_TRUE(c.SendTcpGoal(g));
+  return Finish(c, contacts, id);
+}
+
+/// Sends the base to (x, y) (odometry frame) over \p duration.
 Outcome DriveBase(RobotClient& c, ContactWatch& contacts, std::uint64_t id, double x, double y,
                   double duration) {
-  c.With([](Observed& o) {
-    o.min_self_collision_distance = std::numeric_limits<double>::infinity();
-    o.min_obstacle_distance = std::numeric_limits<double>::infinity();
-    return 0;
-  });
-  contacts.Clear();
+  Reset(c, contacts);
   rwbc::PostureGoal g;
   g.goal_id(id);
   g.use_base_pose(true);
@@ -102,18 +107,7 @@ Outcome DriveBase(RobotClient& c, ContactWatch& contacts, std::uint64_t id, doub
   g.duration_s(duration);
   g.interpolation(rwbc::INTERPOLATION_CUBIC);
   EXPECT_TRUE(c.SendPostureGoal(g));
-  const rwbc::GoalStatus done = c.WaitForGoal(
-      id, {rwbc::GOAL_STATE_SUCCEEDED, rwbc::GOAL_STATE_ABORTED, rwbc::GOAL_STATE_REJECTED}, kLong);
-  EXPECT_TRUE(c.WaitSteps(3000, kLong));
-  Outcome out;
-  out.goal = std::to_string(done.status()) + " " + done.reason().to_string();
-  c.With([&](Observed& o) {
-    out.min_self = o.min_self_collision_distance;
-    out.min_obstacle = o.min_obstacle_distance;
-    return 0;
-  });
-  out.contacts = contacts.Pairs();
-  return out;
+  return Finish(c, contacts, id);
 }
 
 TEST(Safety, NoGoalDrivesHullsIntoEachOtherOrIntoTheTable) {
