@@ -10,10 +10,14 @@ target_link_libraries(rwbc-model PRIVATE rwbc::core rwbc::config CLI11::CLI11 nl
 find_package(yaml-cpp REQUIRED)
 find_package(spdlog REQUIRED)
 
+# lifecycle.cpp and service_core.cpp are the service without DDS entities (tested in process);
+# service.cpp is the DDS shell around them.
 add_library(rwbc_service STATIC
   src/config.cpp
   src/convert.cpp
   src/gaze.cpp
+  src/lifecycle.cpp
+  src/service_core.cpp
   src/service.cpp)
 add_library(rwbc::service ALIAS rwbc_service)
 target_include_directories(rwbc_service PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -34,4 +34,24 @@ const char* GoalStateName(rwbc::GoalState state) {
   return "UNKNOWN";
 }
 
+const char* CommandName(rwbc::CommandKind command) {
+  switch (command) {
+    case rwbc::COMMAND_KIND_ACTIVATE:
+      return "ACTIVATE";
+    case rwbc::COMMAND_KIND_DEACTIVATE:
+      return "DEACTIVATE";
+    case rwbc::COMMAND_KIND_GRAVITY_COMPENSATION:
+      return "GRAVITY_COMPENSATION";
+    case rwbc::COMMAND_KIND_HOLD:
+      return "HOLD";
+    case rwbc::COMMAND_KIND_ENABLE_TASK:
+      return "ENABLE_TASK";
+    case rwbc::COMMAND_KIND_DISABLE_TASK:
+      return "DISABLE_TASK";
+    case rwbc::COMMAND_KIND_CLEAR_FAULT:
+      return "CLEAR_FAULT";
+  }
+  return "UNKNOWN";
+}
+
 }  // namespace rwbc::dds

@@ -10,5 +10,8 @@ namespace rwbc::dds {
 const char* ModeName(rwbc::ServiceMode mode);
 /// \return "ACCEPTED", "REJECTED", "ACTIVE", "SUCCEEDED", "PREEMPTED", "ABORTED", or "UNKNOWN".
 const char* GoalStateName(rwbc::GoalState state);
+/// \return "ACTIVATE", "DEACTIVATE", "GRAVITY_COMPENSATION", "HOLD", "ENABLE_TASK",
+///   "DISABLE_TASK", "CLEAR_FAULT", or "UNKNOWN".
+const char* CommandName(rwbc::CommandKind command);
 
 }  // namespace rwbc::dds

@@ -1,0 +1,294 @@
+#pragma once
+/// \file
+/// The service without DDS: everything rwbc-service decides, fed with the messages it reads and
+/// writing the messages it publishes through an Outbox. The DDS shell (service.hpp) owns the
+/// participant, the readers that fill its inboxes, the run loop and the writers; unit tests drive
+/// this core directly, in process, with a wall clock of their own.
+///
+/// Parts: the lifecycle (lifecycle.hpp's table), goals (validation, preemption, repeats, the
+/// interpolation of every reference: TCPs, torso, joint posture, base and gaze, and their
+/// outcome), the gain book (the configured and accepted parameters, tasks switched off, mode
+/// scaling), the sensor link (watchdog, plant restarts, missed and rejected samples), the
+/// obstacle inbox (per source, merged) and the loop statistics.
+
+#include <array>
+#include <chrono>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "rwbc.h"  // generated from idl/rwbc.idl
+#include "rwbc/config/robot_config.hpp"
+#include "rwbc/core/collision_model.hpp"
+#include "rwbc/core/controller.hpp"
+#include "rwbc/core/model.hpp"
+#include "rwbc/core/params.hpp"
+#include "rwbc/service/config.hpp"
+#include "rwbc/service/convert.hpp"
+#include "rwbc/service/gaze.hpp"
+#include "rwbc/service/lifecycle.hpp"
+#include "rwbc/service/repeats.hpp"
+
+namespace rwbc::service {
+
+/// Where the core's messages go. The DDS shell writes each to its topic; a test records them.
+/// Called on the thread that calls the core; a message is valid only during the call.
+class Outbox {
+ public:
+  virtual ~Outbox() = default;
+  virtual void Actuator(const rwbc::ActuatorCommand& m) = 0;
+  virtual void State(const rwbc::RobotState& m) = 0;
+  virtual void Diagnostics(const rwbc::Diagnostics& m) = 0;
+  virtual void GoalStatus(const rwbc::GoalStatus& m) = 0;
+  /// Non-const: the shell adds what only it knows (undecodable samples).
+  virtual void Status(rwbc::ServiceStatus& m) = 0;
+  virtual void GainStatus(const rwbc::GainStatus& m) = 0;
+  virtual void Description(const rwbc::RobotDescription& m) = 0;
+};
+
+/// Obstacle sources, merged into the controller's obstacles.
+enum class ObstacleSource : std::uint8_t {
+  kPlanner,  ///< rwbc/obstacles
+  kPlant,    ///< rwbc/plant/obstacles (simulated ToF)
+};
+
+/// The service's decisions. Single-threaded: call everything from one thread.
+class ServiceCore {
+ public:
+  using Clock = std::chrono::steady_clock;
+
+  /// Loads the URDF, model.yaml, collision.yaml and controller.yaml named in \p config and builds
+  /// the model and the controller. \p out must outlive the core.
+  /// \throws std::exception (ServiceConfigError, rwbc::core::ModelError, ...) naming the file.
+  ServiceCore(const ServiceConfig& config, Outbox& out);
+  ServiceCore(const ServiceCore&) = delete;
+  ServiceCore& operator=(const ServiceCore&) = delete;
+  ServiceCore(ServiceCore&&) = delete;
+  ServiceCore& operator=(ServiceCore&&) = delete;
+  ~ServiceCore() = default;
+
+  /// Publishes the robot description, the gain status and the status (once, at start).
+  void Start(Clock::time_point now);
+  /// One pass of the loop's bookkeeping: the watchdog, the periodic status and gain status.
+  void Tick(Clock::time_point now);
+  /// Leaves the plant braking rather than on the last torques (at stop).
+  void Finish();
+
+  void OnDescription(const rwbc::RobotDescription& description);
+  void OnCommand(const rwbc::ServiceCommand& command, Clock::time_point now);
+  void OnGains(const rwbc::GainUpdate& update);
+  void OnTcpGoal(const rwbc::TcpGoal& goal);
+  void OnPostureGoal(const rwbc::PostureGoal& goal);
+  void OnObstacles(ObstacleSource source, const rwbc::ObstacleArray& obstacles);
+  /// One control step for \p sensors received at \p now; answers with an actuator command.
+  void OnSensors(const rwbc::SensorState& sensors, Clock::time_point now);
+
+  [[nodiscard]] rwbc::ServiceMode mode() const { return mode_; }
+  [[nodiscard]] bool link_ok() const { return link_ok_; }
+  [[nodiscard]] const core::Model& model() const { return model_; }
+  [[nodiscard]] const core::References& references() const { return refs_; }
+  [[nodiscard]] const core::RobotState& state() const { return state_; }
+  [[nodiscard]] const core::ParameterSet& user_parameters() const { return user_params_; }
+  [[nodiscard]] const JointMapping& mapping() const { return mapping_; }
+  [[nodiscard]] bool obeys_plant_description() const { return plant_mapping_; }
+  [[nodiscard]] const ServiceConfig& config() const { return config_; }
+
+ private:
+  static constexpr std::size_t kStatWindow = 1024;
+  static constexpr std::size_t kObstacleSources = 2;
+  static constexpr std::size_t kGainAnswers = 16;
+  /// Goals (per kind) and commands remembered with their answers, so that a client's repeat of
+  /// an unanswered request (see repeats.hpp) is answered instead of executed again. Sized for
+  /// the clients' re-send window (a few seconds) at any sane request rate; a streamed set-point
+  /// stream of a hundred goals per second forgets its oldest goals within a second, which only
+  /// means such an old goal, repeated, would be run again.
+  static constexpr std::size_t kRememberedGoals = 32;
+  static constexpr std::size_t kCommandAnswers = 16;
+  /// Passivity observer: a step longer than this (a gap) is not integrated.
+  static constexpr double kMaxObserverStep = 0.05;  // s
+
+  enum class FaultKind : std::uint8_t { kNone, kWatchdog, kOther };
+
+  /// The first answer to a command (re-sent for a repeat). Fixed size: no allocation.
+  struct CommandAnswer {
+    rwbc::CommandResult result{rwbc::COMMAND_RESULT_NONE};
+    rwbc::Message reason;
+  };
+  struct GainAnswer {
+    std::uint64_t request_id{0};
+    std::uint64_t key{0};  ///< RepeatKey of the update
+    bool accepted{false};
+    std::string reason;
+  };
+  /// A goal as the service knows it in its status memory: id and repeat key.
+  struct GoalRef {
+    std::uint64_t id{0};
+    std::uint64_t key{0};  ///< RepeatKey of the goal sample
+  };
+  struct TcpGoalSlot {
+    bool active{false};
+    GoalRef goal;
+    double t0{0.0};
+    double t_end{0.0};
+  };
+  struct PostureGoalSlot {
+    bool active{false};
+    GoalRef goal;
+    double t0{0.0};
+    double duration{0.0};
+    core::TimeLaw law{core::TimeLaw::kCubic};
+    PostureTarget target;
+    Eigen::Vector3d base_from{Eigen::Vector3d::Zero()};
+    std::vector<double> q_from;
+    std::array<double, 2> gaze_from{0.0, 0.0};  ///< pan / tilt references when the goal started
+    GazeSolution gaze;                          ///< newest solution for the gaze point
+  };
+
+  core::Controller Configure() { return core::Controller::Configure(model_, controller_config_); }
+
+  // Lifecycle.
+  /// Carries out \p rule for \p c. \return false if the effect failed (then \p reason says why).
+  bool ApplyRule(const LifecycleRule& rule, const rwbc::ServiceCommand& c, std::string& reason);
+  std::string SwitchTask(const rwbc::ServiceCommand& c, bool& accepted);
+  void SetMode(rwbc::ServiceMode mode, const std::string& reason);
+  void EnterFault(FaultKind kind, const std::string& reason);
+  bool Latch();
+  core::ParameterSet Effective(rwbc::ServiceMode mode) const;
+  void RequestEffective(double ramp_s);
+  bool Commanding() const {
+    return mode_ == rwbc::SERVICE_MODE_ACTIVE || mode_ == rwbc::SERVICE_MODE_GRAVITY_COMPENSATION;
+  }
+
+  // Sensor link.
+  /// Bookkeeping of a sample that converted: missed steps, a plant restart, the link coming
+  /// back (and the re-latch after a watchdog FAULT).
+  void AcceptSample(const rwbc::SensorState& sensors, Clock::time_point now);
+  void LinkBack(const rwbc::SensorState& sensors, Clock::time_point now);
+  void CheckWatchdog(Clock::time_point now);
+  /// The controller step and its loop statistics. \return true if it commanded.
+  bool StepController();
+
+  // Goals and gains.
+  void AnswerGains(std::uint64_t request_id, std::uint64_t key, bool accepted,
+                   const std::string& reason);
+  void UpdatePostureReferences(double t);
+  void TrackGoals(double t);
+  void TrackTcpGoals(double t);
+  void TrackPostureGoal(double t);
+  void AbortGoals(const std::string& reason);
+  /// Writes a goal status and remembers it as the goal's current status (for repeats).
+  void SendGoalStatus(const GoalRef& goal, rwbc::GoalKind kind, rwbc::GoalState state,
+                      const std::string& reason, double progress = 0.0, double position_error = 0.0,
+                      double orientation_error = 0.0, std::uint64_t preempted_by = 0);
+  /// If \p goal was received before, writes its current status again. \return true if so.
+  bool AnswerRepeatedGoal(const GoalRef& goal, rwbc::GoalKind kind);
+  RecentRequests<rwbc::GoalStatus, kRememberedGoals>& Seen(rwbc::GoalKind kind) {
+    return kind == rwbc::GOAL_KIND_TCP ? tcp_goals_seen_ : posture_goals_seen_;
+  }
+
+  // Outputs.
+  void PublishDescription();
+  void PublishState(const rwbc::SensorState& sensors);
+  void PublishDiagnostics(std::uint64_t step);
+  void PublishStatus();
+  void PublishGainStatus(std::uint64_t request_id, bool accepted, const std::string& reason);
+
+  ServiceConfig config_;
+  Outbox& out_;
+  core::ModelOptions model_options_;
+  config::RobotDescriptionConfig description_config_;
+  std::string urdf_text_;
+  core::Model model_;
+  core::CollisionModel collision_;  // validated at start; self-collision and obstacle tasks
+  core::ControllerConfig controller_config_;
+  core::Controller controller_;
+  core::Workspace ws_;
+  core::RobotState state_;
+  core::References refs_;
+  core::Command command_;
+  core::ParameterSet user_params_;  // configured + accepted gain updates ("now in force")
+  core::RampedParameters params_;   // what the controller evaluates (mode and tasks applied)
+  JointMapping mapping_;
+  bool plant_mapping_{false};  // mapping_ comes from the plant's own description
+
+  std::array<int, core::kNumSides> tcp_frame_{-1, -1};
+  int torso_frame_{-1};
+  TcpGoalContext goal_context_;
+  std::vector<core::ParamId> gravity_compensation_zero_;
+  std::array<bool, core::kNumTasks> task_disabled_{};
+  /// The gain status in force, re-written about once a second: Fast DDS (2.x) does not always
+  /// hand a transient-local sample to a late-joining reader (eProsima/Fast-DDS#3822; seen as a
+  /// client waiting 10 s for the start-up status), so latching alone is not enough.
+  rwbc::GainStatus last_gain_status_;
+  Clock::time_point last_gain_status_wall_{};
+  Clock::time_point next_status_{};
+  Clock::duration status_period_{};
+  Clock::duration watchdog_{};
+
+  // Lifecycle and sensor link.
+  rwbc::ServiceMode mode_{rwbc::SERVICE_MODE_INACTIVE};
+  FaultKind fault_kind_{FaultKind::kNone};
+  std::string fault_reason_;
+  std::string transition_reason_{"started"};
+  std::uint64_t last_request_id_{0};
+  rwbc::CommandResult last_command_result_{rwbc::COMMAND_RESULT_NONE};
+  bool link_ok_{false};
+  bool have_state_{false};
+  Clock::time_point now_{};  ///< the wall clock of the latest call that gave one
+  Clock::time_point last_sensor_wall_{};
+  Clock::time_point link_lost_wall_{};
+  std::uint64_t last_step_{0};
+  bool have_last_step_{false};
+  std::uint64_t steps_{0};
+  std::uint64_t missed_{0};
+  std::uint64_t bad_samples_{0};
+  std::uint64_t bad_samples_at_last_good_{0};  ///< bad_samples_ when the last sample was used
+  char restart_text_[160]{};  ///< "plant step went back ..." until the re-latch reports it
+
+  // Loop statistics.
+  std::array<double, kStatWindow> compute_ring_{};
+  std::array<double, kStatWindow> compute_scratch_{};
+  std::size_t compute_count_{0};
+  double compute_time_s_{0.0};
+  double compute_max_since_diag_{0.0};
+  // Passivity observer since the previous Diagnostics sample (core::Diagnostics::excess_power).
+  double excess_power_max_since_diag_{0.0};
+  double tank_blend_max_since_diag_{0.0};
+  std::uint64_t steps_since_diag_{0};
+  double injected_since_diag_{0.0};
+  double last_power_{0.0};       ///< Π of the last successful step, W
+  double last_step_time_{-1.0};  ///< sensor time of the last successful step, s
+  std::uint64_t state_every_{10};
+  std::uint64_t diagnostics_every_{100};
+
+  // Goals.
+  std::array<TcpGoalSlot, core::kNumSides> tcp_goal_{};
+  PostureGoalSlot posture_;
+  GazeSolver gaze_;
+
+  // Obstacles: the newest valid set per source, merged into refs_.obstacles.
+  std::array<ObstacleSet, kObstacleSources> obstacle_sets_{};
+  std::array<std::uint64_t, kObstacleSources> obstacle_rejected_{};
+  std::array<ObstacleOrigin, core::Obstacles::kCapacity> obstacle_origin_{};
+  int obstacles_left_out_{0};
+
+  std::array<GainAnswer, kGainAnswers> gain_answers_{};
+  std::size_t gain_answer_next_{0};
+  // Recent goals with their current status, and recent commands with their first answer.
+  RecentRequests<rwbc::GoalStatus, kRememberedGoals> tcp_goals_seen_;
+  RecentRequests<rwbc::GoalStatus, kRememberedGoals> posture_goals_seen_;
+  RecentRequests<CommandAnswer, kCommandAnswers> command_answers_;
+
+  // Message buffers (reused: no allocation per step once sized).
+  rwbc::ActuatorCommand actuator_msg_;
+  rwbc::RobotState state_msg_;
+  rwbc::Diagnostics diagnostics_msg_;
+  std::uint64_t seq_actuator_{0};
+  std::uint64_t seq_state_{0};
+  std::uint64_t seq_diagnostics_{0};
+  std::uint64_t seq_goal_status_{0};
+  std::uint64_t seq_status_{0};
+  std::uint64_t seq_gains_{0};
+};
+
+}  // namespace rwbc::service
