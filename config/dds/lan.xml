@@ -1,8 +1,8 @@
 <?xml version="1.0" encoding="UTF-8"?>
 <!--
   rwbc profile for a real robot network: standard multicast discovery on every interface.
-  NEVER use it on the shared development and CI machines (see ENVIRONMENT.md, the network rule):
-  tests, demos and benchmarks there use loopback.xml.
+  NEVER use it on the shared development and CI machines, where no DDS traffic may leave the
+  loopback interface: tests, demos and benchmarks there use loopback.xml.
   UDPv4 only, like loopback.xml and for the same reason: Fast DDS 2.9's shared-memory transport
   and data sharing can make a live process terminate after a peer on the same host was killed
   (see loopback.xml). rwbc::dds turns data sharing off when the profile has no shared memory.

@@ -1,4 +1,4 @@
-// Self-collision stage on Justin (METHOD.md §5; issue 5 benchmark): HullSet::Update +
+// Self-collision stage on Justin (control law §5; issue 5 benchmark): HullSet::Update +
 // SelfCollisionTask::Compute (culling, distances, distance Jacobians, effective masses,
 // damping, torques) over random configurations inside the joint limits, beside a brute-force FCL
 // sweep (distance of every non-excluded pair, tolerance 1e-9, GST_LIBCCD) of the same

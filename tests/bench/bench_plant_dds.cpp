@@ -182,7 +182,7 @@ int main(int argc, char** argv) {
               "lock-step real-time factor (sim / wall)", rtf, "", "", s.at("steps"),
               s.at("wall_time_s"));
   if (s.count("step_wall_median_s") != 0) {
-    // The machines stall now and then for milliseconds (ENVIRONMENT.md), which the mean cycle
+    // The hosts' virtual CPUs stall now and then for milliseconds, which the mean cycle
     // and so the factor above include; one cycle of median stages shows what the code costs.
     const double cycle = s.at("publish_median_s") + s.at("round_trip_median_s") +
                          s.at("apply_median_s") + s.at("step_wall_median_s");

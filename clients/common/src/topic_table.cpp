@@ -1,4 +1,4 @@
-// The topic table of DESIGN.md as the clients read it, and a type-erased JSON reader over it.
+// The topic table (docs/api.md) as the clients read it, and a type-erased JSON reader over it.
 #include <stdexcept>
 
 #include "rwbc/clients/common.hpp"

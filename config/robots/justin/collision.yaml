@@ -12,7 +12,7 @@
 # The fingers are covered by one envelope on the palm (their extended workspace), not per phalanx.
 # The floor is a 20 m x 20 m rectangle at z = 0 with no thickness, on `world`.
 
-activation_distance: 0.15  # m, d0 of METHOD.md §5
+activation_distance: 0.15  # m, d0 of control law §5
 
 hulls:
   # --- left arm (8)
@@ -219,7 +219,7 @@ excluded_pairs:
   - [right_arm_link_6, right_hand_link]
   - [right_arm_link_4, right_hand_link]  # (const) joint 6 bends <= 80 deg: the hand cannot fold back
 
-# Hulls repelled from external obstacles (METHOD.md §6): the base hulls always, the arm hulls
+# Hulls repelled from external obstacles (control law §6): the base hulls always, the arm hulls
 # while the controller parameter obstacles.arms > 0.5.
 obstacle_hulls:
   base: [base_platform, base_wheel_fl, base_wheel_fr, base_wheel_rl, base_wheel_rr]

@@ -71,7 +71,7 @@ manipulability:
   damping_ratio: 0.7  # 1, [0.0, 2.0]: manipulability damping ratio
   weight: 1.0  # 1, [0.0, 1.0]: manipulability avoidance on / off
   # Below m_on = onset_factor * m0 the potential acts and each arm's row grad m enters the
-  # continuous null-space projector above the TCP impedances (METHOD.md §4, §10) with
+  # continuous null-space projector above the TCP impedances (control law §4, §10) with
   # a = smoothstep((m_on - d)/(m_on - m0)), d = m + anticipation_time * min(0, dm/dt), fully
   # active at m0; while it is active a one-sided damper decelerates a falling m at a * brake_rate
   # (ManipulabilityTask in service/core/include/rwbc/core/tasks.hpp). The closed-loop far-goal
@@ -83,7 +83,7 @@ manipulability:
   # 1.2 m0 with anticipation 0.1 s reaches Fig. 18 as before and costs Fig. 16 0.146 -> 0.151 m
   # of tracking error.
   onset_factor: 1.2  # 1, [1.05, 10.0]: potential and grad m row start at m_on = factor * m0; the row is fully active at m0
-  # activation_time 0.01 s is shorter than METHOD.md §4's 0.1-0.3 s: at 0.05 s the row was only
+  # activation_time 0.01 s is shorter than control law §4's 0.1-0.3 s: at 0.05 s the row was only
   # at 0.6 when a flung arm's m turned.
   activation_time: 0.01  # s, [0.005, 2.0]: continuous projector: activation rate limit of the grad m rows, |da/dt| <= 1/T
   anticipation_time: 0.1  # s, [0.0, 1.0]: the grad m row's activation is taken at m + T min(0, dm/dt)
@@ -141,7 +141,7 @@ control:
   period: 0.001  # s, [1e-4, 0.02]: nominal control period (used when the state time does not advance)
 
 icr:
-  weight: 1.0  # 1, [0.0, 1.0]: ICR singularity avoidance on / off (METHOD.md 7)
+  weight: 1.0  # 1, [0.0, 1.0]: ICR singularity avoidance on / off (control law §7)
   gain: 600.0  # Ns/m, [0.0, 20000.0]: kappa: f_ICR = -kappa |nu|_L^2 grad_nu W (workless)
   length_scale: 0.4  # m, [0.05, 5.0]: L of the ICR sphere h = (-v_y, v_x, L w)/|.|
   extent_fraction: 0.9  # 1, [0.0, 1.0]: field radius / half the angular gap to the nearest wheel (<= 1: no overlap)

@@ -2,7 +2,7 @@
 # (service/config: rwbc::config::LoadModelOptions, LoadRobotDescriptionConfig).
 
 # q_joint = offset + Σ multiplier * q_source. Torso: the 4th joint keeps the chest upright-ish,
-# q3 = −q1 − q2 in METHOD.md §14's 0-based naming.
+# q3 = −q1 − q2 in control law §14's 0-based naming.
 couplings:
   - joint: torso_joint_4
     offset: 0.0
@@ -36,7 +36,7 @@ torso_frame: torso_frame
 # by the base admittance. Omit for a fixed base.
 base_joints: [base_x_joint, base_y_joint, base_theta_joint]
 
-# Each arm, shoulder to wrist, named like its TCP (the manipulability task, METHOD.md §10).
+# Each arm, shoulder to wrist, named like its TCP (the manipulability task, control law §10).
 arm_joints:
   right: [right_arm_joint_1, right_arm_joint_2, right_arm_joint_3, right_arm_joint_4,
           right_arm_joint_5, right_arm_joint_6, right_arm_joint_7]

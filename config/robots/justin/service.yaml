@@ -51,7 +51,7 @@ gaze:                      # PostureGoal.gaze_point_m: the head's ray aimed by p
 obstacles:
   use_plant_sensing: true  # merge rwbc/plant/obstacles (simulated ToF) with rwbc/obstacles
 
-hierarchy:                 # the controller's structure, fixed at start (METHOD.md §3, §4, §10, §11)
+hierarchy:                 # controller structure, fixed at start (control law §3, §4, §10, §11)
   projector: dynamically_consistent  # level-2 null space: dynamically_consistent | static | none
   limits_above_tcp: true             # end stops above the TCP impedances (continuous projector)
   manipulability_constraint: true    # each arm's grad m a unilateral row of that projector

@@ -1,5 +1,7 @@
-// FCL 0.7 reference distances (ENVIRONMENT.md "FCL 0.7 traps"): distance_tolerance set
-// explicitly, GST_LIBCCD (never GST_INDEP), DistanceResult cleared before every query.
+// FCL 0.7 reference distances, avoiding its traps: distance_tolerance set explicitly
+// (at its default 1e-6 convex GJK distances were seen to overestimate by centimetres, the
+// unsafe direction), GST_LIBCCD (never GST_INDEP: it overestimates, and with signed distance
+// it aborts on an assert), DistanceResult cleared before every query.
 #include <fcl/geometry/shape/capsule.h>
 #include <fcl/geometry/shape/convex.h>
 #include <fcl/geometry/shape/sphere.h>

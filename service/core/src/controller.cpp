@@ -362,7 +362,7 @@ bool Controller::Kinematics(const Model& model, const RobotState& state, const P
 
   if (clock != nullptr) clock->Mark(Stage::kDynamics);
 
-  // M̃ = blkdiag(M_b, M_ub) (METHOD.md §3): the base moves through its admittance. Its base rows
+  // M̃ = blkdiag(M_b, M_ub) (control law §3): the base moves through its admittance. Its base rows
   // are zero but for the admittance's masses (the base joints are the roots), so the tree LᵀDL
   // applies, on mt_ws_'s pattern without them (Configure): only that pattern is copied, and the
   // base couplings stay zero from the constructor.

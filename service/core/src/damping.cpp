@@ -21,7 +21,7 @@ void DiagonalFallback(const Matrix6d& K, const Matrix6d& Lambda, double zeta, Ma
 
 bool DampingDesign6::Compute(const Matrix6d& K, const Matrix6d& Lambda, double zeta,
                              Matrix6d& D) noexcept {
-  // METHOD.md §1: K x = λ Λ x; Eigen normalises X so that Xᵀ Λ X = I.
+  // Control law §1: K x = λ Λ x; Eigen normalises X so that Xᵀ Λ X = I.
   const Matrix6d Ks = Symmetrised(K);
   const Matrix6d Ls = Symmetrised(Lambda);
   gen_.compute(Ks, Ls, Eigen::ComputeEigenvectors | Eigen::Ax_lBx);
@@ -115,7 +115,7 @@ bool DampingDesign6::ComputeDiagonalStiffness(const Eigen::Matrix<double, 6, 1>&
 }
 
 double DampingDesign1(double k, double j_Minv_jT, double zeta, double floor) noexcept {
-  // METHOD.md §1, one-dimensional case.
+  // Control law §1, one-dimensional case.
   const double lambda = 1.0 / std::max(j_Minv_jT, floor);
   return 2.0 * zeta * std::sqrt(lambda * std::max(0.0, k));
 }

@@ -14,7 +14,8 @@ bool TaskSpaceProjector::Update(const Eigen::Ref<const Matrix12Xd>& J,
                                 const Eigen::LLT<Eigen::MatrixXd>& Mt_llt, ProjectorType type,
                                 double eps2) noexcept {
   Minv_JT_ = J.transpose();
-  if (type == ProjectorType::kDynamicallyConsistent) Mt_llt.solveInPlace(Minv_JT_);  // METHOD.md §3
+  // Control law §3: M̃⁻¹ Jᵀ.
+  if (type == ProjectorType::kDynamicallyConsistent) Mt_llt.solveInPlace(Minv_JT_);
   return UpdateWithMinvJT(J, Minv_JT_, type, eps2);
 }
 
@@ -109,7 +110,7 @@ bool ContinuousProjector::AddRow(const Eigen::Ref<const Eigen::VectorXd>& jT,
   // A zero row (a manipulability gradient at m = 0) would make B singular and drop every row.
   const double g = jT.dot(Minv_jT);
   if (!(g > 0.0)) return false;
-  // Fold A into the stored columns: Ĵᵀ = Jcᵀ A (METHOD.md §4, [chosen]).
+  // Fold A into the stored columns: Ĵᵀ = Jcᵀ A (control law §4, [chosen]).
   JcT_.col(k_) = ai * jT;
   Minv_JcT_.col(k_) = ai * Minv_jT;
   diagG_(k_) = (1.0 - ai) * g;

@@ -13,7 +13,7 @@ double WrapAngle(double a) noexcept {
   return std::remainder(a, 2.0 * std::numbers::pi);  // (−π, π]
 }
 
-// Quintic smoothstep, C² at both ends (METHOD.md §4 [chosen]).
+// Quintic smoothstep, C² at both ends (control law §4 [chosen]).
 double Smoothstep5(double s) noexcept {
   s = std::clamp(s, 0.0, 1.0);
   return s * s * s * (10.0 + s * (-15.0 + 6.0 * s));
@@ -29,7 +29,7 @@ void GravityTask::Compute(const TaskContext& ctx) noexcept {
 
 Eigen::Vector3d QuaternionSpringMoment(const Eigen::Matrix3d& R_WF, const Eigen::Matrix3d& R_WD,
                                        const Eigen::Matrix3d& K_o) noexcept {
-  // METHOD.md §2: R_e = Rᵀ R_d = (η, ε); the sign of (η, ε) does not matter for m_E.
+  // Control law §2: R_e = Rᵀ R_d = (η, ε); the sign of (η, ε) does not matter for m_E.
   Eigen::Quaterniond q_e(R_WF.transpose() * R_WD);
   q_e.normalize();
   const double eta = q_e.w();
@@ -92,7 +92,7 @@ void SpatialImpedanceTask::Compute(const TaskContext& ctx, const Eigen::Ref<cons
 }
 
 void BasePoseTask::Compute(const TaskContext& ctx, const Eigen::Vector3d& desired) noexcept {
-  // METHOD.md §11, planar form of §2 on the virtual base joints.
+  // Control law §11, planar form of §2 on the virtual base joints.
   const ParameterSet& p = ctx.p;
   const double weight = p[ParamId::kBasePoseWeight];
   const double k_t = p[ParamId::kBasePoseStiffnessTranslational];
@@ -128,7 +128,7 @@ void BasePoseTask::Compute(const TaskContext& ctx, const Eigen::Vector3d& desire
 }
 
 namespace {
-// Posture damping of one joint, 2ζ√(k M̃_ii) (METHOD.md §11) [chosen].
+// Posture damping of one joint, 2ζ√(k M̃_ii) (control law §11) [chosen].
 double PostureDamping(double k, double zeta, double m_ii) {
   return 2.0 * zeta * std::sqrt(k * std::max(0.0, m_ii));
 }
@@ -136,7 +136,7 @@ double PostureDamping(double k, double zeta, double m_ii) {
 
 void JointPostureTask::Compute(const TaskContext& ctx,
                                const Eigen::Ref<const Eigen::VectorXd>& q_desired) noexcept {
-  // METHOD.md §11: joint posture spring; damping 2ζ√(k M̃_ii) [chosen].
+  // Control law §11: joint posture spring; damping 2ζ√(k M̃_ii) [chosen].
   const ParameterSet& p = ctx.p;
   const double weight = p[ParamId::kPostureWeight];
   const double k_arm = p[ParamId::kPostureStiffness];
@@ -196,7 +196,7 @@ double JointLimitTask::RowValue(const LimitRow& row,
 
 double JointLimitTask::TargetActivation(const LimitRow& row, double value,
                                         double band) const noexcept {
-  // Fully active at half the band (METHOD.md §4 activation, d₀ = q_a, d₁ = q_a/2).
+  // Fully active at half the band (control law §4 activation, d₀ = q_a, d₁ = q_a/2).
   const double d = std::min(value - row.lower, row.upper - value);
   return Smoothstep5((band - d) / (0.5 * band));
 }
@@ -229,7 +229,7 @@ void JointLimitTask::Compute(const TaskContext& ctx) noexcept {
   for (std::size_t r = 0; r < rows_.size(); ++r) {
     const LimitRow& row = rows_[r];
     const double x = RowValue(row, ctx.q);
-    // METHOD.md §9: unilateral potential in the band, τ = ±τ_max s², k = (2τ_max/q_a) s.
+    // Control law §9: unilateral potential in the band, τ = ±τ_max s², k = (2τ_max/q_a) s.
     double force = 0.0;
     double stiffness = 0.0;
     const double s_lo_raw = (row.lower + band - x) / band;
@@ -280,7 +280,7 @@ double ManipulabilityTask::Manipulability(const Eigen::Ref<const Matrix6Xd>& J_W
                                           const std::array<int, kArmJoints>& arm,
                                           double length_scale,
                                           Eigen::Ref<Eigen::VectorXd> grad) noexcept {
-  // METHOD.md §10.
+  // Control law §10.
   using Matrix67 = Eigen::Matrix<double, 6, kArmJoints>;
   Matrix67 Js;
   for (int i = 0; i < kArmJoints; ++i) Js.col(i) = J_WF.col(arm[i]);
@@ -332,7 +332,7 @@ double ManipulabilityTask::Manipulability(const Eigen::Ref<const Matrix6Xd>& J_W
 }
 
 double ManipulabilityTask::TargetActivation(const ParameterSet& p) const noexcept {
-  // METHOD.md §4 activation with d = m + T_p min(0, ṁ), d₀ = m_on = onset_factor · m₀,
+  // Control law §4 activation with d = m + T_p min(0, ṁ), d₀ = m_on = onset_factor · m₀,
   // d₁ = m₀ [chosen; see the class comment].
   const double m0 = p[ParamId::kManipulabilityThreshold];
   const double m_on = p[ParamId::kManipulabilityOnsetFactor] * m0;

@@ -5,7 +5,7 @@
 namespace rwbc::core {
 
 TimeLawSample EvaluateTimeLaw(TimeLaw law, double tau) noexcept {
-  // METHOD.md §12: third-order polynomial (paper), fifth-order as an option.
+  // Control law §12: third-order polynomial (paper), fifth-order as an option.
   if (!(tau > 0.0)) return {0.0, 0.0, 0.0};
   if (tau >= 1.0) return {1.0, 0.0, 0.0};
   const double t2 = tau * tau;

@@ -1,4 +1,4 @@
-// Paper Figs. 11–13 (METHOD.md §7, §13): a base trajectory whose ICR sweeps past two wheels at
+// Paper Figs. 11–13 (control law §7, §13): a base trajectory whose ICR sweeps past two wheels at
 // 5.7 cm, streamed to the base pose task, on the ODE plant's steered wheels (rate ≤ 5 rad/s).
 // The base-only part of the Justin URDF is simulated (platform and wheel modules; the upper body
 // plays no part in the ICR experiment and would cost ~3 ms per step).

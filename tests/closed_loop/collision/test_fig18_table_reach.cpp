@@ -1,4 +1,4 @@
-// Paper Fig. 18 (METHOD.md §6, §12, §13): Justin with the full controller on the ODE plant
+// Paper Fig. 18 (control law §6, §12, §13): Justin with the full controller on the ODE plant
 // reaches for an object on a table with a cubic 6-DOF TCP trajectory while the base is driven
 // towards the table. The table is a world box of the plant (contacts are reported) and a box in
 // References::obstacles for the controller (§6: repels the base hulls and the arm hulls).
@@ -106,7 +106,7 @@ struct Loop {
       : plant(PlantSim::FromUrdfFile(rwbc_test::kUrdf, PlantFor(table, reach))) {
     core::ControllerConfig config = rwbc_test::JustinController();
     config.collision = j.collision;
-      if (reach) {
+    if (reach) {
       std::erase_if(config.collision.obstacle_arm_hulls, [](const std::string& name) {
         return name == "right_palm" || name == "right_fingers";
       });

@@ -1,4 +1,4 @@
-// Paper Fig. 7 (METHOD.md §5, §13): gravity-compensation mode (all impedances off) with the
+// Paper Fig. 7 (control law §5, §13): gravity-compensation mode (all impedances off) with the
 // safety tasks on; the left forearm is pushed onto the right one for ζ ∈ {0, 0.3, 0.7, 1.0, 1.3}
 // → every hull distance stays > 0; the peak repulsive force and the rebound speed fall as ζ
 // rises. After the push, E = ½ q̇ᵀ M q̇ + PotentialEnergy() + CollisionPotentialEnergy() never

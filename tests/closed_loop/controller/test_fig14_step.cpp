@@ -1,4 +1,4 @@
-// Paper Fig. 14 (METHOD.md §13): a step of the right TCP, Δx = 0.2 m, K_t = 500 N/m, ζ = 0.7,
+// Paper Fig. 14 (control law §13): a step of the right TCP, Δx = 0.2 m, K_t = 500 N/m, ζ = 0.7,
 // all part-1 tasks on, on the ODE Justin → within 1 cm of the final error by 0.5 s.
 #include <gtest/gtest.h>
 

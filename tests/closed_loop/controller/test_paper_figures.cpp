@@ -1,4 +1,4 @@
-// Paper Figs. 16 and 17 and far goals (METHOD.md §13) with the whole-body controller on the
+// Paper Figs. 16 and 17 and far goals (control law §13) with the whole-body controller on the
 // ODE Justin, in one process.
 #include <gtest/gtest.h>
 
@@ -193,7 +193,7 @@ TEST_F(Loop, Fig17PushesOnTheRightTcp) {
 
 // Goals far outside the workspace, set as steps 1.2–2 m away (the arms are flung at them):
 // limits, manipulability, torques and finiteness on the plant. The ∇m rows of the continuous
-// projector (METHOD.md §4, §10), fully active at m₀, anticipated and braked
+// projector (control law §4, §10), fully active at m₀, anticipated and braked
 // (ManipulabilityTask), keep both arms above the threshold m₀.
 struct FarGoal {
   const char* name;

@@ -180,11 +180,11 @@ class PlantPassivity : public rwbc_test::JustinClosedLoop {
 
 // The plant at its default 1 kHz with dWorldStep (the exact LCP solver; PlantConfig's default).
 //
-// The paper's law (rwbc_test::JustinController()). Measured: max rise 1.34 mJ (1.3e-4 E(0)) at t = 1.80 s
-// at 1 kHz, 1.36 mJ at 4 kHz (DISABLED_TotalEnergyAtFourKilohertz), 1.22 mJ at t = 1.79 s on
-// the core's own rigid-body model at 4 kHz (unit Passivity tests): the rise does not shrink
-// with the step, so it is neither dWorldStep's integration error nor the 1 kHz sampling. It is
-// the law's: the level-2 impedances (posture, torso) pass through the configuration-dependent
+// The paper's law (rwbc_test::JustinController()). Measured: max rise 1.34 mJ (1.3e-4 E(0)) at
+// t = 1.80 s at 1 kHz, 1.36 mJ at 4 kHz (DISABLED_TotalEnergyAtFourKilohertz), 1.22 mJ at
+// t = 1.79 s on the core's own rigid-body model at 4 kHz (unit Passivity tests): the rise does not
+// shrink with the step, so it is neither dWorldStep's integration error nor the 1 kHz sampling. It
+// is the law's: the level-2 impedances (posture, torso) pass through the configuration-dependent
 // N, their damping as −N D q̇ (no sign while the TCPs move) and their springs as N ∂V₂/∂q
 // (work (J q̇)ᵀ Λ J M̃⁻¹ ∂V₂/∂q, no sign); with N = I the core-model rise is 0, with level 2
 // off 36 µJ; end stops, manipulability rows and N_c are not active in this run (see
@@ -215,7 +215,7 @@ TEST_F(PlantPassivity, TotalEnergyRiseFromOffsetGoalsIsBoundedOnThePlant) {
 }
 
 // With the level-2 damping on the null-space velocity (nullspace_velocity_damping: −N D Nᵀ q̇
-// on the upper body, METHOD.md §11) E never rises on the plant: measured max rise 0 J (E is
+// on the upper body, control law §11) E never rises on the plant: measured max rise 0 J (E is
 // non-increasing at every step of 10 s). Tolerance 1e-5 E(0) (0.1 mJ): the core model's
 // integrator share (36 µJ with level 2 off) with margin. The springs' share (previous test)
 // stays: it is absorbed here by the TCP damping at the paper's ζ = 0.7, not in general.

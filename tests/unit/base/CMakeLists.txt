@@ -1,4 +1,4 @@
-# Steered-wheel base: wheel kinematics, ICR repulsion, leg repulsion (METHOD.md §7).
+# Steered-wheel base: wheel kinematics, ICR repulsion, leg repulsion (control law §7).
 add_executable(test_mobile_base test_mobile_base.cpp)
 target_compile_definitions(test_mobile_base PRIVATE ${RWBC_TEST_DEFINITIONS})
 target_link_libraries(test_mobile_base

@@ -1,4 +1,4 @@
-// Steered-wheel base (METHOD.md §7): wheel kinematics against hand cases, the ICR field's
+// Steered-wheel base (control law §7): wheel kinematics against hand cases, the ICR field's
 // gradient by finite differences, its worklessness (νᵀ f_ICR = 0), its limits at ν → 0 and ω = 0,
 // non-overlapping adaptive extents, the leg potential's C² boundary, and no allocation.
 #include <gtest/gtest.h>

@@ -1,4 +1,4 @@
-# Distances, culling, distance Jacobians and the collision tasks (METHOD.md §5, §6).
+# Distances, culling, distance Jacobians and the collision tasks (control law §5, §6).
 add_executable(test_collision test_collision.cpp)
 target_compile_definitions(test_collision PRIVATE ${RWBC_TEST_DEFINITIONS})
 target_link_libraries(test_collision

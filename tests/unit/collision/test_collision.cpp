@@ -1,4 +1,4 @@
-// Distances between sphere-swept hulls (METHOD.md §5): property tests against exact and
+// Distances between sphere-swept hulls (control law §5): property tests against exact and
 // certified references, culling, distance Jacobians by finite differences, the repulsive
 // torque as the gradient of the potential, allocation-free cyclic path.
 #include <gtest/gtest.h>
@@ -11,9 +11,9 @@
 #include <random>
 #include <vector>
 
-#include "justin_config.hpp"
 #include "alloc_guard.hpp"
 #include "justin_collision.hpp"
+#include "justin_config.hpp"
 #include "rwbc/core/algorithms.hpp"
 #include "rwbc/core/collision.hpp"
 #include "rwbc/core/controller.hpp"
@@ -433,7 +433,8 @@ TEST_F(Justin, ControllerReportsTheCollisionPotentials) {
   core::ControllerConfig config = rwbc_test::JustinController();
   config.collision = j.collision;
   const core::Controller with = core::Controller::Configure(j.model, config);
-  const core::Controller without = core::Controller::Configure(j.model, rwbc_test::JustinController());
+  const core::Controller without =
+      core::Controller::Configure(j.model, rwbc_test::JustinController());
   const core::ParameterSet p = core::ParameterSet::Defaults();
   const core::RampedParameters params(p);
   for (const bool has_collision : {true, false}) {

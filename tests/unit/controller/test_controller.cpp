@@ -7,8 +7,8 @@
 #include <string>
 #include <type_traits>
 
-#include "justin_config.hpp"
 #include "alloc_guard.hpp"
+#include "justin_config.hpp"
 #include "rwbc/core/algorithms.hpp"
 #include "rwbc/core/controller.hpp"
 #include "rwbc/core/model.hpp"
@@ -268,7 +268,7 @@ TEST(Controller, TranslationalSpringPullsTowardTheGoal) {
 
 TEST(Controller, RotationalMomentSign) {
   // Desired frame rotated +0.3 rad about world z relative to the TCP: the moment is +z,
-  // magnitude k sin θ (quaternion spring, METHOD.md §2).
+  // magnitude k sin θ (quaternion spring, control law §2).
   const Eigen::Matrix3d R =
       Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix();
   const Eigen::Matrix3d R_d =
@@ -367,7 +367,7 @@ StraightElbow StraightRightElbow(const Model& model) {
   return pose;
 }
 
-// METHOD.md §4, §10: below the threshold m₀ the right arm's ∇m row is fully active in the
+// Control law §4, §10: below the threshold m₀ the right arm's ∇m row is fully active in the
 // continuous projector, so nothing passed through it (TCP impedances, level 2) accelerates m:
 // at rest, ∇m · M̃⁻¹ (τ − g) is exactly the manipulability potential's own k_m (1 − μ)² ∇μ
 // M̃⁻¹ ∇m (μ = m / m_on), although the TCP spring pulls. Without the row

@@ -1,5 +1,5 @@
 // Passivity of the closed loop, the manipulability threshold from workspace sampling, and
-// hand-computed reference-frame and sign conventions (METHOD.md §2, §7, §8, §10).
+// hand-computed reference-frame and sign conventions (control law §2, §7, §8, §10).
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -198,8 +198,8 @@ void Report(const char* what, const EnergyRun& r, double duration) {
       r.projection_work_rise);
 }
 
-// Paper gains (ζ = 0.7), 4 kHz, the paper's law (rwbc_test::JustinController()): the projected level-2
-// impedances damp q̇, so their damping reaches the joints as −N D q̇, whose power q̇ᵀ N D q̇
+// Paper gains (ζ = 0.7), 4 kHz, the paper's law (rwbc_test::JustinController()): the projected
+// level-2 impedances damp q̇, so their damping reaches the joints as −N D q̇, whose power q̇ᵀ N D q̇
 // has no sign while the TCPs move (ProjectedDampingOfLevel2IsDissipative), and their springs
 // pass through N too (next test). Measured: rise 1.22 mJ (1.2e-4 E(0)) at t = 1.78 s, 1.19 mJ
 // at 1 kHz: it does not shrink with the step, it is the law's. Switched off one at a time (in
@@ -220,7 +220,7 @@ TEST(Passivity, TotalEnergyRiseFromOffsetGoalsIsBounded) {
   EXPECT_LT(r.max_rise, 3e-4 * r.e0);
 }
 
-// The same with the level-2 damping on Nᵀ q̇ (nullspace_velocity_damping, METHOD.md §11):
+// The same with the level-2 damping on Nᵀ q̇ (nullspace_velocity_damping, control law §11):
 // −N D Nᵀ q̇ on the upper body. Measured: rise 7 µJ (7e-7 E(0), the late settling, at the
 // level of the integrator). Tolerance 2e-5 E(0) (0.2 mJ): above the integrator's share, six
 // times below the rise of the paper's law.
@@ -304,9 +304,10 @@ TEST(Passivity, NoStrictHierarchyKeepsTheTotalEnergyFromRising) {
     ParameterSet set;
     ControllerConfig config = rwbc_test::JustinController();
   };
-  for (const Law& law : {Law{"The paper's law", ParameterSet::Defaults(), rwbc_test::JustinController()},
-                         Law{"The passive option", passive_set, passive},
-                         Law{"The energy tank", ParameterSet::Defaults(), tank}}) {
+  for (const Law& law :
+       {Law{"The paper's law", ParameterSet::Defaults(), rwbc_test::JustinController()},
+        Law{"The passive option", passive_set, passive},
+        Law{"The energy tank", ParameterSet::Defaults(), tank}}) {
     SCOPED_TRACE(law.name);
     const EnergyRun r = RunFromOffsetGoals(law.set, law.config, dt, duration, &minimum);
     Report(law.name, r, duration);
@@ -338,7 +339,7 @@ TEST(Passivity, NoStrictHierarchyKeepsTheTotalEnergyFromRising) {
 }
 
 // With the level-2 springs at rest (goals and posture at the current state), N τ_rest is pure
-// damping: its power q̇ᵀ N τ_rest = −(Nᵀq̇)ᵀ D (Nᵀq̇) ≤ 0 for every q̇ (METHOD.md §11). With the
+// damping: its power q̇ᵀ N τ_rest = −(Nᵀq̇)ᵀ D (Nᵀq̇) ≤ 0 for every q̇ (control law §11). With the
 // damping on q̇ instead (nullspace_velocity_damping = false) some q̇ make it positive.
 TEST(Passivity, ProjectedDampingOfLevel2IsDissipative) {
   for (const bool on_null_velocity : {true, false}) {
@@ -382,7 +383,7 @@ TEST(Passivity, ProjectedDampingOfLevel2IsDissipative) {
   }
 }
 
-// m₀ (METHOD.md §10): the 15 % quantile of the right arm's manipulability over uniformly
+// m₀ (control law §10): the 15 % quantile of the right arm's manipulability over uniformly
 // sampled configurations inside the joint limits (torso and arm; fixed seed).
 TEST(Manipulability, ThresholdIsTheFifteenPercentQuantile) {
   const Model& model = Justin();

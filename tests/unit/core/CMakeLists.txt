@@ -11,7 +11,8 @@ target_compile_definitions(test_core_mujoco PRIVATE ${RWBC_TEST_DEFINITIONS})
 target_link_libraries(test_core_mujoco PRIVATE rwbc::core rwbc_test_domain mujoco::mujoco tinyxml2::tinyxml2 GTest::gtest_main rwbc::warnings)
 gtest_discover_tests(test_core_mujoco PROPERTIES LABELS "unit;core;oracle")
 
-# rwbc::core must never depend on DDS, YAML or ODE (DESIGN.md): checked on its link closure.
+# rwbc::core must never depend on DDS, YAML or ODE (docs/architecture.md): checked on its link
+# closure.
 add_test(NAME core_has_no_middleware_dependencies
   COMMAND ${CMAKE_COMMAND} -DCORE_LIB=$<TARGET_FILE:rwbc_core>
           -DDEPS="$<TARGET_PROPERTY:rwbc_core,LINK_LIBRARIES>;$<TARGET_PROPERTY:rwbc_core,INTERFACE_LINK_LIBRARIES>"

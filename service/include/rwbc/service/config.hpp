@@ -45,7 +45,7 @@ struct GazeConfig {
 };
 
 /// The controller's structure (rwbc::core::ControllerConfig), fixed at start: how the task levels
-/// are combined (METHOD.md §3, §4, §10, §11). The defaults are the ControllerConfig defaults.
+/// are combined (control law §3, §4, §10, §11). The defaults are the ControllerConfig defaults.
 struct HierarchyConfig {
   core::ProjectorType projector{core::ProjectorType::kDynamicallyConsistent};
   bool limits_above_tcp{true};           ///< end stops above the TCP impedances (N_c)

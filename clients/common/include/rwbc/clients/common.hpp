@@ -144,7 +144,7 @@ int FindTcp(const rwbc::RobotState& state, const std::string& name);
 
 // ---- the topic table ------------------------------------------------------------------------
 
-/// A topic of DESIGN.md's table as clients read it.
+/// A topic of the topic table (docs/api.md) as clients read it.
 struct TopicEntry {
   std::string_view suffix;     ///< e.g. "state"
   std::string_view type_name;  ///< e.g. "RobotState"

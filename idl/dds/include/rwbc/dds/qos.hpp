@@ -6,7 +6,7 @@
 
 namespace rwbc::dds {
 
-/// QoS presets of the topic table in DESIGN.md.
+/// QoS presets of the topic table (docs/api.md, "Topics").
 enum class QosKind : std::uint8_t {
   kSensor,      ///< plant/sensors, plant/command: best-effort keep-last, or reliable (lock-step)
   kReliable,    ///< goals, commands, gains, disturbances: reliable, volatile, keep-last depth

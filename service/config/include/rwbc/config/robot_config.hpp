@@ -2,8 +2,8 @@
 /// \file
 /// Loaders for a robot's YAML configuration: `model.yaml` (couplings, locked and
 /// position-controlled joints, TCP and torso frames, wheel modules) and `collision.yaml` (the
-/// sphere-swept convex hulls of METHOD.md §5). Read once at start; every error names the file, the
-/// key path, the value and what was expected, e.g.
+/// sphere-swept convex hulls of control law §5). Read once at start; every error names the file,
+/// the key path, the value and what was expected, e.g.
 /// `collision.yaml: hulls[3].radius = -0.1: expected a number >= 0`.
 
 #include <Eigen/Core>

@@ -150,7 +150,7 @@ const Eigen::VectorXd& NonlinearEffects(const Model& model, Workspace& ws,
 bool FactorizeMassMatrix(const Model& model, Workspace& ws);
 
 /// Prunes the factorisation pattern of ws for matrices ws.M whose rows and columns of the given
-/// coordinates are zero but for their diagonal entries (M̃ = blkdiag(M_b, M_ub), METHOD.md §3,
+/// coordinates are zero but for their diagonal entries (M̃ = blkdiag(M_b, M_ub), control law §3,
 /// with the base coordinates at the roots). Their couplings leave every ancestor chain, so
 /// FactorizeMassMatrix and SolveMassMatrix skip the zeros. Allocates (configure time); throws
 /// std::out_of_range for a coordinate outside [0, nv), std::logic_error if the pruned pattern

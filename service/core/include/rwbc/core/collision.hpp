@@ -1,7 +1,7 @@
 #pragma once
 /// \file
 /// Distances between sphere-swept convex hulls, and the two collision-avoidance tasks built on
-/// them: self-collision avoidance (METHOD.md §5) and external collision avoidance (§6).
+/// them: self-collision avoidance (control law §5) and external collision avoidance (§6).
 ///
 /// Distance engine. The cyclic path uses closed forms for point/segment cores (spheres and
 /// capsules: exact) and an own GJK with a Johnson-style sub-algorithm for cores with more
@@ -133,11 +133,11 @@ class HullSet {
   std::vector<std::string> names_;
 };
 
-/// Gains of a repulsive potential (METHOD.md §5): F = F_max (1 − d/d₀)², k = 2 F_max/d₀ (1 − d/d₀),
-/// D = 2 ζ √(k / (j M̃⁻¹ jᵀ)), plus a safety barrier of the same shape in a thin layer near
-/// contact, F_b (1 − d/d_b)² for d < d_b (stiffness and damping likewise): F_b is chosen above
-/// every force a goal can push with (core::Validate), so no goal outplays the repulsion, while
-/// the paper's F_max keeps its behaviour outside the layer.
+/// Gains of a repulsive potential (control law §5): F = F_max (1 − d/d₀)²,
+/// k = 2 F_max/d₀ (1 − d/d₀), D = 2 ζ √(k / (j M̃⁻¹ jᵀ)), plus a safety barrier of the same shape
+/// in a thin layer near contact, F_b (1 − d/d_b)² for d < d_b (stiffness and damping likewise):
+/// F_b is chosen above every force a goal can push with (core::Validate), so no goal outplays the
+/// repulsion, while the paper's F_max keeps its behaviour outside the layer.
 struct CollisionGains {
   double max_force{100.0};           ///< F_max, N
   double activation_distance{0.15};  ///< d₀, m
@@ -200,7 +200,7 @@ class RepulsionAccumulator {
 void DistanceJacobian(const Model& model, const Workspace& ws, int body_a, int body_b,
                       const HullDistance& d, Eigen::Ref<Eigen::VectorXd> j) noexcept;
 
-/// Self-collision avoidance (METHOD.md §5): every candidate pair of the collision model, culled
+/// Self-collision avoidance (control law §5): every candidate pair of the collision model, culled
 /// by CullingLowerBound against d₀, repelled with the C² potential and per-pair damping from the
 /// pair's effective mass (j M̃⁻¹ jᵀ)⁻¹. All hull pairs of two links are summed.
 class SelfCollisionTask {

@@ -1,6 +1,6 @@
 #pragma once
 /// \file
-/// The self-collision model: sphere-swept convex hulls attached to model frames (METHOD.md §5).
+/// The self-collision model: sphere-swept convex hulls attached to model frames (control law §5).
 
 #include <Eigen/Core>
 #include <string>

@@ -61,17 +61,17 @@ struct ControllerConfig {
   /// Level 2 split: end stops above the other level-2 tasks through the continuous projector.
   bool continuous_limit_projection{true};
   /// End stops above the TCP impedances too: τ = g + τ_limits + N_c (τ_tcp + N τ_rest) + τ_damping
-  /// (the continuous projector N_c fades an end stop into the hierarchy, METHOD.md §4); false:
+  /// (the continuous projector N_c fades an end stop into the hierarchy, control law §4); false:
   /// τ = g + τ_tcp + N (τ_limits + N_c τ_rest) + τ_damping.
   bool limits_above_tcp{true};
-  /// Manipulability as a unilateral constraint (METHOD.md §4, §10): each arm's row ∇m enters the
+  /// Manipulability as a unilateral constraint (control law §4, §10): each arm's row ∇m enters the
   /// continuous projector N_c with its activation a(m) (ManipulabilityTask), and its potential
   /// joins the end stops outside N_c, so below m₀ the TCP impedances cannot pull along ∇m and
   /// the potential pushes back (goals outside the workspace). false: the manipulability
   /// potential is an ordinary level-2 task in N τ_rest and has no projector row.
   bool manipulability_constraint{true};
   /// Damping of the projected level-2 impedances (torso, posture) on the null-space
-  /// velocity Nᵀ q̇ (METHOD.md §11): on the upper body their torque N τ_rest then carries
+  /// velocity Nᵀ q̇ (control law §11): on the upper body their torque N τ_rest then carries
   /// −N D Nᵀ q̇, dissipative for any N, instead of −N D q̇, which is not sign-definite and fed
   /// the energy rise of the passivity tests (core model, paper gains: 1.22 mJ → 7 µJ over
   /// 10 s). The base rows keep −N D q̇ (they drive the admittance). false (default, with
@@ -85,7 +85,7 @@ struct ControllerConfig {
   /// (test_fig16_service.cpp) the base cycles 0.59..0.86 m at the far point (settles with the
   /// paper's law).
   bool nullspace_velocity_damping{false};
-  /// Energy tank (a passivity layer over the hierarchy, METHOD.md §3): excess power Π > 0
+  /// Energy tank (a passivity layer over the hierarchy, control law §3): excess power Π > 0
   /// (what the projections inject, dE/dt of E = ½ q̇ᵀ M q̇ + PotentialEnergy() on the model,
   /// references frozen) is paid from a tank T, which a share σ (energy_tank.fill_fraction) of
   /// the dissipation −Π fills, up to energy_tank.max_energy; it holds
@@ -245,7 +245,7 @@ class Controller {
 
   /// One control cycle: τ = g + τ_c + N_c (τ_tcp + N τ_rest) − N D_n Nᵀ q̇ with τ_c the end
   /// stops and manipulability potentials and N_c their continuous projector (limits_above_tcp;
-  /// else τ = g + τ_tcp + N (τ_c + N_c τ_rest) − N D_n Nᵀ q̇), METHOD.md §3, §4, §9–§11; then
+  /// else τ = g + τ_tcp + N (τ_c + N_c τ_rest) − N D_n Nᵀ q̇), control law §3, §4, §9–§11; then
   /// the admittances (§7, §8) and saturation.
   /// \param ws rigid-body workspace of `model` (overwritten)
   /// \param command output (sized by MakeCommand)

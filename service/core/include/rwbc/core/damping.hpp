@@ -1,6 +1,6 @@
 #pragma once
 /// \file
-/// Damping design by double diagonalisation (METHOD.md §1): choose D so that every modal
+/// Damping design by double diagonalisation (control law §1): choose D so that every modal
 /// coordinate of Λ ẍ + D ẋ + K x = 0 has damping ratio ζ.
 
 #include <Eigen/Core>
@@ -23,7 +23,7 @@ class DampingDesign6 {
   DampingDesign6& operator=(DampingDesign6&& /*other*/) noexcept { return *this; }
   ~DampingDesign6() = default;
 
-  /// D = Λ X diag(2 ζ √λ_i) Xᵀ Λ with K X = Λ X diag(λ), Xᵀ Λ X = I (METHOD.md §1).
+  /// D = Λ X diag(2 ζ √λ_i) Xᵀ Λ with K X = Λ X diag(λ), Xᵀ Λ X = I (control law §1).
   /// \param K stiffness, symmetric positive semi-definite (lower triangle read after symmetrising)
   /// \param Lambda inertia, symmetric positive definite
   /// \param zeta damping ratio for every mode
@@ -32,12 +32,12 @@ class DampingDesign6 {
   bool Compute(const Matrix6d& K, const Matrix6d& Lambda, double zeta, Matrix6d& D) noexcept;
 
   /// The same design from the inverse inertia Λ⁻¹ = J M⁻¹ Jᵀ, which stays finite at kinematic
-  /// singularities: Λ = (Λ⁻¹ + ε² I)⁻¹ bounds the inertia by 1/ε² (METHOD.md §1, regularised
+  /// singularities: Λ = (Λ⁻¹ + ε² I)⁻¹ bounds the inertia by 1/ε² (control law §1, regularised
   /// form). \param eps2 ε² ≥ 0 in 1/kg (1/(kg m²) for the rotational rows).
   bool ComputeFromInverseInertia(const Matrix6d& K, const Matrix6d& Lambda_inv, double eps2,
                                  double zeta, Matrix6d& D) noexcept;
 
-  /// The square-root form D = 2ζ K^{1/2} (K^{1/2} Λ⁻¹ K^{1/2})^{-1/2} K^{1/2} (METHOD.md §1),
+  /// The square-root form D = 2ζ K^{1/2} (K^{1/2} Λ⁻¹ K^{1/2})^{-1/2} K^{1/2} (control law §1),
   /// which needs only Λ⁻¹; requires K ≻ 0 (eigenvalues below `tiny` are treated as zero).
   bool ComputeSquareRootForm(const Matrix6d& K, const Matrix6d& Lambda_inv, double zeta,
                              Matrix6d& D, double tiny = 1e-12) noexcept;
@@ -72,7 +72,7 @@ class DampingDesign6 {
   bool last_ok_{false};
 };
 
-/// One-dimensional damping (METHOD.md §1): λ = 1 / (j M⁻¹ jᵀ), D = 2 ζ √(λ k).
+/// One-dimensional damping (control law §1): λ = 1 / (j M⁻¹ jᵀ), D = 2 ζ √(λ k).
 /// \param k local stiffness V'' (≥ 0)
 /// \param j_Minv_jT the scalar j M⁻¹ jᵀ (guarded below by `floor`)
 /// \return the damping coefficient D (units of k · s)

@@ -1,6 +1,6 @@
 #pragma once
 /// \file
-/// The steered-wheel base (METHOD.md §7): wheel kinematics, the instantaneous centre of rotation
+/// The steered-wheel base (control law §7): wheel kinematics, the instantaneous centre of rotation
 /// (ICR) on the unit sphere, ICR repulsion (a workless force on the base admittance) and leg
 /// repulsion (a leg admittance that moves each wheel away from the ICR along its leg).
 ///
@@ -69,7 +69,7 @@ struct SteeringSolution {
 /// Point of the unit sphere for a point p of the floor plane: (p_x, p_y, L)/‖·‖.
 [[nodiscard]] Eigen::Vector3d SpherePoint(const Eigen::Vector2d& p_P, double length_scale) noexcept;
 
-/// C² cubic barrier on a distance-like x ≥ 0 with extent x₀ (METHOD.md §5 shape):
+/// C² cubic barrier on a distance-like x ≥ 0 with extent x₀ (control law §5 shape):
 /// U = (x₀/3)(1 − x/x₀)³, U' = −(1 − x/x₀)², U'' = (2/x₀)(1 − x/x₀) for x < x₀, all 0 beyond.
 struct CubicBarrier {
   double value{0.0};
@@ -128,7 +128,7 @@ void EvaluateIcrField(const IcrFieldGeometry& geometry, const Eigen::Vector3d& n
                                               double length_scale,
                                               const Eigen::Vector2d& pdot_P = {0.0, 0.0}) noexcept;
 
-/// Workless ICR-rate limiter [chosen, METHOD.md §7: |β̇_i| ≤ ‖ṗ_i − ċ‖ / ‖p_i − c‖ — the ICR has
+/// Workless ICR-rate limiter [chosen, control law §7: |β̇_i| ≤ ‖ṗ_i − ċ‖ / ‖p_i − c‖ — the ICR has
 /// no inertia, so near a wheel a modest ICR speed already demands a large steering rate]. Given
 /// the change Δn of n = A ν that the admittance is about to make in one step dt (all forces, the
 /// ICR field included), returns the smallest-effort force f_n (in n-space; f_ν = Aᵀ f_n) of the
@@ -159,7 +159,7 @@ struct WheelConfig {
   double leg_upper{0.10};     ///< m (URDF limit)
 };
 
-/// One implicit step of the base admittance (METHOD.md §7): M_b v̇ + D_b v = (f_W, m_z) in world
+/// One implicit step of the base admittance (control law §7): M_b v̇ + D_b v = (f_W, m_z) in world
 /// with virtual stiction, an implicit Coulomb friction (at rest while |f| < F_s, |m_z| < M_s; the
 /// friction never injects energy), and the velocity limits (base.* parameters).
 /// \param velocity_W the admittance's state (x, y, θ rates, world), advanced by dt

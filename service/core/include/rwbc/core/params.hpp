@@ -14,7 +14,7 @@
 namespace rwbc::core {
 
 // X(id, name, unit, min, max, default, description). The order defines ParamId.
-// Defaults: METHOD.md §2 (paper experiment gains K_t = 500 N/m, K_r = 100 Nm/rad, ζ = 0.7),
+// Defaults: control law §2 (paper experiment gains K_t = 500 N/m, K_r = 100 Nm/rad, ζ = 0.7),
 // §9 (q_a = 10°), the rest [chosen] and listed in config/robots/justin/controller.yaml.
 #define RWBC_CONTROLLER_PARAMETERS(X)                                                             \
   X(kCartesianRightStiffnessTranslational, "cartesian.right.stiffness_translational", "N/m", 0.0, \
@@ -152,7 +152,7 @@ namespace rwbc::core {
   X(kControlPeriod, "control.period", "s", 1e-4, 0.02, 1e-3,                                      \
     "nominal control period (used when the state time does not advance)")                         \
   X(kIcrWeight, "icr.weight", "1", 0.0, 1.0, 1.0,                                                 \
-    "ICR singularity avoidance on / off (METHOD.md 7)")                                           \
+    "ICR singularity avoidance on / off (control law §7)")                                        \
   X(kIcrGain, "icr.gain", "Ns/m", 0.0, 20000.0, 600.0,                                            \
     "kappa: f_ICR = -kappa |nu|_L^2 grad_nu W (workless)")                                        \
   X(kIcrLengthScale, "icr.length_scale", "m", 0.05, 5.0, 0.4,                                     \

@@ -1,6 +1,6 @@
 #pragma once
 /// \file
-/// Null-space projectors of the task hierarchy (METHOD.md §3, §4), applied as operators so that
+/// Null-space projectors of the task hierarchy (control law §3, §4), applied as operators so that
 /// no n × n matrix is formed on the cyclic path.
 
 #include <Eigen/Cholesky>
@@ -10,7 +10,7 @@ namespace rwbc::core {
 
 /// Which projector maps level-2 torques into the null space of the level-1 Jacobian.
 enum class ProjectorType {
-  kDynamicallyConsistent,  ///< N = I − Jᵀ Λ J M̃⁻¹, Λ = (J M̃⁻¹ Jᵀ)⁻¹ (METHOD.md §3)
+  kDynamicallyConsistent,  ///< N = I − Jᵀ Λ J M̃⁻¹, Λ = (J M̃⁻¹ Jᵀ)⁻¹ (control law §3)
   kStatic,                 ///< N = I − Jᵀ (J Jᵀ)⁻¹ J
   kNone,                   ///< N = I (level 2 superposed; for experiments)
 };
@@ -79,7 +79,7 @@ class TaskSpaceProjector {
 };
 
 /// Continuous null-space projector for k unilateral rows with activations a_i ∈ [0, 1]
-/// (METHOD.md §4). [chosen] form, dynamically consistent with M̃ (or static with M̃ = I):
+/// (control law §4). [chosen] form, dynamically consistent with M̃ (or static with M̃ = I):
 ///
 ///     N_c = I − Jᵀ A B⁻¹ A J M̃⁻¹,   B = A G A + (I − A) diag(G),   G = J M̃⁻¹ Jᵀ.
 ///

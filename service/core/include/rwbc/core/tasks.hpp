@@ -1,6 +1,6 @@
 #pragma once
 /// \file
-/// The controller's tasks (METHOD.md §2, §9, §10, §11). Each fills a preallocated torque vector
+/// The controller's tasks (control law §2, §9, §10, §11). Each fills a preallocated torque vector
 /// (size nv) and reports its torque norm and whether it is active. None allocates in Compute.
 
 #include <Eigen/Cholesky>
@@ -22,7 +22,7 @@ struct TaskReport {
   bool active{false};
 };
 
-/// Factorisation of M̃ = blkdiag(M_b, M_ub) (METHOD.md §3). M̃ keeps the kinematic tree's
+/// Factorisation of M̃ = blkdiag(M_b, M_ub) (control law §3). M̃ keeps the kinematic tree's
 /// sparsity pattern, so it is factorised with the tree LᵀDL of FactorizeMassMatrix on a
 /// workspace of its own whose M holds M̃. Solves allocate nothing.
 class MassMatrixFactor {
@@ -95,7 +95,7 @@ struct SpatialGainIds {
   bool has_max_force{false};
 };
 
-/// Spatial impedance of a frame on SE(3) (METHOD.md §2): translational spring with stiffness
+/// Spatial impedance of a frame on SE(3) (control law §2): translational spring with stiffness
 /// fixed in the desired frame, f = −R_d K_t R_dᵀ (p − p_d) (isotropic gains here, so no extra
 /// moment); rotational quaternion spring with R_e = Rᵀ R_d = (η, ε),
 /// m_E = 2 (η I − [ε]×)ᵀ K_o ε in the TCP frame, m = R m_E in world; damping
@@ -142,13 +142,13 @@ class SpatialImpedanceTask {
   double spring_power_{0.0};
 };
 
-/// Rotational quaternion spring moment in the frame F (METHOD.md §2):
+/// Rotational quaternion spring moment in the frame F (control law §2):
 /// m_E = 2 (η I − [ε]×)ᵀ K_o ε with (η, ε) the unit quaternion of R_e = R_WFᵀ R_WD.
 [[nodiscard]] Eigen::Vector3d QuaternionSpringMoment(const Eigen::Matrix3d& R_WF,
                                                      const Eigen::Matrix3d& R_WD,
                                                      const Eigen::Matrix3d& K_o) noexcept;
 
-/// Base pose impedance on the virtual base joints (x, y, θ in world; METHOD.md §11):
+/// Base pose impedance on the virtual base joints (x, y, θ in world; control law §11):
 /// f = −k_t (p_xy − p_d), m = k_θ sin(wrap(θ_d − θ)) (the planar quaternion spring),
 /// damping 2ζ√(k m_b) per axis (Λ = M_b on the base block of M̃).
 class BasePoseTask {
@@ -174,7 +174,7 @@ class BasePoseTask {
 };
 
 /// Joint posture spring τ_i = −k_i (q_i − q_d,i) − D_i q̇_i with D_i = 2ζ√(k_i M̃_ii)
-/// ([chosen]: the diagonal of M̃ as effective inertia), on a mask of joints (METHOD.md §11).
+/// ([chosen]: the diagonal of M̃ as effective inertia), on a mask of joints (control law §11).
 class JointPostureTask {
  public:
   JointPostureTask() = default;
@@ -187,7 +187,7 @@ class JointPostureTask {
         tau_joint_(Eigen::VectorXd::Zero(mask.size())) {}
   void Compute(const TaskContext& ctx, const Eigen::Ref<const Eigen::VectorXd>& q_desired) noexcept;
   /// The joint damping −γ w D q̇ (γ = posture.joint_damping_fraction, D the posture damping) on
-  /// ctx.v, into joint_damping(): dissipative for any q̇, applied unprojected (METHOD.md §11).
+  /// ctx.v, into joint_damping(): dissipative for any q̇, applied unprojected (control law §11).
   void ComputeJointDamping(const TaskContext& ctx) noexcept;
   [[nodiscard]] const Eigen::VectorXd& torque() const noexcept { return tau_; }
   [[nodiscard]] const Eigen::VectorXd& joint_damping() const noexcept { return tau_joint_; }
@@ -218,7 +218,7 @@ struct LimitRow {
   double upper{0.0};  ///< rad or m
 };
 
-/// Joint end stops (METHOD.md §9): in the band q_a inside a limit, s = (q_min + q_a − r·q)/q_a,
+/// Joint end stops (control law §9): in the band q_a inside a limit, s = (q_min + q_a − r·q)/q_a,
 /// τ = +τ_max s² rᵀ (mirrored at the upper limit), s clipped to [0, 1]; damping from §1 with
 /// k = (2τ_max/q_a) s and λ = 1/(r M̃⁻¹ rᵀ). Also provides the rows and activations for the
 /// continuous projector (§4): activation s_a = clip((q_a − d)/(q_a/2), 0, 1) with d the distance
@@ -270,7 +270,7 @@ class JointLimitTask {
   double spring_power_{0.0};
 };
 
-/// Arm manipulability avoidance (METHOD.md §10): m = √det(J_s J_sᵀ) of the arm's TCP Jacobian
+/// Arm manipulability avoidance (control law §10): m = √det(J_s J_sᵀ) of the arm's TCP Jacobian
 /// columns with the angular rows scaled by a length ℓ; analytic ∂m/∂q_k = m tr(∂J_s/∂q_k J_s⁺)
 /// from ∂J_i/∂q_k = [z_k × J_v,i; z_k × z_i] (k ≤ i), [z_i × J_v,k; 0] (k > i); potential
 /// V = (k_m/3)(1 − μ)³, μ = m/m_on < 1 ([chosen], normalised), τ = k_m (1 − μ)² ∇μ, damped
@@ -288,7 +288,7 @@ class JointLimitTask {
 ///   - the row's activation is evaluated at m + T_p min(0, ṁ) (manipulability.anticipation_time):
 ///     a fast-falling m activates the row early, a slow reach sees the band only at m_on;
 ///   - the activation rate limit is 0.01 s (manipulability.activation_time), shorter than the
-///     0.1–0.3 s of METHOD.md §4: at 0.05 s the row was at 0.6 when m turned;
+///     0.1–0.3 s of control law §4: at 0.05 s the row was at 0.6 when m turned;
 ///   - while the row is active, a one-sided damper −a λ r min(0, ∇μ q̇) ∇μ (λ = 1/(∇μ M̃⁻¹ ∇μᵀ),
 ///     r = manipulability.brake_rate) decelerates a falling m at the rate a r. Its power is
 ///     −a λ r (∇μ q̇)² ≤ 0: dissipative. The row itself removes the TCP damping along ∇m, which

@@ -1,6 +1,6 @@
 #pragma once
 /// \file
-/// Goal interpolation on SE(3) (METHOD.md §12): a polynomial time law s(t) ∈ [0, 1], position
+/// Goal interpolation on SE(3) (control law §12): a polynomial time law s(t) ∈ [0, 1], position
 /// along the straight line, orientation by slerp with the same law; or a streamed set-point.
 
 #include <Eigen/Core>
@@ -53,7 +53,7 @@ class SE3Trajectory {
   ///   new trajectory starts with it and ends at rest, so the desired velocity does not jump
   ///   (a jump would step the damping force D ẋ_d). It enters through a Hermite term
   ///   T h(τ) twist0 with h(0) = h(1) = 0, h'(0) = 1, h'(1) = 0 (and h'' = 0 at both ends for
-  ///   the quintic law), added to the straight line (METHOD.md §12) [chosen].
+  ///   the quintic law), added to the straight line (control law §12) [chosen].
   void Start(
       const Pose& from, const Pose& to, double t0, double duration, TimeLaw law,
       const Eigen::Matrix<double, 6, 1>& twist0_W = Eigen::Matrix<double, 6, 1>::Zero()) noexcept;
