@@ -166,61 +166,17 @@ class StageClock {
   double last_{0.0};
 };
 
-Controller Controller::Configure(const Model& model, const ControllerConfig& config) {
-  if (config.energy_tank && config.nullspace_velocity_damping) {
-    throw std::invalid_argument(
-        "controller config: energy_tank and nullspace_velocity_damping exclude each other (the "
-        "tank needs each task's damping on q_dot)");
-  }
-  Controller c;
-  c.config_ = config;
-  const int n = model.nv();
-  c.nv_ = n;
-  for (int s = 0; s < kNumSides; ++s) {
-    if (config.tcp_frames[s].empty()) continue;
-    c.tcp_frame_[s] = model.FrameIndex(config.tcp_frames[s]);
-    c.has_tcp_[s] = true;
-    c.tcp_support_[s] = JacobianSupport(model, c.tcp_frame_[s]);
-  }
-  if (!config.torso_frame.empty()) c.torso_frame_ = model.FrameIndex(config.torso_frame);
+namespace {
 
-  const int named_base =
-      static_cast<int>(std::count_if(config.base_joints.begin(), config.base_joints.end(),
-                                     [](const std::string& name) { return !name.empty(); }));
-  if (named_base != 0 && named_base != 3) {
-    throw std::invalid_argument(
-        "controller config: base_joints must name all three virtual "
-        "base joints (x, y, theta) or none, got " +
-        std::to_string(named_base));
-  }
-  c.has_base_ = named_base == 3;
-  if (c.has_base_) {
-    for (int a = 0; a < 3; ++a) c.base_[a] = model.CoordinateIndex(config.base_joints[a]);
-  }
-  for (const std::string& name : config.position_controlled_joints) {
-    c.pc_.push_back(model.CoordinateIndex(name));
-  }
-
-  c.torque_mask_ = Eigen::VectorXd::Ones(n);
-  if (c.has_base_) {
-    for (int b : c.base_) c.torque_mask_(b) = 0.0;
-  }
-  for (int k : c.pc_) c.torque_mask_(k) = 0.0;
-  Eigen::VectorXd hand_mask = Eigen::VectorXd::Zero(n);
-  for (int k = 0; k < n; ++k) {
-    for (const std::string& prefix : config.hand_joint_prefixes) {
-      if (!prefix.empty() && model.coordinate_names()[k].starts_with(prefix)) hand_mask(k) = 1.0;
-    }
-  }
-
-  c.damping_mask_ = c.torque_mask_ - hand_mask.cwiseProduct(c.torque_mask_);
-
-  // End-stop rows: every torque-controlled coordinate with finite limits, plus the linear rows.
+/// End-stop rows: every torque-controlled coordinate with finite limits (fingers left to the
+/// posture spring: their inertia, ~1e-5 kg m², makes an end-stop stiffness of 2τ_max/q_a
+/// unstable at 1 kHz), then the configured linear rows.
+std::vector<LimitRow> LimitRows(const Model& model, const ControllerConfig& config,
+                                const Eigen::VectorXd& torque_mask,
+                                const Eigen::VectorXd& hand_mask) {
   std::vector<LimitRow> rows;
-  for (int k = 0; k < n; ++k) {
-    // Finger joints are left to the posture spring: their inertia (~1e-5 kg m²) makes an
-    // end-stop stiffness of 2τ_max/q_a unstable at 1 kHz.
-    if (c.torque_mask_(k) == 0.0 || hand_mask(k) != 0.0) continue;
+  for (int k = 0; k < model.nv(); ++k) {
+    if (torque_mask(k) == 0.0 || hand_mask(k) != 0.0) continue;
     const double lo = model.lower_limits()(k);
     const double hi = model.upper_limits()(k);
     if (!std::isfinite(lo) || !std::isfinite(hi) || !(hi > lo)) continue;
@@ -248,86 +204,149 @@ Controller Controller::Configure(const Model& model, const ControllerConfig& con
     row.upper = limit.upper;
     rows.push_back(row);
   }
-  const int num_rows = static_cast<int>(rows.size());
-  c.limits_ = JointLimitTask(n, std::move(rows));
+  return rows;
+}
 
+constexpr SpatialGainIds kRightGains{ParamId::kCartesianRightStiffnessTranslational,
+                                     ParamId::kCartesianRightStiffnessRotational,
+                                     ParamId::kCartesianRightDampingRatio,
+                                     ParamId::kCartesianRightWeight,
+                                     ParamId::kCartesianRightMaxForce,
+                                     true};
+constexpr SpatialGainIds kLeftGains{ParamId::kCartesianLeftStiffnessTranslational,
+                                    ParamId::kCartesianLeftStiffnessRotational,
+                                    ParamId::kCartesianLeftDampingRatio,
+                                    ParamId::kCartesianLeftWeight,
+                                    ParamId::kCartesianLeftMaxForce,
+                                    true};
+constexpr SpatialGainIds kTorsoGains{ParamId::kTorsoStiffnessTranslational,
+                                     ParamId::kTorsoStiffnessRotational,
+                                     ParamId::kTorsoDampingRatio,
+                                     ParamId::kTorsoWeight,
+                                     ParamId::kTorsoMaxForce,
+                                     true};
+
+}  // namespace
+
+Controller Controller::Configure(const Model& model, const ControllerConfig& config) {
+  if (config.energy_tank && config.nullspace_velocity_damping) {
+    throw std::invalid_argument(
+        "controller config: energy_tank and nullspace_velocity_damping exclude each other (the "
+        "tank needs each task's damping on q_dot)");
+  }
+  Controller c;
+  c.config_ = config;
+  c.nv_ = model.nv();
+  const Eigen::VectorXd hand_mask = c.ConfigureCoordinates(model);
+  std::vector<LimitRow> rows = LimitRows(model, config, c.torque_mask_, hand_mask);
+  const int num_rows = static_cast<int>(rows.size());
+  c.limits_ = JointLimitTask(c.nv_, std::move(rows));
+  c.ConfigureTasks(model, hand_mask);
+  c.AllocateScratch(model, num_rows);
+  return c;
+}
+
+Eigen::VectorXd Controller::ConfigureCoordinates(const Model& model) {
+  const ControllerConfig& config = config_;
+  const int n = nv_;
+  for (int s = 0; s < kNumSides; ++s) {
+    if (config.tcp_frames[s].empty()) continue;
+    tcp_frame_[s] = model.FrameIndex(config.tcp_frames[s]);
+    has_tcp_[s] = true;
+    tcp_support_[s] = JacobianSupport(model, tcp_frame_[s]);
+  }
+  if (!config.torso_frame.empty()) torso_frame_ = model.FrameIndex(config.torso_frame);
+
+  const int named_base =
+      static_cast<int>(std::count_if(config.base_joints.begin(), config.base_joints.end(),
+                                     [](const std::string& name) { return !name.empty(); }));
+  if (named_base != 0 && named_base != 3) {
+    throw std::invalid_argument(
+        "controller config: base_joints must name all three virtual "
+        "base joints (x, y, theta) or none, got " +
+        std::to_string(named_base));
+  }
+  has_base_ = named_base == 3;
+  if (has_base_) {
+    for (int a = 0; a < 3; ++a) base_[a] = model.CoordinateIndex(config.base_joints[a]);
+  }
+  for (const std::string& name : config.position_controlled_joints) {
+    pc_.push_back(model.CoordinateIndex(name));
+  }
+
+  torque_mask_ = Eigen::VectorXd::Ones(n);
+  if (has_base_) {
+    for (int b : base_) torque_mask_(b) = 0.0;
+  }
+  for (int k : pc_) torque_mask_(k) = 0.0;
+  Eigen::VectorXd hand_mask = Eigen::VectorXd::Zero(n);
+  for (int k = 0; k < n; ++k) {
+    for (const std::string& prefix : config.hand_joint_prefixes) {
+      if (!prefix.empty() && model.coordinate_names()[k].starts_with(prefix)) hand_mask(k) = 1.0;
+    }
+  }
+  damping_mask_ = torque_mask_ - hand_mask.cwiseProduct(torque_mask_);
+  return hand_mask;
+}
+
+void Controller::ConfigureTasks(const Model& model, const Eigen::VectorXd& hand_mask) {
+  const ControllerConfig& config = config_;
+  const int n = nv_;
   for (int s = 0; s < kNumSides; ++s) {
     const std::vector<std::string>& names = config.arm_joints[s];
     if (names.empty()) continue;
-    if (names.size() != ManipulabilityTask::kArmJoints || !c.has_tcp_[s]) {
+    if (names.size() != ManipulabilityTask::kArmJoints || !has_tcp_[s]) {
       throw std::invalid_argument("controller config: arm_joints[" + std::to_string(s) +
                                   "] must list 7 joints (got " + std::to_string(names.size()) +
                                   ") and the side needs a TCP frame");
     }
     std::array<int, ManipulabilityTask::kArmJoints> arm{};
-    for (int i = 0; i < ManipulabilityTask::kArmJoints; ++i)
+    for (int i = 0; i < ManipulabilityTask::kArmJoints; ++i) {
       arm[i] = model.CoordinateIndex(names[i]);
-    c.manipulability_[s] = ManipulabilityTask(n, arm);
-    c.has_arm_[s] = true;
+    }
+    manipulability_[s] = ManipulabilityTask(n, arm);
+    has_arm_[s] = true;
   }
-
-  const SpatialGainIds right{ParamId::kCartesianRightStiffnessTranslational,
-                             ParamId::kCartesianRightStiffnessRotational,
-                             ParamId::kCartesianRightDampingRatio,
-                             ParamId::kCartesianRightWeight,
-                             ParamId::kCartesianRightMaxForce,
-                             true};
-  const SpatialGainIds left{ParamId::kCartesianLeftStiffnessTranslational,
-                            ParamId::kCartesianLeftStiffnessRotational,
-                            ParamId::kCartesianLeftDampingRatio,
-                            ParamId::kCartesianLeftWeight,
-                            ParamId::kCartesianLeftMaxForce,
-                            true};
-  const SpatialGainIds torso{ParamId::kTorsoStiffnessTranslational,
-                             ParamId::kTorsoStiffnessRotational,
-                             ParamId::kTorsoDampingRatio,
-                             ParamId::kTorsoWeight,
-                             ParamId::kTorsoMaxForce,
-                             true};
-  c.cartesian_[0] = SpatialImpedanceTask(n, c.tcp_frame_[0], right);
-  c.cartesian_[1] = SpatialImpedanceTask(n, c.tcp_frame_[1], left);
-  c.torso_ = SpatialImpedanceTask(n, c.torso_frame_, torso);
-  c.gravity_ = GravityTask(c.torque_mask_);
-  if (c.has_base_) c.base_pose_ = BasePoseTask(n, c.base_);
-  if (c.has_base_) c.mobile_base_ = MobileBase::Configure(config.wheels);
-  c.posture_ = JointPostureTask(c.torque_mask_, hand_mask);
+  cartesian_[0] = SpatialImpedanceTask(n, tcp_frame_[0], kRightGains);
+  cartesian_[1] = SpatialImpedanceTask(n, tcp_frame_[1], kLeftGains);
+  torso_ = SpatialImpedanceTask(n, torso_frame_, kTorsoGains);
+  gravity_ = GravityTask(torque_mask_);
+  if (has_base_) base_pose_ = BasePoseTask(n, base_);
+  if (has_base_) mobile_base_ = MobileBase::Configure(config.wheels);
+  posture_ = JointPostureTask(torque_mask_, hand_mask);
   if (!config.collision.hulls.empty()) {
-    c.hulls_ = HullSet(model, config.collision);
-    c.self_collision_ = SelfCollisionTask(model, config.collision);
-    c.obstacles_ = ObstacleTask(model, c.hulls_, config.collision.obstacle_base_hulls,
-                                config.collision.obstacle_arm_hulls);
-    c.has_collision_ = true;
+    hulls_ = HullSet(model, config.collision);
+    self_collision_ = SelfCollisionTask(model, config.collision);
+    obstacles_ = ObstacleTask(model, hulls_, config.collision.obstacle_base_hulls,
+                              config.collision.obstacle_arm_hulls);
+    has_collision_ = true;
   }
+}
 
-  c.projector_ = TaskSpaceProjector(n);
-  c.continuous_ = ContinuousProjector(n, std::max(1, num_rows + kNumSides));
-  c.p_ = ParameterSet::Defaults();
-  c.mt_ws_.emplace(model);
+void Controller::AllocateScratch(const Model& model, int num_limit_rows) {
+  const int n = nv_;
+  projector_ = TaskSpaceProjector(n);
+  continuous_ = ContinuousProjector(n, std::max(1, num_limit_rows + kNumSides));
+  p_ = ParameterSet::Defaults();
+  mt_ws_.emplace(model);
   // M̃ has the base rows and columns zero but for the admittance's masses (Kinematics): its
   // factorisation and solves skip them.
-  if (c.has_base_) DecoupleCoordinates(model, *c.mt_ws_, {c.base_.begin(), c.base_.end()});
-  c.J_tcp_ = Matrix12Xd::Zero(kMaxTaskRows, n);
-  c.Minv_JtcpT_ = MatrixX12d::Zero(n, kMaxTaskRows);
-  c.J_torso_ = Matrix6Xd::Zero(6, n);
-  c.Minv_JtorsoT_ = Eigen::Matrix<double, Eigen::Dynamic, 6>::Zero(n, 6);
-  c.rows_ = Matrix12Xd::Zero(kMaxTaskRows, n);
-  c.torso_rows_ = Matrix6Xd::Zero(6, n);
-  c.tau_level1_ = Eigen::VectorXd::Zero(n);
-  c.tau_level2_ = Eigen::VectorXd::Zero(n);
-  c.tau_rest_ = Eigen::VectorXd::Zero(n);
-  c.tau_rest_raw_ = Eigen::VectorXd::Zero(n);
-  c.v_null_ = Eigen::VectorXd::Zero(n);
-  c.tau_base_drive_ = Eigen::VectorXd::Zero(n);
-  c.tau_constraint_ = Eigen::VectorXd::Zero(n);
-  c.tau_damping_ = Eigen::VectorXd::Zero(n);
-  c.tau_task_ = Eigen::VectorXd::Zero(n);
-  c.tau_unprojected_ = Eigen::VectorXd::Zero(n);
-  c.tau_cmd_ = Eigen::VectorXd::Zero(n);
-  c.neck_q_ = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(c.pc_.size()));
-  c.neck_qd_ = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(c.pc_.size()));
-  c.neck_q_before_ = c.neck_q_;
-  c.neck_qd_before_ = c.neck_qd_;
-  return c;
+  if (has_base_) DecoupleCoordinates(model, *mt_ws_, {base_.begin(), base_.end()});
+  J_tcp_ = Matrix12Xd::Zero(kMaxTaskRows, n);
+  Minv_JtcpT_ = MatrixX12d::Zero(n, kMaxTaskRows);
+  J_torso_ = Matrix6Xd::Zero(6, n);
+  Minv_JtorsoT_ = Eigen::Matrix<double, Eigen::Dynamic, 6>::Zero(n, 6);
+  rows_ = Matrix12Xd::Zero(kMaxTaskRows, n);
+  torso_rows_ = Matrix6Xd::Zero(6, n);
+  for (Eigen::VectorXd* v :
+       {&tau_level1_, &tau_level2_, &tau_rest_, &tau_rest_raw_, &v_null_, &tau_base_drive_,
+        &tau_constraint_, &tau_damping_, &tau_task_, &tau_unprojected_, &tau_cmd_}) {
+    *v = Eigen::VectorXd::Zero(n);
+  }
+  neck_q_ = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(pc_.size()));
+  neck_qd_ = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(pc_.size()));
+  neck_q_before_ = neck_q_;
+  neck_qd_before_ = neck_qd_;
 }
 
 References Controller::MakeReferences() const {

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <memory>
 #include <string>
 #include <vector>
@@ -401,6 +402,48 @@ TEST_F(CoreTest, ARepeatedGainUpdateIsAnsweredNotAppliedTwice) {
   EXPECT_NE(refused.find("cartesian.right.stiffness_translational"), std::string::npos) << refused;
   EXPECT_DOUBLE_EQ(
       core_->user_parameters()[rwbc::core::ParamId::kCartesianRightStiffnessTranslational], 300.0);
+}
+
+// rwbc/diagnostics carries the base's ICR (control law §7): a base goal makes the admittance
+// move, and the ICR, its angle to the nearest wheel and each wheel's steering rate are filled.
+TEST_F(CoreTest, DiagnosticsCarryTheBaseIcrAndTheSteeringRates) {
+  LinkUp();
+  Command(rwbc::COMMAND_KIND_ACTIVATE, 1);
+  // A base spring that beats the virtual stiction, and no torso spring anchoring the base.
+  Command(rwbc::COMMAND_KIND_DISABLE_TASK, 2, "torso");
+  rwbc::GainUpdate u;
+  u.request_id(3);
+  rwbc::Parameter k;
+  k.name("base_pose.stiffness_translational");
+  k.values({200.0});
+  u.parameters().push_back(k);
+  core_->OnGains(u);
+  ASSERT_TRUE(out_.gain_status.back().accepted()) << out_.gain_status.back().reason().to_string();
+  rwbc::PostureGoal g;
+  g.header().stamp_ns(6000);
+  g.goal_id(51);
+  g.use_base_pose(true);
+  g.base_pose().x_m(0.3);
+  g.base_pose().y_m(0.2);
+  g.base_pose().theta_rad(0.3);
+  g.duration_s(2.0);
+  g.interpolation(rwbc::INTERPOLATION_CUBIC);
+  core_->OnPostureGoal(g);
+  ASSERT_EQ(StatesOf(51).back(), rwbc::GOAL_STATE_ACTIVE);
+  const std::size_t before = out_.diagnostics.size();
+  for (int i = 0; i < 1000; ++i) Sample();
+  ASSERT_GT(out_.diagnostics.size(), before);
+  const rwbc::Diagnostics& d = out_.diagnostics.back();
+  ASSERT_EQ(d.steering_rates_rad_per_s().size(), core_->mapping().num_wheels);
+  ASSERT_GT(core_->mapping().num_wheels, 0u);
+  const double norm = std::hypot(d.icr_sphere().x(), d.icr_sphere().y(), d.icr_sphere().z());
+  EXPECT_NEAR(norm, 1.0, 1e-9);
+  EXPECT_GT(d.icr_singularity_distance(), 0.0);
+  EXPECT_LE(d.icr_singularity_distance(), M_PI_2);
+  const auto& rates = d.steering_rates_rad_per_s();
+  EXPECT_TRUE(std::all_of(rates.begin(), rates.end(),
+                          [](double r) { return std::isfinite(r) && r >= 0.0; }));
+  EXPECT_TRUE(std::any_of(rates.begin(), rates.end(), [](double r) { return r > 0.0; }));
 }
 
 }  // namespace

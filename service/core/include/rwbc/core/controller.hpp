@@ -324,6 +324,10 @@ class Controller {
 
  private:
   Controller() = default;
+  // The stages of Configure, in order. ConfigureCoordinates returns the hand-joint mask.
+  Eigen::VectorXd ConfigureCoordinates(const Model& model);
+  void ConfigureTasks(const Model& model, const Eigen::VectorXd& hand_mask);
+  void AllocateScratch(const Model& model, int num_limit_rows);
   void UpdateExcessPower(const RobotState& state) noexcept;
   /// The energy tank's step (ControllerConfig::energy_tank): blends tau_task_ and returns β.
   double UpdateEnergyTank(const RobotState& state, const References& references,
