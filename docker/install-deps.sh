@@ -9,7 +9,7 @@ set -euo pipefail
 
 runtime_packages=(
   libfastrtps2.9 libfastcdr1 libtinyxml2-9
-  libfcl0.7 libccd2 liburdfdom-model3.0 liburdfdom-world3.0
+  liburdfdom-model3.0 liburdfdom-world3.0
   libode8 libyaml-cpp0.7 libspdlog1.10 libfmt9
   libddsc0debian
   ca-certificates

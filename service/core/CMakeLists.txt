@@ -2,7 +2,6 @@
 # (tests/unit/core/check_core_deps.cmake fails the build if it does).
 find_package(urdfdom REQUIRED)
 find_package(tinyxml2 REQUIRED)
-find_package(fcl 0.7 REQUIRED)
 
 add_library(rwbc_core
   src/model.cpp
@@ -17,12 +16,11 @@ add_library(rwbc_core
   src/controller.cpp
   src/mobile_base.cpp
   src/collision.cpp
-  src/collision_fcl.cpp
 )
 add_library(rwbc::core ALIAS rwbc_core)
 target_include_directories(rwbc_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_compile_features(rwbc_core PUBLIC cxx_std_20)
 target_link_libraries(rwbc_core
   PUBLIC Eigen3::Eigen
-  PRIVATE urdfdom::urdfdom_model tinyxml2::tinyxml2 fcl rwbc::warnings)
+  PRIVATE urdfdom::urdfdom_model tinyxml2::tinyxml2 rwbc::warnings)
 set_target_properties(rwbc_core PROPERTIES POSITION_INDEPENDENT_CODE ON)

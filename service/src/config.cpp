@@ -6,6 +6,7 @@
 #include <initializer_list>
 #include <sstream>
 #include <string_view>
+#include <utility>
 
 #include "rwbc/config/yaml_node.hpp"
 #include "rwbc/dds/topic_name.hpp"
@@ -113,6 +114,120 @@ void CollectParameters(const Node& n, core::ParameterSet& set) {
   if (const auto error = core::SetByName(set, n.path, value)) Fail(n, error->reason);
 }
 
+void ReadRates(const Node& r, ServiceConfig& config) {
+  RejectUnknownKeys(r, {"state_hz", "diagnostics_hz", "status_hz"});
+  // From once a minute to every step of a 1 kHz loop (and beyond: faster is every step).
+  const std::string why =
+      " (Hz; slower than 1/60 Hz would overflow the period, faster than "
+      "the control rate publishes every step)";
+  ReadInRange(r, "state_hz", 1.0 / 60.0, 1e4, why, config.state_rate_hz);
+  ReadInRange(r, "diagnostics_hz", 1.0 / 60.0, 1e4, why, config.diagnostics_rate_hz);
+  ReadInRange(r, "status_hz", 1.0 / 60.0, 1e4, why, config.status_rate_hz);
+}
+
+void ReadWatchdog(const Node& w, ServiceConfig& config) {
+  RejectUnknownKeys(w, {"timeout_ms", "resume_on_recovery"});
+  double ms = config.watchdog_timeout_s * 1e3;
+  // As the command line's --watchdog-ms. The control thread looks every 2 ms, so a shorter
+  // limit would trip between two samples of a 1 kHz plant.
+  ReadInRange(w, "timeout_ms", 2.0, 60000.0, " (ms; as --watchdog-ms)", ms);
+  config.watchdog_timeout_s = ms * 1e-3;
+  ReadBool(w, "resume_on_recovery", config.resume_on_recovery);
+}
+
+void ReadControlThread(const Node& t, ServiceConfig& config) {
+  RejectUnknownKeys(t, {"priority"});
+  if (t.Has("priority")) {
+    config.control_thread_priority =
+        IntegerIn(t.Key("priority"), 0, 99, " (0: the default scheduler)");
+  }
+}
+
+void ReadRamps(const Node& r, ServiceConfig& config) {
+  RejectUnknownKeys(r, {"mode_s", "task_s", "max_gain_s"});
+  ReadNonNegative(r, "mode_s", config.mode_ramp_s);
+  ReadNonNegative(r, "task_s", config.task_ramp_s);
+  ReadNonNegative(r, "max_gain_s", config.max_gain_ramp_s);
+}
+
+void ReadGoals(const Node& g, ServiceConfig& config) {
+  RejectUnknownKeys(g, {"max_distance_m", "max_base_distance_m", "reach_frame", "min_duration_s",
+                        "max_duration_s", "position_tolerance_m", "orientation_tolerance_rad",
+                        "joint_tolerance_rad", "settle_timeout_s"});
+  GoalLimits& l = config.goals;
+  ReadPositive(g, "max_distance_m", l.max_distance_m);
+  ReadPositive(g, "max_base_distance_m", l.max_base_distance_m);
+  ReadString(g, "reach_frame", l.reach_frame);
+  ReadPositive(g, "min_duration_s", l.min_duration_s);
+  ReadPositive(g, "max_duration_s", l.max_duration_s);
+  ReadPositive(g, "position_tolerance_m", l.position_tolerance_m);
+  ReadPositive(g, "orientation_tolerance_rad", l.orientation_tolerance_rad);
+  ReadPositive(g, "joint_tolerance_rad", l.joint_tolerance_rad);
+  ReadNonNegative(g, "settle_timeout_s", l.settle_timeout_s);
+  if (l.min_duration_s > l.max_duration_s) {
+    Fail(g.Key("min_duration_s"),
+         "expected <= goals.max_duration_s = " + std::to_string(l.max_duration_s));
+  }
+}
+
+void ReadGaze(const Node& g, ServiceConfig& config) {
+  RejectUnknownKeys(g, {"joints", "frame", "eye_m", "direction", "tolerance_rad"});
+  GazeConfig& gaze = config.gaze;
+  if (g.Has("joints")) {
+    const Node j = g.Key("joints");
+    if (!j.node.IsSequence() || j.node.size() != 2) Fail(j, "expected [pan_joint, tilt_joint]");
+    for (std::size_t i = 0; i < 2; ++i) {
+      if (!j.node[i].IsScalar()) Fail(j, "expected two joint names");
+      gaze.joints[i] = j.node[i].Scalar();
+    }
+  }
+  ReadString(g, "frame", gaze.frame);
+  const auto read_vector = [&](const std::string& key, Eigen::Vector3d& v) {
+    if (!g.Has(key)) return;
+    const Node n = g.Key(key);
+    if (!n.node.IsSequence() || n.node.size() != 3) Fail(n, "expected [x, y, z]");
+    for (std::size_t i = 0; i < 3; ++i) {
+      v(static_cast<Eigen::Index>(i)) =
+          Finite(Node{n.node[i], n.file, n.path + "[" + std::to_string(i) + "]"});
+    }
+  };
+  read_vector("eye_m", gaze.eye_F);
+  read_vector("direction", gaze.direction_F);
+  if (!(gaze.direction_F.norm() > 1e-9)) Fail(g.Key("direction"), "expected a non-zero vector");
+  ReadPositive(g, "tolerance_rad", gaze.tolerance_rad);
+}
+
+void ReadObstacles(const Node& o, ServiceConfig& config) {
+  RejectUnknownKeys(o, {"use_plant_sensing"});
+  ReadBool(o, "use_plant_sensing", config.use_plant_obstacles);
+}
+
+void ReadHierarchy(const Node& h, ServiceConfig& config) {
+  RejectUnknownKeys(h, {"projector", "limits_above_tcp", "manipulability_constraint",
+                        "nullspace_velocity_damping", "energy_tank"});
+  HierarchyConfig& c = config.hierarchy;
+  if (h.Has("projector")) {
+    const Node n = h.Key("projector");
+    const std::string kind = n.node.IsScalar() ? n.node.Scalar() : std::string();
+    if (kind == "dynamically_consistent") {
+      c.projector = core::ProjectorType::kDynamicallyConsistent;
+    } else if (kind == "static") {
+      c.projector = core::ProjectorType::kStatic;
+    } else if (kind == "none") {
+      c.projector = core::ProjectorType::kNone;
+    } else {
+      Fail(n, "expected dynamically_consistent, static or none");
+    }
+  }
+  ReadBool(h, "limits_above_tcp", c.limits_above_tcp);
+  ReadBool(h, "manipulability_constraint", c.manipulability_constraint);
+  ReadBool(h, "nullspace_velocity_damping", c.nullspace_velocity_damping);
+  ReadBool(h, "energy_tank", c.energy_tank);
+  if (c.energy_tank && c.nullspace_velocity_damping) {
+    Fail(h.Key("energy_tank"), "energy_tank and nullspace_velocity_damping exclude each other");
+  }
+}
+
 }  // namespace
 
 ServiceConfig LoadServiceConfig(const std::string& path) {
@@ -135,119 +250,17 @@ ServiceConfig LoadServiceConfig(const std::string& path) {
   if (root.Has("domain")) {
     config.domain_id = static_cast<std::uint32_t>(IntegerIn(root.Key("domain"), 0, 232));
   }
-  if (root.Has("rates")) {
-    const Node r = root.Key("rates");
-    RejectUnknownKeys(r, {"state_hz", "diagnostics_hz", "status_hz"});
-    // From once a minute to every step of a 1 kHz loop (and beyond: faster is every step).
-    const std::string why =
-        " (Hz; slower than 1/60 Hz would overflow the period, faster than "
-        "the control rate publishes every step)";
-    ReadInRange(r, "state_hz", 1.0 / 60.0, 1e4, why, config.state_rate_hz);
-    ReadInRange(r, "diagnostics_hz", 1.0 / 60.0, 1e4, why, config.diagnostics_rate_hz);
-    ReadInRange(r, "status_hz", 1.0 / 60.0, 1e4, why, config.status_rate_hz);
-  }
-  if (root.Has("watchdog")) {
-    const Node w = root.Key("watchdog");
-    RejectUnknownKeys(w, {"timeout_ms", "resume_on_recovery"});
-    double ms = config.watchdog_timeout_s * 1e3;
-    // As the command line's --watchdog-ms. The control thread looks every 2 ms, so a shorter
-    // limit would trip between two samples of a 1 kHz plant.
-    ReadInRange(w, "timeout_ms", 2.0, 60000.0, " (ms; as --watchdog-ms)", ms);
-    config.watchdog_timeout_s = ms * 1e-3;
-    ReadBool(w, "resume_on_recovery", config.resume_on_recovery);
-  }
-  if (root.Has("control_thread")) {
-    const Node t = root.Key("control_thread");
-    RejectUnknownKeys(t, {"priority"});
-    if (t.Has("priority")) {
-      config.control_thread_priority =
-          IntegerIn(t.Key("priority"), 0, 99, " (0: the default scheduler)");
-    }
-  }
-  if (root.Has("ramps")) {
-    const Node r = root.Key("ramps");
-    RejectUnknownKeys(r, {"mode_s", "task_s", "max_gain_s"});
-    ReadNonNegative(r, "mode_s", config.mode_ramp_s);
-    ReadNonNegative(r, "task_s", config.task_ramp_s);
-    ReadNonNegative(r, "max_gain_s", config.max_gain_ramp_s);
-  }
-  if (root.Has("goals")) {
-    const Node g = root.Key("goals");
-    RejectUnknownKeys(g, {"max_distance_m", "max_base_distance_m", "reach_frame", "min_duration_s",
-                          "max_duration_s", "position_tolerance_m", "orientation_tolerance_rad",
-                          "joint_tolerance_rad", "settle_timeout_s"});
-    GoalLimits& l = config.goals;
-    ReadPositive(g, "max_distance_m", l.max_distance_m);
-    ReadPositive(g, "max_base_distance_m", l.max_base_distance_m);
-    ReadString(g, "reach_frame", l.reach_frame);
-    ReadPositive(g, "min_duration_s", l.min_duration_s);
-    ReadPositive(g, "max_duration_s", l.max_duration_s);
-    ReadPositive(g, "position_tolerance_m", l.position_tolerance_m);
-    ReadPositive(g, "orientation_tolerance_rad", l.orientation_tolerance_rad);
-    ReadPositive(g, "joint_tolerance_rad", l.joint_tolerance_rad);
-    ReadNonNegative(g, "settle_timeout_s", l.settle_timeout_s);
-    if (l.min_duration_s > l.max_duration_s) {
-      Fail(g.Key("min_duration_s"),
-           "expected <= goals.max_duration_s = " + std::to_string(l.max_duration_s));
-    }
-  }
-  if (root.Has("gaze")) {
-    const Node g = root.Key("gaze");
-    RejectUnknownKeys(g, {"joints", "frame", "eye_m", "direction", "tolerance_rad"});
-    GazeConfig& gaze = config.gaze;
-    if (g.Has("joints")) {
-      const Node j = g.Key("joints");
-      if (!j.node.IsSequence() || j.node.size() != 2) Fail(j, "expected [pan_joint, tilt_joint]");
-      for (std::size_t i = 0; i < 2; ++i) {
-        if (!j.node[i].IsScalar()) Fail(j, "expected two joint names");
-        gaze.joints[i] = j.node[i].Scalar();
-      }
-    }
-    ReadString(g, "frame", gaze.frame);
-    const auto read_vector = [&](const std::string& key, Eigen::Vector3d& v) {
-      if (!g.Has(key)) return;
-      const Node n = g.Key(key);
-      if (!n.node.IsSequence() || n.node.size() != 3) Fail(n, "expected [x, y, z]");
-      for (std::size_t i = 0; i < 3; ++i) {
-        v(static_cast<Eigen::Index>(i)) =
-            Finite(Node{n.node[i], n.file, n.path + "[" + std::to_string(i) + "]"});
-      }
-    };
-    read_vector("eye_m", gaze.eye_F);
-    read_vector("direction", gaze.direction_F);
-    if (!(gaze.direction_F.norm() > 1e-9)) Fail(g.Key("direction"), "expected a non-zero vector");
-    ReadPositive(g, "tolerance_rad", gaze.tolerance_rad);
-  }
-  if (root.Has("obstacles")) {
-    const Node o = root.Key("obstacles");
-    RejectUnknownKeys(o, {"use_plant_sensing"});
-    ReadBool(o, "use_plant_sensing", config.use_plant_obstacles);
-  }
-  if (root.Has("hierarchy")) {
-    const Node h = root.Key("hierarchy");
-    RejectUnknownKeys(h, {"projector", "limits_above_tcp", "manipulability_constraint",
-                          "nullspace_velocity_damping", "energy_tank"});
-    HierarchyConfig& c = config.hierarchy;
-    if (h.Has("projector")) {
-      const Node n = h.Key("projector");
-      const std::string kind = n.node.IsScalar() ? n.node.Scalar() : std::string();
-      if (kind == "dynamically_consistent") {
-        c.projector = core::ProjectorType::kDynamicallyConsistent;
-      } else if (kind == "static") {
-        c.projector = core::ProjectorType::kStatic;
-      } else if (kind == "none") {
-        c.projector = core::ProjectorType::kNone;
-      } else {
-        Fail(n, "expected dynamically_consistent, static or none");
-      }
-    }
-    ReadBool(h, "limits_above_tcp", c.limits_above_tcp);
-    ReadBool(h, "manipulability_constraint", c.manipulability_constraint);
-    ReadBool(h, "nullspace_velocity_damping", c.nullspace_velocity_damping);
-    ReadBool(h, "energy_tank", c.energy_tank);
-    if (c.energy_tank && c.nullspace_velocity_damping) {
-      Fail(h.Key("energy_tank"), "energy_tank and nullspace_velocity_damping exclude each other");
-    }
+  using Reader = void (*)(const Node&, ServiceConfig&);
+  constexpr std::pair<const char*, Reader> kSections[] = {{"rates", ReadRates},
+                                                          {"watchdog", ReadWatchdog},
+                                                          {"control_thread", ReadControlThread},
+                                                          {"ramps", ReadRamps},
+                                                          {"goals", ReadGoals},
+                                                          {"gaze", ReadGaze},
+                                                          {"obstacles", ReadObstacles},
+                                                          {"hierarchy", ReadHierarchy}};
+  for (const auto& [key, read] : kSections) {
+    if (root.Has(key)) read(root.Key(key), config);
   }
   return config;
 }

@@ -80,6 +80,27 @@ std::string Fill(std::string_view text, const std::string& fault, std::string_vi
   return out;
 }
 
+/// The base's ICR (control law §7): h on the unit sphere, its angle to the nearest wheel
+/// (ρᵢ = sin² of the ICR–wheel angle) and the steering rate each wheel's motion needs.
+void FillBase(const core::MobileBaseDiagnostics& base, std::size_t num_wheels,
+              rwbc::Diagnostics& m) {
+  const double h = base.icr_direction_P.norm();
+  const Eigen::Vector3d icr =
+      h > 0.0 ? Eigen::Vector3d(base.icr_direction_P / h) : Eigen::Vector3d::Zero();
+  m.icr_sphere().x(icr.x());
+  m.icr_sphere().y(icr.y());
+  m.icr_sphere().z(icr.z());
+  const std::size_t wheels = std::min(num_wheels, base.steering_rate.size());
+  double nearest = wheels > 0 && h > 0.0 ? M_PI_2 : 0.0;
+  m.steering_rates_rad_per_s().resize(wheels);  // in place after the first sample
+  for (std::size_t i = 0; i < wheels; ++i) {
+    m.steering_rates_rad_per_s()[i] = base.steering_rate[i];
+    if (h > 0.0)
+      nearest = std::min(nearest, std::asin(std::sqrt(std::clamp(base.rho[i], 0.0, 1.0))));
+  }
+  m.icr_singularity_distance(nearest);
+}
+
 double Wrap(double angle) { return std::remainder(angle, 2.0 * M_PI); }
 
 /// A duration for a message: "0.2 s", not std::to_string's "0.200000 s".
@@ -1068,24 +1089,7 @@ void ServiceCore::PublishDiagnostics(std::uint64_t step) {
   add_pairs(d.self_collision, false);
   add_pairs(d.obstacles, true);
   m.min_obstacle_distance_m(d.obstacles.min_distance);
-  // The base's ICR (control law §7): h on the unit sphere, its angle to the nearest wheel
-  // (ρᵢ = sin² of the ICR–wheel angle) and the steering rate each wheel's motion needs.
-  const core::MobileBaseDiagnostics& base = d.base;
-  const double h = base.icr_direction_P.norm();
-  const Eigen::Vector3d icr =
-      h > 0.0 ? Eigen::Vector3d(base.icr_direction_P / h) : Eigen::Vector3d::Zero();
-  m.icr_sphere().x(icr.x());
-  m.icr_sphere().y(icr.y());
-  m.icr_sphere().z(icr.z());
-  const std::size_t wheels = std::min(mapping_.num_wheels, base.steering_rate.size());
-  double nearest = wheels > 0 && h > 0.0 ? M_PI_2 : 0.0;
-  m.steering_rates_rad_per_s().resize(wheels);  // in place after the first sample
-  for (std::size_t i = 0; i < wheels; ++i) {
-    m.steering_rates_rad_per_s()[i] = base.steering_rate[i];
-    if (h > 0.0)
-      nearest = std::min(nearest, std::asin(std::sqrt(std::clamp(base.rho[i], 0.0, 1.0))));
-  }
-  m.icr_singularity_distance(nearest);
+  FillBase(d.base, mapping_.num_wheels, m);
   m.manipulability().resize(2);  // in place: no allocation after the first sample
   m.manipulability()[0] = d.manipulability[0];
   m.manipulability()[1] = d.manipulability[1];

@@ -33,6 +33,93 @@ std::vector<double> Row(const Eigen::Ref<const Eigen::MatrixXd>& m, int i) {
   return r;
 }
 
+/// "JOINT=SRC:MULT[,SRC:MULT...]" as a coupling. \return the problem, or "" (then \p out is set).
+std::string ParseCoupling(const std::string& c, rwbc::core::JointCoupling& out) {
+  const auto eq = c.find('=');
+  if (eq == std::string::npos) {
+    return "--couple '" + c + "': expected JOINT=SRC:MULT[,SRC:MULT...]";
+  }
+  out = rwbc::core::JointCoupling{c.substr(0, eq), {}, 0.0};
+  std::stringstream terms(c.substr(eq + 1));
+  std::string term;
+  while (std::getline(terms, term, ',')) {
+    const auto colon = term.find(':');
+    try {
+      if (colon == std::string::npos) throw std::invalid_argument("no ':'");
+      out.terms.push_back({term.substr(0, colon), std::stod(term.substr(colon + 1))});
+    } catch (const std::exception&) {
+      return "--couple term '" + term + "': expected SRC:MULT";
+    }
+  }
+  return "";
+}
+
+void PrintJson(const rwbc::core::Model& model, const rwbc::core::Workspace& ws,
+               const Eigen::VectorXd& q, const Eigen::MatrixXd& M, const Eigen::VectorXd& g) {
+  nlohmann::json out;
+  out["robot"] = model.robot_name();
+  out["dof"] = model.nv();
+  out["coordinates"] = model.coordinate_names();
+  out["q"] = std::vector<double>(q.data(), q.data() + q.size());
+  out["total_mass_kg"] = model.total_mass();
+  nlohmann::json frames = nlohmann::json::object();
+  for (int f = 0; f < model.num_frames(); ++f) {
+    const Eigen::Isometry3d& X = ws.X_WF[f];
+    const Eigen::Quaterniond quat(X.linear());
+    frames[model.frame(f).name] = {
+        {"position_m", {X.translation().x(), X.translation().y(), X.translation().z()}},
+        {"quaternion_xyzw", {quat.x(), quat.y(), quat.z(), quat.w()}}};
+  }
+  out["frames"] = frames;
+  nlohmann::json m = nlohmann::json::array();
+  for (int i = 0; i < model.nv(); ++i) m.push_back(Row(M, i));
+  out["mass_matrix"] = m;
+  out["gravity_torques"] = std::vector<double>(g.data(), g.data() + g.size());
+  std::cout << std::setprecision(17) << out.dump(2) << "\n";
+}
+
+void PrintJoints(const rwbc::core::Model& model, const rwbc::core::ModelOptions& options) {
+  std::cout << "robot " << model.robot_name() << ": " << model.nv() << " DOF, "
+            << model.num_bodies() << " bodies, " << model.num_frames() << " frames, total mass "
+            << std::fixed << std::setprecision(3) << model.total_mass() << " kg\n\n";
+  std::cout << std::left << std::setw(4) << "#" << std::setw(34) << "joint" << std::setw(12)
+            << "type" << std::right << std::setw(10) << "lower" << std::setw(10) << "upper"
+            << std::setw(10) << "vel" << std::setw(10) << "effort"
+            << "\n";
+  for (int k = 0; k < model.nv(); ++k) {
+    std::cout << std::left << std::setw(4) << k << std::setw(34) << model.coordinate_names()[k]
+              << std::setw(12) << TypeName(model.coordinate_type(k)) << std::right
+              << std::setprecision(3) << std::setw(10) << model.lower_limits()(k) << std::setw(10)
+              << model.upper_limits()(k) << std::setw(10) << model.velocity_limits()(k)
+              << std::setw(10) << model.effort_limits()(k) << "\n";
+  }
+  std::cout << "\ncoupled or locked joints:";
+  bool any = false;
+  for (int b = 1; b < model.num_bodies(); ++b) {
+    const auto& terms = model.tree_terms(b);
+    if (terms.size() == 1 && terms[0].multiplier == 1.0 && model.tree_offset(b) == 0.0) continue;
+    any = true;
+    std::cout << "\n  " << model.tree_joint_name(b) << " = " << model.tree_offset(b);
+    for (const auto& t : terms) {
+      std::cout << " + " << t.multiplier << " * " << model.coordinate_names()[t.coordinate];
+    }
+  }
+  for (const auto& l : options.locked_joints) {
+    any = true;
+    std::cout << "\n  " << l.joint << " locked at " << l.position;
+  }
+  std::cout << (any ? "\n" : " none\n");
+}
+
+void PrintFrames(const rwbc::core::Model& model, const rwbc::core::Workspace& ws) {
+  std::cout << "\nframes at q (world position, m):\n";
+  for (int f = 0; f < model.num_frames(); ++f) {
+    const Eigen::Vector3d p = ws.X_WF[f].translation();
+    std::cout << "  " << std::left << std::setw(40) << model.frame(f).name << std::right
+              << std::setw(9) << p.x() << std::setw(9) << p.y() << std::setw(9) << p.z() << "\n";
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -61,36 +148,21 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
 
   rwbc::core::ModelOptions options;
-  if (!model_yaml.empty()) {
-    try {
-      options = rwbc::config::LoadModelOptions(model_yaml, /*for_controller=*/true);
-    } catch (const std::exception& e) {
-      std::cerr << "rwbc-model: " << e.what() << "\n";
-      return 1;
-    }
+  try {
+    if (!model_yaml.empty()) options = rwbc::config::LoadModelOptions(model_yaml, true);
+  } catch (const std::exception& e) {
+    std::cerr << "rwbc-model: " << e.what() << "\n";
+    return 1;
   }
   if (independent_mimic) options.mimic = rwbc::core::MimicMode::kIndependent;
   for (const std::string& l : locked) options.locked_joints.push_back({l, 0.0});
   for (const std::string& c : couplings) {
-    const auto eq = c.find('=');
-    if (eq == std::string::npos) {
-      std::cerr << "rwbc-model: --couple '" << c << "': expected JOINT=SRC:MULT[,SRC:MULT...]\n";
+    rwbc::core::JointCoupling coupling;
+    if (const std::string why = ParseCoupling(c, coupling); !why.empty()) {
+      std::cerr << "rwbc-model: " << why << "\n";
       return 2;
     }
-    rwbc::core::JointCoupling jc{c.substr(0, eq), {}, 0.0};
-    std::stringstream terms(c.substr(eq + 1));
-    std::string term;
-    while (std::getline(terms, term, ',')) {
-      const auto colon = term.find(':');
-      try {
-        if (colon == std::string::npos) throw std::invalid_argument("no ':'");
-        jc.terms.push_back({term.substr(0, colon), std::stod(term.substr(colon + 1))});
-      } catch (const std::exception&) {
-        std::cerr << "rwbc-model: --couple term '" << term << "': expected SRC:MULT\n";
-        return 2;
-      }
-    }
-    options.couplings.push_back(jc);
+    options.couplings.push_back(coupling);
   }
 
   try {
@@ -108,67 +180,12 @@ int main(int argc, char** argv) {
     rwbc::core::ForwardKinematics(model, ws, q);
     const Eigen::MatrixXd& M = rwbc::core::ComputeMassMatrix(model, ws);
     const Eigen::VectorXd g = rwbc::core::ComputeGravity(model, ws);
-
     if (json) {
-      nlohmann::json out;
-      out["robot"] = model.robot_name();
-      out["dof"] = model.nv();
-      out["coordinates"] = model.coordinate_names();
-      out["q"] = std::vector<double>(q.data(), q.data() + q.size());
-      out["total_mass_kg"] = model.total_mass();
-      nlohmann::json frames = nlohmann::json::object();
-      for (int f = 0; f < model.num_frames(); ++f) {
-        const Eigen::Isometry3d& X = ws.X_WF[f];
-        const Eigen::Quaterniond quat(X.linear());
-        frames[model.frame(f).name] = {
-            {"position_m", {X.translation().x(), X.translation().y(), X.translation().z()}},
-            {"quaternion_xyzw", {quat.x(), quat.y(), quat.z(), quat.w()}}};
-      }
-      out["frames"] = frames;
-      nlohmann::json m = nlohmann::json::array();
-      for (int i = 0; i < model.nv(); ++i) m.push_back(Row(M, i));
-      out["mass_matrix"] = m;
-      out["gravity_torques"] = std::vector<double>(g.data(), g.data() + g.size());
-      std::cout << std::setprecision(17) << out.dump(2) << "\n";
+      PrintJson(model, ws, q, M, g);
       return 0;
     }
-
-    std::cout << "robot " << model.robot_name() << ": " << model.nv() << " DOF, "
-              << model.num_bodies() << " bodies, " << model.num_frames() << " frames, total mass "
-              << std::fixed << std::setprecision(3) << model.total_mass() << " kg\n\n";
-    std::cout << std::left << std::setw(4) << "#" << std::setw(34) << "joint" << std::setw(12)
-              << "type" << std::right << std::setw(10) << "lower" << std::setw(10) << "upper"
-              << std::setw(10) << "vel" << std::setw(10) << "effort"
-              << "\n";
-    for (int k = 0; k < model.nv(); ++k) {
-      std::cout << std::left << std::setw(4) << k << std::setw(34) << model.coordinate_names()[k]
-                << std::setw(12) << TypeName(model.coordinate_type(k)) << std::right
-                << std::setprecision(3) << std::setw(10) << model.lower_limits()(k) << std::setw(10)
-                << model.upper_limits()(k) << std::setw(10) << model.velocity_limits()(k)
-                << std::setw(10) << model.effort_limits()(k) << "\n";
-    }
-    std::cout << "\ncoupled or locked joints:";
-    bool any = false;
-    for (int b = 1; b < model.num_bodies(); ++b) {
-      const auto& terms = model.tree_terms(b);
-      if (terms.size() == 1 && terms[0].multiplier == 1.0 && model.tree_offset(b) == 0.0) continue;
-      any = true;
-      std::cout << "\n  " << model.tree_joint_name(b) << " = " << model.tree_offset(b);
-      for (const auto& t : terms) {
-        std::cout << " + " << t.multiplier << " * " << model.coordinate_names()[t.coordinate];
-      }
-    }
-    for (const auto& l : options.locked_joints) {
-      any = true;
-      std::cout << "\n  " << l.joint << " locked at " << l.position;
-    }
-    std::cout << (any ? "\n" : " none\n");
-    std::cout << "\nframes at q (world position, m):\n";
-    for (int f = 0; f < model.num_frames(); ++f) {
-      const Eigen::Vector3d p = ws.X_WF[f].translation();
-      std::cout << "  " << std::left << std::setw(40) << model.frame(f).name << std::right
-                << std::setw(9) << p.x() << std::setw(9) << p.y() << std::setw(9) << p.z() << "\n";
-    }
+    PrintJoints(model, options);
+    PrintFrames(model, ws);
     if (!collision_yaml.empty()) {
       const rwbc::core::CollisionModel collision =
           rwbc::config::LoadCollisionModel(collision_yaml, model);

@@ -19,7 +19,7 @@ add_dependencies(bench_plant_dds rwbc-plant)
 
 # Self-collision stage vs a brute-force FCL sweep (issue 5).
 add_executable(bench_collision bench_collision.cpp)
-target_link_libraries(bench_collision PRIVATE rwbc::core rwbc::config rwbc::warnings)
+target_link_libraries(bench_collision PRIVATE rwbc::core rwbc::config rwbc_test_fcl rwbc::warnings)
 target_compile_definitions(bench_collision PRIVATE ${RWBC_TEST_DEFINITIONS})
 
 add_executable(bench_controller bench_controller.cpp)

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "../unit/collision/justin_collision.hpp"
+#include "fcl_reference.hpp"
 #include "rwbc/core/algorithms.hpp"
 #include "rwbc/core/collision.hpp"
 #include "rwbc/core/params.hpp"
@@ -47,7 +48,7 @@ int main(int argc, char** argv) {
   core::Workspace ws(j.model);
   const int n = j.model.nv();
   core::SelfCollisionTask task(j.model, j.collision);
-  const core::FclDistanceReference fcl(j.hulls, 1e-9);
+  const rwbc_test::FclDistanceReference fcl(j.hulls, 1e-9);
   const core::ParameterSet p = core::ParameterSet::Defaults();
   const core::CollisionGains gains{};
   std::mt19937_64 rng(2012);

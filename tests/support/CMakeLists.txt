@@ -13,3 +13,9 @@ target_include_directories(rwbc_test_domain INTERFACE ${CMAKE_CURRENT_SOURCE_DIR
 add_library(rwbc_test_justin INTERFACE)
 target_include_directories(rwbc_test_justin INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(rwbc_test_justin INTERFACE rwbc::config)
+
+# FCL 0.7 reference distances for rwbc's hulls (fcl_reference.hpp): tests and the benchmark only.
+find_package(fcl 0.7 REQUIRED)
+add_library(rwbc_test_fcl STATIC fcl_reference.cpp)
+target_include_directories(rwbc_test_fcl PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(rwbc_test_fcl PUBLIC rwbc::core PRIVATE fcl rwbc::warnings)

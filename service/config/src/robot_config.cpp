@@ -103,88 +103,124 @@ core::CollisionHull ParseHull(const Node& h, const core::Model& model) {
 
 }  // namespace
 
-ModelYaml ParseModelYaml(const std::string& text, const std::string& source) {
-  Node root = LoadDocument(text, source);
-  root.file = &source;
-  ExpectMap(root, {"couplings", "controller_locked_joints", "position_controlled_joints",
-                   "tcp_frames", "torso_frame", "base_wheels", "base_joints", "arm_joints",
-                   "hand_joint_prefixes", "linear_limits"});
-  ModelYaml result;
+namespace {
 
-  if (root.Has("couplings")) {
-    const Node list = root.Key("couplings");
-    ExpectSequence(list);
-    std::set<std::string> joints;
-    for (std::size_t i = 0; i < list.node.size(); ++i) {
-      const Node c = list.Index(i);
-      ExpectMap(c, {"joint", "offset", "terms"});
-      core::JointCoupling coupling;
-      coupling.joint = String(Required(c, "joint"));
-      if (!joints.insert(coupling.joint).second) {
-        Fail(c.Key("joint"), "expected each joint to be coupled once");
-      }
-      if (c.Has("offset")) {
-        coupling.offset = Number(c.Key("offset"));
-      }
-      const Node terms = Required(c, "terms");
-      if (!terms.node.IsSequence() || terms.node.size() == 0) {
-        Fail(terms, "expected a non-empty sequence of {source, multiplier}");
-      }
-      for (std::size_t k = 0; k < terms.node.size(); ++k) {
-        const Node t = terms.Index(k);
-        ExpectMap(t, {"source", "multiplier"});
-        core::CouplingTerm term;
-        term.source = String(Required(t, "source"));
-        if (term.source == coupling.joint) {
-          Fail(t.Key("source"), "expected a joint other than the coupled joint itself");
-        }
-        term.multiplier = Number(Required(t, "multiplier"));
-        coupling.terms.push_back(term);
-      }
-      result.couplings.push_back(std::move(coupling));
+/// A sequence of strings (`[a, b]`).
+std::vector<std::string> Strings(const Node& list) {
+  ExpectSequence(list);
+  std::vector<std::string> out;
+  for (std::size_t i = 0; i < list.node.size(); ++i) out.push_back(String(list.Index(i)));
+  return out;
+}
+
+core::JointCoupling Coupling(const Node& c) {
+  ExpectMap(c, {"joint", "offset", "terms"});
+  core::JointCoupling coupling;
+  coupling.joint = String(Required(c, "joint"));
+  if (c.Has("offset")) coupling.offset = Number(c.Key("offset"));
+  const Node terms = Required(c, "terms");
+  if (!terms.node.IsSequence() || terms.node.size() == 0) {
+    Fail(terms, "expected a non-empty sequence of {source, multiplier}");
+  }
+  for (std::size_t k = 0; k < terms.node.size(); ++k) {
+    const Node t = terms.Index(k);
+    ExpectMap(t, {"source", "multiplier"});
+    core::CouplingTerm term;
+    term.source = String(Required(t, "source"));
+    if (term.source == coupling.joint) {
+      Fail(t.Key("source"), "expected a joint other than the coupled joint itself");
+    }
+    term.multiplier = Number(Required(t, "multiplier"));
+    coupling.terms.push_back(term);
+  }
+  return coupling;
+}
+
+std::vector<core::JointCoupling> Couplings(const Node& list) {
+  ExpectSequence(list);
+  std::vector<core::JointCoupling> out;
+  std::set<std::string> joints;
+  for (std::size_t i = 0; i < list.node.size(); ++i) {
+    out.push_back(Coupling(list.Index(i)));
+    if (!joints.insert(out.back().joint).second) {
+      Fail(list.Index(i).Key("joint"), "expected each joint to be coupled once");
     }
   }
+  return out;
+}
 
-  if (root.Has("controller_locked_joints")) {
-    const Node list = root.Key("controller_locked_joints");
-    ExpectSequence(list);
-    std::set<std::string> joints;
-    for (std::size_t i = 0; i < list.node.size(); ++i) {
-      const Node l = list.Index(i);
-      ExpectMap(l, {"joint", "position"});
-      core::LockedJoint locked;
-      locked.joint = String(Required(l, "joint"));
-      if (!joints.insert(locked.joint).second) {
-        Fail(l.Key("joint"), "expected each joint to be locked once");
-      }
-      if (l.Has("position")) {
-        locked.position = Number(l.Key("position"));
-      }
-      result.locked.push_back(std::move(locked));
+std::vector<core::LockedJoint> LockedJoints(const Node& list) {
+  ExpectSequence(list);
+  std::vector<core::LockedJoint> out;
+  std::set<std::string> joints;
+  for (std::size_t i = 0; i < list.node.size(); ++i) {
+    const Node l = list.Index(i);
+    ExpectMap(l, {"joint", "position"});
+    core::LockedJoint locked;
+    locked.joint = String(Required(l, "joint"));
+    if (!joints.insert(locked.joint).second) {
+      Fail(l.Key("joint"), "expected each joint to be locked once");
     }
+    if (l.Has("position")) locked.position = Number(l.Key("position"));
+    out.push_back(std::move(locked));
   }
+  return out;
+}
 
-  RobotDescriptionConfig& d = result.description;
+std::vector<core::LinearLimitConfig> LinearLimits(const Node& list) {
+  ExpectSequence(list);
+  std::vector<core::LinearLimitConfig> out;
+  for (std::size_t i = 0; i < list.node.size(); ++i) {
+    const Node l = list.Index(i);
+    ExpectMap(l, {"terms", "lower", "upper"});
+    core::LinearLimitConfig limit;
+    const Node terms = Required(l, "terms");
+    ExpectSequence(terms);
+    for (std::size_t k = 0; k < terms.node.size(); ++k) {
+      const Node t = terms.Index(k);
+      ExpectMap(t, {"joint", "coefficient"});
+      limit.terms.emplace_back(String(Required(t, "joint")), Number(Required(t, "coefficient")));
+    }
+    limit.lower = Number(Required(l, "lower"));
+    limit.upper = Number(Required(l, "upper"));
+    if (!(limit.lower <= limit.upper)) Fail(l.Key("upper"), "expected upper >= lower");
+    out.push_back(std::move(limit));
+  }
+  return out;
+}
+
+WheelModuleConfig Wheel(const Node& w) {
+  ExpectMap(w, {"name", "leg_joint", "steer_joint", "wheel_joint", "nominal_xy", "wheel_radius"});
+  WheelModuleConfig wheel;
+  wheel.name = String(Required(w, "name"));
+  wheel.leg_joint = String(Required(w, "leg_joint"));
+  wheel.steer_joint = String(Required(w, "steer_joint"));
+  wheel.wheel_joint = String(Required(w, "wheel_joint"));
+  const Node xy = Required(w, "nominal_xy");
+  if (!xy.node.IsSequence() || xy.node.size() != 2) {
+    Fail(xy, "expected a sequence of 2 numbers [x, y]");
+  }
+  wheel.nominal_xy_B = {Number(xy.Index(0)), Number(xy.Index(1))};
+  const Node radius = Required(w, "wheel_radius");
+  wheel.wheel_radius = Number(radius, "expected a number > 0");
+  if (wheel.wheel_radius <= 0.0) Fail(radius, "expected a number > 0");
+  return wheel;
+}
+
+/// The robot's structure: frames, joint groups, limits and wheels.
+void ParseDescription(const Node& root, RobotDescriptionConfig& d) {
   if (root.Has("position_controlled_joints")) {
-    const Node list = root.Key("position_controlled_joints");
-    ExpectSequence(list);
-    for (std::size_t i = 0; i < list.node.size(); ++i) {
-      d.position_controlled_joints.push_back(String(list.Index(i)));
-    }
+    d.position_controlled_joints = Strings(root.Key("position_controlled_joints"));
   }
   if (root.Has("tcp_frames")) {
     const Node map = root.Key("tcp_frames");
-    if (!map.node.IsMap()) {
-      Fail(map, "expected a map {tcp name: frame}");
-    }
+    if (!map.node.IsMap()) Fail(map, "expected a map {tcp name: frame}");
     for (const auto& kv : map.node) {
       const std::string name = kv.first.as<std::string>();
       d.tcp_frames.push_back({name, String(map.Key(name))});
     }
   }
-  if (root.Has("torso_frame")) {
-    d.torso_frame = String(root.Key("torso_frame"));
-  }
+  if (root.Has("torso_frame")) d.torso_frame = String(root.Key("torso_frame"));
   if (root.Has("base_joints")) {
     const Node list = root.Key("base_joints");
     if (!list.node.IsSequence() || list.node.size() != 3) {
@@ -198,65 +234,37 @@ ModelYaml ParseModelYaml(const std::string& text, const std::string& source) {
     for (const auto& kv : map.node) {
       ArmJointsConfig arm;
       arm.name = kv.first.as<std::string>();
-      const Node list = map.Key(arm.name);
-      ExpectSequence(list);
-      for (std::size_t i = 0; i < list.node.size(); ++i)
-        arm.joints.push_back(String(list.Index(i)));
+      arm.joints = Strings(map.Key(arm.name));
       d.arm_joints.push_back(std::move(arm));
     }
   }
   if (root.Has("hand_joint_prefixes")) {
-    const Node list = root.Key("hand_joint_prefixes");
-    ExpectSequence(list);
-    for (std::size_t i = 0; i < list.node.size(); ++i) {
-      d.hand_joint_prefixes.push_back(String(list.Index(i)));
-    }
+    d.hand_joint_prefixes = Strings(root.Key("hand_joint_prefixes"));
   }
-  if (root.Has("linear_limits")) {
-    const Node list = root.Key("linear_limits");
-    ExpectSequence(list);
-    for (std::size_t i = 0; i < list.node.size(); ++i) {
-      const Node l = list.Index(i);
-      ExpectMap(l, {"terms", "lower", "upper"});
-      core::LinearLimitConfig limit;
-      const Node terms = Required(l, "terms");
-      ExpectSequence(terms);
-      for (std::size_t k = 0; k < terms.node.size(); ++k) {
-        const Node t = terms.Index(k);
-        ExpectMap(t, {"joint", "coefficient"});
-        limit.terms.emplace_back(String(Required(t, "joint")), Number(Required(t, "coefficient")));
-      }
-      limit.lower = Number(Required(l, "lower"));
-      limit.upper = Number(Required(l, "upper"));
-      if (!(limit.lower <= limit.upper)) Fail(l.Key("upper"), "expected upper >= lower");
-      d.linear_limits.push_back(std::move(limit));
-    }
-  }
+  if (root.Has("linear_limits")) d.linear_limits = LinearLimits(root.Key("linear_limits"));
   if (root.Has("base_wheels")) {
     const Node list = root.Key("base_wheels");
     ExpectSequence(list);
     for (std::size_t i = 0; i < list.node.size(); ++i) {
-      const Node w = list.Index(i);
-      ExpectMap(w,
-                {"name", "leg_joint", "steer_joint", "wheel_joint", "nominal_xy", "wheel_radius"});
-      WheelModuleConfig wheel;
-      wheel.name = String(Required(w, "name"));
-      wheel.leg_joint = String(Required(w, "leg_joint"));
-      wheel.steer_joint = String(Required(w, "steer_joint"));
-      wheel.wheel_joint = String(Required(w, "wheel_joint"));
-      const Node xy = Required(w, "nominal_xy");
-      if (!xy.node.IsSequence() || xy.node.size() != 2) {
-        Fail(xy, "expected a sequence of 2 numbers [x, y]");
-      }
-      wheel.nominal_xy_B = {Number(xy.Index(0)), Number(xy.Index(1))};
-      const Node radius = Required(w, "wheel_radius");
-      wheel.wheel_radius = Number(radius, "expected a number > 0");
-      if (wheel.wheel_radius <= 0.0) {
-        Fail(radius, "expected a number > 0");
-      }
-      d.base_wheels.push_back(std::move(wheel));
+      d.base_wheels.push_back(Wheel(list.Index(i)));
     }
   }
+}
+
+}  // namespace
+
+ModelYaml ParseModelYaml(const std::string& text, const std::string& source) {
+  Node root = LoadDocument(text, source);
+  root.file = &source;
+  ExpectMap(root, {"couplings", "controller_locked_joints", "position_controlled_joints",
+                   "tcp_frames", "torso_frame", "base_wheels", "base_joints", "arm_joints",
+                   "hand_joint_prefixes", "linear_limits"});
+  ModelYaml result;
+  if (root.Has("couplings")) result.couplings = Couplings(root.Key("couplings"));
+  if (root.Has("controller_locked_joints")) {
+    result.locked = LockedJoints(root.Key("controller_locked_joints"));
+  }
+  ParseDescription(root, result.description);
   return result;
 }
 

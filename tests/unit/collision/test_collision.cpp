@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "alloc_guard.hpp"
+#include "fcl_reference.hpp"
 #include "justin_collision.hpp"
 #include "justin_config.hpp"
 #include "rwbc/core/algorithms.hpp"
@@ -183,7 +184,7 @@ TEST(CoreDistance, NeverOverestimatesOver100kRandomPairs) {
       continue;
     }
     ++convex_pairs;
-    const double fcl = core::FclDistanceReference::Distance(a, 0.0, b, 0.0, 1e-12);
+    const double fcl = rwbc_test::FclDistanceReference::Distance(a, 0.0, b, 0.0, 1e-12);
     if (r.intersecting) {
       ++intersecting;
       // Claiming contact is safe; check it is not a gross error.
@@ -280,7 +281,7 @@ TEST_F(Justin, CullingNeverDropsAPairCloserThanActivation) {
 
 TEST_F(Justin, DistancesAgreeWithFclSweep) {
   core::Workspace ws(j.model);
-  const core::FclDistanceReference fcl(j.hulls, 1e-9);
+  const rwbc_test::FclDistanceReference fcl(j.hulls, 1e-9);
   std::mt19937_64 rng(11);
   const auto pairs = j.collision.CandidatePairs();
   double max_over = 0.0;
@@ -579,7 +580,7 @@ TEST_F(Justin, CyclicPathAllocatesNothing) {
   }
   EXPECT_GT(active, 0);
   // For the record: FCL's own distance call allocates (why it is not on the cyclic path).
-  const core::FclDistanceReference fcl(j.hulls);
+  const rwbc_test::FclDistanceReference fcl(j.hulls);
   const int palm = j.hulls.Find("left_palm");
   const int chest = j.hulls.Find("torso_chest");
   rwbc::test::CountAllocations guard;

@@ -5,9 +5,9 @@
 ///
 /// Distance engine. The cyclic path uses closed forms for point/segment cores (spheres and
 /// capsules: exact) and an own GJK with a Johnson-style sub-algorithm for cores with more
-/// points; both are allocation-free. FCL 0.7 is used only by FclDistanceReference (reference
-/// values in tests, the brute-force sweep in the benchmark): its convex support function
-/// allocates a std::vector per call (Convex::findExtremeVertex), so it cannot run in Step.
+/// points; both are allocation-free. FCL 0.7 serves only as a reference in tests and the benchmark
+/// (tests/support/fcl_reference.hpp): its convex support function allocates a std::vector per
+/// call (Convex::findExtremeVertex), so it cannot run in Step.
 /// GJK returns its certified lower bound v·w/‖v‖ (w the support point in direction −v), so the
 /// reported core distance never exceeds the true one; the gap to the upper bound ‖v‖ is below
 /// 1e-10 m at termination.
@@ -282,35 +282,5 @@ class ObstacleTask {
 /// hull (body 0).
 PlacedHull PlaceObstacle(const ObstacleShape& shape,
                          std::array<Eigen::Vector3d, 8>& points_W) noexcept;
-
-/// Reference distances by FCL 0.7 (GJK of libccd, distance_tolerance settable, GST_LIBCCD):
-/// spheres and capsules as fcl::Sphere / fcl::Capsule with their radius, convex cores as
-/// fcl::Convex (faces from a brute-force hull) with the radius subtracted afterwards. Not for the
-/// cyclic path: FCL allocates in every distance call.
-class FclDistanceReference {
- public:
-  /// \param tolerance FCL's DistanceRequest::distance_tolerance
-  explicit FclDistanceReference(const HullSet& hulls, double tolerance = 1e-9);
-  ~FclDistanceReference();
-  FclDistanceReference(const FclDistanceReference&) = delete;
-  FclDistanceReference& operator=(const FclDistanceReference&) = delete;
-  FclDistanceReference(FclDistanceReference&&) noexcept;
-  FclDistanceReference& operator=(FclDistanceReference&&) noexcept;
-
-  /// Distance d of hulls i and j as placed in `hulls` (the HullSet given at construction or one
-  /// built from the same model). Negative values are not signed distances: FCL reports −1 or 0
-  /// on contact.
-  [[nodiscard]] double Distance(const HullSet& hulls, int i, int j) const;
-
-  /// Distance of two free convex point sets grown by radii (each set: 1 point → sphere, 2 →
-  /// capsule, more → convex), world coordinates. For property tests.
-  [[nodiscard]] static double Distance(const std::vector<Eigen::Vector3d>& a, double r_a,
-                                       const std::vector<Eigen::Vector3d>& b, double r_b,
-                                       double tolerance);
-
- private:
-  struct Impl;
-  std::unique_ptr<Impl> impl_;
-};
 
 }  // namespace rwbc::core

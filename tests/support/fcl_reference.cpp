@@ -2,6 +2,8 @@
 // (at its default 1e-6 convex GJK distances were seen to overestimate by centimetres, the
 // unsafe direction), GST_LIBCCD (never GST_INDEP: it overestimates, and with signed distance
 // it aborts on an assert), DistanceResult cleared before every query.
+#include "fcl_reference.hpp"
+
 #include <fcl/geometry/shape/capsule.h>
 #include <fcl/geometry/shape/convex.h>
 #include <fcl/geometry/shape/sphere.h>
@@ -13,9 +15,10 @@
 #include <memory>
 #include <vector>
 
-#include "rwbc/core/collision.hpp"
+namespace rwbc_test {
 
-namespace rwbc::core {
+using rwbc::core::HullSet;
+using rwbc::core::PlacedHull;
 
 namespace {
 
@@ -125,4 +128,4 @@ double FclDistanceReference::Distance(const std::vector<Eigen::Vector3d>& a, dou
   return Query(ga, Eigen::Isometry3d::Identity(), gb, Eigen::Isometry3d::Identity(), tolerance);
 }
 
-}  // namespace rwbc::core
+}  // namespace rwbc_test
