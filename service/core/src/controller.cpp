@@ -314,6 +314,11 @@ void Controller::ConfigureTasks(const Model& model, const Eigen::VectorXd& hand_
   if (has_base_) base_pose_ = BasePoseTask(n, base_);
   if (has_base_) mobile_base_ = MobileBase::Configure(config.wheels);
   posture_ = JointPostureTask(torque_mask_, hand_mask);
+  const NullSpaceTaskSetup setup{model, has_base_ ? base_ : std::array<int, 3>{-1, -1, -1},
+                                 torque_mask_};
+  for (const TaskInfo& task : TaskTable()) {
+    if (task.make != nullptr) plugins_.emplace_back(task.id, task.make(setup));
+  }
   if (!config.collision.hulls.empty()) {
     hulls_ = HullSet(model, config.collision);
     self_collision_ = SelfCollisionTask(model, config.collision);
@@ -455,6 +460,7 @@ void Controller::UpdateExcessPower(const RobotState& state) noexcept {
   }
   if (torso_frame_ >= 0) springs += torso_.SpringPower();
   if (has_base_) springs += base_pose_.SpringPower();
+  for (const auto& [id, task] : plugins_) springs += task->SpringPower();
   spring_power_ = springs;
   excess_power_ = state.v.dot(tau_task_) - springs;
 }
@@ -496,6 +502,7 @@ double Controller::PotentialEnergy() const noexcept {
   }
   if (torso_frame_ >= 0) energy += torso_.Energy();
   if (has_base_) energy += base_pose_.Energy();
+  for (const auto& [id, task] : plugins_) energy += task->Energy();
   return energy + posture_.Energy() + limits_.Energy();
 }
 
@@ -522,6 +529,7 @@ Status Controller::Activate(const Model& model, const RobotState& state,
   const TaskContext ctx{model,   ws,      mt_ws_->M, Mt_factor_,
                         state.q, state.v, p_,        p_[ParamId::kControlPeriod]};
   limits_.ResetActivations(ctx);
+  for (auto& [id, task] : plugins_) task->Activate(ctx);
   for (int s = 0; s < kNumSides; ++s) {
     if (has_arm_[s]) manipulability_[s].ResetActivation(ctx, J_tcp_.middleRows<6>(6 * s));
   }
@@ -620,6 +628,11 @@ void Controller::ComputeLevel2(const TaskContext& ctx, const RobotState& state,
   posture_.ComputeJointDamping(ctx);
   if (base_drive) tau_base_drive_ -= posture_.torque();
   diag.tasks[Slot(TaskId::kPosture)] = posture_.report();
+  for (auto& [id, task] : plugins_) {  // timed with the posture
+    task->Compute(ctx_null);
+    tau_rest_ += task->torque();
+    diag.tasks[Slot(id)] = task->report();
+  }
   clock.Mark(Stage::kPosture);
   limits_.Compute(ctx);
   diag.tasks[Slot(TaskId::kJointLimits)] = limits_.report();

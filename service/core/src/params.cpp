@@ -4,6 +4,8 @@
 #include <cmath>
 #include <sstream>
 
+#include "rwbc/core/task_table.hpp"
+
 namespace rwbc::core {
 
 const std::array<ParamInfo, kNumParams>& ParameterTable() noexcept {
@@ -56,17 +58,28 @@ std::optional<ParamError> Validate(const ParameterSet& set) {
   for (const ParamInfo& info : ParameterTable()) {
     if (auto error = CheckValue(info, set[info.id])) return error;
   }
-  const double springs = set[ParamId::kCartesianRightMaxForce] +
-                         set[ParamId::kCartesianLeftMaxForce] + set[ParamId::kTorsoMaxForce] +
-                         set[ParamId::kBasePoseMaxForce];
+  // Every saturated spring of the task table, at its weight: the force all of them together can
+  // press one hull pair with (Σ w F_max), which each barrier must outplay.
+  double springs = 0.0;
+  std::ostringstream terms;
+  const char* separator = "";
+  for (const TaskInfo& task : TaskTable()) {
+    if (!task.max_force) continue;
+    const double w = task.weight ? set[*task.weight] : 1.0;
+    if (w == 0.0) continue;
+    springs += w * set[*task.max_force];
+    terms << separator;
+    separator = " + ";
+    if (w != 1.0) terms << w << " x ";
+    terms << Info(*task.max_force).name;
+  }
   for (const ParamId safety :
        {ParamId::kSelfCollisionBarrierForce, ParamId::kObstaclesBarrierForce}) {
     if (set[safety] >= kSafetyForceMargin * springs) continue;
     std::ostringstream reason;
-    reason << "value " << set[safety] << " N is below " << kSafetyForceMargin
-           << " x (cartesian.right.max_force + cartesian.left.max_force + torso.max_force + "
-              "base_pose.max_force) = "
-           << kSafetyForceMargin * springs << " N: the barrier must outplay every saturated spring";
+    reason << "value " << set[safety] << " N is below " << kSafetyForceMargin << " x ("
+           << terms.str() << ") = " << kSafetyForceMargin * springs
+           << " N: the barrier must outplay every saturated spring";
     return ParamError{std::string(Info(safety).name), reason.str()};
   }
   return std::nullopt;

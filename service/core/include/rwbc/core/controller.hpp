@@ -14,8 +14,10 @@
 #include <array>
 #include <cstdint>
 #include <limits>
+#include <memory>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "rwbc/core/algorithms.hpp"
@@ -378,6 +380,8 @@ class Controller {
   ObstacleTask obstacles_;
   bool has_collision_{false};
   MobileBase mobile_base_;  ///< ICR and leg repulsion (no wheels = inactive)
+  /// The plug-in level-2 tasks of the task table (those with a factory), in table order.
+  std::vector<std::pair<TaskId, std::unique_ptr<NullSpaceTask>>> plugins_;
 
   // Projection.
   TaskSpaceProjector projector_;

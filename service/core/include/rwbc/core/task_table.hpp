@@ -9,6 +9,7 @@
 #include <optional>
 #include <string_view>
 
+#include "rwbc/core/null_space_task.hpp"
 #include "rwbc/core/params.hpp"
 
 namespace rwbc::core {
@@ -51,6 +52,12 @@ struct TaskInfo {
   std::optional<ParamId> weight;
   /// Stiffnesses set to 0 in gravity-compensation mode (the task's springs), unused slots nullopt.
   std::array<std::optional<ParamId>, 2> springs{};
+  /// The saturation of the task's spring, N: the safety barriers must outplay the sum of these
+  /// (core::Validate); nullopt for a task without a saturated spring.
+  std::optional<ParamId> max_force;
+  /// A plug-in level-2 task (null_space_task.hpp): its factory; nullptr for the tasks the
+  /// controller's stages compute themselves.
+  NullSpaceTaskFactory make{nullptr};
 };
 
 /// All tasks, indexed by TaskId.
