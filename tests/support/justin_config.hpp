@@ -21,11 +21,16 @@ inline rwbc::core::ControllerConfig JustinControllerStructure(const rwbc::core::
       rwbc::config::LoadRobotDescriptionConfig(kJustinModelYaml), model, kJustinModelYaml);
 }
 
-/// Justin's controller structure (hierarchy options at their defaults, no collision model).
-inline rwbc::core::ControllerConfig JustinController() {
+/// Justin's model as the controller sees it (model.yaml's couplings and locked joints).
+inline const rwbc::core::Model& JustinControllerModel() {
   static const rwbc::core::Model model = rwbc::core::Model::FromUrdfFile(
       kJustinUrdf, rwbc::config::LoadModelOptions(kJustinModelYaml, true));
-  return JustinControllerStructure(model);
+  return model;
+}
+
+/// Justin's controller structure (hierarchy options at their defaults, no collision model).
+inline rwbc::core::ControllerConfig JustinController() {
+  return JustinControllerStructure(JustinControllerModel());
 }
 
 /// Justin's wheel modules in the plant's order.

@@ -460,7 +460,7 @@ void Controller::UpdateExcessPower(const RobotState& state) noexcept {
   }
   if (torso_frame_ >= 0) springs += torso_.SpringPower();
   if (has_base_) springs += base_pose_.SpringPower();
-  for (const auto& [id, task] : plugins_) springs += task->SpringPower();
+  for (const PluginTask& plugin : plugins_) springs += plugin.task->SpringPower();
   spring_power_ = springs;
   excess_power_ = state.v.dot(tau_task_) - springs;
 }
@@ -502,7 +502,7 @@ double Controller::PotentialEnergy() const noexcept {
   }
   if (torso_frame_ >= 0) energy += torso_.Energy();
   if (has_base_) energy += base_pose_.Energy();
-  for (const auto& [id, task] : plugins_) energy += task->Energy();
+  for (const PluginTask& plugin : plugins_) energy += plugin.task->Energy();
   return energy + posture_.Energy() + limits_.Energy();
 }
 
@@ -529,7 +529,7 @@ Status Controller::Activate(const Model& model, const RobotState& state,
   const TaskContext ctx{model,   ws,      mt_ws_->M, Mt_factor_,
                         state.q, state.v, p_,        p_[ParamId::kControlPeriod]};
   limits_.ResetActivations(ctx);
-  for (auto& [id, task] : plugins_) task->Activate(ctx);
+  for (PluginTask& plugin : plugins_) plugin.task->Activate(ctx);
   for (int s = 0; s < kNumSides; ++s) {
     if (has_arm_[s]) manipulability_[s].ResetActivation(ctx, J_tcp_.middleRows<6>(6 * s));
   }
@@ -628,10 +628,10 @@ void Controller::ComputeLevel2(const TaskContext& ctx, const RobotState& state,
   posture_.ComputeJointDamping(ctx);
   if (base_drive) tau_base_drive_ -= posture_.torque();
   diag.tasks[Slot(TaskId::kPosture)] = posture_.report();
-  for (auto& [id, task] : plugins_) {  // timed with the posture
-    task->Compute(ctx_null);
-    tau_rest_ += task->torque();
-    diag.tasks[Slot(id)] = task->report();
+  for (PluginTask& plugin : plugins_) {  // timed with the posture
+    plugin.task->Compute(ctx_null);
+    tau_rest_ += plugin.task->torque();
+    diag.tasks[Slot(plugin.id)] = plugin.task->report();
   }
   clock.Mark(Stage::kPosture);
   limits_.Compute(ctx);

@@ -36,7 +36,8 @@ TEST(TaskTable, RowsAreUniqueAndNameTheirOwnParameters) {
   }
   EXPECT_FALSE(FindTask("cartesian").has_value());
   EXPECT_STREQ(TaskName(TaskId::kCount), "unknown");
-  // Every stiffness of a Cartesian, torso, base or posture spring is a task's spring.
+  // Every stiffness of a task that has springs is one of its springs (gravity compensation
+  // switches them all off), and the table lists no other parameter as a spring.
   std::set<ParamId> springs;
   for (const TaskInfo& task : TaskTable()) {
     for (const auto& spring : task.springs) {
@@ -44,11 +45,13 @@ TEST(TaskTable, RowsAreUniqueAndNameTheirOwnParameters) {
     }
   }
   for (const ParamInfo& p : ParameterTable()) {
-    const bool spring_of_a_goal =
-        p.name.find("stiffness") != std::string_view::npos &&
-        (StartsWith(p.name, "cartesian.") || StartsWith(p.name, "torso.") ||
-         StartsWith(p.name, "base_pose.") || StartsWith(p.name, "posture."));
-    EXPECT_EQ(springs.count(p.id) == 1, spring_of_a_goal) << p.name;
+    bool spring_of_a_task = false;
+    for (const TaskInfo& task : TaskTable()) {
+      spring_of_a_task = spring_of_a_task ||
+                         (task.springs[0] && StartsWith(p.name, std::string(task.name) + ".") &&
+                          p.name.find("stiffness") != std::string_view::npos);
+    }
+    EXPECT_EQ(springs.count(p.id) == 1, spring_of_a_task) << p.name;
   }
 }
 

@@ -219,6 +219,25 @@ enum class Status : std::uint8_t {
 
 class StageClock;  // controller.cpp: fills a StageTimer
 
+/// A plug-in task in the controller, with its task table id; copying clones the task.
+struct PluginTask {
+  PluginTask(TaskId task_id, std::unique_ptr<NullSpaceTask> t) : id(task_id), task(std::move(t)) {}
+  PluginTask(const PluginTask& other) : id(other.id), task(other.task->Clone()) {}
+  PluginTask& operator=(const PluginTask& other) {
+    if (this != &other) {
+      id = other.id;
+      task = other.task->Clone();
+    }
+    return *this;
+  }
+  PluginTask(PluginTask&&) noexcept = default;
+  PluginTask& operator=(PluginTask&&) noexcept = default;
+  ~PluginTask() = default;
+
+  TaskId id;
+  std::unique_ptr<NullSpaceTask> task;
+};
+
 /// The whole-body controller. One instance per robot; not thread-safe (one control thread).
 class Controller {
  public:
@@ -381,7 +400,7 @@ class Controller {
   bool has_collision_{false};
   MobileBase mobile_base_;  ///< ICR and leg repulsion (no wheels = inactive)
   /// The plug-in level-2 tasks of the task table (those with a factory), in table order.
-  std::vector<std::pair<TaskId, std::unique_ptr<NullSpaceTask>>> plugins_;
+  std::vector<PluginTask> plugins_;
 
   // Projection.
   TaskSpaceProjector projector_;

@@ -11,6 +11,7 @@
 #include <Eigen/Core>
 #include <array>
 #include <memory>
+#include <utility>
 
 #include "rwbc/core/model.hpp"
 #include "rwbc/core/tasks.hpp"
@@ -29,10 +30,11 @@ class NullSpaceTask {
  public:
   explicit NullSpaceTask(int nv) : tau_(Eigen::VectorXd::Zero(nv)) {}
   virtual ~NullSpaceTask() = default;
-  NullSpaceTask(const NullSpaceTask&) = delete;
   NullSpaceTask& operator=(const NullSpaceTask&) = delete;
-  NullSpaceTask(NullSpaceTask&&) = delete;
   NullSpaceTask& operator=(NullSpaceTask&&) = delete;
+
+  /// A copy of the task with its state (a Controller is copyable).
+  [[nodiscard]] virtual std::unique_ptr<NullSpaceTask> Clone() const = 0;
 
   /// Latches the task's reference to the measured state (kinematics of ctx current).
   virtual void Activate(const TaskContext& ctx) noexcept = 0;
@@ -48,6 +50,9 @@ class NullSpaceTask {
   [[nodiscard]] double SpringPower() const noexcept { return spring_power_; }
 
  protected:
+  NullSpaceTask(const NullSpaceTask&) = default;
+  NullSpaceTask(NullSpaceTask&&) = default;
+
   Eigen::VectorXd tau_;
   TaskReport report_;
   double energy_{0.0};
