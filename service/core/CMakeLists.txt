@@ -13,6 +13,7 @@ add_library(rwbc_core
   src/trajectory.cpp
   src/projection.cpp
   src/tasks.cpp
+  src/com_task.cpp
   src/controller.cpp
   src/mobile_base.cpp
   src/collision.cpp

@@ -49,6 +49,12 @@ posture:
   # motion and the Fig. 14 step misses (16 mm after 0.5 s); with 0.2 it settles (7.1 mm).
   joint_damping_fraction: 0.0  # 1, [0.0, 1.0]: share of the posture damping also applied unprojected, as joint damping
 
+com:
+  stiffness: 200.0  # N/m, [0.0, 5000.0]: centre-of-mass stiffness, horizontal, base frame (level 2)
+  damping_ratio: 0.7  # 1, [0.0, 2.0]: centre-of-mass damping ratio
+  max_force: 50.0  # N, [1.0, 500.0]: centre-of-mass spring force saturation
+  weight: 0.0  # 1, [0.0, 1.0]: centre-of-mass impedance on / off
+
 joint_limits:
   activation_band: 0.17453292519943  # rad, [0.01, 0.8]: end-stop band q_a inside each limit
   max_torque: 30.0  # Nm, [0.0, 300.0]: end-stop torque at the limit (tau_max)

@@ -2,6 +2,7 @@
 
 #include <Eigen/Eigenvalues>
 #include <cmath>
+#include <stdexcept>
 
 #include "rwbc/core/algorithms.hpp"
 
@@ -16,6 +17,26 @@ ComTask::ComTask(const NullSpaceTaskSetup& setup)
   for (int b : base_) {
     if (b >= 0) mask_(b) = 0.0;
   }
+  // The base body: the tree joint that carries the base's θ coordinate.
+  const Model& model = setup.model;
+  int base_body = 0;
+  for (int b = 1; b < model.num_bodies() && base_[2] >= 0; ++b) {
+    for (const Model::TreeTerm& t : model.tree_terms(b)) {
+      if (t.coordinate == base_[2]) base_body = b;
+    }
+  }
+  std::vector<bool> carried(static_cast<std::size_t>(model.num_bodies()), base_body == 0);
+  carried[static_cast<std::size_t>(base_body)] = true;
+  for (int b = base_body + 1; b < model.num_bodies(); ++b) {
+    carried[static_cast<std::size_t>(b)] = carried[static_cast<std::size_t>(model.parent(b))];
+  }
+  for (int b = 1; b < model.num_bodies(); ++b) {
+    const double m = model.body_inertia(b).mass;
+    if (!carried[static_cast<std::size_t>(b)] || !(m > 0.0)) continue;
+    bodies_.push_back(b);
+    mass_ += m;
+  }
+  if (!(mass_ > 0.0)) throw std::invalid_argument("com task: the robot has no mass on its base");
 }
 
 std::unique_ptr<NullSpaceTask> ComTask::Make(const NullSpaceTaskSetup& setup) {
@@ -29,18 +50,18 @@ void ComTask::Kinematics(const TaskContext& ctx) noexcept {
   const double theta = has_base ? ctx.q(base_[2]) : 0.0;
   const Eigen::Vector3d x_B(std::cos(theta), std::sin(theta), 0.0);  // base axes in the world
   const Eigen::Vector3d y_B(-std::sin(theta), std::cos(theta), 0.0);
-  const Eigen::Vector3d c_W = CenterOfMass(model, ws);
+  Eigen::Vector3d h_W = Eigen::Vector3d::Zero();
+  for (int b : bodies_) h_W += ws.h_W[b];
+  const Eigen::Vector3d c_W = h_W / mass_;
   const Eigen::Vector3d p_base =
       has_base ? Eigen::Vector3d(ctx.q(base_[0]), ctx.q(base_[1]), 0.0) : Eigen::Vector3d::Zero();
   c_B_ = {x_B.dot(c_W - p_base), y_B.dot(c_W - p_base)};
   JT_.setZero();
-  const double total = model.total_mass();
-  for (int b = 1; b < model.num_bodies(); ++b) {
+  for (int b : bodies_) {
     const double m = ws.mass[b];
-    if (!(m > 0.0) || !(total > 0.0)) continue;
     const Eigen::Vector3d c_b = ws.h_W[b] / m;
-    AddProjectedPointJacobian(model, ws, b, c_b, x_B, m / total, JT_.col(0));
-    AddProjectedPointJacobian(model, ws, b, c_b, y_B, m / total, JT_.col(1));
+    AddProjectedPointJacobian(model, ws, b, c_b, x_B, m / mass_, JT_.col(0));
+    AddProjectedPointJacobian(model, ws, b, c_b, y_B, m / mass_, JT_.col(1));
   }
   JT_.array().colwise() *= mask_.array();
 }
@@ -67,9 +88,9 @@ void ComTask::Compute(const TaskContext& ctx) noexcept {
   const Eigen::Matrix2d Lambda_inv = JT_.transpose() * Minv_JT_;
   const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(Lambda_inv);
   const Eigen::Vector2d mu = eig.eigenvalues().cwiseMax(1e-9);
-  const Eigen::Matrix2d Lambda_sqrt =
-      eig.eigenvectors() * mu.cwiseSqrt().cwiseInverse().asDiagonal() *
-      eig.eigenvectors().transpose();
+  const Eigen::Matrix2d Lambda_sqrt = eig.eigenvectors() *
+                                      mu.cwiseSqrt().cwiseInverse().asDiagonal() *
+                                      eig.eigenvectors().transpose();
   const Eigen::Matrix2d D = 2.0 * zeta * std::sqrt(k) * Lambda_sqrt;
   const Eigen::Vector2d c_dot = JT_.transpose() * ctx.v;
   const Eigen::Vector2d force = f_spring - D * c_dot;

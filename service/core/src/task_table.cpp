@@ -1,5 +1,7 @@
 #include "rwbc/core/task_table.hpp"
 
+#include "rwbc/core/com_task.hpp"
+
 namespace rwbc::core {
 
 namespace {
@@ -65,6 +67,13 @@ constexpr std::array<TaskInfo, kNumTasks> kTable{{
      .name = "obstacles",
      .placement = T::kSuperposed,
      .weight = P::kObstaclesWeight},
+    {.id = TaskId::kCom,
+     .name = "com",
+     .placement = T::kNullSpace,
+     .weight = P::kComWeight,
+     .springs = {P::kComStiffness},
+     .max_force = P::kComMaxForce,
+     .make = ComTask::Make},
 }};
 #pragma GCC diagnostic pop
 

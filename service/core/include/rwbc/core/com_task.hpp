@@ -3,8 +3,9 @@
 /// Centre-of-mass impedance, a plug-in level-2 task (null_space_task.hpp; off by default).
 ///
 /// Keeps the horizontal centre of mass, seen from the base, where it was at ACTIVATE: a robot
-/// leaning out to reach is pulled back over its wheels. With c_W = Σ m_b c_b / M and the base
-/// at (x, y, θ), c_B = R(θ)ᵀ (c_W − p_base) in the plane, moved by the torque-controlled
+/// leaning out to reach is pulled back over its wheels. With c_W = Σ m_b c_b / M over the
+/// bodies the base carries (the virtual base links' masses stay out) and the base at (x, y, θ),
+/// c_B = R(θ)ᵀ (c_W − p_base) in the plane, moved by the torque-controlled
 /// upper-body joints only (the base columns are left out: the base pose task places the base,
 /// and a world CoM spring would anchor it). Spring and damper in the base frame,
 ///   F = sat_{F_max}(−k (c_B − c_B,d)) − D J q̇,  D = 2 ζ √k Λ^{1/2},  Λ = (J M̃⁻¹ Jᵀ)⁻¹
@@ -13,6 +14,7 @@
 
 #include <Eigen/Core>
 #include <memory>
+#include <vector>
 
 #include "rwbc/core/null_space_task.hpp"
 
@@ -24,6 +26,9 @@ class ComTask final : public NullSpaceTask {
   /// The task table's factory.
   static std::unique_ptr<NullSpaceTask> Make(const NullSpaceTaskSetup& setup);
 
+  [[nodiscard]] std::unique_ptr<NullSpaceTask> Clone() const override {
+    return std::make_unique<ComTask>(*this);
+  }
   void Activate(const TaskContext& ctx) noexcept override;
   void Compute(const TaskContext& ctx) noexcept override;
 
@@ -41,7 +46,9 @@ class ComTask final : public NullSpaceTask {
   void Kinematics(const TaskContext& ctx) noexcept;
 
   std::array<int, 3> base_{-1, -1, -1};
-  Eigen::VectorXd mask_;  ///< torque-controlled, non-base coordinates
+  std::vector<int> bodies_;  ///< the bodies the base carries (all without a base)
+  double mass_{0.0};         ///< their mass, kg
+  Eigen::VectorXd mask_;     ///< torque-controlled, non-base coordinates
   Eigen::Matrix<double, Eigen::Dynamic, 2> JT_;
   Eigen::Matrix<double, Eigen::Dynamic, 2> Minv_JT_;
   Eigen::Vector2d c_B_{Eigen::Vector2d::Zero()};

@@ -64,6 +64,12 @@ namespace rwbc::core {
   X(kPostureWeight, "posture.weight", "1", 0.0, 1.0, 1.0, "joint posture on / off")               \
   X(kPostureJointDampingFraction, "posture.joint_damping_fraction", "1", 0.0, 1.0, 0.0,           \
     "share of the posture damping also applied unprojected, as joint damping")                    \
+  X(kComStiffness, "com.stiffness", "N/m", 0.0, 5000.0, 200.0,                                    \
+    "centre-of-mass stiffness, horizontal, base frame (level 2)")                                 \
+  X(kComDampingRatio, "com.damping_ratio", "1", 0.0, 2.0, 0.7, "centre-of-mass damping ratio")    \
+  X(kComMaxForce, "com.max_force", "N", 1.0, 500.0, 50.0,                                         \
+    "centre-of-mass spring force saturation")                                                     \
+  X(kComWeight, "com.weight", "1", 0.0, 1.0, 0.0, "centre-of-mass impedance on / off")            \
   X(kJointLimitsActivationBand, "joint_limits.activation_band", "rad", 0.01, 0.8,                 \
     0.17453292519943, "end-stop band q_a inside each limit")                                      \
   X(kJointLimitsMaxTorque, "joint_limits.max_torque", "Nm", 0.0, 300.0, 30.0,                     \

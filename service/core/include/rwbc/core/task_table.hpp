@@ -30,6 +30,7 @@ enum class TaskId : int {
   kLegs,           ///< leg repulsion (§7)
   kSelfCollision,  ///< self-collision avoidance (§5)
   kObstacles,      ///< external collision avoidance (§6)
+  kCom,            ///< centre-of-mass impedance (com_task.hpp), a plug-in level-2 task
   kCount
 };
 inline constexpr int kNumTasks = static_cast<int>(TaskId::kCount);
