@@ -120,31 +120,33 @@ plant_sim::WorldObject ParseWorldObject(const Node& n, std::set<std::string>& na
   return o;
 }
 
-void ParsePlant(const Node& root, PlantProcessConfig& c) {
-  if (!root.node.IsDefined() || root.node.IsNull()) Fail(root, "expected a map (empty file?)");
-  ExpectMap(root, {"robot_name",
-                   "time_step_s",
-                   "solver",
-                   "gravity_m_per_s2",
-                   "seed",
-                   "floor",
-                   "contacts",
-                   "world_objects",
-                   "initial_positions",
-                   "brake",
-                   "position_servo_gain_per_s",
-                   "coupling",
-                   "wheel_modules",
-                   "tof_range_m",
-                   "realtime",
-                   "lockstep",
-                   "publish",
-                   "ground_truth_links",
-                   "log",
-                   "default_effort_limit",
-                   "min_body_mass_kg",
-                   "fallback_capsule_radius_m",
-                   "decoupled_joints"});
+// Top-level keys of plant.yaml, each read by one of the section parsers below.
+const std::initializer_list<std::string_view> kPlantKeys = {"robot_name",
+                                                            "time_step_s",
+                                                            "solver",
+                                                            "gravity_m_per_s2",
+                                                            "seed",
+                                                            "floor",
+                                                            "contacts",
+                                                            "world_objects",
+                                                            "initial_positions",
+                                                            "brake",
+                                                            "position_servo_gain_per_s",
+                                                            "coupling",
+                                                            "wheel_modules",
+                                                            "tof_range_m",
+                                                            "realtime",
+                                                            "lockstep",
+                                                            "publish",
+                                                            "ground_truth_links",
+                                                            "log",
+                                                            "default_effort_limit",
+                                                            "min_body_mass_kg",
+                                                            "fallback_capsule_radius_m",
+                                                            "decoupled_joints"};
+
+// Robot name, time step, solver, gravity, seed, floor.
+void ParseGeneral(const Node& root, PlantProcessConfig& c) {
   plant_sim::PlantConfig& sim = c.sim;
   if (root.Has("robot_name")) c.robot_name = String(root.Key("robot_name"));
   if (root.Has("time_step_s")) sim.time_step_s = Range(root.Key("time_step_s"), 1e-5, 0.01);
@@ -154,15 +156,19 @@ void ParsePlant(const Node& root, PlantProcessConfig& c) {
     sim.seed = static_cast<std::uint32_t>(Integer(root.Key("seed"), 0, 0xFFFFFFFFLL));
   }
   if (root.Has("floor")) sim.floor = Bool(root.Key("floor"));
-  if (root.Has("contacts")) {
-    const Node n = root.Key("contacts");
-    ExpectMap(n, {"mu", "max_per_pair", "self_collision"});
-    if (n.Has("mu")) sim.contact_mu = Range(n.Key("mu"), 0.0, 1e3);
-    if (n.Has("max_per_pair")) {
-      sim.max_contacts_per_pair = static_cast<int>(Integer(n.Key("max_per_pair"), 1, 64));
-    }
-    if (n.Has("self_collision")) sim.self_collision = Bool(n.Key("self_collision"));
+}
+
+void ParseContacts(const Node& n, plant_sim::PlantConfig& sim) {
+  ExpectMap(n, {"mu", "max_per_pair", "self_collision"});
+  if (n.Has("mu")) sim.contact_mu = Range(n.Key("mu"), 0.0, 1e3);
+  if (n.Has("max_per_pair")) {
+    sim.max_contacts_per_pair = static_cast<int>(Integer(n.Key("max_per_pair"), 1, 64));
   }
+  if (n.Has("self_collision")) sim.self_collision = Bool(n.Key("self_collision"));
+}
+
+// world_objects and initial_positions.
+void ParseWorld(const Node& root, plant_sim::PlantConfig& sim) {
   if (root.Has("world_objects")) {
     const Node n = root.Key("world_objects");
     if (!n.node.IsNull()) {
@@ -183,6 +189,10 @@ void ParsePlant(const Node& root, PlantProcessConfig& c) {
       }
     }
   }
+}
+
+// brake, position_servo_gain_per_s, coupling: settings of the joints model.yaml declared.
+void ParseJointActuators(const Node& root, plant_sim::PlantConfig& sim) {
   if (root.Has("brake")) {
     const Node n = root.Key("brake");
     ExpectMap(n, {"torque_fraction"});
@@ -203,26 +213,31 @@ void ParsePlant(const Node& root, PlantProcessConfig& c) {
       sim.coupling_max_torque_nm = Range(n.Key("max_torque_nm"), 0.0, 1e9, true);
     }
   }
-  if (root.Has("wheel_modules")) {
-    const Node n = root.Key("wheel_modules");
-    ExpectMap(n, {"steering_rate_limit_rad_per_s", "wheel_speed_limit_m_per_s",
-                  "steering_gain_per_s", "steering_hysteresis_rad"});
-    for (auto& m : sim.wheel_modules) {
-      if (n.Has("steering_rate_limit_rad_per_s")) {
-        m.steering_rate_limit_rad_per_s =
-            Range(n.Key("steering_rate_limit_rad_per_s"), 0.0, 1e3, true);
-      }
-      if (n.Has("wheel_speed_limit_m_per_s")) {
-        m.wheel_speed_limit_m_per_s = Range(n.Key("wheel_speed_limit_m_per_s"), 0.0, 1e3, true);
-      }
-      if (n.Has("steering_gain_per_s")) {
-        m.steering_gain_per_s = Range(n.Key("steering_gain_per_s"), 0.0, 1e4, true);
-      }
-      if (n.Has("steering_hysteresis_rad")) {
-        m.steering_hysteresis_rad = Range(n.Key("steering_hysteresis_rad"), 0.0, 3.2);
-      }
+}
+
+// wheel_modules: drive settings applied to every module model.yaml declared.
+void ParseWheelModules(const Node& n, plant_sim::PlantConfig& sim) {
+  ExpectMap(n, {"steering_rate_limit_rad_per_s", "wheel_speed_limit_m_per_s", "steering_gain_per_s",
+                "steering_hysteresis_rad"});
+  for (auto& m : sim.wheel_modules) {
+    if (n.Has("steering_rate_limit_rad_per_s")) {
+      m.steering_rate_limit_rad_per_s =
+          Range(n.Key("steering_rate_limit_rad_per_s"), 0.0, 1e3, true);
+    }
+    if (n.Has("wheel_speed_limit_m_per_s")) {
+      m.wheel_speed_limit_m_per_s = Range(n.Key("wheel_speed_limit_m_per_s"), 0.0, 1e3, true);
+    }
+    if (n.Has("steering_gain_per_s")) {
+      m.steering_gain_per_s = Range(n.Key("steering_gain_per_s"), 0.0, 1e4, true);
+    }
+    if (n.Has("steering_hysteresis_rad")) {
+      m.steering_hysteresis_rad = Range(n.Key("steering_hysteresis_rad"), 0.0, 3.2);
     }
   }
+}
+
+// tof_range_m, realtime, lockstep, publish: the process loop.
+void ParseProcessLoop(const Node& root, PlantProcessConfig& c) {
   if (root.Has("tof_range_m")) c.tof_range_m = Range(root.Key("tof_range_m"), 0.0, 100.0);
   if (root.Has("realtime")) {
     const Node n = root.Key("realtime");
@@ -251,12 +266,16 @@ void ParsePlant(const Node& root, PlantProcessConfig& c) {
       c.contacts_every_steps = Integer(n.Key("contacts_every_steps"), 1, kMax);
     }
   }
+}
+
+// decoupled_joints, ground_truth_links, log.
+void ParseListsAndLog(const Node& root, PlantProcessConfig& c) {
   if (root.Has("decoupled_joints")) {
     const Node n = root.Key("decoupled_joints");
     if (!n.node.IsNull()) {
       ExpectSequence(n);
       for (std::size_t i = 0; i < n.node.size(); ++i) {
-        sim.decoupled_joints.push_back(String(n.Index(i)));
+        c.sim.decoupled_joints.push_back(String(n.Index(i)));
       }
     }
   }
@@ -275,6 +294,10 @@ void ParsePlant(const Node& root, PlantProcessConfig& c) {
       c.invalid_command_log_period_s = Range(n.Key("invalid_command_period_s"), 0.0, 3600.0);
     }
   }
+}
+
+// default_effort_limit, min_body_mass_kg, fallback_capsule_radius_m: repairs of the URDF.
+void ParseUrdfDefaults(const Node& root, plant_sim::PlantConfig& sim) {
   if (root.Has("default_effort_limit")) {
     sim.default_effort_limit = Range(root.Key("default_effort_limit"), 0.0, 1e6, true);
   }
@@ -284,6 +307,20 @@ void ParsePlant(const Node& root, PlantProcessConfig& c) {
   if (root.Has("fallback_capsule_radius_m")) {
     sim.fallback_capsule_radius_m = Range(root.Key("fallback_capsule_radius_m"), 0.0, 1.0, true);
   }
+}
+
+// Reads the sections in a fixed order: of several errors, the first one met is reported.
+void ParsePlant(const Node& root, PlantProcessConfig& c) {
+  if (!root.node.IsDefined() || root.node.IsNull()) Fail(root, "expected a map (empty file?)");
+  ExpectMap(root, kPlantKeys);
+  ParseGeneral(root, c);
+  if (root.Has("contacts")) ParseContacts(root.Key("contacts"), c.sim);
+  ParseWorld(root, c.sim);
+  ParseJointActuators(root, c.sim);
+  if (root.Has("wheel_modules")) ParseWheelModules(root.Key("wheel_modules"), c.sim);
+  ParseProcessLoop(root, c);
+  ParseListsAndLog(root, c);
+  ParseUrdfDefaults(root, c.sim);
 }
 
 // ------------------------------------------------------------------------------- model.yaml
