@@ -22,7 +22,7 @@ using rwbc::plant_sim::WheelModule;
 PlantConfig JustinConfig(Solver solver, bool kinematic_platform, bool decoupled_fingers) {
   PlantConfig config;
   config.solver = solver;
-  config.base.kinematic_platform = kinematic_platform;
+  config.kinematic_platform = kinematic_platform;
   if (decoupled_fingers) {
     for (const char* hand : {"right", "left"}) {
       for (int f = 1; f <= 4; ++f) {

@@ -157,7 +157,7 @@ TEST_P(BaseAcceleration, ReactionOnTheUpperBodyEqualsPseudoGravity) {
   constexpr double kAccel = 2.0;  // m/s², platform x
   auto make = [&](const Eigen::Vector3d& gravity) {
     PlantConfig config = JustinConfig();
-    config.base.kinematic_platform = GetParam();
+    config.kinematic_platform = GetParam();
     config.gravity_W = gravity;
     config.position_joints.clear();
     const auto probe = PlantSim::FromUrdfFile(JustinPath(), JustinConfig());

@@ -1,7 +1,12 @@
 #pragma once
 /// \file
-/// Plain configuration of the ODE plant. Defaults live here; YAML loading lives elsewhere
-/// (the plant process), never inside the simulation library.
+/// Plain configuration of the plant. Defaults live here; YAML loading lives elsewhere (the plant
+/// process), never inside the simulation library.
+///
+/// Three parts: RobotConfig (the hardware as its driver knows it: joints' roles, servo, wheel
+/// and brake settings), WorldConfig (what the simulated robot meets: gravity, floor, objects,
+/// contacts) and OdeConfig (settings of the ODE backend only). PlantConfig holds all three, so
+/// fields are written `config.solver`, `config.wheel_modules` whatever part they belong to.
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
@@ -77,30 +82,11 @@ struct BaseJoints {
   std::string x_joint{"base_x_joint"};
   std::string y_joint{"base_y_joint"};
   std::string theta_joint{"base_theta_joint"};
-  double max_force_n{1.0e6};  ///< fmax of the virtual velocity motors (N, Nm): "rigid"
-  /// true (default): the platform and the two virtual links are ODE *kinematic* bodies whose
-  /// velocity the plant sets every step (the base velocity logic is exact and rigid), so the
-  /// three virtual joints produce no constraint rows, and the upper body and each wheel module
-  /// form their own ODE islands (ODE treats a joint to a kinematic body like one to the world,
-  /// with that body's velocity, but joins islands through it: each joint from the platform
-  /// hangs on its own kinematic copy of the platform). The upper body still feels the base's
-  /// accelerations through its joint to the moving platform. false: the old model, the virtual
-  /// joints as ODE slider/slider/hinge velocity motors with max_force_n, everything one island
-  /// (slow).
-  bool kinematic_platform{true};
 };
 
-/// Everything the plant needs besides the URDF.
-struct PlantConfig {
+/// The robot's hardware: what a real robot's driver exposes and is configured with.
+struct RobotConfig {
   double time_step_s{0.001};
-  Solver solver{Solver::kWorldStep};
-  int quickstep_iterations{50};
-  double quickstep_sor_w{1.3};                 ///< QuickStep over-relaxation (ODE's default 1.3)
-  double erp{0.2};                             ///< global error reduction parameter
-  double cfm{1e-10};                           ///< global constraint force mixing
-  Eigen::Vector3d gravity_W{0.0, 0.0, -9.81};  ///< m/s²
-  bool floor{true};                            ///< plane z = 0
-  std::vector<WorldObject> world_objects;
   std::vector<std::pair<std::string, double>> initial_positions;  ///< joint name → rad or m
   std::vector<Coupling> couplings;
   double coupling_gain_per_s{20.0};  ///< position-error correction of couplings, 1/s
@@ -108,17 +94,44 @@ struct PlantConfig {
   std::vector<PositionJoint> position_joints;
   std::vector<WheelModule> wheel_modules;
   BaseJoints base;
-  std::uint32_t seed{1};  ///< ODE's random generator (used by its solver's row ordering)
-  /// Brake: every joint is held by an ODE velocity motor with target 0 and this fraction of
-  /// its URDF effort limit as maximum torque (an implicit, unconditionally stable brake).
+  /// Brake: every joint is held by a velocity motor with target 0 and this fraction of its URDF
+  /// effort limit as maximum torque (an implicit, unconditionally stable brake).
   double brake_torque_fraction{1.0};
   /// Joints without a URDF effort limit (effort 0) get this limit, Nm or N.
   double default_effort_limit{100.0};
-  /// Bodies whose merged mass is below this get this mass (ODE needs positive mass), kg.
-  double min_body_mass_kg{0.01};
+};
+
+/// The simulated world around the robot (engine-independent).
+struct WorldConfig {
+  Eigen::Vector3d gravity_W{0.0, 0.0, -9.81};  ///< m/s²
+  bool floor{true};                            ///< plane z = 0
+  std::vector<WorldObject> world_objects;
   bool self_collision{true};
   double contact_mu{0.8};
+};
+
+/// Settings of the ODE backend.
+struct OdeConfig {
+  Solver solver{Solver::kWorldStep};
+  int quickstep_iterations{50};
+  double quickstep_sor_w{1.3};  ///< QuickStep over-relaxation (ODE's default 1.3)
+  double erp{0.2};              ///< global error reduction parameter
+  double cfm{1e-10};            ///< global constraint force mixing
+  std::uint32_t seed{1};        ///< ODE's random generator (used by its solver's row ordering)
+  /// Bodies whose merged mass is below this get this mass (ODE needs positive mass), kg.
+  double min_body_mass_kg{0.01};
   int max_contacts_per_pair{4};
+  /// true (default): the platform and the two virtual base links are ODE *kinematic* bodies
+  /// whose velocity the plant sets every step (the base velocity logic is exact and rigid), so
+  /// the three virtual joints produce no constraint rows, and the upper body and each wheel
+  /// module form their own ODE islands (ODE treats a joint to a kinematic body like one to the
+  /// world, with that body's velocity, but joins islands through it: each joint from the
+  /// platform hangs on its own kinematic copy of the platform). The upper body still feels the
+  /// base's accelerations through its joint to the moving platform. false: the virtual joints
+  /// as ODE slider/slider/hinge velocity motors with base_max_force_n, everything one island
+  /// (slow).
+  bool kinematic_platform{true};
+  double base_max_force_n{1.0e6};  ///< fmax of the virtual velocity motors (N, Nm): "rigid"
   /// Joints whose child subtree is simulated on a kinematic copy of its parent body (pose and
   /// velocity copied every step) so that it forms an ODE island of its own: dWorldStep's cost
   /// grows with the cube of an island's constraint rows, and Justin's 24 finger bodies are more
@@ -133,5 +146,8 @@ struct PlantConfig {
   /// link origin to its child joint (if it has exactly one child at a distance > radius).
   double fallback_capsule_radius_m{0.04};
 };
+
+/// Everything the plant needs besides the URDF.
+struct PlantConfig : RobotConfig, WorldConfig, OdeConfig {};
 
 }  // namespace rwbc::plant_sim
