@@ -18,7 +18,7 @@
 #include "plant_node.hpp"
 #include "plant_yaml.hpp"
 #include "rwbc/dds/topic_name.hpp"
-#include "rwbc/plant_sim/plant_sim.hpp"
+#include "rwbc/plant_sim/plant.hpp"
 
 namespace {
 
@@ -138,9 +138,9 @@ int main(int argc, char** argv) {
     options.lockstep_timeout_ms =
         lockstep_timeout_ms > 0 ? lockstep_timeout_ms : config.lockstep_timeout_ms;
     options.urdf_text = ReadText(urdf_path);
-    std::unique_ptr<rwbc::plant_sim::PlantSim> sim;
+    std::unique_ptr<rwbc::plant_sim::Plant> sim;
     try {
-      sim = rwbc::plant_sim::PlantSim::FromUrdfFile(urdf_path, config.sim);
+      sim = rwbc::plant_sim::LoadPlant(urdf_path, config.sim);
     } catch (const rwbc::plant_sim::PlantError& e) {
       throw std::runtime_error("cannot build the plant from " + urdf_path + " with " + plant_path +
                                " and " + model_path + ": " + e.what());

@@ -44,9 +44,9 @@ void ToVector3(const Eigen::Vector3d& v, rwbc::Vector3& out) {
 
 }  // namespace
 
-JointMap JointMap::FromPlant(const plant_sim::PlantSim& sim) {
+JointMap JointMap::FromPlant(const plant_sim::Plant& sim) {
   JointMap map;
-  const auto& config = sim.config();
+  const plant_sim::RobotConfig& config = sim.hardware();
   for (int j = 0; j < sim.num_joints(); ++j) {
     const JointKind kind = sim.joint_kind(j);
     if (kind != JointKind::kTorque && kind != JointKind::kPosition) continue;
@@ -141,7 +141,7 @@ std::string CommandToInput(const rwbc::ActuatorCommand& command, const JointMap&
   return {};
 }
 
-void FillSensorState(const plant_sim::PlantSim& sim, const JointMap& map, rwbc::SensorState& out) {
+void FillSensorState(const plant_sim::Plant& sim, const JointMap& map, rwbc::SensorState& out) {
   const plant_sim::SensorReadout& s = sim.sensors();
   const std::size_t n = map.size();
   out.step(s.step);
@@ -179,7 +179,7 @@ void FillSensorState(const plant_sim::PlantSim& sim, const JointMap& map, rwbc::
   out.braking(s.braking);
 }
 
-void FillGroundTruth(const plant_sim::PlantSim& sim, const std::vector<std::string>& links,
+void FillGroundTruth(const plant_sim::Plant& sim, const std::vector<std::string>& links,
                      rwbc::PlantGroundTruth& out) {
   const plant_sim::GroundTruth& t = sim.ground_truth();
   out.step(sim.sensors().step);
@@ -198,7 +198,7 @@ void FillGroundTruth(const plant_sim::PlantSim& sim, const std::vector<std::stri
   }
 }
 
-void FillContacts(const plant_sim::PlantSim& sim, rwbc::ContactArray& out) {
+void FillContacts(const plant_sim::Plant& sim, rwbc::ContactArray& out) {
   const auto& contacts = sim.ground_truth().contacts;
   const std::size_t n = std::min(contacts.size(), static_cast<std::size_t>(rwbc::MAX_CONTACTS));
   out.step(sim.sensors().step);
@@ -218,9 +218,9 @@ void FillContacts(const plant_sim::PlantSim& sim, rwbc::ContactArray& out) {
   }
 }
 
-void FillObstacles(const plant_sim::PlantSim& sim, double range_m, rwbc::ObstacleArray& out) {
+void FillObstacles(const plant_sim::Plant& sim, double range_m, rwbc::ObstacleArray& out) {
   const auto in_range = sim.ObstaclesInRange(range_m);
-  const auto& all = sim.config().world_objects;
+  const auto& all = sim.world().world_objects;
   out.frame_name("world");
   out.obstacles().clear();
   for (const plant_sim::Obstacle& o : in_range) {

@@ -5,7 +5,7 @@
 #include <vector>
 
 #include "rwbc/dds/mailbox.hpp"
-#include "rwbc/plant_sim/plant_sim.hpp"
+#include "rwbc/plant_sim/plant.hpp"
 
 namespace rwbc::plant {
 

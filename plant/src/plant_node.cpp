@@ -133,7 +133,7 @@ rwbc::RobotDescription MakeDescription(const PlantProcessConfig& config, const J
 
 }  // namespace
 
-RunStats RunPlant(plant_sim::PlantSim& sim, const PlantProcessConfig& config,
+RunStats RunPlant(plant_sim::Plant& sim, const PlantProcessConfig& config,
                   const NodeOptions& options, const std::atomic<bool>& stop) {
   const JointMap map = JointMap::FromPlant(sim);
   for (const std::string& link : config.ground_truth_links) {

@@ -1,6 +1,6 @@
 #pragma once
 /// \file
-/// The rwbc-plant process loop: PlantSim + DDS, real-time or lock-step clock.
+/// The rwbc-plant process loop: a Plant + DDS, real-time or lock-step clock.
 ///
 /// Topics (all prefixed by the robot namespace, see rwbc::dds::TopicName):
 ///  - writes `rwbc/plant/sensors` (SensorState, one per step k; SensorQos(true) in both clocks:
@@ -33,7 +33,7 @@
 #include <vector>
 
 #include "plant_yaml.hpp"
-#include "rwbc/plant_sim/plant_sim.hpp"
+#include "rwbc/plant_sim/plant.hpp"
 
 namespace rwbc::plant {
 
@@ -66,11 +66,11 @@ struct RunStats {
   /// Lock-step: wall time from writing sensors k to holding command k, s (the DDS round trip
   /// plant → commander → plant, commander's work included). At most the last 2^20 samples.
   std::vector<double> round_trip_s;
-  /// Thread CPU time of one PlantSim::Step, s. At most the last 2^20 samples.
+  /// Thread CPU time of one Plant::Step, s. At most the last 2^20 samples.
   std::vector<double> step_cpu_s;
   /// Wall time of the stages of one cycle, s (at most the last 2^20 samples each): publishing
   /// (debug topics, sensor conversion and write), applying the command (conversion,
-  /// disturbances), and PlantSim::Step.
+  /// disturbances), and Plant::Step.
   std::vector<double> publish_wall_s;
   std::vector<double> apply_wall_s;
   std::vector<double> step_wall_s;
@@ -78,7 +78,7 @@ struct RunStats {
 
 /// Runs the plant until \p stop is set or NodeOptions::max_steps steps are taken.
 /// \throws std::runtime_error if DDS entities cannot be created.
-RunStats RunPlant(plant_sim::PlantSim& sim, const PlantProcessConfig& config,
+RunStats RunPlant(plant_sim::Plant& sim, const PlantProcessConfig& config,
                   const NodeOptions& options, const std::atomic<bool>& stop);
 
 }  // namespace rwbc::plant

@@ -9,7 +9,7 @@
 #include "justin_config.hpp"
 #include "rwbc/core/controller.hpp"
 #include "rwbc/core/model.hpp"
-#include "rwbc/plant_sim/plant_sim.hpp"
+#include "rwbc/plant_sim/plant.hpp"
 
 namespace rwbc_test {
 
@@ -67,7 +67,7 @@ inline rwbc::core::ModelOptions JustinModel() {
 
 /// Copies the plant's sensors into `state`: time, q and q̇ (model coordinate k is plant joint
 /// index[k]) and, with `legs`, the measured leg lengths.
-inline void ReadState(const rwbc::plant_sim::PlantSim& plant, const std::vector<int>& index,
+inline void ReadState(const rwbc::plant_sim::Plant& plant, const std::vector<int>& index,
                       rwbc::core::RobotState& state, bool legs) {
   const auto& s = plant.sensors();
   state.time = s.time_s;

@@ -13,7 +13,7 @@
 #include "justin_fixture.hpp"
 #include "rwbc/core/algorithms.hpp"
 #include "rwbc/core/model.hpp"
-#include "rwbc/plant_sim/plant_sim.hpp"
+#include "rwbc/plant_sim/plant.hpp"
 
 namespace {
 
@@ -25,8 +25,8 @@ std::string Sci(double v) {
 }
 
 using rwbc::plant_sim::ActuatorInput;
+using rwbc::plant_sim::Plant;
 using rwbc::plant_sim::PlantConfig;
-using rwbc::plant_sim::PlantSim;
 
 using rwbc_test::kUrdf;
 
@@ -60,7 +60,7 @@ PlantConfig JustinPlantConfig(bool decoupled_fingers) {
 class GravityHold : public ::testing::TestWithParam<bool> {
  protected:
   void SetUp() override {
-    plant_ = PlantSim::FromUrdfFile(kUrdf, JustinPlantConfig(GetParam()));
+    plant_ = rwbc::plant_sim::LoadPlant(kUrdf, JustinPlantConfig(GetParam()));
     model_ = std::make_unique<rwbc::core::Model>(
         rwbc::core::Model::FromUrdfFile(kUrdf, rwbc_test::JustinModel()));
     ws_ = std::make_unique<rwbc::core::Workspace>(*model_);
@@ -77,7 +77,7 @@ class GravityHold : public ::testing::TestWithParam<bool> {
     return rwbc::core::Gravity(*model_, *ws_, q_);
   }
 
-  std::unique_ptr<PlantSim> plant_;
+  std::unique_ptr<Plant> plant_;
   std::unique_ptr<rwbc::core::Model> model_;
   std::unique_ptr<rwbc::core::Workspace> ws_;
   std::vector<int> plant_index_;  // core coordinate → plant joint

@@ -28,12 +28,12 @@
 #include "../justin_fixture.hpp"
 #include "rwbc/core/controller.hpp"
 #include "rwbc/core/model.hpp"
-#include "rwbc/plant_sim/plant_sim.hpp"
+#include "rwbc/plant_sim/plant.hpp"
 
 namespace {
 
+using rwbc::plant_sim::Plant;
 using rwbc::plant_sim::PlantConfig;
-using rwbc::plant_sim::PlantSim;
 namespace core = rwbc::core;
 
 using rwbc_test::kModules;
@@ -119,7 +119,8 @@ struct RunResult {
 RunResult Simulate(bool icr, bool legs, double icr_gain = 3000.0, double legs_gain = 600.0,
                    double max_rate = -1.0) {
   const std::string urdf = BaseOnlyUrdf();
-  PlantSim plant(urdf, BasePlant());
+  const std::unique_ptr<Plant> owned = rwbc::plant_sim::MakePlant(urdf, BasePlant());
+  Plant& plant = *owned;
   core::ModelOptions options;
   for (const char* m : kModules) {
     for (const char* kind : {"leg_", "steer_", "wheel_"}) {

@@ -47,13 +47,13 @@
 #include "justin_collision.hpp"
 #include "rwbc/core/algorithms.hpp"
 #include "rwbc/core/controller.hpp"
-#include "rwbc/plant_sim/plant_sim.hpp"
+#include "rwbc/plant_sim/plant.hpp"
 
 namespace {
 
 using rwbc::plant_sim::ActuatorInput;
+using rwbc::plant_sim::Plant;
 using rwbc::plant_sim::PlantConfig;
-using rwbc::plant_sim::PlantSim;
 namespace core = rwbc::core;
 
 // The table: front face at x = kTableFront, top at kTableHeight, in front of the robot.
@@ -103,7 +103,7 @@ PlantConfig PlantFor(bool table, bool reach) {
 // reach: the grasp set-up (posture, no obstacle repulsion on the right palm and fingers).
 struct Loop {
   Loop(bool table, bool reach)
-      : plant(PlantSim::FromUrdfFile(rwbc_test::kUrdf, PlantFor(table, reach))) {
+      : plant(rwbc::plant_sim::LoadPlant(rwbc_test::kUrdf, PlantFor(table, reach))) {
     core::ControllerConfig config = rwbc_test::JustinController();
     config.collision = j.collision;
     if (reach) {
@@ -136,7 +136,7 @@ struct Loop {
   }
 
   rwbc::test::JustinCollision j;
-  std::unique_ptr<PlantSim> plant;
+  std::unique_ptr<Plant> plant;
   std::unique_ptr<core::Controller> controller;
   std::unique_ptr<core::Workspace> ws;
   std::vector<int> index;

@@ -17,12 +17,11 @@
 #include "justin_collision.hpp"
 #include "rwbc/core/algorithms.hpp"
 #include "rwbc/core/controller.hpp"
-#include "rwbc/plant_sim/plant_sim.hpp"
+#include "rwbc/plant_sim/plant.hpp"
 
 namespace {
 
 using rwbc::plant_sim::ActuatorInput;
-using rwbc::plant_sim::PlantSim;
 namespace core = rwbc::core;
 
 constexpr double kPushForce = 80.0;    // N, on the left forearm towards the right one
@@ -56,7 +55,7 @@ struct ThrowResult {
 
 ThrowResult Throw(double zeta) {
   rwbc::test::JustinCollision j;
-  auto plant = PlantSim::FromUrdfFile(rwbc_test::kUrdf, rwbc_test::JustinPlant(kInitial));
+  auto plant = rwbc::plant_sim::LoadPlant(rwbc_test::kUrdf, rwbc_test::JustinPlant(kInitial));
   core::ControllerConfig config = rwbc_test::JustinController();
   config.collision = j.collision;
   auto controller =

@@ -13,13 +13,13 @@
 #include "rwbc/core/algorithms.hpp"
 #include "rwbc/core/controller.hpp"
 #include "rwbc/core/model.hpp"
-#include "rwbc/plant_sim/plant_sim.hpp"
+#include "rwbc/plant_sim/plant.hpp"
 
 namespace rwbc_test {
 
 using rwbc::plant_sim::ActuatorInput;
+using rwbc::plant_sim::Plant;
 using rwbc::plant_sim::PlantConfig;
-using rwbc::plant_sim::PlantSim;
 namespace core = rwbc::core;
 
 class JustinClosedLoop : public ::testing::Test {
@@ -32,7 +32,8 @@ class JustinClosedLoop : public ::testing::Test {
   }
   template <typename ConfigForModel>
   void Build(const PlantConfig& plant_config, ConfigForModel config_for_model) {
-    plant_ = PlantSim::FromUrdfFile(kUrdf, plant_config);
+    plant_config_ = plant_config;
+    plant_ = rwbc::plant_sim::LoadPlant(kUrdf, plant_config_);
     model_ = std::make_unique<core::Model>(core::Model::FromUrdfFile(kUrdf, JustinModel()));
     ws_ = std::make_unique<core::Workspace>(*model_);
     controller_ = std::make_unique<core::Controller>(
@@ -55,8 +56,7 @@ class JustinClosedLoop : public ::testing::Test {
 
   // Reconfigures the controller (same model) and re-activates it on the current state.
   void UseController(const core::ControllerConfig& config) {
-    controller_ = std::make_unique<core::Controller>(
-        core::Controller::Configure(*model_, config));
+    controller_ = std::make_unique<core::Controller>(core::Controller::Configure(*model_, config));
     ASSERT_EQ(controller_->Activate(*model_, state_, params_, *ws_, refs_), core::Status::kOk);
   }
 
@@ -80,7 +80,8 @@ class JustinClosedLoop : public ::testing::Test {
     return status;
   }
 
-  std::unique_ptr<PlantSim> plant_;
+  PlantConfig plant_config_;  // what plant_ was built with
+  std::unique_ptr<Plant> plant_;
   std::unique_ptr<core::Model> model_;
   std::unique_ptr<core::Workspace> ws_;
   std::unique_ptr<core::Controller> controller_;

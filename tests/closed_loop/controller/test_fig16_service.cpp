@@ -45,7 +45,7 @@
 #include "rwbc/core/algorithms.hpp"
 #include "rwbc/core/controller.hpp"
 #include "rwbc/core/model.hpp"
-#include "rwbc/plant_sim/plant_sim.hpp"
+#include "rwbc/plant_sim/plant.hpp"
 #include "service_setup.hpp"
 
 namespace {

@@ -49,10 +49,9 @@ class PlantPassivity : public rwbc_test::JustinClosedLoop {
  protected:
   // Rebuilds the plant with another time step or solver (same configuration) and re-activates.
   void UsePlant(double dt, rwbc::plant_sim::Solver solver) {
-    rwbc::plant_sim::PlantConfig config = plant_->config();
-    config.time_step_s = dt;
-    config.solver = solver;
-    plant_ = rwbc::plant_sim::PlantSim::FromUrdfFile(rwbc_test::kUrdf, config);
+    plant_config_.time_step_s = dt;
+    plant_config_.solver = solver;
+    plant_ = rwbc::plant_sim::LoadPlant(rwbc_test::kUrdf, plant_config_);
     input_ = plant_->ZeroInput();
     ReadSensors();
     ASSERT_EQ(controller_->Activate(*model_, state_, params_, *ws_, refs_), core::Status::kOk);
@@ -129,8 +128,8 @@ class PlantPassivity : public rwbc_test::JustinClosedLoop {
         "J, max rise above the running minimum %.3g J (%.2g of E(0)) at t = %.3f s; integral of "
         "the excess power %.6f J (E(end) - E(0) = %.6f J), of its positive part %.3g J\n",
         duration, 1e3 * plant_->time_step(),
-        plant_->config().solver == rwbc::plant_sim::Solver::kWorldStep ? "dWorldStep"
-                                                                       : "dWorldQuickStep",
+        plant_config_.solver == rwbc::plant_sim::Solver::kWorldStep ? "dWorldStep"
+                                                                    : "dWorldQuickStep",
         t.e0, t.e_end, t.max_rise, t.max_rise / t.e0, t.t_worst, t.predicted_change, t.e_end - t.e0,
         t.injected);
   }
@@ -203,7 +202,7 @@ class PlantPassivity : public rwbc_test::JustinClosedLoop {
 // (posture and base damping) whenever Π > 0, with α = Π / q̇ᵀ D q̇ capped: cap 1, rise 1.38 mJ;
 // cap 3, 1.74 mJ (Π ~ |q̇| there, q̇ᵀ D q̇ ~ |q̇|²).
 TEST_F(PlantPassivity, TotalEnergyRiseFromOffsetGoalsIsBoundedOnThePlant) {
-  ASSERT_EQ(plant_->config().solver, rwbc::plant_sim::Solver::kWorldStep);
+  ASSERT_EQ(plant_config_.solver, rwbc::plant_sim::Solver::kWorldStep);
   const double duration = 10.0;
   const EnergyTrace t = Run(duration);
   Report(t, duration);

@@ -17,7 +17,7 @@ class Bridge : public ::testing::Test {
  protected:
   void SetUp() override {
     config_ = LoadPlantProcessConfig(kDir + "/plant.yaml", kDir + "/model.yaml");
-    sim_ = plant_sim::PlantSim::FromUrdfFile(kDir + "/justin.urdf", config_.sim);
+    sim_ = plant_sim::LoadPlant(kDir + "/justin.urdf", config_.sim);
     map_ = JointMap::FromPlant(*sim_);
     input_ = sim_->ZeroInput();
   }
@@ -33,7 +33,7 @@ class Bridge : public ::testing::Test {
   }
 
   PlantProcessConfig config_;
-  std::unique_ptr<plant_sim::PlantSim> sim_;
+  std::unique_ptr<plant_sim::Plant> sim_;
   JointMap map_;
   plant_sim::ActuatorInput input_;
 };
