@@ -131,11 +131,10 @@ rwbc::RobotDescription MakeDescription(const PlantProcessConfig& config, const J
   return d;
 }
 
-}  // namespace
-
-RunStats RunPlant(plant_sim::Plant& sim, const PlantProcessConfig& config,
-                  const NodeOptions& options, const std::atomic<bool>& stop) {
-  const JointMap map = JointMap::FromPlant(sim);
+/// The published joint order of \p sim, after checking that plant.yaml's ground-truth links
+/// exist (before any DDS entity is created).
+JointMap CheckedJointMap(const plant_sim::Plant& sim, const PlantProcessConfig& config) {
+  JointMap map = JointMap::FromPlant(sim);
   for (const std::string& link : config.ground_truth_links) {
     try {
       (void)sim.LinkPose(link);
@@ -143,255 +142,347 @@ RunStats RunPlant(plant_sim::Plant& sim, const PlantProcessConfig& config,
       throw std::runtime_error("plant.yaml: ground_truth_links: unknown link '" + link + "'");
     }
   }
-  const std::string& ns = options.robot_namespace;
-  const bool lockstep = options.lockstep;
+  return map;
+}
 
-  // Declaration order is destruction order in reverse: endpoints go before the participant, the
-  // inboxes after the readers that fill them.
-  CommandInbox commands;
-  DisturbanceSchedule disturbances;
-  dds::Participant participant(options.domain_id, {"", "", "rwbc-plant"});
-  // Reliable in both clocks: a reliable writer serves best-effort and reliable readers alike (the
-  // service reads reliable, so a best-effort writer in real time never matched it); keep-last 1
-  // never makes the loop wait.
-  dds::Writer<rwbc::SensorState> sensor_writer(
-      participant, dds::TopicName(ns, dds::topics::kPlantSensors), dds::SensorQos(true));
-  dds::Writer<rwbc::RobotDescription> description_writer(
-      participant, dds::TopicName(ns, dds::topics::kPlantDescription), dds::LatchedQos());
-  dds::Writer<rwbc::ObstacleArray> obstacle_writer(
-      participant, dds::TopicName(ns, dds::topics::kPlantObstacles), dds::ReliableQos(1));
-  dds::Writer<rwbc::PlantGroundTruth> truth_writer(
-      participant, dds::TopicName(ns, dds::topics::kPlantGroundTruth), dds::BestEffortQos());
-  dds::Writer<rwbc::ContactArray> contact_writer(
-      participant, dds::TopicName(ns, dds::topics::kPlantContacts), dds::BestEffortQos());
-  dds::Reader<rwbc::ActuatorCommand> command_reader(
-      participant, dds::TopicName(ns, dds::topics::kPlantCommand), dds::SensorQos(lockstep),
-      [&commands](const rwbc::ActuatorCommand& c) { commands.OnSample(c); });
-  // Transient-local (writers too): a volatile reader that matched the writer only after the
-  // writer had matched it and written treated the push as history, acknowledged and dropped it
-  // (rwbc-push acknowledged, plant never applied it: 1-2 runs in 5). Depth 1: a plant started
-  // while a pushing client lives gets at most that client's last push. Every sample is converted
-  // on arrival and waits in the schedule for its start time.
-  dds::Reader<rwbc::Disturbance> disturbance_reader(
-      participant, dds::TopicName(ns, dds::topics::kPlantDisturbance), dds::LatchedQos(),
-      std::function<void(const rwbc::Disturbance&)>([&disturbances](const rwbc::Disturbance& msg) {
-        plant_sim::Disturbance d;
-        const std::string reason = ToSimDisturbance(msg, d);
-        if (!reason.empty()) {
-          spdlog::warn("disturbance rejected: {}", reason);
-        } else if (disturbances.Add(d, msg.start_time_s()) && msg.start_time_s() > 0.0) {
-          spdlog::info("disturbance on '{}' for {} s scheduled at sim time {:.3f} s", d.link,
-                       d.duration_s, msg.start_time_s());
-        }
-      }));
+/// The plant process loop: the DDS endpoints, the per-step buffers and the statistics, with
+/// one method per stage of a cycle (publish, take the command, apply it and the due
+/// disturbances, step, wait for the next tick).
+class PlantLoop {
+ public:
+  PlantLoop(plant_sim::Plant& sim, const PlantProcessConfig& config, const NodeOptions& options,
+            const std::atomic<bool>& stop);
+  RunStats Run();
 
-  description_writer.Write(MakeDescription(config, map, options));
+ private:
+  void ReserveStats();
+  void WaitForCommander();
+  /// Publishes the debug topics due at step \p k, then the sensors. \return when the sensors
+  /// were handed to DDS
+  Clock::time_point Publish(std::uint64_t k, std::uint64_t stamp);
+  /// Lock-step: waits for the answer to step \p k (bounded by the timeout). \return got it
+  bool TakeLockstepCommand(std::uint64_t k, Clock::time_point t_published);
+  /// Real-time: the newest command, if it is fresh enough for step \p k. \return apply it
+  bool TakeRealtimeCommand(std::uint64_t k);
+  /// Converts the command into the plant input, or brakes.
+  void PrepareInput(bool apply);
+  void ApplyDueDisturbances(std::uint64_t k);
+  void StepPlant(Clock::time_point t_apply);
+  void WaitForTick();
+
+  plant_sim::Plant& sim_;
+  const PlantProcessConfig& config_;
+  const NodeOptions& options_;
+  const std::atomic<bool>& stop_;
+  const JointMap map_;
+  const bool lockstep_;
+  const double dt_;
+
+  // Declaration order is destruction order in reverse: endpoints go before the participant,
+  // the inboxes after the readers that fill them.
+  CommandInbox commands_;
+  DisturbanceSchedule disturbances_;
+  dds::Participant participant_;
+  dds::Writer<rwbc::SensorState> sensor_writer_;
+  dds::Writer<rwbc::RobotDescription> description_writer_;
+  dds::Writer<rwbc::ObstacleArray> obstacle_writer_;
+  dds::Writer<rwbc::PlantGroundTruth> truth_writer_;
+  dds::Writer<rwbc::ContactArray> contact_writer_;
+  dds::Reader<rwbc::ActuatorCommand> command_reader_;
+  dds::Reader<rwbc::Disturbance> disturbance_reader_;
+
+  RunStats stats_;
+  std::uint64_t round_trips_{0};
+  rwbc::SensorState sensors_;
+  rwbc::ActuatorCommand command_;
+  rwbc::PlantGroundTruth truth_;
+  rwbc::ContactArray contacts_;
+  rwbc::ObstacleArray obstacles_;
+  std::vector<DisturbanceSchedule::Entry> due_disturbances_;
+  std::uint64_t disturbances_dropped_{0};
+  plant_sim::ActuatorInput input_;
+  std::uint64_t seq_sensors_{0};
+  std::uint64_t seq_truth_{0};
+  std::uint64_t seq_contacts_{0};
+  std::uint64_t seq_obstacles_{0};
+  std::uint64_t last_counted_command_{0};  // inbox sequence of the last command judged
+  bool have_command_{false};
+  bool stale_logged_{false};
+  RateLimitedLog reject_log_;
+  RateLimitedLog timeout_log_;
+  Clock::duration period_;
+  Clock::time_point next_tick_;
+  std::uint64_t publish_count_{0};
+  std::uint64_t apply_count_{0};
+  std::uint64_t step_count_{0};
+};
+
+// Reliable in both clocks: a reliable writer serves best-effort and reliable readers alike (the
+// service reads reliable, so a best-effort writer in real time never matched it); keep-last 1
+// never makes the loop wait.
+//
+// Disturbances are transient-local (writers too): a volatile reader that matched the writer
+// only after the writer had matched it and written treated the push as history, acknowledged
+// and dropped it (rwbc-push acknowledged, plant never applied it: 1-2 runs in 5). Depth 1: a
+// plant started while a pushing client lives gets at most that client's last push. Every
+// sample is converted on arrival and waits in the schedule for its start time.
+PlantLoop::PlantLoop(plant_sim::Plant& sim, const PlantProcessConfig& config,
+                     const NodeOptions& options, const std::atomic<bool>& stop)
+    : sim_(sim),
+      config_(config),
+      options_(options),
+      stop_(stop),
+      map_(CheckedJointMap(sim, config)),
+      lockstep_(options.lockstep),
+      dt_(sim.time_step()),
+      participant_(options.domain_id, {"", "", "rwbc-plant"}),
+      sensor_writer_(participant_,
+                     dds::TopicName(options.robot_namespace, dds::topics::kPlantSensors),
+                     dds::SensorQos(true)),
+      description_writer_(participant_,
+                          dds::TopicName(options.robot_namespace, dds::topics::kPlantDescription),
+                          dds::LatchedQos()),
+      obstacle_writer_(participant_,
+                       dds::TopicName(options.robot_namespace, dds::topics::kPlantObstacles),
+                       dds::ReliableQos(1)),
+      truth_writer_(participant_,
+                    dds::TopicName(options.robot_namespace, dds::topics::kPlantGroundTruth),
+                    dds::BestEffortQos()),
+      contact_writer_(participant_,
+                      dds::TopicName(options.robot_namespace, dds::topics::kPlantContacts),
+                      dds::BestEffortQos()),
+      command_reader_(participant_,
+                      dds::TopicName(options.robot_namespace, dds::topics::kPlantCommand),
+                      dds::SensorQos(options.lockstep),
+                      [this](const rwbc::ActuatorCommand& c) { commands_.OnSample(c); }),
+      disturbance_reader_(
+          participant_, dds::TopicName(options.robot_namespace, dds::topics::kPlantDisturbance),
+          dds::LatchedQos(),
+          std::function<void(const rwbc::Disturbance&)>([this](const rwbc::Disturbance& msg) {
+            plant_sim::Disturbance d;
+            const std::string reason = ToSimDisturbance(msg, d);
+            if (!reason.empty()) {
+              spdlog::warn("disturbance rejected: {}", reason);
+            } else if (disturbances_.Add(d, msg.start_time_s()) && msg.start_time_s() > 0.0) {
+              spdlog::info("disturbance on '{}' for {} s scheduled at sim time {:.3f} s", d.link,
+                           d.duration_s, msg.start_time_s());
+            }
+          })),
+      reject_log_(config.invalid_command_log_period_s),
+      timeout_log_(config.invalid_command_log_period_s),
+      period_(std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(dt_))) {
+  description_writer_.Write(MakeDescription(config_, map_, options_));
   spdlog::info("{} mode, {} joints, {} wheel modules, domain {}, namespace '{}'",
-               lockstep ? "lock-step" : "real-time", map.size(), map.leg_plant_index.size(),
-               options.domain_id, ns);
+               lockstep_ ? "lock-step" : "real-time", map_.size(), map_.leg_plant_index.size(),
+               options_.domain_id, options_.robot_namespace);
+  ReserveStats();
+}
 
-  RunStats stats;
+void PlantLoop::ReserveStats() {
   const std::size_t reserve =
-      options.max_steps > 0 ? std::min<std::size_t>(options.max_steps, kMaxStatSamples) : 65536;
-  stats.step_cpu_s.reserve(reserve);
-  stats.publish_wall_s.reserve(reserve);
-  stats.apply_wall_s.reserve(reserve);
-  stats.step_wall_s.reserve(reserve);
-  if (lockstep) stats.round_trip_s.reserve(reserve);
-  std::uint64_t round_trips = 0;
+      options_.max_steps > 0 ? std::min<std::size_t>(options_.max_steps, kMaxStatSamples) : 65536;
+  stats_.step_cpu_s.reserve(reserve);
+  stats_.publish_wall_s.reserve(reserve);
+  stats_.apply_wall_s.reserve(reserve);
+  stats_.step_wall_s.reserve(reserve);
+  if (lockstep_) stats_.round_trip_s.reserve(reserve);
+}
 
-  if (lockstep) {
-    // Deterministic start: no step before a commander listens and answers (bounded by stop).
-    spdlog::info("waiting for a commander on {}", dds::TopicName(ns, dds::topics::kPlantCommand));
-    while (!stop.load() &&
-           !(sensor_writer.WaitForMatch(kStopPollPeriod) && command_reader.WaitForMatch(0ms))) {
-    }
+// Deterministic start: no step before a commander listens and answers (bounded by stop).
+void PlantLoop::WaitForCommander() {
+  spdlog::info("waiting for a commander on {}",
+               dds::TopicName(options_.robot_namespace, dds::topics::kPlantCommand));
+  while (!stop_.load() &&
+         !(sensor_writer_.WaitForMatch(kStopPollPeriod) && command_reader_.WaitForMatch(0ms))) {
   }
+}
 
-  rwbc::SensorState sensors;
-  rwbc::ActuatorCommand command;
-  rwbc::PlantGroundTruth truth;
-  rwbc::ContactArray contacts;
-  rwbc::ObstacleArray obstacles;
-  std::vector<DisturbanceSchedule::Entry> due_disturbances;
-  due_disturbances.reserve(disturbances.capacity());
-  std::uint64_t disturbances_dropped = 0;
-  plant_sim::ActuatorInput input = sim.ZeroInput();
-  std::uint64_t seq_sensors = 0;
-  std::uint64_t seq_truth = 0;
-  std::uint64_t seq_contacts = 0;
-  std::uint64_t seq_obstacles = 0;
-  std::uint64_t last_counted_command = 0;  // inbox sequence of the last command judged
-  bool have_command = false;
-  bool stale_logged = false;
-  RateLimitedLog reject_log(config.invalid_command_log_period_s);
-  RateLimitedLog timeout_log(config.invalid_command_log_period_s);
-  const double dt = sim.time_step();
-  const auto period =
-      std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(dt));
-  const auto lockstep_timeout = std::chrono::milliseconds(options.lockstep_timeout_ms);
-  const auto lockstep_spin = std::chrono::microseconds(config.lockstep_spin_us);
-
+RunStats PlantLoop::Run() {
+  if (lockstep_) WaitForCommander();
+  due_disturbances_.reserve(disturbances_.capacity());
+  input_ = sim_.ZeroInput();
   const auto t_start = Clock::now();
-  auto next_tick = t_start;
-  std::uint64_t publish_count = 0;
-  std::uint64_t apply_count = 0;
-  std::uint64_t step_count = 0;
+  next_tick_ = t_start;
   for (;;) {
     const auto t_cycle = Clock::now();
-    const std::uint64_t k = sim.sensors().step;
-    const std::uint64_t stamp = SimTimeNs(sim.sensors().time_s);
-
-    // Debug topics first: the lock-step round trip starts when the sensors are written.
-    if (k % static_cast<std::uint64_t>(config.ground_truth_every_steps) == 0) {
-      FillGroundTruth(sim, config.ground_truth_links, truth);
-      truth.header().seq(seq_truth++);
-      truth.header().stamp_ns(stamp);
-      truth_writer.Write(truth);
-    }
-    if (k % static_cast<std::uint64_t>(config.contacts_every_steps) == 0) {
-      FillContacts(sim, contacts);
-      contacts.header().seq(seq_contacts++);
-      contacts.header().stamp_ns(stamp);
-      contact_writer.Write(contacts);
-    }
-    if (k % static_cast<std::uint64_t>(config.obstacles_every_steps) == 0) {
-      FillObstacles(sim, config.tof_range_m, obstacles);
-      obstacles.header().seq(seq_obstacles++);
-      obstacles.header().stamp_ns(stamp);
-      obstacle_writer.Write(obstacles);
-    }
-    FillSensorState(sim, map, sensors);
-    sensors.header().seq(seq_sensors++);
-    sensors.header().stamp_ns(stamp);
-    const auto t_published = Clock::now();
-    sensor_writer.Write(sensors);
-    Record(stats.publish_wall_s, publish_count,
+    const std::uint64_t k = sim_.sensors().step;
+    const std::uint64_t stamp = SimTimeNs(sim_.sensors().time_s);
+    const Clock::time_point t_published = Publish(k, stamp);
+    Record(stats_.publish_wall_s, publish_count_,
            std::chrono::duration<double>(Clock::now() - t_cycle).count());
-    if (stop.load() || (options.max_steps > 0 && k >= options.max_steps)) break;
-
-    // The command for this step.
-    bool apply = false;
-    if (lockstep) {
-      const auto deadline = t_published + lockstep_timeout;
-      const auto spin_until = t_published + lockstep_spin;
-      for (;;) {
-        if (commands.TryTake(command)) {
-          if (command.step() == k) {
-            apply = true;
-            Record(stats.round_trip_s, round_trips,
-                   std::chrono::duration<double>(Clock::now() - t_published).count());
-            break;
-          }
-          if (command.step() > k) {
-            ++stats.rejected_commands;
-            reject_log.Warn("command rejected: it answers step " + std::to_string(command.step()) +
-                            ", but the newest published step is " + std::to_string(k));
-          }
-          continue;  // an answer to an earlier step arriving late: skip it
-        }
-        const auto now = Clock::now();
-        if (now >= deadline || stop.load()) break;
-        if (now < spin_until) {
-          std::this_thread::yield();
-          continue;
-        }
-        commands.WaitForNew(std::min(deadline, now + kStopPollPeriod));
-      }
-      if (!apply && !stop.load()) {
-        ++stats.lockstep_timeouts;
-        timeout_log.Warn("lock-step: no command for step " + std::to_string(k) + " within " +
-                         std::to_string(options.lockstep_timeout_ms) + " ms: braking");
-      }
-    } else {
-      have_command = commands.TryTake(command) || have_command;
-      if (have_command && k > 0) {
-        ++stats.realtime_judged_steps;
-        if (command.step() + 1 == k || command.step() == k) ++stats.realtime_in_time_steps;
-      }
-      if (have_command) {
-        const bool is_new = commands.taken_sequence() != last_counted_command;
-        if (command.step() > k) {
-          if (is_new) {
-            ++stats.rejected_commands;
-            reject_log.Warn("command rejected: it answers step " + std::to_string(command.step()) +
-                            ", but the newest published step is " + std::to_string(k));
-          }
-          last_counted_command = commands.taken_sequence();
-        } else {
-          const double age_s = static_cast<double>(k - command.step()) * dt;
-          apply = age_s <= config.command_max_age_s;
-          if (!apply && !stale_logged) {
-            spdlog::warn(
-                "real-time: newest command answers step {} ({:.3f} s old, limit {:.3f} s): "
-                "braking",
-                command.step(), age_s, config.command_max_age_s);
-          } else if (apply && stale_logged) {
-            spdlog::info("real-time: commands fresh again at step {}", k);
-          }
-          stale_logged = !apply;
-        }
-      }
-    }
+    if (stop_.load() || (options_.max_steps > 0 && k >= options_.max_steps)) break;
+    const bool apply = lockstep_ ? TakeLockstepCommand(k, t_published) : TakeRealtimeCommand(k);
     const auto t_apply = Clock::now();
-    if (apply) {
-      const std::string reason = CommandToInput(command, map, input);
-      if (!reason.empty()) {
-        apply = false;
-        if (lockstep || commands.taken_sequence() != last_counted_command) {
-          ++stats.rejected_commands;
-          reject_log.Warn("command for step " + std::to_string(command.step()) +
-                          " rejected: " + reason + "; braking");
-        }
-      }
-      last_counted_command = commands.taken_sequence();
-    }
-    input.brake = input.brake || !apply;
+    PrepareInput(apply);
+    ApplyDueDisturbances(k);
+    StepPlant(t_apply);
+    if (!lockstep_) WaitForTick();
+  }
+  stats_.wall_time_s = std::chrono::duration<double>(Clock::now() - t_start).count();
+  stats_.undecodable_samples = participant_.undecodable_samples();
+  stats_.sim_time_s = sim_.sensors().time_s;
+  return stats_;
+}
 
-    disturbances.TakeDue(sim.sensors().time_s, 0.5 * dt, due_disturbances);
-    if (const std::uint64_t dropped = disturbances.dropped(); dropped > disturbances_dropped) {
-      spdlog::warn("{} disturbance(s) dropped ({} so far): at most {} wait at once",
-                   dropped - disturbances_dropped, dropped, disturbances.capacity());
-      disturbances_dropped = dropped;
+// Debug topics first: the lock-step round trip starts when the sensors are written.
+Clock::time_point PlantLoop::Publish(std::uint64_t k, std::uint64_t stamp) {
+  if (k % static_cast<std::uint64_t>(config_.ground_truth_every_steps) == 0) {
+    FillGroundTruth(sim_, config_.ground_truth_links, truth_);
+    truth_.header().seq(seq_truth_++);
+    truth_.header().stamp_ns(stamp);
+    truth_writer_.Write(truth_);
+  }
+  if (k % static_cast<std::uint64_t>(config_.contacts_every_steps) == 0) {
+    FillContacts(sim_, contacts_);
+    contacts_.header().seq(seq_contacts_++);
+    contacts_.header().stamp_ns(stamp);
+    contact_writer_.Write(contacts_);
+  }
+  if (k % static_cast<std::uint64_t>(config_.obstacles_every_steps) == 0) {
+    FillObstacles(sim_, config_.tof_range_m, obstacles_);
+    obstacles_.header().seq(seq_obstacles_++);
+    obstacles_.header().stamp_ns(stamp);
+    obstacle_writer_.Write(obstacles_);
+  }
+  FillSensorState(sim_, map_, sensors_);
+  sensors_.header().seq(seq_sensors_++);
+  sensors_.header().stamp_ns(stamp);
+  const auto t_published = Clock::now();
+  sensor_writer_.Write(sensors_);
+  return t_published;
+}
+
+bool PlantLoop::TakeLockstepCommand(std::uint64_t k, Clock::time_point t_published) {
+  const auto deadline = t_published + std::chrono::milliseconds(options_.lockstep_timeout_ms);
+  const auto spin_until = t_published + std::chrono::microseconds(config_.lockstep_spin_us);
+  bool apply = false;
+  for (;;) {
+    if (commands_.TryTake(command_)) {
+      if (command_.step() == k) {
+        apply = true;
+        Record(stats_.round_trip_s, round_trips_,
+               std::chrono::duration<double>(Clock::now() - t_published).count());
+        break;
+      }
+      if (command_.step() > k) {
+        ++stats_.rejected_commands;
+        reject_log_.Warn("command rejected: it answers step " + std::to_string(command_.step()) +
+                         ", but the newest published step is " + std::to_string(k));
+      }
+      continue;  // an answer to an earlier step arriving late: skip it
     }
-    for (const DisturbanceSchedule::Entry& e : due_disturbances) {
-      try {
-        sim.ApplyDisturbance(e.disturbance);
-        spdlog::info("disturbance on '{}' for {} s from step {} (sim time {:.3f} s)",
-                     e.disturbance.link, e.disturbance.duration_s, k, sim.sensors().time_s);
-      } catch (const plant_sim::PlantError& err) {
-        spdlog::warn("disturbance rejected: {}", err.what());
+    const auto now = Clock::now();
+    if (now >= deadline || stop_.load()) break;
+    if (now < spin_until) {
+      std::this_thread::yield();
+      continue;
+    }
+    commands_.WaitForNew(std::min(deadline, now + kStopPollPeriod));
+  }
+  if (!apply && !stop_.load()) {
+    ++stats_.lockstep_timeouts;
+    timeout_log_.Warn("lock-step: no command for step " + std::to_string(k) + " within " +
+                      std::to_string(options_.lockstep_timeout_ms) + " ms: braking");
+  }
+  return apply;
+}
+
+bool PlantLoop::TakeRealtimeCommand(std::uint64_t k) {
+  have_command_ = commands_.TryTake(command_) || have_command_;
+  if (!have_command_) return false;
+  if (k > 0) {
+    ++stats_.realtime_judged_steps;
+    if (command_.step() + 1 == k || command_.step() == k) ++stats_.realtime_in_time_steps;
+  }
+  if (command_.step() > k) {
+    if (commands_.taken_sequence() != last_counted_command_) {
+      ++stats_.rejected_commands;
+      reject_log_.Warn("command rejected: it answers step " + std::to_string(command_.step()) +
+                       ", but the newest published step is " + std::to_string(k));
+    }
+    last_counted_command_ = commands_.taken_sequence();
+    return false;
+  }
+  const double age_s = static_cast<double>(k - command_.step()) * dt_;
+  const bool apply = age_s <= config_.command_max_age_s;
+  if (!apply && !stale_logged_) {
+    spdlog::warn(
+        "real-time: newest command answers step {} ({:.3f} s old, limit {:.3f} s): "
+        "braking",
+        command_.step(), age_s, config_.command_max_age_s);
+  } else if (apply && stale_logged_) {
+    spdlog::info("real-time: commands fresh again at step {}", k);
+  }
+  stale_logged_ = !apply;
+  return apply;
+}
+
+void PlantLoop::PrepareInput(bool apply) {
+  if (apply) {
+    const std::string reason = CommandToInput(command_, map_, input_);
+    if (!reason.empty()) {
+      apply = false;
+      if (lockstep_ || commands_.taken_sequence() != last_counted_command_) {
+        ++stats_.rejected_commands;
+        reject_log_.Warn("command for step " + std::to_string(command_.step()) +
+                         " rejected: " + reason + "; braking");
       }
     }
+    last_counted_command_ = commands_.taken_sequence();
+  }
+  input_.brake = input_.brake || !apply;
+}
 
-    const auto t_step = Clock::now();
-    Record(stats.apply_wall_s, apply_count,
-           std::chrono::duration<double>(t_step - t_apply).count());
-    const double cpu0 = ThreadCpuSeconds();
-    const plant_sim::StepStatus status = sim.Step(input);
-    Record(stats.step_cpu_s, stats.steps, ThreadCpuSeconds() - cpu0);
-    Record(stats.step_wall_s, step_count,
-           std::chrono::duration<double>(Clock::now() - t_step).count());
-    if (!status.ok) reject_log.Warn("plant rejected the input: " + status.reason);
-    if (sim.sensors().braking) ++stats.braked_steps;
-    input.brake = false;
-
-    if (!lockstep) {
-      next_tick += period;
-      const auto now = Clock::now();
-      if (now > next_tick + 20 * period) {
-        // Descheduled for a while: resume from now rather than stepping a burst to catch up.
-        ++stats.realtime_overruns;
-        next_tick = now;
-      } else {
-        SleepUntil(next_tick);
-      }
+void PlantLoop::ApplyDueDisturbances(std::uint64_t k) {
+  disturbances_.TakeDue(sim_.sensors().time_s, 0.5 * dt_, due_disturbances_);
+  if (const std::uint64_t dropped = disturbances_.dropped(); dropped > disturbances_dropped_) {
+    spdlog::warn("{} disturbance(s) dropped ({} so far): at most {} wait at once",
+                 dropped - disturbances_dropped_, dropped, disturbances_.capacity());
+    disturbances_dropped_ = dropped;
+  }
+  for (const DisturbanceSchedule::Entry& e : due_disturbances_) {
+    try {
+      sim_.ApplyDisturbance(e.disturbance);
+      spdlog::info("disturbance on '{}' for {} s from step {} (sim time {:.3f} s)",
+                   e.disturbance.link, e.disturbance.duration_s, k, sim_.sensors().time_s);
+    } catch (const plant_sim::PlantError& err) {
+      spdlog::warn("disturbance rejected: {}", err.what());
     }
   }
-  stats.wall_time_s = std::chrono::duration<double>(Clock::now() - t_start).count();
-  stats.undecodable_samples = participant.undecodable_samples();
-  stats.sim_time_s = sim.sensors().time_s;
-  return stats;
+}
+
+void PlantLoop::StepPlant(Clock::time_point t_apply) {
+  const auto t_step = Clock::now();
+  Record(stats_.apply_wall_s, apply_count_,
+         std::chrono::duration<double>(t_step - t_apply).count());
+  const double cpu0 = ThreadCpuSeconds();
+  const plant_sim::StepStatus status = sim_.Step(input_);
+  Record(stats_.step_cpu_s, stats_.steps, ThreadCpuSeconds() - cpu0);
+  Record(stats_.step_wall_s, step_count_,
+         std::chrono::duration<double>(Clock::now() - t_step).count());
+  if (!status.ok) reject_log_.Warn("plant rejected the input: " + status.reason);
+  if (sim_.sensors().braking) ++stats_.braked_steps;
+  input_.brake = false;
+}
+
+void PlantLoop::WaitForTick() {
+  next_tick_ += period_;
+  const auto now = Clock::now();
+  if (now > next_tick_ + 20 * period_) {
+    // Descheduled for a while: resume from now rather than stepping a burst to catch up.
+    ++stats_.realtime_overruns;
+    next_tick_ = now;
+  } else {
+    SleepUntil(next_tick_);
+  }
+}
+
+}  // namespace
+
+RunStats RunPlant(plant_sim::Plant& sim, const PlantProcessConfig& config,
+                  const NodeOptions& options, const std::atomic<bool>& stop) {
+  PlantLoop loop(sim, config, options, stop);
+  return loop.Run();
 }
 
 }  // namespace rwbc::plant
