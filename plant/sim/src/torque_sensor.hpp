@@ -8,8 +8,9 @@ namespace rwbc::plant_sim::detail {
 // Torque (force) of a velocity motor with fmax \p motor_fmax and target \p motor_vel that the
 // constraint solver does not report because the joint sits on a stop: a powered joint at
 // \p raw (stop coordinates) on its lower (raw <= stop_lo) or upper (raw >= stop_hi) stop lets
-// the stop row carry the constraint and applies the motor's full fmax to the bodies, pushing
-// away from the stop when motor_vel is 0. 0 when unpowered, off the stops, or stop_lo == stop_hi.
+// the stop row carry the constraint and applies the motor's full fmax to the bodies, in the
+// direction of motor_vel (into the stop it sits on when motor_vel is 0). 0 when unpowered, off
+// the stops, or stop_lo == stop_hi.
 double MotorTorqueOnStop(double raw, double stop_lo, double stop_hi, double motor_vel,
                          double motor_fmax);
 
