@@ -24,7 +24,8 @@ Scenarios (Dietrich et al. 2012):
   fig11-13          a base pose goal whose ICR sweeps past the front wheels at 5.7 cm: ICR
                     avoidance off, on, and on with leg repulsion (rwbc-gains icr.*, legs.*);
                     steering-rate peaks, ICR and path deviation, leg extensions
-  fig18             the right TCP reaches over plant.yaml's table while the base approaches it;
+  fig18             the right TCP reaches over a table while the base approaches it (the
+                    closed-loop test's table, start posture and goals);
                     obstacle distance > 0, no plant contact, TCP at the object, base held back
 
 The code is in rwbc_scenarios/ (processes.py: bring-up, clients, recording, stop; scenarios.py:
@@ -51,7 +52,8 @@ def run_one(args, scenario, log):
     out_dir = os.path.join(args.out, scenario)
     config = CONFIG.get(scenario, {})
     run = Run(args, scenario, out_dir, log, service_overrides=config.get("service"),
-              plant_overrides=config.get("plant"), watch=config.get("watch", {}))
+              plant_overrides=config.get("plant"), watch=config.get("watch", {}),
+              file_edits=config.get("files"))
     log(f"==== scenario {scenario}: domain {args.domain}, output {out_dir}")
     t0 = time.monotonic()
     error = None

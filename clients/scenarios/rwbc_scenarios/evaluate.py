@@ -297,8 +297,8 @@ def legs(truth, rows):
 def icr_track(state, w, t0):
     """(t, c_x, c_y, nominal c_x, nominal c_y) of the ICR of the measured base twist (odometry,
     platform frame: c = (-v_y, v_x) / omega) while the goal's time law is between 10 % and 100 %
-    of its duration. rwbc-service leaves Diagnostics.icr_sphere empty, so the commanded ICR the
-    in-process test evaluates is not available through the processes."""
+    of its duration. commanded_icr gives the ICR the controller commands (as the in-process test
+    evaluates it)."""
     out = []
     for i in rows_between(state, t0 + 0.1 * w["duration_s"], t0 + w["duration_s"]):
         vx, vy, om = state["base_vx"][i], state["base_vy"][i], state["base_vtheta"][i]
@@ -308,6 +308,40 @@ def icr_track(state, w, t0):
         phi = FIG11_ICR_START - FIG11_TURN * cubic((t - t0) / w["duration_s"])
         out.append((t, -vy / om, vx / om,
                     FIG11_ICR_RADIUS * math.cos(phi), FIG11_ICR_RADIUS * math.sin(phi)))
+    return out
+
+
+def demanded(rec, w, t0, dt):
+    """Per wheel: (t, |beta_dot|) the controller's commanded base motion needs
+    (Diagnostics.steering_rates_rad_per_s, rwbc-echo's diagnostics.jsonl) from the goal's start
+    to FIG11_SETTLE_S after its end (the span of the measured rates)."""
+    out = {name: [] for name in WHEEL_NAMES}
+    for sample in rec.get("diag_json", []):
+        t = sample.get("step", 0) * dt
+        rates = sample.get("steering_rates_rad_per_s") or []
+        if t0 <= t <= min(w["end_s"], t0 + w["duration_s"] + FIG11_SETTLE_S) and \
+                len(rates) == len(WHEEL_NAMES):
+            for name, r in zip(WHEEL_NAMES, rates):
+                out[name].append((t, abs(r)))
+    return out
+
+
+def commanded_icr(rec, w, t0, dt):
+    """(t, c_x, c_y, nominal c_x, nominal c_y, singularity angle) of the commanded ICR
+    (Diagnostics.icr_sphere h = (-v_y, v_x, L w) / |.| in the base frame: c = L (h_x, h_y) / h_z)
+    while the goal's time law is between 10 % and 100 % of its duration (as icr_track)."""
+    out = []
+    for sample in rec.get("diag_json", []):
+        t = sample.get("step", 0) * dt
+        h = sample.get("icr_sphere") or {}
+        if not t0 + 0.1 * w["duration_s"] <= t <= t0 + w["duration_s"]:
+            continue
+        if abs(h.get("z", 0.0)) < 1e-3:
+            continue  # at rest (zero) or the ICR at infinity (pure translation)
+        phi = FIG11_ICR_START - FIG11_TURN * cubic((t - t0) / w["duration_s"])
+        out.append((t, ICR_LENGTH_SCALE * h["x"] / h["z"], ICR_LENGTH_SCALE * h["y"] / h["z"],
+                    FIG11_ICR_RADIUS * math.cos(phi), FIG11_ICR_RADIUS * math.sin(phi),
+                    sample.get("icr_singularity_distance", math.nan)))
     return out
 
 
@@ -329,7 +363,23 @@ def fig11_motion(rec, w, dt):
     rates = steering(truth, rows)
     icr = icr_track(state, w, t0)
     leg = legs(truth, rows)
+    demand = demanded(rec, w, t0, dt)
+    cicr = commanded_icr(rec, w, t0, dt)
+    # The demanded rates while the nominal motion runs, after the wheels' first alignment: past
+    # its end the base is at rest and the command is the springs' residual, whose ICR direction
+    # (and the rate it "needs") is undefined (hundreds of rad/s at a few mm/s).
+    moving = [r for v in demand.values() for t, r in v if settled <= t <= t0 + w["duration_s"]]
     m = {"label": w["label"], "t0": t0, "path": path, "rates": rates, "icr": icr, "legs": leg,
+         "demand": demand, "commanded_icr": cicr,
+         "peak_demand": max(moving, default=math.nan),
+         "peak_demand_wheel": {k: max((r for t, r in v if settled <= t <= t0 + w["duration_s"]),
+                                      default=math.nan) for k, v in demand.items()},
+         "rms_commanded_icr": math.sqrt(sum((x - nx) ** 2 + (y - ny) ** 2
+                                            for _, x, y, nx, ny, _ in cicr) / len(cicr))
+         if cicr else math.nan,
+         "min_commanded_icr_wheel": min((math.hypot(x - wx, y - wy) for _, x, y, _, _, _ in cicr
+                                         for wx, wy in WHEELS_XY), default=math.nan),
+         "min_singularity_angle": min((a for *_, a in cicr if a > 0), default=math.nan),
          "leg_t": [truth["t_s"][i] - t0 for i in rows],
          "rms_path": math.sqrt(sum(d * d for d in dev) / len(dev)) if dev else math.nan,
          "max_path": max(dev, default=math.nan),
@@ -351,10 +401,11 @@ def fig11_13(run, rec):
     tests/closed_loop/base/test_fig11_13_icr.cpp that can be measured here: without ICR
     avoidance the motion saturates the plant's steering (>= 4.99 rad/s); with it the measured
     peak stays below 4.9 rad/s, the ICR keeps twice as far from the wheels, the path deviation
-    stays below 1.2 times; Fig. 13: with leg repulsion the ICR and path deviations are lower than
-    with the legs held (the paper: -32 %), the legs move (> 5 mm) within their URDF limits. The
-    test's bounds on the demanded steering rates cannot be checked: rwbc-service publishes
-    Diagnostics.steering_rates_rad_per_s and icr_sphere empty."""
+    stays below 1.2 times; the demanded steering peak (Diagnostics.steering_rates_rad_per_s) with
+    ICR avoidance stays below 4.9 rad/s and half that without, and the commanded ICR
+    (Diagnostics.icr_sphere) keeps twice as far from the wheels; Fig. 13: with leg repulsion the
+    ICR and path deviations are lower than with the legs held (the paper: -32 %), the legs move
+    (> 5 mm) within their URDF limits."""
     motions = [fig11_motion(rec, w, run.args.dt) for w in run.windows]
     run.figures = {"motions": motions}
     if len(motions) != 3:
@@ -367,22 +418,41 @@ def fig11_13(run, rec):
                   f"measured {m['peak_measured']:.2f} rad/s; ICR deviation rms "
                   f"{m['rms_icr']:.4f} m; closest ICR-wheel {m['min_icr_wheel']:.4f} m; legs "
                   f"{1000 * m['leg_bounds'][0]:.1f}..{1000 * m['leg_bounds'][1]:.1f} mm")
+        run.check(f"{m['label']}: demanded steering peak", m["peak_demand"], "reported", True,
+                  "rad/s", "fl fr rl rr " + " ".join(f"{v:.2f}" for v in
+                                                      m["peak_demand_wheel"].values())
+                  + f"; commanded ICR: deviation rms {m['rms_commanded_icr']:.4f} m, closest "
+                  f"wheel {m['min_commanded_icr_wheel']:.4f} m, closest singularity "
+                  f"{m['min_singularity_angle']:.4f} rad on the sphere")
     run.check("ICR off: measured steering peak (saturated)", off["peak_measured"], ">= 4.99",
               off["peak_measured"] >= 4.99, "rad/s", "plant limit 5 rad/s")
     run.check("ICR on: measured steering peak", on["peak_measured"], "< 4.9",
               on["peak_measured"] < 4.9, "rad/s")
-    run.check("ICR on: demanded steering peak", "n/a", "< 4.9 and < 0.5 x off", False, "rad/s",
-              "not measurable: rwbc-service leaves Diagnostics.steering_rates_rad_per_s empty")
+    run.check("ICR on: demanded steering peak", on["peak_demand"], "< 4.9", on["peak_demand"] < 4.9,
+              "rad/s", "Diagnostics.steering_rates_rad_per_s while the nominal motion runs")
+    run.check("ICR on / off: demanded steering peak", on["peak_demand"] / off["peak_demand"],
+              "< 0.5", on["peak_demand"] < 0.5 * off["peak_demand"], "1",
+              f"{on['peak_demand']:.2f} vs {off['peak_demand']:.2f} rad/s")
     run.check("ICR on / off: closest ICR-wheel distance", on["min_icr_wheel"] /
               off["min_icr_wheel"], "> 2", on["min_icr_wheel"] > 2 * off["min_icr_wheel"], "1",
               f"{on['min_icr_wheel']:.4f} vs {off['min_icr_wheel']:.4f} m (ICR of the measured "
               "twist)")
+    run.check("ICR on / off: closest commanded ICR-wheel distance", on["min_commanded_icr_wheel"] /
+              off["min_commanded_icr_wheel"], "> 2",
+              on["min_commanded_icr_wheel"] > 2 * off["min_commanded_icr_wheel"], "1",
+              f"{on['min_commanded_icr_wheel']:.4f} vs {off['min_commanded_icr_wheel']:.4f} m "
+              "(Diagnostics.icr_sphere, as the in-process test)")
     run.check("ICR on / off: path deviation rms", on["rms_path"] / off["rms_path"], "< 1.2",
               on["rms_path"] < 1.2 * off["rms_path"], "1")
     icr_change = legs_on["rms_icr"] / on["rms_icr"] - 1.0
     path_change = legs_on["rms_path"] / on["rms_path"] - 1.0
     run.check("Fig. 13: ICR deviation, legs on vs held", 100 * icr_change, "< 0 %",
-              icr_change < 0, "%", "in-process test -18 % (commanded ICR), paper -32 %")
+              icr_change < 0, "%", "ICR of the measured twist; in-process test -18 % (commanded "
+              "ICR), paper -32 %")
+    commanded_change = legs_on["rms_commanded_icr"] / on["rms_commanded_icr"] - 1.0
+    run.check("Fig. 13: commanded ICR deviation, legs on vs held", 100 * commanded_change,
+              "< 0 %", commanded_change < 0, "%", "Diagnostics.icr_sphere; in-process test -18 %, "
+              "paper -32 %")
     run.check("Fig. 13: path deviation, legs on vs held", 100 * path_change, "< 0 %",
               path_change < 0, "%", "in-process test -4 %, paper -32 %")
     low, high = legs_on["leg_bounds"]
@@ -418,7 +488,7 @@ def fig18(run, rec):
     peak = max((diag["task_obstacles_torque_nm"][i] for i in rows), default=math.nan)
     active = sum(1 for i in rows if diag["task_obstacles_active"][i] > 0.5)
     run.check("min obstacle distance", d_obst, "> 0", d_obst > 0, "m",
-              f"rwbc/diagnostics (the plant's simulated ToF: table and box); obstacle task "
+              f"rwbc/diagnostics (the plant's simulated ToF of the table); obstacle task "
               f"active in {active} of {len(rows)} samples, peak |tau| {peak:.1f} N m")
     run.check("min self-collision distance", d_self, "> 0", d_self > 0, "m")
     touching = robot_contacts(rec.get("contacts", []), w["send_s"], w["end_s"], run.args.dt)

@@ -176,47 +176,59 @@ def fig7(c):
 
 
 def fig11_13(c):
-    """ICR in the platform frame (Figs. 11, 13), measured steering rates (Fig. 12), leg
-    extensions with leg repulsion (Fig. 13) and the base path against the nominal one."""
+    """ICR in the platform frame, of the measured twist and commanded (Figs. 11, 13), steering
+    rates measured at the plant and demanded by the controller (Fig. 12), leg extensions with leg
+    repulsion (Fig. 13) and the base path against the nominal one."""
     motions = c.run.figures["motions"]
-    fig, axes = c.plt.subplots(2, 2, figsize=(11, 8))
-    ax = axes[0][0]
-    for m in motions:
-        if m["icr"]:
-            ax.plot([v[1] for v in m["icr"]], [v[2] for v in m["icr"]], label=m["label"])
-    nominal = motions[0]["icr"]
-    if nominal:
-        ax.plot([v[3] for v in nominal], [v[4] for v in nominal], "k-.", label="nominal ICR")
-    ax.plot([w[0] for w in WHEELS_XY], [w[1] for w in WHEELS_XY], "ks", label="wheels")
-    ax.set_title(f"{c.title}: ICR of the measured twist, platform frame")
-    ax.set_xlabel("x [m]")
-    ax.set_ylabel("y [m]")
-    ax.axis("equal")
-    ax = axes[0][1]
-    for m in motions:
-        for name in ("fl", "fr"):
-            pts = m["rates"].get(name, [])
-            ax.plot([t - m["t0"] for t, _ in pts], [r for _, r in pts],
-                    label=f"{m['label']}: {name}")
-    ax.axhline(5.0, color="grey", linestyle="--")
-    ax.axhline(-5.0, color="grey", linestyle="--")
-    ax.set_title("steering rate at the plant (front wheels)")
-    ax.set_xlabel("time since the goal's start [s]")
-    ax.set_ylabel("rad/s")
-    ax = axes[1][0]
+    fig, axes = c.plt.subplots(3, 2, figsize=(8.5, 8.5))
+    for ax, key, what in ((axes[0][0], "icr", "of the measured twist"),
+                          (axes[0][1], "commanded_icr", "commanded (icr_sphere)")):
+        for m in motions:
+            if m[key]:
+                ax.plot([v[1] for v in m[key]], [v[2] for v in m[key]], label=m["label"])
+        nominal = motions[0]["icr"]
+        if nominal:
+            ax.plot([v[3] for v in nominal], [v[4] for v in nominal], "k-.", label="nominal ICR")
+        ax.plot([w[0] for w in WHEELS_XY], [w[1] for w in WHEELS_XY], "ks", label="wheels")
+        ax.set_title(f"ICR {what}, platform frame", fontsize="small")
+        ax.set_xlabel("x [m]")
+        ax.set_ylabel("y [m]")
+        ax.set_xlim(-0.5, 1.0)
+        ax.set_ylim(-0.8, 0.7)
+        ax.set_aspect("equal")
+    fig.suptitle(f"{c.title}: ICR avoidance off / on / on with leg repulsion")
+    duration = (c.rec["windows"] or c.run.windows)[0]["duration_s"]
+    for ax, key, title in ((axes[1][0], "rates", "steering rate measured (front wheels)"),
+                           (axes[1][1], "demand", "|steering rate| demanded (front, legs "
+                                                  "held)")):
+        # The demand of the checked runs (off, on with the legs held): with the legs on it is not
+        # bounded (the in-process test's neither), and its spikes would hide the others.
+        for m in motions if key == "rates" else motions[:2]:
+            for name in ("fl", "fr"):
+                pts = m[key].get(name, [])
+                ax.plot([t - m["t0"] for t, _ in pts], [r for _, r in pts],
+                        label=f"{m['label']}: {name}")
+        ax.axhline(5.0, color="grey", linestyle="--")
+        ax.axhline(-5.0 if key == "rates" else 4.9, color="grey", linestyle="--")
+        ax.axvspan(0.15 * duration, duration, color="grey", alpha=0.1)
+        ax.set_title(title, fontsize="small")
+        ax.set_xlabel("time since the goal's start [s]")
+        ax.set_ylabel("rad/s")
+    axes[1][1].set_ylim(0.0, 15.0)
+    ax = axes[2][0]
     legs = motions[-1]
     for name in WHEEL_NAMES:
         ax.plot(legs["leg_t"], [1000 * v for v in legs["legs"][name]], label=f"leg {name}")
-    ax.set_title(f"leg extension: {legs['label']} (ground truth)")
+    ax.set_title(f"leg extension: {legs['label']} (ground truth)", fontsize="small")
     ax.set_xlabel("time since the goal's start [s]")
     ax.set_ylabel("mm")
-    ax = axes[1][1]
+    ax = axes[2][1]
     for m in motions:
         ax.plot([p[1] for p in m["path"]], [p[2] for p in m["path"]],
                 label=f"{m['label']}: rms {1000 * m['rms_path']:.0f} mm")
     path = motions[0]["path"]
     ax.plot([p[3] for p in path], [p[4] for p in path], "k-.", label="nominal")
-    ax.set_title("base path (ground truth)")
+    ax.set_title("base path (ground truth)", fontsize="small")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.axis("equal")
@@ -249,7 +261,8 @@ def fig18(c):
              label="right TCP")
     ax2.plot([state["base_x"][i] for i in rows], [0.05] * len(rows), label="base (odometry)")
     x0, top = FIG18_TABLE["front_x_m"], FIG18_TABLE["top_z_m"]
-    ax2.add_patch(c.plt.Rectangle((x0, 0.0), 0.8, top, color="tan", alpha=0.5, label="table"))
+    ax2.add_patch(c.plt.Rectangle((x0, 0.0), FIG18_TABLE["depth_m"], top, color="tan", alpha=0.5,
+                                   label="table"))
     ax2.plot([w["target"][0]], [w["target"][2]], "k*", label="object")
     ax2.set_xlabel("x [m]")
     ax2.set_ylabel("z [m]")

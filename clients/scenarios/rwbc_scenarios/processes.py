@@ -67,13 +67,16 @@ class Run:
     """One scenario: the processes, the clients and the output folder."""
 
     def __init__(self, args, scenario, out_dir, log, service_overrides=None,
-                 plant_overrides=None, watch=()):
+                 plant_overrides=None, watch=(), file_edits=None):
         self.args = args
         self.scenario = scenario
         # service.yaml / plant.yaml keys the scenario changes (each process runs with a copy in
         # the output folder) and the topics rwbc-echo writes to <out_dir>/<file> as JSON lines.
         self.service_overrides = service_overrides or {}
         self.plant_overrides = plant_overrides or {}
+        # service.yaml's files (urdf, model, collision, controller) the scenario edits: {key:
+        # function(text) -> text}; the service reads an edited copy in the output folder.
+        self.file_edits = file_edits or {}
         self.watch = dict(watch)
         self.out_dir = out_dir
         self.log = log
@@ -128,9 +131,13 @@ class Run:
     # ---- the pieces a scenario is built from -------------------------------------------------
 
     def bring_up(self):
+        # Every file named on the command line: the binaries' defaults are the configuration of
+        # the source tree they were built from, which need not be this one's.
+        robot = os.path.join(CONFIG_DIR, "robots", "justin")
         plant_args = [self.exe("rwbc-plant"), *self.connection(), "--lockstep",
                       "--stats-file", os.path.join(self.out_dir, "plant_stats.txt"),
-                      *self.plant_config_args()]
+                      "--urdf", os.path.join(robot, "justin.urdf"),
+                      "--model", os.path.join(robot, "model.yaml"), *self.plant_config_args()]
         self.start("rwbc-plant", plant_args)
         for topic, file_name in self.watch.items():
             # rwbc-echo prints one JSON object a line: the samples the recorder does not write
@@ -165,11 +172,12 @@ class Run:
         self.wait_for_file(os.path.join(self.out_dir, "state.csv"), min_lines=2)
 
     def service_config_args(self):
-        """["--config", copy] with the scenario's service.yaml overrides applied, or [] if none."""
+        """["--config", copy] with the scenario's service.yaml overrides applied, or this source
+        tree's service.yaml if none."""
         overrides = self.service_overrides
-        if not overrides:
-            return []
         source = os.path.join(CONFIG_DIR, "robots", "justin", "service.yaml")
+        if not overrides and not self.file_edits:
+            return ["--config", source]
         with open(source) as f:
             lines = f.read().splitlines()
         folder = os.path.dirname(source)
@@ -181,8 +189,15 @@ class Run:
                 continue
             if not key.startswith(" ") and name in ("urdf", "model", "collision", "controller"):
                 # The copy lives elsewhere: its paths must not be relative to it.
-                value = rest.split("#")[0].strip()
-                lines[i] = f"{name}: {os.path.join(folder, value)}"
+                value = os.path.join(folder, rest.split("#")[0].strip())
+                if name in self.file_edits:
+                    with open(value) as f:
+                        text = self.file_edits[name](f.read())
+                    value = os.path.join(self.out_dir, os.path.basename(value))
+                    with open(value, "w") as f:
+                        f.write(text)
+                    self.log(f"rwbc-service reads an edited {name} file: {value}")
+                lines[i] = f"{name}: {value}"
             elif name in overrides:
                 lines[i] = f"{key}: {overrides[name]}  # {self.scenario} (run_scenario.py)"
                 done.add(name)
@@ -197,11 +212,12 @@ class Run:
         return ["--config", path]
 
     def plant_config_args(self):
-        """["--config", copy] with the scenario's plant.yaml overrides applied, or [] if none."""
+        """["--config", copy] with the scenario's plant.yaml overrides applied, or this source
+        tree's plant.yaml if none."""
         overrides = self.plant_overrides
-        if not overrides:
-            return []
         source = os.path.join(CONFIG_DIR, "robots", "justin", "plant.yaml")
+        if not overrides:
+            return ["--config", source]
         with open(source) as f:
             lines = f.read().splitlines()
         out, skipping, done = [], False, set()

@@ -48,18 +48,45 @@ FIG11_GAINS = ("cartesian.right.weight=0", "cartesian.left.weight=0", "torso.wei
 FIG11_RUNS = (("ICR off, legs held", 0, 0), ("ICR on, legs held", 1, 0),
               ("ICR on, legs on", 1, 1))
 
-# Fig. 18 (tests/closed_loop/collision/test_fig18_table_reach.cpp) on plant.yaml's table (front
-# x = 1.30 m, top 0.72 m): the test's geometry shifted by the 0.65 m the table is farther away
-# -- the object 0.5 m behind the front edge and 0.15 m above the top, the hand turned +30 deg
-# about world z, a 10 s cubic with 4 s to settle, the base pose goal 0.4 + 0.65 m towards the
-# table with the same law, base pose stiffness 100 N/m and obstacle activation distance 0.1 m.
-FIG18_TABLE = {"front_x_m": 1.30, "top_z_m": 0.72}
+# Fig. 18 (tests/closed_loop/collision/test_fig18_table_reach.cpp) with the test's set-up as far
+# as the processes allow: its table (front x = 0.65 m, 0.6 m deep, 1.4 m wide, top 0.72 m, no box)
+# in the plant's world instead of plant.yaml's; its start posture (kArmsInFront of
+# tests/closed_loop/justin_fixture.hpp, right_arm_joint_7 at 1.0 rad to keep it out of its lower
+# end-stop band; torso_joint_1 and the neck at 0); the object 0.5 m behind the front edge and
+# 0.15 m above the top, the hand turned +30 deg about world z, a 10 s cubic with 4 s to settle;
+# base pose, torso frame and left TCP goals 0.4 m towards the table with the same law; base pose
+# stiffness 100 N/m and obstacle activation distance 0.1 m (live gains); the right palm and
+# fingers not repelled by obstacles (an edited collision.yaml).
+FIG18_TABLE = {"front_x_m": 0.65, "depth_m": 0.6, "width_m": 1.4, "top_z_m": 0.72}
 FIG18_OBJECT = {"behind_edge_m": 0.5, "above_top_m": 0.15, "yaw_rad": 0.5236}
-FIG18_BASE_APPROACH_M = 1.05
+FIG18_BASE_APPROACH_M = 0.4
 FIG18_DURATION_S = 10.0
 FIG18_SETTLE_S = 4.0
-FIG18_GAINS = ("base_pose.stiffness_translational=100", "obstacles.activation_distance=0.1",
-               "cartesian.left.weight=0")
+FIG18_GAINS = ("base_pose.stiffness_translational=100", "obstacles.activation_distance=0.1")
+FIG18_POSE = {
+    "torso_joint_2": 0.2, "torso_joint_3": 0.6, "torso_joint_4": -0.8,
+    "right_arm_joint_1": 0.3, "right_arm_joint_2": 0.6, "right_arm_joint_3": 0.2,
+    "right_arm_joint_4": 1.3, "right_arm_joint_5": 0.3, "right_arm_joint_6": 0.4,
+    "right_arm_joint_7": 1.0, "left_arm_joint_1": -0.3, "left_arm_joint_2": 0.6,
+    "left_arm_joint_3": -0.2, "left_arm_joint_4": 1.3, "left_arm_joint_5": 0.3,
+    "left_arm_joint_6": 0.4, "left_arm_joint_7": 0.3}
+FIG18_NOT_REPELLED = ("right_palm", "right_fingers")
+
+
+def fig18_collision(text):
+    """collision.yaml without the grasping hand's palm and finger hulls in obstacle_hulls.arms."""
+    out, in_obstacles = [], False
+    for line in text.splitlines():
+        if line.startswith("obstacle_hulls:"):
+            in_obstacles = True
+        elif line and not line.startswith((" ", "#")):
+            in_obstacles = False
+        if in_obstacles:
+            for name in FIG18_NOT_REPELLED:
+                line = line.replace(f" {name},", "").replace(f", {name}]", "]")
+        out.append(line)
+    return "\n".join(out) + "\n"
+
 
 _FIG11_LINKS = [f"{kind}_{w}_link" for kind in ("leg", "steer") for w in WHEEL_NAMES]
 
@@ -88,7 +115,15 @@ CONFIG = {
                                       " contacts_every_steps: 10}"},
                  "watch": {"diagnostics": "diagnostics.jsonl"}},
     "fig18": {"service": {"diagnostics_hz": 100},
-              "watch": {"plant/contacts": "contacts.jsonl"}},
+              "plant": {"world_objects": "[{name: table, shape: box, size_m: [%g, %g, %g], "
+                                         "position_m: [%g, 0.0, %g]}]" % (
+                            FIG18_TABLE["depth_m"], FIG18_TABLE["width_m"], FIG18_TABLE["top_z_m"],
+                            FIG18_TABLE["front_x_m"] + 0.5 * FIG18_TABLE["depth_m"],
+                            0.5 * FIG18_TABLE["top_z_m"]),
+                        "initial_positions": "{" + ", ".join(
+                            f"{k}: {v}" for k, v in FIG18_POSE.items()) + "}"},
+              "files": {"collision": fig18_collision},
+              "watch": {"plant/contacts": "contacts.jsonl", "diagnostics": "diagnostics.jsonl"}},
 }
 
 
@@ -260,13 +295,13 @@ def scenario_fig11_13(run):
 
 
 def scenario_fig18(run):
-    """Reach over the table while the base approaches it: right TCP and base on 10 s cubics."""
+    """Reach over the table while the base approaches it: right TCP, base, torso frame and left
+    TCP on 10 s cubics."""
     run.gains(*FIG18_GAINS, ramp_s=0.5)
     run.wait_sim(1.0)
     start = run.state()
-    tcp = next(t for t in start["tcps"] if t["name"].startswith("right"))
-    q = tcp["actual_pose"]["orientation"]
-    p = tcp["actual_pose"]["position_m"]
+    tcps = {t["name"].split("_")[0]: t["actual_pose"] for t in start["tcps"]}
+    q, p = tcps["right"]["orientation"], tcps["right"]["position_m"]
     half = FIG18_OBJECT["yaw_rad"] / 2  # the hand turned about world z: q_goal = q_z * q
     qz = [0.0, 0.0, math.sin(half), math.cos(half)]
     q_goal = quaternion_product(qz, [q["x"], q["y"], q["z"], q["w"]])
@@ -274,18 +309,22 @@ def scenario_fig18(run):
               FIG18_TABLE["top_z_m"] + FIG18_OBJECT["above_top_m"]]
     base0 = base_pose(run)
     base_goal = [base0[0] + FIG18_BASE_APPROACH_M, base0[1], base0[2]]
-    # The torso frame goal moves with the base (as the test's; held in the world, the level-2
-    # torso spring holds the body back). The left TCP is released instead of moved along.
+    # The body comes along (as the test's goals; held in the world, the level-2 torso spring and
+    # the left TCP spring hold the body back): torso frame and left TCP 0.4 m towards the table.
     torso = next(l["pose"] for l in run.ground_truth()["links"] if l["name"] == "torso_frame")
     tp, tq = torso["position_m"], torso["orientation"]
     torso_goal = ([tp["x"] + FIG18_BASE_APPROACH_M, tp["y"], tp["z"]],
                   [tq["x"], tq["y"], tq["z"], tq["w"]])
+    lp, lq = tcps["left"]["position_m"], tcps["left"]["orientation"]
+    left_goal = [lp["x"] + FIG18_BASE_APPROACH_M, lp["y"], lp["z"]]
     send_s = run.sim_time()
     parallel(run, [
         (run.posture_goal, ("base approach", FIG18_DURATION_S, base_goal, None, "cubic", False,
                             "accepted", torso_goal)),
         (run.tcp_goal, ("reach", target, False, FIG18_DURATION_S, "cubic", q_goal, "right",
-                        False, "accepted"))])
+                        False, "accepted")),
+        (run.tcp_goal, ("left along", left_goal, False, FIG18_DURATION_S, "cubic",
+                        [lq["x"], lq["y"], lq["z"], lq["w"]], "left", False, "accepted"))])
     run.wait_sim(FIG18_DURATION_S + FIG18_SETTLE_S)
     run.window("reach", send_s=send_s, end_s=run.sim_time(), target=target, q_goal=q_goal,
                base_goal=base_goal, base_start=base0)
