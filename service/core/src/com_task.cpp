@@ -72,8 +72,15 @@ void ComTask::Activate(const TaskContext& ctx) noexcept {
 }
 
 void ComTask::Compute(const TaskContext& ctx) noexcept {
-  Kinematics(ctx);
   const double w = ctx.p[ParamId::kComWeight];
+  if (w == 0.0) {  // off (the default): no cost in the cycle
+    tau_.setZero();
+    energy_ = 0.0;
+    spring_power_ = 0.0;
+    report_ = TaskReport{};
+    return;
+  }
+  Kinematics(ctx);
   const double k = ctx.p[ParamId::kComStiffness];
   const double zeta = ctx.p[ParamId::kComDampingRatio];
   const double f_max = ctx.p[ParamId::kComMaxForce];
