@@ -7,6 +7,7 @@
 #include <map>
 
 #include "rwbc/clients/common.hpp"
+#include "rwbc/dds/enum_names.hpp"
 #include "rwbc/dds/reader.hpp"
 #include "rwbc/dds/writer.hpp"
 
@@ -17,15 +18,13 @@ constexpr std::chrono::milliseconds kResendPeriod{500};
 using namespace rwbc::clients;
 
 const std::map<std::string, rwbc::CommandKind>& Commands() {
-  static const std::map<std::string, rwbc::CommandKind> m{
-      {"activate", rwbc::COMMAND_KIND_ACTIVATE},
-      {"deactivate", rwbc::COMMAND_KIND_DEACTIVATE},
-      {"gravity-compensation", rwbc::COMMAND_KIND_GRAVITY_COMPENSATION},
-      {"hold", rwbc::COMMAND_KIND_HOLD},
-      {"enable-task", rwbc::COMMAND_KIND_ENABLE_TASK},
-      {"disable-task", rwbc::COMMAND_KIND_DISABLE_TASK},
-      {"clear-fault", rwbc::COMMAND_KIND_CLEAR_FAULT},
-  };
+  static const std::map<std::string, rwbc::CommandKind> m = [] {
+    std::map<std::string, rwbc::CommandKind> names;
+    for (const rwbc::CommandKind kind : rwbc::dds::kCommandKinds) {
+      names.emplace(std::string(CommandKindName(kind)), kind);
+    }
+    return names;
+  }();
   return m;
 }
 

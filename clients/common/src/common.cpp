@@ -171,21 +171,18 @@ std::string_view InterpolationName(rwbc::Interpolation interpolation) {
 }
 
 std::string_view CommandKindName(rwbc::CommandKind kind) {
-  switch (kind) {
-    case rwbc::COMMAND_KIND_ACTIVATE:
-      return "activate";
-    case rwbc::COMMAND_KIND_DEACTIVATE:
-      return "deactivate";
-    case rwbc::COMMAND_KIND_GRAVITY_COMPENSATION:
-      return "gravity-compensation";
-    case rwbc::COMMAND_KIND_HOLD:
-      return "hold";
-    case rwbc::COMMAND_KIND_ENABLE_TASK:
-      return "enable-task";
-    case rwbc::COMMAND_KIND_DISABLE_TASK:
-      return "disable-task";
-    case rwbc::COMMAND_KIND_CLEAR_FAULT:
-      return "clear-fault";
+  // dds::CommandName spelt as the command line and JSON spell it: lower case, '-' for '_'.
+  static const std::array<std::string, dds::kCommandKinds.size()> names = [] {
+    std::array<std::string, dds::kCommandKinds.size()> out;
+    for (std::size_t i = 0; i < dds::kCommandKinds.size(); ++i) {
+      for (const char c : std::string_view(dds::CommandName(dds::kCommandKinds[i]))) {
+        out[i] += c == '_' ? '-' : static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+      }
+    }
+    return out;
+  }();
+  for (std::size_t i = 0; i < dds::kCommandKinds.size(); ++i) {
+    if (dds::kCommandKinds[i] == kind) return names[i];
   }
   return "unknown";
 }

@@ -29,13 +29,7 @@ const std::string kServiceYaml = std::string(RWBC_CONFIG_DIR) + "/robots/justin/
 
 constexpr std::array kModes{rwbc::SERVICE_MODE_INACTIVE, rwbc::SERVICE_MODE_ACTIVE,
                             rwbc::SERVICE_MODE_GRAVITY_COMPENSATION, rwbc::SERVICE_MODE_FAULT};
-constexpr std::array kCommands{rwbc::COMMAND_KIND_ACTIVATE,
-                               rwbc::COMMAND_KIND_DEACTIVATE,
-                               rwbc::COMMAND_KIND_GRAVITY_COMPENSATION,
-                               rwbc::COMMAND_KIND_HOLD,
-                               rwbc::COMMAND_KIND_ENABLE_TASK,
-                               rwbc::COMMAND_KIND_DISABLE_TASK,
-                               rwbc::COMMAND_KIND_CLEAR_FAULT};
+constexpr auto& kCommands = rwbc::dds::kCommandKinds;
 
 /// Every message the core wrote, in order.
 struct Recorder final : rwbc::service::Outbox {
