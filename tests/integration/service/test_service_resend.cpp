@@ -225,7 +225,10 @@ TEST_F(ServiceResendTest, RepeatedTcpGoalRunsOnceAndANewIdStillPreempts) {
   ASSERT_TRUE(c.WaitSteps(100, kLong));
 
   // Goal 11, then the very same sample three times while it runs (seq bumped: a writer may).
-  const double duration = 1.2;
+  // 2.5 s: the repeats (0.25 s apart in plant time) must arrive while it runs, also when a
+  // loaded host delays a reliable sample by hundreds of lock-step steps (a lost datagram waits
+  // for the writer's next heartbeat).
+  const double duration = 2.5;
   rwbc::TcpGoal g = Goal(11, Offset(start, 0.10, 0.0, 0.0), duration);
   const std::uint64_t step_sent = c.StateStep();
   ASSERT_TRUE(c.SendTcpGoal(g));
@@ -259,8 +262,8 @@ TEST_F(ServiceResendTest, RepeatedTcpGoalRunsOnceAndANewIdStillPreempts) {
     last_progress = s11[i].progress();
   }
   EXPECT_EQ(s11.back().status(), rwbc::GOAL_STATE_SUCCEEDED);
-  // Not restarted: a restart at the last repeat (~0.75 s in) would end the trajectory at
-  // >= 1.9 s; the goal's own trajectory ends at 1.2 s and settles within tenths of a second.
+  // Not restarted: a restart at the last repeat (>= 0.75 s in) would end the trajectory at
+  // >= 3.25 s; the goal's own trajectory ends at 2.5 s and settles within tenths of a second.
   EXPECT_LT(static_cast<double>(step_done - step_sent) * kDt, duration + 0.6);
 
   // A repeat after the end is answered with the final status; nothing moves.
