@@ -14,7 +14,8 @@ target_include_directories(rwbc_plant_node PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/sr
 target_compile_features(rwbc_plant_node PUBLIC cxx_std_20)
 target_link_libraries(rwbc_plant_node
   PUBLIC rwbc::plant_sim rwbc::dds rwbc::yaml
-  PRIVATE rwbc::config spdlog::spdlog rwbc::warnings)
+  PUBLIC rwbc::config
+  PRIVATE spdlog::spdlog rwbc::warnings)
 
 add_executable(rwbc-plant main.cpp)
 target_link_libraries(rwbc-plant PRIVATE rwbc::plant_node spdlog::spdlog CLI11::CLI11 rwbc::warnings)

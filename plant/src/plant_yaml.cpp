@@ -328,6 +328,8 @@ void ParsePlant(const Node& root, PlantProcessConfig& c) {
 // Only the keys the plant uses; the rest of model.yaml belongs to the controller.
 // model.yaml through the one parser of both processes (rwbc::config); the plant takes the
 // couplings, the position-controlled joints and the wheel modules.
+}  // namespace
+
 void ApplyModel(const config::ModelYaml& model, const std::string& source, PlantProcessConfig& c) {
   plant_sim::PlantConfig& sim = c.sim;
   for (const core::JointCoupling& jc : model.couplings) {
@@ -356,9 +358,17 @@ void ApplyModel(const config::ModelYaml& model, const std::string& source, Plant
     m.wheel_radius_m = w.wheel_radius;
     sim.wheel_modules.push_back(m);
   }
+  sim.base.x_joint = model.description.base_joints[0];
+  sim.base.y_joint = model.description.base_joints[1];
+  sim.base.theta_joint = model.description.base_joints[2];
 }
 
-}  // namespace
+PlantProcessConfig PlantFromModel(const std::string& model_yaml_path) {
+  PlantProcessConfig c;
+  ApplyModel(config::ParseModelYaml(ReadFile(model_yaml_path), model_yaml_path), model_yaml_path,
+             c);
+  return c;
+}
 
 PlantProcessConfig ParsePlantProcessConfig(const std::string& plant_yaml,
                                            const std::string& plant_source,

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "rwbc/config/config_error.hpp"
+#include "rwbc/config/robot_config.hpp"
 #include "rwbc/plant_sim/plant_config.hpp"
 
 namespace rwbc::plant {
@@ -37,6 +38,14 @@ struct PlantProcessConfig {
   std::vector<std::string> ground_truth_links;  ///< link poses on plant/ground_truth
   double invalid_command_log_period_s{1.0};     ///< rate limit of "command rejected" logs
 };
+
+/// The plant's part of model.yaml (couplings, position-controlled joints, wheel modules, base
+/// joints) applied to \p c. \throws ConfigError naming the file.
+void ApplyModel(const config::ModelYaml& model, const std::string& source, PlantProcessConfig& c);
+
+/// The robot of \p model_yaml_path on an otherwise default plant (no world, default physics):
+/// what a test builds its own plant from.
+PlantProcessConfig PlantFromModel(const std::string& model_yaml_path);
 
 /// Reads \p plant_yaml_path and \p model_yaml_path. Unknown keys of plant.yaml are errors;
 /// model.yaml keys the plant does not use are skipped (the controller reads them).

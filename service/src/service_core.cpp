@@ -164,7 +164,9 @@ ServiceCore::ServiceCore(const ServiceConfig& config, Outbox& out)
   diagnostics_every_ = std::max<std::uint64_t>(
       1, static_cast<std::uint64_t>(std::llround(1.0 / (period * config_.diagnostics_rate_hz))));
   try {
-    gaze_ = GazeSolver(model_, config_.gaze);
+    if (!config_.gaze.joints[0].empty() || !config_.gaze.joints[1].empty()) {
+      gaze_ = GazeSolver(model_, config_.gaze);
+    }
   } catch (const std::invalid_argument& e) {
     throw ServiceConfigError(config_.source + ": " + e.what());
   }

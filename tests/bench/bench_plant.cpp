@@ -9,6 +9,7 @@
 #include <tuple>
 #include <vector>
 
+#include "justin_plant.hpp"
 #include "rwbc/plant_sim/plant_sim.hpp"
 
 namespace {
@@ -17,10 +18,9 @@ using rwbc::plant_sim::ActuatorInput;
 using rwbc::plant_sim::PlantConfig;
 using rwbc::plant_sim::PlantSim;
 using rwbc::plant_sim::Solver;
-using rwbc::plant_sim::WheelModule;
 
 PlantConfig JustinConfig(Solver solver, bool kinematic_platform, bool decoupled_fingers) {
-  PlantConfig config;
+  PlantConfig config = rwbc_test::JustinPlantModel();  // model.yaml's robot
   config.solver = solver;
   config.kinematic_platform = kinematic_platform;
   if (decoupled_fingers) {
@@ -30,19 +30,6 @@ PlantConfig JustinConfig(Solver solver, bool kinematic_platform, bool decoupled_
                                           "_joint_1");
       }
     }
-  }
-  config.couplings = {{"torso_joint_4", {{"torso_joint_2", -1.0}, {"torso_joint_3", -1.0}}, 0.0}};
-  config.position_joints = {{"neck_joint_1", 40.0}, {"neck_joint_2", 40.0}};
-  for (const auto& [name, x, y] :
-       {std::tuple{"fl", 0.343, 0.257}, std::tuple{"fr", 0.343, -0.257},
-        std::tuple{"rl", -0.343, 0.257}, std::tuple{"rr", -0.343, -0.257}}) {
-    WheelModule m;
-    m.leg_joint = std::string("leg_") + name + "_joint";
-    m.steer_joint = std::string("steer_") + name + "_joint";
-    m.wheel_joint = std::string("wheel_") + name + "_joint";
-    m.nominal_contact_xy_m = {x, y};
-    m.wheel_radius_m = 0.08;
-    config.wheel_modules.push_back(m);
   }
   config.initial_positions = {{"torso_joint_2", 0.3},    {"torso_joint_3", 0.6},
                               {"torso_joint_4", -0.9},   {"right_arm_joint_2", 0.5},

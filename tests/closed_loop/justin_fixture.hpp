@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "justin_config.hpp"
+#include "justin_plant.hpp"
 #include "rwbc/core/controller.hpp"
 #include "rwbc/core/model.hpp"
 #include "rwbc/plant_sim/plant.hpp"
@@ -14,8 +15,6 @@
 namespace rwbc_test {
 
 inline const std::string kUrdf = std::string(RWBC_CONFIG_DIR) + "/robots/justin/justin.urdf";
-/// Wheel modules in the plant's (and the controller's) order.
-inline const char* const kModules[] = {"fl", "fr", "rl", "rr"};
 
 /// Arms in front of the body, torso bent (the posture of the paper-figure tests).
 inline const std::vector<std::pair<std::string, double>> kArmsInFront = {
@@ -26,43 +25,25 @@ inline const std::vector<std::pair<std::string, double>> kArmsInFront = {
     {"left_arm_joint_3", -0.2}, {"left_arm_joint_4", 1.3},  {"left_arm_joint_5", 0.3},
     {"left_arm_joint_6", 0.4},  {"left_arm_joint_7", 0.3}};
 
-/// Appends Justin's four steered wheel modules (nominal contacts (±0.343, ±0.257) m, wheel
-/// radius 0.08 m) to `config`.
+/// Appends Justin's steered wheel modules (model.yaml's base_wheels) to `config`.
 inline void AddJustinWheels(rwbc::plant_sim::PlantConfig& config) {
-  const double xy[4][2] = {{0.343, 0.257}, {0.343, -0.257}, {-0.343, 0.257}, {-0.343, -0.257}};
-  for (int i = 0; i < 4; ++i) {
-    rwbc::plant_sim::WheelModule m;
-    m.leg_joint = std::string("leg_") + kModules[i] + "_joint";
-    m.steer_joint = std::string("steer_") + kModules[i] + "_joint";
-    m.wheel_joint = std::string("wheel_") + kModules[i] + "_joint";
-    m.nominal_contact_xy_m = {xy[i][0], xy[i][1]};
-    m.wheel_radius_m = 0.08;
-    config.wheel_modules.push_back(m);
-  }
+  for (const auto& m : JustinPlantModel().wheel_modules) config.wheel_modules.push_back(m);
 }
 
-/// The whole Justin on the plant: torso coupling q4 = −q2 − q3, the neck position-controlled,
-/// the wheel modules, and the given initial joint positions (rad; the rest start at 0).
+/// The whole Justin on the plant (model.yaml: torso coupling q4 = −q2 − q3, the neck
+/// position-controlled, the wheel modules, the base joints) with the given initial joint
+/// positions (rad; the rest start at 0).
 inline rwbc::plant_sim::PlantConfig JustinPlant(
     const std::vector<std::pair<std::string, double>>& initial) {
-  rwbc::plant_sim::PlantConfig config;
-  config.couplings = {{"torso_joint_4", {{"torso_joint_2", -1.0}, {"torso_joint_3", -1.0}}, 0.0}};
-  config.position_joints = {{"neck_joint_1", 40.0}, {"neck_joint_2", 40.0}};
-  AddJustinWheels(config);
+  rwbc::plant_sim::PlantConfig config = JustinPlantModel();
   for (const auto& [name, value] : initial) config.initial_positions.push_back({name, value});
   return config;
 }
 
-/// The controller model's options: the torso coupling, the wheel-module joints locked.
+/// The controller model's options (model.yaml: the torso coupling, the wheel-module joints
+/// locked).
 inline rwbc::core::ModelOptions JustinModel() {
-  rwbc::core::ModelOptions options;
-  options.couplings = {{"torso_joint_4", {{"torso_joint_2", -1.0}, {"torso_joint_3", -1.0}}, 0.0}};
-  for (const char* m : kModules) {
-    for (const char* kind : {"leg_", "steer_", "wheel_"}) {
-      options.locked_joints.push_back({std::string(kind) + m + "_joint", 0.0});
-    }
-  }
-  return options;
+  return rwbc::config::LoadModelOptions(kJustinModelYaml, true);
 }
 
 /// Copies the plant's sensors into `state`: time, q and q̇ (model coordinate k is plant joint

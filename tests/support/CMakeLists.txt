@@ -19,3 +19,8 @@ find_package(fcl 0.7 REQUIRED)
 add_library(rwbc_test_fcl STATIC fcl_reference.cpp)
 target_include_directories(rwbc_test_fcl PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(rwbc_test_fcl PUBLIC rwbc::core PRIVATE fcl rwbc::warnings)
+
+# Justin's robot on a bare plant, from model.yaml (justin_plant.hpp). Header only.
+add_library(rwbc_test_justin_plant INTERFACE)
+target_include_directories(rwbc_test_justin_plant INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(rwbc_test_justin_plant INTERFACE rwbc_test_justin rwbc::plant_node)

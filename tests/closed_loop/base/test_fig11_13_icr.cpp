@@ -36,7 +36,6 @@ using rwbc::plant_sim::Plant;
 using rwbc::plant_sim::PlantConfig;
 namespace core = rwbc::core;
 
-using rwbc_test::kModules;
 using rwbc_test::kUrdf;
 
 // The Justin URDF cut down to the virtual base joints, the platform and the wheel modules.
@@ -46,9 +45,10 @@ std::string BaseOnlyUrdf() {
   buffer << in.rdbuf();
   const std::string urdf = buffer.str();
   std::set<std::string> keep{"world", "base_x_link", "base_y_link", "base_link"};
-  for (const char* m : kModules) {
-    for (const char* kind : {"leg_", "steer_", "wheel_"})
-      keep.insert(std::string(kind) + m + "_link");
+  for (const auto& m : rwbc_test::JustinPlantModel().wheel_modules) {
+    for (const std::string& joint : {m.leg_joint, m.steer_joint, m.wheel_joint}) {
+      keep.insert(joint.substr(0, joint.rfind("_joint")) + "_link");  // leg_fl_joint → leg_fl_link
+    }
   }
   std::string out = "<?xml version=\"1.0\"?>\n<robot name=\"justin_base\">\n";
   const std::regex link(R"re(<link\s+name="([^"]+)"[\s\S]*?</link>)re");
@@ -68,7 +68,9 @@ std::string BaseOnlyUrdf() {
 PlantConfig BasePlant() {
   PlantConfig config;
   config.self_collision = false;
-  rwbc_test::AddJustinWheels(config);
+  const PlantConfig justin = rwbc_test::JustinPlantModel();
+  config.wheel_modules = justin.wheel_modules;
+  config.base = justin.base;
   return config;
 }
 
@@ -122,9 +124,9 @@ RunResult Simulate(bool icr, bool legs, double icr_gain = 3000.0, double legs_ga
   const std::unique_ptr<Plant> owned = rwbc::plant_sim::MakePlant(urdf, BasePlant());
   Plant& plant = *owned;
   core::ModelOptions options;
-  for (const char* m : kModules) {
-    for (const char* kind : {"leg_", "steer_", "wheel_"}) {
-      options.locked_joints.push_back({std::string(kind) + m + "_joint", 0.0});
+  for (const auto& m : rwbc_test::JustinPlantModel().wheel_modules) {
+    for (const std::string& joint : {m.leg_joint, m.steer_joint, m.wheel_joint}) {
+      options.locked_joints.push_back({joint, 0.0});
     }
   }
   const core::Model model = core::Model::FromUrdfString(urdf, options);

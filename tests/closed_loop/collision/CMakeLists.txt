@@ -2,7 +2,7 @@
 add_executable(test_collision_closed_loop test_fig7_collision.cpp)
 target_include_directories(test_collision_closed_loop PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../../unit/collision)
 target_link_libraries(test_collision_closed_loop
-  PRIVATE rwbc::plant_sim rwbc::core rwbc_test_justin rwbc::config GTest::gtest_main rwbc::warnings)
+  PRIVATE rwbc::plant_sim rwbc::core rwbc_test_justin_plant GTest::gtest_main rwbc::warnings)
 target_compile_definitions(test_collision_closed_loop PRIVATE ${RWBC_TEST_DEFINITIONS})
 gtest_discover_tests(test_collision_closed_loop DISCOVERY_TIMEOUT 60
   PROPERTIES TIMEOUT 600 LABELS "closed_loop;collision")
@@ -11,7 +11,7 @@ gtest_discover_tests(test_collision_closed_loop DISCOVERY_TIMEOUT 60
 add_executable(test_fig18_closed_loop test_fig18_table_reach.cpp)
 target_include_directories(test_fig18_closed_loop PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../../unit/collision)
 target_link_libraries(test_fig18_closed_loop
-  PRIVATE rwbc::plant_sim rwbc::core rwbc_test_justin rwbc::config GTest::gtest_main rwbc::warnings)
+  PRIVATE rwbc::plant_sim rwbc::core rwbc_test_justin_plant GTest::gtest_main rwbc::warnings)
 target_compile_definitions(test_fig18_closed_loop PRIVATE ${RWBC_TEST_DEFINITIONS})
 gtest_discover_tests(test_fig18_closed_loop DISCOVERY_TIMEOUT 60
   PROPERTIES TIMEOUT 600 LABELS "closed_loop;collision")

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "justin_plant.hpp"
 #include "rwbc/plant_sim/plant_sim.hpp"
 
 namespace rwbc::plant_sim {
@@ -21,23 +22,9 @@ std::string Sci(double v) {
 
 std::string JustinPath() { return std::string(RWBC_CONFIG_DIR) + "/robots/justin/justin.urdf"; }
 
-// The facts of config/robots/justin/model.yaml, written out (this library reads no YAML).
+// Justin from config/robots/justin/model.yaml, standing with bent arms.
 PlantConfig JustinConfig() {
-  PlantConfig config;
-  config.couplings = {{"torso_joint_4", {{"torso_joint_2", -1.0}, {"torso_joint_3", -1.0}}, 0.0}};
-  config.position_joints = {{"neck_joint_1", 40.0}, {"neck_joint_2", 40.0}};
-  const double x = 0.343;
-  const double y = 0.257;
-  for (const auto& [name, px, py] : {std::tuple{"fl", x, y}, std::tuple{"fr", x, -y},
-                                     std::tuple{"rl", -x, y}, std::tuple{"rr", -x, -y}}) {
-    WheelModule m;
-    m.leg_joint = std::string("leg_") + name + "_joint";
-    m.steer_joint = std::string("steer_") + name + "_joint";
-    m.wheel_joint = std::string("wheel_") + name + "_joint";
-    m.nominal_contact_xy_m = {px, py};
-    m.wheel_radius_m = 0.08;
-    config.wheel_modules.push_back(m);
-  }
+  PlantConfig config = rwbc_test::JustinPlantModel();
   config.initial_positions = {{"torso_joint_2", 0.3},    {"torso_joint_3", 0.6},
                               {"torso_joint_4", -0.9},   {"right_arm_joint_2", 0.5},
                               {"left_arm_joint_2", 0.5}, {"right_arm_joint_4", 1.0},

@@ -484,7 +484,8 @@ TEST_F(Convert, MergeKeepsTheNearestObstacles) {
 }
 
 TEST_F(Convert, GazeSolverPointsTheHeadRayAtTheTarget) {
-  svc::GazeConfig config;
+  const svc::GazeConfig config =
+      svc::LoadServiceConfig(std::string(RWBC_CONFIG_DIR) + "/robots/justin/service.yaml").gaze;
   const svc::GazeSolver gaze(*model_, config);
   Eigen::VectorXd q = Eigen::VectorXd::Zero(model_->nv());
   q(model_->CoordinateIndex("torso_joint_1")) = 0.2;
@@ -507,8 +508,9 @@ TEST_F(Convert, GazeSolverPointsTheHeadRayAtTheTarget) {
   const svc::GazeSolution behind = gaze.Solve(*ws_, Eigen::Vector3d(-2.0, -0.5, 1.4), s.q);
   EXPECT_TRUE(behind.clamped[0] || behind.clamped[1]);
   EXPECT_GT(behind.error_rad, 0.5);
-  EXPECT_THROW(svc::GazeSolver(*model_, svc::GazeConfig{{"neck_joint_2", "neck_joint_1"}}),
-               std::invalid_argument);
+  svc::GazeConfig swapped = config;
+  std::swap(swapped.joints[0], swapped.joints[1]);
+  EXPECT_THROW(svc::GazeSolver(*model_, swapped), std::invalid_argument);
 }
 
 }  // namespace

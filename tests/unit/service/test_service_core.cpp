@@ -440,4 +440,27 @@ TEST_F(CoreTest, DiagnosticsCarryTheBaseIcrAndTheSteeringRates) {
   EXPECT_TRUE(std::any_of(rates.begin(), rates.end(), [](double r) { return r > 0.0; }));
 }
 
+// A robot without a gaze section (no neck named): the service starts, and a gaze goal is
+// refused with the reason.
+TEST_F(CoreTest, WithoutGazeJointsGazeGoalsAreRefused) {
+  config_.gaze = rwbc::service::GazeConfig{};
+  core_ = std::make_unique<ServiceCore>(config_, out_);
+  core_->Start(now_);
+  out_.description.assign(1, out_.description.back());
+  LinkUp();
+  Command(rwbc::COMMAND_KIND_ACTIVATE, 1);
+  rwbc::PostureGoal g;
+  g.header().stamp_ns(7000);
+  g.goal_id(61);
+  g.use_gaze_point(true);
+  g.gaze_point_m().x(2.0);
+  g.gaze_point_m().z(1.0);
+  g.duration_s(1.0);
+  g.interpolation(rwbc::INTERPOLATION_CUBIC);
+  core_->OnPostureGoal(g);
+  ASSERT_EQ(StatesOf(61), (std::vector{rwbc::GOAL_STATE_REJECTED}));
+  const std::string why = out_.goal_status.back().reason().to_string();
+  EXPECT_NE(why.find("gaze"), std::string::npos) << why;
+}
+
 }  // namespace

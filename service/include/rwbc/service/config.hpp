@@ -36,10 +36,11 @@ struct GoalLimits {
 };
 
 /// Which joints aim the head and which ray of the head looks (gaze goals, service/gaze.hpp).
+/// No joints named (the default): the robot takes no gaze goals.
 struct GazeConfig {
-  std::array<std::string, 2> joints{"neck_joint_1", "neck_joint_2"};  ///< pan, then tilt
-  std::string frame{"head_link"};              ///< frame on the tilt joint's body with the ray
-  Eigen::Vector3d eye_F{0.1, -0.1, 0.0};       ///< ray origin in that frame, m
+  std::array<std::string, 2> joints;           ///< pan, then tilt
+  std::string frame;                           ///< frame on the tilt joint's body with the ray
+  Eigen::Vector3d eye_F{0.0, 0.0, 0.0};        ///< ray origin in that frame, m
   Eigen::Vector3d direction_F{1.0, 0.0, 0.0};  ///< viewing direction in that frame
   double tolerance_rad{0.05};                  ///< SUCCEEDED below this pointing error, rad
 };

@@ -76,12 +76,13 @@ struct WheelModule {
   double steering_hysteresis_rad{0.2};  ///< margin before switching to the other drive branch
 };
 
-/// The virtual joints world → base_x (slider) → base_y (slider) → base_theta (hinge) → platform.
-/// If none of the three exists in the URDF, the root link is welded to the world.
+/// The virtual joints world → base_x (slider) → base_y (slider) → base_theta (hinge) → platform,
+/// by name (model.yaml's `base_joints`). Unnamed or not in the URDF: the root link is welded to
+/// the world.
 struct BaseJoints {
-  std::string x_joint{"base_x_joint"};
-  std::string y_joint{"base_y_joint"};
-  std::string theta_joint{"base_theta_joint"};
+  std::string x_joint;
+  std::string y_joint;
+  std::string theta_joint;
 };
 
 /// The robot's hardware: what a real robot's driver exposes and is configured with.
