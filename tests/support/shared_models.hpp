@@ -35,7 +35,7 @@ inline std::string SharedModel(const std::string& file) { return SharedModelsDir
 }  // namespace rwbc::test
 
 /// Skips the current test (GTEST_SKIP) when the third-party URDFs are absent.
-#define RWBC_SKIP_WITHOUT_SHARED_MODELS()                                               \
-  if (!::rwbc::test::HaveSharedModels())                                                \
-  GTEST_SKIP() << ::rwbc::test::kMissingSharedModels << "; looked in "                  \
+#define RWBC_SKIP_WITHOUT_SHARED_MODELS()                              \
+  if (!::rwbc::test::HaveSharedModels())                               \
+  GTEST_SKIP() << ::rwbc::test::kMissingSharedModels << "; looked in " \
                << ::rwbc::test::SharedModelsDir()

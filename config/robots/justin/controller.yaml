@@ -35,7 +35,7 @@ base_pose:
 
 posture:
   stiffness: 10.0  # Nm/rad, [0.0, 1000.0]: joint posture stiffness (torso, arms)
-  # hand_stiffness: 0.1 (was 1.0 until 2026-12-20). The finger chains are light (~5e-5 kg m^2 a
+  # hand_stiffness: 0.1 rather than 1.0. The finger chains are light (~5e-5 kg m^2 a
   # joint) and in real time every command reaches the plant at least one step late. With the
   # command d steps late the hold on the ODE plant is lost above about 1.0 (d = 1), 0.3..0.5
   # (d = 2), 0.1..0.3 (d = 3) Nm/rad: the fingers swing at hundreds of rad/s and take the arms with

@@ -4,7 +4,7 @@
 // decoupled fingers, collision.yaml's hulls, the controller's default parameters (controller.yaml),
 // every reference latched at activation and nothing moving it.
 //
-// Found on 2026-12-20 with the real processes in real time: with posture.hand_stiffness 1 Nm/rad
+// Found with the real processes in real time: with posture.hand_stiffness 1 Nm/rad
 // the fingers started to swing within a second of ACTIVATE (0.2 rad standard deviation) and took
 // the arms with them (TCP errors up to 0.19 m, the base turning by 0.15 rad), while lock-step
 // runs, where the command answers the sensors of the same step, held still. In the live service
@@ -128,7 +128,7 @@ INSTANTIATE_TEST_SUITE_P(Steps, CommandDelayOf, ::testing::Values(1, 2, 3, 4),
                            return std::to_string(param_info.param) + "Late";
                          });
 
-// The value shipped before 2026-12-20 (1 Nm/rad): held in lock-step, not with one step of delay.
+// The value shipped before (1 Nm/rad): held in lock-step, not with one step of delay.
 // Kept as the test's check on itself: the delay above is what makes the difference.
 TEST_F(CommandDelay, OldHandStiffnessHoldsInLockStepButNotWithOneStepOfDelay) {
   SetHandStiffness(1.0);

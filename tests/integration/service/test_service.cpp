@@ -152,7 +152,7 @@ TEST_F(ServiceTest, TcpGoalIsReachedAndSigtermExitsCleanly) {
 
 // The plant in real time (1 kHz of wall clock, as `rwbc-plant` runs without --lockstep and as
 // docker/compose.yaml starts it): every command reaches it at least a step late. The hold after
-// ACTIVATE stays still and a TCP goal is reached. Until 2026-12-20 this failed: the finger
+// ACTIVATE stays still and a TCP goal is reached. With 1 Nm/rad this failed: the finger
 // posture (hand_stiffness 1 Nm/rad) went unstable with the delay, the fingers swung at hundreds
 // of rad/s and took the arms with them (TCP errors up to 0.19 m; goals ABORTED), while every test
 // ran the plant in lock-step.
@@ -538,16 +538,16 @@ TEST_F(ServiceTest, PlantKilledFaultThenRecoveryWithoutTorqueJump) {
   EXPECT_LT(after, 3.0 * steady + 2.0);
   // The brake -> torque handover, first to second command after Controller::Activate, is no
   // rougher than a steady step either (it was 14-23 Nm on left_arm_joint_2 before; 0.006 Nm
-  // against a steady 0.000-0.02 Nm on the tree of 2026-12-12 17:10).
+  // against a steady 0.000-0.02 Nm when measured).
   EXPECT_LT(handover, 3.0 * steady + 0.5);
   const rwbc::Pose p = TcpPose(c);
   EXPECT_TRUE(std::isfinite(p.position_m().x()));
 }
 
 // A plant restarted faster than the watchdog notices (here a 60 s watchdog): its step counter,
-// clock and pose start over. Until 2026-12-20 the service only logged "plant step went back" and
-// went on with the old plant's goals, ramps and references in the new clock. Now it is a link
-// that broke and came back: FAULT naming the restart, re-latched, waiting for ACTIVATE.
+// clock and pose start over. Logging "plant step went back" and going on with the old plant's
+// goals, ramps and references in the new clock would be wrong: it is a link that broke and came
+// back: FAULT naming the restart, re-latched, waiting for ACTIVATE.
 TEST_F(ServiceTest, PlantRestartedInsideTheWatchdogTimeRelatches) {
   Start(9);
   ChildProcess* plant = &processes_->StartPlant("", "plant");
@@ -575,8 +575,8 @@ TEST_F(ServiceTest, PlantRestartedInsideTheWatchdogTimeRelatches) {
 
 // DISABLE_TASK / ENABLE_TASK: the status lists the switched tasks and the diagnostics show
 // them disabled. The two arms' manipulability tasks share manipulability.weight, so switching
-// one switches both, and the answer says so (until 2026-12-20 the other arm was switched off
-// silently and still reported enabled).
+// one switches both, and the answer says so (the other arm is not switched off silently and
+// reported enabled).
 TEST_F(ServiceTest, TasksAreSwitchedOffAndOnAndSharedWeightsSaySo) {
   Start(3);
   processes_->StartPlant("", "plant");

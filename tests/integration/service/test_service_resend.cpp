@@ -85,8 +85,8 @@ TEST(RepeatKey, EveryOtherFieldChangesTheKey) {
   d.command(rwbc::COMMAND_KIND_ACTIVATE);
   EXPECT_NE(rwbc::service::RepeatKey(c), rwbc::service::RepeatKey(d));
 
-  // Gain updates: until 2026-12-20 a repeat was told by request_id alone, so a second client
-  // (or a restarted one) reusing id 1 for other parameters got the first answer, unapplied.
+  // Gain updates: a repeat told by request_id alone would give a second client (or a restarted
+  // one) reusing id 1 for other parameters the first answer, unapplied.
   rwbc::GainUpdate u;
   u.request_id(1);
   u.ramp_time_s(0.5);

@@ -188,7 +188,7 @@ TEST(Controller, EmptyEnergyTankBlendsEveryInjectingStepAndAllocatesNothing) {
   ParameterSet set = ParameterSet::Defaults();
   set[ParamId::kEnergyTankFillFraction] = 0.0;
   set[ParamId::kEnergyTankInitialEnergy] = 0.0;
-  // The finger posture at 1 Nm/rad (the default before 2026-12-20): the light finger chains'
+  // The finger posture at 1 Nm/rad (a former default): the light finger chains'
   // damping is what the projection turns into injecting steps here; at the shipped 0.1 these
   // 40 velocities inject nothing and the tank would have nothing to blend.
   set[ParamId::kPostureHandStiffness] = 1.0;

@@ -124,7 +124,7 @@ TEST(Params, RampInterpolatesAndRejectsAtomically) {
   EXPECT_TRUE(ramp.Request(target, 2.0, -1.0).has_value());
 }
 
-// Requests for different parameters keep each other's ramps (review finding, 2026-12-20: one
+// Requests for different parameters keep each other's ramps (a review finding: one
 // ramp for the whole set let a 0.2 s task switch finish a 20 s stiffness ramp at once, and a
 // gain update with ramp 0 during the ramp into gravity compensation step the stiffness to 0).
 TEST(Params, EachParameterKeepsItsOwnRamp) {

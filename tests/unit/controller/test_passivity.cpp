@@ -349,7 +349,7 @@ TEST(Passivity, ProjectedDampingOfLevel2IsDissipative) {
     Controller controller = Controller::Configure(model, config);
     Workspace ws(model);
     RampedParameters params;
-    // The finger posture at 1 Nm/rad (the default before 2026-12-20): with the shipped 0.1 the
+    // The finger posture at 1 Nm/rad (a former default): with the shipped 0.1 the
     // light finger chains' damping is too small for these 50 velocities to find an injecting one.
     ParameterSet set = ParameterSet::Defaults();
     set[ParamId::kPostureHandStiffness] = 1.0;

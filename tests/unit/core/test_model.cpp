@@ -136,8 +136,9 @@ TEST(SharedModels, LoadWithTheirJointCounts) {
     int independent_joints;  // mimic joints coupled
     int all_joints;          // mimic joints independent
   };
-  // Movable joint counts from the models folder's SOURCES.md (RWBC_SHARED_DIR/models); PR2's l/r_gripper_joint move no mass
-  // (no <inertial> below them), so the loader locks them with a warning: 45 − 2.
+  // Movable joint counts from the models folder's SOURCES.md (RWBC_SHARED_DIR/models); PR2's
+  // l/r_gripper_joint move no mass (no <inertial> below them), so the loader locks them with a
+  // warning: 45 − 2.
   const std::vector<Expect> expected = {{"drake_iiwa14_spheres_collision.urdf", 7, 7},
                                         {"erd_panda_collision.urdf", 8, 9},
                                         {"erd_baxter.urdf", 17, 19},
