@@ -5,12 +5,11 @@
 #include <algorithm>
 #include <cmath>
 #include <ctime>
-#include <fstream>
 #include <optional>
-#include <sstream>
 #include <string>
 #include <vector>
 
+#include "rwbc/config/yaml_node.hpp"
 #include "rwbc/core/algorithms.hpp"
 #include "rwbc/dds/enum_names.hpp"
 
@@ -21,14 +20,6 @@ using dds::GoalStateName;
 using dds::ModeName;
 
 constexpr std::array<const char*, 2> kObstacleSourceName{"planner", "plant"};
-
-std::string ReadText(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw ServiceConfigError(path + ": cannot open the file");
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
 
 double ThreadCpuSeconds() {
   timespec ts{};
@@ -117,7 +108,7 @@ ServiceCore::ServiceCore(const ServiceConfig& config, Outbox& out)
       out_(out),
       model_options_(config::LoadModelOptions(config.model_path, true)),
       description_config_(config::LoadRobotDescriptionConfig(config.model_path)),
-      urdf_text_(ReadText(config.urdf_path)),
+      urdf_text_(config::yaml::ReadFile(config.urdf_path)),
       model_(core::Model::FromUrdfString(urdf_text_, model_options_)),
       collision_(config::LoadCollisionModel(config.collision_path, model_)),
       controller_config_(WithCollision(
