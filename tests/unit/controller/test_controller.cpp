@@ -16,23 +16,8 @@
 namespace rwbc::core {
 namespace {
 
-ModelOptions JustinControllerOptions() {
-  ModelOptions options;
-  options.couplings.push_back(
-      JointCoupling{"torso_joint_4", {{"torso_joint_2", -1.0}, {"torso_joint_3", -1.0}}, 0.0});
-  for (const char* wheel : {"fl", "fr", "rl", "rr"}) {
-    for (const char* kind : {"leg", "steer", "wheel"}) {
-      options.locked_joints.push_back(LockedJoint{std::string(kind) + "_" + wheel + "_joint", 0.0});
-    }
-  }
-  return options;
-}
-
-const Model& Justin() {
-  static const Model model = Model::FromUrdfFile(
-      std::string(RWBC_CONFIG_DIR) + "/robots/justin/justin.urdf", JustinControllerOptions());
-  return model;
-}
+// Justin as the controller models it (model.yaml).
+const Model& Justin() { return rwbc_test::JustinControllerModel(); }
 
 // A bent, well-conditioned pose away from all limits.
 Eigen::VectorXd BentPose(const Model& model) {
