@@ -305,6 +305,61 @@ void ValidateRobotDescription(const RobotDescriptionConfig& description, const c
   }
 }
 
+namespace {
+
+using HullsByName = std::map<std::string, int>;
+using HullsByLink = std::map<std::string, std::vector<int>>;
+
+/// obstacle_hulls: {base: [hull, ...], arms: [hull, ...]}, names of this file's hulls.
+void ParseObstacleHulls(const Node& groups, const HullsByName& by_name,
+                        core::CollisionModel& collision) {
+  ExpectMap(groups, {"base", "arms"});
+  const auto names = [&](const char* key, std::vector<std::string>& out) {
+    if (!groups.Has(key)) return;
+    const Node list = groups.Key(key);
+    ExpectSequence(list);
+    for (std::size_t i = 0; i < list.node.size(); ++i) {
+      const Node entry = list.Index(i);
+      const std::string name = String(entry);
+      if (by_name.count(name) == 0) Fail(entry, "expected the name of a hull of this file");
+      out.push_back(name);
+    }
+  };
+  names("base", collision.obstacle_base_hulls);
+  names("arms", collision.obstacle_arm_hulls);
+}
+
+/// excluded_pairs: [[hull or link, hull or link], ...]; a link stands for all its hulls.
+void ParseExcludedPairs(const Node& pairs, const HullsByName& by_name, const HullsByLink& by_link,
+                        core::CollisionModel& collision) {
+  ExpectSequence(pairs);
+  for (std::size_t i = 0; i < pairs.node.size(); ++i) {
+    const Node p = pairs.Index(i);
+    if (!p.node.IsSequence() || p.node.size() != 2) {
+      Fail(p, "expected a pair [hull or link, hull or link]");
+    }
+    std::vector<int> sides[2];
+    for (std::size_t k = 0; k < 2; ++k) {
+      const Node entry = p.Index(k);
+      const std::string name = String(entry);
+      if (const auto hull = by_name.find(name); hull != by_name.end()) {
+        sides[k] = {hull->second};
+      } else if (const auto link = by_link.find(name); link != by_link.end()) {
+        sides[k] = link->second;
+      } else {
+        Fail(entry, "expected a hull name or a link that carries hulls");
+      }
+    }
+    for (const int a : sides[0]) {
+      for (const int b : sides[1]) {
+        if (a != b) collision.excluded.emplace_back(a, b);
+      }
+    }
+  }
+}
+
+}  // namespace
+
 core::CollisionModel ParseCollisionModel(const std::string& yaml_text, const std::string& source,
                                          const core::Model& model) {
   Node root = LoadDocument(yaml_text, source);
@@ -320,8 +375,8 @@ core::CollisionModel ParseCollisionModel(const std::string& yaml_text, const std
   }
   const Node hulls = Required(root, "hulls");
   ExpectSequence(hulls);
-  std::map<std::string, int> by_name;
-  std::map<std::string, std::vector<int>> by_link;
+  HullsByName by_name;
+  HullsByLink by_link;
   for (std::size_t i = 0; i < hulls.node.size(); ++i) {
     const Node h = hulls.Index(i);
     core::CollisionHull hull = ParseHull(h, model);
@@ -343,51 +398,10 @@ core::CollisionModel ParseCollisionModel(const std::string& yaml_text, const std
   }
 
   if (root.Has("obstacle_hulls")) {
-    const Node groups = root.Key("obstacle_hulls");
-    ExpectMap(groups, {"base", "arms"});
-    const auto names = [&](const char* key, std::vector<std::string>& out) {
-      if (!groups.Has(key)) return;
-      const Node list = groups.Key(key);
-      ExpectSequence(list);
-      for (std::size_t i = 0; i < list.node.size(); ++i) {
-        const Node entry = list.Index(i);
-        const std::string name = String(entry);
-        if (by_name.count(name) == 0) Fail(entry, "expected the name of a hull of this file");
-        out.push_back(name);
-      }
-    };
-    names("base", collision.obstacle_base_hulls);
-    names("arms", collision.obstacle_arm_hulls);
+    ParseObstacleHulls(root.Key("obstacle_hulls"), by_name, collision);
   }
-
   if (root.Has("excluded_pairs")) {
-    const Node pairs = root.Key("excluded_pairs");
-    ExpectSequence(pairs);
-    for (std::size_t i = 0; i < pairs.node.size(); ++i) {
-      const Node p = pairs.Index(i);
-      if (!p.node.IsSequence() || p.node.size() != 2) {
-        Fail(p, "expected a pair [hull or link, hull or link]");
-      }
-      std::vector<int> sides[2];
-      for (std::size_t k = 0; k < 2; ++k) {
-        const Node entry = p.Index(k);
-        const std::string name = String(entry);
-        if (const auto hull = by_name.find(name); hull != by_name.end()) {
-          sides[k] = {hull->second};
-        } else if (const auto link = by_link.find(name); link != by_link.end()) {
-          sides[k] = link->second;
-        } else {
-          Fail(entry, "expected a hull name or a link that carries hulls");
-        }
-      }
-      for (const int a : sides[0]) {
-        for (const int b : sides[1]) {
-          if (a != b) {
-            collision.excluded.emplace_back(a, b);
-          }
-        }
-      }
-    }
+    ParseExcludedPairs(root.Key("excluded_pairs"), by_name, by_link, collision);
   }
 
   try {
