@@ -339,58 +339,61 @@ std::optional<std::string> ToTcpTarget(const rwbc::TcpGoal& goal, const TcpGoalC
   return std::nullopt;
 }
 
-std::optional<std::string> ToPostureTarget(const rwbc::PostureGoal& goal, const core::Model& model,
-                                           const std::array<int, 3>& base, bool has_torso,
-                                           const GoalLimits& limits, PostureTarget& out,
-                                           const std::array<int, 2>* gaze_coordinates,
-                                           const PostureReach* reach) {
-  if (goal.goal_id() == 0) return "goal_id = 0: expected > 0";
-  PostureTarget t;
-  if (goal.use_torso_pose()) {
-    if (!has_torso) return "use_torso_pose: this robot has no torso task";
-    if (auto why = CheckVector(goal.torso_pose().position_m(), "torso_pose.position_m");
-        !why.empty()) {
-      return why;
-    }
-    if (auto why = CheckQuaternion(goal.torso_pose().orientation(), "torso_pose.orientation");
-        !why.empty()) {
-      return why;
-    }
-    t.use_torso = true;
-    t.torso_W = ToCorePose(goal.torso_pose());
-    if (reach != nullptr) {
-      const double distance = (t.torso_W.p_W - reach->reach_origin_W).stableNorm();
-      if (!(distance <= limits.max_distance_m)) {
-        return "torso_pose.position_m is " + Num(distance) + " m from the robot (" +
-               limits.reach_frame +
-               "): outside the workspace, expected <= " + Num(limits.max_distance_m) + " m";
-      }
+namespace {
+
+// The torso part of a posture goal into t; "" or the reason it is refused.
+std::string ReadTorsoGoal(const rwbc::PostureGoal& goal, bool has_torso, const GoalLimits& limits,
+                          const PostureReach* reach, PostureTarget& t) {
+  if (!goal.use_torso_pose()) return "";
+  if (!has_torso) return "use_torso_pose: this robot has no torso task";
+  if (auto why = CheckVector(goal.torso_pose().position_m(), "torso_pose.position_m");
+      !why.empty()) {
+    return why;
+  }
+  if (auto why = CheckQuaternion(goal.torso_pose().orientation(), "torso_pose.orientation");
+      !why.empty()) {
+    return why;
+  }
+  t.use_torso = true;
+  t.torso_W = ToCorePose(goal.torso_pose());
+  if (reach != nullptr) {
+    const double distance = (t.torso_W.p_W - reach->reach_origin_W).stableNorm();
+    if (!(distance <= limits.max_distance_m)) {
+      return "torso_pose.position_m is " + Num(distance) + " m from the robot (" +
+             limits.reach_frame +
+             "): outside the workspace, expected <= " + Num(limits.max_distance_m) + " m";
     }
   }
-  if (goal.use_base_pose()) {
-    if (base[0] < 0) return "use_base_pose: this robot has no mobile base";
-    const auto& b = goal.base_pose();
-    if (!std::isfinite(b.x_m()) || !std::isfinite(b.y_m()) || !std::isfinite(b.theta_rad())) {
-      return "base_pose = (" + Num(b.x_m()) + ", " + Num(b.y_m()) + ", " + Num(b.theta_rad()) +
-             "): expected finite numbers";
-    }
-    if (reach != nullptr) {
-      const double distance = (Eigen::Vector2d(b.x_m(), b.y_m()) - reach->base_xy_W).norm();
-      if (!(distance <= limits.max_base_distance_m)) {
-        return "base_pose is " + Num(distance) +
-               " m from where the base is: expected <= " + Num(limits.max_base_distance_m) +
-               " m (goals.max_base_distance_m)";
-      }
-    }
-    t.use_base = true;
-    t.base_W = {b.x_m(), b.y_m(), b.theta_rad()};
+  return "";
+}
+
+// The base part of a posture goal into t; "" or the reason it is refused.
+std::string ReadBaseGoal(const rwbc::PostureGoal& goal, const std::array<int, 3>& base,
+                         const GoalLimits& limits, const PostureReach* reach, PostureTarget& t) {
+  if (!goal.use_base_pose()) return "";
+  if (base[0] < 0) return "use_base_pose: this robot has no mobile base";
+  const auto& b = goal.base_pose();
+  if (!std::isfinite(b.x_m()) || !std::isfinite(b.y_m()) || !std::isfinite(b.theta_rad())) {
+    return "base_pose = (" + Num(b.x_m()) + ", " + Num(b.y_m()) + ", " + Num(b.theta_rad()) +
+           "): expected finite numbers";
   }
-  if (goal.use_gaze_point()) {
-    if (gaze_coordinates == nullptr) return "use_gaze_point: this robot has no gaze configuration";
-    if (auto why = CheckVector(goal.gaze_point_m(), "gaze_point_m"); !why.empty()) return why;
-    t.use_gaze = true;
-    t.gaze_W = {goal.gaze_point_m().x(), goal.gaze_point_m().y(), goal.gaze_point_m().z()};
+  if (reach != nullptr) {
+    const double distance = (Eigen::Vector2d(b.x_m(), b.y_m()) - reach->base_xy_W).norm();
+    if (!(distance <= limits.max_base_distance_m)) {
+      return "base_pose is " + Num(distance) +
+             " m from where the base is: expected <= " + Num(limits.max_base_distance_m) +
+             " m (goals.max_base_distance_m)";
+    }
   }
+  t.use_base = true;
+  t.base_W = {b.x_m(), b.y_m(), b.theta_rad()};
+  return "";
+}
+
+// The joint part of a posture goal into t (after the gaze part); "" or the reason it is refused.
+std::string ReadJointGoal(const rwbc::PostureGoal& goal, const core::Model& model,
+                          const std::array<int, 3>& base,
+                          const std::array<int, 2>* gaze_coordinates, PostureTarget& t) {
   const auto& names = goal.joint_names();
   const auto& values = goal.joint_positions_rad();
   if (names.size() > static_cast<std::size_t>(rwbc::MAX_JOINTS)) {
@@ -423,6 +426,27 @@ std::optional<std::string> ToPostureTarget(const rwbc::PostureGoal& goal, const 
     t.coordinates.push_back(*k);
     t.positions.push_back(v);
   }
+  return "";
+}
+
+}  // namespace
+
+std::optional<std::string> ToPostureTarget(const rwbc::PostureGoal& goal, const core::Model& model,
+                                           const std::array<int, 3>& base, bool has_torso,
+                                           const GoalLimits& limits, PostureTarget& out,
+                                           const std::array<int, 2>* gaze_coordinates,
+                                           const PostureReach* reach) {
+  if (goal.goal_id() == 0) return "goal_id = 0: expected > 0";
+  PostureTarget t;
+  if (auto why = ReadTorsoGoal(goal, has_torso, limits, reach, t); !why.empty()) return why;
+  if (auto why = ReadBaseGoal(goal, base, limits, reach, t); !why.empty()) return why;
+  if (goal.use_gaze_point()) {
+    if (gaze_coordinates == nullptr) return "use_gaze_point: this robot has no gaze configuration";
+    if (auto why = CheckVector(goal.gaze_point_m(), "gaze_point_m"); !why.empty()) return why;
+    t.use_gaze = true;
+    t.gaze_W = {goal.gaze_point_m().x(), goal.gaze_point_m().y(), goal.gaze_point_m().z()};
+  }
+  if (auto why = ReadJointGoal(goal, model, base, gaze_coordinates, t); !why.empty()) return why;
   if (!t.use_torso && !t.use_base && !t.use_gaze && t.coordinates.empty()) {
     return "goal is empty: set use_torso_pose, use_base_pose, use_gaze_point or joint_names";
   }
@@ -437,6 +461,84 @@ std::optional<std::string> ToPostureTarget(const rwbc::PostureGoal& goal, const 
 }
 
 // ------------------------------------------------------------------------------ obstacles
+
+namespace {
+
+// "" if obstacle i of a message is well formed, else the field and the reason.
+std::string CheckObstacle(const rwbc::Obstacle& o, std::size_t i) {
+  const auto field = [i](const char* rest) {
+    return "obstacles[" + std::to_string(i) + "]" + rest;
+  };
+  const int kind = static_cast<int>(o.kind());
+  if (kind != rwbc::OBSTACLE_KIND_SPHERE && kind != rwbc::OBSTACLE_KIND_BOX &&
+      kind != rwbc::OBSTACLE_KIND_CAPSULE) {
+    return field(".kind = ") + std::to_string(kind) +
+           ": unknown kind (expected SPHERE 0, BOX 1 or CAPSULE 2)";
+  }
+  if (!Finite(o.pose().position_m())) {
+    return CheckVector(o.pose().position_m(), field(".pose.position_m"));
+  }
+  const rwbc::Quaternion& q = o.pose().orientation();
+  const double qn = std::sqrt(q.x() * q.x() + q.y() * q.y() + q.z() * q.z() + q.w() * q.w());
+  if (!(std::abs(qn - 1.0) <= 1e-3)) {
+    return CheckQuaternion(q, field(".pose.orientation"));
+  }
+  const rwbc::Vector3& d = o.dimensions_m();
+  const auto positive = [&](double v, const char* axis, const char* what) -> std::string {
+    if (std::isfinite(v) && v > 0.0) return "";
+    return field(".dimensions_m.") + axis + " = " + Num(v) + ": " + what +
+           ", expected a finite number > 0";
+  };
+  std::string why;
+  switch (o.kind()) {
+    case rwbc::OBSTACLE_KIND_SPHERE:
+      why = positive(d.x(), "x", "sphere radius");
+      break;
+    case rwbc::OBSTACLE_KIND_BOX:
+      why = positive(d.x(), "x", "box edge length");
+      if (why.empty()) why = positive(d.y(), "y", "box edge length");
+      if (why.empty()) why = positive(d.z(), "z", "box edge length");
+      break;
+    case rwbc::OBSTACLE_KIND_CAPSULE:
+      why = positive(d.x(), "x", "capsule radius");
+      if (why.empty() && !(std::isfinite(d.z()) && d.z() >= 0.0)) {
+        why = field(".dimensions_m.z = ") + Num(d.z()) +
+              ": capsule cap distance, expected a finite number >= 0";
+      }
+      break;
+  }
+  return why;
+}
+
+// Obstacle o, given in the frame X_WR, as a shape in the world.
+core::ObstacleShape ToShape(const rwbc::Obstacle& o, const Eigen::Isometry3d& X_WR) {
+  core::ObstacleShape shape{};
+  const rwbc::Vector3& d = o.dimensions_m();
+  const rwbc::Vector3& p = o.pose().position_m();
+  const rwbc::Quaternion& q = o.pose().orientation();
+  Eigen::Isometry3d X_RO = Eigen::Isometry3d::Identity();
+  X_RO.linear() = Eigen::Quaterniond(q.w(), q.x(), q.y(), q.z()).normalized().toRotationMatrix();
+  X_RO.translation() = Eigen::Vector3d(p.x(), p.y(), p.z());
+  shape.X_WO = X_WR * X_RO;
+  switch (o.kind()) {
+    case rwbc::OBSTACLE_KIND_SPHERE:
+      shape.type = core::ObstacleShape::Type::kSphere;
+      shape.radius = d.x();
+      break;
+    case rwbc::OBSTACLE_KIND_BOX:
+      shape.type = core::ObstacleShape::Type::kBox;
+      shape.half_extents = 0.5 * Eigen::Vector3d(d.x(), d.y(), d.z());
+      break;
+    case rwbc::OBSTACLE_KIND_CAPSULE:
+      shape.type = core::ObstacleShape::Type::kCapsule;
+      shape.radius = d.x();
+      shape.half_length = 0.5 * d.z();
+      break;
+  }
+  return shape;
+}
+
+}  // namespace
 
 std::optional<std::string> ToObstacleSet(const rwbc::ObstacleArray& msg, const core::Model& model,
                                          const std::vector<Eigen::Isometry3d>* X_WF,
@@ -462,77 +564,11 @@ std::optional<std::string> ToObstacleSet(const rwbc::ObstacleArray& msg, const c
   }
   // Validate everything first: a rejected sample leaves out untouched.
   for (std::size_t i = 0; i < items.size(); ++i) {
-    const rwbc::Obstacle& o = items[i];
-    const auto field = [i](const char* rest) {
-      return "obstacles[" + std::to_string(i) + "]" + rest;
-    };
-    const int kind = static_cast<int>(o.kind());
-    if (kind != rwbc::OBSTACLE_KIND_SPHERE && kind != rwbc::OBSTACLE_KIND_BOX &&
-        kind != rwbc::OBSTACLE_KIND_CAPSULE) {
-      return field(".kind = ") + std::to_string(kind) +
-             ": unknown kind (expected SPHERE 0, BOX 1 or CAPSULE 2)";
-    }
-    if (!Finite(o.pose().position_m())) {
-      return CheckVector(o.pose().position_m(), field(".pose.position_m"));
-    }
-    const rwbc::Quaternion& q = o.pose().orientation();
-    const double qn = std::sqrt(q.x() * q.x() + q.y() * q.y() + q.z() * q.z() + q.w() * q.w());
-    if (!(std::abs(qn - 1.0) <= 1e-3)) {
-      return CheckQuaternion(q, field(".pose.orientation"));
-    }
-    const rwbc::Vector3& d = o.dimensions_m();
-    const auto positive = [&](double v, const char* axis, const char* what) -> std::string {
-      if (std::isfinite(v) && v > 0.0) return "";
-      return field(".dimensions_m.") + axis + " = " + Num(v) + ": " + what +
-             ", expected a finite number > 0";
-    };
-    std::string why;
-    switch (o.kind()) {
-      case rwbc::OBSTACLE_KIND_SPHERE:
-        why = positive(d.x(), "x", "sphere radius");
-        break;
-      case rwbc::OBSTACLE_KIND_BOX:
-        why = positive(d.x(), "x", "box edge length");
-        if (why.empty()) why = positive(d.y(), "y", "box edge length");
-        if (why.empty()) why = positive(d.z(), "z", "box edge length");
-        break;
-      case rwbc::OBSTACLE_KIND_CAPSULE:
-        why = positive(d.x(), "x", "capsule radius");
-        if (why.empty() && !(std::isfinite(d.z()) && d.z() >= 0.0)) {
-          why = field(".dimensions_m.z = ") + Num(d.z()) +
-                ": capsule cap distance, expected a finite number >= 0";
-        }
-        break;
-    }
-    if (!why.empty()) return why;
+    if (auto why = CheckObstacle(items[i], i); !why.empty()) return why;
   }
   for (std::size_t i = 0; i < items.size(); ++i) {
-    const rwbc::Obstacle& o = items[i];
-    core::ObstacleShape& shape = out.shapes[i];
-    shape = core::ObstacleShape{};
-    const rwbc::Vector3& d = o.dimensions_m();
-    const rwbc::Vector3& p = o.pose().position_m();
-    const rwbc::Quaternion& q = o.pose().orientation();
-    Eigen::Isometry3d X_RO = Eigen::Isometry3d::Identity();
-    X_RO.linear() = Eigen::Quaterniond(q.w(), q.x(), q.y(), q.z()).normalized().toRotationMatrix();
-    X_RO.translation() = Eigen::Vector3d(p.x(), p.y(), p.z());
-    shape.X_WO = X_WR * X_RO;
-    switch (o.kind()) {
-      case rwbc::OBSTACLE_KIND_SPHERE:
-        shape.type = core::ObstacleShape::Type::kSphere;
-        shape.radius = d.x();
-        break;
-      case rwbc::OBSTACLE_KIND_BOX:
-        shape.type = core::ObstacleShape::Type::kBox;
-        shape.half_extents = 0.5 * Eigen::Vector3d(d.x(), d.y(), d.z());
-        break;
-      case rwbc::OBSTACLE_KIND_CAPSULE:
-        shape.type = core::ObstacleShape::Type::kCapsule;
-        shape.radius = d.x();
-        shape.half_length = 0.5 * d.z();
-        break;
-    }
-    out.ids[i] = o.id();
+    out.shapes[i] = ToShape(items[i], X_WR);
+    out.ids[i] = items[i].id();
   }
   out.count = static_cast<int>(items.size());
   return std::nullopt;

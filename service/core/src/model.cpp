@@ -315,12 +315,19 @@ class ModelBuilder {
     acc.mass = m_total;
   }
 
+  // Independent joints become coordinates in tree (DFS = document) order, coupled joints the
+  // sums of theirs; then the tree structure the dynamics read.
   void ResolveCoordinates() {
-    const int nb = m_.num_bodies();
-    urdf_joints_.resize(nb, nullptr);
+    urdf_joints_.resize(m_.num_bodies(), nullptr);
+    const std::map<std::string, int> coord_of = NumberIndependentJoints();
+    ReadJointLimits();
+    CoupleJoints(coord_of);
+    BuildCoordinateTree();
+  }
+
+  std::map<std::string, int> NumberIndependentJoints() {
     std::map<std::string, int> coord_of;
-    // Independent joints become coordinates in tree (DFS = document) order.
-    for (int b = 1; b < nb; ++b) {
+    for (int b = 1; b < m_.num_bodies(); ++b) {
       const urdf::Joint& j = *urdf_joints_[b];
       if (coupled_.count(j.name) != 0) continue;
       const int k = static_cast<int>(m_.coordinate_names_.size());
@@ -330,6 +337,10 @@ class ModelBuilder {
       m_.coordinate_bodies_.push_back(b);
       m_.tree_terms_[b] = {Model::TreeTerm{k, 1.0}};
     }
+    return coord_of;
+  }
+
+  void ReadJointLimits() {
     const int nv = m_.nv();
     m_.lower_.resize(nv);
     m_.upper_.resize(nv);
@@ -349,6 +360,10 @@ class ModelBuilder {
                          std::to_string(j.limits->upper));
       }
     }
+  }
+
+  void CoupleJoints(const std::map<std::string, int>& coord_of) {
+    const int nb = m_.num_bodies();
     for (int b = 1; b < nb; ++b) {
       const urdf::Joint& j = *urdf_joints_[b];
       const auto c = coupled_.find(j.name);
@@ -375,6 +390,11 @@ class ModelBuilder {
                          "' is not a movable joint of the model (fixed or locked)");
       }
     }
+  }
+
+  void BuildCoordinateTree() {
+    const int nb = m_.num_bodies();
+    const int nv = m_.nv();
     // Subtree ranges: DFS order means body b's subtree is [b, first later body not below b).
     m_.subtree_end_.assign(nb, nb);
     for (int b = 0; b < nb; ++b) {
