@@ -135,7 +135,7 @@ static int parse_args(int argc, char** argv, struct options* o) {
                                            {"send-only", no_argument, NULL, O_SEND_ONLY},
                                            {NULL, 0, NULL, 0}};
   memset(o, 0, sizeof *o);
-  strcpy(o->tcp, "right_tcp");
+  strcpy(o->tcp, "right");
   strcpy(o->frame, "world");
   o->duration_s = 2.0;
   o->interpolation = rwbc_INTERPOLATION_CUBIC;
@@ -158,17 +158,10 @@ static int parse_args(int argc, char** argv, struct options* o) {
       case O_REL:
         o->relative = 1;
         break;
-      case O_TCP: {
-        const char* name = optarg;
-        char buf[80];
-        if (strcmp(name, "right") == 0 || strcmp(name, "left") == 0) {
-          snprintf(buf, sizeof buf, "%s_tcp", name);
-          name = buf;
-        }
-        if (!copy_name(o->tcp, sizeof o->tcp, name))
+      case O_TCP:
+        if (!copy_name(o->tcp, sizeof o->tcp, optarg))
           return fail(EXIT_ERROR, "--tcp: 1..64 characters, got '%s'", optarg);
         break;
-      }
       case O_FRAME:
         if (!copy_name(o->frame, sizeof o->frame, optarg))
           return fail(EXIT_ERROR, "--frame: 1..64 characters, got '%s'", optarg);
@@ -403,7 +396,8 @@ int main(int argc, char** argv) {
   goal.header.stamp_ns = realtime_ns();
   goal.header.seq = 0;
   goal.goal_id = (realtime_ns() / 1000ull) * 64ull + (uint64_t)(getpid() % 64) + 1ull;
-  strcpy(goal.tcp_name, o.tcp);
+  /* The service's own name of the TCP once the state named it (--tcp may be a side). */
+  strcpy(goal.tcp_name, o.send_only ? o.tcp : tcp.name);
   strcpy(goal.reference_frame, o.frame);
   goal.duration_s = o.duration_s;
   goal.interpolation = o.interpolation;

@@ -135,7 +135,9 @@ ServiceCore::ServiceCore(const ServiceConfig& config, Outbox& out)
   torso_frame_ = controller_config_.torso_frame.empty()
                      ? -1
                      : model_.FrameIndex(controller_config_.torso_frame);
-  const auto reach = model_.FindFrame(config_.goals.reach_frame);
+  const auto reach = config_.goals.reach_frame.empty()
+                         ? std::optional<int>(0)
+                         : model_.FindFrame(config_.goals.reach_frame);
   if (!reach) {
     throw ServiceConfigError(config_.source + ": goals.reach_frame = " + config_.goals.reach_frame +
                              ": not a frame of " + config_.urdf_path);
@@ -144,6 +146,7 @@ ServiceCore::ServiceCore(const ServiceConfig& config, Outbox& out)
   goal_context_.X_WF = &ws_.X_WF;
   goal_context_.reach_frame = *reach;
   goal_context_.limits = config_.goals;
+  goal_context_.limits.reach_frame = model_.frame(*reach).name;  // the name errors quote
   for (const core::TaskInfo& task : core::TaskTable()) {
     for (const auto& spring : task.springs) {
       if (spring) gravity_compensation_zero_.push_back(*spring);

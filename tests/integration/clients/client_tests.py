@@ -251,7 +251,7 @@ def test_cyclone_to_fastdds(env):
         check(echo.returncode == 0, "rwbc-echo received no goal")
         g = json.loads(out.splitlines()[-1])
         p, q = g["target_pose"]["position_m"], g["target_pose"]["orientation"]
-        check(g["tcp_name"] == "left_tcp" and g["reference_frame"] == "world", f"names {g}")
+        check(g["tcp_name"] == "left" and g["reference_frame"] == "world", f"names {g}")
         check((p["x"], p["y"], p["z"]) == (0.1, 0.2, 0.3), f"position {p}")
         check((q["x"], q["y"], q["z"], q["w"]) == (0, 0, 0.6, 0.8), f"orientation {q}")
         check(g["duration_s"] == 2.5 and g["interpolation"] == "quintic", f"timing {g}")

@@ -306,6 +306,7 @@ TEST_F(Convert, PostureGoalValidation) {
 // spring's force infinite (it has no saturation) and the step's torques NaN.
 TEST_F(Convert, PostureGoalTorsoAndBaseTargetsMustBeWithinReach) {
   svc::GoalLimits limits;  // max_distance_m 2.5, max_base_distance_m 10
+  limits.reach_frame = "base_link";
   svc::PostureReach reach;
   reach.reach_origin_W = {1.0, 2.0, 0.0};
   reach.base_xy_W = {1.0, 2.0};

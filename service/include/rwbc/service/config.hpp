@@ -24,12 +24,13 @@ using ServiceConfigError = config::ConfigError;
 
 /// Limits a goal must respect to be accepted.
 struct GoalLimits {
-  double max_distance_m{2.5};            ///< TCP and torso targets to the reach frame's origin, m
-  double max_base_distance_m{10.0};      ///< base pose target to the base's position now, m
-  std::string reach_frame{"base_link"};  ///< model frame the distance is measured from
-  double min_duration_s{0.05};           ///< interpolated goals, s
-  double max_duration_s{60.0};           ///< s
-  double position_tolerance_m{0.01};     ///< SUCCEEDED when the final error is below, m
+  double max_distance_m{2.5};        ///< TCP and torso targets to the reach frame's origin, m
+  double max_base_distance_m{10.0};  ///< base pose target to the base's position now, m
+  std::string
+      reach_frame;  ///< model frame the distance is measured from; empty: the URDF's root link
+  double min_duration_s{0.05};        ///< interpolated goals, s
+  double max_duration_s{60.0};        ///< s
+  double position_tolerance_m{0.01};  ///< SUCCEEDED when the final error is below, m
   double orientation_tolerance_rad{0.05};
   double joint_tolerance_rad{0.05};  ///< posture goals, rad (m for prismatic joints)
   double settle_timeout_s{3.0};      ///< after the trajectory ends: ABORTED if not within
