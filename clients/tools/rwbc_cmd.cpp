@@ -70,13 +70,7 @@ int main(int argc, char** argv) {
   app.add_option("command", command, "the command")->required();
   app.add_option("task", task, "task name for enable-task / disable-task");
   app.add_flag("--json", json, "print the ServiceStatus as JSON");
-  AddConnectionOptions(app, connection);
-  app.footer(HelpFooter());
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? kExitOk : kExitError;  // --help: 0; CLI11's own codes: 1
-  }
+  if (auto code = ParseCommandLine(app, connection, argc, argv)) return *code;
   const bool status_only = command == "status";
   const auto it = Commands().find(command);
   if (!status_only && it == Commands().end()) {
@@ -111,17 +105,7 @@ int main(int argc, char** argv) {
 
     rwbc::dds::Writer<rwbc::ServiceCommand> writer(
         *participant, Topic(connection, rwbc::dds::topics::kCommand), rwbc::dds::ReliableQos(16));
-    const Deadline match(connection.timeout_s);
-    while (!StopRequested() && !match.expired() &&
-           !(writer.matched_count() > 0 && status_reader.matched_count() > 0)) {
-      writer.WaitForMatch(match.Remaining(std::chrono::milliseconds(20)));
-    }
-    if (writer.matched_count() == 0 || status_reader.matched_count() == 0) {
-      return Fail(kTool,
-                  "rwbc-service not found on domain " + std::to_string(connection.domain_id) +
-                      " within " + std::to_string(connection.timeout_s) + " s",
-                  kExitTimeout);
-    }
+    if (auto code = WaitForService(writer, status_reader, connection, kTool)) return *code;
     rwbc::ServiceCommand cmd;
     cmd.header().stamp_ns(RealtimeNs());
     cmd.header().seq(0);

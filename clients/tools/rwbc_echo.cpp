@@ -31,13 +31,7 @@ int main(int argc, char** argv) {
   app.add_flag("--pretty", pretty, "indent the JSON");
   app.add_flag("--urdf", with_urdf, "include the URDF text of robot_description samples");
   app.add_flag("--list", list, "list the topics and exit");
-  AddConnectionOptions(app, connection);
-  app.footer(HelpFooter());
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? kExitOk : kExitError;  // --help: 0; CLI11's own codes: 1
-  }
+  if (auto code = ParseCommandLine(app, connection, argc, argv)) return *code;
 
   if (list) {
     for (const TopicEntry& e : TopicTable()) {

@@ -95,11 +95,7 @@ int main(int argc, char** argv) {
     sub->add_flag("--json", json, "print the GainStatus as JSON");
     AddConnectionOptions(*sub, connection);
   }
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? kExitOk : kExitError;  // --help: 0; CLI11's own codes: 1
-  }
+  if (auto code = ParseCommandLine(app, argc, argv)) return *code;
 
   rwbc::GainUpdate update;
   if (set->parsed()) {
@@ -143,17 +139,7 @@ int main(int argc, char** argv) {
     rwbc::dds::Writer<rwbc::GainUpdate> writer(*participant,
                                                Topic(connection, rwbc::dds::topics::kGainsUpdate),
                                                rwbc::dds::ReliableQos(16));
-    const Deadline match(connection.timeout_s);
-    while (!StopRequested() && !match.expired() &&
-           !(writer.matched_count() > 0 && status_reader.matched_count() > 0)) {
-      writer.WaitForMatch(match.Remaining(std::chrono::milliseconds(20)));
-    }
-    if (writer.matched_count() == 0 || status_reader.matched_count() == 0) {
-      return Fail(kTool,
-                  "rwbc-service not found on domain " + std::to_string(connection.domain_id) +
-                      " within " + std::to_string(connection.timeout_s) + " s",
-                  kExitTimeout);
-    }
+    if (auto code = WaitForService(writer, status_reader, connection, kTool)) return *code;
     update.header().stamp_ns(RealtimeNs());
     update.header().seq(0);
     update.request_id(NewRequestId());

@@ -44,30 +44,6 @@ struct Options {
   std::vector<double> gaze;
 };
 
-bool Finite(const std::vector<double>& v) {
-  for (double x : v) {
-    if (!std::isfinite(x)) return false;
-  }
-  return true;
-}
-
-rwbc::Vector3 Vec(const std::vector<double>& v) {
-  rwbc::Vector3 r;
-  r.x(v[0]);
-  r.y(v[1]);
-  r.z(v[2]);
-  return r;
-}
-
-rwbc::Quaternion Quat(const std::vector<double>& v) {
-  rwbc::Quaternion q;
-  q.x(v[0]);
-  q.y(v[1]);
-  q.z(v[2]);
-  q.w(v[3]);
-  return q;
-}
-
 rwbc::Interpolation ParseInterpolation(const std::string& s) {
   if (s == "cubic") return rwbc::INTERPOLATION_CUBIC;
   if (s == "quintic") return rwbc::INTERPOLATION_QUINTIC;
@@ -168,20 +144,7 @@ int SendAndFollow(rwbc::dds::Participant& participant, const Options& o, std::st
                                                   : WaitFor::kSucceeded;
   // Reliable + volatile: write only once both directions are matched (as this side sees it; the
   // re-sending in Follow covers the other side).
-  const Deadline match(c.timeout_s);
-  while (!StopRequested() && !match.expired() &&
-         !(writer.matched_count() > 0 && status_reader.matched_count() > 0)) {
-    writer.WaitForMatch(match.Remaining(std::chrono::milliseconds(20)));
-  }
-  if (writer.matched_count() == 0 || status_reader.matched_count() == 0) {
-    return Fail(kTool,
-                "rwbc-service not found on domain " + std::to_string(c.domain_id) + " within " +
-                    std::to_string(c.timeout_s) + " s (" + Topic(c, suffix) +
-                    " readers: " + std::to_string(writer.matched_count()) + ", " +
-                    Topic(c, rwbc::dds::topics::kGoalStatus) +
-                    " writers: " + std::to_string(status_reader.matched_count()) + ")",
-                kExitTimeout);
-  }
+  if (auto code = WaitForService(writer, status_reader, c, kTool)) return *code;
   if (o.json) {
     std::cout << nlohmann::json{{"sent", ToJson(goal)}}.dump() << std::endl;
   } else {
@@ -200,7 +163,7 @@ int RunTcp(const Options& o) {
   if (!o.quaternion.empty() && !o.rpy.empty()) {
     return Fail(kTool, "tcp: give --quaternion or --rpy, not both");
   }
-  if (!Finite(o.position) || !Finite(o.quaternion) || !Finite(o.rpy)) {
+  if (!AllFinite(o.position) || !AllFinite(o.quaternion) || !AllFinite(o.rpy)) {
     return Fail(kTool, "tcp: --position, --quaternion and --rpy must be finite numbers");
   }
   if (o.relative && o.frame != "world") {
@@ -213,7 +176,7 @@ int RunTcp(const Options& o) {
   std::optional<rwbc::Quaternion> orientation;
   if (!o.quaternion.empty()) {
     // Sent as given: the service, not the client, judges a non-unit quaternion (and says why).
-    orientation = Quat(o.quaternion);
+    orientation = ToQuaternion(o.quaternion);
   } else if (!o.rpy.empty()) {
     orientation = QuaternionFromRpy(o.rpy[0], o.rpy[1], o.rpy[2]);
   }
@@ -227,7 +190,7 @@ int RunTcp(const Options& o) {
   goal.reference_frame(o.frame.c_str());
   goal.duration_s(o.duration_s);
   goal.interpolation(ParseInterpolation(o.interpolation));
-  goal.target_pose().position_m(Vec(o.position));
+  goal.target_pose().position_m(ToVector3(o.position));
 
   if (o.relative || !orientation) {
     std::string error;
@@ -280,8 +243,8 @@ int RunPosture(const Options& o) {
     goal.joint_names().emplace_back(j.substr(0, eq).c_str());
     goal.joint_positions_rad().push_back(value);
   }
-  if (!Finite(o.base) || !Finite(o.torso_position) || !Finite(o.torso_quaternion) ||
-      !Finite(o.gaze)) {
+  if (!AllFinite(o.base) || !AllFinite(o.torso_position) || !AllFinite(o.torso_quaternion) ||
+      !AllFinite(o.gaze)) {
     return Fail(kTool, "posture: every number must be finite");
   }
   if (!o.base.empty()) {
@@ -300,12 +263,12 @@ int RunPosture(const Options& o) {
       return Fail(kTool, "posture: --torso-position needs --torso-quaternion");
     }
     goal.use_torso_pose(true);
-    goal.torso_pose().position_m(Vec(o.torso_position));
-    goal.torso_pose().orientation(Quat(o.torso_quaternion));
+    goal.torso_pose().position_m(ToVector3(o.torso_position));
+    goal.torso_pose().orientation(ToQuaternion(o.torso_quaternion));
   }
   if (!o.gaze.empty()) {
     goal.use_gaze_point(true);
-    goal.gaze_point_m(Vec(o.gaze));
+    goal.gaze_point_m(ToVector3(o.gaze));
   }
   if (goal.joint_names().empty() && !goal.use_base_pose() && !goal.use_torso_pose() &&
       !goal.use_gaze_point()) {
@@ -376,11 +339,7 @@ int main(int argc, char** argv) {
   posture->add_option("--gaze", o.gaze, "gaze point x y z, m, world frame")->expected(3);
   AddGoalOptions(*posture, o);
 
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? kExitOk : kExitError;  // --help: 0; CLI11's own codes: 1
-  }
+  if (auto code = ParseCommandLine(app, argc, argv)) return *code;
   InstallStopHandlers();
   try {
     return tcp->parsed() ? RunTcp(o) : RunPosture(o);

@@ -16,18 +16,6 @@
 namespace {
 constexpr const char* kTool = "rwbc-push";
 
-rwbc::Vector3 ToVector(const std::vector<double>& a) {
-  rwbc::Vector3 v;
-  v.x(a[0]);
-  v.y(a[1]);
-  v.z(a[2]);
-  return v;
-}
-
-bool AllFinite(const std::vector<double>& a) {
-  return a.size() == 3 && std::isfinite(a[0]) && std::isfinite(a[1]) && std::isfinite(a[2]);
-}
-
 /// The names of the <link> elements of a URDF text (a scan, not a parser: enough to tell a
 /// mistyped link before the plant drops the push with only a line in its own log). Empty if any
 /// <link> element's name could not be read, so that a text this scan does not follow is never
@@ -76,7 +64,8 @@ int main(int argc, char** argv) {
       "until its simulated time reaches T (it starts on arrival if the plant is past T), and the\n"
       "client returns once rwbc/plant/ground_truth shows T.",
       kTool};
-  app.add_option("--link", link, "URDF link the wrench acts on (e.g. right_tcp)")->required();
+  app.add_option("--link", link, "URDF link the wrench acts on (a link of the plant's robot)")
+      ->required();
   app.add_option("--force", force, "force fx fy fz, N, world frame")->expected(3);
   app.add_option("--torque", torque, "torque tx ty tz, N m, world frame")->expected(3);
   app.add_option("--point", point, "application point in the link frame, m")->expected(3);
@@ -85,13 +74,7 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--at-time", at_time_s, "start when the plant's sim time reaches T seconds")
       ->check(CLI::NonNegativeNumber);
-  AddConnectionOptions(app, connection);
-  app.footer(HelpFooter());
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? kExitOk : kExitError;  // --help: 0; CLI11's own codes: 1
-  }
+  if (auto code = ParseCommandLine(app, connection, argc, argv)) return *code;
   if (!AllFinite(force) || !AllFinite(torque) || !AllFinite(point)) {
     return Fail(kTool, "--force, --torque and --point must be finite numbers");
   }
@@ -185,9 +168,9 @@ int main(int argc, char** argv) {
     d.header().stamp_ns(RealtimeNs());
     d.header().seq(0);
     d.link_name(link.c_str());
-    d.wrench_world().force_n(ToVector(force));
-    d.wrench_world().torque_nm(ToVector(torque));
-    d.point_on_link_m(ToVector(point));
+    d.wrench_world().force_n(ToVector3(force));
+    d.wrench_world().torque_nm(ToVector3(torque));
+    d.point_on_link_m(ToVector3(point));
     d.duration_s(duration_s);
     d.start_time_s(std::max(at_time_s, 0.0));
     if (!writer.Write(d)) return Fail(kTool, "Fast DDS refused the Disturbance sample");

@@ -322,13 +322,7 @@ int main(int argc, char** argv) {
   app.add_flag("--no-diagnostics", no_diagnostics, "do not record rwbc/diagnostics");
   app.add_flag("--ground-truth", ground_truth, "also record rwbc/plant/ground_truth");
   app.add_option("--summary", summary_path, "write the counts as JSON to this file");
-  AddConnectionOptions(app, connection);
-  app.footer(HelpFooter());
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? kExitOk : kExitError;  // --help: 0; CLI11's own codes: 1
-  }
+  if (auto code = ParseCommandLine(app, connection, argc, argv)) return *code;
 
   InstallStopHandlers();
   try {

@@ -121,11 +121,7 @@ int main(int argc, char** argv) {
                      "even where some memory maps are unreadable")
           ->check(CLI::Range(0, 232));
   app.add_flag("-q,--quiet", quiet, "print errors only");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? kExitOk : kExitError;  // --help: 0; CLI11's own codes: 1
-  }
+  if (auto code = ParseCommandLine(app, argc, argv)) return *code;
   options.shm_dir = shm_dir;
   options.unmapped_min_age = std::chrono::seconds(static_cast<std::int64_t>(min_age_s));
   if (domain_option->count() > 0) options.idle_domain = domain;

@@ -82,6 +82,22 @@ void AddConnectionOptions(CLI::App& app, ConnectionOptions& options) {
       ->capture_default_str();
 }
 
+std::optional<int> ParseCommandLine(CLI::App& app, int argc, char** argv) {
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? kExitOk : kExitError;  // --help: 0; CLI11's own codes: 1
+  }
+  return std::nullopt;
+}
+
+std::optional<int> ParseCommandLine(CLI::App& app, ConnectionOptions& connection, int argc,
+                                    char** argv) {
+  AddConnectionOptions(app, connection);
+  app.footer(HelpFooter());
+  return ParseCommandLine(app, argc, argv);
+}
+
 std::string HelpFooter() {
   return "DDS profile: $FASTRTPS_DEFAULT_PROFILES_FILE, else config/dds/loopback.xml (loopback "
          "only).\nExit codes: 0 ok, 1 error (arguments, DDS, I/O), 2 rejected by the service, 3 "
@@ -478,6 +494,30 @@ rwbc::Quaternion QuaternionFromRpy(double roll, double pitch, double yaw) {
   q.x(sr * cp * cy - cr * sp * sy);
   q.y(cr * sp * cy + sr * cp * sy);
   q.z(cr * cp * sy - sr * sp * cy);
+  return q;
+}
+
+bool AllFinite(const std::vector<double>& v) {
+  for (double x : v) {
+    if (!std::isfinite(x)) return false;
+  }
+  return true;
+}
+
+rwbc::Vector3 ToVector3(const std::vector<double>& v) {
+  rwbc::Vector3 r;
+  r.x(v.at(0));
+  r.y(v.at(1));
+  r.z(v.at(2));
+  return r;
+}
+
+rwbc::Quaternion ToQuaternion(const std::vector<double>& v) {
+  rwbc::Quaternion q;
+  q.x(v.at(0));
+  q.y(v.at(1));
+  q.z(v.at(2));
+  q.w(v.at(3));
   return q;
 }
 

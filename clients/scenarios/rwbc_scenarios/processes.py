@@ -201,15 +201,7 @@ class Run:
             elif name in overrides:
                 lines[i] = f"{key}: {overrides[name]}  # {self.scenario} (run_scenario.py)"
                 done.add(name)
-        missing = set(overrides) - done
-        if missing:
-            raise ScenarioError(f"{source}: no key {', '.join(sorted(missing))} to override")
-        path = os.path.join(self.out_dir, "service.yaml")
-        with open(path, "w") as f:
-            f.write("\n".join(lines) + "\n")
-        self.log(f"rwbc-service runs with {path}: "
-                 + ", ".join(f"{k} = {v}" for k, v in overrides.items()))
-        return ["--config", path]
+        return self.write_config("rwbc-service", source, lines, overrides, done)
 
     def plant_config_args(self):
         """["--config", copy] with the scenario's plant.yaml overrides applied, or this source
@@ -232,13 +224,17 @@ class Run:
                 skipping = True
                 continue
             out.append(line)
+        return self.write_config("rwbc-plant", source, out, overrides, done)
+
+    def write_config(self, process, source, lines, overrides, done):
+        """Writes the edited copy of source to the output folder; ["--config", copy]."""
         missing = set(overrides) - done
         if missing:
             raise ScenarioError(f"{source}: no key {', '.join(sorted(missing))} to override")
-        path = os.path.join(self.out_dir, "plant.yaml")
+        path = os.path.join(self.out_dir, os.path.basename(source))
         with open(path, "w") as f:
-            f.write("\n".join(out) + "\n")
-        self.log(f"rwbc-plant runs with {path}: "
+            f.write("\n".join(lines) + "\n")
+        self.log(f"{process} runs with {path}: "
                  + ", ".join(f"{k} = {v}" for k, v in overrides.items()))
         return ["--config", path]
 

@@ -10,6 +10,7 @@
 #include <functional>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -47,6 +48,13 @@ void AddConnectionOptions(CLI::App& app, ConnectionOptions& options);
 /// Epilog for --help: the profile rule and the exit codes.
 std::string HelpFooter();
 
+/// Parses the command line. \return nullopt to go on, else the exit code (--help: 0, a parse
+/// error: 1, after CLI11 printed it).
+std::optional<int> ParseCommandLine(CLI::App& app, int argc, char** argv);
+/// Adds the connection options and the help footer to \p app, then parses as above.
+std::optional<int> ParseCommandLine(CLI::App& app, ConnectionOptions& connection, int argc,
+                                    char** argv);
+
 /// Validates \p options (namespace syntax) and creates the participant named \p client_name.
 /// \throws std::runtime_error naming the problem.
 std::unique_ptr<rwbc::dds::Participant> MakeParticipant(const ConnectionOptions& options,
@@ -81,6 +89,26 @@ std::uint64_t NewRequestId();
 
 /// Prints "<tool>: error: <reason>" to stderr. \return \p code.
 int Fail(std::string_view tool, std::string_view reason, int code = kExitError);
+
+/// Waits until a request writer and its answer reader both match rwbc-service (reliable and
+/// volatile: a request is written only once both directions are matched).
+/// \return nullopt once they are, else kExitTimeout after printing what was not matched.
+template <class Writer, class Reader>
+std::optional<int> WaitForService(const Writer& writer, const Reader& answer_reader,
+                                  const ConnectionOptions& connection, std::string_view tool) {
+  const Deadline match(connection.timeout_s);
+  while (!StopRequested() && !match.expired() &&
+         !(writer.matched_count() > 0 && answer_reader.matched_count() > 0)) {
+    writer.WaitForMatch(match.Remaining(std::chrono::milliseconds(20)));
+  }
+  if (writer.matched_count() > 0 && answer_reader.matched_count() > 0) return std::nullopt;
+  return Fail(tool,
+              "rwbc-service not found on domain " + std::to_string(connection.domain_id) +
+                  " within " + std::to_string(connection.timeout_s) +
+                  " s (request readers: " + std::to_string(writer.matched_count()) +
+                  ", answer writers: " + std::to_string(answer_reader.matched_count()) + ")",
+              kExitTimeout);
+}
 
 // ---- enum names -----------------------------------------------------------------------------
 
@@ -127,6 +155,12 @@ std::string Describe(const rwbc::ServiceStatus& m);
 
 /// \return the quaternion of roll-pitch-yaw (URDF convention: R = Rz(yaw) Ry(pitch) Rx(roll)).
 rwbc::Quaternion QuaternionFromRpy(double roll, double pitch, double yaw);
+/// \return true if every element of \p v is finite.
+bool AllFinite(const std::vector<double>& v);
+/// \return v[0..2] as a vector (command-line options checked for three elements).
+rwbc::Vector3 ToVector3(const std::vector<double>& v);
+/// \return v[0..3] as a quaternion x, y, z, w (command-line options checked for four elements).
+rwbc::Quaternion ToQuaternion(const std::vector<double>& v);
 /// \return a * b.
 rwbc::Quaternion Multiply(const rwbc::Quaternion& a, const rwbc::Quaternion& b);
 /// \return |q|.
