@@ -10,12 +10,14 @@ target_link_libraries(rwbc-model PRIVATE rwbc::core rwbc::config CLI11::CLI11 nl
 find_package(yaml-cpp REQUIRED)
 find_package(spdlog REQUIRED)
 
-# lifecycle.cpp and service_core.cpp are the service without DDS entities (tested in process);
+# The service core (service_core.cpp and its parts: lifecycle, goal tracker, gain book, sensor
+# link, loop statistics) has no DDS entities and is tested in process;
 # service.cpp is the DDS shell around them.
 add_library(rwbc_service STATIC
   src/config.cpp
   src/convert.cpp
   src/gaze.cpp
+  src/goal_tracker.cpp
   src/lifecycle.cpp
   src/service_core.cpp
   src/service.cpp)

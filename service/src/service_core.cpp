@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "messages.hpp"
 #include "rwbc/config/yaml_node.hpp"
 #include "rwbc/core/algorithms.hpp"
 #include "rwbc/dds/enum_names.hpp"
@@ -18,6 +19,8 @@ namespace {
 
 using dds::GoalStateName;
 using dds::ModeName;
+using internal::RealtimeNs;
+using internal::Truncate;
 
 constexpr std::array<const char*, 2> kObstacleSourceName{"planner", "plant"};
 
@@ -25,17 +28,6 @@ double ThreadCpuSeconds() {
   timespec ts{};
   clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
   return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
-}
-
-std::uint64_t RealtimeNs() {
-  return static_cast<std::uint64_t>(std::chrono::duration_cast<std::chrono::nanoseconds>(
-                                        std::chrono::system_clock::now().time_since_epoch())
-                                        .count());
-}
-
-std::string Truncate(std::string s, std::size_t n) {
-  if (s.size() > n) s.resize(n);
-  return s;
 }
 
 /// The controller's configure-time structure from model.yaml and service.yaml's hierarchy
@@ -92,13 +84,38 @@ void FillBase(const core::MobileBaseDiagnostics& base, std::size_t num_wheels,
   m.icr_singularity_distance(nearest);
 }
 
-double Wrap(double angle) { return std::remainder(angle, 2.0 * M_PI); }
-
 /// A duration for a message: "0.2 s", not std::to_string's "0.200000 s".
 std::string Seconds(double s) {
   char text[32];
   std::snprintf(text, sizeof text, "%g s", s);
   return text;
+}
+
+/// What TCP and posture goals are checked against: the TCP names and frames, the reach frame.
+TcpGoalContext MakeGoalContext(const ServiceConfig& config, const core::ControllerConfig& c,
+                               const core::Model& model, const core::Workspace& ws) {
+  TcpGoalContext context;
+  for (int s = 0; s < core::kNumSides; ++s) {
+    const auto i = static_cast<std::size_t>(s);
+    context.tcp_frames[i] = c.tcp_frames[i];
+    context.tcp_names[i] = c.tcp_frames[i].empty() ? "" : (s == 0 ? "right" : "left");
+  }
+  const auto reach = config.goals.reach_frame.empty() ? std::optional<int>(0)
+                                                      : model.FindFrame(config.goals.reach_frame);
+  if (!reach) {
+    throw ServiceConfigError(config.source + ": goals.reach_frame = " + config.goals.reach_frame +
+                             ": not a frame of " + config.urdf_path);
+  }
+  context.model = &model;
+  context.X_WF = &ws.X_WF;
+  context.reach_frame = *reach;
+  context.limits = config.goals;
+  context.limits.reach_frame = model.frame(*reach).name;  // the name errors quote
+  return context;
+}
+
+int TorsoFrame(const core::ControllerConfig& c, const core::Model& model) {
+  return c.torso_frame.empty() ? -1 : model.FrameIndex(c.torso_frame);
 }
 
 }  // namespace
@@ -120,7 +137,9 @@ ServiceCore::ServiceCore(const ServiceConfig& config, Outbox& out)
       refs_(controller_.MakeReferences()),
       command_(controller_.MakeCommand()),
       user_params_(LoadControllerParameters(config.controller_path)),
-      params_(user_params_) {
+      params_(user_params_),
+      goal_context_(MakeGoalContext(config_, controller_config_, model_, ws_)),
+      goals_(model_, goal_context_, config_, TorsoFrame(controller_config_, model_), out_) {
   for (const std::string& w : model_.warnings()) spdlog::warn("{}: {}", config_.urdf_path, w);
   config::ValidateRobotDescription(description_config_, model_, config_.model_path);
   for (int s = 0; s < core::kNumSides; ++s) {
@@ -128,25 +147,7 @@ ServiceCore::ServiceCore(const ServiceConfig& config, Outbox& out)
     tcp_frame_[i] = controller_config_.tcp_frames[i].empty()
                         ? -1
                         : model_.FrameIndex(controller_config_.tcp_frames[i]);
-    goal_context_.tcp_frames[i] = controller_config_.tcp_frames[i];
-    goal_context_.tcp_names[i] =
-        controller_config_.tcp_frames[i].empty() ? "" : (s == 0 ? "right" : "left");
   }
-  torso_frame_ = controller_config_.torso_frame.empty()
-                     ? -1
-                     : model_.FrameIndex(controller_config_.torso_frame);
-  const auto reach = config_.goals.reach_frame.empty()
-                         ? std::optional<int>(0)
-                         : model_.FindFrame(config_.goals.reach_frame);
-  if (!reach) {
-    throw ServiceConfigError(config_.source + ": goals.reach_frame = " + config_.goals.reach_frame +
-                             ": not a frame of " + config_.urdf_path);
-  }
-  goal_context_.model = &model_;
-  goal_context_.X_WF = &ws_.X_WF;
-  goal_context_.reach_frame = *reach;
-  goal_context_.limits = config_.goals;
-  goal_context_.limits.reach_frame = model_.frame(*reach).name;  // the name errors quote
   for (const core::TaskInfo& task : core::TaskTable()) {
     for (const auto& spring : task.springs) {
       if (spring) gravity_compensation_zero_.push_back(*spring);
@@ -157,16 +158,8 @@ ServiceCore::ServiceCore(const ServiceConfig& config, Outbox& out)
       1, static_cast<std::uint64_t>(std::llround(1.0 / (period * config_.state_rate_hz))));
   diagnostics_every_ = std::max<std::uint64_t>(
       1, static_cast<std::uint64_t>(std::llround(1.0 / (period * config_.diagnostics_rate_hz))));
-  try {
-    if (!config_.gaze.joints[0].empty() || !config_.gaze.joints[1].empty()) {
-      gaze_ = GazeSolver(model_, config_.gaze);
-    }
-  } catch (const std::invalid_argument& e) {
-    throw ServiceConfigError(config_.source + ": " + e.what());
-  }
   mapping_ = JointMapping::FromModel(model_, controller_, controller_config_,
                                      description_config_.base_wheels.size());
-  posture_.q_from.reserve(static_cast<std::size_t>(model_.nv()));
   status_period_ = std::chrono::duration_cast<Clock::duration>(
       std::chrono::duration<double>(1.0 / config_.status_rate_hz));
   watchdog_ = std::chrono::duration_cast<Clock::duration>(
@@ -286,7 +279,7 @@ void ServiceCore::OnSensors(const rwbc::SensorState& sensors, Clock::time_point 
   actuator_msg_.header().stamp_ns(sensors.header().stamp_ns());
   out_.Actuator(actuator_msg_);
 
-  if (commanded) TrackGoals(state_.time);
+  if (commanded) goals_.Track(state_.time, World());
   if (sensors.step() % state_every_ == 0) PublishState(sensors);
   if (commanded && sensors.step() % diagnostics_every_ == 0) PublishDiagnostics(sensors.step());
 }
@@ -360,7 +353,7 @@ void ServiceCore::LinkBack(const rwbc::SensorState& sensors, Clock::time_point n
 
 bool ServiceCore::StepController() {
   const double t = state_.time;
-  UpdatePostureReferences(t);
+  goals_.UpdateReferences(t, World());
   const double cpu0 = ThreadCpuSeconds();
   const core::Status status = controller_.Step(model_, state_, refs_, params_, ws_, command_);
   compute_time_s_ = ThreadCpuSeconds() - cpu0;
@@ -429,7 +422,7 @@ void ServiceCore::EnterFault(FaultKind kind, const std::string& reason) {
   spdlog::error("FAULT: {}", reason);
   fault_kind_ = kind;
   fault_reason_ = reason;
-  AbortGoals("service FAULT: " + reason);
+  goals_.AbortAll("service FAULT: " + reason);
   SetMode(rwbc::SERVICE_MODE_FAULT, reason);
 }
 
@@ -502,22 +495,22 @@ bool ServiceCore::ApplyRule(const LifecycleRule& rule, const rwbc::ServiceComman
       if (!Latch()) return failed();
       break;
     case LifecycleEffect::kDeactivate:
-      AbortGoals("service deactivated");
+      goals_.AbortAll("service deactivated");
       break;
     case LifecycleEffect::kGravityFromRest:
-      AbortGoals("mode changed to GRAVITY_COMPENSATION");
+      goals_.AbortAll("mode changed to GRAVITY_COMPENSATION");
       params_ = core::RampedParameters(Effective(rwbc::SERVICE_MODE_ACTIVE));
       if (!Latch()) return failed();
       mode_ = rule.next;
       RequestEffective(config_.mode_ramp_s);
       break;
     case LifecycleEffect::kGravity:
-      AbortGoals("mode changed to GRAVITY_COMPENSATION");
+      goals_.AbortAll("mode changed to GRAVITY_COMPENSATION");
       mode_ = rule.next;
       RequestEffective(config_.mode_ramp_s);
       break;
     case LifecycleEffect::kHold:
-      AbortGoals("HOLD: desired poses re-latched");
+      goals_.AbortAll("HOLD: desired poses re-latched");
       if (!Latch()) return failed();
       break;
     case LifecycleEffect::kSwitchTask: {
@@ -570,316 +563,10 @@ std::string ServiceCore::SwitchTask(const rwbc::ServiceCommand& c, bool& accepte
 
 // ----------------------------------------------------------------------------------- goals
 
-void ServiceCore::SendGoalStatus(const GoalRef& goal, rwbc::GoalKind kind, rwbc::GoalState state,
-                                 const std::string& reason, double progress, double position_error,
-                                 double orientation_error, std::uint64_t preempted_by) {
-  rwbc::GoalStatus s;
-  s.header().seq(seq_goal_status_++);
-  s.header().stamp_ns(RealtimeNs());
-  s.goal_id(goal.id);
-  s.kind(kind);
-  s.status(state);
-  s.reason(Truncate(reason, static_cast<std::size_t>(rwbc::MAX_MESSAGE_LENGTH)));
-  s.progress(progress);
-  s.position_error_m(position_error);
-  s.orientation_error_rad(orientation_error);
-  s.preempted_by(preempted_by);
-  out_.GoalStatus(s);
-  // goal_id 0 is rejected and never runs: nothing to remember.
-  if (goal.id != 0) {
-    RecentRequests<rwbc::GoalStatus, kRememberedGoals>& seen = Seen(kind);
-    if (rwbc::GoalStatus* last = seen.Find(goal.id, goal.key)) {
-      *last = s;
-    } else {
-      seen.Remember(goal.id, goal.key, s);
-    }
-  }
-}
-
-bool ServiceCore::AnswerRepeatedGoal(const GoalRef& goal, rwbc::GoalKind kind) {
-  if (goal.id == 0) return false;
-  rwbc::GoalStatus* last = Seen(kind).Find(goal.id, goal.key);
-  if (last == nullptr) return false;
-  // Not executed again: a repeat would preempt the goal by itself and restart its trajectory.
-  // A goal still running is answered ACTIVE with its progress and errors now, any other with
-  // the last status it was given (ACCEPTED is always followed by ACTIVE).
-  rwbc::GoalStatus& s = *last;
-  const double t = state_.time;
-  const core::Diagnostics& d = command_.diagnostics;
-  bool running = false;
-  if (kind == rwbc::GOAL_KIND_TCP) {
-    for (std::size_t side = 0; side < tcp_goal_.size(); ++side) {
-      const TcpGoalSlot& slot = tcp_goal_[side];
-      if (!slot.active || slot.goal.id != goal.id || slot.goal.key != goal.key) continue;
-      running = true;
-      const double span = slot.t_end - slot.t0;
-      s.progress(span > 0.0 ? std::clamp((t - slot.t0) / span, 0.0, 1.0) : 1.0);
-      s.position_error_m(d.tcp_position_error[side]);
-      s.orientation_error_rad(d.tcp_rotation_error[side]);
-    }
-  } else if (posture_.active && posture_.goal.id == goal.id && posture_.goal.key == goal.key) {
-    running = true;
-    s.progress(posture_.duration > 0.0 ? std::clamp((t - posture_.t0) / posture_.duration, 0.0, 1.0)
-                                       : 1.0);
-  }
-  if (running) {
-    s.status(rwbc::GOAL_STATE_ACTIVE);
-    s.reason("");
-    s.preempted_by(0);
-  }
-  s.header().seq(seq_goal_status_++);
-  s.header().stamp_ns(RealtimeNs());
-  out_.GoalStatus(s);
-  spdlog::info(
-      "{} goal {} repeated (same id, stamp and content): not run again, answered {} "
-      "(progress {:.2f})",
-      kind == rwbc::GOAL_KIND_TCP ? "TCP" : "posture", goal.id, GoalStateName(s.status()),
-      s.progress());
-  return true;
-}
-
-void ServiceCore::OnTcpGoal(const rwbc::TcpGoal& goal) {
-  const GoalRef ref{goal.goal_id(), RepeatKey(goal)};
-  if (AnswerRepeatedGoal(ref, rwbc::GOAL_KIND_TCP)) return;
-  if (mode_ != rwbc::SERVICE_MODE_ACTIVE) {
-    SendGoalStatus(
-        ref, rwbc::GOAL_KIND_TCP, rwbc::GOAL_STATE_REJECTED,
-        std::string("mode: the service is ") + ModeName(mode_) + ", TCP goals need ACTIVE");
-    return;
-  }
-  TcpTarget target;
-  if (const auto why = ToTcpTarget(goal, goal_context_, target)) {
-    spdlog::warn("TCP goal {} rejected: {}", goal.goal_id(), *why);
-    SendGoalStatus(ref, rwbc::GOAL_KIND_TCP, rwbc::GOAL_STATE_REJECTED, *why);
-    return;
-  }
-  const auto side = static_cast<std::size_t>(target.side);
-  const double t = state_.time;
-  TcpGoalSlot& slot = tcp_goal_[side];
-  if (slot.active) {
-    SendGoalStatus(slot.goal, rwbc::GOAL_KIND_TCP, rwbc::GOAL_STATE_PREEMPTED,
-                   "preempted by goal " + std::to_string(goal.goal_id()), 0.0, 0.0, 0.0,
-                   goal.goal_id());
-  }
-  // Start from the desired pose and twist in force now: neither the set-point nor its velocity
-  // jumps when a moving goal is preempted.
-  const core::PoseSample now = refs_.tcp[side].Sample(t);
-  if (target.streamed) {
-    refs_.tcp[side].SetPoint(target.X_W);
-  } else {
-    refs_.tcp[side].Start(now.pose, target.X_W, t, target.duration_s, target.law, now.twist_W);
-  }
-  slot = {true, ref, t, t + target.duration_s};
-  SendGoalStatus(ref, rwbc::GOAL_KIND_TCP, rwbc::GOAL_STATE_ACCEPTED, "");
-  SendGoalStatus(ref, rwbc::GOAL_KIND_TCP, rwbc::GOAL_STATE_ACTIVE, "");
-  spdlog::info("TCP goal {} for {} accepted: {:.3f} s", goal.goal_id(),
-               goal_context_.tcp_names[side], target.duration_s);
-}
+void ServiceCore::OnTcpGoal(const rwbc::TcpGoal& goal) { goals_.OnTcpGoal(goal, mode_, World()); }
 
 void ServiceCore::OnPostureGoal(const rwbc::PostureGoal& goal) {
-  const GoalRef ref{goal.goal_id(), RepeatKey(goal)};
-  if (AnswerRepeatedGoal(ref, rwbc::GOAL_KIND_POSTURE)) return;
-  if (mode_ != rwbc::SERVICE_MODE_ACTIVE) {
-    SendGoalStatus(
-        ref, rwbc::GOAL_KIND_POSTURE, rwbc::GOAL_STATE_REJECTED,
-        std::string("mode: the service is ") + ModeName(mode_) + ", posture goals need ACTIVE");
-    return;
-  }
-  PostureTarget target;
-  PostureReach reach;
-  reach.reach_origin_W =
-      ws_.X_WF[static_cast<std::size_t>(goal_context_.reach_frame)].translation();
-  const auto& base = mapping_.base_coordinates;
-  if (base[0] >= 0 && base[1] >= 0) reach.base_xy_W = {state_.q(base[0]), state_.q(base[1])};
-  if (const auto why =
-          ToPostureTarget(goal, model_, base, torso_frame_ >= 0, config_.goals, target,
-                          gaze_.configured() ? &gaze_.coordinates() : nullptr, &reach)) {
-    spdlog::warn("posture goal {} rejected: {}", goal.goal_id(), *why);
-    SendGoalStatus(ref, rwbc::GOAL_KIND_POSTURE, rwbc::GOAL_STATE_REJECTED, *why);
-    return;
-  }
-  const double t = state_.time;
-  if (posture_.active) {
-    SendGoalStatus(posture_.goal, rwbc::GOAL_KIND_POSTURE, rwbc::GOAL_STATE_PREEMPTED,
-                   "preempted by goal " + std::to_string(goal.goal_id()), 0.0, 0.0, 0.0,
-                   goal.goal_id());
-  }
-  posture_.active = true;
-  posture_.goal = ref;
-  posture_.t0 = t;
-  posture_.duration = target.duration_s;
-  posture_.law = target.law;
-  posture_.base_from = refs_.base_pose_W;
-  posture_.q_from.clear();
-  for (int k : target.coordinates) posture_.q_from.push_back(refs_.q_posture(k));
-  std::string accepted_reason;
-  if (target.use_gaze) {
-    const auto& c = gaze_.coordinates();
-    posture_.gaze_from = {refs_.q_posture(c[0]), refs_.q_posture(c[1])};
-    // ws_ holds the kinematics of the last step: the head's base as it is now.
-    posture_.gaze = gaze_.Solve(ws_, target.gaze_W, posture_.gaze_from);
-    const GazeSolution& g = posture_.gaze;
-    spdlog::info(
-        "posture goal {}: gaze point ({:.3f}, {:.3f}, {:.3f}) -> pan {:.3f}, tilt {:.3f} rad "
-        "(now {:.3f}, {:.3f}; pointing error left {:.4f} rad)",
-        goal.goal_id(), target.gaze_W.x(), target.gaze_W.y(), target.gaze_W.z(), g.q[0], g.q[1],
-        state_.q(c[0]), state_.q(c[1]), g.error_rad);
-    if (g.error_rad > config_.gaze.tolerance_rad) {
-      char text[240];
-      std::snprintf(text, sizeof text,
-                    "gaze_point_m outside the neck's range: pan %.3f, tilt %.3f rad%s%s%s%s, "
-                    "pointing error %.3f rad left (tolerance %.3f)",
-                    g.q[0], g.q[1], g.clamped[0] || g.clamped[1] ? ", at the limit of " : "",
-                    g.clamped[0] ? config_.gaze.joints[0].c_str() : "",
-                    g.clamped[0] && g.clamped[1] ? " and " : "",
-                    g.clamped[1] ? config_.gaze.joints[1].c_str() : "", g.error_rad,
-                    config_.gaze.tolerance_rad);
-      accepted_reason = text;
-      spdlog::warn("posture goal {}: {}", goal.goal_id(), accepted_reason);
-    }
-  }
-  if (target.use_torso) {
-    const core::PoseSample now = refs_.torso.Sample(t);
-    if (target.streamed) {
-      refs_.torso.SetPoint(target.torso_W);
-    } else {
-      refs_.torso.Start(now.pose, target.torso_W, t, target.duration_s, target.law, now.twist_W);
-    }
-  }
-  posture_.target = std::move(target);
-  SendGoalStatus(ref, rwbc::GOAL_KIND_POSTURE, rwbc::GOAL_STATE_ACCEPTED, accepted_reason);
-  SendGoalStatus(ref, rwbc::GOAL_KIND_POSTURE, rwbc::GOAL_STATE_ACTIVE, "");
-}
-
-void ServiceCore::UpdatePostureReferences(double t) {
-  if (!posture_.active) return;
-  const double tau = posture_.duration > 0.0 ? (t - posture_.t0) / posture_.duration : 1.0;
-  const double s = core::EvaluateTimeLaw(posture_.law, tau).s;
-  const PostureTarget& target = posture_.target;
-  for (std::size_t i = 0; i < target.coordinates.size(); ++i) {
-    refs_.q_posture(target.coordinates[i]) =
-        posture_.q_from[i] + s * (target.positions[i] - posture_.q_from[i]);
-  }
-  if (target.use_gaze) {
-    // Re-aimed every step from the head's current base (torso and base move): a fixation of
-    // a world point. ws_ holds the previous step's kinematics; allocation-free.
-    posture_.gaze = gaze_.Solve(ws_, target.gaze_W, posture_.gaze.q);
-    const auto& c = gaze_.coordinates();
-    for (std::size_t i = 0; i < 2; ++i) {
-      refs_.q_posture(c[i]) =
-          posture_.gaze_from[i] + s * (posture_.gaze.q[i] - posture_.gaze_from[i]);
-    }
-  }
-  if (target.use_base) {
-    Eigen::Vector3d delta = target.base_W - posture_.base_from;
-    delta.z() = Wrap(delta.z());
-    refs_.base_pose_W = posture_.base_from + s * delta;
-  }
-}
-
-void ServiceCore::TrackGoals(double t) {
-  TrackTcpGoals(t);
-  if (posture_.active && t >= posture_.t0 + posture_.duration) TrackPostureGoal(t);
-}
-
-void ServiceCore::TrackTcpGoals(double t) {
-  const core::Diagnostics& d = command_.diagnostics;
-  const GoalLimits& limits = config_.goals;
-  for (int s = 0; s < core::kNumSides; ++s) {
-    TcpGoalSlot& slot = tcp_goal_[static_cast<std::size_t>(s)];
-    if (!slot.active || t < slot.t_end) continue;
-    const double pe = d.tcp_position_error[static_cast<std::size_t>(s)];
-    const double oe = d.tcp_rotation_error[static_cast<std::size_t>(s)];
-    if (pe <= limits.position_tolerance_m && oe <= limits.orientation_tolerance_rad) {
-      slot.active = false;
-      SendGoalStatus(slot.goal, rwbc::GOAL_KIND_TCP, rwbc::GOAL_STATE_SUCCEEDED, "", 1.0, pe, oe);
-    } else if (t > slot.t_end + limits.settle_timeout_s) {
-      slot.active = false;
-      char text[200];
-      std::snprintf(text, sizeof text,
-                    "not within tolerance %.3f s after the trajectory ended: position error "
-                    "%.4f m (tolerance %.4f), orientation error %.4f rad (tolerance %.4f)",
-                    limits.settle_timeout_s, pe, limits.position_tolerance_m, oe,
-                    limits.orientation_tolerance_rad);
-      SendGoalStatus(slot.goal, rwbc::GOAL_KIND_TCP, rwbc::GOAL_STATE_ABORTED, text, 1.0, pe, oe);
-    }
-  }
-}
-
-void ServiceCore::TrackPostureGoal(double t) {
-  const GoalLimits& limits = config_.goals;
-  const PostureTarget& target = posture_.target;
-  double joint_error = 0.0;
-  int worst = -1;  // the coordinate with the largest error (a name is looked up only to abort)
-  for (std::size_t i = 0; i < target.coordinates.size(); ++i) {
-    const double e = std::abs(state_.q(target.coordinates[i]) - target.positions[i]);
-    if (worst < 0 || e > joint_error) {
-      joint_error = e;
-      worst = target.coordinates[i];
-    }
-  }
-  double torso_error = 0.0;
-  double torso_angle = 0.0;
-  if (target.use_torso && torso_frame_ >= 0) {
-    const auto& X = ws_.X_WF[static_cast<std::size_t>(torso_frame_)];
-    torso_error = (X.translation() - target.torso_W.p_W).norm();
-    torso_angle = Eigen::Quaterniond(X.linear()).angularDistance(target.torso_W.q_WF);
-  }
-  double base_error = 0.0;
-  double base_angle = 0.0;
-  if (target.use_base) {
-    const auto& b = mapping_.base_coordinates;
-    base_error = std::hypot(state_.q(b[0]) - target.base_W.x(), state_.q(b[1]) - target.base_W.y());
-    if (b[2] >= 0) base_angle = std::abs(Wrap(state_.q(b[2]) - target.base_W.z()));
-  }
-  double gaze_error = 0.0;
-  if (target.use_gaze) {
-    const auto& c = gaze_.coordinates();
-    gaze_error = gaze_.PointingError(ws_, target.gaze_W, {state_.q(c[0]), state_.q(c[1])});
-  }
-  const bool ok =
-      joint_error <= limits.joint_tolerance_rad && torso_error <= limits.position_tolerance_m &&
-      torso_angle <= limits.orientation_tolerance_rad &&
-      base_error <= limits.position_tolerance_m && base_angle <= limits.orientation_tolerance_rad &&
-      gaze_error <= config_.gaze.tolerance_rad;
-  // GoalStatus: position_error_m the torso's and the base's, orientation_error_rad the largest
-  // angle (joints, torso, base heading, gaze).
-  const double position_error = std::max(torso_error, base_error);
-  const double angle_error = std::max({joint_error, torso_angle, base_angle, gaze_error});
-  if (ok) {
-    posture_.active = false;
-    SendGoalStatus(posture_.goal, rwbc::GOAL_KIND_POSTURE, rwbc::GOAL_STATE_SUCCEEDED, "", 1.0,
-                   position_error, angle_error);
-  } else if (t > posture_.t0 + posture_.duration + limits.settle_timeout_s) {
-    posture_.active = false;
-    char text[400];
-    std::snprintf(
-        text, sizeof text,
-        "not within tolerance %.1f s after the trajectory ended:%s%s%s joint error %.4f "
-        "(tolerance %.4f), torso %.4f m / %.4f rad, base %.4f m / %.4f rad (tolerances "
-        "%.4f m, %.4f rad), gaze pointing error %.4f rad (tolerance %.4f)%s",
-        limits.settle_timeout_s, worst >= 0 ? " worst joint " : "",
-        worst >= 0 ? model_.coordinate_names()[static_cast<std::size_t>(worst)].c_str() : "",
-        worst >= 0 ? "," : "", joint_error, limits.joint_tolerance_rad, torso_error, torso_angle,
-        base_error, base_angle, limits.position_tolerance_m, limits.orientation_tolerance_rad,
-        gaze_error, config_.gaze.tolerance_rad,
-        posture_.gaze.clamped[0] || posture_.gaze.clamped[1] ? ", neck at a limit" : "");
-    SendGoalStatus(posture_.goal, rwbc::GOAL_KIND_POSTURE, rwbc::GOAL_STATE_ABORTED, text, 1.0,
-                   position_error, angle_error);
-  }
-}
-
-void ServiceCore::AbortGoals(const std::string& reason) {
-  for (TcpGoalSlot& slot : tcp_goal_) {
-    if (slot.active) {
-      slot.active = false;
-      SendGoalStatus(slot.goal, rwbc::GOAL_KIND_TCP, rwbc::GOAL_STATE_ABORTED, reason);
-    }
-  }
-  if (posture_.active) {
-    posture_.active = false;
-    SendGoalStatus(posture_.goal, rwbc::GOAL_KIND_POSTURE, rwbc::GOAL_STATE_ABORTED, reason);
-  }
+  goals_.OnPostureGoal(goal, mode_, World());
 }
 
 // ----------------------------------------------------------------------------------- gains
@@ -984,7 +671,7 @@ void ServiceCore::PublishDescription() {
   for (const std::string& n : mapping_.plant_names) d.joint_names().push_back(n);
   d.joint_modes(mapping_.plant_modes);
   for (const auto& w : description_config_.base_wheels) d.wheel_module_names().push_back(w.name);
-  for (const std::string& n : goal_context_.tcp_names) {
+  for (const std::string& n : goals_.context().tcp_names) {
     if (!n.empty()) d.tcp_names().push_back(n);
   }
   for (int t = 0; t < core::kNumTasks; ++t) {
@@ -1015,7 +702,7 @@ void ServiceCore::PublishState(const rwbc::SensorState& sensors) {
     const auto i = static_cast<std::size_t>(s);
     if (tcp_frame_[i] < 0) continue;
     rwbc::TcpState tcp;
-    tcp.name(goal_context_.tcp_names[i]);
+    tcp.name(goals_.context().tcp_names[i]);
     if (!commanding) ForwardKinematics(model_, ws_, state_.q);
     const Eigen::Isometry3d& X = ws_.X_WF[static_cast<std::size_t>(tcp_frame_[i])];
     core::Pose actual;
@@ -1033,7 +720,7 @@ void ServiceCore::PublishState(const rwbc::SensorState& sensors) {
     tcp.orientation_error_rad().x(w.x());
     tcp.orientation_error_rad().y(w.y());
     tcp.orientation_error_rad().z(w.z());
-    tcp.goal_id(tcp_goal_[i].active ? tcp_goal_[i].goal.id : 0);
+    tcp.goal_id(goals_.tcp_goal_id(i));
     m.tcps().push_back(tcp);
   }
   out_.State(m);

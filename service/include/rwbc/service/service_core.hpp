@@ -26,25 +26,12 @@
 #include "rwbc/service/config.hpp"
 #include "rwbc/service/convert.hpp"
 #include "rwbc/service/gaze.hpp"
+#include "rwbc/service/goal_tracker.hpp"
 #include "rwbc/service/lifecycle.hpp"
+#include "rwbc/service/outbox.hpp"
 #include "rwbc/service/repeats.hpp"
 
 namespace rwbc::service {
-
-/// Where the core's messages go. The DDS shell writes each to its topic; a test records them.
-/// Called on the thread that calls the core; a message is valid only during the call.
-class Outbox {
- public:
-  virtual ~Outbox() = default;
-  virtual void Actuator(const rwbc::ActuatorCommand& m) = 0;
-  virtual void State(const rwbc::RobotState& m) = 0;
-  virtual void Diagnostics(const rwbc::Diagnostics& m) = 0;
-  virtual void GoalStatus(const rwbc::GoalStatus& m) = 0;
-  /// Non-const: the shell adds what only it knows (undecodable samples).
-  virtual void Status(rwbc::ServiceStatus& m) = 0;
-  virtual void GainStatus(const rwbc::GainStatus& m) = 0;
-  virtual void Description(const rwbc::RobotDescription& m) = 0;
-};
 
 /// Obstacle sources, merged into the controller's obstacles.
 enum class ObstacleSource : std::uint8_t {
@@ -97,12 +84,8 @@ class ServiceCore {
   static constexpr std::size_t kStatWindow = 1024;
   static constexpr std::size_t kObstacleSources = 2;
   static constexpr std::size_t kGainAnswers = 16;
-  /// Goals (per kind) and commands remembered with their answers, so that a client's repeat of
-  /// an unanswered request (see repeats.hpp) is answered instead of executed again. Sized for
-  /// the clients' re-send window (a few seconds) at any sane request rate; a streamed set-point
-  /// stream of a hundred goals per second forgets its oldest goals within a second, which only
-  /// means such an old goal, repeated, would be run again.
-  static constexpr std::size_t kRememberedGoals = 32;
+  /// Commands remembered with their first answer, so that a client's repeat of an unanswered
+  /// command (see repeats.hpp) is answered instead of executed again.
   static constexpr std::size_t kCommandAnswers = 16;
   /// Passivity observer: a step longer than this (a gap) is not integrated.
   static constexpr double kMaxObserverStep = 0.05;  // s
@@ -120,30 +103,6 @@ class ServiceCore {
     bool accepted{false};
     std::string reason;
   };
-  /// A goal as the service knows it in its status memory: id and repeat key.
-  struct GoalRef {
-    std::uint64_t id{0};
-    std::uint64_t key{0};  ///< RepeatKey of the goal sample
-  };
-  struct TcpGoalSlot {
-    bool active{false};
-    GoalRef goal;
-    double t0{0.0};
-    double t_end{0.0};
-  };
-  struct PostureGoalSlot {
-    bool active{false};
-    GoalRef goal;
-    double t0{0.0};
-    double duration{0.0};
-    core::TimeLaw law{core::TimeLaw::kCubic};
-    PostureTarget target;
-    Eigen::Vector3d base_from{Eigen::Vector3d::Zero()};
-    std::vector<double> q_from;
-    std::array<double, 2> gaze_from{0.0, 0.0};  ///< pan / tilt references when the goal started
-    GazeSolution gaze;                          ///< newest solution for the gaze point
-  };
-
   core::Controller Configure() { return core::Controller::Configure(model_, controller_config_); }
 
   // Lifecycle.
@@ -168,22 +127,13 @@ class ServiceCore {
   /// The controller step and its loop statistics. \return true if it commanded.
   bool StepController();
 
-  // Goals and gains.
+  // Gains.
   void AnswerGains(std::uint64_t request_id, std::uint64_t key, bool accepted,
                    const std::string& reason);
-  void UpdatePostureReferences(double t);
-  void TrackGoals(double t);
-  void TrackTcpGoals(double t);
-  void TrackPostureGoal(double t);
-  void AbortGoals(const std::string& reason);
-  /// Writes a goal status and remembers it as the goal's current status (for repeats).
-  void SendGoalStatus(const GoalRef& goal, rwbc::GoalKind kind, rwbc::GoalState state,
-                      const std::string& reason, double progress = 0.0, double position_error = 0.0,
-                      double orientation_error = 0.0, std::uint64_t preempted_by = 0);
-  /// If \p goal was received before, writes its current status again. \return true if so.
-  bool AnswerRepeatedGoal(const GoalRef& goal, rwbc::GoalKind kind);
-  RecentRequests<rwbc::GoalStatus, kRememberedGoals>& Seen(rwbc::GoalKind kind) {
-    return kind == rwbc::GOAL_KIND_TCP ? tcp_goals_seen_ : posture_goals_seen_;
+
+  /// The robot as the goal tracker sees it now.
+  GoalWorld World() {
+    return {state_, ws_, command_.diagnostics, mapping_.base_coordinates, refs_};
   }
 
   // Outputs.
@@ -212,8 +162,8 @@ class ServiceCore {
   bool plant_mapping_{false};  // mapping_ comes from the plant's own description
 
   std::array<int, core::kNumSides> tcp_frame_{-1, -1};
-  int torso_frame_{-1};
   TcpGoalContext goal_context_;
+  GoalTracker goals_;
   std::vector<core::ParamId> gravity_compensation_zero_;
   std::array<bool, core::kNumTasks> task_disabled_{};
   /// The gain status in force, re-written about once a second: Fast DDS (2.x) does not always
@@ -261,11 +211,6 @@ class ServiceCore {
   std::uint64_t state_every_{10};
   std::uint64_t diagnostics_every_{100};
 
-  // Goals.
-  std::array<TcpGoalSlot, core::kNumSides> tcp_goal_{};
-  PostureGoalSlot posture_;
-  GazeSolver gaze_;
-
   // Obstacles: the newest valid set per source, merged into refs_.obstacles.
   std::array<ObstacleSet, kObstacleSources> obstacle_sets_{};
   std::array<std::uint64_t, kObstacleSources> obstacle_rejected_{};
@@ -274,9 +219,6 @@ class ServiceCore {
 
   std::array<GainAnswer, kGainAnswers> gain_answers_{};
   std::size_t gain_answer_next_{0};
-  // Recent goals with their current status, and recent commands with their first answer.
-  RecentRequests<rwbc::GoalStatus, kRememberedGoals> tcp_goals_seen_;
-  RecentRequests<rwbc::GoalStatus, kRememberedGoals> posture_goals_seen_;
   RecentRequests<CommandAnswer, kCommandAnswers> command_answers_;
 
   // Message buffers (reused: no allocation per step once sized).
@@ -286,7 +228,6 @@ class ServiceCore {
   std::uint64_t seq_actuator_{0};
   std::uint64_t seq_state_{0};
   std::uint64_t seq_diagnostics_{0};
-  std::uint64_t seq_goal_status_{0};
   std::uint64_t seq_status_{0};
   std::uint64_t seq_gains_{0};
 };

@@ -1,0 +1,374 @@
+#include "rwbc/service/goal_tracker.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <stdexcept>
+#include <string>
+#include <utility>
+
+#include "messages.hpp"
+#include "rwbc/core/algorithms.hpp"
+#include "rwbc/dds/enum_names.hpp"
+
+namespace rwbc::service {
+namespace {
+
+using dds::GoalStateName;
+using dds::ModeName;
+using internal::RealtimeNs;
+using internal::Truncate;
+
+double Wrap(double angle) { return std::remainder(angle, 2.0 * M_PI); }
+
+GazeSolver MakeGaze(const core::Model& model, const ServiceConfig& config) {
+  if (config.gaze.joints[0].empty() && config.gaze.joints[1].empty()) return GazeSolver();
+  try {
+    return GazeSolver(model, config.gaze);
+  } catch (const std::invalid_argument& e) {
+    throw ServiceConfigError(config.source + ": " + e.what());
+  }
+}
+
+}  // namespace
+
+GoalTracker::GoalTracker(const core::Model& model, const TcpGoalContext& context,
+                         const ServiceConfig& config, int torso_frame, Outbox& out)
+    : model_(model),
+      context_(context),
+      limits_(context.limits),
+      gaze_tolerance_rad_(config.gaze.tolerance_rad),
+      torso_frame_(torso_frame),
+      out_(out),
+      gaze_(MakeGaze(model, config)) {
+  posture_.q_from.reserve(static_cast<std::size_t>(model_.nv()));
+}
+
+void GoalTracker::SendStatus(const GoalRef& goal, rwbc::GoalKind kind, rwbc::GoalState state,
+                             const std::string& reason, double progress, double position_error,
+                             double orientation_error, std::uint64_t preempted_by) {
+  rwbc::GoalStatus s;
+  s.header().seq(seq_++);
+  s.header().stamp_ns(RealtimeNs());
+  s.goal_id(goal.id);
+  s.kind(kind);
+  s.status(state);
+  s.reason(Truncate(reason, static_cast<std::size_t>(rwbc::MAX_MESSAGE_LENGTH)));
+  s.progress(progress);
+  s.position_error_m(position_error);
+  s.orientation_error_rad(orientation_error);
+  s.preempted_by(preempted_by);
+  out_.GoalStatus(s);
+  // goal_id 0 is rejected and never runs: nothing to remember.
+  if (goal.id != 0) {
+    Seen& seen = SeenOf(kind);
+    if (rwbc::GoalStatus* last = seen.Find(goal.id, goal.key)) {
+      *last = s;
+    } else {
+      seen.Remember(goal.id, goal.key, s);
+    }
+  }
+}
+
+bool GoalTracker::AnswerRepeat(const GoalRef& goal, rwbc::GoalKind kind, const GoalWorld& world) {
+  if (goal.id == 0) return false;
+  rwbc::GoalStatus* last = SeenOf(kind).Find(goal.id, goal.key);
+  if (last == nullptr) return false;
+  // Not executed again: a repeat would preempt the goal by itself and restart its trajectory.
+  // A goal still running is answered ACTIVE with its progress and errors now, any other with
+  // the last status it was given (ACCEPTED is always followed by ACTIVE).
+  rwbc::GoalStatus& s = *last;
+  const double t = world.state.time;
+  const core::Diagnostics& d = world.diagnostics;
+  bool running = false;
+  if (kind == rwbc::GOAL_KIND_TCP) {
+    for (std::size_t side = 0; side < tcp_.size(); ++side) {
+      const TcpGoalSlot& slot = tcp_[side];
+      if (!slot.active || slot.goal.id != goal.id || slot.goal.key != goal.key) continue;
+      running = true;
+      const double span = slot.t_end - slot.t0;
+      s.progress(span > 0.0 ? std::clamp((t - slot.t0) / span, 0.0, 1.0) : 1.0);
+      s.position_error_m(d.tcp_position_error[side]);
+      s.orientation_error_rad(d.tcp_rotation_error[side]);
+    }
+  } else if (posture_.active && posture_.goal.id == goal.id && posture_.goal.key == goal.key) {
+    running = true;
+    s.progress(posture_.duration > 0.0 ? std::clamp((t - posture_.t0) / posture_.duration, 0.0, 1.0)
+                                       : 1.0);
+  }
+  if (running) {
+    s.status(rwbc::GOAL_STATE_ACTIVE);
+    s.reason("");
+    s.preempted_by(0);
+  }
+  s.header().seq(seq_++);
+  s.header().stamp_ns(RealtimeNs());
+  out_.GoalStatus(s);
+  spdlog::info(
+      "{} goal {} repeated (same id, stamp and content): not run again, answered {} "
+      "(progress {:.2f})",
+      kind == rwbc::GOAL_KIND_TCP ? "TCP" : "posture", goal.id, GoalStateName(s.status()),
+      s.progress());
+  return true;
+}
+
+void GoalTracker::OnTcpGoal(const rwbc::TcpGoal& goal, rwbc::ServiceMode mode,
+                            const GoalWorld& world) {
+  const GoalRef ref{goal.goal_id(), RepeatKey(goal)};
+  if (AnswerRepeat(ref, rwbc::GOAL_KIND_TCP, world)) return;
+  if (mode != rwbc::SERVICE_MODE_ACTIVE) {
+    SendStatus(ref, rwbc::GOAL_KIND_TCP, rwbc::GOAL_STATE_REJECTED,
+               std::string("mode: the service is ") + ModeName(mode) + ", TCP goals need ACTIVE");
+    return;
+  }
+  TcpTarget target;
+  if (const auto why = ToTcpTarget(goal, context_, target)) {
+    spdlog::warn("TCP goal {} rejected: {}", goal.goal_id(), *why);
+    SendStatus(ref, rwbc::GOAL_KIND_TCP, rwbc::GOAL_STATE_REJECTED, *why);
+    return;
+  }
+  const auto side = static_cast<std::size_t>(target.side);
+  const double t = world.state.time;
+  TcpGoalSlot& slot = tcp_[side];
+  if (slot.active) {
+    SendStatus(slot.goal, rwbc::GOAL_KIND_TCP, rwbc::GOAL_STATE_PREEMPTED,
+               "preempted by goal " + std::to_string(goal.goal_id()), 0.0, 0.0, 0.0,
+               goal.goal_id());
+  }
+  // Start from the desired pose and twist in force now: neither the set-point nor its velocity
+  // jumps when a moving goal is preempted.
+  const core::PoseSample now = world.refs.tcp[side].Sample(t);
+  if (target.streamed) {
+    world.refs.tcp[side].SetPoint(target.X_W);
+  } else {
+    world.refs.tcp[side].Start(now.pose, target.X_W, t, target.duration_s, target.law, now.twist_W);
+  }
+  slot = {true, ref, t, t + target.duration_s};
+  SendStatus(ref, rwbc::GOAL_KIND_TCP, rwbc::GOAL_STATE_ACCEPTED, "");
+  SendStatus(ref, rwbc::GOAL_KIND_TCP, rwbc::GOAL_STATE_ACTIVE, "");
+  spdlog::info("TCP goal {} for {} accepted: {:.3f} s", goal.goal_id(), context_.tcp_names[side],
+               target.duration_s);
+}
+
+void GoalTracker::OnPostureGoal(const rwbc::PostureGoal& goal, rwbc::ServiceMode mode,
+                                const GoalWorld& world) {
+  const GoalRef ref{goal.goal_id(), RepeatKey(goal)};
+  if (AnswerRepeat(ref, rwbc::GOAL_KIND_POSTURE, world)) return;
+  if (mode != rwbc::SERVICE_MODE_ACTIVE) {
+    SendStatus(
+        ref, rwbc::GOAL_KIND_POSTURE, rwbc::GOAL_STATE_REJECTED,
+        std::string("mode: the service is ") + ModeName(mode) + ", posture goals need ACTIVE");
+    return;
+  }
+  PostureTarget target;
+  PostureReach reach;
+  reach.reach_origin_W =
+      world.ws.X_WF[static_cast<std::size_t>(context_.reach_frame)].translation();
+  const auto& base = world.base;
+  if (base[0] >= 0 && base[1] >= 0)
+    reach.base_xy_W = {world.state.q(base[0]), world.state.q(base[1])};
+  if (const auto why =
+          ToPostureTarget(goal, model_, base, torso_frame_ >= 0, limits_, target,
+                          gaze_.configured() ? &gaze_.coordinates() : nullptr, &reach)) {
+    spdlog::warn("posture goal {} rejected: {}", goal.goal_id(), *why);
+    SendStatus(ref, rwbc::GOAL_KIND_POSTURE, rwbc::GOAL_STATE_REJECTED, *why);
+    return;
+  }
+  StartPosture(ref, std::move(target), world);
+}
+
+void GoalTracker::StartPosture(const GoalRef& ref, PostureTarget target, const GoalWorld& world) {
+  const double t = world.state.time;
+  if (posture_.active) {
+    SendStatus(posture_.goal, rwbc::GOAL_KIND_POSTURE, rwbc::GOAL_STATE_PREEMPTED,
+               "preempted by goal " + std::to_string(ref.id), 0.0, 0.0, 0.0, ref.id);
+  }
+  posture_.active = true;
+  posture_.goal = ref;
+  posture_.t0 = t;
+  posture_.duration = target.duration_s;
+  posture_.law = target.law;
+  posture_.base_from = world.refs.base_pose_W;
+  posture_.q_from.clear();
+  for (int k : target.coordinates) posture_.q_from.push_back(world.refs.q_posture(k));
+  const std::string accepted_reason = AimGaze(ref.id, target, world);
+  if (target.use_torso) {
+    const core::PoseSample now = world.refs.torso.Sample(t);
+    if (target.streamed) {
+      world.refs.torso.SetPoint(target.torso_W);
+    } else {
+      world.refs.torso.Start(now.pose, target.torso_W, t, target.duration_s, target.law,
+                             now.twist_W);
+    }
+  }
+  posture_.target = std::move(target);
+  SendStatus(ref, rwbc::GOAL_KIND_POSTURE, rwbc::GOAL_STATE_ACCEPTED, accepted_reason);
+  SendStatus(ref, rwbc::GOAL_KIND_POSTURE, rwbc::GOAL_STATE_ACTIVE, "");
+}
+
+std::string GoalTracker::AimGaze(std::uint64_t goal_id, const PostureTarget& target,
+                                 const GoalWorld& world) {
+  if (!target.use_gaze) return "";
+  std::string warning;
+  const auto& c = gaze_.coordinates();
+  posture_.gaze_from = {world.refs.q_posture(c[0]), world.refs.q_posture(c[1])};
+  // world.ws holds the kinematics of the last step: the head's base as it is now.
+  posture_.gaze = gaze_.Solve(world.ws, target.gaze_W, posture_.gaze_from);
+  const GazeSolution& g = posture_.gaze;
+  spdlog::info(
+      "posture goal {}: gaze point ({:.3f}, {:.3f}, {:.3f}) -> pan {:.3f}, tilt {:.3f} rad "
+      "(now {:.3f}, {:.3f}; pointing error left {:.4f} rad)",
+      goal_id, target.gaze_W.x(), target.gaze_W.y(), target.gaze_W.z(), g.q[0], g.q[1],
+      world.state.q(c[0]), world.state.q(c[1]), g.error_rad);
+  if (g.error_rad > gaze_tolerance_rad_) {
+    char text[240];
+    std::snprintf(text, sizeof text,
+                  "gaze_point_m outside the neck's range: pan %.3f, tilt %.3f rad%s%s%s%s, "
+                  "pointing error %.3f rad left (tolerance %.3f)",
+                  g.q[0], g.q[1], g.clamped[0] || g.clamped[1] ? ", at the limit of " : "",
+                  g.clamped[0] ? gaze_.config().joints[0].c_str() : "",
+                  g.clamped[0] && g.clamped[1] ? " and " : "",
+                  g.clamped[1] ? gaze_.config().joints[1].c_str() : "", g.error_rad,
+                  gaze_tolerance_rad_);
+    warning = text;
+    spdlog::warn("posture goal {}: {}", goal_id, warning);
+  }
+  return warning;
+}
+
+void GoalTracker::UpdateReferences(double t, const GoalWorld& world) {
+  if (!posture_.active) return;
+  const double tau = posture_.duration > 0.0 ? (t - posture_.t0) / posture_.duration : 1.0;
+  const double s = core::EvaluateTimeLaw(posture_.law, tau).s;
+  const PostureTarget& target = posture_.target;
+  for (std::size_t i = 0; i < target.coordinates.size(); ++i) {
+    world.refs.q_posture(target.coordinates[i]) =
+        posture_.q_from[i] + s * (target.positions[i] - posture_.q_from[i]);
+  }
+  if (target.use_gaze) {
+    // Re-aimed every step from the head's current base (torso and base move): a fixation of
+    // a world point. world.ws holds the previous step's kinematics; allocation-free.
+    posture_.gaze = gaze_.Solve(world.ws, target.gaze_W, posture_.gaze.q);
+    const auto& c = gaze_.coordinates();
+    for (std::size_t i = 0; i < 2; ++i) {
+      world.refs.q_posture(c[i]) =
+          posture_.gaze_from[i] + s * (posture_.gaze.q[i] - posture_.gaze_from[i]);
+    }
+  }
+  if (target.use_base) {
+    Eigen::Vector3d delta = target.base_W - posture_.base_from;
+    delta.z() = Wrap(delta.z());
+    world.refs.base_pose_W = posture_.base_from + s * delta;
+  }
+}
+
+void GoalTracker::Track(double t, const GoalWorld& world) {
+  TrackTcpGoals(t, world);
+  if (posture_.active && t >= posture_.t0 + posture_.duration) TrackPostureGoal(t, world);
+}
+
+void GoalTracker::TrackTcpGoals(double t, const GoalWorld& world) {
+  const core::Diagnostics& d = world.diagnostics;
+  const GoalLimits& limits = limits_;
+  for (int s = 0; s < core::kNumSides; ++s) {
+    TcpGoalSlot& slot = tcp_[static_cast<std::size_t>(s)];
+    if (!slot.active || t < slot.t_end) continue;
+    const double pe = d.tcp_position_error[static_cast<std::size_t>(s)];
+    const double oe = d.tcp_rotation_error[static_cast<std::size_t>(s)];
+    if (pe <= limits.position_tolerance_m && oe <= limits.orientation_tolerance_rad) {
+      slot.active = false;
+      SendStatus(slot.goal, rwbc::GOAL_KIND_TCP, rwbc::GOAL_STATE_SUCCEEDED, "", 1.0, pe, oe);
+    } else if (t > slot.t_end + limits.settle_timeout_s) {
+      slot.active = false;
+      char text[200];
+      std::snprintf(text, sizeof text,
+                    "not within tolerance %.3f s after the trajectory ended: position error "
+                    "%.4f m (tolerance %.4f), orientation error %.4f rad (tolerance %.4f)",
+                    limits.settle_timeout_s, pe, limits.position_tolerance_m, oe,
+                    limits.orientation_tolerance_rad);
+      SendStatus(slot.goal, rwbc::GOAL_KIND_TCP, rwbc::GOAL_STATE_ABORTED, text, 1.0, pe, oe);
+    }
+  }
+}
+
+void GoalTracker::TrackPostureGoal(double t, const GoalWorld& world) {
+  const GoalLimits& limits = limits_;
+  const PostureTarget& target = posture_.target;
+  double joint_error = 0.0;
+  int worst = -1;  // the coordinate with the largest error (a name is looked up only to abort)
+  for (std::size_t i = 0; i < target.coordinates.size(); ++i) {
+    const double e = std::abs(world.state.q(target.coordinates[i]) - target.positions[i]);
+    if (worst < 0 || e > joint_error) {
+      joint_error = e;
+      worst = target.coordinates[i];
+    }
+  }
+  double torso_error = 0.0;
+  double torso_angle = 0.0;
+  if (target.use_torso && torso_frame_ >= 0) {
+    const auto& X = world.ws.X_WF[static_cast<std::size_t>(torso_frame_)];
+    torso_error = (X.translation() - target.torso_W.p_W).norm();
+    torso_angle = Eigen::Quaterniond(X.linear()).angularDistance(target.torso_W.q_WF);
+  }
+  double base_error = 0.0;
+  double base_angle = 0.0;
+  if (target.use_base) {
+    const auto& b = world.base;
+    base_error = std::hypot(world.state.q(b[0]) - target.base_W.x(),
+                            world.state.q(b[1]) - target.base_W.y());
+    if (b[2] >= 0) base_angle = std::abs(Wrap(world.state.q(b[2]) - target.base_W.z()));
+  }
+  double gaze_error = 0.0;
+  if (target.use_gaze) {
+    const auto& c = gaze_.coordinates();
+    gaze_error =
+        gaze_.PointingError(world.ws, target.gaze_W, {world.state.q(c[0]), world.state.q(c[1])});
+  }
+  const bool ok =
+      joint_error <= limits.joint_tolerance_rad && torso_error <= limits.position_tolerance_m &&
+      torso_angle <= limits.orientation_tolerance_rad &&
+      base_error <= limits.position_tolerance_m && base_angle <= limits.orientation_tolerance_rad &&
+      gaze_error <= gaze_tolerance_rad_;
+  // GoalStatus: position_error_m the torso's and the base's, orientation_error_rad the largest
+  // angle (joints, torso, base heading, gaze).
+  const double position_error = std::max(torso_error, base_error);
+  const double angle_error = std::max({joint_error, torso_angle, base_angle, gaze_error});
+  if (ok) {
+    posture_.active = false;
+    SendStatus(posture_.goal, rwbc::GOAL_KIND_POSTURE, rwbc::GOAL_STATE_SUCCEEDED, "", 1.0,
+               position_error, angle_error);
+  } else if (t > posture_.t0 + posture_.duration + limits.settle_timeout_s) {
+    posture_.active = false;
+    char text[400];
+    std::snprintf(
+        text, sizeof text,
+        "not within tolerance %.1f s after the trajectory ended:%s%s%s joint error %.4f "
+        "(tolerance %.4f), torso %.4f m / %.4f rad, base %.4f m / %.4f rad (tolerances "
+        "%.4f m, %.4f rad), gaze pointing error %.4f rad (tolerance %.4f)%s",
+        limits.settle_timeout_s, worst >= 0 ? " worst joint " : "",
+        worst >= 0 ? model_.coordinate_names()[static_cast<std::size_t>(worst)].c_str() : "",
+        worst >= 0 ? "," : "", joint_error, limits.joint_tolerance_rad, torso_error, torso_angle,
+        base_error, base_angle, limits.position_tolerance_m, limits.orientation_tolerance_rad,
+        gaze_error, gaze_tolerance_rad_,
+        posture_.gaze.clamped[0] || posture_.gaze.clamped[1] ? ", neck at a limit" : "");
+    SendStatus(posture_.goal, rwbc::GOAL_KIND_POSTURE, rwbc::GOAL_STATE_ABORTED, text, 1.0,
+               position_error, angle_error);
+  }
+}
+
+void GoalTracker::AbortAll(const std::string& reason) {
+  for (TcpGoalSlot& slot : tcp_) {
+    if (slot.active) {
+      slot.active = false;
+      SendStatus(slot.goal, rwbc::GOAL_KIND_TCP, rwbc::GOAL_STATE_ABORTED, reason);
+    }
+  }
+  if (posture_.active) {
+    posture_.active = false;
+    SendStatus(posture_.goal, rwbc::GOAL_KIND_POSTURE, rwbc::GOAL_STATE_ABORTED, reason);
+  }
+}
+
+}  // namespace rwbc::service
