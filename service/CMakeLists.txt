@@ -16,6 +16,7 @@ find_package(spdlog REQUIRED)
 add_library(rwbc_service STATIC
   src/config.cpp
   src/convert.cpp
+  src/gain_book.cpp
   src/gaze.cpp
   src/goal_tracker.cpp
   src/lifecycle.cpp

@@ -4,6 +4,7 @@
 
 #include <chrono>
 #include <cstdint>
+#include <cstdio>
 #include <string>
 
 namespace rwbc::service::internal {
@@ -19,6 +20,13 @@ inline std::uint64_t RealtimeNs() {
 inline std::string Truncate(std::string s, std::size_t n) {
   if (s.size() > n) s.resize(n);
   return s;
+}
+
+/// A duration for a message: "0.2 s", not std::to_string's "0.200000 s".
+inline std::string Seconds(double s) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%g s", s);
+  return text;
 }
 
 }  // namespace rwbc::service::internal

@@ -20,6 +20,7 @@ namespace {
 using dds::GoalStateName;
 using dds::ModeName;
 using internal::RealtimeNs;
+using internal::Seconds;
 using internal::Truncate;
 
 constexpr std::array<const char*, 2> kObstacleSourceName{"planner", "plant"};
@@ -84,13 +85,6 @@ void FillBase(const core::MobileBaseDiagnostics& base, std::size_t num_wheels,
   m.icr_singularity_distance(nearest);
 }
 
-/// A duration for a message: "0.2 s", not std::to_string's "0.200000 s".
-std::string Seconds(double s) {
-  char text[32];
-  std::snprintf(text, sizeof text, "%g s", s);
-  return text;
-}
-
 /// What TCP and posture goals are checked against: the TCP names and frames, the reach frame.
 TcpGoalContext MakeGoalContext(const ServiceConfig& config, const core::ControllerConfig& c,
                                const core::Model& model, const core::Workspace& ws) {
@@ -136,8 +130,8 @@ ServiceCore::ServiceCore(const ServiceConfig& config, Outbox& out)
       state_(controller_.MakeState()),
       refs_(controller_.MakeReferences()),
       command_(controller_.MakeCommand()),
-      user_params_(LoadControllerParameters(config.controller_path)),
-      params_(user_params_),
+      gains_(LoadControllerParameters(config.controller_path)),
+      params_(gains_.user()),
       goal_context_(MakeGoalContext(config_, controller_config_, model_, ws_)),
       goals_(model_, goal_context_, config_, TorsoFrame(controller_config_, model_), out_) {
   for (const std::string& w : model_.warnings()) spdlog::warn("{}: {}", config_.urdf_path, w);
@@ -148,12 +142,7 @@ ServiceCore::ServiceCore(const ServiceConfig& config, Outbox& out)
                         ? -1
                         : model_.FrameIndex(controller_config_.tcp_frames[i]);
   }
-  for (const core::TaskInfo& task : core::TaskTable()) {
-    for (const auto& spring : task.springs) {
-      if (spring) gravity_compensation_zero_.push_back(*spring);
-    }
-  }
-  const double period = user_params_[core::ParamId::kControlPeriod];
+  const double period = gains_.user()[core::ParamId::kControlPeriod];
   state_every_ = std::max<std::uint64_t>(
       1, static_cast<std::uint64_t>(std::llround(1.0 / (period * config_.state_rate_hz))));
   diagnostics_every_ = std::max<std::uint64_t>(
@@ -334,7 +323,7 @@ void ServiceCore::LinkBack(const rwbc::SensorState& sensors, Clock::time_point n
   // failed latch has gone to FAULT with its own reason (not a watchdog one, so the next sample
   // does not come here again): that FAULT stands, and this sample is answered with a brake like
   // any other in FAULT.
-  params_ = core::RampedParameters(Effective(rwbc::SERVICE_MODE_ACTIVE));
+  params_ = core::RampedParameters(gains_.Effective(rwbc::SERVICE_MODE_ACTIVE));
   if (!Latch()) return;
   fault_kind_ = FaultKind::kNone;
   fault_reason_.clear();
@@ -391,21 +380,8 @@ bool ServiceCore::Latch() {
   return true;
 }
 
-core::ParameterSet ServiceCore::Effective(rwbc::ServiceMode mode) const {
-  core::ParameterSet p = user_params_;
-  for (int t = 0; t < core::kNumTasks; ++t) {
-    const auto i = static_cast<std::size_t>(t);
-    const auto& weight = core::TaskTable()[i].weight;
-    if (task_disabled_[i] && weight) p[*weight] = 0.0;
-  }
-  if (mode == rwbc::SERVICE_MODE_GRAVITY_COMPENSATION) {
-    for (core::ParamId id : gravity_compensation_zero_) p[id] = 0.0;
-  }
-  return p;
-}
-
 void ServiceCore::RequestEffective(double ramp_s) {
-  if (const auto error = params_.Request(Effective(mode_), state_.time, ramp_s)) {
+  if (const auto error = params_.Request(gains_.Effective(mode_), state_.time, ramp_s)) {
     spdlog::error("internal: effective parameter set rejected: {}: {}", error->field,
                   error->reason);
   }
@@ -486,7 +462,7 @@ bool ServiceCore::ApplyRule(const LifecycleRule& rule, const rwbc::ServiceComman
       break;
     case LifecycleEffect::kActivate:
       mode_ = rule.next;
-      params_ = core::RampedParameters(Effective(mode_));
+      params_ = core::RampedParameters(gains_.Effective(mode_));
       if (!Latch()) return failed();
       break;
     case LifecycleEffect::kResume:
@@ -499,7 +475,7 @@ bool ServiceCore::ApplyRule(const LifecycleRule& rule, const rwbc::ServiceComman
       break;
     case LifecycleEffect::kGravityFromRest:
       goals_.AbortAll("mode changed to GRAVITY_COMPENSATION");
-      params_ = core::RampedParameters(Effective(rwbc::SERVICE_MODE_ACTIVE));
+      params_ = core::RampedParameters(gains_.Effective(rwbc::SERVICE_MODE_ACTIVE));
       if (!Latch()) return failed();
       mode_ = rule.next;
       RequestEffective(config_.mode_ramp_s);
@@ -528,37 +504,12 @@ bool ServiceCore::ApplyRule(const LifecycleRule& rule, const rwbc::ServiceComman
 }
 
 std::string ServiceCore::SwitchTask(const rwbc::ServiceCommand& c, bool& accepted) {
-  const bool enable = c.command() == rwbc::COMMAND_KIND_ENABLE_TASK;
-  const std::string task_name = c.task_name().to_string();
-  const std::optional<core::TaskId> found = core::FindTask(task_name);
-  if (!found || !core::Info(*found).weight) {
-    std::string known;
-    for (const core::TaskInfo& task : core::TaskTable()) {
-      if (task.weight) known += (known.empty() ? "" : ", ") + std::string(task.name);
-    }
-    accepted = false;
-    return "task_name = '" + task_name +
-           "': " + (!found ? "unknown task" : "this task cannot be switched") +
-           " (switchable: " + known + ")";
-  }
-  // Tasks that share one weight parameter (manipulability.right and .left share
-  // manipulability.weight) are switched together, and the answer and rwbc/status say so.
-  const core::ParamId weight = *core::Info(*found).weight;
-  std::string also;
-  for (const core::TaskInfo& task : core::TaskTable()) {
-    if (task.weight != weight) continue;
-    task_disabled_[static_cast<std::size_t>(task.id)] = !enable;
-    if (task.id != *found) also += (also.empty() ? "" : ", ") + std::string(task.name);
-  }
-  RequestEffective(config_.task_ramp_s);
-  accepted = true;
-  std::string reason = std::string(enable ? "ENABLE_TASK " : "DISABLE_TASK ") + task_name +
-                       ": weight ramped over " + Seconds(config_.task_ramp_s);
-  if (!also.empty()) {
-    reason += std::string("; ") + (enable ? "enabled" : "disabled") + " with it: " + also +
-              " (they share " + std::string(core::Info(weight).name) + ")";
-  }
-  return reason;
+  const GainBook::SwitchAnswer answer =
+      gains_.Switch(c.task_name().to_string(), c.command() == rwbc::COMMAND_KIND_ENABLE_TASK,
+                    config_.task_ramp_s);
+  if (answer.accepted) RequestEffective(config_.task_ramp_s);
+  accepted = answer.accepted;
+  return answer.reason;
 }
 
 // ----------------------------------------------------------------------------------- goals
@@ -578,25 +529,22 @@ void ServiceCore::OnGains(const rwbc::GainUpdate& update) {
   // A repeat is the same id and the same content (RepeatKey): another client, or a restarted
   // one, that uses the same id for other parameters is a new request.
   const std::uint64_t key = RepeatKey(update);
-  if (update.request_id() != 0) {
-    for (const GainAnswer& a : gain_answers_) {
-      if (a.request_id == update.request_id() && a.key == key) {
-        spdlog::info("gain update {} repeated: answer re-sent", update.request_id());
-        PublishGainStatus(a.request_id, a.accepted, a.reason);
-        return;
-      }
-    }
+  if (const GainBook::Answer* a = gains_.FindAnswer(update.request_id(), key)) {
+    spdlog::info("gain update {} repeated: answer re-sent", update.request_id());
+    PublishGainStatus(a->request_id, a->accepted, a->reason);
+    return;
   }
   core::ParameterSet next;
-  if (const auto why = ToParameterSet(update, user_params_, config_.max_gain_ramp_s, next)) {
+  if (const auto why = ToParameterSet(update, gains_.user(), config_.max_gain_ramp_s, next)) {
     spdlog::warn("gain update {} rejected: {}", update.request_id(), *why);
     AnswerGains(update.request_id(), key, false, *why);
     return;
   }
-  const core::ParameterSet previous = user_params_;
-  user_params_ = next;
-  if (const auto error = params_.Request(Effective(mode_), state_.time, update.ramp_time_s())) {
-    user_params_ = previous;
+  const core::ParameterSet previous = gains_.user();
+  gains_.set_user(next);
+  if (const auto error =
+          params_.Request(gains_.Effective(mode_), state_.time, update.ramp_time_s())) {
+    gains_.set_user(previous);
     AnswerGains(update.request_id(), key, false, error->field + ": " + error->reason);
     return;
   }
@@ -607,10 +555,7 @@ void ServiceCore::OnGains(const rwbc::GainUpdate& update) {
 
 void ServiceCore::AnswerGains(std::uint64_t request_id, std::uint64_t key, bool accepted,
                               const std::string& reason) {
-  if (request_id != 0) {
-    gain_answers_[gain_answer_next_] = {request_id, key, accepted, reason};
-    gain_answer_next_ = (gain_answer_next_ + 1) % kGainAnswers;
-  }
+  gains_.Remember(request_id, key, accepted, reason);
   PublishGainStatus(request_id, accepted, reason);
 }
 
@@ -654,7 +599,7 @@ void ServiceCore::PublishGainStatus(std::uint64_t request_id, bool accepted,
   s.request_id(request_id);
   s.accepted(accepted);
   s.reason(Truncate(reason, static_cast<std::size_t>(rwbc::MAX_MESSAGE_LENGTH)));
-  s.parameters(ToMsgParameters(user_params_));
+  s.parameters(ToMsgParameters(gains_.user()));
   out_.GainStatus(s);
   last_gain_status_ = std::move(s);
   last_gain_status_wall_ = now_;
@@ -741,7 +686,7 @@ void ServiceCore::PublishDiagnostics(std::uint64_t step) {
         static_cast<std::uint16_t>(controller_.PriorityLevel(static_cast<core::TaskId>(t))));
     task.torque_norm_nm(d.tasks[i].torque_norm);
     task.active(d.tasks[i].active);
-    task.enabled(!task_disabled_[i]);
+    task.enabled(!gains_.disabled(static_cast<core::TaskId>(i)));
   }
   m.min_self_collision_distance_m(d.self_collision.min_distance);
   // Active pairs: self-collision pairs (hull names), then obstacle pairs (robot hull,
@@ -822,7 +767,7 @@ void ServiceCore::PublishStatus() {
   loop.sensor_age_s(std::chrono::duration<double>(now_ - last_sensor_wall_).count());
   s.loop(loop);
   for (int t = 0; t < core::kNumTasks; ++t) {
-    if (task_disabled_[static_cast<std::size_t>(t)]) {
+    if (gains_.disabled(static_cast<core::TaskId>(t))) {
       s.disabled_tasks().push_back(core::TaskName(static_cast<core::TaskId>(t)));
     }
   }

@@ -25,6 +25,7 @@
 #include "rwbc/core/params.hpp"
 #include "rwbc/service/config.hpp"
 #include "rwbc/service/convert.hpp"
+#include "rwbc/service/gain_book.hpp"
 #include "rwbc/service/gaze.hpp"
 #include "rwbc/service/goal_tracker.hpp"
 #include "rwbc/service/lifecycle.hpp"
@@ -75,7 +76,7 @@ class ServiceCore {
   [[nodiscard]] const core::Model& model() const { return model_; }
   [[nodiscard]] const core::References& references() const { return refs_; }
   [[nodiscard]] const core::RobotState& state() const { return state_; }
-  [[nodiscard]] const core::ParameterSet& user_parameters() const { return user_params_; }
+  [[nodiscard]] const core::ParameterSet& user_parameters() const { return gains_.user(); }
   [[nodiscard]] const JointMapping& mapping() const { return mapping_; }
   [[nodiscard]] bool obeys_plant_description() const { return plant_mapping_; }
   [[nodiscard]] const ServiceConfig& config() const { return config_; }
@@ -83,7 +84,6 @@ class ServiceCore {
  private:
   static constexpr std::size_t kStatWindow = 1024;
   static constexpr std::size_t kObstacleSources = 2;
-  static constexpr std::size_t kGainAnswers = 16;
   /// Commands remembered with their first answer, so that a client's repeat of an unanswered
   /// command (see repeats.hpp) is answered instead of executed again.
   static constexpr std::size_t kCommandAnswers = 16;
@@ -97,12 +97,7 @@ class ServiceCore {
     rwbc::CommandResult result{rwbc::COMMAND_RESULT_NONE};
     rwbc::Message reason;
   };
-  struct GainAnswer {
-    std::uint64_t request_id{0};
-    std::uint64_t key{0};  ///< RepeatKey of the update
-    bool accepted{false};
-    std::string reason;
-  };
+
   core::Controller Configure() { return core::Controller::Configure(model_, controller_config_); }
 
   // Lifecycle.
@@ -112,7 +107,6 @@ class ServiceCore {
   void SetMode(rwbc::ServiceMode mode, const std::string& reason);
   void EnterFault(FaultKind kind, const std::string& reason);
   bool Latch();
-  core::ParameterSet Effective(rwbc::ServiceMode mode) const;
   void RequestEffective(double ramp_s);
   bool Commanding() const {
     return mode_ == rwbc::SERVICE_MODE_ACTIVE || mode_ == rwbc::SERVICE_MODE_GRAVITY_COMPENSATION;
@@ -156,16 +150,14 @@ class ServiceCore {
   core::RobotState state_;
   core::References refs_;
   core::Command command_;
-  core::ParameterSet user_params_;  // configured + accepted gain updates ("now in force")
-  core::RampedParameters params_;   // what the controller evaluates (mode and tasks applied)
+  GainBook gains_;                 // configured + accepted gain updates, tasks switched off
+  core::RampedParameters params_;  // what the controller evaluates (mode and tasks applied)
   JointMapping mapping_;
   bool plant_mapping_{false};  // mapping_ comes from the plant's own description
 
   std::array<int, core::kNumSides> tcp_frame_{-1, -1};
   TcpGoalContext goal_context_;
   GoalTracker goals_;
-  std::vector<core::ParamId> gravity_compensation_zero_;
-  std::array<bool, core::kNumTasks> task_disabled_{};
   /// The gain status in force, re-written about once a second: Fast DDS (2.x) does not always
   /// hand a transient-local sample to a late-joining reader (eProsima/Fast-DDS#3822; seen as a
   /// client waiting 10 s for the start-up status), so latching alone is not enough.
@@ -217,8 +209,6 @@ class ServiceCore {
   std::array<ObstacleOrigin, core::Obstacles::kCapacity> obstacle_origin_{};
   int obstacles_left_out_{0};
 
-  std::array<GainAnswer, kGainAnswers> gain_answers_{};
-  std::size_t gain_answer_next_{0};
   RecentRequests<CommandAnswer, kCommandAnswers> command_answers_;
 
   // Message buffers (reused: no allocation per step once sized).
