@@ -20,6 +20,8 @@ add_library(rwbc_service STATIC
   src/gaze.cpp
   src/goal_tracker.cpp
   src/lifecycle.cpp
+  src/loop_stats.cpp
+  src/sensor_link.cpp
   src/service_core.cpp
   src/service.cpp)
 add_library(rwbc::service ALIAS rwbc_service)

@@ -151,8 +151,8 @@ ServiceCore::ServiceCore(const ServiceConfig& config, Outbox& out)
                                      description_config_.base_wheels.size());
   status_period_ = std::chrono::duration_cast<Clock::duration>(
       std::chrono::duration<double>(1.0 / config_.status_rate_hz));
-  watchdog_ = std::chrono::duration_cast<Clock::duration>(
-      std::chrono::duration<double>(config_.watchdog_timeout_s));
+  link_ = SensorLink(std::chrono::duration_cast<Clock::duration>(
+      std::chrono::duration<double>(config_.watchdog_timeout_s)));
   spdlog::info("model '{}': {} coordinates, {} collision hulls; domain {}, namespace '{}'",
                model_.robot_name(), model_.nv(), collision_.hulls.size(), config_.domain_id,
                config_.robot_namespace);
@@ -188,8 +188,7 @@ void ServiceCore::OnDescription(const rwbc::RobotDescription& d) {
 
 void ServiceCore::Start(Clock::time_point now) {
   now_ = now;
-  last_sensor_wall_ = now;
-  link_lost_wall_ = now;
+  link_.Start(now);
   next_status_ = now + status_period_;
   PublishDescription();
   PublishGainStatus(0, true, "start-up values from " + config_.controller_path);
@@ -211,38 +210,22 @@ void ServiceCore::Tick(Clock::time_point now) {
 }
 
 void ServiceCore::Finish() {
-  if (plant_mapping_ && have_last_step_) {
-    BrakeActuator(mapping_, last_step_, actuator_msg_);
+  if (plant_mapping_ && link_.have_state()) {
+    BrakeActuator(mapping_, link_.last_step(), actuator_msg_);
     out_.Actuator(actuator_msg_);
   }
-  spdlog::info("control thread stopped after {} steps", steps_);
+  spdlog::info("control thread stopped after {} steps", stats_.steps());
 }
 
 // ----------------------------------------------------------------------------------- sensor link
 
 void ServiceCore::CheckWatchdog(Clock::time_point now) {
-  // Only a sample that was used moves last_sensor_wall_, so rejected samples (or samples before
-  // the joint order is known) count as missing and a stream of them trips the watchdog as
-  // silence does.
-  if (!link_ok_ || now - last_sensor_wall_ <= watchdog_) return;
-  link_ok_ = false;
-  link_lost_wall_ = now;
-  const double ms = std::chrono::duration<double, std::milli>(now - last_sensor_wall_).count();
-  const std::uint64_t rejected = bad_samples_ - bad_samples_at_last_good_;
-  char text[200];
-  if (rejected > 0) {
-    std::snprintf(text, sizeof text,
-                  "watchdog: no valid sensor sample for %.1f ms (limit %.1f ms; %llu rejected "
-                  "meanwhile)",
-                  ms, config_.watchdog_timeout_s * 1e3, static_cast<unsigned long long>(rejected));
-  } else {
-    std::snprintf(text, sizeof text, "watchdog: no sensor sample for %.1f ms (limit %.1f ms)", ms,
-                  config_.watchdog_timeout_s * 1e3);
-  }
+  const std::optional<std::string> lost = link_.Check(now, config_.watchdog_timeout_s);
+  if (!lost) return;
   if (Commanding()) {
-    EnterFault(FaultKind::kWatchdog, text);
+    EnterFault(FaultKind::kWatchdog, *lost);
   } else {
-    spdlog::warn("{}", text);
+    spdlog::warn("{}", *lost);
     PublishStatus();
   }
 }
@@ -251,8 +234,8 @@ void ServiceCore::OnSensors(const rwbc::SensorState& sensors, Clock::time_point 
   now_ = now;
   if (!plant_mapping_) return;  // the joint order is not known yet
   if (const std::string why = SensorsToState(sensors, mapping_, state_); !why.empty()) {
-    ++bad_samples_;
-    if (bad_samples_ < 10 || bad_samples_ % 1000 == 0) {
+    const std::uint64_t rejected = link_.Reject();
+    if (rejected < 10 || rejected % 1000 == 0) {
       spdlog::warn("sensor sample {} rejected: {}", sensors.step(), why);
     }
     return;  // counts as missing: the watchdog decides
@@ -274,36 +257,28 @@ void ServiceCore::OnSensors(const rwbc::SensorState& sensors, Clock::time_point 
 }
 
 void ServiceCore::AcceptSample(const rwbc::SensorState& sensors, Clock::time_point now) {
-  last_sensor_wall_ = now;
-  bad_samples_at_last_good_ = bad_samples_;
-  if (have_last_step_ && sensors.step() > last_step_ + 1) {
-    missed_ += sensors.step() - last_step_ - 1;
-  }
-  if (have_last_step_ && sensors.step() < last_step_) {
+  const SensorLink::Sample sample = link_.Use(sensors.step(), now);
+  if (sample.restarted) {
     char text[160];
     std::snprintf(text, sizeof text, "plant step went back from %llu to %llu (plant restarted)",
-                  static_cast<unsigned long long>(last_step_),
+                  static_cast<unsigned long long>(sample.previous_step),
                   static_cast<unsigned long long>(sensors.step()));
-    if (Commanding() && link_ok_) {
+    if (Commanding() && link_.ok()) {
       // A plant restarted inside the watchdog's time: its clock, pose and joint state start over,
       // so the goals, ramps and references of the old one must not carry over. Handled as a
       // link that broke and came back with this sample: FAULT, then re-latched below.
       EnterFault(FaultKind::kWatchdog, text);
       std::snprintf(restart_text_, sizeof restart_text_, "%s", text);
-      link_ok_ = false;
-      link_lost_wall_ = now;
+      link_.Down(now);
     } else {
       spdlog::info("{}", text);
     }
   }
-  last_step_ = sensors.step();
-  have_last_step_ = true;
-  have_state_ = true;
-  if (!link_ok_) LinkBack(sensors, now);
+  if (!link_.ok()) LinkBack(sensors, now);
 }
 
 void ServiceCore::LinkBack(const rwbc::SensorState& sensors, Clock::time_point now) {
-  link_ok_ = true;
+  link_.Up();
   if (mode_ != rwbc::SERVICE_MODE_FAULT || fault_kind_ != FaultKind::kWatchdog) {
     spdlog::info("sensor link up (step {})", sensors.step());
     PublishStatus();
@@ -311,7 +286,7 @@ void ServiceCore::LinkBack(const rwbc::SensorState& sensors, Clock::time_point n
   }
   // What came back: the sensors after a gap, or a restarted plant (its cause in the text: the
   // FAULT before it and this status can be one latched sample apart).
-  const double ms = std::chrono::duration<double, std::milli>(now - link_lost_wall_).count();
+  const double ms = link_.down_ms(now);
   char cause[200];
   if (restart_text_[0] != '\0') {
     std::snprintf(cause, sizeof cause, "%s", restart_text_);
@@ -345,33 +320,19 @@ bool ServiceCore::StepController() {
   goals_.UpdateReferences(t, World());
   const double cpu0 = ThreadCpuSeconds();
   const core::Status status = controller_.Step(model_, state_, refs_, params_, ws_, command_);
-  compute_time_s_ = ThreadCpuSeconds() - cpu0;
-  compute_ring_[compute_count_ % kStatWindow] = compute_time_s_;
-  ++compute_count_;
-  compute_max_since_diag_ = std::max(compute_max_since_diag_, compute_time_s_);
-  ++steps_;
+  stats_.RecordCompute(ThreadCpuSeconds() - cpu0);
   if (status != core::Status::kOk) {
     EnterFault(FaultKind::kOther, std::string("controller step failed: ") + core::ToString(status));
     return false;
   }
-  // Π acts over the step that follows; a gap (fault, missed samples) is not integrated.
-  const double power = command_.diagnostics.excess_power;
-  excess_power_max_since_diag_ =
-      steps_since_diag_++ == 0 ? power : std::max(excess_power_max_since_diag_, power);
-  tank_blend_max_since_diag_ =
-      std::max(tank_blend_max_since_diag_, command_.diagnostics.tank_blend);
-  const double dt = t - last_step_time_;
-  if (last_power_ > 0.0 && dt > 0.0 && dt <= kMaxObserverStep)
-    injected_since_diag_ += last_power_ * dt;
-  last_power_ = power;
-  last_step_time_ = t;
+  stats_.RecordPower(t, command_.diagnostics.excess_power, command_.diagnostics.tank_blend);
   return true;
 }
 
 // ----------------------------------------------------------------------------------- lifecycle
 
 bool ServiceCore::Latch() {
-  if (!have_state_) return false;
+  if (!link_.have_state()) return false;
   const core::Status s = controller_.Activate(model_, state_, params_, ws_, refs_);
   if (s != core::Status::kOk) {
     EnterFault(FaultKind::kOther, std::string("latching failed: ") + core::ToString(s));
@@ -427,7 +388,7 @@ void ServiceCore::OnCommand(const rwbc::ServiceCommand& c, Clock::time_point now
   bool accepted = false;
   std::string reason;
   if (const LifecycleRule* rule =
-          FindLifecycleRule(c.command(), mode_, link_ok_ && plant_mapping_)) {
+          FindLifecycleRule(c.command(), mode_, link_.ok() && plant_mapping_)) {
     accepted = rule->accepted && ApplyRule(*rule, c, reason);
     if (!rule->accepted) reason = Fill(rule->reason, fault_reason_, ModeName(mode_), "");
   } else {
@@ -565,11 +526,11 @@ void ServiceCore::OnObstacles(ObstacleSource from, const rwbc::ObstacleArray& ms
   const auto source = static_cast<std::size_t>(from);
   const char* topic = from == ObstacleSource::kPlanner ? "rwbc/obstacles" : "rwbc/plant/obstacles";
   const bool robot_frame = std::string_view(msg.frame_name().c_str()) != "world";
-  if (robot_frame && have_state_) ForwardKinematics(model_, ws_, state_.q);
+  if (robot_frame && link_.have_state()) ForwardKinematics(model_, ws_, state_.q);
   ObstacleSet& set = obstacle_sets_[source];
   const int before = set.count;
-  if (const auto why =
-          ToObstacleSet(msg, model_, robot_frame && have_state_ ? &ws_.X_WF : nullptr, set)) {
+  if (const auto why = ToObstacleSet(
+          msg, model_, robot_frame && link_.have_state() ? &ws_.X_WF : nullptr, set)) {
     const std::uint64_t n = ++obstacle_rejected_[source];
     if (n <= 10 || n % 100 == 0) {
       spdlog::warn("{} sample {} rejected ({} so far): {}; keeping the previous {} obstacles",
@@ -579,9 +540,10 @@ void ServiceCore::OnObstacles(ObstacleSource from, const rwbc::ObstacleArray& ms
   }
   if (set.count != before) spdlog::info("{}: {} obstacles", topic, set.count);
   const Eigen::Vector3d p_W =
-      have_state_ ? Eigen::Vector3d(
-                        ws_.X_WF[static_cast<std::size_t>(goal_context_.reach_frame)].translation())
-                  : Eigen::Vector3d::Zero();
+      link_.have_state()
+          ? Eigen::Vector3d(
+                ws_.X_WF[static_cast<std::size_t>(goal_context_.reach_frame)].translation())
+          : Eigen::Vector3d::Zero();
   const int left_out = MergeObstacles({&obstacle_sets_[0], &obstacle_sets_[1]}, p_W,
                                       refs_.obstacles, obstacle_origin_);
   if (left_out > 0 && obstacles_left_out_ == 0) {
@@ -721,19 +683,15 @@ void ServiceCore::PublishDiagnostics(std::uint64_t step) {
   m.manipulability().resize(2);  // in place: no allocation after the first sample
   m.manipulability()[0] = d.manipulability[0];
   m.manipulability()[1] = d.manipulability[1];
-  m.compute_time_s(compute_time_s_);
-  m.compute_time_max_s(compute_max_since_diag_);
-  compute_max_since_diag_ = 0.0;
-  m.excess_power_max_w(excess_power_max_since_diag_);
-  m.injected_energy_j(injected_since_diag_);
+  const LoopStats::SinceDiagnostics since = stats_.TakeSinceDiagnostics();
+  m.compute_time_s(stats_.last_compute_s());
+  m.compute_time_max_s(since.compute_max_s);
+  m.excess_power_max_w(since.excess_power_max_w);
+  m.injected_energy_j(since.injected_j);
   m.tank_energy_j(d.tank_energy);
-  m.tank_blend_max(tank_blend_max_since_diag_);
+  m.tank_blend_max(since.tank_blend_max);
   m.potential_energy_j(d.potential_energy);
   m.collision_potential_energy_j(d.collision_potential_energy);
-  tank_blend_max_since_diag_ = 0.0;
-  excess_power_max_since_diag_ = 0.0;
-  steps_since_diag_ = 0;
-  injected_since_diag_ = 0.0;
   out_.Diagnostics(m);
 }
 
@@ -749,22 +707,10 @@ void ServiceCore::PublishStatus() {
   // The reason of the last transition or command (the IDL has one field for both).
   s.last_command_reason(
       Truncate(transition_reason_, static_cast<std::size_t>(rwbc::MAX_MESSAGE_LENGTH)));
-  s.plant_link_ok(link_ok_);
+  s.plant_link_ok(link_.ok());
   rwbc::LoopStatistics loop;
-  loop.steps(steps_);
-  loop.sensor_samples_missed(missed_);
-  const std::size_t n = std::min(compute_count_, kStatWindow);
-  if (n > 0) {
-    std::copy_n(compute_ring_.begin(), n, compute_scratch_.begin());
-    auto* b = compute_scratch_.data();
-    std::nth_element(b, b + n / 2, b + n);
-    loop.compute_time_median_s(b[n / 2]);
-    const std::size_t p99 = std::min(n - 1, (n * 99) / 100);
-    std::nth_element(b, b + p99, b + n);
-    loop.compute_time_p99_s(b[p99]);
-    loop.compute_time_max_s(*std::max_element(b, b + n));
-  }
-  loop.sensor_age_s(std::chrono::duration<double>(now_ - last_sensor_wall_).count());
+  stats_.Fill(loop);
+  loop.sensor_age_s(link_.sensor_age_s(now_));
   s.loop(loop);
   for (int t = 0; t < core::kNumTasks; ++t) {
     if (gains_.disabled(static_cast<core::TaskId>(t))) {

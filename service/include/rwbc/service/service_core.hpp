@@ -29,8 +29,10 @@
 #include "rwbc/service/gaze.hpp"
 #include "rwbc/service/goal_tracker.hpp"
 #include "rwbc/service/lifecycle.hpp"
+#include "rwbc/service/loop_stats.hpp"
 #include "rwbc/service/outbox.hpp"
 #include "rwbc/service/repeats.hpp"
+#include "rwbc/service/sensor_link.hpp"
 
 namespace rwbc::service {
 
@@ -72,7 +74,7 @@ class ServiceCore {
   void OnSensors(const rwbc::SensorState& sensors, Clock::time_point now);
 
   [[nodiscard]] rwbc::ServiceMode mode() const { return mode_; }
-  [[nodiscard]] bool link_ok() const { return link_ok_; }
+  [[nodiscard]] bool link_ok() const { return link_.ok(); }
   [[nodiscard]] const core::Model& model() const { return model_; }
   [[nodiscard]] const core::References& references() const { return refs_; }
   [[nodiscard]] const core::RobotState& state() const { return state_; }
@@ -82,13 +84,10 @@ class ServiceCore {
   [[nodiscard]] const ServiceConfig& config() const { return config_; }
 
  private:
-  static constexpr std::size_t kStatWindow = 1024;
   static constexpr std::size_t kObstacleSources = 2;
   /// Commands remembered with their first answer, so that a client's repeat of an unanswered
   /// command (see repeats.hpp) is answered instead of executed again.
   static constexpr std::size_t kCommandAnswers = 16;
-  /// Passivity observer: a step longer than this (a gap) is not integrated.
-  static constexpr double kMaxObserverStep = 0.05;  // s
 
   enum class FaultKind : std::uint8_t { kNone, kWatchdog, kOther };
 
@@ -165,7 +164,6 @@ class ServiceCore {
   Clock::time_point last_gain_status_wall_{};
   Clock::time_point next_status_{};
   Clock::duration status_period_{};
-  Clock::duration watchdog_{};
 
   // Lifecycle and sensor link.
   rwbc::ServiceMode mode_{rwbc::SERVICE_MODE_INACTIVE};
@@ -174,32 +172,11 @@ class ServiceCore {
   std::string transition_reason_{"started"};
   std::uint64_t last_request_id_{0};
   rwbc::CommandResult last_command_result_{rwbc::COMMAND_RESULT_NONE};
-  bool link_ok_{false};
-  bool have_state_{false};
   Clock::time_point now_{};  ///< the wall clock of the latest call that gave one
-  Clock::time_point last_sensor_wall_{};
-  Clock::time_point link_lost_wall_{};
-  std::uint64_t last_step_{0};
-  bool have_last_step_{false};
-  std::uint64_t steps_{0};
-  std::uint64_t missed_{0};
-  std::uint64_t bad_samples_{0};
-  std::uint64_t bad_samples_at_last_good_{0};  ///< bad_samples_ when the last sample was used
+  SensorLink link_;
   char restart_text_[160]{};  ///< "plant step went back ..." until the re-latch reports it
 
-  // Loop statistics.
-  std::array<double, kStatWindow> compute_ring_{};
-  std::array<double, kStatWindow> compute_scratch_{};
-  std::size_t compute_count_{0};
-  double compute_time_s_{0.0};
-  double compute_max_since_diag_{0.0};
-  // Passivity observer since the previous Diagnostics sample (core::Diagnostics::excess_power).
-  double excess_power_max_since_diag_{0.0};
-  double tank_blend_max_since_diag_{0.0};
-  std::uint64_t steps_since_diag_{0};
-  double injected_since_diag_{0.0};
-  double last_power_{0.0};       ///< Π of the last successful step, W
-  double last_step_time_{-1.0};  ///< sensor time of the last successful step, s
+  LoopStats stats_;
   std::uint64_t state_every_{10};
   std::uint64_t diagnostics_every_{100};
 
