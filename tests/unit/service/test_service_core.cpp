@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "alloc_guard.hpp"
 #include "rwbc/dds/enum_names.hpp"
 #include "rwbc/service/config.hpp"
 #include "rwbc/service/lifecycle.hpp"
@@ -33,6 +34,8 @@ constexpr auto& kCommands = rwbc::dds::kCommandKinds;
 
 /// Every message the core wrote, in order.
 struct Recorder final : rwbc::service::Outbox {
+  bool keep{true};  ///< false: count the messages only (no allocation here)
+  std::size_t count{0};
   std::vector<rwbc::ActuatorCommand> actuator;
   std::vector<rwbc::RobotState> state;
   std::vector<rwbc::Diagnostics> diagnostics;
@@ -40,13 +43,18 @@ struct Recorder final : rwbc::service::Outbox {
   std::vector<rwbc::ServiceStatus> status;
   std::vector<rwbc::GainStatus> gain_status;
   std::vector<rwbc::RobotDescription> description;
-  void Actuator(const rwbc::ActuatorCommand& m) override { actuator.push_back(m); }
-  void State(const rwbc::RobotState& m) override { state.push_back(m); }
-  void Diagnostics(const rwbc::Diagnostics& m) override { diagnostics.push_back(m); }
-  void GoalStatus(const rwbc::GoalStatus& m) override { goal_status.push_back(m); }
-  void Status(rwbc::ServiceStatus& m) override { status.push_back(m); }
-  void GainStatus(const rwbc::GainStatus& m) override { gain_status.push_back(m); }
-  void Description(const rwbc::RobotDescription& m) override { description.push_back(m); }
+  template <class T>
+  void Keep(std::vector<T>& v, const T& m) {
+    ++count;
+    if (keep) v.push_back(m);
+  }
+  void Actuator(const rwbc::ActuatorCommand& m) override { Keep(actuator, m); }
+  void State(const rwbc::RobotState& m) override { Keep(state, m); }
+  void Diagnostics(const rwbc::Diagnostics& m) override { Keep(diagnostics, m); }
+  void GoalStatus(const rwbc::GoalStatus& m) override { Keep(goal_status, m); }
+  void Status(rwbc::ServiceStatus& m) override { Keep(status, m); }
+  void GainStatus(const rwbc::GainStatus& m) override { Keep(gain_status, m); }
+  void Description(const rwbc::RobotDescription& m) override { Keep(description, m); }
 };
 
 /// A core on Justin's shipped configuration, a plant that answers with its own joint order, and
@@ -83,6 +91,13 @@ class CoreTest : public ::testing::Test {
 
   /// One sensor sample at rest (every joint at 0, the base at the origin), 1 ms after the last.
   void Sample(double position = 0.0) {
+    const rwbc::SensorState s = NextSample(position);
+    core_->OnSensors(s, now_);
+    core_->Tick(now_);
+  }
+
+  /// The next sample of Sample() (the clock moved on), not yet given to the core.
+  rwbc::SensorState NextSample(double position = 0.0) {
     const std::size_t n = core_->mapping().size();
     const std::size_t w = core_->mapping().num_wheels;
     rwbc::SensorState s;
@@ -100,8 +115,7 @@ class CoreTest : public ::testing::Test {
     s.leg_velocities_m_per_s(std::vector<double>(w, 0.0));
     ++step_;
     now_ += 1ms;
-    core_->OnSensors(s, now_);
-    core_->Tick(now_);
+    return s;
   }
 
   rwbc::ServiceStatus Command(rwbc::CommandKind kind, std::uint64_t id,
@@ -438,6 +452,46 @@ TEST_F(CoreTest, DiagnosticsCarryTheBaseIcrAndTheSteeringRates) {
   EXPECT_TRUE(std::all_of(rates.begin(), rates.end(),
                           [](double r) { return std::isfinite(r) && r >= 0.0; }));
   EXPECT_TRUE(std::any_of(rates.begin(), rates.end(), [](double r) { return r > 0.0; }));
+}
+
+// The service's control step (sensor sample in, command out, state and diagnostics every few
+// steps, every goal's references moved and tracked) allocates nothing once its messages are
+// sized: a TCP goal and a posture goal with joints, base and gaze run throughout.
+TEST_F(CoreTest, ActiveStepsWithGoalsRunningAllocateNothing) {
+  LinkUp();
+  Command(rwbc::COMMAND_KIND_ACTIVATE, 1);
+  core_->OnTcpGoal(TcpGoal(71, 0.05, 5.0));
+  rwbc::PostureGoal g;
+  g.header().stamp_ns(8000);
+  g.goal_id(72);
+  g.joint_names({"right_arm_joint_1", "left_arm_joint_1"});
+  g.joint_positions_rad({0.1, -0.1});
+  g.use_base_pose(true);
+  g.base_pose().x_m(0.1);
+  g.use_gaze_point(true);
+  g.gaze_point_m().x(2.0);
+  g.gaze_point_m().z(1.0);
+  g.duration_s(5.0);
+  g.interpolation(rwbc::INTERPOLATION_QUINTIC);
+  core_->OnPostureGoal(g);
+  ASSERT_EQ(StatesOf(71).back(), rwbc::GOAL_STATE_ACTIVE);
+  ASSERT_EQ(StatesOf(72).back(), rwbc::GOAL_STATE_ACTIVE);
+  for (int i = 0; i < 300; ++i) Sample();  // every message sized once
+  out_.keep = false;
+  const std::size_t messages = out_.count;
+  std::size_t allocations = 0;
+  for (int i = 0; i < 1000; ++i) {
+    const rwbc::SensorState s = NextSample();  // the sample itself is allocated outside
+    const rwbc::test::CountAllocations count;
+    core_->OnSensors(s, now_);
+    allocations += count.count();
+  }
+  out_.keep = true;
+  EXPECT_EQ(allocations, 0u);
+  EXPECT_GE(out_.count - messages, 1000u + 100u + 10u);  // commands, states, diagnostics
+  EXPECT_EQ(core_->mode(), rwbc::SERVICE_MODE_ACTIVE);
+  EXPECT_EQ(StatesOf(71).back(), rwbc::GOAL_STATE_ACTIVE);
+  EXPECT_EQ(StatesOf(72).back(), rwbc::GOAL_STATE_ACTIVE);
 }
 
 // A robot without a gaze section (no neck named): the service starts, and a gaze goal is
