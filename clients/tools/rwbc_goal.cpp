@@ -169,7 +169,7 @@ int RunTcp(const Options& o) {
   if (o.relative && o.frame != "world") {
     return Fail(kTool, "tcp: --relative offsets are in the world frame; drop --frame " + o.frame);
   }
-  const std::string tcp = TcpName(o.tcp);
+  const std::string& tcp = o.tcp;  // sent as given: a TCP name (e.g. right) or its frame
   if (tcp.size() > 64 || o.frame.size() > 64) {
     return Fail(kTool, "tcp: --tcp and --frame take at most 64 characters");
   }

@@ -552,11 +552,6 @@ double AngleBetween(const rwbc::Quaternion& a, const rwbc::Quaternion& b) {
   return 2.0 * std::acos(std::min(1.0, std::abs(dot) / (Norm(a) * Norm(b))));
 }
 
-std::string TcpName(const std::string& name) {
-  if (name == "right" || name == "left") return name + "_tcp";
-  return name;
-}
-
 int FindTcp(const rwbc::RobotState& state, const std::string& name) {
   const auto& tcps = state.tcps();
   for (std::size_t i = 0; i < tcps.size(); ++i) {

@@ -170,8 +170,6 @@ rwbc::Quaternion Normalized(const rwbc::Quaternion& q);
 /// \return the angle (rad, 0..pi) of the rotation taking \p a to \p b.
 double AngleBetween(const rwbc::Quaternion& a, const rwbc::Quaternion& b);
 
-/// \return the TCP name for "right"/"left" shorthands ("right" → "right_tcp"), else \p name.
-std::string TcpName(const std::string& name);
 /// \return the index in \p state.tcps() of \p name (exact, else the one whose name starts with the
 /// shorthand's side, e.g. "right"), or -1.
 int FindTcp(const rwbc::RobotState& state, const std::string& name);
