@@ -28,7 +28,11 @@ target_compile_definitions(bench_controller PRIVATE ${RWBC_TEST_DEFINITIONS})
 
 # The whole loop with the real processes (issue 6): plant -> service -> plant in lock-step vs a
 # bare Fast DDS echo, and a real-time 1 kHz run (share of steps answered in time, compute time).
-add_executable(bench_e2e bench_e2e.cpp)
+# bench_e2e.cpp runs the parts; e2e/ holds what it sees of the processes (observe), starting them
+# and recording a run (run), figures and checks from a run (evaluate) and the printed report.
+add_executable(bench_e2e bench_e2e.cpp e2e/observe.cpp e2e/run.cpp e2e/evaluate.cpp
+  e2e/report.cpp)
+target_include_directories(bench_e2e PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(bench_e2e PRIVATE rwbc::dds rwbc_test_domain rwbc::warnings)
 target_compile_definitions(bench_e2e PRIVATE ${RWBC_TEST_DEFINITIONS}
   RWBC_PLANT_EXE="$<TARGET_FILE:rwbc-plant>" RWBC_SERVICE_EXE="$<TARGET_FILE:rwbc-service>")
