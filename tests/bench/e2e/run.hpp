@@ -37,13 +37,6 @@ Figures StepCpu(const std::map<std::string, double>& s);
 
 // --------------------------------------------------------------------------- the runs
 
-/// One set of processes on the domain: the service, then the plant once the service is up.
-struct Rig {
-  std::string dir;
-  std::unique_ptr<Child> service;
-  std::unique_ptr<Child> plant;
-};
-
 struct LoopRun {
   bool ok{false};
   // Fast DDS files in /dev/shm (fastrtps_*, fast_datasharing_*) the service and the plant mapped
