@@ -494,9 +494,9 @@ void TrackMin(CollisionDiagnostics& diag, int a, int b, double distance) {
 }  // namespace
 
 SelfCollisionTask::SelfCollisionTask(const Model& model, const CollisionModel& collision)
-    : pairs_(collision.CandidatePairs()),
-      acc_(model.nv()),
-      tau_(Eigen::VectorXd::Zero(model.nv())) {}
+    : TaskOutput(Eigen::VectorXd::Zero(model.nv())),
+      pairs_(collision.CandidatePairs()),
+      acc_(model.nv()) {}
 
 void SelfCollisionTask::Compute(const TaskContext& ctx, const HullSet& hulls,
                                 const CollisionGains& gains) noexcept {
@@ -575,7 +575,7 @@ PlacedHull PlaceObstacle(const ObstacleShape& shape, std::array<Vector3d, 8>& po
 ObstacleTask::ObstacleTask(const Model& model, const HullSet& hulls,
                            const std::vector<std::string>& base_hulls,
                            const std::vector<std::string>& arm_hulls)
-    : acc_(model.nv()), tau_(Eigen::VectorXd::Zero(model.nv())) {
+    : TaskOutput(Eigen::VectorXd::Zero(model.nv())), acc_(model.nv()) {
   auto resolve = [&hulls](const std::vector<std::string>& names, std::vector<int>& out) {
     for (const std::string& name : names) {
       const int i = hulls.Find(name);

@@ -453,14 +453,11 @@ bool Controller::Kinematics(const Model& model, const RobotState& state, const P
 // model it is dE/dt of E = ½ q̇ᵀ M q̇ + PotentialEnergy(): every task's damping alone makes it
 // ≤ 0, what the projection (N, N_c, the TCP weights) and −N D q̇ add has no sign.
 void Controller::UpdateExcessPower(const RobotState& state) noexcept {
-  double springs = posture_.SpringPower() + limits_.SpringPower();
-  for (int s = 0; s < kNumSides; ++s) {
-    if (has_tcp_[s]) springs += cartesian_[s].SpringPower();
-    if (has_arm_[s]) springs += manipulability_[s].SpringPower();
+  double springs = 0.0;
+  for (const TaskInfo& task : TaskTable()) {
+    if (task.placement == TaskPlacement::kSuperposed) continue;  // not in tau_task_
+    if (const TaskOutput* out = Output(task.id)) springs += out->SpringPower();
   }
-  if (torso_frame_ >= 0) springs += torso_.SpringPower();
-  if (has_base_) springs += base_pose_.SpringPower();
-  for (const PluginTask& plugin : plugins_) springs += plugin.task->SpringPower();
   spring_power_ = springs;
   excess_power_ = state.v.dot(tau_task_) - springs;
 }
@@ -496,14 +493,53 @@ double Controller::UpdateEnergyTank(const RobotState& state, const References& r
 
 double Controller::PotentialEnergy() const noexcept {
   double energy = 0.0;
-  for (int s = 0; s < kNumSides; ++s) {
-    if (has_tcp_[s]) energy += cartesian_[s].Energy();
-    if (has_arm_[s]) energy += manipulability_[s].Energy();
+  for (const TaskInfo& task : TaskTable()) {
+    if (task.placement == TaskPlacement::kSuperposed) continue;  // collision: its own account
+    if (const TaskOutput* out = Output(task.id)) energy += out->Energy();
   }
-  if (torso_frame_ >= 0) energy += torso_.Energy();
-  if (has_base_) energy += base_pose_.Energy();
-  for (const PluginTask& plugin : plugins_) energy += plugin.task->Energy();
-  return energy + posture_.Energy() + limits_.Energy();
+  return energy;
+}
+
+// The one place that names each task's object: nullptr for a task this robot does not have
+// (or that has no object of its own, like the null-space damping and the base admittance's).
+const TaskOutput* Controller::Output(TaskId id) const noexcept {
+  const auto side = [](TaskId right, TaskId t) { return t == right ? 0 : 1; };
+  switch (id) {
+    case TaskId::kGravity:
+      return &gravity_;
+    case TaskId::kCartesianRight:
+    case TaskId::kCartesianLeft: {
+      const int s = side(TaskId::kCartesianRight, id);
+      return has_tcp_[s] ? &cartesian_[s] : nullptr;
+    }
+    case TaskId::kTorso:
+      return torso_frame_ >= 0 ? &torso_ : nullptr;
+    case TaskId::kBasePose:
+      return has_base_ ? &base_pose_ : nullptr;
+    case TaskId::kPosture:
+      return &posture_;
+    case TaskId::kJointLimits:
+      return &limits_;
+    case TaskId::kManipulabilityRight:
+    case TaskId::kManipulabilityLeft: {
+      const int s = side(TaskId::kManipulabilityRight, id);
+      return has_arm_[s] ? &manipulability_[s] : nullptr;
+    }
+    case TaskId::kSelfCollision:
+      return has_collision_ ? &self_collision_ : nullptr;
+    case TaskId::kObstacles:
+      return has_collision_ ? &obstacles_ : nullptr;
+    case TaskId::kNullspaceDamping:
+    case TaskId::kIcr:
+    case TaskId::kLegs:
+    case TaskId::kCount:
+      return nullptr;
+    default:
+      for (const PluginTask& plugin : plugins_) {
+        if (plugin.id == id) return plugin.task.get();
+      }
+      return nullptr;
+  }
 }
 
 Status Controller::Activate(const Model& model, const RobotState& state,

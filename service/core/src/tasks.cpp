@@ -179,9 +179,9 @@ void JointPostureTask::ComputeJointDamping(const TaskContext& ctx) noexcept {
 }
 
 JointLimitTask::JointLimitTask(int nv, std::vector<LimitRow> rows)
-    : rows_(std::move(rows)),
+    : TaskOutput(Eigen::VectorXd::Zero(nv)),
+      rows_(std::move(rows)),
       activation_(rows_.size(), 0.0),
-      tau_(Eigen::VectorXd::Zero(nv)),
       JT_(Eigen::MatrixXd::Zero(nv, static_cast<Eigen::Index>(rows_.size()))),
       Minv_JT_(Eigen::MatrixXd::Zero(nv, static_cast<Eigen::Index>(rows_.size()))),
       a_active_(Eigen::VectorXd::Zero(static_cast<Eigen::Index>(rows_.size()))),

@@ -410,7 +410,7 @@ TEST_F(Justin, SelfCollisionTorqueIsTheNegativePotentialGradient) {
     task.Compute(ctx, j.hulls, gains);
     ASSERT_GT(task.diagnostics().active_pairs, 0);
     const Eigen::VectorXd tau = task.torque();
-    const double energy = task.energy();
+    const double energy = task.Energy();
     EXPECT_NEAR(energy, potential(q), 1e-12 * energy);
     EXPECT_GT(energy, 0.0);
     Eigen::VectorXd grad(n);
@@ -615,7 +615,7 @@ TEST(ObstacleTask, BoxRepelsABaseHull) {
   EXPECT_NEAR(diag.min_distance, 0.1, 1e-9);
   const int x = j.model.CoordinateIndex("base_x_joint");
   EXPECT_NEAR(task.torque()(x), -100.0 * (1.0 - 0.1 / 0.15) * (1.0 - 0.1 / 0.15), 1e-6);
-  EXPECT_NEAR(task.energy(), 100.0 * 0.15 / 3.0 * std::pow(1.0 - 0.1 / 0.15, 3), 1e-9);
+  EXPECT_NEAR(task.Energy(), 100.0 * 0.15 / 3.0 * std::pow(1.0 - 0.1 / 0.15, 3), 1e-9);
 }
 
 // V(d) of one pair: −dV/dd is the force Add applies (inside the band and in penetration), V is

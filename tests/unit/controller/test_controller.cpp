@@ -134,6 +134,41 @@ TEST(Controller, AtTheLatchedPoseTorqueIsGravity) {
   }
 }
 
+// The task table and the controller's task objects agree: every task but the three the stages
+// compute inline has an output on Justin (which has every task), its report is the diagnostics',
+// and the potential energy is the sum of the outputs' energies over the table's non-superposed
+// rows.
+TEST(Controller, EveryTaskOfTheTableHasItsOutputAndTheEnergyIsTheirSum) {
+  Fixture f;
+  Pose goal = f.refs.tcp[0].target();
+  goal.p_W.x() += 0.05;
+  f.refs.tcp[0].SetPoint(goal);
+  f.refs.q_posture(*f.model.FindCoordinate("right_arm_joint_1")) += 0.1;
+  f.state.v.setConstant(0.02);
+  ASSERT_EQ(f.Step(), Status::kOk);
+  const bool collision = !rwbc_test::JustinController().collision.hulls.empty();
+  double energy = 0.0;
+  for (const rwbc::core::TaskInfo& task : rwbc::core::TaskTable()) {
+    const rwbc::core::TaskOutput* out = f.controller.Output(task.id);
+    // Computed by the controller's stages without an object of their own.
+    // The collision tasks exist with a collision model only.
+    const bool own_object =
+        task.id != TaskId::kNullspaceDamping && task.id != TaskId::kIcr &&
+        task.id != TaskId::kLegs &&
+        (collision || (task.id != TaskId::kSelfCollision && task.id != TaskId::kObstacles));
+    EXPECT_EQ(out != nullptr, own_object) << task.name;
+    if (out == nullptr) continue;
+    const auto slot = static_cast<std::size_t>(task.id);
+    EXPECT_EQ(out->report().torque_norm, f.command.diagnostics.tasks[slot].torque_norm)
+        << task.name;
+    if (task.placement != rwbc::core::TaskPlacement::kSuperposed) energy += out->Energy();
+  }
+  EXPECT_GT(energy, 0.0);
+  EXPECT_DOUBLE_EQ(f.controller.PotentialEnergy(), energy);
+  EXPECT_GT(f.controller.Output(TaskId::kCartesianRight)->Energy(), 0.0);
+  EXPECT_GT(f.controller.Output(TaskId::kPosture)->Energy(), 0.0);
+}
+
 TEST(Controller, StepAllocatesNothing) {
   Fixture f;
   // Warm up with a moving goal, a ramp in progress and velocities.

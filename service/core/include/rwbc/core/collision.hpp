@@ -203,7 +203,7 @@ void DistanceJacobian(const Model& model, const Workspace& ws, int body_a, int b
 /// Self-collision avoidance (control law §5): every candidate pair of the collision model, culled
 /// by CullingLowerBound against d₀, repelled with the C² potential and per-pair damping from the
 /// pair's effective mass (j M̃⁻¹ jᵀ)⁻¹. All hull pairs of two links are summed.
-class SelfCollisionTask {
+class SelfCollisionTask : public TaskOutput {
  public:
   SelfCollisionTask() = default;
   /// \param collision validated collision model (its candidate pairs are taken once)
@@ -212,20 +212,14 @@ class SelfCollisionTask {
   /// \param hulls placed by HullSet::Update for the current q
   void Compute(const TaskContext& ctx, const HullSet& hulls, const CollisionGains& gains) noexcept;
 
-  [[nodiscard]] const Eigen::VectorXd& torque() const noexcept { return tau_; }
-  [[nodiscard]] const TaskReport& report() const noexcept { return report_; }
   [[nodiscard]] const CollisionDiagnostics& diagnostics() const noexcept { return diag_; }
   [[nodiscard]] const std::vector<std::pair<int, int>>& pairs() const noexcept { return pairs_; }
-  /// Σ RepulsionPotential over the pairs of the last Compute, J: with q̇ = 0 and no two hull
-  /// cores intersecting, torque() = −∂/∂q of it.
-  [[nodiscard]] double energy() const noexcept { return energy_; }
+  // Energy(): Σ RepulsionPotential over the pairs of the last Compute, J: with q̇ = 0 and no two
+  // hull cores intersecting, torque() = −∂/∂q of it.
 
  private:
   std::vector<std::pair<int, int>> pairs_;
   RepulsionAccumulator acc_;
-  Eigen::VectorXd tau_;
-  double energy_{0.0};
-  TaskReport report_;
   CollisionDiagnostics diag_;
 };
 
@@ -248,7 +242,7 @@ struct Obstacles {
 
 /// External collision avoidance (§6): the base hulls and, when enabled, the arm hulls are
 /// repelled from obstacles with the same potential and damping as SelfCollisionTask.
-class ObstacleTask {
+class ObstacleTask : public TaskOutput {
  public:
   ObstacleTask() = default;
   /// \param base_hulls, arm_hulls hull names of the HullSet; throws std::invalid_argument for
@@ -260,21 +254,15 @@ class ObstacleTask {
   void Compute(const TaskContext& ctx, const HullSet& hulls, const Obstacles& obstacles,
                const CollisionGains& gains, bool arms_enabled) noexcept;
 
-  [[nodiscard]] const Eigen::VectorXd& torque() const noexcept { return tau_; }
-  [[nodiscard]] const TaskReport& report() const noexcept { return report_; }
   /// Pairs report (hull index, obstacle index).
   [[nodiscard]] const CollisionDiagnostics& diagnostics() const noexcept { return diag_; }
-  /// Σ RepulsionPotential over the (hull, obstacle) pairs of the last Compute, J, for the
-  /// obstacles where they were then.
-  [[nodiscard]] double energy() const noexcept { return energy_; }
+  // Energy(): Σ RepulsionPotential over the (hull, obstacle) pairs of the last Compute, J, for the
+  // obstacles where they were then.
 
  private:
   std::vector<int> base_;
   std::vector<int> arm_;
   RepulsionAccumulator acc_;
-  Eigen::VectorXd tau_;
-  double energy_{0.0};
-  TaskReport report_;
   CollisionDiagnostics diag_;
 };
 

@@ -288,7 +288,7 @@ class Controller {
   /// power (≤ 0) to dE/dt. Its base and neck components go to the admittances, whose storage
   /// neither function counts.
   [[nodiscard]] double CollisionPotentialEnergy() const noexcept {
-    return has_collision_ ? self_collision_.energy() + obstacles_.energy() : 0.0;
+    return has_collision_ ? self_collision_.Energy() + obstacles_.Energy() : 0.0;
   }
   /// Attaches a stage timer (nullptr detaches; the default). Not owned; must outlive its use.
   void SetStageTimer(StageTimer* timer) noexcept { timer_ = timer; }
@@ -341,6 +341,9 @@ class Controller {
   /// ≤ 0; Π > 0 is power the projection injects (a passivity observer).
   [[nodiscard]] double excess_power() const noexcept { return excess_power_; }
   /// Energy in the tank after the last Step, J (0 without ControllerConfig::energy_tank).
+  /// The output (torque, report, energy, spring power) of task \p id at the last step, nullptr
+  /// if this robot has no such task.
+  [[nodiscard]] const TaskOutput* Output(TaskId id) const noexcept;
   [[nodiscard]] double tank_energy() const noexcept { return tank_energy_; }
 
  private:

@@ -26,9 +26,9 @@ struct NullSpaceTaskSetup {
 };
 
 /// A level-2 task. Compute and Activate run in the control cycle: allocation-free, noexcept.
-class NullSpaceTask {
+class NullSpaceTask : public TaskOutput {
  public:
-  explicit NullSpaceTask(int nv) : tau_(Eigen::VectorXd::Zero(nv)) {}
+  explicit NullSpaceTask(int nv) : TaskOutput(Eigen::VectorXd::Zero(nv)) {}
   virtual ~NullSpaceTask() = default;
   NullSpaceTask& operator=(const NullSpaceTask&) = delete;
   NullSpaceTask& operator=(NullSpaceTask&&) = delete;
@@ -42,21 +42,11 @@ class NullSpaceTask {
   /// power on ctx.measured_v()).
   virtual void Compute(const TaskContext& ctx) noexcept = 0;
 
-  [[nodiscard]] const Eigen::VectorXd& torque() const noexcept { return tau_; }
-  [[nodiscard]] TaskReport report() const noexcept { return report_; }
-  /// The spring's potential energy at the last Compute, J.
-  [[nodiscard]] double Energy() const noexcept { return energy_; }
-  /// The spring's power q̇ᵀ τ_spring at the last Compute, W (for the passivity observer).
-  [[nodiscard]] double SpringPower() const noexcept { return spring_power_; }
+  // Energy(): The spring's potential energy at the last Compute, J.
 
  protected:
   NullSpaceTask(const NullSpaceTask&) = default;
   NullSpaceTask(NullSpaceTask&&) = default;
-
-  Eigen::VectorXd tau_;
-  TaskReport report_;
-  double energy_{0.0};
-  double spring_power_{0.0};
 };
 
 /// Builds a plug-in task (at Configure: may allocate and throw std::invalid_argument).

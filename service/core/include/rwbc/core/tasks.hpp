@@ -6,6 +6,7 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
 #include <array>
+#include <utility>
 #include <vector>
 
 #include "rwbc/core/algorithms.hpp"
@@ -20,6 +21,29 @@ namespace rwbc::core {
 struct TaskReport {
   double torque_norm{0.0};  ///< ‖τ_task‖₂ (before projection), Nm
   bool active{false};
+};
+
+/// What every task fills in each step, preallocated (size nv): its torque, its report, and for a
+/// task with a spring the spring's potential energy and power. The controller's potential energy
+/// and passivity observer sum these over the task table (control law §13).
+class TaskOutput {
+ public:
+  [[nodiscard]] const Eigen::VectorXd& torque() const noexcept { return tau_; }
+  [[nodiscard]] const TaskReport& report() const noexcept { return report_; }
+  /// The spring's potential energy at the last Compute, J (0 for a task without a spring).
+  [[nodiscard]] double Energy() const noexcept { return energy_; }
+  /// Power of the task's spring alone on the last step's velocity, −∂V/∂q q̇ (references
+  /// frozen), W: Controller::excess_power()'s account.
+  [[nodiscard]] double SpringPower() const noexcept { return spring_power_; }
+
+ protected:
+  TaskOutput() = default;
+  explicit TaskOutput(Eigen::VectorXd tau) : tau_(std::move(tau)) {}
+
+  Eigen::VectorXd tau_;
+  TaskReport report_;
+  double energy_{0.0};
+  double spring_power_{0.0};
 };
 
 /// Factorisation of M̃ = blkdiag(M_b, M_ub) (control law §3). M̃ keeps the kinematic tree's
@@ -70,19 +94,16 @@ struct TaskContext {
 };
 
 /// Gravity compensation τ = g(q) on the torque-controlled joints.
-class GravityTask {
+class GravityTask : public TaskOutput {
  public:
   GravityTask() = default;
   /// \param torque_mask nv, 1 for torque-controlled coordinates, 0 otherwise
-  explicit GravityTask(const Eigen::VectorXd& torque_mask) : mask_(torque_mask), tau_(mask_) {}
+  explicit GravityTask(const Eigen::VectorXd& torque_mask)
+      : TaskOutput(torque_mask), mask_(torque_mask) {}
   void Compute(const TaskContext& ctx) noexcept;
-  [[nodiscard]] const Eigen::VectorXd& torque() const noexcept { return tau_; }
-  [[nodiscard]] const TaskReport& report() const noexcept { return report_; }
 
  private:
   Eigen::VectorXd mask_;
-  Eigen::VectorXd tau_;
-  TaskReport report_;
 };
 
 /// Parameter ids of one spatial impedance.
@@ -101,11 +122,11 @@ struct SpatialGainIds {
 /// m_E = 2 (η I − [ε]×)ᵀ K_o ε in the TCP frame, m = R m_E in world; damping
 /// −Jᵀ D (J q̇ − ẋ_d) with D from §1 on Λ = (J M̃⁻¹ Jᵀ + ε² I)⁻¹ and
 /// K = blkdiag(R_d K_t R_dᵀ, R K_o Rᵀ). Used for both TCPs (level 1) and the torso frame (§11).
-class SpatialImpedanceTask {
+class SpatialImpedanceTask : public TaskOutput {
  public:
   SpatialImpedanceTask() = default;
   SpatialImpedanceTask(int nv, int frame, SpatialGainIds ids)
-      : frame_(frame), ids_(ids), tau_(Eigen::VectorXd::Zero(nv)) {}
+      : TaskOutput(Eigen::VectorXd::Zero(nv)), frame_(frame), ids_(ids) {}
 
   /// \param J_WF frame Jacobian, 6 × nv, world-aligned at the frame origin
   /// \param Lambda_inv J M̃⁻¹ Jᵀ, 6 × 6
@@ -113,8 +134,6 @@ class SpatialImpedanceTask {
   void Compute(const TaskContext& ctx, const Eigen::Ref<const Matrix6Xd>& J_WF,
                const Matrix6d& Lambda_inv, const PoseSample& desired) noexcept;
 
-  [[nodiscard]] const Eigen::VectorXd& torque() const noexcept { return tau_; }
-  [[nodiscard]] const TaskReport& report() const noexcept { return report_; }
   [[nodiscard]] int frame() const noexcept { return frame_; }
   /// Spring wrench [f; m] in world of the last step (before damping), N and Nm.
   [[nodiscard]] const Vector6d& spring_wrench_W() const noexcept { return wrench_; }
@@ -122,24 +141,16 @@ class SpatialImpedanceTask {
   [[nodiscard]] double position_error() const noexcept { return position_error_; }
   /// Rotation angle of Rᵀ R_d of the last step, rad.
   [[nodiscard]] double rotation_error() const noexcept { return rotation_error_; }
-  /// Spring potential of the last step, J: w (V_t + 2 k_r ‖ε‖²), V_t = ½ k_t ‖Δp‖², continued
-  /// linearly beyond the force saturation (so that −∂V/∂p is the saturated force).
-  [[nodiscard]] double Energy() const noexcept { return energy_; }
-  /// Power of the task's spring alone on the last step's velocity, −∂V/∂q q̇ (references
-  /// frozen), W: Controller::excess_power()'s account.
-  [[nodiscard]] double SpringPower() const noexcept { return spring_power_; }
+  // Energy(): Spring potential of the last step, J: w (V_t + 2 k_r ‖ε‖²), V_t = ½ k_t ‖Δp‖²,
+  // continued linearly beyond the force saturation (so that −∂V/∂p is the saturated force).
 
  private:
   int frame_{-1};
   SpatialGainIds ids_{};
-  Eigen::VectorXd tau_;
   Vector6d wrench_{Vector6d::Zero()};
   DampingDesign6 damping_;
-  TaskReport report_;
   double position_error_{0.0};
   double rotation_error_{0.0};
-  double energy_{0.0};
-  double spring_power_{0.0};
 };
 
 /// Rotational quaternion spring moment in the frame F (control law §2):
@@ -151,61 +162,42 @@ class SpatialImpedanceTask {
 /// Base pose impedance on the virtual base joints (x, y, θ in world; control law §11):
 /// f = −k_t (p_xy − p_d), m = k_θ sin(wrap(θ_d − θ)) (the planar quaternion spring),
 /// damping 2ζ√(k m_b) per axis (Λ = M_b on the base block of M̃).
-class BasePoseTask {
+class BasePoseTask : public TaskOutput {
  public:
   BasePoseTask() = default;
-  BasePoseTask(int nv, std::array<int, 3> base) : base_(base), tau_(Eigen::VectorXd::Zero(nv)) {}
+  BasePoseTask(int nv, std::array<int, 3> base)
+      : TaskOutput(Eigen::VectorXd::Zero(nv)), base_(base) {}
   /// \param desired (x, y, θ) desired base pose in world, m and rad
   void Compute(const TaskContext& ctx, const Eigen::Vector3d& desired) noexcept;
-  [[nodiscard]] const Eigen::VectorXd& torque() const noexcept { return tau_; }
-  [[nodiscard]] const TaskReport& report() const noexcept { return report_; }
-  /// w (½ k_t ‖Δp_xy‖² + k_θ (1 − cos Δθ)) of the last step, J.
-  [[nodiscard]] double Energy() const noexcept { return energy_; }
-  /// Power of the task's spring alone on the last step's velocity, −∂V/∂q q̇ (references
-  /// frozen), W: Controller::excess_power()'s account.
-  [[nodiscard]] double SpringPower() const noexcept { return spring_power_; }
+  // Energy(): w (½ k_t ‖Δp_xy‖² + k_θ (1 − cos Δθ)) of the last step, J.
 
  private:
   std::array<int, 3> base_{-1, -1, -1};
-  Eigen::VectorXd tau_;
-  TaskReport report_;
-  double energy_{0.0};
-  double spring_power_{0.0};
 };
 
 /// Joint posture spring τ_i = −k_i (q_i − q_d,i) − D_i q̇_i with D_i = 2ζ√(k_i M̃_ii)
 /// ([chosen]: the diagonal of M̃ as effective inertia), on a mask of joints (control law §11).
-class JointPostureTask {
+class JointPostureTask : public TaskOutput {
  public:
   JointPostureTask() = default;
   /// \param mask nv, 1 where the posture acts
   /// \param hand_mask nv, 1 for finger joints (their own stiffness)
   JointPostureTask(const Eigen::VectorXd& mask, const Eigen::VectorXd& hand_mask)
-      : mask_(mask),
+      : TaskOutput(Eigen::VectorXd::Zero(mask.size())),
+        mask_(mask),
         hand_mask_(hand_mask),
-        tau_(Eigen::VectorXd::Zero(mask.size())),
         tau_joint_(Eigen::VectorXd::Zero(mask.size())) {}
   void Compute(const TaskContext& ctx, const Eigen::Ref<const Eigen::VectorXd>& q_desired) noexcept;
   /// The joint damping −γ w D q̇ (γ = posture.joint_damping_fraction, D the posture damping) on
   /// ctx.v, into joint_damping(): dissipative for any q̇, applied unprojected (control law §11).
   void ComputeJointDamping(const TaskContext& ctx) noexcept;
-  [[nodiscard]] const Eigen::VectorXd& torque() const noexcept { return tau_; }
   [[nodiscard]] const Eigen::VectorXd& joint_damping() const noexcept { return tau_joint_; }
-  [[nodiscard]] const TaskReport& report() const noexcept { return report_; }
-  /// w Σ ½ k_i (q_i − q_d,i)² of the last step, J.
-  [[nodiscard]] double Energy() const noexcept { return energy_; }
-  /// Power of the task's spring alone on the last step's velocity, −∂V/∂q q̇ (references
-  /// frozen), W: Controller::excess_power()'s account.
-  [[nodiscard]] double SpringPower() const noexcept { return spring_power_; }
+  // Energy(): w Σ ½ k_i (q_i − q_d,i)² of the last step, J.
 
  private:
   Eigen::VectorXd mask_;
   Eigen::VectorXd hand_mask_;
-  Eigen::VectorXd tau_;
   Eigen::VectorXd tau_joint_;
-  TaskReport report_;
-  double energy_{0.0};
-  double spring_power_{0.0};
 };
 
 /// A joint-limit row r·q ∈ [lower, upper] (a single joint: r = e_i; Justin's torso:
@@ -223,7 +215,7 @@ struct LimitRow {
 /// k = (2τ_max/q_a) s and λ = 1/(r M̃⁻¹ rᵀ). Also provides the rows and activations for the
 /// continuous projector (§4): activation s_a = clip((q_a − d)/(q_a/2), 0, 1) with d the distance
 /// to the limit, a = 6s⁵ − 15s⁴ + 10s³, rate-limited to |ȧ| ≤ 1/T.
-class JointLimitTask {
+class JointLimitTask : public TaskOutput {
  public:
   JointLimitTask() = default;
   JointLimitTask(int nv, std::vector<LimitRow> rows);
@@ -232,8 +224,6 @@ class JointLimitTask {
   /// Sets the projector activations to their targets without rate limit (on activation).
   void ResetActivations(const TaskContext& ctx) noexcept;
 
-  [[nodiscard]] const Eigen::VectorXd& torque() const noexcept { return tau_; }
-  [[nodiscard]] const TaskReport& report() const noexcept { return report_; }
   /// Rows with a > 0 for the continuous projector: transposes (nv × k), M̃⁻¹ rᵀ (nv × k) and
   /// activations (k), k = active_rows().
   [[nodiscard]] Eigen::Ref<const Eigen::MatrixXd> active_JT() const noexcept {
@@ -247,11 +237,7 @@ class JointLimitTask {
   }
   [[nodiscard]] int active_rows() const noexcept { return k_; }
   [[nodiscard]] int num_rows() const noexcept { return static_cast<int>(rows_.size()); }
-  /// w Σ τ_max q_a s³/3 of the last step (continued linearly for s > 1), J.
-  [[nodiscard]] double Energy() const noexcept { return energy_; }
-  /// Power of the task's spring alone on the last step's velocity, −∂V/∂q q̇ (references
-  /// frozen), W: Controller::excess_power()'s account.
-  [[nodiscard]] double SpringPower() const noexcept { return spring_power_; }
+  // Energy(): w Σ τ_max q_a s³/3 of the last step (continued linearly for s > 1), J.
 
  private:
   double RowValue(const LimitRow& row, const Eigen::Ref<const Eigen::VectorXd>& x) const noexcept;
@@ -259,15 +245,11 @@ class JointLimitTask {
 
   std::vector<LimitRow> rows_;
   std::vector<double> activation_;  // per row, rate-limited
-  Eigen::VectorXd tau_;
-  Eigen::MatrixXd JT_;       // nv × rows
-  Eigen::MatrixXd Minv_JT_;  // nv × rows
+  Eigen::MatrixXd JT_;              // nv × rows
+  Eigen::MatrixXd Minv_JT_;         // nv × rows
   Eigen::VectorXd a_active_;
   Eigen::VectorXd col_;  // nv scratch
   int k_{0};
-  TaskReport report_;
-  double energy_{0.0};
-  double spring_power_{0.0};
 };
 
 /// Arm manipulability avoidance (control law §10): m = √det(J_s J_sᵀ) of the arm's TCP Jacobian
@@ -296,14 +278,14 @@ class JointLimitTask {
 ///     The controller adds it unprojected with the row (limits_above_tcp, the default); with
 ///     limits_above_tcp false it passes through N with the rest of level 2, and its power then
 ///     has no sign.
-class ManipulabilityTask {
+class ManipulabilityTask : public TaskOutput {
  public:
   static constexpr int kArmJoints = 7;
   ManipulabilityTask() = default;
   /// \param arm coordinates of the arm joints from shoulder to wrist
   ManipulabilityTask(int nv, std::array<int, kArmJoints> arm)
-      : arm_(arm),
-        tau_(Eigen::VectorXd::Zero(nv)),
+      : TaskOutput(Eigen::VectorXd::Zero(nv)),
+        arm_(arm),
         grad_(Eigen::VectorXd::Zero(nv)),
         Minv_j_(Eigen::VectorXd::Zero(nv)) {}
 
@@ -320,14 +302,8 @@ class ManipulabilityTask {
                                const std::array<int, kArmJoints>& arm, double length_scale,
                                Eigen::Ref<Eigen::VectorXd> grad) noexcept;
 
-  [[nodiscard]] const Eigen::VectorXd& torque() const noexcept { return tau_; }
-  [[nodiscard]] const TaskReport& report() const noexcept { return report_; }
   [[nodiscard]] double manipulability() const noexcept { return m_; }
-  /// w (k_m/3)(1 − μ)³ for μ < 1 of the last step, J.
-  [[nodiscard]] double Energy() const noexcept { return energy_; }
-  /// Power of the task's spring alone on the last step's velocity, −∂V/∂q q̇ (references
-  /// frozen), W: Controller::excess_power()'s account.
-  [[nodiscard]] double SpringPower() const noexcept { return spring_power_; }
+  // Energy(): w (k_m/3)(1 − μ)³ for μ < 1 of the last step, J.
   /// Rate-limited activation a ∈ [0, 1] of the projector row after the last step.
   [[nodiscard]] double activation() const noexcept { return activation_; }
   /// The projector row j = ∇μ as a column (nv, 1/rad); valid while activation() > 0.
@@ -339,15 +315,11 @@ class ManipulabilityTask {
   double TargetActivation(const ParameterSet& p) const noexcept;
 
   std::array<int, kArmJoints> arm_{};
-  Eigen::VectorXd tau_;
   Eigen::VectorXd grad_;    // ∇μ = ∇m / m_on
   Eigen::VectorXd Minv_j_;  // M̃⁻¹ ∇μ
   double m_{0.0};
   double m_dot_{0.0};  // ṁ = ∇m q̇
   double activation_{0.0};
-  TaskReport report_;
-  double energy_{0.0};
-  double spring_power_{0.0};
 };
 
 }  // namespace rwbc::core
