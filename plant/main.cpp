@@ -17,6 +17,7 @@
 
 #include "plant_node.hpp"
 #include "plant_yaml.hpp"
+#include "rwbc/config/robot_config.hpp"
 #include "rwbc/dds/topic_name.hpp"
 #include "rwbc/plant_sim/plant.hpp"
 
@@ -89,6 +90,7 @@ int main(int argc, char** argv) {
   std::string urdf_path = config_dir + "/robots/justin/justin.urdf";
   std::string model_path = config_dir + "/robots/justin/model.yaml";
   std::string plant_path = config_dir + "/robots/justin/plant.yaml";
+  std::string robot_dir;
   std::string stats_path;
   rwbc::plant::NodeOptions options;
   std::int64_t lockstep_timeout_ms = 0;
@@ -101,11 +103,21 @@ int main(int argc, char** argv) {
       "is $FASTRTPS_DEFAULT_PROFILES_FILE, else config/dds/loopback.xml. Brakes whenever valid,\n"
       "timely commands are missing. SIGINT/SIGTERM end it cleanly (exit code 0).",
       "rwbc-plant"};
-  app.add_option("--urdf", urdf_path, "robot URDF")->capture_default_str();
-  app.add_option("--model", model_path, "model.yaml (couplings, position joints, wheel modules)")
-      ->capture_default_str();
-  app.add_option("--config", plant_path, "plant.yaml (physics, world, initial pose, clock)")
-      ->capture_default_str();
+  CLI::Option* urdf_option =
+      app.add_option("--urdf", urdf_path, "robot URDF")->capture_default_str();
+  CLI::Option* model_option =
+      app.add_option("--model", model_path,
+                     "model.yaml (couplings, position joints, wheel modules)")
+          ->capture_default_str();
+  CLI::Option* config_option =
+      app.add_option("--config", plant_path, "plant.yaml (physics, world, initial pose, clock)")
+          ->capture_default_str();
+  app.add_option("--robot", robot_dir,
+                 "robot package folder: its plant.yaml, and the URDF and model.yaml its "
+                 "service.yaml names (instead of --urdf, --model and --config)")
+      ->excludes(urdf_option)
+      ->excludes(model_option)
+      ->excludes(config_option);
   app.add_option("--domain", options.domain_id, "DDS domain id (0..232)")
       ->check(CLI::Range(0, 232))
       ->capture_default_str();
@@ -133,6 +145,12 @@ int main(int argc, char** argv) {
   try {
     const std::string ns_error = rwbc::dds::ValidateNamespace(options.robot_namespace);
     if (!ns_error.empty()) throw std::runtime_error("--namespace: " + ns_error);
+    if (!robot_dir.empty()) {
+      const rwbc::config::RobotPackage package = rwbc::config::FindRobotPackage(robot_dir);
+      urdf_path = package.urdf;
+      model_path = package.model;
+      plant_path = package.plant_yaml;
+    }
     const rwbc::plant::PlantProcessConfig config =
         rwbc::plant::LoadPlantProcessConfig(plant_path, model_path);
     options.lockstep_timeout_ms =

@@ -10,12 +10,14 @@
 #include <optional>
 #include <string>
 
+#include "rwbc/config/robot_config.hpp"
 #include "rwbc/dds/topic_name.hpp"
 #include "rwbc/service/config.hpp"
 #include "rwbc/service/service.hpp"
 
 int main(int argc, char** argv) {
   std::string config_path = std::string(RWBC_CONFIG_DIR) + "/robots/justin/service.yaml";
+  std::string robot_dir;
   std::optional<std::uint32_t> domain;
   std::optional<std::string> robot_namespace;
   std::optional<double> watchdog_ms;
@@ -30,8 +32,13 @@ int main(int argc, char** argv) {
       "brakes); send ACTIVATE on rwbc/command. SIGINT/SIGTERM end it cleanly (exit code 0); a bad\n"
       "configuration exits with code 2 and the file, key and reason.",
       "rwbc-service"};
-  app.add_option("--config", config_path, "service.yaml (paths, namespace, rates, watchdog, goals)")
-      ->capture_default_str();
+  CLI::Option* config_option =
+      app.add_option("--config", config_path,
+                     "service.yaml (paths, namespace, rates, watchdog, goals)")
+          ->capture_default_str();
+  app.add_option("--robot", robot_dir,
+                 "robot package folder: its service.yaml (instead of --config)")
+      ->excludes(config_option);
   app.add_option("--domain", domain, "DDS domain id (0..232), overrides service.yaml")
       ->check(CLI::Range(0, 232));
   app.add_option("--namespace", robot_namespace,
@@ -57,6 +64,7 @@ int main(int argc, char** argv) {
   pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
 
   try {
+    if (!robot_dir.empty()) config_path = rwbc::config::FindRobotPackage(robot_dir).service_yaml;
     rwbc::service::ServiceConfig config = rwbc::service::LoadServiceConfig(config_path);
     if (domain) config.domain_id = *domain;
     if (robot_namespace) {

@@ -77,23 +77,6 @@ void ReadString(const Node& parent, const std::string& key, std::string& value) 
   value = n.node.Scalar();
 }
 
-/// A required path relative to the config file's folder; it must exist.
-std::string ReadPath(const Node& parent, const std::string& key,
-                     const std::filesystem::path& base) {
-  if (!parent.Has(key)) {
-    throw ServiceConfigError(*parent.file + ": " + key + ": missing (expected a file path)");
-  }
-  const Node n = parent.Key(key);
-  if (!n.node.IsScalar() || n.node.Scalar().empty()) Fail(n, "expected a file path");
-  std::filesystem::path p(n.node.Scalar());
-  if (p.is_relative()) p = base / p;
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(p, ec)) {
-    Fail(n, "no such file: " + p.string());
-  }
-  return p.lexically_normal().string();
-}
-
 Node LoadYaml(const std::string& path) {
   Node root = config::yaml::LoadDocument(config::yaml::ReadFile(path), path);
   return root;
@@ -239,10 +222,10 @@ ServiceConfig LoadServiceConfig(const std::string& path) {
       root, {"robot_namespace", "domain", "urdf", "model", "collision", "controller", "rates",
              "watchdog", "goals", "ramps", "gaze", "obstacles", "hierarchy", "control_thread"});
   const std::filesystem::path base = std::filesystem::path(path).parent_path();
-  config.urdf_path = ReadPath(root, "urdf", base);
-  config.model_path = ReadPath(root, "model", base);
-  config.collision_path = ReadPath(root, "collision", base);
-  config.controller_path = ReadPath(root, "controller", base);
+  config.urdf_path = config::yaml::FilePath(root, "urdf", base);
+  config.model_path = config::yaml::FilePath(root, "model", base);
+  config.collision_path = config::yaml::FilePath(root, "collision", base);
+  config.controller_path = config::yaml::FilePath(root, "controller", base);
   ReadString(root, "robot_namespace", config.robot_namespace);
   if (const std::string why = dds::ValidateNamespace(config.robot_namespace); !why.empty()) {
     Fail(root.Key("robot_namespace"), why);

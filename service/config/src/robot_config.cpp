@@ -1,6 +1,7 @@
 #include "rwbc/config/robot_config.hpp"
 
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <initializer_list>
 #include <map>
@@ -465,6 +466,29 @@ core::ControllerConfig ControllerStructure(const RobotDescriptionConfig& descrip
     c.wheels.push_back(std::move(wheel));
   }
   return c;
+}
+
+RobotPackage FindRobotPackage(const std::string& dir) {
+  const std::filesystem::path folder(dir);
+  std::error_code ec;
+  if (!std::filesystem::is_directory(folder, ec)) {
+    throw ConfigError(dir +
+                      ": not a folder (expected a robot package: service.yaml, plant.yaml, "
+                      "the URDF, model.yaml, collision.yaml, controller.yaml)");
+  }
+  RobotPackage package;
+  package.service_yaml = (folder / "service.yaml").lexically_normal().string();
+  package.plant_yaml = (folder / "plant.yaml").lexically_normal().string();
+  for (const std::string* file : {&package.service_yaml, &package.plant_yaml}) {
+    if (!std::filesystem::is_regular_file(*file, ec)) {
+      throw ConfigError(*file + ": missing (a robot package has service.yaml and plant.yaml)");
+    }
+  }
+  yaml::Node root = yaml::LoadDocument(yaml::ReadFile(package.service_yaml), package.service_yaml);
+  root.file = &package.service_yaml;
+  package.urdf = yaml::FilePath(root, "urdf", folder);
+  package.model = yaml::FilePath(root, "model", folder);
+  return package;
 }
 
 }  // namespace rwbc::config

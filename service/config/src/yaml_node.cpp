@@ -1,6 +1,7 @@
 #include "rwbc/config/yaml_node.hpp"
 
 #include <cmath>
+#include <cstdlib>
 #include <fstream>
 #include <sstream>
 
@@ -131,6 +132,30 @@ Node LoadDocument(const std::string& text, const std::string& file) {
         << e.mark.column + 1 << ": " << e.msg;
     throw ConfigError(out.str());
   }
+}
+
+std::string FilePath(const Node& parent, const std::string& key,
+                     const std::filesystem::path& base) {
+  if (!parent.Has(key)) FailAt(parent.Key(key), "missing (expected a file path)");
+  const Node n = parent.Key(key);
+  if (!n.node.IsScalar() || n.node.Scalar().empty()) Fail(n, "expected a file path");
+  std::string text = n.node.Scalar();
+  for (std::size_t at = text.find("${"); at != std::string::npos; at = text.find("${", at)) {
+    const std::size_t end = text.find('}', at);
+    if (end == std::string::npos) Fail(n, "expected ${NAME} to be closed by }");
+    const std::string name = text.substr(at + 2, end - at - 2);
+    const char* value = std::getenv(name.c_str());
+    if (value == nullptr || *value == '\0') {
+      Fail(n, "the environment variable " + name + " is not set (it names a folder of this path)");
+    }
+    text.replace(at, end - at + 1, value);
+    at += std::string_view(value).size();
+  }
+  std::filesystem::path p(text);
+  if (p.is_relative()) p = base / p;
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(p, ec)) Fail(n, "no such file: " + p.string());
+  return p.lexically_normal().string();
 }
 
 std::string ReadFile(const std::string& path) {

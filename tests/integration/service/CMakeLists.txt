@@ -46,3 +46,15 @@ target_compile_definitions(test_safety PRIVATE ${RWBC_TEST_DEFINITIONS}
   RWBC_SERVICE_EXE="$<TARGET_FILE:rwbc-service>")
 add_dependencies(test_safety rwbc-plant rwbc-service)
 gtest_discover_tests(test_safety PROPERTIES LABELS integration TIMEOUT 300 DISCOVERY_TIMEOUT 30)
+
+# Robot packages other than Justin's (config/robots/<name>, URDFs from RWBC_SHARED_DIR).
+add_executable(test_robot_packages test_robot_packages.cpp)
+target_link_libraries(test_robot_packages PRIVATE rwbc::dds rwbc_test_domain GTest::gtest_main
+  rwbc::warnings)
+target_compile_definitions(test_robot_packages PRIVATE ${RWBC_TEST_DEFINITIONS}
+  RWBC_PLANT_EXE="$<TARGET_FILE:rwbc-plant>"
+  RWBC_SERVICE_EXE="$<TARGET_FILE:rwbc-service>")
+add_dependencies(test_robot_packages rwbc-plant rwbc-service)
+gtest_discover_tests(test_robot_packages
+  PROPERTIES LABELS integration TIMEOUT 300
+  DISCOVERY_TIMEOUT 30)

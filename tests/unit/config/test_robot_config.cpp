@@ -1,11 +1,16 @@
 // Tests of the robot configuration loaders against the shipped Justin files and bad YAMLs.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <algorithm>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
 #include <map>
 #include <set>
 #include <string>
 
+#include "rwbc/config/config_error.hpp"
 #include "rwbc/config/robot_config.hpp"
 #include "rwbc/core/collision_model.hpp"
 #include "rwbc/core/model.hpp"
@@ -261,6 +266,41 @@ TEST(CollisionModel, ValidateRejectsBadHulls) {
   }
   c.hulls[0].link = "nope";
   EXPECT_THROW(core::ValidateCollisionModel(model, c), std::invalid_argument);
+}
+
+// A robot package: the URDF and model.yaml as its service.yaml names them, ${VAR} from the
+// environment; a missing folder, file or variable is named.
+TEST(RobotPackage, FindsTheFilesServiceYamlNamesAndNamesWhatIsMissing) {
+  const RobotPackage justin = FindRobotPackage(kJustinDir);
+  EXPECT_EQ(justin.urdf, std::filesystem::path(kJustinDir + "/justin.urdf").lexically_normal());
+  EXPECT_EQ(justin.model, std::filesystem::path(kJustinDir + "/model.yaml").lexically_normal());
+  EXPECT_NE(justin.plant_yaml.find("plant.yaml"), std::string::npos);
+  const auto message = [](const std::string& dir) {
+    try {
+      (void)FindRobotPackage(dir);
+    } catch (const ConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_NE(message("/no/such/folder").find("/no/such/folder: not a folder"), std::string::npos);
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / ("rwbc-package-" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir / "plant.yaml") << "robot_name: x\n";
+  EXPECT_NE(message(dir.string()).find("service.yaml: missing"), std::string::npos);
+  std::ofstream(dir / "service.yaml") << "urdf: ${RWBC_TEST_UNSET_VARIABLE}/robot.urdf\n";
+  ::unsetenv("RWBC_TEST_UNSET_VARIABLE");
+  EXPECT_NE(message(dir.string()).find("RWBC_TEST_UNSET_VARIABLE is not set"), std::string::npos)
+      << message(dir.string());
+  ::setenv("RWBC_TEST_UNSET_VARIABLE", kJustinDir.c_str(), 1);
+  std::ofstream(dir / "service.yaml") << "urdf: ${RWBC_TEST_UNSET_VARIABLE}/justin.urdf\n"
+                                      << "model: ${RWBC_TEST_UNSET_VARIABLE}/model.yaml\n";
+  EXPECT_EQ(FindRobotPackage(dir.string()).urdf, justin.urdf);
+  std::ofstream(dir / "service.yaml") << "urdf: nothing.urdf\n";
+  EXPECT_NE(message(dir.string()).find("no such file"), std::string::npos);
+  ::unsetenv("RWBC_TEST_UNSET_VARIABLE");
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace

@@ -65,6 +65,18 @@ struct ModelYaml {
 /// Parses model.yaml text; `source` names it in messages. Throws ConfigError.
 ModelYaml ParseModelYaml(const std::string& text, const std::string& source);
 
+/// The files of a robot package: a folder with service.yaml (which names the URDF, model.yaml,
+/// collision.yaml and controller.yaml) and plant.yaml. rwbc-service and rwbc-plant take it as
+/// --robot DIR.
+struct RobotPackage {
+  std::string service_yaml;
+  std::string plant_yaml;
+  std::string urdf;   ///< as service.yaml names it (relative to the folder, ${VAR} expanded)
+  std::string model;  ///< model.yaml, likewise
+};
+/// \throws ConfigError naming the file and key for a missing folder, file or key.
+RobotPackage FindRobotPackage(const std::string& dir);
+
 /// Reads the model options from model.yaml: the couplings and, if `for_controller`, the
 /// controller's locked joints (the plant simulates them). Gravity and mimic mode keep their
 /// defaults. Throws ConfigError.

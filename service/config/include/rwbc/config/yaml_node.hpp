@@ -9,6 +9,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <filesystem>
 #include <initializer_list>
 #include <string>
 #include <string_view>
@@ -54,6 +55,12 @@ void ExpectSequence(const Node& n);
 [[nodiscard]] bool Bool(const Node& n);
 /// A non-empty string.
 [[nodiscard]] std::string String(const Node& n);
+
+/// The file the child `key` of `parent` names: required, `${NAME}` replaced by the environment
+/// variable NAME (unset: an error naming it), relative to `base` unless absolute, and an existing
+/// regular file. \return the path, normalised.
+[[nodiscard]] std::string FilePath(const Node& parent, const std::string& key,
+                                   const std::filesystem::path& base);
 
 /// Parses `text` (`file` names it in messages; the returned root's `file` is unset).
 [[nodiscard]] Node LoadDocument(const std::string& text, const std::string& file);

@@ -1,0 +1,123 @@
+// Robot packages other than Justin's through the real processes: `rwbc-plant --robot DIR` and
+// `rwbc-service --robot DIR` over DDS. The third-party URDFs stay in RWBC_SHARED_DIR; without
+// them the tests skip with the reason.
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "service_fixture.hpp"
+#include "shared_models.hpp"
+
+namespace rwbc::test {
+namespace {
+
+constexpr auto kLong = 90s;  // the lock-step plant runs below real time on a loaded host
+
+class RobotPackageTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    RWBC_SKIP_WITHOUT_SHARED_MODELS();
+    // The packages name their URDF as ${RWBC_SHARED_DIR}/models/...: the children inherit it.
+    const std::string shared = std::filesystem::path(SharedModelsDir()).parent_path().string();
+    setenv("RWBC_SHARED_DIR", shared.c_str(), 1);
+    domain_ = IntegrationDomain(8);
+    processes_ = std::make_unique<Processes>(domain_);
+    participant_ = std::make_unique<rwbc::dds::Participant>(
+        domain_, rwbc::dds::ParticipantOptions{LoopbackProfile(), "", "rwbc-package-test"});
+  }
+  void TearDown() override {
+    client_.reset();
+    participant_.reset();
+    processes_.reset();
+  }
+
+  /// Plant and service on the package \p name of config/robots, ACTIVE.
+  RobotClient& StartRobot(const std::string& name) {
+    const std::string dir = std::string(RWBC_CONFIG_DIR) + "/robots/" + name;
+    processes_->StartPlant("", "plant", true, {"--robot", dir});
+    processes_->StartService("", "service", 500.0, {"--robot", dir});
+    client_ = std::make_unique<RobotClient>(*participant_, "");
+    EXPECT_TRUE(client_->Activate()) << processes_->Log("service") << processes_->Log("plant");
+    return *client_;
+  }
+
+  static rwbc::TcpState Tcp(RobotClient& c) {
+    c.WaitFor([](const Observed& o) { return o.states > 0 && !o.state.tcps().empty(); }, kLong);
+    return c.With([](Observed& o) { return o.state.tcps().at(0); });
+  }
+
+  static rwbc::TcpGoal Goal(std::uint64_t id, const rwbc::Pose& target, const std::string& tcp) {
+    rwbc::TcpGoal g;
+    g.goal_id(id);
+    g.tcp_name(tcp);
+    g.target_pose(target);
+    g.reference_frame("world");
+    g.duration_s(1.5);
+    g.interpolation(rwbc::INTERPOLATION_CUBIC);
+    return g;
+  }
+
+  std::uint32_t domain_{0};
+  std::unique_ptr<Processes> processes_;
+  std::unique_ptr<rwbc::dds::Participant> participant_;
+  std::unique_ptr<RobotClient> client_;
+};
+
+// KUKA iiwa14 (one arm, fixed base, no gaze, no hulls): it holds still under gravity, reaches
+// three TCP goals within 5 mm and 2 degrees, and rejects a
+// goal for a TCP it does not have, with the reason.
+TEST_F(RobotPackageTest, Iiwa14HoldsStillReachesGoalsAndRejectsAnUnknownTcp) {
+  RobotClient& c = StartRobot("iiwa14");
+  ASSERT_TRUE(c.WaitFor([](const Observed& o) { return o.have_description; }, kLong));
+  EXPECT_EQ(c.With([](Observed& o) { return o.description.joint_names().size(); }), 7U);
+  const rwbc::TcpState first = Tcp(c);
+  const std::uint64_t step0 = c.With([](Observed& o) { return o.state.step(); });
+  ASSERT_EQ(first.name().to_string(), "right");
+  ASSERT_TRUE(c.WaitSteps(5000, kLong)) << processes_->Log("service");
+  const rwbc::TcpState held = Tcp(c);
+  const std::uint64_t step1 = c.With([](Observed& o) { return o.state.step(); });
+  const rwbc::Vector3& a = first.actual_pose().position_m();
+  const rwbc::Vector3& b = held.actual_pose().position_m();
+  const double drift = std::hypot(b.x() - a.x(), b.y() - a.y(), b.z() - a.z());
+  std::printf("iiwa14: TCP drift over 5000 steps under gravity %.2e m (steps %llu to %llu)\n",
+              drift, static_cast<unsigned long long>(step0),
+              static_cast<unsigned long long>(step1));
+  EXPECT_LT(drift, 1e-3);
+
+  const std::vector<std::array<double, 3>> offsets{
+      {0.05, 0.0, 0.0}, {0.0, 0.05, 0.03}, {-0.03, -0.04, -0.03}};
+  std::uint64_t id = 1;
+  for (const auto& d : offsets) {
+    const rwbc::Pose start = Tcp(c).actual_pose();
+    ASSERT_TRUE(c.SendTcpGoal(Goal(id, Offset(start, d[0], d[1], d[2]), "right")));
+    const rwbc::GoalStatus done = c.WaitForGoal(
+        id, {rwbc::GOAL_STATE_SUCCEEDED, rwbc::GOAL_STATE_ABORTED, rwbc::GOAL_STATE_REJECTED},
+        kLong);
+    ASSERT_EQ(done.status(), rwbc::GOAL_STATE_SUCCEEDED) << done.reason();
+    ASSERT_TRUE(c.WaitSteps(500, kLong));  // settled
+    const rwbc::TcpState now = Tcp(c);
+    const double e = Norm(now.position_error_m());
+    const double r = Norm(now.orientation_error_rad());
+    std::printf("iiwa14: goal %llu (%.2f, %.2f, %.2f) m: error %.4f m, %.4f rad\n",
+                static_cast<unsigned long long>(id), d[0], d[1], d[2], e, r);
+    EXPECT_LT(e, 0.005);
+    EXPECT_LT(r, 2.0 * M_PI / 180.0);
+    ++id;
+  }
+
+  ASSERT_TRUE(c.SendTcpGoal(Goal(id, Tcp(c).actual_pose(), "left")));
+  const rwbc::GoalStatus rejected = c.WaitForGoal(id, {rwbc::GOAL_STATE_REJECTED}, kLong);
+  ASSERT_EQ(rejected.status(), rwbc::GOAL_STATE_REJECTED);
+  EXPECT_NE(rejected.reason().to_string().find("unknown TCP"), std::string::npos)
+      << rejected.reason();
+  EXPECT_EQ(c.With([](Observed& o) { return o.status.mode(); }), rwbc::SERVICE_MODE_ACTIVE);
+}
+
+}  // namespace
+}  // namespace rwbc::test
