@@ -11,6 +11,7 @@
 #include <cstdio>
 #include <fstream>
 #include <memory>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -83,18 +84,19 @@ void WriteStats(const rwbc::plant::RunStats& s, const std::string& path) {
   }
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
-  const std::string config_dir = RWBC_CONFIG_DIR;
-  std::string urdf_path = config_dir + "/robots/justin/justin.urdf";
-  std::string model_path = config_dir + "/robots/justin/model.yaml";
-  std::string plant_path = config_dir + "/robots/justin/plant.yaml";
+/// The command line.
+struct Args {
+  std::string urdf_path = std::string(RWBC_CONFIG_DIR) + "/robots/justin/justin.urdf";
+  std::string model_path = std::string(RWBC_CONFIG_DIR) + "/robots/justin/model.yaml";
+  std::string plant_path = std::string(RWBC_CONFIG_DIR) + "/robots/justin/plant.yaml";
   std::string robot_dir;
   std::string stats_path;
   rwbc::plant::NodeOptions options;
   std::int64_t lockstep_timeout_ms = 0;
+};
 
+/// Parses the command line into \p a. \return nullopt to go on, else the exit code.
+std::optional<int> ParseArgs(int argc, char** argv, Args& a) {
   CLI::App app{
       "rwbc-plant: ODE simulation of the robot behind its hardware interface over DDS.\n"
       "Publishes rwbc/plant/sensors (one SensorState per step), rwbc/plant/description (latched:\n"
@@ -104,39 +106,54 @@ int main(int argc, char** argv) {
       "timely commands are missing. SIGINT/SIGTERM end it cleanly (exit code 0).",
       "rwbc-plant"};
   CLI::Option* urdf_option =
-      app.add_option("--urdf", urdf_path, "robot URDF")->capture_default_str();
+      app.add_option("--urdf", a.urdf_path, "robot URDF")->capture_default_str();
   CLI::Option* model_option =
-      app.add_option("--model", model_path,
+      app.add_option("--model", a.model_path,
                      "model.yaml (couplings, position joints, wheel modules)")
           ->capture_default_str();
   CLI::Option* config_option =
-      app.add_option("--config", plant_path, "plant.yaml (physics, world, initial pose, clock)")
+      app.add_option("--config", a.plant_path, "plant.yaml (physics, world, initial pose, clock)")
           ->capture_default_str();
-  app.add_option("--robot", robot_dir,
+  app.add_option("--robot", a.robot_dir,
                  "robot package folder: its plant.yaml, and the URDF and model.yaml its "
                  "service.yaml names (instead of --urdf, --model and --config)")
       ->excludes(urdf_option)
       ->excludes(model_option)
       ->excludes(config_option);
-  app.add_option("--domain", options.domain_id, "DDS domain id (0..232)")
+  app.add_option("--domain", a.options.domain_id, "DDS domain id (0..232)")
       ->check(CLI::Range(0, 232))
       ->capture_default_str();
-  app.add_option("--namespace", options.robot_namespace, "robot namespace (topic prefix)");
-  app.add_flag("--lockstep", options.lockstep,
+  app.add_option("--namespace", a.options.robot_namespace, "robot namespace (topic prefix)");
+  app.add_flag("--lockstep", a.options.lockstep,
                "step only when the command answering the last sensor sample arrived");
-  app.add_option("--lockstep-timeout-ms", lockstep_timeout_ms,
+  app.add_option("--lockstep-timeout-ms", a.lockstep_timeout_ms,
                  "lock-step: brake and step after this long without the command "
                  "(default: plant.yaml lockstep.timeout_ms)")
       ->check(CLI::Range(std::int64_t{1}, std::int64_t{600000}));
-  app.add_option("--steps", options.max_steps, "stop after N steps (0 = run until stopped)")
+  app.add_option("--steps", a.options.max_steps, "stop after N steps (0 = run until stopped)")
       ->capture_default_str();
-  app.add_option("--stats-file", stats_path,
+  app.add_option("--stats-file", a.stats_path,
                  "write run statistics (steps, real-time factor, round trip, step time) here");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
   }
+  return std::nullopt;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Args args;
+  if (const std::optional<int> code = ParseArgs(argc, argv, args)) return *code;
+  std::string& urdf_path = args.urdf_path;
+  std::string& model_path = args.model_path;
+  std::string& plant_path = args.plant_path;
+  const std::string& robot_dir = args.robot_dir;
+  const std::string& stats_path = args.stats_path;
+  rwbc::plant::NodeOptions& options = args.options;
+  const std::int64_t lockstep_timeout_ms = args.lockstep_timeout_ms;
 
   spdlog::set_default_logger(spdlog::stderr_color_mt("rwbc-plant"));
   spdlog::set_pattern("[%H:%M:%S.%e] [rwbc-plant] [%l] %v");
