@@ -369,6 +369,19 @@ class Processes {
   std::vector<std::unique_ptr<ChildProcess>> children_;
 };
 
+/// A cubic TCP goal to \p target (world) over \p duration for TCP \p tcp.
+inline rwbc::TcpGoal CubicTcpGoal(std::uint64_t id, const rwbc::Pose& target, double duration,
+                                  const std::string& tcp = "right") {
+  rwbc::TcpGoal g;
+  g.goal_id(id);
+  g.tcp_name(tcp);
+  g.target_pose(target);
+  g.reference_frame("world");
+  g.duration_s(duration);
+  g.interpolation(rwbc::INTERPOLATION_CUBIC);
+  return g;
+}
+
 /// Unit quaternion as a message.
 inline rwbc::Pose Offset(const rwbc::Pose& p, double dx, double dy, double dz) {
   rwbc::Pose out = p;

@@ -52,17 +52,6 @@ class RobotPackageTest : public ::testing::Test {
     return c.With([](Observed& o) { return o.state.tcps().at(0); });
   }
 
-  static rwbc::TcpGoal Goal(std::uint64_t id, const rwbc::Pose& target, const std::string& tcp) {
-    rwbc::TcpGoal g;
-    g.goal_id(id);
-    g.tcp_name(tcp);
-    g.target_pose(target);
-    g.reference_frame("world");
-    g.duration_s(1.5);
-    g.interpolation(rwbc::INTERPOLATION_CUBIC);
-    return g;
-  }
-
   std::uint32_t domain_{0};
   std::unique_ptr<Processes> processes_;
   std::unique_ptr<rwbc::dds::Participant> participant_;
@@ -70,8 +59,8 @@ class RobotPackageTest : public ::testing::Test {
 };
 
 // KUKA iiwa14 (one arm, fixed base, no gaze, no hulls): it holds still under gravity, reaches
-// three TCP goals within 5 mm and 2 degrees, and rejects a
-// goal for a TCP it does not have, with the reason.
+// three TCP goals within 5 mm and 2 degrees, and rejects a goal for a TCP it does not have,
+// with the reason.
 TEST_F(RobotPackageTest, Iiwa14HoldsStillReachesGoalsAndRejectsAnUnknownTcp) {
   RobotClient& c = StartRobot("iiwa14");
   ASSERT_TRUE(c.WaitFor([](const Observed& o) { return o.have_description; }, kLong));
@@ -95,7 +84,7 @@ TEST_F(RobotPackageTest, Iiwa14HoldsStillReachesGoalsAndRejectsAnUnknownTcp) {
   std::uint64_t id = 1;
   for (const auto& d : offsets) {
     const rwbc::Pose start = Tcp(c).actual_pose();
-    ASSERT_TRUE(c.SendTcpGoal(Goal(id, Offset(start, d[0], d[1], d[2]), "right")));
+    ASSERT_TRUE(c.SendTcpGoal(CubicTcpGoal(id, Offset(start, d[0], d[1], d[2]), 1.5)));
     const rwbc::GoalStatus done = c.WaitForGoal(
         id, {rwbc::GOAL_STATE_SUCCEEDED, rwbc::GOAL_STATE_ABORTED, rwbc::GOAL_STATE_REJECTED},
         kLong);
@@ -111,7 +100,7 @@ TEST_F(RobotPackageTest, Iiwa14HoldsStillReachesGoalsAndRejectsAnUnknownTcp) {
     ++id;
   }
 
-  ASSERT_TRUE(c.SendTcpGoal(Goal(id, Tcp(c).actual_pose(), "left")));
+  ASSERT_TRUE(c.SendTcpGoal(CubicTcpGoal(id, Tcp(c).actual_pose(), 1.5, "left")));
   const rwbc::GoalStatus rejected = c.WaitForGoal(id, {rwbc::GOAL_STATE_REJECTED}, kLong);
   ASSERT_EQ(rejected.status(), rwbc::GOAL_STATE_REJECTED);
   EXPECT_NE(rejected.reason().to_string().find("unknown TCP"), std::string::npos)

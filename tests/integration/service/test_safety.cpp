@@ -83,14 +83,7 @@ Outcome Finish(RobotClient& c, ContactWatch& contacts, std::uint64_t id) {
 Outcome Drive(RobotClient& c, ContactWatch& contacts, std::uint64_t id, const rwbc::Pose& target,
               double duration) {
   Reset(c, contacts);
-  rwbc::TcpGoal g;
-  g.goal_id(id);
-  g.tcp_name("right");
-  g.target_pose(target);
-  g.reference_frame("world");
-  g.duration_s(duration);
-  g.interpolation(rwbc::INTERPOLATION_CUBIC);
-  EXPECT_TRUE(c.SendTcpGoal(g));
+  EXPECT_TRUE(c.SendTcpGoal(CubicTcpGoal(id, target, duration)));
   return Finish(c, contacts, id);
 }
 

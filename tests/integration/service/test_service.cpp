@@ -78,14 +78,7 @@ class ServiceTest : public ::testing::Test {
 
   static rwbc::TcpGoal Goal(std::uint64_t id, const rwbc::Pose& target, double duration,
                             const std::string& tcp = "right") {
-    rwbc::TcpGoal g;
-    g.goal_id(id);
-    g.tcp_name(tcp);
-    g.target_pose(target);
-    g.reference_frame("world");
-    g.duration_s(duration);
-    g.interpolation(rwbc::INTERPOLATION_CUBIC);
-    return g;
+    return CubicTcpGoal(id, target, duration, tcp);
   }
 
   std::uint32_t domain_{0};

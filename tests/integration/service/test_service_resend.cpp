@@ -156,14 +156,8 @@ class ServiceResendTest : public ::testing::Test {
   }
 
   static rwbc::TcpGoal Goal(std::uint64_t id, const rwbc::Pose& target, double duration) {
-    rwbc::TcpGoal g;
+    rwbc::TcpGoal g = CubicTcpGoal(id, target, duration);
     g.header().stamp_ns(RealtimeStamp());
-    g.goal_id(id);
-    g.tcp_name("right");
-    g.target_pose(target);
-    g.reference_frame("world");
-    g.duration_s(duration);
-    g.interpolation(rwbc::INTERPOLATION_CUBIC);
     return g;
   }
 
