@@ -12,7 +12,12 @@ add_library(rwbc_core
   src/damping.cpp
   src/trajectory.cpp
   src/projection.cpp
-  src/tasks.cpp
+  src/base_pose_task.cpp
+  src/gravity_task.cpp
+  src/joint_limit_task.cpp
+  src/joint_posture_task.cpp
+  src/manipulability_task.cpp
+  src/spatial_impedance_task.cpp
   src/com_task.cpp
   src/controller.cpp
   src/mobile_base.cpp

@@ -28,7 +28,7 @@
 #include "rwbc/core/algorithms.hpp"
 #include "rwbc/core/collision_model.hpp"
 #include "rwbc/core/model.hpp"
-#include "rwbc/core/tasks.hpp"
+#include "rwbc/core/task.hpp"
 
 namespace rwbc::core {
 

@@ -14,7 +14,7 @@
 #include <utility>
 
 #include "rwbc/core/model.hpp"
-#include "rwbc/core/tasks.hpp"
+#include "rwbc/core/task.hpp"
 
 namespace rwbc::core {
 
