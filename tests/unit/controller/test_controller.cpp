@@ -453,11 +453,11 @@ TEST(Controller, ManipulabilityRowStopsTheTcpPullBelowTheThreshold) {
   EXPECT_GT(std::abs(along[1] - expected), 0.05 * expected);
 }
 
-// The ∇m row's anticipation and one-sided damper (ManipulabilityTask, manipulability_task.hpp), at the nearly
-// straight elbow of the test above, one Step after Activate (at rest unless said otherwise).
-// Anticipation: with m above the onset m_on the row stays off at rest and starts (rate-limited)
-// when m falls fast enough that m + T_p ṁ < m₀; a rising m does not delay it. Damper:
-// switching manipulability.brake_rate from 0 to r adds Δτ with ∇m M̃⁻¹ Δτ = −a r ∇m q̇ (the
+// The ∇m row's anticipation and one-sided damper (ManipulabilityTask, manipulability_task.hpp), at
+// the nearly straight elbow of the test above, one Step after Activate (at rest unless said
+// otherwise). Anticipation: with m above the onset m_on the row stays off at rest and starts
+// (rate-limited) when m falls fast enough that m + T_p ṁ < m₀; a rising m does not delay it.
+// Damper: switching manipulability.brake_rate from 0 to r adds Δτ with ∇m M̃⁻¹ Δτ = −a r ∇m q̇ (the
 // deceleration of m) and q̇ᵀ Δτ < 0 while m falls; nothing while m rises or the row is off.
 // The braking Step allocates nothing.
 TEST(Controller, ManipulabilityRowAnticipatesAFallingMAndItsDamperBrakesIt) {
