@@ -9,6 +9,7 @@
 #include <utility>
 
 #include "rwbc/config/yaml_node.hpp"
+#include "rwbc/core/task_table.hpp"
 #include "rwbc/dds/topic_name.hpp"
 
 namespace rwbc::service {

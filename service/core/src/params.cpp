@@ -4,8 +4,6 @@
 #include <cmath>
 #include <sstream>
 
-#include "rwbc/core/task_table.hpp"
-
 namespace rwbc::core {
 
 const std::array<ParamInfo, kNumParams>& ParameterTable() noexcept {
@@ -54,33 +52,9 @@ std::optional<ParamError> CheckValue(const ParamInfo& info, double value) {
 
 }  // namespace
 
-std::optional<ParamError> Validate(const ParameterSet& set) {
+std::optional<ParamError> CheckRanges(const ParameterSet& set) {
   for (const ParamInfo& info : ParameterTable()) {
     if (auto error = CheckValue(info, set[info.id])) return error;
-  }
-  // Every saturated spring of the task table, at its weight: the force all of them together can
-  // press one hull pair with (Σ w F_max), which each barrier must outplay.
-  double springs = 0.0;
-  std::ostringstream terms;
-  const char* separator = "";
-  for (const TaskInfo& task : TaskTable()) {
-    if (!task.max_force) continue;
-    const double w = task.weight ? set[*task.weight] : 1.0;
-    if (w == 0.0) continue;
-    springs += w * set[*task.max_force];
-    terms << separator;
-    separator = " + ";
-    if (w != 1.0) terms << w << " x ";
-    terms << Info(*task.max_force).name;
-  }
-  for (const ParamId safety :
-       {ParamId::kSelfCollisionBarrierForce, ParamId::kObstaclesBarrierForce}) {
-    if (set[safety] >= kSafetyForceMargin * springs) continue;
-    std::ostringstream reason;
-    reason << "value " << set[safety] << " N is below " << kSafetyForceMargin << " x ("
-           << terms.str() << ") = " << kSafetyForceMargin * springs
-           << " N: the barrier must outplay every saturated spring";
-    return ParamError{std::string(Info(safety).name), reason.str()};
   }
   return std::nullopt;
 }
@@ -100,7 +74,7 @@ std::optional<ParamError> RampedParameters::Request(const ParameterSet& target, 
     reason << "ramp time " << ramp_time << " s must be finite and >= 0";
     return ParamError{"ramp_time", reason.str()};
   }
-  if (auto error = Validate(target)) return error;
+  if (auto error = CheckRanges(target)) return error;
   // Each parameter whose target changes ramps from its value now; the others go on with the
   // ramp they are on (a task switched off during a long gain ramp does not cut that ramp short,
   // and a gain update does not cut short the ramp into gravity compensation).

@@ -103,4 +103,33 @@ std::optional<TaskId> FindTask(std::string_view name) noexcept {
   return std::nullopt;
 }
 
+std::optional<ParamError> Validate(const ParameterSet& set) {
+  if (auto error = CheckRanges(set)) return error;
+  // Every saturated spring of the task table, at its weight: the force all of them together can
+  // press one hull pair with (Σ w F_max), which each barrier must outplay.
+  double springs = 0.0;
+  std::ostringstream terms;
+  const char* separator = "";
+  for (const TaskInfo& task : TaskTable()) {
+    if (!task.max_force) continue;
+    const double w = task.weight ? set[*task.weight] : 1.0;
+    if (w == 0.0) continue;
+    springs += w * set[*task.max_force];
+    terms << separator;
+    separator = " + ";
+    if (w != 1.0) terms << w << " x ";
+    terms << Info(*task.max_force).name;
+  }
+  for (const ParamId safety :
+       {ParamId::kSelfCollisionBarrierForce, ParamId::kObstaclesBarrierForce}) {
+    if (set[safety] >= kSafetyForceMargin * springs) continue;
+    std::ostringstream reason;
+    reason << "value " << set[safety] << " N is below " << kSafetyForceMargin << " x ("
+           << terms.str() << ") = " << kSafetyForceMargin * springs
+           << " N: the barrier must outplay every saturated spring";
+    return ParamError{std::string(Info(safety).name), reason.str()};
+  }
+  return std::nullopt;
+}
+
 }  // namespace rwbc::core

@@ -5,6 +5,7 @@
 #include <string>
 
 #include "rwbc/core/params.hpp"
+#include "rwbc/core/task_table.hpp"
 
 namespace rwbc::core {
 namespace {

@@ -233,18 +233,10 @@ struct ParamError {
   std::string reason;  ///< with the offending value and the expected range
 };
 
-/// The safety tasks must be able to outplay every goal (Sec. IV of the paper: the Cartesian
-/// impedance "is designed to be outplayed by the safety tasks if necessary"). Every spring a goal
-/// drives is saturated (cartesian.*.max_force, torso.max_force, base_pose.max_force), and the
-/// barriers self_collision.barrier_force and obstacles.barrier_force must each be at least
-/// kSafetyForceMargin times the sum of those saturations: all goals pushing one pair of hulls
-/// together at once meet the barrier F_b (1 - d/d_b)^2 at d >= (1 - 1/sqrt(2)) d_b = 0.29 d_b,
-/// not inside each other.
-inline constexpr double kSafetyForceMargin = 2.0;
-
-/// Checks every value (finite and inside its range), then the safety margin above.
+/// Checks every value: finite and inside its range. The rules across parameters, which need the
+/// task table, are core::Validate's (task_table.hpp).
 /// \return the first error, or nullopt.
-[[nodiscard]] std::optional<ParamError> Validate(const ParameterSet& set);
+[[nodiscard]] std::optional<ParamError> CheckRanges(const ParameterSet& set);
 
 /// Sets a parameter by name on `set` after checking name and range (configure / update time, not
 /// the cyclic path). \return an error naming the field, or nullopt (then `set` is changed).
@@ -265,7 +257,8 @@ class RampedParameters {
   /// Ramps to `target` over `ramp_time` seconds (0 = switch now): every parameter whose target
   /// changes starts from its value in force at `t_now`; a parameter whose target stays goes on
   /// with the ramp it is on, so requests for different parameters do not shorten or lengthen
-  /// each other's ramps. The target is validated first; on error nothing changes.
+  /// each other's ramps. The target's ranges are checked first (CheckRanges; the caller checks
+  /// the rules across parameters with core::Validate); on error nothing changes.
   /// \return the validation error, or nullopt.
   [[nodiscard]] std::optional<ParamError> Request(const ParameterSet& target, double t_now,
                                                   double ramp_time);

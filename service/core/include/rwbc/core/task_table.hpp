@@ -70,4 +70,17 @@ struct TaskInfo {
 /// The task of that name, or nullopt.
 [[nodiscard]] std::optional<TaskId> FindTask(std::string_view name) noexcept;
 
+/// The safety tasks must be able to outplay every goal (Sec. IV of the paper: the Cartesian
+/// impedance "is designed to be outplayed by the safety tasks if necessary"). Every spring a goal
+/// drives is saturated (cartesian.*.max_force, torso.max_force, base_pose.max_force), and the
+/// barriers self_collision.barrier_force and obstacles.barrier_force must each be at least
+/// kSafetyForceMargin times the sum of those saturations: all goals pushing one pair of hulls
+/// together at once meet the barrier F_b (1 - d/d_b)^2 at d >= (1 - 1/sqrt(2)) d_b = 0.29 d_b,
+/// not inside each other.
+inline constexpr double kSafetyForceMargin = 2.0;
+
+/// Checks every value (CheckRanges), then the safety margin above over the table's springs.
+/// \return the first error, or nullopt.
+[[nodiscard]] std::optional<ParamError> Validate(const ParameterSet& set);
+
 }  // namespace rwbc::core
