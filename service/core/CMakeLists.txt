@@ -4,24 +4,24 @@ find_package(urdfdom REQUIRED)
 find_package(tinyxml2 REQUIRED)
 
 add_library(rwbc_core
-  src/model.cpp
-  src/algorithms.cpp
-  src/collision_model.cpp
-  src/params.cpp
-  src/task_table.cpp
-  src/damping.cpp
-  src/trajectory.cpp
-  src/projection.cpp
-  src/base_pose_task.cpp
-  src/gravity_task.cpp
-  src/joint_limit_task.cpp
-  src/joint_posture_task.cpp
-  src/manipulability_task.cpp
-  src/spatial_impedance_task.cpp
-  src/com_task.cpp
-  src/controller.cpp
-  src/mobile_base.cpp
-  src/collision.cpp
+  src/model/model.cpp
+  src/model/algorithms.cpp
+  src/common/params.cpp
+  src/common/damping.cpp
+  src/common/trajectory.cpp
+  src/common/projection.cpp
+  src/tasks/gravity_task.cpp
+  src/tasks/spatial_impedance_task.cpp
+  src/tasks/base_pose_task.cpp
+  src/tasks/joint_posture_task.cpp
+  src/tasks/joint_limit_task.cpp
+  src/tasks/manipulability_task.cpp
+  src/tasks/com_task.cpp
+  src/collision/collision_model.cpp
+  src/collision/collision.cpp
+  src/base/mobile_base.cpp
+  src/controller/task_table.cpp
+  src/controller/controller.cpp
 )
 add_library(rwbc::core ALIAS rwbc_core)
 target_include_directories(rwbc_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -9,7 +9,7 @@
 #include <utility>
 
 #include "rwbc/config/yaml_node.hpp"
-#include "rwbc/core/task_table.hpp"
+#include "rwbc/core/controller/task_table.hpp"
 #include "rwbc/dds/topic_name.hpp"
 
 namespace rwbc::service {
@@ -93,7 +93,7 @@ void CollectParameters(const Node& n, core::ParameterSet& set) {
   if (n.path.empty()) Fail(n, "expected a map of parameter sections");
   const double value = Finite(n);
   if (!core::FindParameter(n.path)) {
-    Fail(n, "unknown parameter '" + n.path + "' (see rwbc/core/params.hpp for the names)");
+    Fail(n, "unknown parameter '" + n.path + "' (see rwbc/core/common/params.hpp for the names)");
   }
   if (const auto error = core::SetByName(set, n.path, value)) Fail(n, error->reason);
 }

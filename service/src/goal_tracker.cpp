@@ -10,7 +10,7 @@
 #include <utility>
 
 #include "messages.hpp"
-#include "rwbc/core/algorithms.hpp"
+#include "rwbc/core/model/algorithms.hpp"
 #include "rwbc/dds/enum_names.hpp"
 
 namespace rwbc::service {

@@ -11,7 +11,7 @@
 
 #include "messages.hpp"
 #include "rwbc/config/yaml_node.hpp"
-#include "rwbc/core/algorithms.hpp"
+#include "rwbc/core/model/algorithms.hpp"
 #include "rwbc/dds/enum_names.hpp"
 
 namespace rwbc::service {

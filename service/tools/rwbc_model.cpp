@@ -8,8 +8,8 @@
 #include <nlohmann/json.hpp>
 
 #include "rwbc/config/robot_config.hpp"
-#include "rwbc/core/algorithms.hpp"
-#include "rwbc/core/model.hpp"
+#include "rwbc/core/model/algorithms.hpp"
+#include "rwbc/core/model/model.hpp"
 
 namespace {
 

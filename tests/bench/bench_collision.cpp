@@ -12,10 +12,10 @@
 
 #include "../unit/collision/justin_collision.hpp"
 #include "fcl_reference.hpp"
-#include "rwbc/core/algorithms.hpp"
-#include "rwbc/core/collision.hpp"
-#include "rwbc/core/params.hpp"
-#include "rwbc/core/tasks.hpp"
+#include "rwbc/core/collision/collision.hpp"
+#include "rwbc/core/common/params.hpp"
+#include "rwbc/core/model/algorithms.hpp"
+#include "rwbc/core/tasks/tasks.hpp"
 
 namespace {
 

@@ -24,9 +24,9 @@
 #include <vector>
 
 #include "rwbc/config/robot_config.hpp"
-#include "rwbc/core/algorithms.hpp"
-#include "rwbc/core/controller.hpp"
-#include "rwbc/core/model.hpp"
+#include "rwbc/core/controller/controller.hpp"
+#include "rwbc/core/model/algorithms.hpp"
+#include "rwbc/core/model/model.hpp"
 
 namespace {
 

@@ -22,7 +22,7 @@
 #include <string>
 #include <vector>
 
-#include "rwbc/core/algorithms.hpp"
+#include "rwbc/core/model/algorithms.hpp"
 
 namespace {
 

@@ -8,8 +8,8 @@
 
 #include "justin_config.hpp"
 #include "justin_plant.hpp"
-#include "rwbc/core/controller.hpp"
-#include "rwbc/core/model.hpp"
+#include "rwbc/core/controller/controller.hpp"
+#include "rwbc/core/model/model.hpp"
 #include "rwbc/plant_sim/plant.hpp"
 
 namespace rwbc_test {

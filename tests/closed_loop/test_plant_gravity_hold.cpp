@@ -11,8 +11,8 @@
 #include <vector>
 
 #include "justin_fixture.hpp"
-#include "rwbc/core/algorithms.hpp"
-#include "rwbc/core/model.hpp"
+#include "rwbc/core/model/algorithms.hpp"
+#include "rwbc/core/model/model.hpp"
 #include "rwbc/plant_sim/plant.hpp"
 
 namespace {

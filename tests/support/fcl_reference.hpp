@@ -7,7 +7,7 @@
 #include <memory>
 #include <vector>
 
-#include "rwbc/core/collision.hpp"
+#include "rwbc/core/collision/collision.hpp"
 
 namespace rwbc_test {
 

@@ -6,8 +6,8 @@
 #include <vector>
 
 #include "rwbc/config/robot_config.hpp"
-#include "rwbc/core/controller.hpp"
-#include "rwbc/core/model.hpp"
+#include "rwbc/core/controller/controller.hpp"
+#include "rwbc/core/model/model.hpp"
 
 namespace rwbc_test {
 

@@ -1,5 +1,5 @@
 # Controller parameters of the Justin-like robot: every gain and threshold of rwbc::core's
-# ParameterSet (service/core/include/rwbc/core/params.hpp), with the same dotted names
+# ParameterSet (service/core/include/rwbc/core/common/params.hpp), with the same dotted names
 # (section.subsection.name), units and ranges. The defaults in code equal the values here;
 # tests/unit/controller checks that this file lists exactly those names and values.
 # Parsed outside the core (rwbc-service); live updates go through the same validation.
@@ -80,7 +80,7 @@ manipulability:
   # continuous null-space projector above the TCP impedances (control law §4, §10) with
   # a = smoothstep((m_on - d)/(m_on - m0)), d = m + anticipation_time * min(0, dm/dt), fully
   # active at m0; while it is active a one-sided damper decelerates a falling m at a * brake_rate
-  # (ManipulabilityTask in service/core/include/rwbc/core/tasks.hpp). The closed-loop far-goal
+  # (ManipulabilityTask in service/core/include/rwbc/core/tasks/tasks.hpp). The closed-loop far-goal
   # tests (five step goals 1.2-2 m away) assert m >= m0 on both arms; the lowest was 1.05 m0.
   # Before (potential and row from m0, the row full at 0.4 m0, no anticipation or damper,
   # activation_time 0.05 s) those arms fell to 0.54 m0.

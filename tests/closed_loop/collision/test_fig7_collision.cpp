@@ -15,8 +15,8 @@
 
 #include "../justin_fixture.hpp"
 #include "justin_collision.hpp"
-#include "rwbc/core/algorithms.hpp"
-#include "rwbc/core/controller.hpp"
+#include "rwbc/core/controller/controller.hpp"
+#include "rwbc/core/model/algorithms.hpp"
 #include "rwbc/plant_sim/plant.hpp"
 
 namespace {

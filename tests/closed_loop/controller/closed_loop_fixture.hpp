@@ -10,9 +10,9 @@
 #include <vector>
 
 #include "../justin_fixture.hpp"
-#include "rwbc/core/algorithms.hpp"
-#include "rwbc/core/controller.hpp"
-#include "rwbc/core/model.hpp"
+#include "rwbc/core/controller/controller.hpp"
+#include "rwbc/core/model/algorithms.hpp"
+#include "rwbc/core/model/model.hpp"
 #include "rwbc/plant_sim/plant.hpp"
 
 namespace rwbc_test {

@@ -8,8 +8,8 @@
 
 #include "../justin_fixture.hpp"
 #include "rwbc/config/robot_config.hpp"
-#include "rwbc/core/controller.hpp"
-#include "rwbc/core/model.hpp"
+#include "rwbc/core/controller/controller.hpp"
+#include "rwbc/core/model/model.hpp"
 #include "rwbc/plant_sim/plant_sim.hpp"
 
 namespace rwbc_test {

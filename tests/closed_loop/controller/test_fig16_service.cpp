@@ -42,9 +42,9 @@
 #include <vector>
 
 #include "closed_loop_fixture.hpp"
-#include "rwbc/core/algorithms.hpp"
-#include "rwbc/core/controller.hpp"
-#include "rwbc/core/model.hpp"
+#include "rwbc/core/controller/controller.hpp"
+#include "rwbc/core/model/algorithms.hpp"
+#include "rwbc/core/model/model.hpp"
 #include "rwbc/plant_sim/plant.hpp"
 #include "service_setup.hpp"
 

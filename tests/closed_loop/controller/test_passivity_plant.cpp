@@ -18,7 +18,7 @@
 #include <memory>
 
 #include "closed_loop_fixture.hpp"
-#include "rwbc/core/algorithms.hpp"
+#include "rwbc/core/model/algorithms.hpp"
 
 namespace {
 

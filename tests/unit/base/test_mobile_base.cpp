@@ -11,8 +11,8 @@
 
 #include "alloc_guard.hpp"
 #include "justin_config.hpp"
-#include "rwbc/core/mobile_base.hpp"
-#include "rwbc/core/params.hpp"
+#include "rwbc/core/base/mobile_base.hpp"
+#include "rwbc/core/common/params.hpp"
 
 namespace rwbc::core {
 namespace {

@@ -6,9 +6,9 @@
 #include <string>
 
 #include "rwbc/config/robot_config.hpp"
-#include "rwbc/core/collision.hpp"
-#include "rwbc/core/collision_model.hpp"
-#include "rwbc/core/model.hpp"
+#include "rwbc/core/collision/collision.hpp"
+#include "rwbc/core/collision/collision_model.hpp"
+#include "rwbc/core/model/model.hpp"
 
 namespace rwbc::test {
 

@@ -15,11 +15,11 @@
 #include "fcl_reference.hpp"
 #include "justin_collision.hpp"
 #include "justin_config.hpp"
-#include "rwbc/core/algorithms.hpp"
-#include "rwbc/core/collision.hpp"
-#include "rwbc/core/controller.hpp"
-#include "rwbc/core/params.hpp"
-#include "rwbc/core/tasks.hpp"
+#include "rwbc/core/collision/collision.hpp"
+#include "rwbc/core/common/params.hpp"
+#include "rwbc/core/controller/controller.hpp"
+#include "rwbc/core/model/algorithms.hpp"
+#include "rwbc/core/tasks/tasks.hpp"
 
 namespace {
 

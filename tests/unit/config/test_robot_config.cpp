@@ -12,8 +12,8 @@
 
 #include "rwbc/config/config_error.hpp"
 #include "rwbc/config/robot_config.hpp"
-#include "rwbc/core/collision_model.hpp"
-#include "rwbc/core/model.hpp"
+#include "rwbc/core/collision/collision_model.hpp"
+#include "rwbc/core/model/model.hpp"
 
 namespace rwbc::config {
 namespace {

@@ -8,9 +8,9 @@
 #include <string>
 
 #include "justin_config.hpp"
-#include "rwbc/core/algorithms.hpp"
-#include "rwbc/core/com_task.hpp"
-#include "rwbc/core/controller.hpp"
+#include "rwbc/core/controller/controller.hpp"
+#include "rwbc/core/model/algorithms.hpp"
+#include "rwbc/core/tasks/com_task.hpp"
 
 namespace rwbc::core {
 namespace {

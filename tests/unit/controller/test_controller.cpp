@@ -9,9 +9,9 @@
 
 #include "alloc_guard.hpp"
 #include "justin_config.hpp"
-#include "rwbc/core/algorithms.hpp"
-#include "rwbc/core/controller.hpp"
-#include "rwbc/core/model.hpp"
+#include "rwbc/core/controller/controller.hpp"
+#include "rwbc/core/model/algorithms.hpp"
+#include "rwbc/core/model/model.hpp"
 
 namespace rwbc::core {
 namespace {

@@ -3,7 +3,7 @@
 #include <Eigen/Eigenvalues>
 #include <random>
 
-#include "rwbc/core/damping.hpp"
+#include "rwbc/core/common/damping.hpp"
 
 namespace rwbc::core {
 namespace {

@@ -4,8 +4,8 @@
 #include <set>
 #include <string>
 
-#include "rwbc/core/params.hpp"
-#include "rwbc/core/task_table.hpp"
+#include "rwbc/core/common/params.hpp"
+#include "rwbc/core/controller/task_table.hpp"
 
 namespace rwbc::core {
 namespace {

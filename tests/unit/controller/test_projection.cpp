@@ -4,7 +4,7 @@
 #include <algorithm>
 #include <random>
 
-#include "rwbc/core/projection.hpp"
+#include "rwbc/core/common/projection.hpp"
 
 namespace rwbc::core {
 namespace {

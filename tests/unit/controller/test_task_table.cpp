@@ -5,7 +5,7 @@
 #include <set>
 #include <string>
 
-#include "rwbc/core/task_table.hpp"
+#include "rwbc/core/controller/task_table.hpp"
 
 namespace rwbc::core {
 namespace {

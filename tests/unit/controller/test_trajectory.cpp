@@ -2,7 +2,7 @@
 
 #include <numbers>
 
-#include "rwbc/core/trajectory.hpp"
+#include "rwbc/core/common/trajectory.hpp"
 
 namespace rwbc::core {
 namespace {

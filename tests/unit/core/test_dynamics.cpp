@@ -8,7 +8,7 @@
 #include <random>
 
 #include "alloc_guard.hpp"
-#include "rwbc/core/algorithms.hpp"
+#include "rwbc/core/model/algorithms.hpp"
 #include "test_util.hpp"
 
 namespace rwbc::core {

@@ -5,8 +5,8 @@
 
 #include <random>
 
-#include "rwbc/core/algorithms.hpp"
-#include "rwbc/core/model.hpp"
+#include "rwbc/core/model/algorithms.hpp"
+#include "rwbc/core/model/model.hpp"
 #include "test_util.hpp"
 
 namespace rwbc::core {

@@ -10,7 +10,7 @@
 #include <sstream>
 
 #include "mujoco_urdf.hpp"
-#include "rwbc/core/algorithms.hpp"
+#include "rwbc/core/model/algorithms.hpp"
 #include "test_util.hpp"
 
 namespace rwbc::core {

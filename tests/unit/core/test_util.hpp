@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "rwbc/core/model.hpp"
+#include "rwbc/core/model/model.hpp"
 #include "shared_models.hpp"
 
 namespace rwbc::test {

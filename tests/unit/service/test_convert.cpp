@@ -10,8 +10,8 @@
 
 #include "justin_config.hpp"
 #include "rwbc/config/robot_config.hpp"
-#include "rwbc/core/algorithms.hpp"
-#include "rwbc/core/controller.hpp"
+#include "rwbc/core/controller/controller.hpp"
+#include "rwbc/core/model/algorithms.hpp"
 #include "rwbc/service/convert.hpp"
 #include "rwbc/service/gaze.hpp"
 

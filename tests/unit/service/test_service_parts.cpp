@@ -4,8 +4,8 @@
 #include <chrono>
 #include <string>
 
-#include "rwbc/core/params.hpp"
-#include "rwbc/core/task_table.hpp"
+#include "rwbc/core/common/params.hpp"
+#include "rwbc/core/controller/task_table.hpp"
 #include "rwbc/service/gain_book.hpp"
 #include "rwbc/service/loop_stats.hpp"
 #include "rwbc/service/sensor_link.hpp"

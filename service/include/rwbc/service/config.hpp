@@ -13,8 +13,8 @@
 #include <string>
 
 #include "rwbc/config/config_error.hpp"
-#include "rwbc/core/params.hpp"
-#include "rwbc/core/projection.hpp"
+#include "rwbc/core/common/params.hpp"
+#include "rwbc/core/common/projection.hpp"
 
 namespace rwbc::service {
 

@@ -13,9 +13,9 @@
 #include <vector>
 
 #include "rwbc.h"  // generated from idl/rwbc.idl
-#include "rwbc/core/controller.hpp"
-#include "rwbc/core/model.hpp"
-#include "rwbc/core/params.hpp"
+#include "rwbc/core/common/params.hpp"
+#include "rwbc/core/controller/controller.hpp"
+#include "rwbc/core/model/model.hpp"
 #include "rwbc/service/config.hpp"
 
 namespace rwbc::service {

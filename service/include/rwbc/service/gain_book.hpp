@@ -12,8 +12,8 @@
 #include <vector>
 
 #include "rwbc.h"  // generated from idl/rwbc.idl
-#include "rwbc/core/params.hpp"
-#include "rwbc/core/task_table.hpp"
+#include "rwbc/core/common/params.hpp"
+#include "rwbc/core/controller/task_table.hpp"
 
 namespace rwbc::service {
 

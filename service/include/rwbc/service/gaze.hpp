@@ -9,8 +9,8 @@
 #include <array>
 #include <string>
 
-#include "rwbc/core/algorithms.hpp"
-#include "rwbc/core/model.hpp"
+#include "rwbc/core/model/algorithms.hpp"
+#include "rwbc/core/model/model.hpp"
 #include "rwbc/service/config.hpp"
 
 namespace rwbc::service {

@@ -10,8 +10,8 @@
 #include <vector>
 
 #include "rwbc.h"  // generated from idl/rwbc.idl
-#include "rwbc/core/controller.hpp"
-#include "rwbc/core/model.hpp"
+#include "rwbc/core/controller/controller.hpp"
+#include "rwbc/core/model/model.hpp"
 #include "rwbc/service/config.hpp"
 #include "rwbc/service/convert.hpp"
 #include "rwbc/service/gaze.hpp"

@@ -19,10 +19,10 @@
 
 #include "rwbc.h"  // generated from idl/rwbc.idl
 #include "rwbc/config/robot_config.hpp"
-#include "rwbc/core/collision_model.hpp"
-#include "rwbc/core/controller.hpp"
-#include "rwbc/core/model.hpp"
-#include "rwbc/core/params.hpp"
+#include "rwbc/core/collision/collision_model.hpp"
+#include "rwbc/core/common/params.hpp"
+#include "rwbc/core/controller/controller.hpp"
+#include "rwbc/core/model/model.hpp"
 #include "rwbc/service/config.hpp"
 #include "rwbc/service/convert.hpp"
 #include "rwbc/service/gain_book.hpp"

@@ -13,9 +13,9 @@
 #include <vector>
 
 #include "rwbc/config/config_error.hpp"
-#include "rwbc/core/collision_model.hpp"
-#include "rwbc/core/controller.hpp"
-#include "rwbc/core/model.hpp"
+#include "rwbc/core/collision/collision_model.hpp"
+#include "rwbc/core/controller/controller.hpp"
+#include "rwbc/core/model/model.hpp"
 
 namespace rwbc::config {
 
