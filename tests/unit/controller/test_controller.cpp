@@ -189,6 +189,58 @@ TEST(Controller, StepAllocatesNothing) {
   EXPECT_EQ(guard.count(), 0u);
 }
 
+// The controller's data is its structure (fixed at Configure), the step's scratch (overwritten
+// before it is read) and what persists between steps, in the controller and in its tasks.
+// Activate resets all that persists: a controller that has run for a while, activated again,
+// steps bit for bit like a new one activated at the same state, its old workspace and all.
+TEST(Controller, ActivatedAgainItStepsLikeANewController) {
+  ControllerConfig config = rwbc_test::JustinController();
+  config.energy_tank = true;
+  Fixture used(config);
+  // Run it: a TCP goal on its way, a posture goal, velocities (end stops and admittances move).
+  Pose goal = used.refs.tcp[0].target();
+  goal.p_W += Eigen::Vector3d(0.2, -0.1, 0.1);
+  used.refs.tcp[0].Start(used.refs.tcp[0].target(), goal, 0.0, 0.5, TimeLaw::kCubic);
+  used.refs.q_posture.array() += 0.2;
+  used.refs.base_pose_W.x() += 0.3;
+  for (int i = 0; i < 300; ++i) {
+    used.state.time += 1e-3;
+    used.state.v = 0.05 * Eigen::VectorXd::Ones(used.model.nv()) * std::sin(0.01 * i);
+    used.state.q += 1e-3 * used.state.v;
+    ASSERT_EQ(used.Step(), Status::kOk);
+  }
+
+  Fixture fresh(config);
+  RobotState at = used.state;
+  at.time += 1e-3;
+  used.refs = used.controller.MakeReferences();
+  ASSERT_EQ(used.controller.Activate(used.model, at, used.params, used.ws, used.refs), Status::kOk);
+  ASSERT_EQ(fresh.controller.Activate(fresh.model, at, fresh.params, fresh.ws, fresh.refs),
+            Status::kOk);
+  used.state = at;
+  fresh.state = at;
+  goal = fresh.refs.tcp[1].target();
+  goal.p_W.z() -= 0.1;
+  for (Fixture* f : {&used, &fresh}) {
+    f->refs.tcp[1].Start(f->refs.tcp[1].target(), goal, at.time, 0.2, TimeLaw::kCubic);
+  }
+  for (int i = 0; i < 200; ++i) {
+    for (Fixture* f : {&used, &fresh}) {
+      f->state.time += 1e-3;
+      f->state.v = 0.1 * Eigen::VectorXd::Ones(f->model.nv()) * std::cos(0.02 * i);
+      f->state.q += 1e-3 * f->state.v;
+      ASSERT_EQ(f->Step(), Status::kOk);
+    }
+    ASSERT_TRUE((used.command.tau.array() == fresh.command.tau.array()).all()) << "step " << i;
+    ASSERT_TRUE((used.command.position.array() == fresh.command.position.array()).all());
+    ASSERT_TRUE((used.command.velocity.array() == fresh.command.velocity.array()).all());
+    ASSERT_TRUE(used.command.base_velocity_P == fresh.command.base_velocity_P) << "step " << i;
+    ASSERT_TRUE((used.command.leg_velocity.array() == fresh.command.leg_velocity.array()).all());
+    ASSERT_EQ(used.controller.tank_energy(), fresh.controller.tank_energy()) << "step " << i;
+  }
+  EXPECT_GT(used.command.base_velocity_P.norm(), 0.0);
+}
+
 TEST(Controller, EnergyTankExcludesTheNullSpaceVelocityDamping) {
   ControllerConfig config = rwbc_test::JustinController();
   config.energy_tank = true;

@@ -272,6 +272,10 @@ void MobileBase::Reset(const Eigen::Ref<const Eigen::VectorXd>& leg_length) noex
     last_v_[i].setZero();
   }
   have_last_v_ = false;
+  // The ICR field's geometry follows the wheels: built anew from the wheels just latched (the
+  // cache compares with wheels_P_, which now holds them already).
+  geometry_valid_ = false;
+  last_icr_.setZero();
   have_last_n_ = false;
   last_n_.setZero();
   last_force_n_.setZero();

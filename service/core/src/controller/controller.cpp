@@ -17,8 +17,9 @@ int Controller::PriorityLevel(TaskId id) const noexcept {
     case TaskPlacement::kNullSpace:
       return 2;
     case TaskPlacement::kConstraint: {
-      const bool constraint = id == TaskId::kJointLimits || config_.manipulability_constraint;
-      return constraint && config_.limits_above_tcp ? 0 : 2;
+      const bool constraint =
+          id == TaskId::kJointLimits || structure_.config.manipulability_constraint;
+      return constraint && structure_.config.limits_above_tcp ? 0 : 2;
     }
   }
   return 2;
@@ -235,27 +236,27 @@ Controller Controller::Configure(const Model& model, const ControllerConfig& con
         "tank needs each task's damping on q_dot)");
   }
   Controller c;
-  c.config_ = config;
-  c.nv_ = model.nv();
+  c.structure_.config = config;
+  c.structure_.nv = model.nv();
   const Eigen::VectorXd hand_mask = c.ConfigureCoordinates(model);
-  std::vector<LimitRow> rows = LimitRows(model, config, c.torque_mask_, hand_mask);
+  std::vector<LimitRow> rows = LimitRows(model, config, c.structure_.torque_mask, hand_mask);
   const int num_rows = static_cast<int>(rows.size());
-  c.limits_ = JointLimitTask(c.nv_, std::move(rows));
+  c.limits_ = JointLimitTask(c.structure_.nv, std::move(rows));
   c.ConfigureTasks(model, hand_mask);
   c.AllocateScratch(model, num_rows);
   return c;
 }
 
 Eigen::VectorXd Controller::ConfigureCoordinates(const Model& model) {
-  const ControllerConfig& config = config_;
-  const int n = nv_;
+  const ControllerConfig& config = structure_.config;
+  const int n = structure_.nv;
   for (int s = 0; s < kNumSides; ++s) {
     if (config.tcp_frames[s].empty()) continue;
-    tcp_frame_[s] = model.FrameIndex(config.tcp_frames[s]);
-    has_tcp_[s] = true;
-    tcp_support_[s] = JacobianSupport(model, tcp_frame_[s]);
+    structure_.tcp_frame[s] = model.FrameIndex(config.tcp_frames[s]);
+    structure_.has_tcp[s] = true;
+    structure_.tcp_support[s] = JacobianSupport(model, structure_.tcp_frame[s]);
   }
-  if (!config.torso_frame.empty()) torso_frame_ = model.FrameIndex(config.torso_frame);
+  if (!config.torso_frame.empty()) structure_.torso_frame = model.FrameIndex(config.torso_frame);
 
   const int named_base =
       static_cast<int>(std::count_if(config.base_joints.begin(), config.base_joints.end(),
@@ -266,36 +267,36 @@ Eigen::VectorXd Controller::ConfigureCoordinates(const Model& model) {
         "base joints (x, y, theta) or none, got " +
         std::to_string(named_base));
   }
-  has_base_ = named_base == 3;
-  if (has_base_) {
-    for (int a = 0; a < 3; ++a) base_[a] = model.CoordinateIndex(config.base_joints[a]);
+  structure_.has_base = named_base == 3;
+  if (structure_.has_base) {
+    for (int a = 0; a < 3; ++a) structure_.base[a] = model.CoordinateIndex(config.base_joints[a]);
   }
   for (const std::string& name : config.position_controlled_joints) {
-    pc_.push_back(model.CoordinateIndex(name));
+    structure_.pc.push_back(model.CoordinateIndex(name));
   }
 
-  torque_mask_ = Eigen::VectorXd::Ones(n);
-  if (has_base_) {
-    for (int b : base_) torque_mask_(b) = 0.0;
+  structure_.torque_mask = Eigen::VectorXd::Ones(n);
+  if (structure_.has_base) {
+    for (int b : structure_.base) structure_.torque_mask(b) = 0.0;
   }
-  for (int k : pc_) torque_mask_(k) = 0.0;
+  for (int k : structure_.pc) structure_.torque_mask(k) = 0.0;
   Eigen::VectorXd hand_mask = Eigen::VectorXd::Zero(n);
   for (int k = 0; k < n; ++k) {
     for (const std::string& prefix : config.hand_joint_prefixes) {
       if (!prefix.empty() && model.coordinate_names()[k].starts_with(prefix)) hand_mask(k) = 1.0;
     }
   }
-  damping_mask_ = torque_mask_ - hand_mask.cwiseProduct(torque_mask_);
+  structure_.damping_mask = structure_.torque_mask - hand_mask.cwiseProduct(structure_.torque_mask);
   return hand_mask;
 }
 
 void Controller::ConfigureTasks(const Model& model, const Eigen::VectorXd& hand_mask) {
-  const ControllerConfig& config = config_;
-  const int n = nv_;
+  const ControllerConfig& config = structure_.config;
+  const int n = structure_.nv;
   for (int s = 0; s < kNumSides; ++s) {
     const std::vector<std::string>& names = config.arm_joints[s];
     if (names.empty()) continue;
-    if (names.size() != ManipulabilityTask::kArmJoints || !has_tcp_[s]) {
+    if (names.size() != ManipulabilityTask::kArmJoints || !structure_.has_tcp[s]) {
       throw std::invalid_argument("controller config: arm_joints[" + std::to_string(s) +
                                   "] must list 7 joints (got " + std::to_string(names.size()) +
                                   ") and the side needs a TCP frame");
@@ -305,17 +306,18 @@ void Controller::ConfigureTasks(const Model& model, const Eigen::VectorXd& hand_
       arm[i] = model.CoordinateIndex(names[i]);
     }
     manipulability_[s] = ManipulabilityTask(n, arm);
-    has_arm_[s] = true;
+    structure_.has_arm[s] = true;
   }
-  cartesian_[0] = SpatialImpedanceTask(n, tcp_frame_[0], kRightGains);
-  cartesian_[1] = SpatialImpedanceTask(n, tcp_frame_[1], kLeftGains);
-  torso_ = SpatialImpedanceTask(n, torso_frame_, kTorsoGains);
-  gravity_ = GravityTask(torque_mask_);
-  if (has_base_) base_pose_ = BasePoseTask(n, base_);
-  if (has_base_) mobile_base_ = MobileBase::Configure(config.wheels);
-  posture_ = JointPostureTask(torque_mask_, hand_mask);
-  const NullSpaceTaskSetup setup{model, has_base_ ? base_ : std::array<int, 3>{-1, -1, -1},
-                                 torque_mask_};
+  cartesian_[0] = SpatialImpedanceTask(n, structure_.tcp_frame[0], kRightGains);
+  cartesian_[1] = SpatialImpedanceTask(n, structure_.tcp_frame[1], kLeftGains);
+  torso_ = SpatialImpedanceTask(n, structure_.torso_frame, kTorsoGains);
+  gravity_ = GravityTask(structure_.torque_mask);
+  if (structure_.has_base) base_pose_ = BasePoseTask(n, structure_.base);
+  if (structure_.has_base) mobile_base_ = MobileBase::Configure(config.wheels);
+  posture_ = JointPostureTask(structure_.torque_mask, hand_mask);
+  const NullSpaceTaskSetup setup{
+      model, structure_.has_base ? structure_.base : std::array<int, 3>{-1, -1, -1},
+      structure_.torque_mask};
   for (const TaskInfo& task : TaskTable()) {
     if (task.make != nullptr) plugins_.emplace_back(task.id, task.make(setup));
   }
@@ -324,49 +326,51 @@ void Controller::ConfigureTasks(const Model& model, const Eigen::VectorXd& hand_
     self_collision_ = SelfCollisionTask(model, config.collision);
     obstacles_ = ObstacleTask(model, hulls_, config.collision.obstacle_base_hulls,
                               config.collision.obstacle_arm_hulls);
-    has_collision_ = true;
+    structure_.has_collision = true;
   }
 }
 
 void Controller::AllocateScratch(const Model& model, int num_limit_rows) {
-  const int n = nv_;
+  const int n = structure_.nv;
   projector_ = TaskSpaceProjector(n);
   continuous_ = ContinuousProjector(n, std::max(1, num_limit_rows + kNumSides));
-  p_ = ParameterSet::Defaults();
-  mt_ws_.emplace(model);
+  scratch_.p = ParameterSet::Defaults();
+  scratch_.mt_ws.emplace(model);
   // M̃ has the base rows and columns zero but for the admittance's masses (Kinematics): its
   // factorisation and solves skip them.
-  if (has_base_) DecoupleCoordinates(model, *mt_ws_, {base_.begin(), base_.end()});
-  J_tcp_ = Matrix12Xd::Zero(kMaxTaskRows, n);
-  Minv_JtcpT_ = MatrixX12d::Zero(n, kMaxTaskRows);
-  J_torso_ = Matrix6Xd::Zero(6, n);
-  Minv_JtorsoT_ = Eigen::Matrix<double, Eigen::Dynamic, 6>::Zero(n, 6);
-  rows_ = Matrix12Xd::Zero(kMaxTaskRows, n);
-  torso_rows_ = Matrix6Xd::Zero(6, n);
+  if (structure_.has_base)
+    DecoupleCoordinates(model, *scratch_.mt_ws, {structure_.base.begin(), structure_.base.end()});
+  scratch_.J_tcp = Matrix12Xd::Zero(kMaxTaskRows, n);
+  scratch_.Minv_JtcpT = MatrixX12d::Zero(n, kMaxTaskRows);
+  scratch_.J_torso = Matrix6Xd::Zero(6, n);
+  scratch_.Minv_JtorsoT = Eigen::Matrix<double, Eigen::Dynamic, 6>::Zero(n, 6);
+  scratch_.rows = Matrix12Xd::Zero(kMaxTaskRows, n);
+  scratch_.torso_rows = Matrix6Xd::Zero(6, n);
   for (Eigen::VectorXd* v :
-       {&tau_level1_, &tau_level2_, &tau_rest_, &tau_rest_raw_, &v_null_, &tau_base_drive_,
-        &tau_constraint_, &tau_damping_, &tau_task_, &tau_unprojected_, &tau_cmd_}) {
+       {&scratch_.tau_level1, &scratch_.tau_level2, &scratch_.tau_rest, &scratch_.tau_rest_raw,
+        &scratch_.v_null, &scratch_.tau_base_drive, &scratch_.tau_constraint, &scratch_.tau_damping,
+        &scratch_.tau_task, &scratch_.tau_unprojected, &scratch_.tau_cmd}) {
     *v = Eigen::VectorXd::Zero(n);
   }
-  neck_q_ = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(pc_.size()));
-  neck_qd_ = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(pc_.size()));
-  neck_q_before_ = neck_q_;
-  neck_qd_before_ = neck_qd_;
+  memory_.neck_q = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(structure_.pc.size()));
+  memory_.neck_qd = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(structure_.pc.size()));
+  scratch_.neck_q_before = memory_.neck_q;
+  scratch_.neck_qd_before = memory_.neck_qd;
 }
 
 References Controller::MakeReferences() const {
   References refs;
-  refs.q_posture = Eigen::VectorXd::Zero(nv_);
+  refs.q_posture = Eigen::VectorXd::Zero(structure_.nv);
   return refs;
 }
 
 Command Controller::MakeCommand() const {
-  return Command(nv_, static_cast<int>(pc_.size()), mobile_base_.num_wheels());
+  return Command(structure_.nv, static_cast<int>(structure_.pc.size()), mobile_base_.num_wheels());
 }
 
 bool Controller::StateValid(const RobotState& state) const noexcept {
-  return state.q.size() == nv_ && state.v.size() == nv_ && std::isfinite(state.time) &&
-         state.q.allFinite() && state.v.allFinite();
+  return state.q.size() == structure_.nv && state.v.size() == structure_.nv &&
+         std::isfinite(state.time) && state.q.allFinite() && state.v.allFinite();
 }
 
 bool Controller::Kinematics(const Model& model, const RobotState& state, const ParameterSet& p,
@@ -375,27 +379,28 @@ bool Controller::Kinematics(const Model& model, const RobotState& state, const P
   ComputeMassMatrix(model, ws);
   ComputeGravity(model, ws);
   for (int s = 0; s < kNumSides; ++s) {
-    auto J = J_tcp_.middleRows<6>(6 * s);
-    if (has_tcp_[s]) {
-      ComputeFrameJacobian(model, ws, tcp_frame_[s], J);
+    auto J = scratch_.J_tcp.middleRows<6>(6 * s);
+    if (structure_.has_tcp[s]) {
+      ComputeFrameJacobian(model, ws, structure_.tcp_frame[s], J);
     } else {
       J.setZero();
     }
   }
-  if (torso_frame_ >= 0) ComputeFrameJacobian(model, ws, torso_frame_, J_torso_);
+  if (structure_.torso_frame >= 0)
+    ComputeFrameJacobian(model, ws, structure_.torso_frame, scratch_.J_torso);
 
   if (clock != nullptr) clock->Mark(Stage::kDynamics);
 
   // M̃ = blkdiag(M_b, M_ub) (control law §3): the base moves through its admittance. Its base rows
   // are zero but for the admittance's masses (the base joints are the roots), so the tree LᵀDL
-  // applies, on mt_ws_'s pattern without them (Configure): only that pattern is copied, and the
-  // base couplings stay zero from the constructor.
-  Eigen::MatrixXd& Mt = mt_ws_->M;
+  // applies, on scratch_.mt_ws's pattern without them (Configure): only that pattern is copied, and
+  // the base couplings stay zero from the constructor.
+  Eigen::MatrixXd& Mt = scratch_.mt_ws->M;
   const bool tree = model.has_tree_sparse_mass_matrix();
   if (tree) {
-    const int* const chain = mt_ws_->factor_ancestors.data();
-    const int* const begin = mt_ws_->factor_begin.data();
-    for (int k = 0; k < nv_; ++k) {
+    const int* const chain = scratch_.mt_ws->factor_ancestors.data();
+    const int* const begin = scratch_.mt_ws->factor_begin.data();
+    for (int k = 0; k < structure_.nv; ++k) {
       Mt(k, k) = ws.M(k, k);
       for (int q = begin[k]; q < begin[k + 1]; ++q) {
         Mt(k, chain[q]) = ws.M(k, chain[q]);
@@ -404,44 +409,45 @@ bool Controller::Kinematics(const Model& model, const RobotState& state, const P
     }
   } else {
     Mt = ws.M;
-    if (has_base_) {
-      for (int b : base_) {
+    if (structure_.has_base) {
+      for (int b : structure_.base) {
         Mt.row(b).setZero();
         Mt.col(b).setZero();
       }
     }
   }
-  if (has_base_) {
-    Mt(base_[0], base_[0]) = p[ParamId::kBaseMassTranslational];
-    Mt(base_[1], base_[1]) = p[ParamId::kBaseMassTranslational];
-    Mt(base_[2], base_[2]) = p[ParamId::kBaseInertiaRotational];
+  if (structure_.has_base) {
+    Mt(structure_.base[0], structure_.base[0]) = p[ParamId::kBaseMassTranslational];
+    Mt(structure_.base[1], structure_.base[1]) = p[ParamId::kBaseMassTranslational];
+    Mt(structure_.base[2], structure_.base[2]) = p[ParamId::kBaseInertiaRotational];
   }
-  Mt_factor_.Bind(model, *mt_ws_);
-  if (!FactorizeMassMatrix(model, *mt_ws_)) return false;
+  scratch_.Mt_factor.Bind(model, *scratch_.mt_ws);
+  if (!FactorizeMassMatrix(model, *scratch_.mt_ws)) return false;
   if (tree) {
-    rows_ = J_tcp_;
-    SolveRowsOnTree(model, *mt_ws_, rows_);
-    Minv_JtcpT_ = rows_.transpose();
+    scratch_.rows = scratch_.J_tcp;
+    SolveRowsOnTree(model, *scratch_.mt_ws, scratch_.rows);
+    scratch_.Minv_JtcpT = scratch_.rows.transpose();
     // The torso task needs only its inverse inertia J M̃⁻¹ Jᵀ: half a solve.
-    if (torso_frame_ >= 0) {
-      torso_rows_ = J_torso_;
-      Lambda_inv_torso_ = RowsInverseQuadraticForm(model, *mt_ws_, torso_rows_);
+    if (structure_.torso_frame >= 0) {
+      scratch_.torso_rows = scratch_.J_torso;
+      scratch_.Lambda_inv_torso =
+          RowsInverseQuadraticForm(model, *scratch_.mt_ws, scratch_.torso_rows);
     }
   } else {
-    Minv_JtcpT_ = J_tcp_.transpose();
-    Mt_factor_.solveInPlace(Minv_JtcpT_);
-    if (torso_frame_ >= 0) {
-      Minv_JtorsoT_ = J_torso_.transpose();
-      Mt_factor_.solveInPlace(Minv_JtorsoT_);
-      Lambda_inv_torso_.noalias() = J_torso_ * Minv_JtorsoT_;
+    scratch_.Minv_JtcpT = scratch_.J_tcp.transpose();
+    scratch_.Mt_factor.solveInPlace(scratch_.Minv_JtcpT);
+    if (structure_.torso_frame >= 0) {
+      scratch_.Minv_JtorsoT = scratch_.J_torso.transpose();
+      scratch_.Mt_factor.solveInPlace(scratch_.Minv_JtorsoT);
+      scratch_.Lambda_inv_torso.noalias() = scratch_.J_torso * scratch_.Minv_JtorsoT;
     }
   }
   // G = J M̃⁻¹ Jᵀ over the Jacobians' nonzero columns.
-  G_tcp_.setZero();
+  scratch_.G_tcp.setZero();
   for (int s = 0; s < kNumSides; ++s) {
-    const auto J = J_tcp_.middleRows<6>(6 * s);
-    for (int c : tcp_support_[s]) {
-      G_tcp_.middleRows<6>(6 * s).noalias() += J.col(c) * Minv_JtcpT_.row(c);
+    const auto J = scratch_.J_tcp.middleRows<6>(6 * s);
+    for (int c : structure_.tcp_support[s]) {
+      scratch_.G_tcp.middleRows<6>(6 * s).noalias() += J.col(c) * scratch_.Minv_JtcpT.row(c);
     }
   }
   if (clock != nullptr) clock->Mark(Stage::kFactorisation);
@@ -455,11 +461,11 @@ bool Controller::Kinematics(const Model& model, const RobotState& state, const P
 void Controller::UpdateExcessPower(const RobotState& state) noexcept {
   double springs = 0.0;
   for (const TaskInfo& task : TaskTable()) {
-    if (task.placement == TaskPlacement::kSuperposed) continue;  // not in tau_task_
+    if (task.placement == TaskPlacement::kSuperposed) continue;  // not in scratch_.tau_task
     if (const TaskOutput* out = Output(task.id)) springs += out->SpringPower();
   }
-  spring_power_ = springs;
-  excess_power_ = state.v.dot(tau_task_) - springs;
+  scratch_.spring_power = springs;
+  scratch_.excess_power = state.v.dot(scratch_.tau_task) - springs;
 }
 
 // Energy tank (ControllerConfig::energy_tank), on the excess power Π = dE/dt (model). Π < 0:
@@ -470,24 +476,28 @@ void Controller::UpdateExcessPower(const RobotState& state) noexcept {
 // E' + T' ≤ E + T on the model.
 double Controller::UpdateEnergyTank(const RobotState& state, const References& references,
                                     double dt) noexcept {
-  bool at_rest = torso_frame_ < 0 || references.torso.AtRest(state.time);
+  bool at_rest = structure_.torso_frame < 0 || references.torso.AtRest(state.time);
   for (int s = 0; s < kNumSides; ++s) {
-    at_rest = at_rest && (!has_tcp_[s] || references.tcp[s].AtRest(state.time));
+    at_rest = at_rest && (!structure_.has_tcp[s] || references.tcp[s].AtRest(state.time));
   }
   if (!at_rest) return 0.0;  // a moving set-point's drive power is in Π: not the tank's
   double beta = 0.0;
-  if (excess_power_ > 0.0 && dt * excess_power_ > tank_energy_) {
-    tau_unprojected_ = tau_level1_ + tau_constraint_ + tau_rest_raw_ + tau_damping_;
-    tau_unprojected_ += posture_.joint_damping();
-    const double unprojected_power = std::min(state.v.dot(tau_unprojected_) - spring_power_, 0.0);
-    const double payable = tank_energy_ / dt;
-    beta = std::clamp((excess_power_ - payable) / (excess_power_ - unprojected_power), 0.0, 1.0);
-    tau_task_ += beta * (tau_unprojected_ - tau_task_);
-    excess_power_ = state.v.dot(tau_task_) - spring_power_;
+  if (scratch_.excess_power > 0.0 && dt * scratch_.excess_power > memory_.tank_energy) {
+    scratch_.tau_unprojected = scratch_.tau_level1 + scratch_.tau_constraint +
+                               scratch_.tau_rest_raw + scratch_.tau_damping;
+    scratch_.tau_unprojected += posture_.joint_damping();
+    const double unprojected_power =
+        std::min(state.v.dot(scratch_.tau_unprojected) - scratch_.spring_power, 0.0);
+    const double payable = memory_.tank_energy / dt;
+    beta = std::clamp(
+        (scratch_.excess_power - payable) / (scratch_.excess_power - unprojected_power), 0.0, 1.0);
+    scratch_.tau_task += beta * (scratch_.tau_unprojected - scratch_.tau_task);
+    scratch_.excess_power = state.v.dot(scratch_.tau_task) - scratch_.spring_power;
   }
-  const double fill = excess_power_ < 0.0 ? p_[ParamId::kEnergyTankFillFraction] : 1.0;
-  tank_energy_ =
-      std::clamp(tank_energy_ - dt * fill * excess_power_, 0.0, p_[ParamId::kEnergyTankMaxEnergy]);
+  const double fill =
+      scratch_.excess_power < 0.0 ? scratch_.p[ParamId::kEnergyTankFillFraction] : 1.0;
+  memory_.tank_energy = std::clamp(memory_.tank_energy - dt * fill * scratch_.excess_power, 0.0,
+                                   scratch_.p[ParamId::kEnergyTankMaxEnergy]);
   return beta;
 }
 
@@ -510,12 +520,12 @@ const TaskOutput* Controller::Output(TaskId id) const noexcept {
     case TaskId::kCartesianRight:
     case TaskId::kCartesianLeft: {
       const int s = side(TaskId::kCartesianRight, id);
-      return has_tcp_[s] ? &cartesian_[s] : nullptr;
+      return structure_.has_tcp[s] ? &cartesian_[s] : nullptr;
     }
     case TaskId::kTorso:
-      return torso_frame_ >= 0 ? &torso_ : nullptr;
+      return structure_.torso_frame >= 0 ? &torso_ : nullptr;
     case TaskId::kBasePose:
-      return has_base_ ? &base_pose_ : nullptr;
+      return structure_.has_base ? &base_pose_ : nullptr;
     case TaskId::kPosture:
       return &posture_;
     case TaskId::kJointLimits:
@@ -523,12 +533,12 @@ const TaskOutput* Controller::Output(TaskId id) const noexcept {
     case TaskId::kManipulabilityRight:
     case TaskId::kManipulabilityLeft: {
       const int s = side(TaskId::kManipulabilityRight, id);
-      return has_arm_[s] ? &manipulability_[s] : nullptr;
+      return structure_.has_arm[s] ? &manipulability_[s] : nullptr;
     }
     case TaskId::kSelfCollision:
-      return has_collision_ ? &self_collision_ : nullptr;
+      return structure_.has_collision ? &self_collision_ : nullptr;
     case TaskId::kObstacles:
-      return has_collision_ ? &obstacles_ : nullptr;
+      return structure_.has_collision ? &obstacles_ : nullptr;
     case TaskId::kNullspaceDamping:
     case TaskId::kIcr:
     case TaskId::kLegs:
@@ -546,33 +556,36 @@ Status Controller::Activate(const Model& model, const RobotState& state,
                             const RampedParameters& params, Workspace& ws,
                             References& references) noexcept {
   if (!StateValid(state)) return Status::kInvalidState;
-  params.Evaluate(state.time, p_);
-  if (!Kinematics(model, state, p_, ws)) return Status::kNumericalFailure;
+  params.Evaluate(state.time, scratch_.p);
+  if (!Kinematics(model, state, scratch_.p, ws)) return Status::kNumericalFailure;
   for (int s = 0; s < kNumSides; ++s) {
-    if (has_tcp_[s]) references.tcp[s].SetPoint(PoseOf(ws.X_WF[tcp_frame_[s]]));
+    if (structure_.has_tcp[s]) references.tcp[s].SetPoint(PoseOf(ws.X_WF[structure_.tcp_frame[s]]));
   }
-  if (torso_frame_ >= 0) references.torso.SetPoint(PoseOf(ws.X_WF[torso_frame_]));
-  if (has_base_) {
-    for (int a = 0; a < 3; ++a) references.base_pose_W(a) = state.q(base_[a]);
+  if (structure_.torso_frame >= 0)
+    references.torso.SetPoint(PoseOf(ws.X_WF[structure_.torso_frame]));
+  if (structure_.has_base) {
+    for (int a = 0; a < 3; ++a) references.base_pose_W(a) = state.q(structure_.base[a]);
   }
   references.q_posture = state.q;
-  base_velocity_W_.setZero();
+  memory_.base_velocity_W.setZero();
   mobile_base_.Reset(state.leg_length);
-  for (std::size_t i = 0; i < pc_.size(); ++i) {
-    neck_q_(static_cast<Eigen::Index>(i)) = state.q(pc_[i]);
-    neck_qd_(static_cast<Eigen::Index>(i)) = 0.0;
+  for (std::size_t i = 0; i < structure_.pc.size(); ++i) {
+    memory_.neck_q(static_cast<Eigen::Index>(i)) = state.q(structure_.pc[i]);
+    memory_.neck_qd(static_cast<Eigen::Index>(i)) = 0.0;
   }
-  const TaskContext ctx{model,   ws,      mt_ws_->M, Mt_factor_,
-                        state.q, state.v, p_,        p_[ParamId::kControlPeriod]};
+  const TaskContext ctx{model,   ws,      scratch_.mt_ws->M, scratch_.Mt_factor,
+                        state.q, state.v, scratch_.p,        scratch_.p[ParamId::kControlPeriod]};
   limits_.ResetActivations(ctx);
   for (PluginTask& plugin : plugins_) plugin.task->Activate(ctx);
   for (int s = 0; s < kNumSides; ++s) {
-    if (has_arm_[s]) manipulability_[s].ResetActivation(ctx, J_tcp_.middleRows<6>(6 * s));
+    if (structure_.has_arm[s])
+      manipulability_[s].ResetActivation(ctx, scratch_.J_tcp.middleRows<6>(6 * s));
   }
-  tank_energy_ = config_.energy_tank ? p_[ParamId::kEnergyTankInitialEnergy] : 0.0;
-  active_ = true;
-  last_time_ = state.time;
-  have_last_time_ = true;
+  memory_.tank_energy =
+      structure_.config.energy_tank ? scratch_.p[ParamId::kEnergyTankInitialEnergy] : 0.0;
+  memory_.active = true;
+  memory_.last_time = state.time;
+  memory_.have_last_time = true;
   return Status::kOk;
 }
 
@@ -583,24 +596,25 @@ void Controller::ComputeLevel1(const TaskContext& ctx, const References& referen
   // weight: a TCP switched off (cartesian.*.weight 0) hands its arm to level 2 (posture)
   // instead of leaving it free in its task space.
   Eigen::Matrix<double, kMaxTaskRows, 1> tcp_activation;
-  tcp_activation.head<6>().setConstant(p_[ParamId::kCartesianRightWeight]);
-  tcp_activation.tail<6>().setConstant(p_[ParamId::kCartesianLeftWeight]);
-  projector_.UpdateWithProducts(J_tcp_, Minv_JtcpT_, G_tcp_, config_.projector,
-                                p_[ParamId::kHierarchyRegularisation], tcp_activation);
+  tcp_activation.head<6>().setConstant(scratch_.p[ParamId::kCartesianRightWeight]);
+  tcp_activation.tail<6>().setConstant(scratch_.p[ParamId::kCartesianLeftWeight]);
+  projector_.UpdateWithProducts(scratch_.J_tcp, scratch_.Minv_JtcpT, scratch_.G_tcp,
+                                structure_.config.projector,
+                                scratch_.p[ParamId::kHierarchyRegularisation], tcp_activation);
   clock.Mark(Stage::kProjector);
 
   // Level 1: gravity and both Cartesian impedances (§2), superposed.
   gravity_.Compute(ctx);
   diag.tasks[Slot(TaskId::kGravity)] = gravity_.report();
-  tau_level1_.setZero();
+  scratch_.tau_level1.setZero();
   for (int s = 0; s < kNumSides; ++s) {
     const std::size_t slot = Slot(s == 0 ? TaskId::kCartesianRight : TaskId::kCartesianLeft);
     diag.tasks[slot] = TaskReport{};
-    if (!has_tcp_[s]) continue;
+    if (!structure_.has_tcp[s]) continue;
     const PoseSample desired = references.tcp[s].Sample(time);
-    const Matrix6d Lambda_inv = G_tcp_.block<6, 6>(6 * s, 6 * s);
-    cartesian_[s].Compute(ctx, J_tcp_.middleRows<6>(6 * s), Lambda_inv, desired);
-    tau_level1_ += cartesian_[s].torque();
+    const Matrix6d Lambda_inv = scratch_.G_tcp.block<6, 6>(6 * s, 6 * s);
+    cartesian_[s].Compute(ctx, scratch_.J_tcp.middleRows<6>(6 * s), Lambda_inv, desired);
+    scratch_.tau_level1 += cartesian_[s].torque();
     diag.tasks[slot] = cartesian_[s].report();
     diag.tcp_position_error[s] = cartesian_[s].position_error();
     diag.tcp_rotation_error[s] = cartesian_[s].rotation_error();
@@ -609,8 +623,8 @@ void Controller::ComputeLevel1(const TaskContext& ctx, const References& referen
   clock.Mark(Stage::kCartesian);
 }
 
-// The level-2 tasks and the constraints (end stops, manipulability) into tau_rest_,
-// tau_constraint_ and tau_base_drive_.
+// The level-2 tasks and the constraints (end stops, manipulability) into scratch_.tau_rest,
+// scratch_.tau_constraint and scratch_.tau_base_drive.
 void Controller::ComputeLevel2(const TaskContext& ctx, const RobotState& state,
                                const References& references, double dt, Diagnostics& diag,
                                StageClock& clock) noexcept {
@@ -618,71 +632,72 @@ void Controller::ComputeLevel2(const TaskContext& ctx, const RobotState& state,
   // The torso and posture impedances damp the null-space velocity v_N = Nᵀ q̇, so that their
   // damping reaches the upper body as −N D Nᵀ q̇ (§11, dissipative for any N); with D q̇ it
   // would be −N D q̇, whose power −q̇ᵀ N D q̇ has no sign while the TCPs move. Their springs
-  // keep q. The base rows keep −N D q̇ (tau_base_drive_): they only feed the admittance (§7),
-  // and through them the damping of the arms' task-driven motion pulls the base after the TCP
+  // keep q. The base rows keep −N D q̇ (scratch_.tau_base_drive): they only feed the admittance
+  // (§7), and through them the damping of the arms' task-driven motion pulls the base after the TCP
   // (without them the base travelled 0.27 instead of 0.44 m in Fig. 16).
-  const bool null_damping = config_.nullspace_velocity_damping;
-  v_null_ = state.v;
-  projector_.ApplyTranspose(v_null_);
-  const TaskContext ctx_null{ctx.model,  ctx.ws,  mt_ws_->M,
-                             Mt_factor_, state.q, null_damping ? v_null_ : state.v,
-                             p_,         dt,      null_damping ? &state.v : nullptr};
-  const bool base_drive = null_damping && has_base_;
-  tau_rest_.setZero();
-  tau_base_drive_.setZero();
+  const bool null_damping = structure_.config.nullspace_velocity_damping;
+  scratch_.v_null = state.v;
+  projector_.ApplyTranspose(scratch_.v_null);
+  const TaskContext ctx_null{ctx.model,          ctx.ws,  scratch_.mt_ws->M,
+                             scratch_.Mt_factor, state.q, null_damping ? scratch_.v_null : state.v,
+                             scratch_.p,         dt,      null_damping ? &state.v : nullptr};
+  const bool base_drive = null_damping && structure_.has_base;
+  scratch_.tau_rest.setZero();
+  scratch_.tau_base_drive.setZero();
   diag.tasks[Slot(TaskId::kTorso)] = TaskReport{};
-  if (torso_frame_ >= 0) {
-    const Matrix6d& Lambda_inv = Lambda_inv_torso_;
+  if (structure_.torso_frame >= 0) {
+    const Matrix6d& Lambda_inv = scratch_.Lambda_inv_torso;
     const PoseSample desired = references.torso.Sample(state.time);
     if (base_drive) {
-      torso_.Compute(ctx, J_torso_, Lambda_inv, desired);
-      tau_base_drive_ += torso_.torque();
+      torso_.Compute(ctx, scratch_.J_torso, Lambda_inv, desired);
+      scratch_.tau_base_drive += torso_.torque();
     }
-    torso_.Compute(ctx_null, J_torso_, Lambda_inv, desired);
-    tau_rest_ += torso_.torque();
-    if (base_drive) tau_base_drive_ -= torso_.torque();
+    torso_.Compute(ctx_null, scratch_.J_torso, Lambda_inv, desired);
+    scratch_.tau_rest += torso_.torque();
+    if (base_drive) scratch_.tau_base_drive -= torso_.torque();
     diag.tasks[Slot(TaskId::kTorso)] = torso_.report();
   }
   clock.Mark(Stage::kTorso);
   diag.tasks[Slot(TaskId::kBasePose)] = TaskReport{};
-  if (has_base_) {
+  if (structure_.has_base) {
     // On the odometry's q̇ (Nᵀ q̇ here changed neither Fig. 16 nor the passivity tests).
     base_pose_.Compute(ctx, references.base_pose_W);
-    tau_rest_ += base_pose_.torque();
+    scratch_.tau_rest += base_pose_.torque();
     diag.tasks[Slot(TaskId::kBasePose)] = base_pose_.report();
   }
   clock.Mark(Stage::kBasePose);
   if (base_drive) {
     posture_.Compute(ctx, references.q_posture);
-    tau_base_drive_ += posture_.torque();
+    scratch_.tau_base_drive += posture_.torque();
   }
   posture_.Compute(ctx_null, references.q_posture);
-  tau_rest_ += posture_.torque();
+  scratch_.tau_rest += posture_.torque();
   // A share of the posture damping also acts unprojected, −γ D q̇ (dissipative for any q̇):
   // with the damping on Nᵀ q̇ alone nothing of level 2 damps the task-driven motion, and the
   // Fig. 14 step overshot 12.9 mm (16 mm at 0.5 s); γ = 0.2 gives 5.8 mm (7.1 mm after 0.5 s).
   posture_.ComputeJointDamping(ctx);
-  if (base_drive) tau_base_drive_ -= posture_.torque();
+  if (base_drive) scratch_.tau_base_drive -= posture_.torque();
   diag.tasks[Slot(TaskId::kPosture)] = posture_.report();
   for (PluginTask& plugin : plugins_) {  // timed with the posture
     plugin.task->Compute(ctx_null);
-    tau_rest_ += plugin.task->torque();
+    scratch_.tau_rest += plugin.task->torque();
     diag.tasks[Slot(plugin.id)] = plugin.task->report();
   }
   clock.Mark(Stage::kPosture);
   limits_.Compute(ctx);
   diag.tasks[Slot(TaskId::kJointLimits)] = limits_.report();
-  tau_constraint_ = limits_.torque();
+  scratch_.tau_constraint = limits_.torque();
   clock.Mark(Stage::kJointLimits);
-  const bool manipulability_constraint = config_.manipulability_constraint;
+  const bool manipulability_constraint = structure_.config.manipulability_constraint;
   for (int s = 0; s < kNumSides; ++s) {
     const std::size_t slot =
         Slot(s == 0 ? TaskId::kManipulabilityRight : TaskId::kManipulabilityLeft);
     diag.tasks[slot] = TaskReport{};
     diag.manipulability_activation[s] = 0.0;
-    if (!has_arm_[s]) continue;
-    manipulability_[s].Compute(ctx, J_tcp_.middleRows<6>(6 * s), manipulability_constraint);
-    (manipulability_constraint ? tau_constraint_ : tau_rest_) += manipulability_[s].torque();
+    if (!structure_.has_arm[s]) continue;
+    manipulability_[s].Compute(ctx, scratch_.J_tcp.middleRows<6>(6 * s), manipulability_constraint);
+    (manipulability_constraint ? scratch_.tau_constraint : scratch_.tau_rest) +=
+        manipulability_[s].torque();
     diag.tasks[slot] = manipulability_[s].report();
     diag.manipulability[s] = manipulability_[s].manipulability();
   }
@@ -690,15 +705,15 @@ void Controller::ComputeLevel2(const TaskContext& ctx, const RobotState& state,
 }
 
 // The hierarchy (§3, §4): projects the level-2 torques and the null-space damping, sums
-// tau_task_, the excess power and the tank. \return false if a task torque is not finite.
+// scratch_.tau_task, the excess power and the tank. \return false if a task torque is not finite.
 bool Controller::ComposeHierarchy(const RobotState& state, const References& references, double dt,
                                   Diagnostics& diag, StageClock& clock) noexcept {
-  const bool base_drive = config_.nullspace_velocity_damping && has_base_;
+  const bool base_drive = structure_.config.nullspace_velocity_damping && structure_.has_base;
   // The continuous projector (§4) over the end-stop rows and the arms' ∇m rows.
-  const bool is_static = config_.projector == ProjectorType::kStatic;
+  const bool is_static = structure_.config.projector == ProjectorType::kStatic;
   continuous_.Clear();
   diag.limit_rows_in_projector = 0;
-  if (config_.continuous_limit_projection) {
+  if (structure_.config.continuous_limit_projection) {
     const auto JT = limits_.active_JT();
     const auto Minv_JT = is_static ? limits_.active_JT() : limits_.active_Minv_JT();
     const auto a = limits_.active_activation();
@@ -706,9 +721,9 @@ bool Controller::ComposeHierarchy(const RobotState& state, const References& ref
       if (continuous_.AddRow(JT.col(i), Minv_JT.col(i), a(i))) ++diag.limit_rows_in_projector;
     }
   }
-  if (config_.manipulability_constraint) {
+  if (structure_.config.manipulability_constraint) {
     for (int s = 0; s < kNumSides; ++s) {
-      if (!has_arm_[s]) continue;
+      if (!structure_.has_arm[s]) continue;
       const ManipulabilityTask& task = manipulability_[s];
       const double a = task.activation();
       if (a > 0.0 &&
@@ -723,75 +738,81 @@ bool Controller::ComposeHierarchy(const RobotState& state, const References& ref
   }
   const bool use_continuous = continuous_.rows() > 0;
   clock.Mark(Stage::kJointLimits);
-  tau_rest_raw_ = tau_rest_;
-  if (config_.limits_above_tcp) {
+  scratch_.tau_rest_raw = scratch_.tau_rest;
+  if (structure_.config.limits_above_tcp) {
     // τ_c + N_c (τ_level1 + N τ_rest): an active end stop or manipulability row is not pushed
-    // through by the TCP impedances (goals outside the workspace). tau_level2_ carries
+    // through by the TCP impedances (goals outside the workspace). scratch_.tau_level2 carries
     // everything but level 1 so that the sum below is unchanged.
-    projector_.Apply(tau_rest_);
-    tau_level2_ = tau_level1_ + tau_rest_;
-    if (use_continuous) continuous_.Apply(tau_level2_);
-    tau_level2_ += tau_constraint_ - tau_level1_;
+    projector_.Apply(scratch_.tau_rest);
+    scratch_.tau_level2 = scratch_.tau_level1 + scratch_.tau_rest;
+    if (use_continuous) continuous_.Apply(scratch_.tau_level2);
+    scratch_.tau_level2 += scratch_.tau_constraint - scratch_.tau_level1;
   } else {
     // N (τ_c + N_c τ_rest): end stops and manipulability above the other level-2 tasks only.
-    if (use_continuous) continuous_.Apply(tau_rest_);
-    tau_level2_ = tau_constraint_ + tau_rest_;
-    projector_.Apply(tau_level2_);
+    if (use_continuous) continuous_.Apply(scratch_.tau_rest);
+    scratch_.tau_level2 = scratch_.tau_constraint + scratch_.tau_rest;
+    projector_.Apply(scratch_.tau_level2);
   }
 
   if (base_drive) {
     // N_c has no base columns (end-stop and ∇m rows are upper-body rows), so the base rows of
     // N τ_rest are those of the total; only they take the D q̇ part (see level 2 above).
-    projector_.Apply(tau_base_drive_);
-    for (int b : base_) tau_level2_(b) += tau_base_drive_(b);
+    projector_.Apply(scratch_.tau_base_drive);
+    for (int b : structure_.base) scratch_.tau_level2(b) += scratch_.tau_base_drive(b);
   }
 
   // Null-space damping −N D_n Nᵀ q̇ (§11), dissipative for any N.
-  tau_damping_ = (-p_[ParamId::kNullspaceDampingGain]) * damping_mask_.cwiseProduct(v_null_);
-  projector_.Apply(tau_damping_);
+  scratch_.tau_damping = (-scratch_.p[ParamId::kNullspaceDampingGain]) *
+                         structure_.damping_mask.cwiseProduct(scratch_.v_null);
+  projector_.Apply(scratch_.tau_damping);
   diag.tasks[Slot(TaskId::kNullspaceDamping)] =
-      TaskReport{tau_damping_.norm(), p_[ParamId::kNullspaceDampingGain] > 0.0};
+      TaskReport{scratch_.tau_damping.norm(), scratch_.p[ParamId::kNullspaceDampingGain] > 0.0};
 
-  tau_task_ = tau_level1_ + tau_level2_ + tau_damping_ + posture_.joint_damping();
+  scratch_.tau_task =
+      scratch_.tau_level1 + scratch_.tau_level2 + scratch_.tau_damping + posture_.joint_damping();
   // A task output that overflowed (a reference so far away that an unsaturated spring's force is
   // infinite, say) stops the step here, before the tank, the admittances and the effort clamp
   // see it (the clamp would turn ±inf into full effort). Nothing but the tasks' own filtered
   // states has moved; the command keeps its previous torques and positions, the base stops.
-  if (!tau_task_.allFinite()) {
+  if (!scratch_.tau_task.allFinite()) {
     return false;
   }
   UpdateExcessPower(state);
-  diag.tank_blend = config_.energy_tank ? UpdateEnergyTank(state, references, dt) : 0.0;
-  diag.tank_energy = tank_energy_;
-  diag.excess_power = excess_power_;
+  diag.tank_blend = structure_.config.energy_tank ? UpdateEnergyTank(state, references, dt) : 0.0;
+  diag.tank_energy = memory_.tank_energy;
+  diag.excess_power = scratch_.excess_power;
   diag.potential_energy = PotentialEnergy();
   clock.Mark(Stage::kProjection);
   return true;
 }
 
-// The safety tasks (§5, §6), added to tau_task_. \return false if the sum is not finite.
+// The safety tasks (§5, §6), added to scratch_.tau_task. \return false if the sum is not finite.
 bool Controller::ComputeSafety(const TaskContext& ctx, const References& references,
                                Diagnostics& diag, StageClock& clock) noexcept {
   // Safety tasks (§5, §6) above the hierarchy, superposed unprojected; their base and neck
-  // components reach the admittances below with the rest of tau_task_.
+  // components reach the admittances below with the rest of scratch_.tau_task.
   diag.tasks[Slot(TaskId::kSelfCollision)] = TaskReport{};
   diag.tasks[Slot(TaskId::kObstacles)] = TaskReport{};
-  if (has_collision_) {
+  if (structure_.has_collision) {
     hulls_.Update(ctx.ws);
-    const CollisionGains self{
-        p_[ParamId::kSelfCollisionMaxForce],     p_[ParamId::kSelfCollisionActivationDistance],
-        p_[ParamId::kSelfCollisionDampingRatio], p_[ParamId::kSelfCollisionWeight],
-        p_[ParamId::kSelfCollisionBarrierForce], p_[ParamId::kSelfCollisionBarrierDistance]};
+    const CollisionGains self{scratch_.p[ParamId::kSelfCollisionMaxForce],
+                              scratch_.p[ParamId::kSelfCollisionActivationDistance],
+                              scratch_.p[ParamId::kSelfCollisionDampingRatio],
+                              scratch_.p[ParamId::kSelfCollisionWeight],
+                              scratch_.p[ParamId::kSelfCollisionBarrierForce],
+                              scratch_.p[ParamId::kSelfCollisionBarrierDistance]};
     self_collision_.Compute(ctx, hulls_, self);
-    const CollisionGains external{
-        p_[ParamId::kObstaclesMaxForce],     p_[ParamId::kObstaclesActivationDistance],
-        p_[ParamId::kObstaclesDampingRatio], p_[ParamId::kObstaclesWeight],
-        p_[ParamId::kObstaclesBarrierForce], p_[ParamId::kObstaclesBarrierDistance]};
+    const CollisionGains external{scratch_.p[ParamId::kObstaclesMaxForce],
+                                  scratch_.p[ParamId::kObstaclesActivationDistance],
+                                  scratch_.p[ParamId::kObstaclesDampingRatio],
+                                  scratch_.p[ParamId::kObstaclesWeight],
+                                  scratch_.p[ParamId::kObstaclesBarrierForce],
+                                  scratch_.p[ParamId::kObstaclesBarrierDistance]};
     obstacles_.Compute(ctx, hulls_, references.obstacles, external,
-                       p_[ParamId::kObstaclesArms] > 0.5);
-    tau_task_ += self_collision_.torque();
-    tau_task_ += obstacles_.torque();
-    if (!tau_task_.allFinite()) {
+                       scratch_.p[ParamId::kObstaclesArms] > 0.5);
+    scratch_.tau_task += self_collision_.torque();
+    scratch_.tau_task += obstacles_.torque();
+    if (!scratch_.tau_task.allFinite()) {
       return false;
     }
     diag.tasks[Slot(TaskId::kSelfCollision)] = self_collision_.report();
@@ -814,27 +835,29 @@ void Controller::UpdateBaseAdmittance(const RobotState& state, double dt, Comman
   command.leg_velocity.setZero();
   diag.tasks[Slot(TaskId::kIcr)] = TaskReport{};
   diag.tasks[Slot(TaskId::kLegs)] = TaskReport{};
-  if (has_base_) {
-    const double theta = state.q(base_[2]);
+  if (structure_.has_base) {
+    const double theta = state.q(structure_.base[2]);
     const Eigen::Rotation2Dd R_WP(theta);
     // ICR repulsion (§7) on the admittance's own velocity: it turns ν without doing work.
-    const Eigen::Vector2d v_P = R_WP.inverse() * base_velocity_W_.head<2>();
-    const Eigen::Vector3d nu_P(v_P.x(), v_P.y(), base_velocity_W_(2));
-    const Eigen::Vector3d& f_icr_P = mobile_base_.ComputeIcrForce(nu_P, p_);
+    const Eigen::Vector2d v_P = R_WP.inverse() * memory_.base_velocity_W.head<2>();
+    const Eigen::Vector3d nu_P(v_P.x(), v_P.y(), memory_.base_velocity_W(2));
+    const Eigen::Vector3d& f_icr_P = mobile_base_.ComputeIcrForce(nu_P, scratch_.p);
     diag.tasks[Slot(TaskId::kIcr)] = TaskReport{f_icr_P.norm(), f_icr_P.squaredNorm() > 0.0};
-    const Eigen::Vector2d f_W =
-        Eigen::Vector2d(tau_task_(base_[0]), tau_task_(base_[1])) + R_WP * f_icr_P.head<2>();
-    const double m_z = tau_task_(base_[2]) + f_icr_P.z();
-    diag.base_wrench_P << R_WP.inverse() *
-                              Eigen::Vector2d(tau_task_(base_[0]), tau_task_(base_[1])),
-        tau_task_(base_[2]);
+    const Eigen::Vector2d f_W = Eigen::Vector2d(scratch_.tau_task(structure_.base[0]),
+                                                scratch_.tau_task(structure_.base[1])) +
+                                R_WP * f_icr_P.head<2>();
+    const double m_z = scratch_.tau_task(structure_.base[2]) + f_icr_P.z();
+    diag.base_wrench_P << R_WP.inverse() * Eigen::Vector2d(scratch_.tau_task(structure_.base[0]),
+                                                           scratch_.tau_task(structure_.base[1])),
+        scratch_.tau_task(structure_.base[2]);
 
-    diag.base_at_rest = StepBaseAdmittance(f_W, m_z, dt, p_, base_velocity_W_);
-    command.base_velocity_P << R_WP.inverse() * base_velocity_W_.head<2>(), base_velocity_W_(2);
+    diag.base_at_rest = StepBaseAdmittance(f_W, m_z, dt, scratch_.p, memory_.base_velocity_W);
+    command.base_velocity_P << R_WP.inverse() * memory_.base_velocity_W.head<2>(),
+        memory_.base_velocity_W(2);
 
     // Leg repulsion (§7): the leg admittance moves each wheel away from the new ICR.
-    mobile_base_.UpdateLegs(command.base_velocity_P, state.leg_length, p_, dt, command.leg_velocity,
-                            diag.base);
+    mobile_base_.UpdateLegs(command.base_velocity_P, state.leg_length, scratch_.p, dt,
+                            command.leg_velocity, diag.base);
     double leg_force = 0.0;
     for (int i = 0; i < mobile_base_.num_wheels(); ++i) {
       leg_force += diag.base.leg_force[i] * diag.base.leg_force[i];
@@ -847,17 +870,17 @@ void Controller::UpdateNeckAdmittance(const Model& model, const References& refe
                                       Command& command) noexcept {
   // Neck admittance (§8): M_n q̈_d + D_n q̇_d + K_n (q_d − q_r) = τ_pc, implicit in D_n and K_n;
   // the torque on these joints excludes gravity (the position servo carries it).
-  neck_q_before_ = neck_q_;
-  neck_qd_before_ = neck_qd_;
-  const double m_n = p_[ParamId::kNeckInertia];
-  const double d_n = p_[ParamId::kNeckDamping];
-  const double k_n = p_[ParamId::kNeckStiffness];
-  for (std::size_t i = 0; i < pc_.size(); ++i) {
+  scratch_.neck_q_before = memory_.neck_q;
+  scratch_.neck_qd_before = memory_.neck_qd;
+  const double m_n = scratch_.p[ParamId::kNeckInertia];
+  const double d_n = scratch_.p[ParamId::kNeckDamping];
+  const double k_n = scratch_.p[ParamId::kNeckStiffness];
+  for (std::size_t i = 0; i < structure_.pc.size(); ++i) {
     const auto ii = static_cast<Eigen::Index>(i);
-    const int k = pc_[i];
-    double q_d = neck_q_(ii);
-    double qd_d = neck_qd_(ii);
-    qd_d = (m_n * qd_d + dt * (tau_task_(k) - k_n * (q_d - references.q_posture(k)))) /
+    const int k = structure_.pc[i];
+    double q_d = memory_.neck_q(ii);
+    double qd_d = memory_.neck_qd(ii);
+    qd_d = (m_n * qd_d + dt * (scratch_.tau_task(k) - k_n * (q_d - references.q_posture(k)))) /
            (m_n + dt * d_n + dt * dt * k_n);
     q_d += dt * qd_d;
     const double lo = model.lower_limits()(k);
@@ -866,8 +889,8 @@ void Controller::UpdateNeckAdmittance(const Model& model, const References& refe
       q_d = std::clamp(q_d, lo, hi);
       qd_d = 0.0;
     }
-    neck_q_(ii) = q_d;
-    neck_qd_(ii) = qd_d;
+    memory_.neck_q(ii) = q_d;
+    memory_.neck_qd(ii) = qd_d;
     command.position(ii) = q_d;
     command.velocity(ii) = qd_d;
   }
@@ -878,18 +901,18 @@ void Controller::UpdateNeckAdmittance(const Model& model, const References& refe
 Status Controller::Saturate(const Model& model, Command& command, Diagnostics& diag,
                             StageClock& clock) noexcept {
   // Torques on the torque-controlled joints, clipped at the effort limits.
-  tau_cmd_ = torque_mask_.cwiseProduct(gravity_.torque() + tau_task_);
-  const double fraction = p_[ParamId::kSaturationEffortFraction];
+  scratch_.tau_cmd = structure_.torque_mask.cwiseProduct(gravity_.torque() + scratch_.tau_task);
+  const double fraction = scratch_.p[ParamId::kSaturationEffortFraction];
   int saturated = 0;
   double max_ratio = 0.0;
-  for (int k = 0; k < nv_; ++k) {
-    if (torque_mask_(k) == 0.0) continue;
+  for (int k = 0; k < structure_.nv; ++k) {
+    if (structure_.torque_mask(k) == 0.0) continue;
     const double limit = fraction * model.effort_limits()(k);
     if (!(limit > 0.0) || !std::isfinite(limit)) continue;
-    const double ratio = std::abs(tau_cmd_(k)) / limit;
+    const double ratio = std::abs(scratch_.tau_cmd(k)) / limit;
     max_ratio = std::max(max_ratio, ratio);
     if (ratio > 1.0) {
-      tau_cmd_(k) = std::clamp(tau_cmd_(k), -limit, limit);
+      scratch_.tau_cmd(k) = std::clamp(scratch_.tau_cmd(k), -limit, limit);
       ++saturated;
     }
   }
@@ -897,18 +920,19 @@ Status Controller::Saturate(const Model& model, Command& command, Diagnostics& d
   // the admittances or the gravity torque. It is never handed out either: the command keeps its
   // previous torques and position commands, the neck admittance goes back to where it was, the
   // base stops. The caller goes to FAULT and activates again, which resets the rest.
-  if (!tau_cmd_.allFinite() || !command.position.allFinite() || !command.velocity.allFinite() ||
-      !command.base_velocity_P.allFinite() || !command.leg_velocity.allFinite()) {
-    neck_q_ = neck_q_before_;
-    neck_qd_ = neck_qd_before_;
-    command.position = neck_q_before_;
-    command.velocity = neck_qd_before_;
-    base_velocity_W_.setZero();
+  if (!scratch_.tau_cmd.allFinite() || !command.position.allFinite() ||
+      !command.velocity.allFinite() || !command.base_velocity_P.allFinite() ||
+      !command.leg_velocity.allFinite()) {
+    memory_.neck_q = scratch_.neck_q_before;
+    memory_.neck_qd = scratch_.neck_qd_before;
+    command.position = scratch_.neck_q_before;
+    command.velocity = scratch_.neck_qd_before;
+    memory_.base_velocity_W.setZero();
     command.base_velocity_P.setZero();
     command.leg_velocity.setZero();
     return Status::kNonFiniteCommand;
   }
-  command.tau = tau_cmd_;
+  command.tau = scratch_.tau_cmd;
   diag.saturated_joints = saturated;
   diag.max_effort_ratio = max_ratio;
   clock.Mark(Stage::kAdmittance);
@@ -917,25 +941,27 @@ Status Controller::Saturate(const Model& model, Command& command, Diagnostics& d
 
 Status Controller::Step(const Model& model, const RobotState& state, const References& references,
                         const RampedParameters& params, Workspace& ws, Command& command) noexcept {
-  if (!active_) return Status::kNotActive;
-  if (!StateValid(state) || references.q_posture.size() != nv_ || command.tau.size() != nv_ ||
-      command.position.size() != static_cast<Eigen::Index>(pc_.size())) {
+  if (!memory_.active) return Status::kNotActive;
+  if (!StateValid(state) || references.q_posture.size() != structure_.nv ||
+      command.tau.size() != structure_.nv ||
+      command.position.size() != static_cast<Eigen::Index>(structure_.pc.size())) {
     command.base_velocity_P.setZero();
     return Status::kInvalidState;
   }
-  params.Evaluate(state.time, p_);
-  const double nominal_dt = p_[ParamId::kControlPeriod];
-  double dt = have_last_time_ ? state.time - last_time_ : nominal_dt;
+  params.Evaluate(state.time, scratch_.p);
+  const double nominal_dt = scratch_.p[ParamId::kControlPeriod];
+  double dt = memory_.have_last_time ? state.time - memory_.last_time : nominal_dt;
   if (!(dt > 0.0 && dt <= 0.1)) dt = nominal_dt;
-  last_time_ = state.time;
-  have_last_time_ = true;
+  memory_.last_time = state.time;
+  memory_.have_last_time = true;
 
   StageClock clock(timer_);
-  if (!Kinematics(model, state, p_, ws, &clock)) {
+  if (!Kinematics(model, state, scratch_.p, ws, &clock)) {
     command.base_velocity_P.setZero();
     return Status::kNumericalFailure;
   }
-  const TaskContext ctx{model, ws, mt_ws_->M, Mt_factor_, state.q, state.v, p_, dt};
+  const TaskContext ctx{model,   ws,      scratch_.mt_ws->M, scratch_.Mt_factor,
+                        state.q, state.v, scratch_.p,        dt};
   Diagnostics& diag = command.diagnostics;
 
   ComputeLevel1(ctx, references, state.time, diag, clock);

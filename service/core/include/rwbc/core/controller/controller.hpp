@@ -241,6 +241,71 @@ struct PluginTask {
 /// The whole-body controller. One instance per robot; not thread-safe (one control thread).
 class Controller {
  public:
+  /// What Configure fixes and no step changes: the configuration, sizes, coordinate indices,
+  /// masks, which tasks this robot has (Pinocchio's Model to the step's Data).
+  struct Structure {
+    ControllerConfig config;
+    int nv{0};
+    std::array<int, kNumSides> tcp_frame{-1, -1};
+    int torso_frame{-1};
+    /// The coordinates where each TCP Jacobian can be nonzero (its frame's ancestors).
+    std::array<std::vector<int>, kNumSides> tcp_support;
+    std::array<bool, kNumSides> has_tcp{false, false};
+    std::array<bool, kNumSides> has_arm{false, false};  ///< manipulability of that arm
+    bool has_collision{false};
+    bool has_base{false};
+    std::array<int, 3> base{-1, -1, -1};  ///< coordinates of base x, y, θ
+    std::vector<int> pc;                  ///< position-controlled coordinates (config order)
+    Eigen::VectorXd torque_mask;          ///< 1 on torque-controlled coordinates
+    Eigen::VectorXd damping_mask;         ///< null-space damping: torque joints without fingers
+  };
+
+  /// Overwritten by every step before it is read: sized at Configure, never resized (the step
+  /// allocates nothing), and holding the last step's results for the accessors.
+  struct Scratch {
+    ParameterSet p;  ///< the parameters in force at this step
+    /// M̃ lives in mt_ws->M and is factorised there by the tree LᵀDL (only M, the factor's
+    /// pattern and values, and M_llt of that workspace are used).
+    std::optional<Workspace> mt_ws;
+    MassMatrixFactor Mt_factor;
+    Matrix12Xd J_tcp;
+    MatrixX12d Minv_JtcpT;
+    Matrix12d G_tcp{Matrix12d::Zero()};
+    Matrix6Xd J_torso;
+    Eigen::Matrix<double, Eigen::Dynamic, 6> Minv_JtorsoT;
+    Matrix12Xd rows;                              ///< J_tcp M̃⁻¹ (tree solve scratch)
+    Matrix6Xd torso_rows;                         ///< scratch of the torso's inverse inertia
+    Matrix6d Lambda_inv_torso{Matrix6d::Zero()};  ///< J_torso M̃⁻¹ J_torsoᵀ
+    Eigen::VectorXd tau_level1;
+    Eigen::VectorXd tau_level2;
+    Eigen::VectorXd tau_rest;
+    Eigen::VectorXd tau_rest_raw;    ///< tau_rest before projection (rest_torque())
+    Eigen::VectorXd v_null;          ///< Nᵀ q̇, the null-space velocity of level 1
+    Eigen::VectorXd tau_base_drive;  ///< level-2 damping on q̇ minus on Nᵀ q̇ (base rows used)
+    Eigen::VectorXd tau_constraint;  ///< end stops (+ manipulability), outside N_c
+    Eigen::VectorXd tau_damping;
+    Eigen::VectorXd tau_unprojected;  ///< the level-1/2 task torques without N, N_c (tank)
+    Eigen::VectorXd tau_task;
+    Eigen::VectorXd tau_cmd;
+    double excess_power{0.0};
+    double spring_power{0.0};        ///< Σ q̇ᵀ τ_spring of the last step
+    Eigen::VectorXd neck_q_before;   ///< memory's neck_q at the start of the step (for a failure)
+    Eigen::VectorXd neck_qd_before;  ///< and its neck_qd
+  };
+
+  /// What one step leaves for the next: set by Activate, carried by Step (restored where a step
+  /// fails). The tasks that integrate something keep theirs (the note on the tasks in the private
+  /// members).
+  struct Memory {
+    bool active{false};
+    double last_time{0.0};
+    bool have_last_time{false};
+    Eigen::Vector3d base_velocity_W{Eigen::Vector3d::Zero()};  ///< admittance state (world)
+    Eigen::VectorXd neck_q;                                    ///< position-controlled joints' q_d
+    Eigen::VectorXd neck_qd;                                   ///< their q̇_d
+    double tank_energy{0.0};  ///< J (ControllerConfig::energy_tank)
+  };
+
   /// Resolves names, sizes every buffer. Throws ModelError naming any unknown joint or frame,
   /// std::invalid_argument for inconsistent configuration (std::logic_error only if a
   /// factorisation pattern breaks CheckFactorPattern, which a Model's cannot).
@@ -251,7 +316,7 @@ class Controller {
   /// A state sized for this controller; leg_length holds one NaN per wheel module ("not
   /// measured") until a sensor sample fills it.
   [[nodiscard]] RobotState MakeState() const {
-    RobotState state(nv_);
+    RobotState state(structure_.nv);
     state.leg_length.setConstant(mobile_base_.num_wheels(),
                                  std::numeric_limits<double>::quiet_NaN());
     return state;
@@ -274,7 +339,7 @@ class Controller {
               const RampedParameters& params, Workspace& ws, Command& command) noexcept;
 
   /// Current M̃ (after a Step), nv × nv; for tests and diagnostics.
-  [[nodiscard]] const Eigen::MatrixXd& Mt() const noexcept { return mt_ws_->M; }
+  [[nodiscard]] const Eigen::MatrixXd& Mt() const noexcept { return scratch_.mt_ws->M; }
   /// Sum of the potentials of the hierarchy's tasks in the last Step (Cartesian, torso, base
   /// pose, posture, end stops, manipulability), J. With ½ q̇ᵀ M q̇ it is the storage function of
   /// the closed loop under gravity compensation (passivity test), and the E of excess_power().
@@ -288,25 +353,29 @@ class Controller {
   /// power (≤ 0) to dE/dt. Its base and neck components go to the admittances, whose storage
   /// neither function counts.
   [[nodiscard]] double CollisionPotentialEnergy() const noexcept {
-    return has_collision_ ? self_collision_.Energy() + obstacles_.Energy() : 0.0;
+    return structure_.has_collision ? self_collision_.Energy() + obstacles_.Energy() : 0.0;
   }
   /// Attaches a stage timer (nullptr detaches; the default). Not owned; must outlive its use.
   void SetStageTimer(StageTimer* timer) noexcept { timer_ = timer; }
   /// The level-1 projector of the last Step.
   [[nodiscard]] const TaskSpaceProjector& projector() const noexcept { return projector_; }
   /// Stacked TCP Jacobian of the last Step (12 × nv, right rows 0–5, left 6–11).
-  [[nodiscard]] const Matrix12Xd& tcp_jacobian() const noexcept { return J_tcp_; }
+  [[nodiscard]] const Matrix12Xd& tcp_jacobian() const noexcept { return scratch_.J_tcp; }
   /// The Cartesian impedance of one TCP (its spring wrench and energy of the last Step).
   [[nodiscard]] const SpatialImpedanceTask& cartesian(Side side) const noexcept {
     return cartesian_[static_cast<std::size_t>(side)];
   }
   /// Coordinate indices of the position-controlled joints (config order).
-  [[nodiscard]] const std::vector<int>& position_controlled() const noexcept { return pc_; }
+  [[nodiscard]] const std::vector<int>& position_controlled() const noexcept {
+    return structure_.pc;
+  }
   /// True for a configured base.
-  [[nodiscard]] bool has_base() const noexcept { return has_base_; }
+  [[nodiscard]] bool has_base() const noexcept { return structure_.has_base; }
   /// Mask (nv) of torque-controlled coordinates.
-  [[nodiscard]] const Eigen::VectorXd& torque_mask() const noexcept { return torque_mask_; }
-  [[nodiscard]] int nv() const noexcept { return nv_; }
+  [[nodiscard]] const Eigen::VectorXd& torque_mask() const noexcept {
+    return structure_.torque_mask;
+  }
+  [[nodiscard]] int nv() const noexcept { return structure_.nv; }
   /// The robot's hulls as placed in the last Step (empty without a collision model).
   [[nodiscard]] const HullSet& hulls() const noexcept { return hulls_; }
   /// Priority level of a task in this configuration, as rwbc/diagnostics reports it: 0 = above
@@ -319,18 +388,26 @@ class Controller {
   /// is level1_torque() + level2_torque() + damping_torque() + joint_damping_torque() (+ collision,
   /// gravity, clipping).
   /// \return level 1: Σ TCP impedances, before N_c
-  [[nodiscard]] const Eigen::VectorXd& level1_torque() const noexcept { return tau_level1_; }
+  [[nodiscard]] const Eigen::VectorXd& level1_torque() const noexcept {
+    return scratch_.tau_level1;
+  }
   /// \return torso, base pose and posture before any projection (damping per
   /// ControllerConfig::nullspace_velocity_damping)
-  [[nodiscard]] const Eigen::VectorXd& rest_torque() const noexcept { return tau_rest_raw_; }
+  [[nodiscard]] const Eigen::VectorXd& rest_torque() const noexcept {
+    return scratch_.tau_rest_raw;
+  }
   /// \return end stops (and manipulability as a constraint), unprojected
   [[nodiscard]] const Eigen::VectorXd& constraint_torque() const noexcept {
-    return tau_constraint_;
+    return scratch_.tau_constraint;
   }
   /// \return everything of levels 1 and 2 but level1_torque(): total − level 1, after N and N_c
-  [[nodiscard]] const Eigen::VectorXd& level2_torque() const noexcept { return tau_level2_; }
+  [[nodiscard]] const Eigen::VectorXd& level2_torque() const noexcept {
+    return scratch_.tau_level2;
+  }
   /// \return the null-space damping −N D_n Nᵀ q̇
-  [[nodiscard]] const Eigen::VectorXd& damping_torque() const noexcept { return tau_damping_; }
+  [[nodiscard]] const Eigen::VectorXd& damping_torque() const noexcept {
+    return scratch_.tau_damping;
+  }
   /// −γ D q̇ of the posture (posture.joint_damping_fraction), superposed unprojected.
   [[nodiscard]] const Eigen::VectorXd& joint_damping_torque() const noexcept {
     return posture_.joint_damping();
@@ -339,12 +416,12 @@ class Controller {
   /// tasks; the springs of PotentialEnergy(), references frozen), W: on the rigid-body model the
   /// rate dE/dt of E = ½ q̇ᵀ M q̇ + PotentialEnergy(). Unprojected, the tasks' damping keeps it
   /// ≤ 0; Π > 0 is power the projection injects (a passivity observer).
-  [[nodiscard]] double excess_power() const noexcept { return excess_power_; }
+  [[nodiscard]] double excess_power() const noexcept { return scratch_.excess_power; }
   /// Energy in the tank after the last Step, J (0 without ControllerConfig::energy_tank).
   /// The output (torque, report, energy, spring power) of task \p id at the last step, nullptr
   /// if this robot has no such task.
   [[nodiscard]] const TaskOutput* Output(TaskId id) const noexcept;
-  [[nodiscard]] double tank_energy() const noexcept { return tank_energy_; }
+  [[nodiscard]] double tank_energy() const noexcept { return memory_.tank_energy; }
 
  private:
   Controller() = default;
@@ -375,32 +452,22 @@ class Controller {
                   StageClock& clock) noexcept;
   bool StateValid(const RobotState& state) const noexcept;
 
-  ControllerConfig config_;
-  int nv_{0};
-  std::array<int, kNumSides> tcp_frame_{-1, -1};
-  int torso_frame_{-1};
-  // The coordinates where the TCP Jacobians can be nonzero (their frames' ancestors).
-  std::array<std::vector<int>, kNumSides> tcp_support_;
-  bool has_base_{false};
-  std::array<int, 3> base_{-1, -1, -1};
-  std::vector<int> pc_;
-  Eigen::VectorXd torque_mask_;
-  Eigen::VectorXd damping_mask_;  ///< null-space damping: torque joints without fingers
+  Structure structure_;
+  Scratch scratch_;
+  Memory memory_;
 
-  // Tasks.
+  // The tasks: each holds its own configuration, its output of the last step and, where it has
+  // one, its state (the end stops' activations, the base admittance's ICR and legs).
   GravityTask gravity_;
   std::array<SpatialImpedanceTask, kNumSides> cartesian_;
-  std::array<bool, kNumSides> has_tcp_{false, false};
   SpatialImpedanceTask torso_;
   BasePoseTask base_pose_;
   JointPostureTask posture_;
   JointLimitTask limits_;
   std::array<ManipulabilityTask, kNumSides> manipulability_;
-  std::array<bool, kNumSides> has_arm_{false, false};
   HullSet hulls_;
   SelfCollisionTask self_collision_;
   ObstacleTask obstacles_;
-  bool has_collision_{false};
   MobileBase mobile_base_;  ///< ICR and leg repulsion (no wheels = inactive)
   /// The plug-in level-2 tasks of the task table (those with a factory), in table order.
   std::vector<PluginTask> plugins_;
@@ -408,44 +475,6 @@ class Controller {
   // Projection.
   TaskSpaceProjector projector_;
   ContinuousProjector continuous_;
-
-  // Buffers. M̃ lives in mt_ws_->M and is factorised there by the tree LᵀDL (only M, the
-  // factor's pattern and values, and M_llt of that workspace are used).
-  ParameterSet p_;
-  std::optional<Workspace> mt_ws_;
-  MassMatrixFactor Mt_factor_;
-  Matrix12Xd J_tcp_;
-  MatrixX12d Minv_JtcpT_;
-  Matrix12d G_tcp_{Matrix12d::Zero()};
-  Matrix6Xd J_torso_;
-  Eigen::Matrix<double, Eigen::Dynamic, 6> Minv_JtorsoT_;
-  Matrix12Xd rows_;                              ///< J_tcp M̃⁻¹ (tree solve scratch)
-  Matrix6Xd torso_rows_;                         ///< scratch of the torso's inverse inertia
-  Matrix6d Lambda_inv_torso_{Matrix6d::Zero()};  ///< J_torso M̃⁻¹ J_torsoᵀ
-  Eigen::VectorXd tau_level1_;
-  Eigen::VectorXd tau_level2_;
-  Eigen::VectorXd tau_rest_;
-  Eigen::VectorXd tau_rest_raw_;    ///< tau_rest_ before projection (rest_torque())
-  Eigen::VectorXd v_null_;          ///< Nᵀ q̇, the null-space velocity of level 1
-  Eigen::VectorXd tau_base_drive_;  ///< level-2 damping on q̇ minus on Nᵀ q̇ (base rows used)
-  Eigen::VectorXd tau_constraint_;  ///< end stops (+ manipulability), outside N_c
-  Eigen::VectorXd tau_damping_;
-  double excess_power_{0.0};
-  double spring_power_{0.0};         ///< Σ q̇ᵀ τ_spring of the last step
-  Eigen::VectorXd tau_unprojected_;  ///< the level-1/2 task torques without N, N_c (tank)
-  double tank_energy_{0.0};
-  Eigen::VectorXd tau_task_;
-  Eigen::VectorXd tau_cmd_;
-
-  // Internal state (persists across steps).
-  bool active_{false};
-  double last_time_{0.0};
-  bool have_last_time_{false};
-  Eigen::Vector3d base_velocity_W_{Eigen::Vector3d::Zero()};  ///< admittance state (world)
-  Eigen::VectorXd neck_q_;                                    ///< position-controlled joints' q_d
-  Eigen::VectorXd neck_qd_;                                   ///< their q̇_d
-  Eigen::VectorXd neck_q_before_;   ///< neck_q_ at the start of the step (restored on failure)
-  Eigen::VectorXd neck_qd_before_;  ///< neck_qd_ at the start of the step
 
   StageTimer* timer_{nullptr};  ///< not owned; null: no timing
 };
