@@ -28,9 +28,16 @@ Scenarios (Dietrich et al. 2012):
                     closed-loop test's table, start posture and goals);
                     obstacle distance > 0, no plant contact, TCP at the object, base held back
 
-The code is in rwbc_scenarios/ (processes.py: bring-up, clients, recording, stop; scenarios.py:
-the scenario scripts; evaluate.py: figures and checks; plot.py: plots; report.py: the summary).
-Python standard library plus Debian's python3-matplotlib only.
+The robot is a robot package folder (--robot, default config/robots/justin): the processes run
+with its files, and the scenarios take the robot's data from it (no robot facts in this code): its
+model.yaml and URDF (TCP and torso frames, wheel modules) and its scenarios.yaml (start poses, the
+links pushed and watched). A scenario whose data the package lacks stops before anything starts,
+with the file and the key.
+
+The code is in rwbc_scenarios/ (processes.py: bring-up, clients, recording, stop; robot.py: the
+robot package; scenarios.py: the scenario scripts; evaluate.py: figures and checks; plot.py:
+plots; report.py: the summary). Python standard library plus Debian's python3-yaml and
+python3-matplotlib only.
 """
 
 import argparse
@@ -45,15 +52,17 @@ from rwbc_scenarios import CONFIG_DIR, SOURCE_DIR, plot  # noqa: E402
 from rwbc_scenarios.evaluate import load  # noqa: E402
 from rwbc_scenarios.processes import Log, Run, ScenarioError  # noqa: E402
 from rwbc_scenarios.report import evaluate, summarize  # noqa: E402
-from rwbc_scenarios.scenarios import CONFIG, SCENARIO_FUNCTIONS, SCENARIOS  # noqa: E402
+from rwbc_scenarios.robot import RobotPackage  # noqa: E402
+from rwbc_scenarios.scenarios import SCENARIO_FUNCTIONS, SCENARIOS, setup  # noqa: E402
+
+DEFAULT_ROBOT = os.path.join(CONFIG_DIR, "robots", "justin")
 
 
-def run_one(args, scenario, log):
+def run_one(args, scenario, log, robot, config):
     out_dir = os.path.join(args.out, scenario)
-    config = CONFIG.get(scenario, {})
-    run = Run(args, scenario, out_dir, log, service_overrides=config.get("service"),
-              plant_overrides=config.get("plant"), watch=config.get("watch", {}),
-              file_edits=config.get("files"))
+    run = Run(args, scenario, out_dir, log, robot, data=config["data"],
+              service_overrides=config.get("service"), plant_overrides=config.get("plant"),
+              watch=config.get("watch", {}), file_edits=config.get("files"))
     log(f"==== scenario {scenario}: domain {args.domain}, output {out_dir}")
     t0 = time.monotonic()
     error = None
@@ -82,10 +91,12 @@ def run_one(args, scenario, log):
 class PlotRun:
     """What the plots of a finished scenario folder need of a Run (--plot-only)."""
 
-    def __init__(self, out_dir, args):
+    def __init__(self, out_dir, args, robot):
         self.out_dir = out_dir
         self.scenario = os.path.basename(out_dir)
         self.args = args
+        self.robot = robot
+        self.data = setup(self.scenario, robot)["data"] if self.scenario in SCENARIOS else {}
         self.checks, self.goal_results, self.events, self.windows = [], [], [], []
 
     def log(self, message):
@@ -96,7 +107,7 @@ class PlotRun:
 
 
 def plot_only(out_dir, args):
-    run = PlotRun(out_dir, args)
+    run = PlotRun(out_dir, args, RobotPackage(args.robot))
     rec = load(out_dir, args.dt)
     run.windows, run.events = rec["windows"], rec["events"]
     if run.scenario in plot.SCENARIO_PLOTS and rec["state"].get("step"):
@@ -115,6 +126,10 @@ def main():
                         help="output folder (default <build-dir>/scenarios/<date-time>)")
     parser.add_argument("--domain", type=int, default=100 + os.getpid() % 100,
                         help="DDS domain id (default 100 + pid %% 100)")
+    parser.add_argument("--robot", default=DEFAULT_ROBOT, metavar="DIR",
+                        help="robot package folder: service.yaml (naming the URDF, model.yaml, "
+                             "collision.yaml, controller.yaml), plant.yaml and the scenarios' "
+                             "robot data scenarios.yaml (default config/robots/justin)")
     parser.add_argument("--profile", default=os.path.join(CONFIG_DIR, "dds", "loopback.xml"),
                         help="Fast DDS profile file (default config/dds/loopback.xml)")
     parser.add_argument("--service-args", default="--watchdog-ms 2000",
@@ -136,7 +151,12 @@ def main():
     args = parser.parse_args()
 
     if args.plot_only:
-        for path in plot_only(os.path.abspath(args.plot_only), args):
+        try:
+            paths = plot_only(os.path.abspath(args.plot_only), args)
+        except ScenarioError as e:
+            print(f"run_scenario.py: {e}", file=sys.stderr)
+            return 2
+        for path in paths:
             print(path)
         return 0
 
@@ -151,10 +171,18 @@ def main():
         args.out = os.path.join(args.build_dir, "scenarios", time.strftime("%Y%m%d-%H%M%S"))
     args.out = os.path.abspath(args.out)
 
+    # The robot package and every scenario's data from it, before anything starts.
+    try:
+        robot = RobotPackage(args.robot)
+        configs = {n: setup(n, robot) for n in names}
+    except ScenarioError as e:
+        print(f"run_scenario.py: {e}", file=sys.stderr)
+        return 2
+
     log = Log()
     # SIGTERM ends the run like SIGINT: the processes are still stopped cleanly.
     signal.signal(signal.SIGTERM, lambda *_: (_ for _ in ()).throw(KeyboardInterrupt()))
-    results = {n: run_one(args, n, log) for n in names}
+    results = {n: run_one(args, n, log, robot, configs[n]) for n in names}
     print("\n==== scenarios: " + ", ".join(f"{n} {'OK' if ok else 'FAILED'}"
                                           for n, ok in results.items()))
     print(f"output folder: {args.out}")

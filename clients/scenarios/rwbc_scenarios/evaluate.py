@@ -6,8 +6,7 @@ import math
 import os
 
 from .data import read_json, read_json_lines, unwrap, yaw
-from .scenarios import (FIG11_ICR_RADIUS, FIG11_ICR_START, FIG11_SETTLE_S, FIG11_TURN,
-                        FIG17_PUSHES, WHEEL_NAMES, WHEELS_XY)
+from .scenarios import FIG11_ICR_START, FIG11_SETTLE_S, FIG11_TURN, FIG17_PUSHES
 
 def fig16(run, rec):
     """The paper's Fig. 16 in figures, from state.csv: tracking error while the right TCP moves,
@@ -115,16 +114,18 @@ def rows_between(cols, t_from, t_to, key="t_s"):
     return [i for i, t in enumerate(cols.get(key, [])) if t_from <= t <= t_to]
 
 
-def robot_contacts(contacts, t_from, t_to, dt):
-    """Contacts of rwbc/plant/contacts samples in [t_from, t_to] that are not a wheel on the
-    floor (as tests/integration/service/test_safety.cpp counts them): {"a / b": samples}."""
+def robot_contacts(contacts, t_from, t_to, dt, wheel_links):
+    """Contacts of rwbc/plant/contacts samples in [t_from, t_to] that are not a wheel (a link of
+    wheel_links: model.yaml base_wheels) on the floor (as tests/integration/service/
+    test_safety.cpp counts them): {"a / b": samples}."""
+    wheel_links = set(wheel_links)
     seen = {}
     for sample in contacts:
         if not t_from <= sample.get("step", 0) * dt <= t_to:
             continue
         for c in sample.get("contacts", []):
             a, b = c.get("link_a", ""), c.get("link_b", "")
-            if b == "world" and a.startswith("wheel"):
+            if b == "world" and a in wheel_links:
                 continue
             seen[f"{a} / {b}"] = seen.get(f"{a} / {b}", 0) + 1
     return seen
@@ -137,11 +138,14 @@ def cubic(tau):
 
 # ---- Fig. 7 ----------------------------------------------------------------------------------
 
-def fig7_series(rec, windows, dt):
+def fig7_series(rec, windows, dt, prefixes):
     """Per throw: the closest left-right arm pair's distance over time (rwbc/diagnostics'
-    active_collision_pairs: reported while inside d0), the self-collision task's torque norm and
-    the smallest self-collision distance (diagnostics.csv), times from the push's start."""
+    active_collision_pairs, reported while inside d0: a hull whose name starts with prefixes[0]
+    and one with prefixes[1], scenarios.yaml fig7.pair_hull_prefixes), the self-collision task's
+    torque norm and the smallest self-collision distance (diagnostics.csv), times from the push's
+    start."""
     diag, pairs = rec["diag"], rec.get("diag_json", [])
+    first, second = prefixes
     out = []
     for w in windows:
         t0, t1 = w["push_s"], w["end_s"]
@@ -151,8 +155,10 @@ def fig7_series(rec, windows, dt):
             if not t0 - 0.05 <= t <= t1:
                 continue
             for p in sample.get("active_collision_pairs", []):
-                a, b = sorted((p["link_a"], p["link_b"]))
-                if a.startswith("left_") and b.startswith("right_"):
+                a, b = p["link_a"], p["link_b"]
+                if b.startswith(first) and a.startswith(second):
+                    a, b = b, a
+                if a.startswith(first) and b.startswith(second):
                     per_pair.setdefault(f"{a} / {b}", []).append((t - t0, p["distance_m"]))
         closest = min(per_pair, key=lambda k: min(d for _, d in per_pair[k]), default=None)
         rows = rows_between(diag, t0 - 0.05, t1, "t_sim_s")
@@ -196,7 +202,8 @@ def fig7(run, rec):
     repulsive forces in general"; here the self-collision task's torque norm, the per-pair
     forces are not published)."""
     dt = run.args.dt
-    throws = [fig7_throw(s) for s in fig7_series(rec, run.windows, dt)]
+    throws = [fig7_throw(s) for s in fig7_series(rec, run.windows, dt,
+                                                 run.data["pair_hull_prefixes"])]
     run.figures = {"throws": throws}
     if len(throws) < 2:
         run.check("fig7 throws recorded", len(throws), ">= 2", False)
@@ -207,7 +214,8 @@ def fig7(run, rec):
                   "m", f"rwbc/diagnostics; closest arm pair {r['pair']}")
         run.check(f"{z}: closest left-right arm pair", r["min_pair"], "< 0.15",
                   r["min_pair"] < 0.15, "m", "the push reaches the activation zone d0")
-        touching = robot_contacts(rec.get("contacts", []), w["push_s"], w["end_s"], dt)
+        touching = robot_contacts(rec.get("contacts", []), w["push_s"], w["end_s"], dt,
+                                  run.data["wheel_links"])
         run.check(f"{z}: plant contacts (not wheel-floor)", sum(touching.values()), "0",
                   not touching, "samples", ", ".join(sorted(touching)))
         run.check(f"{z}: approach / rebound speed", r["rebound"], "reported", True, "m/s",
@@ -263,38 +271,39 @@ def nominal_world(w, t0, truth, state):
     return at
 
 
-def steering(truth, rows):
+def steering(truth, rows, wheels):
     """Per wheel: (t, measured steering rate) from the steer links' yaw relative to the base's
     (ground truth), differenced over two samples."""
     t = [truth["t_s"][i] for i in rows]
     base = unwrap([base_truth(truth, i)[2] for i in rows])
     out = {}
-    for name in WHEEL_NAMES:
-        angle = unwrap([yaw(*(truth[f"steer_{name}_link_q{c}"][i] for c in "xyzw"))
-                        for i in rows])
+    for w in wheels:
+        link = w["steer_link"]
+        angle = unwrap([yaw(*(truth[f"{link}_q{c}"][i] for c in "xyzw")) for i in rows])
         rel = [a - b for a, b in zip(angle, base)]
-        out[name] = [(t[k], (rel[k + 1] - rel[k - 1]) / (t[k + 1] - t[k - 1]))
+        out[w["name"]] = [(t[k], (rel[k + 1] - rel[k - 1]) / (t[k + 1] - t[k - 1]))
                      for k in range(1, len(t) - 1)]
     return out
 
 
-def legs(truth, rows):
+def legs(truth, rows, wheels):
     """Per wheel: leg extension (m, + outward) along its radial axis, from the leg link's
     position in the base frame (ground truth)."""
     out = {}
-    for name, (wx, wy) in zip(WHEEL_NAMES, WHEELS_XY):
+    for w in wheels:
+        (wx, wy), link = w["xy"], w["leg_link"]
         n = math.hypot(wx, wy)
         values = []
         for i in rows:
             bx, by, th = base_truth(truth, i)
-            dx, dy = truth[f"leg_{name}_link_x"][i] - bx, truth[f"leg_{name}_link_y"][i] - by
+            dx, dy = truth[f"{link}_x"][i] - bx, truth[f"{link}_y"][i] - by
             lx, ly = math.cos(th) * dx + math.sin(th) * dy, -math.sin(th) * dx + math.cos(th) * dy
             values.append(((lx - wx) * wx + (ly - wy) * wy) / n)
-        out[name] = values
+        out[w["name"]] = values
     return out
 
 
-def icr_track(state, w, t0):
+def icr_track(state, w, t0, icr_radius):
     """(t, c_x, c_y, nominal c_x, nominal c_y) of the ICR of the measured base twist (odometry,
     platform frame: c = (-v_y, v_x) / omega) while the goal's time law is between 10 % and 100 %
     of its duration. commanded_icr gives the ICR the controller commands (as the in-process test
@@ -307,26 +316,27 @@ def icr_track(state, w, t0):
         t = state["t_s"][i]
         phi = FIG11_ICR_START - FIG11_TURN * cubic((t - t0) / w["duration_s"])
         out.append((t, -vy / om, vx / om,
-                    FIG11_ICR_RADIUS * math.cos(phi), FIG11_ICR_RADIUS * math.sin(phi)))
+                    icr_radius * math.cos(phi), icr_radius * math.sin(phi)))
     return out
 
 
-def demanded(rec, w, t0, dt):
+def demanded(rec, w, t0, dt, names):
     """Per wheel: (t, |beta_dot|) the controller's commanded base motion needs
     (Diagnostics.steering_rates_rad_per_s, rwbc-echo's diagnostics.jsonl) from the goal's start
-    to FIG11_SETTLE_S after its end (the span of the measured rates)."""
-    out = {name: [] for name in WHEEL_NAMES}
+    to FIG11_SETTLE_S after its end (the span of the measured rates); `names` the wheels in the
+    controller's order (model.yaml base_wheels)."""
+    out = {name: [] for name in names}
     for sample in rec.get("diag_json", []):
         t = sample.get("step", 0) * dt
         rates = sample.get("steering_rates_rad_per_s") or []
         if t0 <= t <= min(w["end_s"], t0 + w["duration_s"] + FIG11_SETTLE_S) and \
-                len(rates) == len(WHEEL_NAMES):
-            for name, r in zip(WHEEL_NAMES, rates):
+                len(rates) == len(names):
+            for name, r in zip(names, rates):
                 out[name].append((t, abs(r)))
     return out
 
 
-def commanded_icr(rec, w, t0, dt):
+def commanded_icr(rec, w, t0, dt, icr_radius):
     """(t, c_x, c_y, nominal c_x, nominal c_y, singularity angle) of the commanded ICR
     (Diagnostics.icr_sphere h = (-v_y, v_x, L w) / |.| in the base frame: c = L (h_x, h_y) / h_z)
     while the goal's time law is between 10 % and 100 % of its duration (as icr_track)."""
@@ -340,12 +350,12 @@ def commanded_icr(rec, w, t0, dt):
             continue  # at rest (zero) or the ICR at infinity (pure translation)
         phi = FIG11_ICR_START - FIG11_TURN * cubic((t - t0) / w["duration_s"])
         out.append((t, ICR_LENGTH_SCALE * h["x"] / h["z"], ICR_LENGTH_SCALE * h["y"] / h["z"],
-                    FIG11_ICR_RADIUS * math.cos(phi), FIG11_ICR_RADIUS * math.sin(phi),
+                    icr_radius * math.cos(phi), icr_radius * math.sin(phi),
                     sample.get("icr_singularity_distance", math.nan)))
     return out
 
 
-def fig11_motion(rec, w, dt):
+def fig11_motion(rec, w, dt, data):
     """The figures of one base motion: steering-rate peaks (measured at the plant, demanded by
     the controller), path deviation from the nominal, ICR deviation and closest ICR-wheel
     distance, leg extensions; and the series the plot draws."""
@@ -360,11 +370,13 @@ def fig11_motion(rec, w, dt):
     # Peaks after the wheels' first alignment (they start at 0 and turn in at the plant's limit
     # as the motion begins; the test skips its first 1.2 s likewise).
     settled = t0 + 0.15 * w["duration_s"]
-    rates = steering(truth, rows)
-    icr = icr_track(state, w, t0)
-    leg = legs(truth, rows)
-    demand = demanded(rec, w, t0, dt)
-    cicr = commanded_icr(rec, w, t0, dt)
+    wheels, radius = data["wheels"], data["icr_radius"]
+    wheels_xy = [wheel["xy"] for wheel in wheels]
+    rates = steering(truth, rows, wheels)
+    icr = icr_track(state, w, t0, radius)
+    leg = legs(truth, rows, wheels)
+    demand = demanded(rec, w, t0, dt, [wheel["name"] for wheel in wheels])
+    cicr = commanded_icr(rec, w, t0, dt, radius)
     # The demanded rates while the nominal motion runs, after the wheels' first alignment: past
     # its end the base is at rest and the command is the springs' residual, whose ICR direction
     # (and the rate it "needs") is undefined (hundreds of rad/s at a few mm/s).
@@ -378,7 +390,7 @@ def fig11_motion(rec, w, dt):
                                             for _, x, y, nx, ny, _ in cicr) / len(cicr))
          if cicr else math.nan,
          "min_commanded_icr_wheel": min((math.hypot(x - wx, y - wy) for _, x, y, _, _, _ in cicr
-                                         for wx, wy in WHEELS_XY), default=math.nan),
+                                         for wx, wy in wheels_xy), default=math.nan),
          "min_singularity_angle": min((a for *_, a in cicr if a > 0), default=math.nan),
          "leg_t": [truth["t_s"][i] - t0 for i in rows],
          "rms_path": math.sqrt(sum(d * d for d in dev) / len(dev)) if dev else math.nan,
@@ -388,7 +400,7 @@ def fig11_motion(rec, w, dt):
          "rms_icr": math.sqrt(sum((x - nx) ** 2 + (y - ny) ** 2 for _, x, y, nx, ny in icr)
                               / len(icr)) if icr else math.nan,
          "min_icr_wheel": min((math.hypot(x - wx, y - wy) for _, x, y, _, _ in icr
-                               for wx, wy in WHEELS_XY), default=math.nan),
+                               for wx, wy in wheels_xy), default=math.nan),
          "max_leg": {k: max((abs(x) for x in v), default=math.nan) for k, v in leg.items()},
          "leg_bounds": (min((min(v) for v in leg.values() if v), default=math.nan),
                         max((max(v) for v in leg.values() if v), default=math.nan)),
@@ -406,7 +418,7 @@ def fig11_13(run, rec):
     (Diagnostics.icr_sphere) keeps twice as far from the wheels; Fig. 13: with leg repulsion the
     ICR and path deviations are lower than with the legs held (the paper: -32 %), the legs move
     (> 5 mm) within their URDF limits."""
-    motions = [fig11_motion(rec, w, run.args.dt) for w in run.windows]
+    motions = [fig11_motion(rec, w, run.args.dt, run.data) for w in run.windows]
     run.figures = {"motions": motions}
     if len(motions) != 3:
         run.check("fig11-13 motions recorded", len(motions), 3, False)
@@ -419,8 +431,8 @@ def fig11_13(run, rec):
                   f"{m['rms_icr']:.4f} m; closest ICR-wheel {m['min_icr_wheel']:.4f} m; legs "
                   f"{1000 * m['leg_bounds'][0]:.1f}..{1000 * m['leg_bounds'][1]:.1f} mm")
         run.check(f"{m['label']}: demanded steering peak", m["peak_demand"], "reported", True,
-                  "rad/s", "fl fr rl rr " + " ".join(f"{v:.2f}" for v in
-                                                      m["peak_demand_wheel"].values())
+                  "rad/s", " ".join(m["peak_demand_wheel"]) + " " + " ".join(
+                      f"{v:.2f}" for v in m["peak_demand_wheel"].values())
                   + f"; commanded ICR: deviation rms {m['rms_commanded_icr']:.4f} m, closest "
                   f"wheel {m['min_commanded_icr_wheel']:.4f} m, closest singularity "
                   f"{m['min_singularity_angle']:.4f} rad on the sphere")
@@ -491,7 +503,8 @@ def fig18(run, rec):
               f"rwbc/diagnostics (the plant's simulated ToF of the table); obstacle task "
               f"active in {active} of {len(rows)} samples, peak |tau| {peak:.1f} N m")
     run.check("min self-collision distance", d_self, "> 0", d_self > 0, "m")
-    touching = robot_contacts(rec.get("contacts", []), w["send_s"], w["end_s"], run.args.dt)
+    touching = robot_contacts(rec.get("contacts", []), w["send_s"], w["end_s"], run.args.dt,
+                              run.data["wheel_links"])
     run.check("plant contacts (not wheel-floor)", sum(touching.values()), "0", not touching,
               "samples", ", ".join(sorted(touching)))
     last = rows_between(state, w["send_s"], w["end_s"])[-1]

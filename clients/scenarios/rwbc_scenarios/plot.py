@@ -6,7 +6,7 @@ import subprocess
 import sys
 
 from .evaluate import fig7_series
-from .scenarios import FIG18_TABLE, WHEEL_NAMES, WHEELS_XY
+from .scenarios import FIG18_TABLE
 
 DPI = 110
 
@@ -33,7 +33,8 @@ def plot(run, rec, dt_s, cli, dpi=DPI):
         if os.path.realpath(sys.executable) != os.path.realpath(system_python) and \
                 os.access(system_python, os.X_OK):
             r = subprocess.run([system_python, cli, "--plot-only", run.out_dir, "--dt", str(dt_s),
-                                "--dpi", str(dpi)], capture_output=True, text=True)
+                                "--dpi", str(dpi), "--robot", run.robot.folder],
+                               capture_output=True, text=True)
             if r.returncode == 0:
                 return [l for l in r.stdout.splitlines() if l.endswith(".png")]
             run.log(f"plotting with {system_python} failed: {r.stderr.strip()}")
@@ -156,7 +157,8 @@ def fig7(c):
     """Per zeta, from the push's start: the closest left-right arm pair's distance, the
     self-collision task's torque norm and the smallest self-collision distance (cf. the paper's
     Fig. 7: distance, repulsive and damping forces)."""
-    series = fig7_series(c.rec, c.rec["windows"] or c.run.windows, c.dt)
+    series = fig7_series(c.rec, c.rec["windows"] or c.run.windows, c.dt,
+                         c.run.data["pair_hull_prefixes"])
     fig, (ax1, ax2, ax3) = c.plt.subplots(3, 1, sharex=True, figsize=(8, 7))
     for s in series:
         label = f"zeta {s['zeta']}"
@@ -180,6 +182,7 @@ def fig11_13(c):
     rates measured at the plant and demanded by the controller (Fig. 12), leg extensions with leg
     repulsion (Fig. 13) and the base path against the nominal one."""
     motions = c.run.figures["motions"]
+    wheels = c.run.data["wheels"]
     fig, axes = c.plt.subplots(3, 2, figsize=(8.5, 8.5))
     for ax, key, what in ((axes[0][0], "icr", "of the measured twist"),
                           (axes[0][1], "commanded_icr", "commanded (icr_sphere)")):
@@ -189,7 +192,7 @@ def fig11_13(c):
         nominal = motions[0]["icr"]
         if nominal:
             ax.plot([v[3] for v in nominal], [v[4] for v in nominal], "k-.", label="nominal ICR")
-        ax.plot([w[0] for w in WHEELS_XY], [w[1] for w in WHEELS_XY], "ks", label="wheels")
+        ax.plot([w["xy"][0] for w in wheels], [w["xy"][1] for w in wheels], "ks", label="wheels")
         ax.set_title(f"ICR {what}, platform frame", fontsize="small")
         ax.set_xlabel("x [m]")
         ax.set_ylabel("y [m]")
@@ -204,7 +207,7 @@ def fig11_13(c):
         # The demand of the checked runs (off, on with the legs held): with the legs on it is not
         # bounded (the in-process test's neither), and its spikes would hide the others.
         for m in motions if key == "rates" else motions[:2]:
-            for name in ("fl", "fr"):
+            for name in c.run.data["passed_wheels"]:
                 pts = m[key].get(name, [])
                 ax.plot([t - m["t0"] for t, _ in pts], [r for _, r in pts],
                         label=f"{m['label']}: {name}")
@@ -217,7 +220,7 @@ def fig11_13(c):
     axes[1][1].set_ylim(0.0, 15.0)
     ax = axes[2][0]
     legs = motions[-1]
-    for name in WHEEL_NAMES:
+    for name in (w["name"] for w in wheels):
         ax.plot(legs["leg_t"], [1000 * v for v in legs["legs"][name]], label=f"leg {name}")
     ax.set_title(f"leg extension: {legs['label']} (ground truth)", fontsize="small")
     ax.set_xlabel("time since the goal's start [s]")

@@ -66,10 +66,14 @@ class Process:
 class Run:
     """One scenario: the processes, the clients and the output folder."""
 
-    def __init__(self, args, scenario, out_dir, log, service_overrides=None,
+    def __init__(self, args, scenario, out_dir, log, robot, data=None, service_overrides=None,
                  plant_overrides=None, watch=(), file_edits=None):
         self.args = args
         self.scenario = scenario
+        # The robot package (robot.RobotPackage) whose files the processes run with, and the
+        # scenario's robot data from it (scenarios.setup).
+        self.robot = robot
+        self.data = data or {}
         # service.yaml / plant.yaml keys the scenario changes (each process runs with a copy in
         # the output folder) and the topics rwbc-echo writes to <out_dir>/<file> as JSON lines.
         self.service_overrides = service_overrides or {}
@@ -133,11 +137,10 @@ class Run:
     def bring_up(self):
         # Every file named on the command line: the binaries' defaults are the configuration of
         # the source tree they were built from, which need not be this one's.
-        robot = os.path.join(CONFIG_DIR, "robots", "justin")
         plant_args = [self.exe("rwbc-plant"), *self.connection(), "--lockstep",
                       "--stats-file", os.path.join(self.out_dir, "plant_stats.txt"),
-                      "--urdf", os.path.join(robot, "justin.urdf"),
-                      "--model", os.path.join(robot, "model.yaml"), *self.plant_config_args()]
+                      "--urdf", self.robot.files["urdf"],
+                      "--model", self.robot.files["model"], *self.plant_config_args()]
         self.start("rwbc-plant", plant_args)
         for topic, file_name in self.watch.items():
             # rwbc-echo prints one JSON object a line: the samples the recorder does not write
@@ -172,24 +175,23 @@ class Run:
         self.wait_for_file(os.path.join(self.out_dir, "state.csv"), min_lines=2)
 
     def service_config_args(self):
-        """["--config", copy] with the scenario's service.yaml overrides applied, or this source
-        tree's service.yaml if none."""
+        """["--config", copy] with the scenario's service.yaml overrides applied, or the robot
+        package's service.yaml if none."""
         overrides = self.service_overrides
-        source = os.path.join(CONFIG_DIR, "robots", "justin", "service.yaml")
+        source = self.robot.service_yaml
         if not overrides and not self.file_edits:
             return ["--config", source]
         with open(source) as f:
             lines = f.read().splitlines()
-        folder = os.path.dirname(source)
         done = set()
         for i, line in enumerate(lines):
-            key, sep, rest = line.partition(":")
+            key, sep, _ = line.partition(":")
             name = key.strip()
             if not sep:
                 continue
             if not key.startswith(" ") and name in ("urdf", "model", "collision", "controller"):
                 # The copy lives elsewhere: its paths must not be relative to it.
-                value = os.path.join(folder, rest.split("#")[0].strip())
+                value = self.robot.files[name]
                 if name in self.file_edits:
                     with open(value) as f:
                         text = self.file_edits[name](f.read())
@@ -204,10 +206,10 @@ class Run:
         return self.write_config("rwbc-service", source, lines, overrides, done)
 
     def plant_config_args(self):
-        """["--config", copy] with the scenario's plant.yaml overrides applied, or this source
-        tree's plant.yaml if none."""
+        """["--config", copy] with the scenario's plant.yaml overrides applied, or the robot
+        package's plant.yaml if none."""
         overrides = self.plant_overrides
-        source = os.path.join(CONFIG_DIR, "robots", "justin", "plant.yaml")
+        source = self.robot.plant_yaml
         if not overrides:
             return ["--config", source]
         with open(source) as f:
@@ -363,7 +365,9 @@ class Run:
             raise ScenarioError(f"goal '{label}' not reached (exit {code})")
         return result
 
-    def push(self, label, at_sim_time, force, duration_s, link="right_tcp", point=None):
+    def push(self, label, at_sim_time, force, duration_s, link, point=None):
+        """rwbc-push: `force` (N, world) on URDF link `link` (at `point` of its frame, else its
+        origin) from plant time at_sim_time for duration_s."""
         self.log(f"push '{label}': {force} N on {link} at sim t = {at_sim_time:.2f} s "
                  f"for {duration_s} s")
         extra = ["--point", *map(str, point)] if point is not None else []

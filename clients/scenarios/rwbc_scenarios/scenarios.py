@@ -9,27 +9,24 @@ from .processes import ScenarioError
 # label ("t = <s> s" after the scenario's t = 0), force (N, world), duration (s)
 FIG17_PUSHES = (("t = 1 s", [0.0, 40.0, 0.0], 0.5), ("t = 5 s", [40.0, 0.0, -20.0], 0.5))
 
-# Fig. 7 (tests/closed_loop/collision/test_fig7_collision.cpp): arms crossed in front of the
-# body, forearm hulls 0.28 m apart, every other pair > 0.12 m; torso and neck at 0.
-FIG7_POSE = {
-    "right_arm_joint_1": 0.319, "right_arm_joint_2": 0.518, "right_arm_joint_3": 1.189,
-    "right_arm_joint_4": 1.505, "right_arm_joint_5": 0.939, "right_arm_joint_6": -0.217,
-    "right_arm_joint_7": 0.656, "left_arm_joint_1": -0.259, "left_arm_joint_2": -0.405,
-    "left_arm_joint_3": -0.785, "left_arm_joint_4": 1.718, "left_arm_joint_5": -0.975,
-    "left_arm_joint_6": 0.680, "left_arm_joint_7": -0.617}
+# The robot data of a scenario (start poses, the links it pushes and watches, the wheels) is the
+# robot package's (run_scenario.py --robot): DIR/scenarios.yaml, and model.yaml and the URDF for
+# what they already say (robot.py). What is here is the scenarios' method: durations, forces,
+# gains and the world.
+
+# Fig. 7 (tests/closed_loop/collision/test_fig7_collision.cpp): the arms crossed in front of the
+# body (scenarios.yaml fig7.start_pose), the left forearm pushed onto the right one.
 FIG7_ZETAS = (0.0, 0.7, 1.3)  # self_collision.damping_ratio, set live with rwbc-gains
-FIG7_PUSH = {"force_n": 80.0, "duration_s": 0.1, "link": "left_arm_link_4",
-             "point_m": [0.0, -0.15, 0.0]}  # along the forearm, near the wrist (as the test)
+FIG7_PUSH = {"force_n": 80.0, "duration_s": 0.1}  # at scenarios.yaml fig7.push_link/point_m
 FIG7_OBSERVE_S = 1.2  # plant time after the push's start (the test runs 1.2 s)
 
 # Figs. 11-13: one cubic base pose goal, linear in (x, y, theta) with one time law, so the
 # commanded ICR keeps its distance R = D / dtheta from the platform centre and turns by -dtheta
-# in the platform frame: from 60 deg to -60 deg it passes the front wheels (at +-36.9 deg,
-# 0.4286 m from the centre) at 5.7 cm, as the in-process test's ICR passes two wheels
+# in the platform frame: from 60 deg to -60 deg it passes the wheels in that sweep (model.yaml
+# base_wheels; the Justin-like robot's front wheels, at +-36.9 deg, 0.4286 m from the centre) at
+# 5.7 cm, as the in-process test's ICR passes two wheels
 # (tests/closed_loop/base/test_fig11_13_icr.cpp).
-WHEELS_XY = ((0.343, 0.257), (0.343, -0.257), (-0.343, 0.257), (-0.343, -0.257))  # fl fr rl rr
-WHEEL_NAMES = ("fl", "fr", "rl", "rr")
-FIG11_ICR_RADIUS = math.hypot(0.343, 0.257) + 0.057
+FIG11_ICR_PASS_M = 0.057  # R minus the distance of the farthest wheel in the sweep
 FIG11_TURN = math.radians(120.0)
 FIG11_DURATION_S = 3.0
 FIG11_SETTLE_S = 1.0
@@ -50,81 +47,147 @@ FIG11_RUNS = (("ICR off, legs held", 0, 0), ("ICR on, legs held", 1, 0),
 
 # Fig. 18 (tests/closed_loop/collision/test_fig18_table_reach.cpp) with the test's set-up as far
 # as the processes allow: its table (front x = 0.65 m, 0.6 m deep, 1.4 m wide, top 0.72 m, no box)
-# in the plant's world instead of plant.yaml's; its start posture (kArmsInFront of
-# tests/closed_loop/justin_fixture.hpp, right_arm_joint_7 at 1.0 rad to keep it out of its lower
-# end-stop band; torso_joint_1 and the neck at 0); the object 0.5 m behind the front edge and
-# 0.15 m above the top, the hand turned +30 deg about world z, a 10 s cubic with 4 s to settle;
-# base pose, torso frame and left TCP goals 0.4 m towards the table with the same law; base pose
-# stiffness 100 N/m and obstacle activation distance 0.1 m (live gains); the right palm and
-# fingers not repelled by obstacles (an edited collision.yaml).
+# in the plant's world instead of plant.yaml's; its start posture (scenarios.yaml
+# fig18.start_pose); the object 0.5 m behind the front edge and 0.15 m above the top, the hand
+# turned +30 deg about world z, a 10 s cubic with 4 s to settle; base pose, torso frame and left
+# TCP goals 0.4 m towards the table with the same law; base pose stiffness 100 N/m and obstacle
+# activation distance 0.1 m (live gains); the grasping hand's hulls not repelled by obstacles
+# (scenarios.yaml fig18.hulls_not_repelled, out of an edited collision.yaml).
 FIG18_TABLE = {"front_x_m": 0.65, "depth_m": 0.6, "width_m": 1.4, "top_z_m": 0.72}
 FIG18_OBJECT = {"behind_edge_m": 0.5, "above_top_m": 0.15, "yaw_rad": 0.5236}
 FIG18_BASE_APPROACH_M = 0.4
 FIG18_DURATION_S = 10.0
 FIG18_SETTLE_S = 4.0
 FIG18_GAINS = ("base_pose.stiffness_translational=100", "obstacles.activation_distance=0.1")
-FIG18_POSE = {
-    "torso_joint_2": 0.2, "torso_joint_3": 0.6, "torso_joint_4": -0.8,
-    "right_arm_joint_1": 0.3, "right_arm_joint_2": 0.6, "right_arm_joint_3": 0.2,
-    "right_arm_joint_4": 1.3, "right_arm_joint_5": 0.3, "right_arm_joint_6": 0.4,
-    "right_arm_joint_7": 1.0, "left_arm_joint_1": -0.3, "left_arm_joint_2": 0.6,
-    "left_arm_joint_3": -0.2, "left_arm_joint_4": 1.3, "left_arm_joint_5": 0.3,
-    "left_arm_joint_6": 0.4, "left_arm_joint_7": 0.3}
-FIG18_NOT_REPELLED = ("right_palm", "right_fingers")
 
 
-def fig18_collision(text):
-    """collision.yaml without the grasping hand's palm and finger hulls in obstacle_hulls.arms."""
-    out, in_obstacles = [], False
-    for line in text.splitlines():
-        if line.startswith("obstacle_hulls:"):
-            in_obstacles = True
-        elif line and not line.startswith((" ", "#")):
-            in_obstacles = False
-        if in_obstacles:
-            for name in FIG18_NOT_REPELLED:
-                line = line.replace(f" {name},", "").replace(f", {name}]", "]")
-        out.append(line)
-    return "\n".join(out) + "\n"
+def fig18_collision(not_repelled, path):
+    """An edit of the text of collision.yaml (at `path`): the hulls `not_repelled` out of
+    obstacle_hulls."""
+    def edit(text):
+        out, in_obstacles, found = [], False, set()
+        for line in text.splitlines():
+            if line.startswith("obstacle_hulls:"):
+                in_obstacles = True
+            elif line and not line.startswith((" ", "#")):
+                in_obstacles = False
+            if in_obstacles:
+                for name in not_repelled:
+                    before = line
+                    line = line.replace(f" {name},", "").replace(f", {name}]", "]")
+                    if line != before:
+                        found.add(name)
+            out.append(line)
+        missing = [n for n in not_repelled if n not in found]
+        if missing:
+            raise ScenarioError(f"{path}: obstacle_hulls lists no {', '.join(missing)} "
+                                "(scenarios.yaml fig18.hulls_not_repelled)")
+        return "\n".join(out) + "\n"
+    return edit
 
 
-_FIG11_LINKS = [f"{kind}_{w}_link" for kind in ("leg", "steer") for w in WHEEL_NAMES]
+def flow(values):
+    """A YAML flow sequence or map of names / numbers, for a plant.yaml override."""
+    if isinstance(values, dict):
+        return "{" + ", ".join(f"{k}: {v}" for k, v in values.items()) + "}"
+    return "[" + ", ".join(str(v) for v in values) + "]"
 
-# Per scenario: service.yaml and plant.yaml keys it replaces (each process runs with a copy in the
-# output folder) and the topics rwbc-echo writes to a file of the output folder.
-# fig16: the target 1 m ahead of the right TCP (which starts 1.92 m high) is 2.67 m from
-# base_link, beyond goals.max_distance_m = 2.5 -- a sanity bound on a goal's distance from the
-# base when it is sent, while in this experiment the base drives towards the goal. The paper's
-# experiment is in free space; plant.yaml's world holds the table of Fig. 18 at x = 1.30..2.10 m,
-# right where the base drives and the right TCP reaches (the service sees it through the
-# simulated ToF: its obstacle task pushed the robot back with up to 100 N m, the right TCP ended
-# 0.14 m short and stuck 0.12 m off its start pose on the way back).
-CONFIG = {
-    "fig16": {"service": {"max_distance_m": 3.0}, "plant": {"world_objects": "[]"}},
-    "fig7": {"service": {"diagnostics_hz": 500},
-             "plant": {"world_objects": "[]",
-                       "ground_truth_links": "[right_tcp, left_tcp, left_arm_link_4, "
-                                             "right_arm_link_4]",
-                       "initial_positions": "{" + ", ".join(
-                           f"{k}: {v}" for k, v in FIG7_POSE.items()) + "}"},
-             "watch": {"plant/contacts": "contacts.jsonl", "diagnostics": "diagnostics.jsonl"}},
-    "fig11-13": {"service": {"diagnostics_hz": 200, "state_hz": 500},
-                 "plant": {"world_objects": "[]",
-                           "ground_truth_links": "[" + ", ".join(_FIG11_LINKS) + "]",
-                           "publish": "{obstacles_every_steps: 100, ground_truth_every_steps: 2,"
-                                      " contacts_every_steps: 10}"},
-                 "watch": {"diagnostics": "diagnostics.jsonl"}},
-    "fig18": {"service": {"diagnostics_hz": 100},
-              "plant": {"world_objects": "[{name: table, shape: box, size_m: [%g, %g, %g], "
-                                         "position_m: [%g, 0.0, %g]}]" % (
-                            FIG18_TABLE["depth_m"], FIG18_TABLE["width_m"], FIG18_TABLE["top_z_m"],
-                            FIG18_TABLE["front_x_m"] + 0.5 * FIG18_TABLE["depth_m"],
-                            0.5 * FIG18_TABLE["top_z_m"]),
-                        "initial_positions": "{" + ", ".join(
-                            f"{k}: {v}" for k, v in FIG18_POSE.items()) + "}"},
-              "files": {"collision": fig18_collision},
-              "watch": {"plant/contacts": "contacts.jsonl", "diagnostics": "diagnostics.jsonl"}},
-}
+
+def wheel_contacts(robot):
+    return {"wheel_links": robot.wheel_links()}
+
+
+def setup_fig16(robot):
+    # The target 1 m ahead of the right TCP (which starts 1.92 m high) is 2.67 m from the reach
+    # frame (goals.reach_frame), beyond goals.max_distance_m = 2.5 -- a sanity bound on a goal's
+    # distance from the base when it is sent, while in this experiment the base drives towards
+    # the goal. The paper's experiment is in free space; plant.yaml's world holds the table of
+    # Fig. 18 at x = 1.30..2.10 m, right where the base drives and the right TCP reaches (the
+    # service sees it through the simulated ToF: its obstacle task pushed the robot back with up
+    # to 100 N m, the right TCP ended 0.14 m short and stuck 0.12 m off its start pose on the way
+    # back).
+    return {"service": {"max_distance_m": 3.0}, "plant": {"world_objects": "[]"}}
+
+
+def setup_fig17(robot):
+    # The pushes are on the right TCP (the frame of model.yaml tcp_frames.right).
+    return {"data": {"push_link": robot.tcp_frame("right", "fig17 pushes on the right TCP")}}
+
+
+def setup_fig7(robot):
+    pose = robot.scenario_pose("fig7", "start_pose")
+    push_link = robot.scenario_names("fig7", "push_link", 1)[0]
+    target_link = robot.scenario_names("fig7", "target_link", 1)[0]
+    data = {"start_pose": pose, "push_link": push_link, "target_link": target_link,
+            "point_m": robot.scenario_vector("fig7", "point_m", 3),
+            "pair_hull_prefixes": robot.scenario_names("fig7", "pair_hull_prefixes", 2),
+            **wheel_contacts(robot)}
+    return {"data": data,
+            "service": {"diagnostics_hz": 500},
+            "plant": {"world_objects": "[]",
+                      "ground_truth_links": flow(robot.tcp_frames() + [push_link, target_link]),
+                      "initial_positions": flow(pose)},
+            "watch": {"plant/contacts": "contacts.jsonl", "diagnostics": "diagnostics.jsonl"}}
+
+
+def setup_fig11_13(robot):
+    why = "fig11-13 drives the wheel modules"
+    wheels = robot.wheels(why)
+    # The wheels the commanded ICR passes: those within its sweep in the platform frame.
+    low, high = FIG11_ICR_START - FIG11_TURN, FIG11_ICR_START
+    passed = [w for w in wheels if low <= math.atan2(w["xy"][1], w["xy"][0]) <= high]
+    if not passed:
+        raise ScenarioError(f"{robot.model_yaml}: base_wheels: no wheel between "
+                            f"{math.degrees(low):.0f} and {math.degrees(high):.0f} deg of the "
+                            "platform's x axis, where fig11-13's ICR sweeps")
+    data = {"wheels": wheels, "passed_wheels": [w["name"] for w in passed],
+            "icr_radius": max(math.hypot(*w["xy"]) for w in passed) + FIG11_ICR_PASS_M}
+    links = [w["leg_link"] for w in wheels] + [w["steer_link"] for w in wheels]
+    return {"data": data,
+            "service": {"diagnostics_hz": 200, "state_hz": 500},
+            "plant": {"world_objects": "[]",
+                      "ground_truth_links": flow(links),
+                      "publish": "{obstacles_every_steps: 100, ground_truth_every_steps: 2,"
+                                 " contacts_every_steps: 10}"},
+            "watch": {"diagnostics": "diagnostics.jsonl"}}
+
+
+def setup_fig18(robot):
+    pose = robot.scenario_pose("fig18", "start_pose")
+    edit = fig18_collision(robot.scenario_names("fig18", "hulls_not_repelled"),
+                           robot.files["collision"])
+    with open(robot.files["collision"]) as f:
+        edit(f.read())  # each of them in obstacle_hulls, before anything starts
+    data = {"start_pose": pose,
+            "torso": robot.torso_link("fig18 sends a torso frame goal"),
+            **wheel_contacts(robot)}
+    return {"data": data,
+            "service": {"diagnostics_hz": 100},
+            "plant": {"world_objects": "[{name: table, shape: box, size_m: [%g, %g, %g], "
+                                       "position_m: [%g, 0.0, %g]}]" % (
+                          FIG18_TABLE["depth_m"], FIG18_TABLE["width_m"], FIG18_TABLE["top_z_m"],
+                          FIG18_TABLE["front_x_m"] + 0.5 * FIG18_TABLE["depth_m"],
+                          0.5 * FIG18_TABLE["top_z_m"]),
+                      "initial_positions": flow(pose)},
+            "files": {"collision": edit},
+            "watch": {"plant/contacts": "contacts.jsonl", "diagnostics": "diagnostics.jsonl"}}
+
+
+# Per scenario: a function of the robot package (robot.py) giving the scenario's robot data
+# ("data", run.data for the scenario, evaluate.py and plot.py), the service.yaml and plant.yaml
+# keys it replaces (each process runs with a copy in the output folder), the files of service.yaml
+# it edits and the topics rwbc-echo writes to a file of the output folder. It raises ScenarioError
+# (the file and the key) for data the package lacks, before anything is started.
+SETUPS = {"fig16": setup_fig16, "fig17": setup_fig17, "fig7": setup_fig7,
+          "fig11-13": setup_fig11_13, "fig18": setup_fig18}
+
+
+def setup(scenario, robot):
+    """The scenario's robot data and configuration for the robot package `robot` (SETUPS; {} for
+    a scenario that needs neither), with "data" always present."""
+    config = SETUPS[scenario](robot) if scenario in SETUPS else {}
+    config.setdefault("data", {})
+    return config
 
 
 def base_pose(run):
@@ -158,7 +221,7 @@ def scenario_fig16(run):
     p0 = tcp["actual_pose"]["position_m"]
     q0 = tcp["actual_pose"]["orientation"]
     # 1 m forward (x) and back to the initial frame, as in the paper; the far goal needs
-    # goals.max_distance_m 3.0 (CONFIG). The return starts 1 s (plant time) after the forward
+    # goals.max_distance_m 3.0 (setup_fig16). The return starts 1 s (plant time) after the forward
     # trajectory ends, as a planned experiment would, not when the service gives the far goal up
     # (it would abort it 3 s after the end: the impedance has no integrator and the latched left
     # TCP and base posture hold the base back, so more than the 1 cm tolerance remains); the far
@@ -185,7 +248,8 @@ def scenario_fig17(run):
     # had the first push arrive 2.6 s after its start time. 20 s of plant time is ~8 s of wall
     # time for the clients to find the plant.
     t0 = run.sim_time() + 20.0
-    parallel(run, [(run.push, (label, t0 + float(label.split()[2]), force, duration))
+    link = run.data["push_link"]
+    parallel(run, [(run.push, (label, t0 + float(label.split()[2]), force, duration, link))
                    for label, force, duration in FIG17_PUSHES])
     run.events.sort(key=lambda e: e["sim_time_s"])
     run.wait_sim(3.5)  # the last push's residual is read 2.5 s after its release
@@ -212,17 +276,18 @@ def parallel(run, calls):
 
 
 def forearm_push_direction(run):
-    """Unit vector (world) from the left forearm's push point towards the right forearm's
-    (the points FIG7_PUSH["point_m"] in left_arm_link_4 and right_arm_link_4), from the plant's
-    ground truth (plant.yaml ground_truth_links)."""
+    """Unit vector (world) from the pushed forearm's push point towards the other forearm's
+    (the point scenarios.yaml fig7.point_m in fig7.push_link and in fig7.target_link), from the
+    plant's ground truth (the scenario's plant.yaml ground_truth_links)."""
     truth = run.ground_truth()
+    push, target = run.data["push_link"], run.data["target_link"]
     points = {}
     for link in truth["links"]:
-        if link["name"] in ("left_arm_link_4", "right_arm_link_4"):
-            points[link["name"]] = transform(link["pose"], FIG7_PUSH["point_m"])
+        if link["name"] in (push, target):
+            points[link["name"]] = transform(link["pose"], run.data["point_m"])
     if len(points) != 2:
-        raise ScenarioError("rwbc/plant/ground_truth lacks left_arm_link_4 / right_arm_link_4")
-    d = [b - a for a, b in zip(points["left_arm_link_4"], points["right_arm_link_4"])]
+        raise ScenarioError(f"rwbc/plant/ground_truth lacks {push} / {target}")
+    d = [b - a for a, b in zip(points[push], points[target])]
     n = math.sqrt(sum(v * v for v in d))
     return [v / n for v in d], n
 
@@ -246,7 +311,8 @@ def scenario_fig7(run):
     for i, zeta in enumerate(FIG7_ZETAS):
         if i > 0:
             run.command("activate")  # latches the references where the arms came to rest
-            run.posture_goal(f"crossed pose {i}", 2.0, joints=FIG7_POSE, must_succeed=False)
+            run.posture_goal(f"crossed pose {i}", 2.0, joints=run.data["start_pose"],
+                             must_succeed=False)
             run.wait_sim(0.5)
         run.gains(f"self_collision.damping_ratio={zeta}", ramp_s=0.1)
         run.command("gravity-compensation")
@@ -255,16 +321,17 @@ def scenario_fig7(run):
         force = [FIG7_PUSH["force_n"] * v for v in direction]
         at = run.sim_time() + 3.0
         run.push(f"zeta {zeta}", at, [round(v, 3) for v in force], FIG7_PUSH["duration_s"],
-                 link=FIG7_PUSH["link"], point=FIG7_PUSH["point_m"])
+                 link=run.data["push_link"], point=run.data["point_m"])
         applied = run.events[-1]["sim_time_s"]
         run.window(f"zeta = {zeta}", zeta=zeta, push_s=applied,
                    end_s=applied + FIG7_OBSERVE_S, push_points_gap_m=gap, force_n=force)
         run.wait_sim(max(0.0, applied + FIG7_OBSERVE_S - run.sim_time()))
 
 
-def fig11_goal(start):
-    """The base pose goal (odometry) whose ICR sweeps past the front wheels, from `start`."""
-    distance = FIG11_ICR_RADIUS * FIG11_TURN
+def fig11_goal(start, icr_radius):
+    """The base pose goal (odometry) whose ICR sweeps past the front wheels, from `start`, with
+    the ICR icr_radius from the platform centre."""
+    distance = icr_radius * FIG11_TURN
     # ICR c = z x v / omega: at FIG11_ICR_START in the platform frame, v is 90 deg behind it.
     heading = start[2] + FIG11_ICR_START - math.pi / 2
     return [start[0] + distance * math.cos(heading), start[1] + distance * math.sin(heading),
@@ -281,7 +348,7 @@ def scenario_fig11_13(run):
         run.gains(f"icr.weight={icr}", f"legs.weight={legs}", ramp_s=0.2)
         run.wait_sim(0.5)
         start = base_pose(run)
-        goal = fig11_goal(start)
+        goal = fig11_goal(start, run.data["icr_radius"])
         send_s = run.sim_time()
         result = run.posture_goal(label, FIG11_DURATION_S, base=goal, must_succeed=False)
         run.wait_sim(FIG11_SETTLE_S)
@@ -311,7 +378,11 @@ def scenario_fig18(run):
     base_goal = [base0[0] + FIG18_BASE_APPROACH_M, base0[1], base0[2]]
     # The body comes along (as the test's goals; held in the world, the level-2 torso spring and
     # the left TCP spring hold the body back): torso frame and left TCP 0.4 m towards the table.
-    torso = next(l["pose"] for l in run.ground_truth()["links"] if l["name"] == "torso_frame")
+    frame = run.data["torso"]
+    torso = next((l["pose"] for l in run.ground_truth()["links"] if l["name"] == frame), None)
+    if torso is None:
+        raise ScenarioError(f"rwbc/plant/ground_truth lacks the torso frame {frame} (plant.yaml "
+                            "ground_truth_links)")
     tp, tq = torso["position_m"], torso["orientation"]
     torso_goal = ([tp["x"] + FIG18_BASE_APPROACH_M, tp["y"], tp["z"]],
                   [tq["x"], tq["y"], tq["z"], tq["w"]])
