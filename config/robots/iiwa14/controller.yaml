@@ -1,3 +1,3 @@
 # Gains of the iiwa14 package: the parameter table's defaults (service/core/include/rwbc/core/
-# params.hpp, docs/configuration.md) except where listed.
+# common/params.hpp, docs/configuration.md) except where listed.
 cartesian: {}

@@ -71,6 +71,21 @@ UrdfRobot ReadUrdf(const std::string& urdf_xml) {
   return robot;
 }
 
+// A URDF <mimic> joint follows its source (q = offset + multiplier q_source), as the controller's
+// model couples it (core::MimicMode::kCoupled): one coupling each, in URDF text order, unless the
+// configuration couples that joint already (model.yaml's couplings win in both).
+void AddMimicCouplings(const UrdfRobot& robot, PlantConfig& cfg) {
+  for (const std::string& name : robot.joint_text_order) {
+    const urdf::JointConstSharedPtr j = robot.model->getJoint(name);
+    if (!j || !j->mimic) continue;
+    const bool configured = std::any_of(cfg.couplings.begin(), cfg.couplings.end(),
+                                        [&](const Coupling& c) { return c.joint == name; });
+    if (configured) continue;
+    cfg.couplings.push_back(
+        {name, {{j->mimic->joint_name, j->mimic->multiplier}}, j->mimic->offset});
+  }
+}
+
 std::optional<LinkInertial> ReadInertial(const urdf::Link& link) {
   const urdf::InertialSharedPtr in = link.inertial;
   if (!in || in->mass <= 0.0) return std::nullopt;
@@ -110,6 +125,7 @@ PlantSim::PlantSim(const std::string& urdf_xml, const PlantConfig& config)
   s.plant_config = &config_;
   detail::CheckConfig(cfg);
   detail::UrdfRobot robot = detail::ReadUrdf(urdf_xml);
+  detail::AddMimicCouplings(robot, config_);
   // Joints and their roles.
   s.AddMovableJoints(robot, cfg);
   s.SetInitialPositions(cfg);
@@ -506,35 +522,44 @@ void PlantSim::Impl::CreateJoint(Joint& j, const Eigen::Isometry3d& X_WJ,
 
 // ------------------------------------------------------------------------------- couplings
 
-// The coupling's joint and terms, checked: parallel independent hinges with multipliers ∓1.
+// The coupling's joint and terms, checked: every source an independent joint.
 PlantSim::Impl::CouplingMotor PlantSim::Impl::CheckCoupling(const Coupling& c,
                                                             const std::string& where) const {
   CouplingMotor motor;
   motor.joint = joint_index.at(c.joint);
   motor.offset = c.offset;
-  const Joint& cj = joints[motor.joint];
-  if (cj.prismatic) throw PlantError(where + ": only hinge couplings are supported");
-  const Eigen::Vector3d axis = JointAxisW(cj);
+  if (c.terms.empty()) throw PlantError(where + ": no terms");
   for (const auto& [name, multiplier] : c.terms) {
     const int k = RequireJoint(name, where + ".terms");
-    const Joint& sj = joints[k];
-    if (sj.prismatic || sj.kind == JointKind::kCoupled) {
-      throw PlantError(where + ": source '" + name + "' must be an independent hinge");
+    if (joints[k].kind == JointKind::kCoupled) {
+      throw PlantError(where + ": source '" + name + "' is coupled itself");
     }
-    const double dot = JointAxisW(sj).dot(axis);
-    if (std::abs(std::abs(dot) - 1.0) > 1e-6 || std::abs(multiplier + dot) > 1e-9) {
-      throw PlantError(where + ": source '" + name + "' must be parallel to '" + c.joint +
-                       "' with multiplier " + Num(-dot) + " (got " + Num(multiplier) +
-                       "); only rigid relative-rotation couplings are supported");
+    if (!std::isfinite(multiplier)) {
+      throw PlantError(where + ": multiplier of '" + name + "' is not finite");
     }
     motor.terms.emplace_back(k, multiplier);
   }
   return motor;
 }
 
+// True if the coupling is a rigid relative rotation: hinges parallel to the coupled one, each
+// with multiplier −(axis · axis), forming one chain with it.
+bool PlantSim::Impl::RigidRotation(const CouplingMotor& motor) const {
+  const Joint& cj = joints[motor.joint];
+  if (cj.prismatic) return false;
+  const Eigen::Vector3d axis = JointAxisW(cj);
+  for (const auto& [k, multiplier] : motor.terms) {
+    const Joint& sj = joints[k];
+    if (sj.prismatic) return false;
+    const double dot = JointAxisW(sj).dot(axis);
+    if (std::abs(std::abs(dot) - 1.0) > 1e-6 || std::abs(multiplier + dot) > 1e-9) return false;
+  }
+  return CouplingChainTop(motor) >= 0;
+}
+
 // Walks up from the coupled joint's child body across exactly the chain's joints. \return the
-// body above the chain
-int PlantSim::Impl::CouplingChainTop(const CouplingMotor& motor, const std::string& where) const {
+// body above the chain, or -1 if the coupled joint and its sources are not one chain
+int PlantSim::Impl::CouplingChainTop(const CouplingMotor& motor) const {
   std::set<int> sources;
   for (const auto& term : motor.terms) sources.insert(term.first);
   std::set<int> seen;
@@ -545,8 +570,7 @@ int PlantSim::Impl::CouplingChainTop(const CouplingMotor& motor, const std::stri
       if (joints[k].child_body == body) joint_of_body = static_cast<int>(k);
     }
     if (joint_of_body < 0 || (joint_of_body != motor.joint && sources.count(joint_of_body) == 0)) {
-      throw PlantError(where + ": '" + joints[motor.joint].name +
-                       "' and its sources must form a chain");
+      return -1;
     }
     seen.insert(joint_of_body);
     body = joints[joint_of_body].parent_body;
@@ -554,28 +578,30 @@ int PlantSim::Impl::CouplingChainTop(const CouplingMotor& motor, const std::stri
   return body;
 }
 
-// Couplings: parallel hinges in a chain, held by an angular motor across the chain.
+// Couplings: a rigid relative rotation held by an angular motor across its chain, any other
+// coupling by the coupled joint's own motor (HoldCouplings).
 void PlantSim::Impl::CreateCouplings(const PlantConfig& cfg, std::vector<std::string>& warnings) {
   for (std::size_t i = 0; i < cfg.couplings.size(); ++i) {
     const std::string where = "couplings[" + std::to_string(i) + "]";
     CouplingMotor motor = CheckCoupling(cfg.couplings[i], where);
     const Joint& cj = joints[motor.joint];
-    const Eigen::Vector3d axis = JointAxisW(cj);
-    const int top = CouplingChainTop(motor, where);
-    motor.id = dJointCreateAMotor(world, nullptr);
-    dJointAttach(motor.id, BodyId(cj.child_body), BodyId(top));
-    dJointSetAMotorMode(motor.id, dAMotorUser);
-    dJointSetAMotorNumAxes(motor.id, 1);
-    dJointSetAMotorAxis(motor.id, 0, 1, axis.x(), axis.y(), axis.z());
-    dJointSetAMotorParam(motor.id, dParamFMax, cfg.coupling_max_torque_nm);
-    dJointSetAMotorParam(motor.id, dParamVel, 0.0);
+    if (RigidRotation(motor)) {
+      const Eigen::Vector3d axis = JointAxisW(cj);
+      motor.id = dJointCreateAMotor(world, nullptr);
+      dJointAttach(motor.id, BodyId(cj.child_body), BodyId(CouplingChainTop(motor)));
+      dJointSetAMotorMode(motor.id, dAMotorUser);
+      dJointSetAMotorNumAxes(motor.id, 1);
+      dJointSetAMotorAxis(motor.id, 0, 1, axis.x(), axis.y(), axis.z());
+      dJointSetAMotorParam(motor.id, dParamFMax, cfg.coupling_max_torque_nm);
+      dJointSetAMotorParam(motor.id, dParamVel, 0.0);
+    }
     couplings.push_back(motor);
     double sum = 0.0;
     for (const auto& [k, m] : motor.terms) sum += m * joints[k].q0;
     const double err = cj.q0 - motor.offset - sum;
     if (std::abs(err) > 1e-6) {
       warnings.push_back(where + ": initial positions violate the coupling by " + Num(err) +
-                         " rad; the plant pulls them together");
+                         " (rad or m); the plant pulls them together");
     }
   }
 }

@@ -90,6 +90,10 @@ struct PlantSim::Impl {
     int world_object{-1};  // index into config.world_objects, or -1 (with link -1: floor)
     int body{detail::kStaticBody};
   };
+  // A coupling q_joint = offset + Σ m q_source. Parallel hinges in one chain with multipliers ∓1
+  // (a rigid relative rotation, Justin's torso) are held by an angular motor across the chain
+  // (id); any other (a URDF mimic, such as the Panda's second finger: a sibling slider) is a
+  // follower: the coupled joint's own motor drives it to its target (id null).
   struct CouplingMotor {
     dJointID id{nullptr};
     int joint{-1};
@@ -200,14 +204,15 @@ struct PlantSim::Impl {
   void CreateJoint(Joint& j, const Eigen::Isometry3d& X_WJ, const Eigen::Vector3d& axis_W,
                    dBodyID parent, std::vector<std::string>& warnings);
   [[nodiscard]] CouplingMotor CheckCoupling(const Coupling& c, const std::string& where) const;
-  [[nodiscard]] int CouplingChainTop(const CouplingMotor& motor, const std::string& where) const;
+  [[nodiscard]] bool RigidRotation(const CouplingMotor& motor) const;
+  [[nodiscard]] int CouplingChainTop(const CouplingMotor& motor) const;
   void AddGeom(dGeomID id, int link, int world_object, int body, const Eigen::Isometry3d& X);
   void AddFallbackCapsule(const detail::UrdfRobot& robot, int l, const PlantConfig& cfg);
 
   // ---- step stages, in order (plant_sim.cpp)
   void ActuateTorqueJoints(const ActuatorInput& input, bool brake, double brake_fraction);
   void ServoPositionJoints(const ActuatorInput& input, bool brake);
-  void HoldCouplings(double gain_per_s);
+  void HoldCouplings(double gain_per_s, double max_torque);
   void DriveWheelModules(const ActuatorInput& input, const Eigen::Vector3d& nu_cmd, bool brake);
   void DrivePlatform(const Eigen::Vector3d& nu_cmd, bool brake, const OdeConfig& ode_config);
   void ApplyDisturbances();

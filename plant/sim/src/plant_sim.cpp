@@ -56,11 +56,36 @@ void PlantSim::Impl::SetMotor(Joint& j, double vel, double fmax) {
 }
 
 // Joint positions (hinges unwrapped across ODE's ±π) and rates.
+// The rate of a slider's position q = a · (p1 − p2 − R2 r) (ODE's, a turning with body 1, r the
+// offset in body 2): a · (v1 − v2 − ω2 × (p1 − p2 − a q)), the slider keeping p1 − p2 − R2 r along
+// a. dJointGetSliderPositionRate returns a · (v1 − v2) only, which is wrong while the bodies
+// turn (a finger on a turning hand, a leg on a turning platform).
+namespace {
+double SliderRate(dJointID joint) {
+  dVector3 axis;
+  dJointGetSliderAxis(joint, axis);
+  const Eigen::Vector3d a = FromOde(axis);
+  const double q = dJointGetSliderPosition(joint);
+  const dBodyID b1 = dJointGetBody(joint, 0);
+  const dBodyID b2 = dJointGetBody(joint, 1);
+  Eigen::Vector3d p1 = Eigen::Vector3d::Zero(), v1 = Eigen::Vector3d::Zero();
+  if (b1 != nullptr) {
+    p1 = FromOde(dBodyGetPosition(b1));
+    v1 = FromOde(dBodyGetLinearVel(b1));
+  }
+  if (b2 == nullptr) return a.dot(v1);
+  const Eigen::Vector3d p2 = FromOde(dBodyGetPosition(b2));
+  const Eigen::Vector3d v2 = FromOde(dBodyGetLinearVel(b2));
+  const Eigen::Vector3d w2 = FromOde(dBodyGetAngularVel(b2));
+  return a.dot(v1 - v2 - w2.cross(p1 - p2 - a * q));
+}
+}  // namespace
+
 void PlantSim::Impl::ReadJoints() {
   for (Joint& j : joints) {
     if (j.prismatic) {
       j.q = j.q0 + dJointGetSliderPosition(j.id);
-      j.qd = dJointGetSliderPositionRate(j.id);
+      j.qd = SliderRate(j.id);
     } else {
       const double raw = dJointGetHingeAngle(j.id);
       j.unwrapped += WrapAngle(raw - j.raw_prev);
@@ -302,7 +327,7 @@ StepStatus PlantSim::Step(const ActuatorInput& input) {
 
   s.ActuateTorqueJoints(input, brake, config_.brake_torque_fraction);
   s.ServoPositionJoints(input, brake);
-  s.HoldCouplings(config_.coupling_gain_per_s);
+  s.HoldCouplings(config_.coupling_gain_per_s, config_.coupling_max_torque_nm);
   s.DriveWheelModules(input, nu_cmd, brake);
   s.DrivePlatform(nu_cmd, brake, config_);
   s.ApplyDisturbances();
@@ -355,11 +380,25 @@ void PlantSim::Impl::ServoPositionJoints(const ActuatorInput& input, bool brake)
   }
 }
 
-void PlantSim::Impl::HoldCouplings(double gain_per_s) {
+void PlantSim::Impl::HoldCouplings(double gain_per_s, double max_torque) {
   for (const CouplingMotor& c : couplings) {
-    double err = joints[c.joint].q - c.offset;
-    for (const auto& [k, m] : c.terms) err -= m * joints[k].q;
-    dJointSetAMotorParam(c.id, dParamVel, -gain_per_s * err);
+    Joint& j = joints[c.joint];
+    double target = c.offset;
+    double rate = 0.0;  // Σ m q̇_source
+    for (const auto& [k, m] : c.terms) {
+      target += m * joints[k].q;
+      rate += m * joints[k].qd;
+    }
+    if (c.id != nullptr) {
+      dJointSetAMotorParam(c.id, dParamVel, -gain_per_s * (j.q - target));
+      continue;
+    }
+    // A follower: its own motor, at most its effort limit (or the coupling's, if lower), towards
+    // the target inside its limits (a motor pressing into a stop kicks the joint off it).
+    const double inside = std::clamp(target, j.lower, j.upper);
+    if (inside != target) rate = 0.0;
+    const double fmax = j.effort > 0.0 ? std::min(max_torque, j.effort) : max_torque;
+    SetMotor(j, rate - gain_per_s * (j.q - inside), fmax);
   }
 }
 

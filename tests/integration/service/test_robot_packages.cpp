@@ -58,13 +58,23 @@ class RobotPackageTest : public ::testing::Test {
   std::unique_ptr<RobotClient> client_;
 };
 
-// KUKA iiwa14 (one arm, fixed base, no gaze, no hulls): it holds still under gravity, reaches
-// three TCP goals within 5 mm and 2 degrees, and rejects a goal for a TCP it does not have,
-// with the reason.
-TEST_F(RobotPackageTest, Iiwa14HoldsStillReachesGoalsAndRejectsAnUnknownTcp) {
-  RobotClient& c = StartRobot("iiwa14");
+// A package of one arm on a fixed base (no gaze, no hulls) and the joints its plant reports.
+struct OneArm {
+  const char* package;
+  std::size_t joints;  ///< in the plant's description (a mimic joint is not one)
+};
+
+class OneArmPackageTest : public RobotPackageTest, public ::testing::WithParamInterface<OneArm> {};
+
+// KUKA iiwa14 (seven joints) and Franka Panda (seven and a gripper whose second finger mimics the
+// first): each holds still under gravity, reaches three TCP goals within 5 mm and 2 degrees, and
+// rejects a goal for a TCP it does not have, with the reason.
+TEST_P(OneArmPackageTest, HoldsStillReachesGoalsAndRejectsAnUnknownTcp) {
+  const char* name = GetParam().package;
+  RobotClient& c = StartRobot(name);
   ASSERT_TRUE(c.WaitFor([](const Observed& o) { return o.have_description; }, kLong));
-  EXPECT_EQ(c.With([](Observed& o) { return o.description.joint_names().size(); }), 7U);
+  EXPECT_EQ(c.With([](Observed& o) { return o.description.joint_names().size(); }),
+            GetParam().joints);
   const rwbc::TcpState first = Tcp(c);
   const std::uint64_t step0 = c.With([](Observed& o) { return o.state.step(); });
   ASSERT_EQ(first.name().to_string(), "right");
@@ -74,7 +84,7 @@ TEST_F(RobotPackageTest, Iiwa14HoldsStillReachesGoalsAndRejectsAnUnknownTcp) {
   const rwbc::Vector3& a = first.actual_pose().position_m();
   const rwbc::Vector3& b = held.actual_pose().position_m();
   const double drift = std::hypot(b.x() - a.x(), b.y() - a.y(), b.z() - a.z());
-  std::printf("iiwa14: TCP drift over 5000 steps under gravity %.2e m (steps %llu to %llu)\n",
+  std::printf("%s: TCP drift over 5000 steps under gravity %.2e m (steps %llu to %llu)\n", name,
               drift, static_cast<unsigned long long>(step0),
               static_cast<unsigned long long>(step1));
   EXPECT_LT(drift, 1e-3);
@@ -93,7 +103,7 @@ TEST_F(RobotPackageTest, Iiwa14HoldsStillReachesGoalsAndRejectsAnUnknownTcp) {
     const rwbc::TcpState now = Tcp(c);
     const double e = Norm(now.position_error_m());
     const double r = Norm(now.orientation_error_rad());
-    std::printf("iiwa14: goal %llu (%.2f, %.2f, %.2f) m: error %.4f m, %.4f rad\n",
+    std::printf("%s: goal %llu (%.2f, %.2f, %.2f) m: error %.4f m, %.4f rad\n", name,
                 static_cast<unsigned long long>(id), d[0], d[1], d[2], e, r);
     EXPECT_LT(e, 0.005);
     EXPECT_LT(r, 2.0 * M_PI / 180.0);
@@ -107,6 +117,12 @@ TEST_F(RobotPackageTest, Iiwa14HoldsStillReachesGoalsAndRejectsAnUnknownTcp) {
       << rejected.reason();
   EXPECT_EQ(c.With([](Observed& o) { return o.status.mode(); }), rwbc::SERVICE_MODE_ACTIVE);
 }
+
+INSTANTIATE_TEST_SUITE_P(Packages, OneArmPackageTest,
+                         ::testing::Values(OneArm{"iiwa14", 7}, OneArm{"panda", 8}),
+                         [](const ::testing::TestParamInfo<OneArm>& p) {
+                           return std::string(p.param.package);
+                         });
 
 }  // namespace
 }  // namespace rwbc::test

@@ -168,6 +168,46 @@ TEST(PlantSimIiwa, BadCommandIsRejectedAndBrakes) {
   EXPECT_FALSE(plant->sensors().braking);
 }
 
+// A URDF <mimic> joint is coupled in the plant as the controller's model couples it: the Panda's
+// second finger (a slider beside the first, not in a chain with it) is a passive, coupled joint,
+// and it follows the first as the first opens and closes under its force command.
+TEST(PlantSimPanda, MimicFingerFollowsItsSource) {
+  RWBC_SKIP_WITHOUT_SHARED_MODELS();
+  PlantConfig config;
+  config.gravity_W.setZero();
+  config.initial_positions = {{"panda_finger_joint1", 0.01}, {"panda_finger_joint2", 0.01}};
+  config.self_collision = false;  // closed, the fingers touch
+  const auto plant = PlantSim::FromUrdfFile(test::SharedModel("erd_panda_collision.urdf"), config);
+  ASSERT_EQ(plant->num_joints(), 9);
+  EXPECT_EQ(plant->joint_kind(*plant->FindJoint("panda_finger_joint2")), JointKind::kCoupled);
+  const int finger = *plant->FindJoint("panda_finger_joint1");
+  // In the hand's frame the fingers sit at y = +q1 and y = -q2 (axes +y and -y).
+  const auto opening = [&] {
+    const Eigen::Isometry3d X_WH = plant->LinkPose("panda_hand");
+    const double left = (X_WH.inverse() * plant->LinkPose("panda_leftfinger")).translation().y();
+    const double right = (X_WH.inverse() * plant->LinkPose("panda_rightfinger")).translation().y();
+    return std::pair{left, right};
+  };
+  ActuatorInput in = plant->ZeroInput();
+  const Eigen::VectorXd q0 = plant->sensors().q;
+  for (const double force : {0.5, -0.5}) {
+    in.tau[finger] = force;
+    for (int k = 0; k < 400; ++k) {
+      // The arm held by a joint PD, as a controller holds it.
+      for (int i = 0; i < 7; ++i) {
+        in.tau[i] = -200.0 * (plant->sensors().q[i] - q0[i]) - 20.0 * plant->sensors().qd[i];
+      }
+      ASSERT_TRUE(plant->Step(in).ok);
+    }
+    const auto [left, right] = opening();
+    const double q1 = plant->sensors().q[finger];
+    EXPECT_NEAR(left, q1, 1e-6) << force;
+    EXPECT_NEAR(right, -q1, 3e-4) << "the second finger follows the first, force " << force;
+    // The force drove the first finger to its stop: open at 0.04 m, closed at 0.
+    EXPECT_NEAR(q1, force > 0.0 ? 0.04 : 0.0, 2e-3) << force;
+  }
+}
+
 TEST(PlantSimIiwa, ContactsWithWorldBoxesAreReported) {
   RWBC_SKIP_WITHOUT_SHARED_MODELS();
   PlantConfig config;
