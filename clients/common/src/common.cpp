@@ -557,11 +557,6 @@ int FindTcp(const rwbc::RobotState& state, const std::string& name) {
   for (std::size_t i = 0; i < tcps.size(); ++i) {
     if (tcps[i].name().to_string() == name) return static_cast<int>(i);
   }
-  // The service may name its TCPs "right"/"left" or "right_tcp"/"left_tcp": accept either.
-  const std::string side = name.substr(0, name.find('_'));
-  for (std::size_t i = 0; i < tcps.size(); ++i) {
-    if (tcps[i].name().to_string().rfind(side, 0) == 0) return static_cast<int>(i);
-  }
   return -1;
 }
 

@@ -282,9 +282,9 @@ class Run:
         return self.ground_truth()["sim_time_s"]
 
     def tcp_pose(self, tcp):
-        """The current actual pose (world) of the TCP whose name starts with `tcp`."""
+        """The current actual pose (world) of the TCP named `tcp` (as rwbc/state names it)."""
         for t in self.state()["tcps"]:
-            if t["name"].startswith(tcp):
+            if t["name"] == tcp:
                 return t["actual_pose"]
         raise ScenarioError(f"no TCP '{tcp}' in rwbc/state")
 

@@ -170,8 +170,8 @@ rwbc::Quaternion Normalized(const rwbc::Quaternion& q);
 /// \return the angle (rad, 0..pi) of the rotation taking \p a to \p b.
 double AngleBetween(const rwbc::Quaternion& a, const rwbc::Quaternion& b);
 
-/// \return the index in \p state.tcps() of \p name (exact, else the one whose name starts with the
-/// shorthand's side, e.g. "right"), or -1.
+/// \return the index in \p state.tcps() of the TCP named \p name (as the service names it, the
+/// name the goal is sent with), or -1.
 int FindTcp(const rwbc::RobotState& state, const std::string& name);
 
 // ---- the topic table ------------------------------------------------------------------------
