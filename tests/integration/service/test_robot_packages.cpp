@@ -3,11 +3,13 @@
 // them the tests skip with the reason.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -47,9 +49,17 @@ class RobotPackageTest : public ::testing::Test {
     return *client_;
   }
 
-  static rwbc::TcpState Tcp(RobotClient& c) {
-    c.WaitFor([](const Observed& o) { return o.states > 0 && !o.state.tcps().empty(); }, kLong);
-    return c.With([](Observed& o) { return o.state.tcps().at(0); });
+  /// The TCP \p name of the newest rwbc/state.
+  static rwbc::TcpState Tcp(RobotClient& c, const std::string& name) {
+    const auto named = [&name](const Observed& o) {
+      for (const rwbc::TcpState& t : o.state.tcps()) {
+        if (t.name().to_string() == name) return std::optional<rwbc::TcpState>(t);
+      }
+      return std::optional<rwbc::TcpState>();
+    };
+    EXPECT_TRUE(c.WaitFor([&](const Observed& o) { return o.states > 0 && named(o); }, kLong))
+        << "no TCP " << name << " in rwbc/state";
+    return c.With([&](Observed& o) { return named(o).value_or(rwbc::TcpState{}); });
   }
 
   std::uint32_t domain_{0};
@@ -58,59 +68,65 @@ class RobotPackageTest : public ::testing::Test {
   std::unique_ptr<RobotClient> client_;
 };
 
-// A package of one arm on a fixed base (no gaze, no hulls) and the joints its plant reports.
-struct OneArm {
+// A package of a robot on a fixed base (no gaze, no hulls): the joints its plant reports and its
+// TCPs.
+struct FixedBase {
   const char* package;
   std::size_t joints;  ///< in the plant's description (a mimic joint is not one)
+  std::vector<std::string> tcps;
 };
 
-class OneArmPackageTest : public RobotPackageTest, public ::testing::WithParamInterface<OneArm> {};
+class FixedBasePackageTest : public RobotPackageTest,
+                             public ::testing::WithParamInterface<FixedBase> {};
 
-// KUKA iiwa14 (seven joints) and Franka Panda (seven and a gripper whose second finger mimics the
-// first): each holds still under gravity, reaches three TCP goals within 5 mm and 2 degrees, and
-// rejects a goal for a TCP it does not have, with the reason.
-TEST_P(OneArmPackageTest, HoldsStillReachesGoalsAndRejectsAnUnknownTcp) {
-  const char* name = GetParam().package;
-  RobotClient& c = StartRobot(name);
+// KUKA iiwa14 (one arm), Franka Panda (one arm and a gripper whose second finger mimics the first)
+// and Baxter (two arms with such grippers, a one-joint head): each holds still under gravity,
+// reaches three TCP goals per TCP within 5 mm and 2 degrees, and rejects a goal for a TCP it does
+// not have, with the reason.
+TEST_P(FixedBasePackageTest, HoldsStillReachesGoalsAndRejectsAnUnknownTcp) {
+  const FixedBase& robot = GetParam();
+  RobotClient& c = StartRobot(robot.package);
   ASSERT_TRUE(c.WaitFor([](const Observed& o) { return o.have_description; }, kLong));
-  EXPECT_EQ(c.With([](Observed& o) { return o.description.joint_names().size(); }),
-            GetParam().joints);
-  const rwbc::TcpState first = Tcp(c);
+  EXPECT_EQ(c.With([](Observed& o) { return o.description.joint_names().size(); }), robot.joints);
+  const std::string& first_tcp = robot.tcps.front();
+  const rwbc::TcpState first = Tcp(c, first_tcp);
+  EXPECT_EQ(c.With([](Observed& o) { return o.state.tcps().size(); }), robot.tcps.size());
   const std::uint64_t step0 = c.With([](Observed& o) { return o.state.step(); });
-  ASSERT_EQ(first.name().to_string(), "right");
   ASSERT_TRUE(c.WaitSteps(5000, kLong)) << processes_->Log("service");
-  const rwbc::TcpState held = Tcp(c);
+  const rwbc::TcpState held = Tcp(c, first_tcp);
   const std::uint64_t step1 = c.With([](Observed& o) { return o.state.step(); });
   const rwbc::Vector3& a = first.actual_pose().position_m();
   const rwbc::Vector3& b = held.actual_pose().position_m();
   const double drift = std::hypot(b.x() - a.x(), b.y() - a.y(), b.z() - a.z());
-  std::printf("%s: TCP drift over 5000 steps under gravity %.2e m (steps %llu to %llu)\n", name,
-              drift, static_cast<unsigned long long>(step0),
+  std::printf("%s: TCP %s drift over 5000 steps under gravity %.2e m (steps %llu to %llu)\n",
+              robot.package, first_tcp.c_str(), drift, static_cast<unsigned long long>(step0),
               static_cast<unsigned long long>(step1));
   EXPECT_LT(drift, 1e-3);
 
   const std::vector<std::array<double, 3>> offsets{
       {0.05, 0.0, 0.0}, {0.0, 0.05, 0.03}, {-0.03, -0.04, -0.03}};
   std::uint64_t id = 1;
-  for (const auto& d : offsets) {
-    const rwbc::Pose start = Tcp(c).actual_pose();
-    ASSERT_TRUE(c.SendTcpGoal(CubicTcpGoal(id, Offset(start, d[0], d[1], d[2]), 1.5)));
-    const rwbc::GoalStatus done = c.WaitForGoal(
-        id, {rwbc::GOAL_STATE_SUCCEEDED, rwbc::GOAL_STATE_ABORTED, rwbc::GOAL_STATE_REJECTED},
-        kLong);
-    ASSERT_EQ(done.status(), rwbc::GOAL_STATE_SUCCEEDED) << done.reason();
-    ASSERT_TRUE(c.WaitSteps(500, kLong));  // settled
-    const rwbc::TcpState now = Tcp(c);
-    const double e = Norm(now.position_error_m());
-    const double r = Norm(now.orientation_error_rad());
-    std::printf("%s: goal %llu (%.2f, %.2f, %.2f) m: error %.4f m, %.4f rad\n", name,
-                static_cast<unsigned long long>(id), d[0], d[1], d[2], e, r);
-    EXPECT_LT(e, 0.005);
-    EXPECT_LT(r, 2.0 * M_PI / 180.0);
-    ++id;
+  for (const std::string& tcp : robot.tcps) {
+    for (const auto& d : offsets) {
+      const rwbc::Pose start = Tcp(c, tcp).actual_pose();
+      ASSERT_TRUE(c.SendTcpGoal(CubicTcpGoal(id, Offset(start, d[0], d[1], d[2]), 1.5, tcp)));
+      const rwbc::GoalStatus done = c.WaitForGoal(
+          id, {rwbc::GOAL_STATE_SUCCEEDED, rwbc::GOAL_STATE_ABORTED, rwbc::GOAL_STATE_REJECTED},
+          kLong);
+      ASSERT_EQ(done.status(), rwbc::GOAL_STATE_SUCCEEDED) << tcp << ": " << done.reason();
+      ASSERT_TRUE(c.WaitSteps(500, kLong));  // settled
+      const rwbc::TcpState now = Tcp(c, tcp);
+      const double e = Norm(now.position_error_m());
+      const double r = Norm(now.orientation_error_rad());
+      std::printf("%s: %s goal %llu (%.2f, %.2f, %.2f) m: error %.4f m, %.4f rad\n", robot.package,
+                  tcp.c_str(), static_cast<unsigned long long>(id), d[0], d[1], d[2], e, r);
+      EXPECT_LT(e, 0.005) << tcp;
+      EXPECT_LT(r, 2.0 * M_PI / 180.0) << tcp;
+      ++id;
+    }
   }
 
-  ASSERT_TRUE(c.SendTcpGoal(CubicTcpGoal(id, Tcp(c).actual_pose(), 1.5, "left")));
+  ASSERT_TRUE(c.SendTcpGoal(CubicTcpGoal(id, Tcp(c, first_tcp).actual_pose(), 1.5, "no_such_tcp")));
   const rwbc::GoalStatus rejected = c.WaitForGoal(id, {rwbc::GOAL_STATE_REJECTED}, kLong);
   ASSERT_EQ(rejected.status(), rwbc::GOAL_STATE_REJECTED);
   EXPECT_NE(rejected.reason().to_string().find("unknown TCP"), std::string::npos)
@@ -118,9 +134,11 @@ TEST_P(OneArmPackageTest, HoldsStillReachesGoalsAndRejectsAnUnknownTcp) {
   EXPECT_EQ(c.With([](Observed& o) { return o.status.mode(); }), rwbc::SERVICE_MODE_ACTIVE);
 }
 
-INSTANTIATE_TEST_SUITE_P(Packages, OneArmPackageTest,
-                         ::testing::Values(OneArm{"iiwa14", 7}, OneArm{"panda", 8}),
-                         [](const ::testing::TestParamInfo<OneArm>& p) {
+INSTANTIATE_TEST_SUITE_P(Packages, FixedBasePackageTest,
+                         ::testing::Values(FixedBase{"iiwa14", 7, {"right"}},
+                                           FixedBase{"panda", 8, {"right"}},
+                                           FixedBase{"baxter", 17, {"right", "left"}}),
+                         [](const ::testing::TestParamInfo<FixedBase>& p) {
                            return std::string(p.param.package);
                          });
 
