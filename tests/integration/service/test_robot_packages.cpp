@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "service_fixture.hpp"
@@ -74,6 +75,9 @@ struct FixedBase {
   const char* package;
   std::size_t joints;  ///< in the plant's description (a mimic joint is not one)
   std::vector<std::string> tcps;
+  /// A posture goal on joints outside every TCP's chain (the TCPs hold their poses at level 1, so
+  /// a goal on an arm joint is reached only in the arm's null space): a gripper, a head.
+  std::vector<std::pair<std::string, double>> posture;
 };
 
 class FixedBasePackageTest : public RobotPackageTest,
@@ -81,8 +85,8 @@ class FixedBasePackageTest : public RobotPackageTest,
 
 // KUKA iiwa14 (one arm), Franka Panda (one arm and a gripper whose second finger mimics the first)
 // and Baxter (two arms with such grippers, a one-joint head): each holds still under gravity,
-// reaches three TCP goals per TCP within 5 mm and 2 degrees, and rejects a goal for a TCP it does
-// not have, with the reason.
+// reaches three TCP goals per TCP within 5 mm and 2 degrees and a posture goal (where it has
+// joints outside the arms), and rejects a goal for a TCP it does not have, with the reason.
 TEST_P(FixedBasePackageTest, HoldsStillReachesGoalsAndRejectsAnUnknownTcp) {
   const FixedBase& robot = GetParam();
   RobotClient& c = StartRobot(robot.package);
@@ -126,6 +130,29 @@ TEST_P(FixedBasePackageTest, HoldsStillReachesGoalsAndRejectsAnUnknownTcp) {
     }
   }
 
+  if (!robot.posture.empty()) {
+    rwbc::PostureGoal g;
+    g.goal_id(id);
+    std::vector<rwbc::Name> names;
+    std::vector<double> positions;
+    for (const auto& [joint, position] : robot.posture) {
+      names.emplace_back(joint.c_str());
+      positions.push_back(position);
+    }
+    g.joint_names(names);
+    g.joint_positions_rad(positions);
+    g.duration_s(1.5);
+    g.interpolation(rwbc::INTERPOLATION_CUBIC);
+    ASSERT_TRUE(c.SendPostureGoal(g));
+    const rwbc::GoalStatus done = c.WaitForGoal(
+        id, {rwbc::GOAL_STATE_SUCCEEDED, rwbc::GOAL_STATE_ABORTED, rwbc::GOAL_STATE_REJECTED},
+        kLong);
+    ASSERT_EQ(done.status(), rwbc::GOAL_STATE_SUCCEEDED) << done.reason();
+    std::printf("%s: posture goal %llu: largest joint error %.4f\n", robot.package,
+                static_cast<unsigned long long>(id), done.orientation_error_rad());
+    ++id;
+  }
+
   ASSERT_TRUE(c.SendTcpGoal(CubicTcpGoal(id, Tcp(c, first_tcp).actual_pose(), 1.5, "no_such_tcp")));
   const rwbc::GoalStatus rejected = c.WaitForGoal(id, {rwbc::GOAL_STATE_REJECTED}, kLong);
   ASSERT_EQ(rejected.status(), rwbc::GOAL_STATE_REJECTED);
@@ -134,13 +161,15 @@ TEST_P(FixedBasePackageTest, HoldsStillReachesGoalsAndRejectsAnUnknownTcp) {
   EXPECT_EQ(c.With([](Observed& o) { return o.status.mode(); }), rwbc::SERVICE_MODE_ACTIVE);
 }
 
-INSTANTIATE_TEST_SUITE_P(Packages, FixedBasePackageTest,
-                         ::testing::Values(FixedBase{"iiwa14", 7, {"right"}},
-                                           FixedBase{"panda", 8, {"right"}},
-                                           FixedBase{"baxter", 17, {"right", "left"}}),
-                         [](const ::testing::TestParamInfo<FixedBase>& p) {
-                           return std::string(p.param.package);
-                         });
+INSTANTIATE_TEST_SUITE_P(
+    Packages, FixedBasePackageTest,
+    ::testing::Values(FixedBase{"iiwa14", 7, {"right"}, {}},
+                      FixedBase{"panda", 8, {"right"}, {{"panda_finger_joint1", 0.035}}},
+                      FixedBase{"baxter",
+                                17,
+                                {"right", "left"},
+                                {{"head_pan", 0.3}, {"r_gripper_l_finger_joint", 0.015}}}),
+    [](const ::testing::TestParamInfo<FixedBase>& p) { return std::string(p.param.package); });
 
 }  // namespace
 }  // namespace rwbc::test
