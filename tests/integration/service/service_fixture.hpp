@@ -12,7 +12,9 @@
 #include <limits>
 #include <memory>
 #include <mutex>
+#include <set>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "../child_process.hpp"
@@ -367,6 +369,39 @@ class Processes {
   std::uint32_t domain_;
   TempDir dir_;
   std::vector<std::unique_ptr<ChildProcess>> children_;
+};
+
+/// The pairs of links the plant reports in contact (rwbc/plant/contacts), but for a link whose name
+/// starts with \p on_floor against the world (a wheel on the floor; "" ignores none).
+class ContactWatch {
+ public:
+  explicit ContactWatch(rwbc::dds::Participant& p, std::string on_floor = "")
+      : on_floor_(std::move(on_floor)),
+        reader_(p, rwbc::dds::TopicName("", topics::kPlantContacts), rwbc::dds::BestEffortQos(),
+                [this](const rwbc::ContactArray& a) {
+                  std::lock_guard<std::mutex> lock(mutex_);
+                  for (const auto& c : a.contacts()) {
+                    const std::string la = c.link_a().to_string();
+                    const std::string lb = c.link_b().to_string();
+                    if (!on_floor_.empty() && lb == "world" && la.rfind(on_floor_, 0) == 0)
+                      continue;
+                    pairs_.insert(la + " / " + lb);
+                  }
+                }) {}
+  std::set<std::string> Pairs() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return pairs_;
+  }
+  void Clear() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    pairs_.clear();
+  }
+
+ private:
+  std::string on_floor_;
+  std::mutex mutex_;
+  std::set<std::string> pairs_;
+  rwbc::dds::Reader<rwbc::ContactArray> reader_;
 };
 
 /// A cubic TCP goal to \p target (world) over \p duration for TCP \p tcp.

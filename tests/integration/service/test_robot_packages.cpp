@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <limits>
 #include <optional>
 #include <string>
 #include <utility>
@@ -170,6 +171,56 @@ INSTANTIATE_TEST_SUITE_P(
                                 {"right", "left"},
                                 {{"head_pan", 0.3}, {"r_gripper_l_finger_joint", 0.015}}}),
     [](const ::testing::TestParamInfo<FixedBase>& p) { return std::string(p.param.package); });
+
+// Baxter's arms avoid each other (its collision.yaml: sphere-swept hulls from the URDF's collision
+// cylinders): both TCPs sent across the middle, onto each other's side, stop short. The smallest
+// hull distance the controller reports stays positive, the plant reports no contact between the
+// arms, and neither goal succeeds.
+TEST_F(RobotPackageTest, BaxterArmsSentAcrossEachOtherStopShort) {
+  RobotClient& c = StartRobot("baxter");
+  ContactWatch contacts(*participant_);
+  const rwbc::Pose right = Tcp(c, "right").actual_pose();
+  const rwbc::Pose left = Tcp(c, "left").actual_pose();
+  c.With([](Observed& o) {
+    o.min_self_collision_distance = std::numeric_limits<double>::infinity();
+    return 0;
+  });
+  rwbc::Pose right_goal = right;
+  right_goal.position_m().x(0.75);
+  right_goal.position_m().y(0.1);
+  right_goal.position_m().z(0.0);
+  rwbc::Pose left_goal = left;
+  left_goal.position_m().x(0.75);
+  left_goal.position_m().y(-0.1);
+  left_goal.position_m().z(0.0);
+  ASSERT_TRUE(c.SendTcpGoal(CubicTcpGoal(1, right_goal, 2.0, "right")));
+  ASSERT_TRUE(c.SendTcpGoal(CubicTcpGoal(2, left_goal, 2.0, "left")));
+  const std::vector<rwbc::GoalState> ended{rwbc::GOAL_STATE_SUCCEEDED, rwbc::GOAL_STATE_ABORTED,
+                                           rwbc::GOAL_STATE_REJECTED};
+  const rwbc::GoalStatus a = c.WaitForGoal(1, ended, kLong);
+  const rwbc::GoalStatus b = c.WaitForGoal(2, ended, kLong);
+  ASSERT_TRUE(c.WaitSteps(1000, kLong));
+  const double min_self = c.With([](Observed& o) { return o.min_self_collision_distance; });
+  std::printf("baxter: arms across each other: smallest hull distance %.4f m; right %s, left %s\n",
+              min_self, a.reason().to_string().c_str(), b.reason().to_string().c_str());
+  EXPECT_GT(min_self, 0.0);
+  EXPECT_LT(min_self, 0.15) << "the hulls never came within the activation distance";
+  EXPECT_EQ(a.status(), rwbc::GOAL_STATE_ABORTED) << a.reason();
+  EXPECT_EQ(b.status(), rwbc::GOAL_STATE_ABORTED) << b.reason();
+  const auto side = [](const std::string& link) {
+    return link.rfind("right", 0) == 0 || link.rfind("r_", 0) == 0  ? 'r'
+           : link.rfind("left", 0) == 0 || link.rfind("l_", 0) == 0 ? 'l'
+                                                                    : '-';
+  };
+  for (const std::string& pair : contacts.Pairs()) {
+    const std::size_t cut = pair.find(" / ");
+    const char sa = side(pair.substr(0, cut));
+    const char sb = side(pair.substr(cut + 3));
+    EXPECT_FALSE(sa != '-' && sb != '-' && sa != sb) << "the arms touched: " << pair;
+    if (sa == sb)
+      std::printf("baxter: contact within one arm (no hulls there): %s\n", pair.c_str());
+  }
+}
 
 }  // namespace
 }  // namespace rwbc::test

@@ -17,35 +17,6 @@ namespace {
 
 constexpr auto kLong = 120s;
 
-/// Contacts the plant reports that are not a wheel on the floor.
-class ContactWatch {
- public:
-  ContactWatch(rwbc::dds::Participant& p)
-      : reader_(p, rwbc::dds::TopicName("", topics::kPlantContacts), rwbc::dds::BestEffortQos(),
-                [this](const rwbc::ContactArray& a) {
-                  std::lock_guard<std::mutex> lock(mutex_);
-                  for (const auto& c : a.contacts()) {
-                    const std::string la = c.link_a().to_string();
-                    const std::string lb = c.link_b().to_string();
-                    if (lb == "world" && la.rfind("wheel", 0) == 0) continue;
-                    pairs_.insert(la + " / " + lb);
-                  }
-                }) {}
-  std::set<std::string> Pairs() {
-    std::lock_guard<std::mutex> lock(mutex_);
-    return pairs_;
-  }
-  void Clear() {
-    std::lock_guard<std::mutex> lock(mutex_);
-    pairs_.clear();
-  }
-
- private:
-  std::mutex mutex_;
-  std::set<std::string> pairs_;
-  rwbc::dds::Reader<rwbc::ContactArray> reader_;
-};
-
 struct Outcome {
   double min_self{0.0};
   double min_obstacle{0.0};
@@ -111,7 +82,7 @@ TEST(Safety, NoGoalDrivesHullsIntoEachOtherOrIntoTheTable) {
   processes.StartService("", "service");
   rwbc::dds::Participant participant(domain, {LoopbackProfile(), "", "safety-test"});
   RobotClient c(participant, "");
-  ContactWatch contacts(participant);
+  ContactWatch contacts(participant, "wheel");  // the wheels stand on the floor
   ASSERT_TRUE(c.Activate()) << processes.Log("service");
   ASSERT_TRUE(c.WaitFor(
       [](const Observed& o) { return o.states > 0 && o.state.tcps().size() >= 2; }, kLong));
