@@ -87,7 +87,8 @@ class FixedBasePackageTest : public RobotPackageTest,
 // KUKA iiwa14 (one arm), Franka Panda (one arm and a gripper whose second finger mimics the first)
 // and Baxter (two arms with such grippers, a one-joint head): each holds still under gravity,
 // reaches three TCP goals per TCP within 5 mm and 2 degrees and a posture goal (where it has
-// joints outside the arms), and rejects a goal for a TCP it does not have, with the reason.
+// joints outside the arms), and rejects a goal for a TCP it does not have and one with a NaN in
+// its target, each with the reason, staying ACTIVE.
 TEST_P(FixedBasePackageTest, HoldsStillReachesGoalsAndRejectsAnUnknownTcp) {
   const FixedBase& robot = GetParam();
   RobotClient& c = StartRobot(robot.package);
@@ -159,6 +160,14 @@ TEST_P(FixedBasePackageTest, HoldsStillReachesGoalsAndRejectsAnUnknownTcp) {
   ASSERT_EQ(rejected.status(), rwbc::GOAL_STATE_REJECTED);
   EXPECT_NE(rejected.reason().to_string().find("unknown TCP"), std::string::npos)
       << rejected.reason();
+  ++id;
+  rwbc::Pose malformed = Tcp(c, first_tcp).actual_pose();
+  malformed.position_m().y(std::numeric_limits<double>::quiet_NaN());
+  ASSERT_TRUE(c.SendTcpGoal(CubicTcpGoal(id, malformed, 1.5, first_tcp)));
+  const rwbc::GoalStatus nan_goal = c.WaitForGoal(id, {rwbc::GOAL_STATE_REJECTED}, kLong);
+  ASSERT_EQ(nan_goal.status(), rwbc::GOAL_STATE_REJECTED);
+  EXPECT_NE(nan_goal.reason().to_string().find("target_pose.position_m"), std::string::npos)
+      << nan_goal.reason();
   EXPECT_EQ(c.With([](Observed& o) { return o.status.mode(); }), rwbc::SERVICE_MODE_ACTIVE);
 }
 
