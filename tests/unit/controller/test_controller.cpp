@@ -6,6 +6,7 @@
 #include <numbers>
 #include <string>
 #include <type_traits>
+#include <vector>
 
 #include "alloc_guard.hpp"
 #include "justin_config.hpp"
@@ -388,6 +389,62 @@ TEST(Controller, ManipulabilityGradientMatchesFiniteDifferences) {
         << model.coordinate_names()[k];
   }
   std::printf("right-arm manipulability at the bent pose: %.4g\n", m);
+}
+
+// An arm of six joints (here the first six of Justin's right arm) has its manipulability and the
+// analytic gradient along its joints; an arm of fewer has none (J_s J_sᵀ is singular everywhere),
+// and one of more than kMaxArmJoints is refused at Configure.
+TEST(Controller, ManipulabilityOfArmsOfOtherLengths) {
+  const Model& model = Justin();
+  Workspace ws(model);
+  const Eigen::VectorXd q = BentPose(model);
+  std::vector<std::string> names;
+  std::vector<int> arm;
+  for (int i = 0; i < 6; ++i) {
+    names.push_back("right_arm_joint_" + std::to_string(i + 1));
+    arm.push_back(model.CoordinateIndex(names.back()));
+  }
+  const int tcp = model.FrameIndex("right_tcp");
+  Matrix6Xd J(6, model.nv());
+  const auto m_of = [&](const Eigen::VectorXd& x, Eigen::VectorXd& grad) {
+    ForwardKinematics(model, ws, x);
+    ComputeFrameJacobian(model, ws, tcp, J);
+    return ManipulabilityTask::Manipulability(J, arm, 0.4, grad);
+  };
+  Eigen::VectorXd grad(model.nv());
+  Eigen::VectorXd scratch(model.nv());
+  const double m = m_of(q, grad);
+  ASSERT_GT(m, 0.0);
+  const double h = 1e-6;
+  for (const int k : arm) {
+    Eigen::VectorXd qp = q;
+    Eigen::VectorXd qm = q;
+    qp(k) += h;
+    qm(k) -= h;
+    const double fd = (m_of(qp, scratch) - m_of(qm, scratch)) / (2 * h);
+    EXPECT_NEAR(grad(k), fd, 1e-6 * std::max(1.0, std::abs(fd)) + 1e-7 * m)
+        << model.coordinate_names()[k];
+  }
+
+  ControllerConfig config = rwbc_test::JustinController();
+  config.arm_joints[0] = names;
+  Fixture six(config);
+  ASSERT_EQ(six.Step(), Status::kOk);
+  const auto* task =
+      static_cast<const ManipulabilityTask*>(six.controller.Output(TaskId::kManipulabilityRight));
+  ASSERT_NE(task, nullptr);
+  ForwardKinematics(model, ws, six.state.q);
+  ComputeFrameJacobian(model, ws, tcp, J);
+  const double length = Info(ParamId::kManipulabilityLengthScale).default_value;
+  EXPECT_GT(task->manipulability(), 0.0);
+  EXPECT_NEAR(task->manipulability(), ManipulabilityTask::Manipulability(J, arm, length, scratch),
+              1e-12);
+  config.arm_joints[0].pop_back();
+  const Controller five = Controller::Configure(model, config);
+  EXPECT_EQ(five.Output(TaskId::kManipulabilityRight), nullptr);
+  config.arm_joints[0] = names;
+  for (int i = 0; i < 5; ++i) config.arm_joints[0].push_back(names[i]);
+  EXPECT_THROW((void)Controller::Configure(model, config), std::invalid_argument);
 }
 
 TEST(Controller, GoalsOutsideTheWorkspaceStayFiniteAndWithinLimits) {

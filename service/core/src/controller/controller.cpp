@@ -296,15 +296,19 @@ void Controller::ConfigureTasks(const Model& model, const Eigen::VectorXd& hand_
   for (int s = 0; s < kNumSides; ++s) {
     const std::vector<std::string>& names = config.arm_joints[s];
     if (names.empty()) continue;
-    if (names.size() != ManipulabilityTask::kArmJoints || !structure_.has_tcp[s]) {
+    if (!structure_.has_tcp[s]) {
       throw std::invalid_argument("controller config: arm_joints[" + std::to_string(s) +
-                                  "] must list 7 joints (got " + std::to_string(names.size()) +
-                                  ") and the side needs a TCP frame");
+                                  "] is given but the side has no TCP frame");
     }
-    std::array<int, ManipulabilityTask::kArmJoints> arm{};
-    for (int i = 0; i < ManipulabilityTask::kArmJoints; ++i) {
-      arm[i] = model.CoordinateIndex(names[i]);
+    // An arm of fewer than six joints is singular everywhere: no manipulability task.
+    if (names.size() < static_cast<std::size_t>(ManipulabilityTask::kMinArmJoints)) continue;
+    if (names.size() > static_cast<std::size_t>(ManipulabilityTask::kMaxArmJoints)) {
+      throw std::invalid_argument("controller config: arm_joints[" + std::to_string(s) +
+                                  "] lists " + std::to_string(names.size()) + " joints, at most " +
+                                  std::to_string(ManipulabilityTask::kMaxArmJoints));
     }
+    std::vector<int> arm;
+    for (const std::string& name : names) arm.push_back(model.CoordinateIndex(name));
     manipulability_[s] = ManipulabilityTask(n, arm);
     structure_.has_arm[s] = true;
   }

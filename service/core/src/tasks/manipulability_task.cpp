@@ -2,17 +2,32 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
+#include <string>
 
 namespace rwbc::core {
 
+ManipulabilityTask::ManipulabilityTask(int nv, std::span<const int> arm)
+    : TaskOutput(Eigen::VectorXd::Zero(nv)),
+      num_arm_(static_cast<int>(arm.size())),
+      grad_(Eigen::VectorXd::Zero(nv)),
+      Minv_j_(Eigen::VectorXd::Zero(nv)) {
+  if (num_arm_ < kMinArmJoints || num_arm_ > kMaxArmJoints) {
+    throw std::invalid_argument("manipulability: an arm of " + std::to_string(num_arm_) +
+                                " joints; expected " + std::to_string(kMinArmJoints) + " to " +
+                                std::to_string(kMaxArmJoints));
+  }
+  std::copy(arm.begin(), arm.end(), arm_.begin());
+}
+
 double ManipulabilityTask::Manipulability(const Eigen::Ref<const Matrix6Xd>& J_WF,
-                                          const std::array<int, kArmJoints>& arm,
-                                          double length_scale,
+                                          std::span<const int> arm, double length_scale,
                                           Eigen::Ref<Eigen::VectorXd> grad) noexcept {
-  // Control law §10.
-  using Matrix67 = Eigen::Matrix<double, 6, kArmJoints>;
-  Matrix67 Js;
-  for (int i = 0; i < kArmJoints; ++i) Js.col(i) = J_WF.col(arm[i]);
+  // Control law §10. Sized at most kMaxArmJoints columns, on the stack: no allocation.
+  using Matrix6n = Eigen::Matrix<double, 6, Eigen::Dynamic, 0, 6, kMaxArmJoints>;
+  const int n = std::min(static_cast<int>(arm.size()), kMaxArmJoints);
+  Matrix6n Js(6, n);
+  for (int i = 0; i < n; ++i) Js.col(i) = J_WF.col(arm[i]);
   Js.bottomRows<3>() *= length_scale;
   Matrix6d W = Js * Js.transpose();
   Eigen::LLT<Matrix6d> llt(W);
@@ -26,8 +41,8 @@ double ManipulabilityTask::Manipulability(const Eigen::Ref<const Matrix6Xd>& J_W
   // (J_s⁺)ᵀ = W⁻¹ J_s by substitution with L Lᵀ = W (Eigen's triangular solve for a 6 × 7
   // right-hand side goes through its blocked kernel and costs several times as much).
   const Matrix6d& L = llt.matrixLLT();  // lower triangle holds L
-  Matrix67 Winv_Js = Js;
-  for (int c = 0; c < kArmJoints; ++c) {
+  Matrix6n Winv_Js = Js;
+  for (int c = 0; c < n; ++c) {
     auto x = Winv_Js.col(c);
     for (int i = 0; i < 6; ++i) {
       double v = x(i);
@@ -40,11 +55,11 @@ double ManipulabilityTask::Manipulability(const Eigen::Ref<const Matrix6Xd>& J_W
       x(i) = v / L(i, i);
     }
   }
-  for (int k = 0; k < kArmJoints; ++k) {
+  for (int k = 0; k < n; ++k) {
     const Eigen::Vector3d z_k = J_WF.col(arm[k]).tail<3>();
     const Eigen::Vector3d Jv_k = J_WF.col(arm[k]).head<3>();
     double trace = 0.0;
-    for (int i = 0; i < kArmJoints; ++i) {
+    for (int i = 0; i < n; ++i) {
       const Eigen::Vector3d z_i = J_WF.col(arm[i]).tail<3>();
       const Eigen::Vector3d Jv_i = J_WF.col(arm[i]).head<3>();
       Vector6d dJ;
@@ -71,7 +86,8 @@ double ManipulabilityTask::TargetActivation(const ParameterSet& p) const noexcep
 
 void ManipulabilityTask::ResetActivation(const TaskContext& ctx,
                                          const Eigen::Ref<const Matrix6Xd>& J_WF) noexcept {
-  m_ = Manipulability(J_WF, arm_, ctx.p[ParamId::kManipulabilityLengthScale], grad_);
+  m_ = Manipulability(J_WF, std::span<const int>(arm_.data(), num_arm_),
+                      ctx.p[ParamId::kManipulabilityLengthScale], grad_);
   m_dot_ = grad_.dot(ctx.v);
   activation_ = TargetActivation(ctx.p);
 }
@@ -82,7 +98,8 @@ void ManipulabilityTask::Compute(const TaskContext& ctx, const Eigen::Ref<const 
   const double weight = p[ParamId::kManipulabilityWeight];
   const double m_on = p[ParamId::kManipulabilityOnsetFactor] * p[ParamId::kManipulabilityThreshold];
   const double k_m = p[ParamId::kManipulabilityGain];
-  m_ = Manipulability(J_WF, arm_, p[ParamId::kManipulabilityLengthScale], grad_);
+  m_ = Manipulability(J_WF, std::span<const int>(arm_.data(), num_arm_),
+                      p[ParamId::kManipulabilityLengthScale], grad_);
   m_dot_ = grad_.dot(ctx.v);
   const double mu = m_ / m_on;
   grad_ /= m_on;  // ∇μ = ∇m / m_on

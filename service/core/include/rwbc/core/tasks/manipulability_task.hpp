@@ -4,6 +4,7 @@
 
 #include <Eigen/Core>
 #include <array>
+#include <span>
 
 #include "rwbc/core/common/damping.hpp"
 #include "rwbc/core/common/trajectory.hpp"
@@ -37,16 +38,18 @@ namespace rwbc::core {
 ///     The controller adds it unprojected with the row (limits_above_tcp, the default); with
 ///     limits_above_tcp false it passes through N with the rest of level 2, and its power then
 ///     has no sign.
+///
+/// An arm has kMinArmJoints to kMaxArmJoints joints: with fewer than six, J_s J_sᵀ is singular
+/// everywhere and m is 0, so such an arm has no manipulability task (the controller's
+/// Configure leaves it out).
 class ManipulabilityTask : public TaskOutput {
  public:
-  static constexpr int kArmJoints = 7;
+  static constexpr int kMinArmJoints = 6;
+  static constexpr int kMaxArmJoints = 10;
   ManipulabilityTask() = default;
-  /// \param arm coordinates of the arm joints from shoulder to wrist
-  ManipulabilityTask(int nv, std::array<int, kArmJoints> arm)
-      : TaskOutput(Eigen::VectorXd::Zero(nv)),
-        arm_(arm),
-        grad_(Eigen::VectorXd::Zero(nv)),
-        Minv_j_(Eigen::VectorXd::Zero(nv)) {}
+  /// \param arm coordinates of the arm joints from shoulder to wrist, kMinArmJoints to
+  ///        kMaxArmJoints of them (std::invalid_argument otherwise)
+  ManipulabilityTask(int nv, std::span<const int> arm);
 
   /// \param J_WF TCP Jacobian of this arm, 6 × nv, world-aligned
   /// \param row_in_projector the ∇μ row goes into the continuous projector
@@ -57,9 +60,8 @@ class ManipulabilityTask : public TaskOutput {
   void ResetActivation(const TaskContext& ctx, const Eigen::Ref<const Matrix6Xd>& J_WF) noexcept;
 
   /// m and ∂m/∂q (nv) of a Jacobian (exposed for tests). \param grad output, nv
-  static double Manipulability(const Eigen::Ref<const Matrix6Xd>& J_WF,
-                               const std::array<int, kArmJoints>& arm, double length_scale,
-                               Eigen::Ref<Eigen::VectorXd> grad) noexcept;
+  static double Manipulability(const Eigen::Ref<const Matrix6Xd>& J_WF, std::span<const int> arm,
+                               double length_scale, Eigen::Ref<Eigen::VectorXd> grad) noexcept;
 
   [[nodiscard]] double manipulability() const noexcept { return m_; }
   // Energy(): w (k_m/3)(1 − μ)³ for μ < 1 of the last step, J.
@@ -73,7 +75,8 @@ class ManipulabilityTask : public TaskOutput {
  private:
   double TargetActivation(const ParameterSet& p) const noexcept;
 
-  std::array<int, kArmJoints> arm_{};
+  std::array<int, kMaxArmJoints> arm_{};
+  int num_arm_{0};
   Eigen::VectorXd grad_;    // ∇μ = ∇m / m_on
   Eigen::VectorXd Minv_j_;  // M̃⁻¹ ∇μ
   double m_{0.0};
