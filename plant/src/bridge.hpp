@@ -7,8 +7,8 @@
 /// i.e. the Plant's movable joints of kind kTorque or kPosition, in URDF text order. Left out:
 /// the virtual base joints (reported as base_odometry / base_twist), the wheel-module joints
 /// (legs, steering, wheels; reported in the per-wheel fields, in model.yaml's base_wheels order)
-/// and coupled joints (torso_joint_4 of Justin: it follows its sources mechanically). For Justin
-/// that is 43 joints. The names are published on the latched `rwbc/plant/description`.
+/// and coupled joints (a URDF mimic, a model.yaml coupling: they follow their sources
+/// mechanically). The names are published on the latched `rwbc/plant/description`.
 
 #include <cstdint>
 #include <string>
@@ -37,7 +37,7 @@ struct JointMap {
 /// entries of joints that are not in the map keep their values). A command with `brake` set is
 /// valid whatever its sequences hold. Allocation-free once \p input is sized.
 /// \return "" if applied, else the first problem: field, index, joint name and value, e.g.
-///   "torques_nm[3] (torso_joint_1) is nan" or "torques_nm has 12 entries, expected 43".
+///   "torques_nm[3] (<joint name>) is nan" or "torques_nm has 12 entries, expected 43".
 std::string CommandToInput(const rwbc::ActuatorCommand& command, const JointMap& map,
                            plant_sim::ActuatorInput& input);
 

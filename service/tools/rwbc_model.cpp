@@ -135,7 +135,7 @@ int main(int argc, char** argv) {
   app.add_option("--lock", locked, "treat this joint as fixed at 0 (repeatable)");
   app.add_option("--couple", couplings,
                  "JOINT=SRC:MULT[,SRC:MULT...] linear coupling, e.g. "
-                 "torso_joint_4=torso_joint_2:-1,torso_joint_3:-1 (repeatable)");
+                 "j4=j2:-1,j3:-1 (repeatable)");
   std::string model_yaml;
   std::string collision_yaml;
   app.add_option("--model", model_yaml,

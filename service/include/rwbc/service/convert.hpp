@@ -54,7 +54,7 @@ void OdometryToBase(const rwbc::Pose2D& odometry, const rwbc::Twist2D& twist_B,
 
 /// Sensor sample → measured state (model order). Allocation-free.
 /// \return "" or the first problem: a sequence of the wrong length or a non-finite value, e.g.
-///   "positions_rad[3] (torso_joint_4) is nan".
+///   "positions_rad[3] (<joint name>) is nan".
 std::string SensorsToState(const rwbc::SensorState& sensors, const JointMapping& map,
                            core::RobotState& state);
 
@@ -81,7 +81,7 @@ struct TcpGoalContext {
   const core::Model* model{nullptr};
   const std::vector<Eigen::Isometry3d>* X_WF{nullptr};  ///< current frame poses (world)
   std::array<std::string, core::kNumSides> tcp_names;   ///< e.g. "right", "left" ("" = none)
-  std::array<std::string, core::kNumSides> tcp_frames;  ///< e.g. "right_tcp"
+  std::array<std::string, core::kNumSides> tcp_frames;  ///< URDF links
   int reach_frame{-1};                                  ///< model frame of the reach check
   GoalLimits limits;
 };

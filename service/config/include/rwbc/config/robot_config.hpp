@@ -22,7 +22,7 @@ namespace rwbc::config {
 /// A named TCP (Cartesian impedance end point) and the model frame it is.
 struct TcpFrameConfig {
   std::string name;   ///< e.g. "right"
-  std::string frame;  ///< URDF link name, e.g. "right_tcp"
+  std::string frame;  ///< URDF link name
 };
 
 /// One steered-wheel module of the mobile base.
@@ -32,7 +32,7 @@ struct WheelModuleConfig {
   std::string steer_joint;  ///< continuous, about the vertical
   std::string wheel_joint;  ///< continuous, the drive
   Eigen::Vector2d nominal_xy_B{
-      Eigen::Vector2d::Zero()};  ///< contact point in base_link at q = 0, m
+      Eigen::Vector2d::Zero()};  ///< contact point in the platform's frame at q = 0, m
   double wheel_radius{0.0};      ///< m, > 0
 };
 

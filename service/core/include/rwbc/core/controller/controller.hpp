@@ -57,7 +57,7 @@ struct ControllerConfig {
   std::array<std::vector<std::string>, kNumSides> arm_joints{};
   /// Joint-name prefixes of finger joints (own posture stiffness).
   std::vector<std::string> hand_joint_prefixes;
-  /// Extra row limits (Justin: torso_joint_2 + torso_joint_3, the coupled torso_joint_4's range).
+  /// Extra row limits (e.g. a coupled joint's range as a limit on the sum of its sources).
   std::vector<LinearLimitConfig> linear_limits;
   ProjectorType projector{ProjectorType::kDynamicallyConsistent};
   /// Level 2 split: end stops above the other level-2 tasks through the continuous projector.
