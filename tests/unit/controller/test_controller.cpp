@@ -360,13 +360,11 @@ TEST(Controller, RotationalMomentSign) {
   EXPECT_LE(m_flip.norm(), 200.0);
 }
 
-TEST(Controller, ManipulabilityGradientMatchesFiniteDifferences) {
-  const Model& model = Justin();
+// The analytic ∂m/∂q of the arm \p arm (coordinates) at the right TCP against central finite
+// differences along the coordinates \p along. \return m at q
+double ExpectManipulabilityGradient(const Model& model, const Eigen::VectorXd& q,
+                                    const std::vector<int>& arm, const std::vector<int>& along) {
   Workspace ws(model);
-  const Eigen::VectorXd q = BentPose(model);
-  std::array<int, 7> arm{};
-  for (int i = 0; i < 7; ++i)
-    arm[i] = model.CoordinateIndex("right_arm_joint_" + std::to_string(i + 1));
   const int tcp = model.FrameIndex("right_tcp");
   Matrix6Xd J(6, model.nv());
   const auto m_of = [&](const Eigen::VectorXd& x, Eigen::VectorXd& grad) {
@@ -377,9 +375,9 @@ TEST(Controller, ManipulabilityGradientMatchesFiniteDifferences) {
   Eigen::VectorXd grad(model.nv());
   Eigen::VectorXd scratch(model.nv());
   const double m = m_of(q, grad);
-  ASSERT_GT(m, 0.0);
+  EXPECT_GT(m, 0.0);
   const double h = 1e-6;
-  for (int k = 0; k < model.nv(); ++k) {
+  for (const int k : along) {
     Eigen::VectorXd qp = q;
     Eigen::VectorXd qm = q;
     qp(k) += h;
@@ -388,6 +386,24 @@ TEST(Controller, ManipulabilityGradientMatchesFiniteDifferences) {
     EXPECT_NEAR(grad(k), fd, 1e-6 * std::max(1.0, std::abs(fd)) + 1e-7 * m)
         << model.coordinate_names()[k];
   }
+  return m;
+}
+
+std::vector<int> RightArm(const Model& model, int joints) {
+  std::vector<int> arm;
+  for (int i = 0; i < joints; ++i) {
+    arm.push_back(model.CoordinateIndex("right_arm_joint_" + std::to_string(i + 1)));
+  }
+  return arm;
+}
+
+// Along every coordinate: the arm is the whole chain to the TCP, so m does not depend on the
+// others (a rigid motion of the chain leaves J_s J_sᵀ's determinant as it is).
+TEST(Controller, ManipulabilityGradientMatchesFiniteDifferences) {
+  const Model& model = Justin();
+  std::vector<int> all(model.nv());
+  for (int k = 0; k < model.nv(); ++k) all[k] = k;
+  const double m = ExpectManipulabilityGradient(model, BentPose(model), RightArm(model, 7), all);
   std::printf("right-arm manipulability at the bent pose: %.4g\n", m);
 }
 
@@ -396,35 +412,14 @@ TEST(Controller, ManipulabilityGradientMatchesFiniteDifferences) {
 // and one of more than kMaxArmJoints is refused at Configure.
 TEST(Controller, ManipulabilityOfArmsOfOtherLengths) {
   const Model& model = Justin();
-  Workspace ws(model);
-  const Eigen::VectorXd q = BentPose(model);
+  const std::vector<int> arm = RightArm(model, 6);
+  ExpectManipulabilityGradient(model, BentPose(model), arm, arm);
   std::vector<std::string> names;
-  std::vector<int> arm;
-  for (int i = 0; i < 6; ++i) {
-    names.push_back("right_arm_joint_" + std::to_string(i + 1));
-    arm.push_back(model.CoordinateIndex(names.back()));
-  }
+  for (const int k : arm) names.push_back(model.coordinate_names()[k]);
+  Workspace ws(model);
   const int tcp = model.FrameIndex("right_tcp");
   Matrix6Xd J(6, model.nv());
-  const auto m_of = [&](const Eigen::VectorXd& x, Eigen::VectorXd& grad) {
-    ForwardKinematics(model, ws, x);
-    ComputeFrameJacobian(model, ws, tcp, J);
-    return ManipulabilityTask::Manipulability(J, arm, 0.4, grad);
-  };
-  Eigen::VectorXd grad(model.nv());
   Eigen::VectorXd scratch(model.nv());
-  const double m = m_of(q, grad);
-  ASSERT_GT(m, 0.0);
-  const double h = 1e-6;
-  for (const int k : arm) {
-    Eigen::VectorXd qp = q;
-    Eigen::VectorXd qm = q;
-    qp(k) += h;
-    qm(k) -= h;
-    const double fd = (m_of(qp, scratch) - m_of(qm, scratch)) / (2 * h);
-    EXPECT_NEAR(grad(k), fd, 1e-6 * std::max(1.0, std::abs(fd)) + 1e-7 * m)
-        << model.coordinate_names()[k];
-  }
 
   ControllerConfig config = rwbc_test::JustinController();
   config.arm_joints[0] = names;
