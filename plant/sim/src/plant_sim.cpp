@@ -55,17 +55,16 @@ void PlantSim::Impl::SetMotor(Joint& j, double vel, double fmax) {
   }
 }
 
-// Joint positions (hinges unwrapped across ODE's ±π) and rates.
+namespace {
+
 // The rate of a slider's position q = a · (p1 − p2 − R2 r) (ODE's, a turning with body 1, r the
 // offset in body 2): a · (v1 − v2 − ω2 × (p1 − p2 − a q)), the slider keeping p1 − p2 − R2 r along
 // a. dJointGetSliderPositionRate returns a · (v1 − v2) only, which is wrong while the bodies
-// turn (a finger on a turning hand, a leg on a turning platform).
-namespace {
-double SliderRate(dJointID joint) {
+// turn (a finger on a turning hand, a leg on a turning platform). \param q ODE's position of it
+double SliderRate(dJointID joint, double q) {
   dVector3 axis;
   dJointGetSliderAxis(joint, axis);
   const Eigen::Vector3d a = FromOde(axis);
-  const double q = dJointGetSliderPosition(joint);
   const dBodyID b1 = dJointGetBody(joint, 0);
   const dBodyID b2 = dJointGetBody(joint, 1);
   Eigen::Vector3d p1 = Eigen::Vector3d::Zero(), v1 = Eigen::Vector3d::Zero();
@@ -79,13 +78,16 @@ double SliderRate(dJointID joint) {
   const Eigen::Vector3d w2 = FromOde(dBodyGetAngularVel(b2));
   return a.dot(v1 - v2 - w2.cross(p1 - p2 - a * q));
 }
+
 }  // namespace
 
+// Joint positions (hinges unwrapped across ODE's ±π) and rates.
 void PlantSim::Impl::ReadJoints() {
   for (Joint& j : joints) {
     if (j.prismatic) {
-      j.q = j.q0 + dJointGetSliderPosition(j.id);
-      j.qd = SliderRate(j.id);
+      const double raw = dJointGetSliderPosition(j.id);
+      j.q = j.q0 + raw;
+      j.qd = SliderRate(j.id, raw);
     } else {
       const double raw = dJointGetHingeAngle(j.id);
       j.unwrapped += WrapAngle(raw - j.raw_prev);
