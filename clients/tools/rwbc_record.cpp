@@ -58,12 +58,68 @@ struct Cell {
   bool is_integer{false};
 };
 
-// A topic recorded to one CSV file: the DDS thread queues, the main thread writes.
+// What each file covers: the plant steps from the first state (or ground-truth) sample to the
+// last one written, in plant time (both are stamped with the plant's simulation time). --count
+// closes it after N state samples, --duration at the first sample stamped T s or more after the
+// first; diagnostics (stamped in wall time) are kept to the same steps.
+class Window {
+ public:
+  enum class Verdict { kWrite, kDrop, kWait };
+
+  Window(std::uint64_t count, double duration_s)
+      : count_(count),
+        duration_ns_(duration_s > 0 ? static_cast<std::uint64_t>(std::llround(duration_s * 1e9))
+                                    : 0) {}
+
+  /// A state or ground-truth sample: opens the window, extends it, or closes it.
+  Verdict Clock(std::uint64_t step, std::uint64_t stamp_ns, bool is_state) {
+    if (!started_) {
+      started_ = true;
+      first_step_ = last_step_ = step;
+      first_stamp_ns_ = stamp_ns;
+    }
+    if (step < first_step_) return Verdict::kDrop;
+    if (closed_) return step <= last_step_ ? Verdict::kWrite : Verdict::kDrop;
+    if (duration_ns_ > 0 && stamp_ns - first_stamp_ns_ >= duration_ns_) {
+      closed_ = true;
+      return Verdict::kDrop;
+    }
+    last_step_ = std::max(last_step_, step);
+    if (is_state && count_ > 0 && ++states_ == count_) closed_ = true;
+    return Verdict::kWrite;
+  }
+
+  /// A diagnostics sample: written inside the window, held until the window reaches its step.
+  [[nodiscard]] Verdict Follow(std::uint64_t step) const {
+    if (!started_) return Verdict::kWait;
+    if (step < first_step_) return Verdict::kDrop;
+    if (step <= last_step_) return Verdict::kWrite;
+    return closed_ ? Verdict::kDrop : Verdict::kWait;
+  }
+
+  /// No more samples will come (stop signal): what waits beyond the window is dropped.
+  void Close() { closed_ = true; }
+  [[nodiscard]] bool closed() const { return closed_; }
+
+ private:
+  std::uint64_t count_;
+  std::uint64_t duration_ns_;
+  std::uint64_t states_{0};
+  bool started_{false};
+  bool closed_{false};
+  std::uint64_t first_step_{0};
+  std::uint64_t last_step_{0};
+  std::uint64_t first_stamp_ns_{0};
+};
+
+// A topic recorded to one CSV file: the DDS thread queues, the main thread writes what the
+// window lets through.
 template <class T>
 class Recorder {
  public:
   using HeaderFn = std::function<std::vector<std::string>(const T&)>;
   using RowFn = std::function<void(const T&, std::vector<Cell>&)>;
+  using VerdictFn = std::function<Window::Verdict(const T&)>;
 
   /// \param reliable a reliable reader (every sample; the service's state and diagnostics
   ///   writers are reliable keep-last) or a best-effort one (the plant's debug topics).
@@ -85,17 +141,25 @@ class Recorder {
     if (!out_) throw std::runtime_error(path_ + ": cannot open for writing");
   }
 
-  /// Writes the queued samples. \return how many.
-  std::size_t Drain() {
-    std::deque<T> batch;
+  /// Writes the queued samples \p verdict lets through, in order, up to the first it holds back.
+  /// \return whether any sample arrived since the last call.
+  bool Drain(const VerdictFn& verdict) {
     {
       const std::lock_guard lock(mutex_);
-      batch.swap(queue_);
+      for (T& s : queue_) pending_.push_back(std::move(s));
+      queue_.clear();
     }
-    for (const T& s : batch) Write(s);
+    const bool arrived = pending_.size() > held_;
+    while (!pending_.empty()) {
+      const Window::Verdict v = verdict(pending_.front());
+      if (v == Window::Verdict::kWait) break;
+      if (v == Window::Verdict::kWrite) Write(pending_.front());
+      pending_.pop_front();
+    }
+    held_ = pending_.size();
     out_.flush();
     if (!out_) throw std::runtime_error(path_ + ": write failed");
-    return batch.size();
+    return arrived;
   }
 
   [[nodiscard]] const SeqCount& count() const { return count_; }
@@ -138,6 +202,8 @@ class Recorder {
   std::vector<Cell> values_;
   SeqCount count_;
   std::uint64_t shape_changes_{0};
+  std::deque<T> pending_;  // main thread only
+  std::size_t held_{0};    // samples left in pending_ by the last Drain
   std::mutex mutex_;
   std::deque<T> queue_;
   rwbc::dds::Reader<T> reader_;  // last: destroyed first, so no callback sees a dead member
@@ -291,9 +357,7 @@ void PrintSummary(const Recorder<T>& r) {
       static_cast<unsigned long long>(c.out_of_order), r.path().c_str());
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
+struct Options {
   ConnectionOptions connection;
   std::string out_dir = ".";
   std::string prefix;
@@ -303,117 +367,151 @@ int main(int argc, char** argv) {
   bool no_diagnostics = false;
   bool ground_truth = false;
   std::string summary_path;
+};
 
+struct Recorders {
+  std::unique_ptr<Recorder<rwbc::RobotState>> state;
+  std::unique_ptr<Recorder<rwbc::Diagnostics>> diagnostics;
+  std::unique_ptr<Recorder<rwbc::PlantGroundTruth>> truth;
+};
+
+/// Drains every recorder through \p window. \return whether any clock sample arrived.
+bool DrainAll(Recorders& r, Window& window) {
+  bool clock = r.state->Drain([&](const rwbc::RobotState& s) {
+    return window.Clock(s.step(), s.header().stamp_ns(), true);
+  });
+  if (r.truth) {
+    clock = r.truth->Drain([&](const rwbc::PlantGroundTruth& g) {
+      return window.Clock(g.step(), g.header().stamp_ns(), false);
+    }) || clock;
+  }
+  if (r.diagnostics) {
+    r.diagnostics->Drain([&](const rwbc::Diagnostics& d) { return window.Follow(d.step()); });
+  }
+  return clock;
+}
+
+/// Records until the window closes or a stop signal. \return the exit code.
+int Record(Recorders& r, const Options& o) {
+  Window window(o.count, o.duration_s);
+  const Deadline first_sample(o.connection.timeout_s);
+  bool any = false;
+  while (!StopRequested() && !window.closed()) {
+    any = DrainAll(r, window) || any;
+    if (!any && first_sample.expired()) {
+      return Fail(kTool,
+                  "no sample on " + r.state->topic() + " within " +
+                      std::to_string(o.connection.timeout_s) + " s (domain " +
+                      std::to_string(o.connection.domain_id) + ")",
+                  kExitTimeout);
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));  // batch the file writes
+  }
+  // Samples in flight at the stop are still written if they are inside the window.
+  window.Close();
+  DrainAll(r, window);
+
+  PrintSummary(*r.state);
+  nlohmann::json summary{{"state", Summary(*r.state)}};
+  std::uint64_t missing = r.state->count().missing();
+  if (r.diagnostics) {
+    PrintSummary(*r.diagnostics);
+    summary["diagnostics"] = Summary(*r.diagnostics);
+    missing += r.diagnostics->count().missing();
+  }
+  if (r.truth) {
+    PrintSummary(*r.truth);
+    summary["ground_truth"] = Summary(*r.truth);
+    missing += r.truth->count().missing();
+  }
+  if (!o.summary_path.empty()) {
+    std::ofstream(o.summary_path) << summary.dump(2) << '\n';
+  }
+  if (o.check && missing > 0) {
+    return Fail(kTool, "count check failed: " + std::to_string(missing) + " sample(s) missing",
+                kExitFailed);
+  }
+  if (o.check) std::printf("count check passed: no sample missing\n");
+  return kExitOk;
+}
+
+int Run(const Options& o) {
+  std::filesystem::create_directories(o.out_dir);
+  const auto file = [&](const char* name) {
+    return (std::filesystem::path(o.out_dir) / (o.prefix + name)).string();
+  };
+  auto participant = MakeParticipant(o.connection, kTool);
+  namespace t = rwbc::dds::topics;
+
+  // Joint names for the column headers, if the latched description is there in time.
+  rwbc::dds::Reader<rwbc::RobotDescription> description(
+      *participant, Topic(o.connection, t::kRobotDescription), rwbc::dds::LatchedQos());
+  std::vector<std::string> joint_names;
+  bool have_description = false;
+  const auto poll_description = [&] {
+    rwbc::RobotDescription d;
+    if (have_description || !description.Take(d)) return;
+    have_description = true;
+    for (const auto& n : d.joint_names()) joint_names.push_back(n.to_string());
+  };
+
+  Recorders r;
+  r.state = std::make_unique<Recorder<rwbc::RobotState>>(
+      *participant, Topic(o.connection, t::kState), file("state.csv"),
+      [&](const rwbc::RobotState& s) {
+        poll_description();
+        return StateHeader(s, joint_names);
+      },
+      StateRow, true);
+  if (!o.no_diagnostics) {
+    r.diagnostics = std::make_unique<Recorder<rwbc::Diagnostics>>(
+        *participant, Topic(o.connection, t::kDiagnostics), file("diagnostics.csv"),
+        DiagnosticsHeader, DiagnosticsRow, true);
+  }
+  if (o.ground_truth) {
+    r.truth = std::make_unique<Recorder<rwbc::PlantGroundTruth>>(
+        *participant, Topic(o.connection, t::kPlantGroundTruth), file("ground_truth.csv"),
+        TruthHeader, TruthRow, false);
+  }
+  std::printf("recording %s%s%s into %s\n", r.state->topic().c_str(),
+              r.diagnostics ? (", " + r.diagnostics->topic()).c_str() : "",
+              r.truth ? (", " + r.truth->topic()).c_str() : "", o.out_dir.c_str());
+  std::fflush(stdout);
+  poll_description();
+  return Record(r, o);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Options o;
   CLI::App app{
       "rwbc-record: record every sample of rwbc/state and rwbc/diagnostics (and, with\n"
       "--ground-truth, rwbc/plant/ground_truth) to CSV files <out-dir>/<prefix>state.csv,\n"
-      "diagnostics.csv, ground_truth.csv. Stops after --count state samples, after --duration\n"
-      "seconds, or at SIGINT/SIGTERM, then reports received vs expected samples by sequence\n"
-      "number; with --check, exits 3 if any sample is missing. --timeout bounds the wait for the\n"
-      "first state sample (exit 4).",
+      "diagnostics.csv, ground_truth.csv. The files cover the same plant steps, from the first\n"
+      "state (or ground-truth) sample on, in plant time: --count N writes exactly N state\n"
+      "samples, --duration T the samples stamped less than T s of plant time after the first\n"
+      "(T x state_hz state samples); without either, until SIGINT/SIGTERM. Then reports\n"
+      "received vs expected samples by sequence number; with --check, exits 3 if any sample is\n"
+      "missing. --timeout bounds the wait for the first sample (exit 4).",
       kTool};
-  app.add_option("--out-dir,-o", out_dir, "output folder (created)")->capture_default_str();
-  app.add_option("--prefix", prefix, "file name prefix");
-  app.add_option("--count,-n", count, "stop after N state samples (0 = no limit)")
+  app.add_option("--out-dir,-o", o.out_dir, "output folder (created)")->capture_default_str();
+  app.add_option("--prefix", o.prefix, "file name prefix");
+  app.add_option("--count,-n", o.count, "write exactly N state samples (0 = no limit)")
       ->check(CLI::NonNegativeNumber);
-  app.add_option("--duration", duration_s, "stop after this many seconds (0 = no limit)")
+  app.add_option("--duration", o.duration_s,
+                 "record this many seconds of plant time (the samples' stamps; 0 = no limit)")
       ->check(CLI::NonNegativeNumber);
-  app.add_flag("--check", check, "exit 3 if a sample is missing (sequence gaps)");
-  app.add_flag("--no-diagnostics", no_diagnostics, "do not record rwbc/diagnostics");
-  app.add_flag("--ground-truth", ground_truth, "also record rwbc/plant/ground_truth");
-  app.add_option("--summary", summary_path, "write the counts as JSON to this file");
-  if (auto code = ParseCommandLine(app, connection, argc, argv)) return *code;
+  app.add_flag("--check", o.check, "exit 3 if a sample is missing (sequence gaps)");
+  app.add_flag("--no-diagnostics", o.no_diagnostics, "do not record rwbc/diagnostics");
+  app.add_flag("--ground-truth", o.ground_truth, "also record rwbc/plant/ground_truth");
+  app.add_option("--summary", o.summary_path, "write the counts as JSON to this file");
+  if (auto code = ParseCommandLine(app, o.connection, argc, argv)) return *code;
 
   InstallStopHandlers();
   try {
-    std::filesystem::create_directories(out_dir);
-    const auto file = [&](const char* name) {
-      return (std::filesystem::path(out_dir) / (prefix + name)).string();
-    };
-    auto participant = MakeParticipant(connection, kTool);
-    namespace t = rwbc::dds::topics;
-
-    // Joint names for the column headers, if the latched description is there in time.
-    rwbc::dds::Reader<rwbc::RobotDescription> description(
-        *participant, Topic(connection, t::kRobotDescription), rwbc::dds::LatchedQos());
-    std::vector<std::string> joint_names;
-    bool have_description = false;
-    const auto poll_description = [&] {
-      rwbc::RobotDescription d;
-      if (have_description || !description.Take(d)) return;
-      have_description = true;
-      for (const auto& n : d.joint_names()) joint_names.push_back(n.to_string());
-    };
-
-    Recorder<rwbc::RobotState> state(
-        *participant, Topic(connection, t::kState), file("state.csv"),
-        [&](const rwbc::RobotState& s) {
-          poll_description();
-          return StateHeader(s, joint_names);
-        },
-        StateRow, true);
-    std::unique_ptr<Recorder<rwbc::Diagnostics>> diagnostics;
-    if (!no_diagnostics) {
-      diagnostics = std::make_unique<Recorder<rwbc::Diagnostics>>(
-          *participant, Topic(connection, t::kDiagnostics), file("diagnostics.csv"),
-          DiagnosticsHeader, DiagnosticsRow, true);
-    }
-    std::unique_ptr<Recorder<rwbc::PlantGroundTruth>> truth;
-    if (ground_truth) {
-      truth = std::make_unique<Recorder<rwbc::PlantGroundTruth>>(
-          *participant, Topic(connection, t::kPlantGroundTruth), file("ground_truth.csv"),
-          TruthHeader, TruthRow, false);
-    }
-
-    std::printf("recording %s%s%s into %s\n", state.topic().c_str(),
-                diagnostics ? (", " + diagnostics->topic()).c_str() : "",
-                truth ? (", " + truth->topic()).c_str() : "", out_dir.c_str());
-    std::fflush(stdout);
-    const Deadline first_sample(connection.timeout_s);
-    const Deadline end(duration_s > 0 ? duration_s : 1e9);
-    while (!StopRequested() && !end.expired() && (count == 0 || state.count().received < count)) {
-      poll_description();
-      state.Drain();
-      if (diagnostics) diagnostics->Drain();
-      if (truth) truth->Drain();
-      const bool any = state.count().received > 0 || (truth && truth->count().received > 0);
-      if (!any && first_sample.expired()) {
-        return Fail(kTool,
-                    "no sample on " + state.topic() + " within " +
-                        std::to_string(connection.timeout_s) + " s (domain " +
-                        std::to_string(connection.domain_id) + ")",
-                    kExitTimeout);
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(20));  // batch the file writes
-    }
-    // Samples in flight at the stop are still written and counted.
-    state.Drain();
-    if (diagnostics) diagnostics->Drain();
-    if (truth) truth->Drain();
-
-    PrintSummary(state);
-    nlohmann::json summary{{"state", Summary(state)}};
-    std::uint64_t missing = state.count().missing();
-    if (diagnostics) {
-      PrintSummary(*diagnostics);
-      summary["diagnostics"] = Summary(*diagnostics);
-      missing += diagnostics->count().missing();
-    }
-    if (truth) {
-      PrintSummary(*truth);
-      summary["ground_truth"] = Summary(*truth);
-      missing += truth->count().missing();
-    }
-    if (!summary_path.empty()) {
-      std::ofstream(summary_path) << summary.dump(2) << '\n';
-    }
-    if (check && missing > 0) {
-      return Fail(kTool, "count check failed: " + std::to_string(missing) + " sample(s) missing",
-                  kExitFailed);
-    }
-    if (check) std::printf("count check passed: no sample missing\n");
+    return Run(o);
   } catch (const std::exception& e) {
     return Fail(kTool, e.what());
   }
-  return kExitOk;
 }

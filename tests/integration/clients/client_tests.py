@@ -312,6 +312,13 @@ def test_cyclone_goal(env):
     check("SUCCEEDED" in r.stdout, "no SUCCEEDED status printed")
 
 
+def read_csv(path):
+    with open(path) as f:
+        lines = f.read().splitlines()
+    names = lines[0].split(",")
+    return [dict(zip(names, line.split(","))) for line in lines[1:]]
+
+
 def test_record(env):
     env.start_service()
     summary = os.path.join(env.tmp, "summary.json")
@@ -320,9 +327,36 @@ def test_record(env):
     check(r.returncode == 0, "rwbc-record's count check failed")
     with open(summary) as f:
         s = json.load(f)
-    check(s["state"]["received"] >= 500 and s["state"]["missing"] == 0, f"summary {s}")
-    with open(os.path.join(env.tmp, "state.csv")) as f:
-        check(sum(1 for _ in f) == s["state"]["received"] + 1, "CSV rows != samples received")
+    check(s["state"]["received"] == 500 and s["state"]["missing"] == 0, f"summary {s}")
+    check(len(read_csv(os.path.join(env.tmp, "state.csv"))) == 500, "CSV rows != 500")
+
+    # --count is exact; --duration is plant time (state_hz 100 in service.yaml: 100 samples a
+    # second); diagnostics cover the same steps. A goal id of ~1.2e17 is written exactly.
+    goal_id = "123456789012345678"
+    for prefix, option, value, rows in (("n50_", "--count", "50", 50),
+                                        ("t1_", "--duration", "1", 100)):
+        if prefix == "t1_":  # a goal running (5 s of plant time) while the second one records
+            r = env.run("rwbc-goal", "tcp", "--tcp", "right", "--position", "0", "0", "0.01",
+                        "--relative", "--duration", "5", "--id", goal_id, "--wait", "accepted",
+                        *env.dom(), "--timeout", "60", timeout=180)
+            check(r.returncode == 0, "the goal to record was not accepted")
+        rec = env.start("rwbc-record", option, value, "--out-dir", env.tmp, "--prefix", prefix,
+                        *env.dom(), "--timeout", "30")
+        rec.wait(timeout=180)
+        check(rec.returncode == 0, f"rwbc-record {option} {value} exited {rec.returncode}")
+        state = read_csv(os.path.join(env.tmp, prefix + "state.csv"))
+        diagnostics = read_csv(os.path.join(env.tmp, prefix + "diagnostics.csv"))
+        stamps = [int(row["stamp_ns"]) for row in state]
+        steps = [int(row["step"]) for row in state]
+        print(f"{option} {value}: {len(state)} state rows over {(stamps[-1] - stamps[0]) * 1e-9:.3f}"
+              f" s of plant time, {len(diagnostics)} diagnostics rows", flush=True)
+        check(len(state) == rows, f"{option} {value}: {len(state)} state rows, expected {rows}")
+        if option == "--duration":
+            check(stamps[-1] - stamps[0] < 1e9, "--duration 1 covered 1 s or more")
+        check(diagnostics and all(steps[0] <= int(d["step"]) <= steps[-1] for d in diagnostics),
+              f"{option}: diagnostics rows outside the state rows' steps {steps[0]}..{steps[-1]}")
+    ids = {row["right_goal_id"] for row in state}
+    check(goal_id in ids, f"goal id {goal_id} not written exactly: right_goal_id values {ids}")
 
 
 def test_scenario(env):
