@@ -145,7 +145,8 @@ def test_bad_args(env):
         ("rwbc-goal", ["posture", "--joint", "torso_joint_1"], "NAME=VALUE"),
         ("rwbc-goal", [], "subcommand"),
         ("rwbc-gains", ["set", "cartesian.right.stiffness_translational"], "NAME=VALUE"),
-        ("rwbc-gains", ["set", "a=1,x"], "not a number"),
+        ("rwbc-gains", ["set", "a=x"], "not a number"),
+        ("rwbc-gains", ["set", "a=1,2"], "one value expected"),
         ("rwbc-cmd", ["fly"], "unknown command"),
         ("rwbc-cmd", ["enable-task"], "task"),
         ("rwbc-echo", ["no/such/topic"], "unknown topic"),
@@ -300,6 +301,17 @@ def test_goal(env):
     check(r.returncode == 0, "rwbc-cmd hold failed")
     r = env.run("rwbc-gains", "get", *env.dom())
     check(r.returncode == 0, "rwbc-gains get failed")
+    listed = [line for line in r.stdout.splitlines() if line.startswith("  ")]
+    check(len(listed) > 50, f"rwbc-gains get listed {len(listed)} parameters, not the table")
+    # set prints what it changed, not the whole table.
+    r = env.run("rwbc-gains", "set", "posture.stiffness=11", "nullspace_damping.gain=2.5",
+                *env.dom())
+    listed = [line.split() for line in r.stdout.splitlines() if line.startswith("  ")]
+    check(r.returncode == 0 and sorted(listed) == [["nullspace_damping.gain", "2.5"],
+                                           ["posture.stiffness", "11"]],
+          f"rwbc-gains set printed {listed}, expected the two parameters it set")
+    r = env.run("rwbc-gains", "--help")
+    check("VALUE," not in r.stdout and "V1" not in r.stdout, "rwbc-gains usage shows lists")
     r = env.run("rwbc-gains", "set", "no.such.parameter=1", *env.dom())
     check(r.returncode == 2, "an unknown parameter must be rejected (exit 2)")
 
