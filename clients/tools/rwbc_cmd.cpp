@@ -99,7 +99,7 @@ int main(int argc, char** argv) {
         }
         status_reader.WaitForData(deadline.Remaining());
       }
-      return Fail(kTool, "no ServiceStatus within " + std::to_string(connection.timeout_s) + " s",
+      return Fail(kTool, "no ServiceStatus within " + Num(connection.timeout_s) + " s",
                   kExitTimeout);
     }
 
@@ -154,13 +154,13 @@ int main(int argc, char** argv) {
       Print(status, json);
       return Fail(kTool,
                   command + " accepted but the mode is " + std::string(ModeName(status.mode())) +
-                      " after " + std::to_string(connection.timeout_s) + " s",
+                      " after " + Num(connection.timeout_s) + " s",
                   kExitFailed);
     }
     return Fail(kTool,
                 "no answer to " + command + " (request " + std::to_string(cmd.request_id()) +
-                    ") within " + std::to_string(connection.timeout_s) + " s (sent " +
-                    std::to_string(sends) + " times)",
+                    ") within " + Num(connection.timeout_s) + " s (sent " + std::to_string(sends) +
+                    " times)",
                 kExitTimeout);
   } catch (const std::exception& e) {
     return Fail(kTool, e.what());

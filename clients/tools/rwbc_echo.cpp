@@ -26,7 +26,7 @@ int main(int argc, char** argv) {
       kTool};
   app.add_option("topic", topic_name, "topic to print");
   app.add_option("--count,-n", count, "stop after N samples (0 = until SIGINT)")
-      ->check(CLI::NonNegativeNumber)
+      ->check(NonNegative())
       ->capture_default_str();
   app.add_flag("--pretty", pretty, "indent the JSON");
   app.add_flag("--urdf", with_urdf, "include the URDF text of robot_description samples");
@@ -67,7 +67,7 @@ int main(int argc, char** argv) {
       if (!got) {
         return Fail(kTool,
                     "no sample on " + Topic(connection, entry->suffix) + " within " +
-                        std::to_string(connection.timeout_s) + " s (" +
+                        Num(connection.timeout_s) + " s (" +
                         std::to_string(reader->matched_count()) + " writer(s) matched, domain " +
                         std::to_string(connection.domain_id) + ")",
                     kExitTimeout);

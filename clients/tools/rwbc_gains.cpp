@@ -81,7 +81,7 @@ int Get(rwbc::dds::Reader<rwbc::GainStatus>& status_reader, const ConnectionOpti
   }
   return Fail(kTool,
               "no GainStatus on " + Topic(connection, rwbc::dds::topics::kGainsStatus) +
-                  " within " + std::to_string(connection.timeout_s) + " s",
+                  " within " + Num(connection.timeout_s) + " s",
               kExitTimeout);
 }
 
@@ -124,8 +124,7 @@ int Set(rwbc::dds::Participant& participant, rwbc::dds::Reader<rwbc::GainStatus>
   }
   return Fail(kTool,
               "no answer to gain update " + std::to_string(update.request_id()) + " within " +
-                  std::to_string(connection.timeout_s) + " s (sent " + std::to_string(sends) +
-                  " times)",
+                  Num(connection.timeout_s) + " s (sent " + std::to_string(sends) + " times)",
               kExitTimeout);
 }
 

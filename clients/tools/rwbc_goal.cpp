@@ -62,7 +62,7 @@ std::optional<rwbc::RobotState> ReadState(rwbc::dds::Participant& participant,
     reader.WaitForData(deadline.Remaining());
   }
   error = "no RobotState on " + Topic(c, rwbc::dds::topics::kState) + " within " +
-          std::to_string(c.timeout_s) + " s (is rwbc-service running on domain " +
+          Num(c.timeout_s) + " s (is rwbc-service running on domain " +
           std::to_string(c.domain_id) + "?)";
   return std::nullopt;
 }
@@ -126,8 +126,8 @@ int Follow(rwbc::dds::Reader<rwbc::GoalStatus>& status_reader, std::uint64_t goa
   if (StopRequested()) return Fail(kTool, "interrupted");
   return Fail(kTool,
               std::string(accepted ? "goal accepted but not succeeded" : "no answer to goal") +
-                  " " + std::to_string(goal_id) + " within " + std::to_string(timeout_s) +
-                  " s (sent " + std::to_string(sends) + " times; " +
+                  " " + std::to_string(goal_id) + " within " + Num(timeout_s) + " s (sent " +
+                  std::to_string(sends) + " times; " +
                   std::to_string(status_reader.matched_count()) + " goal status writer(s) matched)",
               kExitTimeout);
 }
@@ -292,7 +292,7 @@ void AddGoalOptions(CLI::App& app, Options& o) {
   app.add_option("--id", o.goal_id,
                  "goal id (> 0; default: time based). Another run with the same id is a new goal "
                  "(its header stamp differs)")
-      ->check(CLI::PositiveNumber);
+      ->check(Positive());
   app.add_flag("--json", o.json, "print the goal and every GoalStatus as JSON lines");
   AddConnectionOptions(app, o.connection);
 }

@@ -73,7 +73,7 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0.0, 3600.0))
       ->capture_default_str();
   app.add_option("--at-time", at_time_s, "start when the plant's sim time reaches T seconds")
-      ->check(CLI::NonNegativeNumber);
+      ->check(NonNegative());
   if (auto code = ParseCommandLine(app, connection, argc, argv)) return *code;
   if (!AllFinite(force) || !AllFinite(torque) || !AllFinite(point)) {
     return Fail(kTool, "--force, --torque and --point must be finite numbers");
@@ -97,7 +97,7 @@ int main(int argc, char** argv) {
         return Fail(kTool,
                     "no plant reads " + Topic(connection, rwbc::dds::topics::kPlantDisturbance) +
                         " on domain " + std::to_string(connection.domain_id) + " within " +
-                        std::to_string(connection.timeout_s) + " s",
+                        Num(connection.timeout_s) + " s",
                     kExitTimeout);
       }
     }
@@ -148,10 +148,9 @@ int main(int argc, char** argv) {
         if (sim_time >= until_s) break;
         if (silence.expired()) {
           return Fail(kTool,
-                      "waiting for sim time " + std::to_string(until_s) +
-                          " s: no ground truth from the plant for " +
-                          std::to_string(connection.timeout_s) + " s (last sim time " +
-                          std::to_string(sim_time) + " s)",
+                      "waiting for sim time " + Num(until_s) +
+                          " s: no ground truth from the plant for " + Num(connection.timeout_s) +
+                          " s (last sim time " + std::to_string(sim_time) + " s)",
                       kExitTimeout);
         }
         truth->WaitForData(silence.Remaining(std::chrono::milliseconds(50)));
@@ -177,10 +176,9 @@ int main(int argc, char** argv) {
     const double wait_s = std::max(connection.timeout_s, 0.1);
     const eprosima::fastrtps::Duration_t ack_timeout(wait_s);
     if (writer.native().wait_for_acknowledgments(ack_timeout) != ReturnCode_t::RETCODE_OK) {
-      return Fail(
-          kTool,
-          "the plant did not acknowledge the disturbance within " + std::to_string(wait_s) + " s",
-          kExitTimeout);
+      return Fail(kTool,
+                  "the plant did not acknowledge the disturbance within " + Num(wait_s) + " s",
+                  kExitTimeout);
     }
     if (at_time_s >= 0.0) {
       // Newest plant time seen before the write: the push starts at T, or on arrival if the

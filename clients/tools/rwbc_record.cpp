@@ -400,9 +400,8 @@ int Record(Recorders& r, const Options& o) {
     any = DrainAll(r, window) || any;
     if (!any && first_sample.expired()) {
       return Fail(kTool,
-                  "no sample on " + r.state->topic() + " within " +
-                      std::to_string(o.connection.timeout_s) + " s (domain " +
-                      std::to_string(o.connection.domain_id) + ")",
+                  "no sample on " + r.state->topic() + " within " + Num(o.connection.timeout_s) +
+                      " s (domain " + std::to_string(o.connection.domain_id) + ")",
                   kExitTimeout);
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(20));  // batch the file writes
@@ -498,10 +497,10 @@ int main(int argc, char** argv) {
   app.add_option("--out-dir,-o", o.out_dir, "output folder (created)")->capture_default_str();
   app.add_option("--prefix", o.prefix, "file name prefix");
   app.add_option("--count,-n", o.count, "write exactly N state samples (0 = no limit)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(NonNegative());
   app.add_option("--duration", o.duration_s,
                  "record this many seconds of plant time (the samples' stamps; 0 = no limit)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(NonNegative());
   app.add_flag("--check", o.check, "exit 3 if a sample is missing (sequence gaps)");
   app.add_flag("--no-diagnostics", o.no_diagnostics, "do not record rwbc/diagnostics");
   app.add_flag("--ground-truth", o.ground_truth, "also record rwbc/plant/ground_truth");

@@ -70,6 +70,33 @@ nlohmann::json ToJson(const rwbc::Wrench& w) {
   return {{"force_n", ToJson(w.force_n())}, {"torque_nm", ToJson(w.torque_nm())}};
 }
 
+namespace {
+
+CLI::Validator AtLeast(double min, bool exclusive) {
+  const std::string bound = std::string(exclusive ? "> " : ">= ") + Num(min);
+  return CLI::Validator(
+      [=](std::string& text) -> std::string {
+        double v = 0.0;
+        if (!CLI::detail::lexical_cast(text, v) || !std::isfinite(v)) {
+          return text + ": expected a finite number " + bound;
+        }
+        if (v < min || (exclusive && v == min)) return text + ": expected a number " + bound;
+        return "";
+      },
+      "NUMBER " + bound, "AtLeast");
+}
+
+}  // namespace
+
+CLI::Validator NonNegative() { return AtLeast(0.0, false); }
+CLI::Validator Positive() { return AtLeast(0.0, true); }
+
+std::string Num(double v) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%g", v);
+  return text;
+}
+
 void AddConnectionOptions(CLI::App& app, ConnectionOptions& options) {
   app.add_option("--domain", options.domain_id, "DDS domain id (0..232)")
       ->check(CLI::Range(0, 232))
@@ -78,7 +105,7 @@ void AddConnectionOptions(CLI::App& app, ConnectionOptions& options) {
                  "robot namespace (topic prefix, as in the service's config); default none");
   app.add_option("--timeout", options.timeout_s,
                  "seconds to wait for peers and for the answer before giving up")
-      ->check(CLI::PositiveNumber)
+      ->check(Positive())
       ->capture_default_str();
 }
 

@@ -152,6 +152,8 @@ def test_bad_args(env):
         ("rwbc-echo", ["no/such/topic"], "unknown topic"),
         ("rwbc-echo", ["state", "--domain", "999"], "domain"),
         ("rwbc-record", ["--count", "-3"], "count"),
+        ("rwbc-record", ["--duration", "-1"], "-1: expected a number >= 0"),
+        ("rwbc-goal", ["tcp", "--position", "0", "0", "0", "--timeout", "0"], "> 0"),
         ("rwbc-push", ["--force", "1", "0", "0"], "link"),
         ("rwbc-push", ["--link", "right_tcp", "--force", "inf", "0", "0"], "finite"),
         ("rwbc-cyclone-goal", ["--position", "1", "x", "0"], "position"),
@@ -170,6 +172,9 @@ def test_bad_args(env):
               f"{tool} {argv}: exit {r.returncode} on bad arguments, expected 1")
         text = (r.stderr + r.stdout).lower()
         check(word.lower() in text, f"{tool} {argv}: the reason does not mention '{word}'")
+        # Short numbers: no bound printed in full (CLI11's range checks print 1.797e308 so).
+        check(len(max(re.findall(r"[0-9.]+", text), key=len, default="")) < 20,
+              f"{tool} {argv}: a number printed in full: {text!r}")
     # Nobody on the domain: a client times out with a reason instead of hanging.
     r = env.run("rwbc-cmd", "activate", *env.dom(), "--timeout", "1", timeout=30)
     check(r.returncode == 4 and "not found" in r.stderr, "rwbc-cmd without a service: exit 4")

@@ -21,7 +21,8 @@
 
 namespace CLI {
 class App;
-}
+class Validator;
+}  // namespace CLI
 
 namespace rwbc::clients {
 
@@ -44,6 +45,14 @@ struct ConnectionOptions {
 
 /// Adds --domain, --namespace and --timeout to \p app, bound to \p options.
 void AddConnectionOptions(CLI::App& app, ConnectionOptions& options);
+
+/// CLI11 checks with short messages ("-3: expected a number >= 0"; CLI11's own range checks print
+/// the largest double in full).
+CLI::Validator NonNegative();
+CLI::Validator Positive();
+
+/// \p v as a short number ("%g": 10, 0.25, 1.8e+308).
+std::string Num(double v);
 
 /// Epilog for --help: the profile rule and the exit codes.
 std::string HelpFooter();
@@ -104,7 +113,7 @@ std::optional<int> WaitForService(const Writer& writer, const Reader& answer_rea
   if (writer.matched_count() > 0 && answer_reader.matched_count() > 0) return std::nullopt;
   return Fail(tool,
               "rwbc-service not found on domain " + std::to_string(connection.domain_id) +
-                  " within " + std::to_string(connection.timeout_s) +
+                  " within " + Num(connection.timeout_s) +
                   " s (request readers: " + std::to_string(writer.matched_count()) +
                   ", answer writers: " + std::to_string(answer_reader.matched_count()) + ")",
               kExitTimeout);
