@@ -160,6 +160,7 @@ PlantSim::PlantSim(const std::string& urdf_xml, const PlantConfig& config)
 PlantSim::~PlantSim() = default;
 
 PlantSim::Impl::~Impl() {
+  detail::ForgetStepContext(&step_context);
   for (Geom& g : geoms) {
     dGeomDestroy(g.id);
   }

@@ -158,6 +158,7 @@ struct PlantSim::Impl {
   int platform_link{0};
   std::vector<dContact> contact_buffer;
   std::vector<ContactInfo>* contacts_out{nullptr};
+  detail::OdeStepContext step_context;  // the step being solved (ODE's messages name it)
   const PlantConfig* plant_config{nullptr};
   double contact_mu{0.8};
   bool self_collision{true};

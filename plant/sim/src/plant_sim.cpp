@@ -335,6 +335,9 @@ StepStatus PlantSim::Step(const ActuatorInput& input) {
   s.ApplyDisturbances();
   s.FindContacts(truth_.contacts);
   s.RecordMotorsOnStops();
+  s.step_context = {sensors_.step + 1, sensors_.time_s, static_cast<int>(s.bodies.size()),
+                    &truth_.contacts};
+  detail::SetStepContext(&s.step_context);  // what an ODE message during this step is about
   s.Integrate(config_);
   s.ReadSensors(sensors_, brake, dt);
   s.ReadOdometry(sensors_, nu_cmd, dt);

@@ -1,6 +1,9 @@
+# ODE itself for one test: it raises an ODE message as ODE's solver does (dMessage).
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(TEST_ODE REQUIRED IMPORTED_TARGET ode)
 add_executable(test_plant_sim test_plant_sim.cpp test_plant_justin.cpp)
 target_link_libraries(test_plant_sim PRIVATE rwbc::plant_sim rwbc_test_domain rwbc_test_justin_plant GTest::gtest_main
-                                     rwbc::warnings)
+                                     PkgConfig::TEST_ODE rwbc::warnings)
 target_compile_definitions(test_plant_sim PRIVATE ${RWBC_TEST_DEFINITIONS})
 gtest_discover_tests(test_plant_sim DISCOVERY_TIMEOUT 60)
 

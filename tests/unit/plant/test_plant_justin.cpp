@@ -1,5 +1,6 @@
 // Unit tests of the ODE plant on the Justin model: steered-wheel base, torso coupling, neck.
 #include <gtest/gtest.h>
+#include <ode/ode.h>
 
 #include <algorithm>
 #include <cmath>

@@ -1,6 +1,7 @@
 // Unit tests of the ODE plant on small models: gravity, holding torque, measured torques,
 // disturbances, command validation and brake.
 #include <gtest/gtest.h>
+#include <ode/ode.h>
 
 #include <cmath>
 #include <string>
@@ -229,6 +230,31 @@ TEST(PlantSimIiwa, ContactsWithWorldBoxesAreReported) {
   EXPECT_TRUE(touched);
   EXPECT_EQ(plant->ObstaclesInRange(5.0).size(), 1U);
   EXPECT_EQ(plant->ObstaclesInRange(0.01).size(), 0U);
+}
+
+// ODE's solver messages ("LCP internal error", a warning it goes on after) name the plant step,
+// the bodies and the contacts of the step being solved; ODE's own handler said only the text.
+TEST(PlantSimPendulum, OdeMessagesNameTheStepBodiesAndContacts) {
+  std::string urdf = PendulumUrdf();
+  urdf.insert(urdf.find("</link>", urdf.find("name=\"arm\"")),
+              "<collision><origin xyz=\"0.5 0 0\"/><geometry><sphere radius=\"0.05\"/>"
+              "</geometry></collision>");
+  PlantConfig config;
+  WorldObject block;  // under the pendulum's tip, touching it at q = 0
+  block.name = "block";
+  block.box_size_m = Eigen::Vector3d(0.2, 0.2, 0.12);
+  block.X_WO.translation() = Eigen::Vector3d(0.5, 0.0, 0.9);
+  config.world_objects = {block};
+  PlantSim plant(urdf, config);
+  for (int k = 0; k < 5; ++k) ASSERT_TRUE(plant.Step(plant.ZeroInput()).ok);
+  ASSERT_FALSE(plant.ground_truth().contacts.empty());
+  ::testing::internal::CaptureStderr();
+  dMessage(2, "LCP internal error, s <= 0 (s=%.4e)", -1.5e-3);  // as ODE's lcp.cpp words it
+  const std::string text = ::testing::internal::GetCapturedStderr();
+  std::printf("%s", text.c_str());
+  EXPECT_NE(text.find("LCP internal error, s <= 0 (s=-1.5000e-03)"), std::string::npos);
+  EXPECT_NE(text.find("plant step 5, t = 0.004 s"), std::string::npos);
+  EXPECT_NE(text.find("arm - world:block"), std::string::npos);
 }
 
 TEST(PlantSimConfig, BadConfigurationThrowsWithTheName) {
