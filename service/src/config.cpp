@@ -129,8 +129,11 @@ void ReadControlThread(const Node& t, ServiceConfig& config) {
 
 void ReadRamps(const Node& r, ServiceConfig& config) {
   RejectUnknownKeys(r, {"mode_s", "task_s", "max_gain_s"});
-  ReadNonNegative(r, "mode_s", config.mode_ramp_s);
-  ReadNonNegative(r, "task_s", config.task_ramp_s);
+  // A stiffness or weight ramp shorter than 0.05 s (50 steps at 1 kHz) is a step: the springs'
+  // stored energy would be released (mode) or a task's torque switched (task) at once.
+  const std::string step = " (a shorter ramp is a torque step)";
+  ReadInRange(r, "mode_s", 0.05, 60.0, step, config.mode_ramp_s);
+  ReadInRange(r, "task_s", 0.05, 60.0, step, config.task_ramp_s);
   ReadNonNegative(r, "max_gain_s", config.max_gain_ramp_s);
 }
 

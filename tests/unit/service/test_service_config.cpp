@@ -93,6 +93,14 @@ TEST(ServiceConfig, ErrorsNameFileKeyAndValue) {
     EXPECT_NE(ErrorOf([&] { LoadServiceConfig(y.path()); }).find("goals.min_duration_s"),
               std::string::npos);
   }
+  // An instant stiffness step into gravity compensation (or of a task's weight) is refused.
+  for (const char* bad : {"ramps: {mode_s: 0}\n", "ramps: {task_s: 0.01}\n"}) {
+    TempServiceYaml y(bad);
+    const std::string e = ErrorOf([&] { LoadServiceConfig(y.path()); });
+    EXPECT_NE(e.find("expected a number in [0.05, 60] (a shorter ramp is a torque step)"),
+              std::string::npos)
+        << bad << ": " << e;
+  }
   const std::string missing = ErrorOf([] { LoadServiceConfig("/nonexistent/service.yaml"); });
   EXPECT_NE(missing.find("/nonexistent/service.yaml"), std::string::npos) << missing;
 }
