@@ -232,7 +232,13 @@ void ServiceCore::CheckWatchdog(Clock::time_point now) {
 
 void ServiceCore::OnSensors(const rwbc::SensorState& sensors, Clock::time_point now) {
   now_ = now;
-  if (!plant_mapping_) return;  // the joint order is not known yet
+  if (!plant_mapping_) {
+    // The joint order is not known yet: a brake (which names no joint) answers the sample, so
+    // that a lock-step plant steps on instead of waiting out its timeout.
+    BrakeActuator(JointMapping{}, sensors.step(), actuator_msg_);
+    SendActuator(sensors);
+    return;
+  }
   if (const std::string why = SensorsToState(sensors, mapping_, state_); !why.empty()) {
     const std::uint64_t rejected = link_.Reject();
     if (rejected < 10 || rejected % 1000 == 0) {
@@ -247,13 +253,17 @@ void ServiceCore::OnSensors(const rwbc::SensorState& sensors, Clock::time_point 
   } else {
     BrakeActuator(mapping_, sensors.step(), actuator_msg_);
   }
-  actuator_msg_.header().seq(seq_actuator_++);
-  actuator_msg_.header().stamp_ns(sensors.header().stamp_ns());
-  out_.Actuator(actuator_msg_);
+  SendActuator(sensors);
 
   if (commanded) goals_.Track(state_.time, World());
   if (sensors.step() % state_every_ == 0) PublishState(sensors);
   if (commanded && sensors.step() % diagnostics_every_ == 0) PublishDiagnostics(sensors.step());
+}
+
+void ServiceCore::SendActuator(const rwbc::SensorState& sensors) {
+  actuator_msg_.header().seq(seq_actuator_++);
+  actuator_msg_.header().stamp_ns(sensors.header().stamp_ns());
+  out_.Actuator(actuator_msg_);
 }
 
 void ServiceCore::AcceptSample(const rwbc::SensorState& sensors, Clock::time_point now) {

@@ -265,6 +265,23 @@ TEST_F(CoreTest, EveryCommandInEveryReachableStateDoesWhatTheTableSays) {
   }
 }
 
+// Before the plant's description is known, a sensor sample is answered with a brake (which names
+// no joint): a lock-step plant steps on instead of waiting out its timeout for every sample.
+TEST_F(CoreTest, BeforeThePlantsDescriptionASampleIsAnsweredWithABrake) {
+  Sample();
+  Sample();
+  ASSERT_EQ(out_.actuator.size(), 2U);
+  for (std::size_t k = 0; k < 2; ++k) {
+    EXPECT_TRUE(out_.actuator[k].brake());
+    EXPECT_EQ(out_.actuator[k].step(), k + 1);
+    EXPECT_EQ(out_.actuator[k].header().stamp_ns(), (k + 1) * 1'000'000ULL);
+  }
+  EXPECT_TRUE(out_.state.empty());  // nothing is read from a sample without the joint order
+  LinkUp();
+  EXPECT_TRUE(out_.actuator.back().brake());  // INACTIVE: brakes, now with the plant's joints
+  EXPECT_EQ(out_.actuator.back().torques_nm().size(), core_->mapping().size());
+}
+
 TEST_F(CoreTest, AnUnknownTaskOrCommandIsRejectedAndNothingChanges) {
   LinkUp();
   Command(rwbc::COMMAND_KIND_ACTIVATE, 1);

@@ -112,6 +112,8 @@ class ServiceCore {
   }
 
   // Sensor link.
+  /// Writes actuator_msg_ as the answer to \p sensors (sequence number, the sample's stamp).
+  void SendActuator(const rwbc::SensorState& sensors);
   /// Bookkeeping of a sample that converted: missed steps, a plant restart, the link coming
   /// back (and the re-latch after a watchdog FAULT).
   void AcceptSample(const rwbc::SensorState& sensors, Clock::time_point now);
