@@ -149,6 +149,10 @@ ServiceCore::ServiceCore(const ServiceConfig& config, Outbox& out)
       1, static_cast<std::uint64_t>(std::llround(1.0 / (period * config_.diagnostics_rate_hz))));
   mapping_ = JointMapping::FromModel(model_, controller_, controller_config_,
                                      description_config_.base_wheels.size());
+  // The pair list grows on the control thread when pairs become active: its storage is taken
+  // here (the names are fixed strings, so filling it allocates nothing).
+  diagnostics_msg_.active_collision_pairs().reserve(
+      static_cast<std::size_t>(rwbc::MAX_COLLISION_PAIRS));
   status_period_ = std::chrono::duration_cast<Clock::duration>(
       std::chrono::duration<double>(1.0 / config_.status_rate_hz));
   link_ = SensorLink(std::chrono::duration_cast<Clock::duration>(

@@ -384,7 +384,7 @@ TEST_F(CoreTest, WithResumeOnRecoveryTheServiceIsActiveAgainWhenSensorsReturn) {
 TEST_F(CoreTest, APlantRestartInsideTheWatchdogTimeIsAFaultAndARelatch) {
   LinkUp();
   Command(rwbc::COMMAND_KIND_ACTIVATE, 1);
-  for (int i = 0; i < 20; ++i) Sample();
+  for (int i = 0; i < 200; ++i) Sample(0.6);
   core_->OnTcpGoal(TcpGoal(31, 0.05, 2.0));
   const std::string went_back =
       "plant step went back from " + std::to_string(step_ - 1) + " to 1 (plant restarted)";
@@ -509,6 +509,40 @@ TEST_F(CoreTest, ActiveStepsWithGoalsRunningAllocateNothing) {
   EXPECT_EQ(core_->mode(), rwbc::SERVICE_MODE_ACTIVE);
   EXPECT_EQ(StatesOf(71).back(), rwbc::GOAL_STATE_ACTIVE);
   EXPECT_EQ(StatesOf(72).back(), rwbc::GOAL_STATE_ACTIVE);
+}
+
+// rwbc/diagnostics names the active collision pairs without allocating on the control thread,
+// also the first time pairs become active: the pair list's storage is reserved at configure time
+// and the names are fixed strings.
+TEST_F(CoreTest, DiagnosticsOfActiveCollisionPairsAllocateNothing) {
+  LinkUp();
+  Command(rwbc::COMMAND_KIND_ACTIVATE, 1);
+  for (int i = 0; i < 300; ++i) Sample();  // at q = 0 no pair is active; every message sized once
+  ASSERT_FALSE(out_.diagnostics.empty());
+  ASSERT_TRUE(out_.diagnostics.back().active_collision_pairs().empty());
+  out_.keep = false;
+  std::size_t allocations = 0;
+  std::size_t published = 0;
+  for (int i = 0; i < 300; ++i) {
+    const rwbc::SensorState s = NextSample(0.6);  // a pose where hulls come near each other
+    const std::size_t before = out_.count;
+    const rwbc::test::CountAllocations count;
+    core_->OnSensors(s, now_);
+    allocations += count.count();
+    published += out_.count - before;
+  }
+  out_.keep = true;
+  EXPECT_EQ(allocations, 0U);
+  EXPECT_GE(published, 300U + 30U + 3U);  // commands, states, diagnostics
+  for (int i = 0; i < 100; ++i) Sample(0.6);
+  const auto& pairs = out_.diagnostics.back().active_collision_pairs();
+  ASSERT_FALSE(pairs.empty()) << "no active pair at this pose: the check above proved nothing";
+  std::size_t longest = 0;
+  for (const auto& p : pairs) {
+    longest = std::max({longest, p.link_a().size(), p.link_b().size()});
+  }
+  std::printf("%zu active pairs, longest name %zu characters\n", pairs.size(), longest);
+  EXPECT_GT(longest, 15U);  // beyond std::string's small-string buffer
 }
 
 // A robot without a gaze section (no neck named): the service starts, and a gaze goal is
