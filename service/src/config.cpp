@@ -140,7 +140,7 @@ void ReadRamps(const Node& r, ServiceConfig& config) {
 void ReadGoals(const Node& g, ServiceConfig& config) {
   RejectUnknownKeys(g, {"max_distance_m", "max_base_distance_m", "reach_frame", "min_duration_s",
                         "max_duration_s", "position_tolerance_m", "orientation_tolerance_rad",
-                        "joint_tolerance_rad", "settle_timeout_s"});
+                        "joint_tolerance_rad", "settle_timeout_s", "base_correction_s"});
   GoalLimits& l = config.goals;
   ReadPositive(g, "max_distance_m", l.max_distance_m);
   ReadPositive(g, "max_base_distance_m", l.max_base_distance_m);
@@ -151,6 +151,7 @@ void ReadGoals(const Node& g, ServiceConfig& config) {
   ReadPositive(g, "orientation_tolerance_rad", l.orientation_tolerance_rad);
   ReadPositive(g, "joint_tolerance_rad", l.joint_tolerance_rad);
   ReadNonNegative(g, "settle_timeout_s", l.settle_timeout_s);
+  ReadInRange(g, "base_correction_s", 0.05, 60.0, "", l.base_correction_s);
   if (l.min_duration_s > l.max_duration_s) {
     Fail(g.Key("min_duration_s"),
          "expected <= goals.max_duration_s = " + std::to_string(l.max_duration_s));

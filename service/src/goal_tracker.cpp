@@ -44,6 +44,12 @@ GoalTracker::GoalTracker(const core::Model& model, const TcpGoalContext& context
       out_(out),
       gaze_(MakeGaze(model, config)) {
   posture_.q_from.reserve(static_cast<std::size_t>(model_.nv()));
+  if (torso_frame_ >= 0) {
+    const int body = model_.frame(torso_frame_).body;
+    for (int k = 0; k < model_.nv(); ++k) {
+      if (model_.IsAncestor(model_.coordinate_body(k), body)) torso_coordinates_.push_back(k);
+    }
+  }
 }
 
 void GoalTracker::SendStatus(const GoalRef& goal, rwbc::GoalKind kind, rwbc::GoalState state,
@@ -191,6 +197,13 @@ void GoalTracker::StartPosture(const GoalRef& ref, PostureTarget target, const G
   posture_.duration = target.duration_s;
   posture_.law = target.law;
   posture_.base_from = world.refs.base_pose_W;
+  posture_.carry_torso = target.use_base && !target.use_torso && torso_frame_ >= 0;
+  if (torso_frame_ >= 0) posture_.torso_from = world.refs.torso.Sample(t).pose;
+  for (std::size_t s = 0; s < posture_.carry_tcp.size(); ++s) {
+    posture_.carry_tcp[s] =
+        (target.use_base || target.use_torso) && !tcp_[s].active && !context_.tcp_names[s].empty();
+    if (posture_.carry_tcp[s]) posture_.tcp_from[s] = world.refs.tcp[s].Sample(t).pose;
+  }
   posture_.q_from.clear();
   for (int k : target.coordinates) posture_.q_from.push_back(world.refs.q_posture(k));
   const std::string accepted_reason = AimGaze(ref.id, target, world);
@@ -239,6 +252,7 @@ std::string GoalTracker::AimGaze(std::uint64_t goal_id, const PostureTarget& tar
 }
 
 void GoalTracker::UpdateReferences(double t, const GoalWorld& world) {
+  world.refs.base_rate_W.setZero();  // only a running base trajectory drives the base itself
   if (!posture_.active) return;
   const double tau = posture_.duration > 0.0 ? (t - posture_.t0) / posture_.duration : 1.0;
   const double s = core::EvaluateTimeLaw(posture_.law, tau).s;
@@ -261,6 +275,86 @@ void GoalTracker::UpdateReferences(double t, const GoalWorld& world) {
     Eigen::Vector3d delta = target.base_W - posture_.base_from;
     delta.z() = Wrap(delta.z());
     world.refs.base_pose_W = posture_.base_from + s * delta;
+    const double ds_dt = posture_.duration > 0.0 && tau < 1.0
+                             ? core::EvaluateTimeLaw(posture_.law, tau).ds / posture_.duration
+                             : 0.0;
+    // The reference's rate and the base's remaining error over base_correction_s: a velocity
+    // beside the admittance, whose stiction would leave the base up to F_s / K short.
+    const auto& b = world.base;
+    Eigen::Vector3d error = Eigen::Vector3d::Zero();
+    if (b[0] >= 0 && b[1] >= 0) {
+      error.head<2>() = world.refs.base_pose_W.head<2>() -
+                        Eigen::Vector2d(world.state.q(b[0]), world.state.q(b[1]));
+    }
+    if (b[2] >= 0) error.z() = Wrap(world.refs.base_pose_W.z() - world.state.q(b[2]));
+    const Eigen::Vector3d rate = ds_dt * delta;
+    world.refs.base_rate_W = rate + error / limits_.base_correction_s;
+    CarryReferences(t, rate, world);
+  } else if (target.use_torso) {
+    CarryReferences(t, Eigen::Vector3d::Zero(), world);
+  }
+}
+
+namespace {
+
+// Moves \p p0 rigidly with a frame that went from origin o0 to o1 and turned by R, and gives it
+// the twist of that frame (velocity v of o1, angular velocity omega).
+void CarryRigidly(const core::Pose& p0, const Eigen::Vector3d& o0, const Eigen::Vector3d& o1,
+                  const Eigen::Matrix3d& R, const Eigen::Vector3d& v, const Eigen::Vector3d& omega,
+                  core::SE3Trajectory& ref) noexcept {
+  core::Pose p;
+  p.p_W = R * (p0.p_W - o0) + o1;
+  p.q_WF = Eigen::Quaterniond(R) * p0.q_WF;
+  Eigen::Matrix<double, 6, 1> twist;
+  twist << v + omega.cross(p.p_W - o1), omega;
+  ref.SetPoint(p, twist);
+}
+
+}  // namespace
+
+// A goal that moves the base or the torso moves the body on it: the references without a goal of
+// their own keep their pose relative to the moving reference (the torso's and the TCPs' springs
+// are world poses, which would hold the body back where it was; so would the arms' joint posture
+// if the TCPs stayed while the torso turned). The TCPs go with the torso reference when the goal
+// moves the torso, else with the base reference; the torso with the base reference.
+void GoalTracker::CarryReferences(double t, const Eigen::Vector3d& base_rate,
+                                  const GoalWorld& world) {
+  const PostureTarget& target = posture_.target;
+  const Eigen::Vector3d& from = posture_.base_from;
+  const Eigen::Vector3d& now = world.refs.base_pose_W;
+  const Eigen::Matrix3d R_base =
+      Eigen::AngleAxisd(now.z() - from.z(), Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  const Eigen::Vector3d b0(from.x(), from.y(), 0.0);
+  const Eigen::Vector3d b1(now.x(), now.y(), 0.0);
+  const Eigen::Vector3d v_base(base_rate.x(), base_rate.y(), 0.0);
+  const Eigen::Vector3d w_base(0.0, 0.0, base_rate.z());
+  if (posture_.carry_torso) {
+    CarryRigidly(posture_.torso_from, b0, b1, R_base, v_base, w_base, world.refs.torso);
+  }
+  const core::PoseSample torso = world.refs.torso.Sample(t);
+  const Eigen::Matrix3d R_torso =
+      (torso.pose.q_WF * posture_.torso_from.q_WF.conjugate()).toRotationMatrix();
+  for (std::size_t s = 0; s < posture_.carry_tcp.size(); ++s) {
+    if (tcp_[s].active) posture_.carry_tcp[s] = false;  // a TCP goal took this TCP over
+    if (!posture_.carry_tcp[s]) continue;
+    if (target.use_torso) {
+      CarryRigidly(posture_.tcp_from[s], posture_.torso_from.p_W, torso.pose.p_W, R_torso,
+                   torso.twist_W.head<3>(), torso.twist_W.tail<3>(), world.refs.tcp[s]);
+    } else {
+      CarryRigidly(posture_.tcp_from[s], b0, b1, R_base, v_base, w_base, world.refs.tcp[s]);
+    }
+  }
+  // The torso's own joints follow where the torso goal takes them: their posture spring would
+  // hold the torso back (it latches where they end, with the goal).
+  if (target.use_torso) {
+    const auto& base = world.base;
+    for (int k : torso_coordinates_) {
+      if (std::find(base.begin(), base.end(), k) == base.end() &&
+          std::find(target.coordinates.begin(), target.coordinates.end(), k) ==
+              target.coordinates.end()) {
+        world.refs.q_posture(k) = world.state.q(k);
+      }
+    }
   }
 }
 

@@ -51,14 +51,15 @@ FIG11_RUNS = (("ICR off, legs held", 0, 0), ("ICR on, legs held", 1, 0),
 # fig18.start_pose); the object 0.5 m behind the front edge and 0.15 m above the top, the hand
 # turned +30 deg about world z, a 10 s cubic with 4 s to settle; base pose, torso frame and left
 # TCP goals 0.4 m towards the table with the same law; base pose stiffness 100 N/m and obstacle
-# activation distance 0.1 m (live gains); the grasping hand's hulls not repelled by obstacles
+# activation distance 0.1 m and the torso not repelled (live gains); the grasping hand's hulls not repelled by obstacles
 # (scenarios.yaml fig18.hulls_not_repelled, out of an edited collision.yaml).
 FIG18_TABLE = {"front_x_m": 0.65, "depth_m": 0.6, "width_m": 1.4, "top_z_m": 0.72}
 FIG18_OBJECT = {"behind_edge_m": 0.5, "above_top_m": 0.15, "yaw_rad": 0.5236}
 FIG18_BASE_APPROACH_M = 0.4
 FIG18_DURATION_S = 10.0
 FIG18_SETTLE_S = 4.0
-FIG18_GAINS = ("base_pose.stiffness_translational=100", "obstacles.activation_distance=0.1")
+FIG18_GAINS = ("base_pose.stiffness_translational=100", "obstacles.activation_distance=0.1",
+               "obstacles.torso=0")  # the paper's set-up: base and arms avoid the table
 
 
 def fig18_collision(not_repelled, path):

@@ -220,9 +220,12 @@ excluded_pairs:
   - [right_arm_link_4, right_hand_link]  # (const) joint 6 bends <= 80 deg: the hand cannot fold back
 
 # Hulls repelled from external obstacles (control law §6): the base hulls always, the arm hulls
-# while the controller parameter obstacles.arms > 0.5.
+# while the controller parameter obstacles.arms > 0.5, the torso hulls while obstacles.torso > 0.5
+# (a base driven up to a table brings the torso, which leans out over the platform's edge, into
+# it; the paper's Fig. 18 leans the torso over the table with base and arm avoidance only).
 obstacle_hulls:
   base: [base_platform, base_wheel_fl, base_wheel_fr, base_wheel_rl, base_wheel_rr]
+  torso: [torso_column, torso_lower, torso_upper, torso_chest]
   arms: [left_upper_arm_1, left_upper_arm_2, left_forearm_1, left_forearm_2, left_wrist, left_palm,
          left_fingers, right_upper_arm_1, right_upper_arm_2, right_forearm_1, right_forearm_2,
          right_wrist, right_palm, right_fingers]

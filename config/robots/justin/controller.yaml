@@ -138,6 +138,7 @@ obstacles:
   activation_distance: 0.2  # m, [0.01, 1.0]: obstacle activation distance d0
   damping_ratio: 0.7  # 1, [0.0, 2.0]: obstacle repulsion damping ratio
   arms: 1.0  # 1, [0.0, 1.0]: also repel the arm hulls from obstacles (> 0.5), else the base hulls only
+  torso: 1.0  # 1, [0.0, 1.0]: also repel the torso hulls from obstacles (> 0.5)
   weight: 1.0  # 1, [0.0, 1.0]: obstacle avoidance on / off, ramped
 
 saturation:

@@ -40,6 +40,7 @@ goals:
   orientation_tolerance_rad: 0.05
   joint_tolerance_rad: 0.05
   settle_timeout_s: 3.0            # ABORTED if not within tolerance this long after the end
+  base_correction_s: 0.5           # base goals: the base's remaining error driven out over this
 
 gaze:                      # PostureGoal.gaze_point_m: the head's ray aimed by pan and tilt
   joints: [neck_joint_1, neck_joint_2]   # pan, tilt (position controlled: neck admittance q_r)

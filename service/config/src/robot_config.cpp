@@ -311,10 +311,10 @@ namespace {
 using HullsByName = std::map<std::string, int>;
 using HullsByLink = std::map<std::string, std::vector<int>>;
 
-/// obstacle_hulls: {base: [hull, ...], arms: [hull, ...]}, names of this file's hulls.
+/// obstacle_hulls: {base: [hull, ...], arms: [...], torso: [...]}, names of this file's hulls.
 void ParseObstacleHulls(const Node& groups, const HullsByName& by_name,
                         core::CollisionModel& collision) {
-  ExpectMap(groups, {"base", "arms"});
+  ExpectMap(groups, {"base", "arms", "torso"});
   const auto names = [&](const char* key, std::vector<std::string>& out) {
     if (!groups.Has(key)) return;
     const Node list = groups.Key(key);
@@ -328,6 +328,7 @@ void ParseObstacleHulls(const Node& groups, const HullsByName& by_name,
   };
   names("base", collision.obstacle_base_hulls);
   names("arms", collision.obstacle_arm_hulls);
+  names("torso", collision.obstacle_torso_hulls);
 }
 
 /// excluded_pairs: [[hull or link, hull or link], ...]; a link stands for all its hulls.

@@ -178,6 +178,7 @@ ReachResult Reach(double height, bool table) {
   core::ParameterSet set = core::ParameterSet::Defaults();
   set[core::ParamId::kBasePoseStiffnessTranslational] = kBasePoseStiffness;
   set[core::ParamId::kObstaclesActivationDistance] = kObstacleActivationDistance;
+  set[core::ParamId::kObstaclesTorso] = 0.0;  // the paper's set-up: base and arms avoid the table
   loop.params = core::RampedParameters(set);
   if (loop.controller->Activate(loop.j.model, loop.state, loop.params, *loop.ws, loop.refs) !=
       core::Status::kOk) {

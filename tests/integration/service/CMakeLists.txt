@@ -1,7 +1,7 @@
 # rwbc-service against the real rwbc-plant, both as child processes over DDS (loopback).
 add_executable(test_service_integration test_service.cpp)
 target_link_libraries(test_service_integration PRIVATE rwbc::dds rwbc_test_domain GTest::gtest_main
-  rwbc::warnings)
+  Eigen3::Eigen rwbc::warnings)
 target_compile_definitions(test_service_integration PRIVATE ${RWBC_TEST_DEFINITIONS}
   RWBC_PLANT_EXE="$<TARGET_FILE:rwbc-plant>"
   RWBC_SERVICE_EXE="$<TARGET_FILE:rwbc-service>")

@@ -7,6 +7,7 @@
 #include <sys/resource.h>
 #include <unistd.h>
 
+#include <Eigen/Geometry>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -247,6 +248,124 @@ TEST_F(ServiceTest, PostureGoalIsReached) {
   ASSERT_EQ(done.status(), rwbc::GOAL_STATE_SUCCEEDED) << done.reason();
   std::printf("posture goal: succeeded, largest joint error %.4f rad\n",
               done.orientation_error_rad());
+}
+
+/// Sends \p g and waits for its end. \return its last status.
+rwbc::GoalStatus RunPostureGoal(RobotClient& c, const rwbc::PostureGoal& g) {
+  EXPECT_TRUE(c.SendPostureGoal(g));
+  return c.WaitForGoal(
+      g.goal_id(),
+      {rwbc::GOAL_STATE_SUCCEEDED, rwbc::GOAL_STATE_ABORTED, rwbc::GOAL_STATE_REJECTED}, kLong);
+}
+
+// A torso goal (the TCPs ride along with the torso), then base posture goals of 5, 10 and 30 cm
+// and a turn. The base goals succeed:
+// the base pose reference's rate (and the remaining error over goals.base_correction_s) drives
+// the base beside its admittance, so the stiction meant for pushes (10 N against the 20 N/m base
+// pose spring) does not stop it short; the TCPs and the torso, which have no goal, ride along
+// with the base reference instead of holding the body back.
+TEST_F(ServiceTest, TorsoAndBasePostureGoalsAreReached) {
+  Start(3);
+  processes_->StartPlant("", "plant");
+  processes_->StartService("", "service");
+  RobotClient& c = Client("");
+  ASSERT_TRUE(c.Activate()) << processes_->Log("service");
+  ASSERT_TRUE(c.WaitFor(
+      [](const Observed& o) { return o.states > 0 && o.state.tcps().size() == 2; }, kLong));
+  std::uint64_t id = 300;
+
+  // The torso turned 0.15 rad about its vertical axis (torso_joint_1's, through the base's
+  // origin), from where it is now (the plant's ground truth; the base has not moved, so the
+  // plant's world is the odometry frame): a pose the torso's own joints reach.
+  rwbc::dds::Reader<rwbc::PlantGroundTruth> truth(
+      *participant_, rwbc::dds::TopicName("", topics::kPlantGroundTruth),
+      rwbc::dds::BestEffortQos());
+  rwbc::PlantGroundTruth t;
+  const auto deadline = std::chrono::steady_clock::now() + kLong;
+  bool have = false;
+  while (!have && std::chrono::steady_clock::now() < deadline) {
+    truth.WaitForData(std::chrono::milliseconds(100));
+    have = truth.Take(t);
+  }
+  ASSERT_TRUE(have) << "no ground truth";
+  const auto torso = std::find_if(t.links().begin(), t.links().end(), [](const auto& l) {
+    return l.name().to_string() == "torso_frame";
+  });
+  ASSERT_NE(torso, t.links().end());
+  const Eigen::AngleAxisd turn(0.15, Eigen::Vector3d::UnitZ());
+  const rwbc::Vector3& p0 = torso->pose().position_m();
+  const rwbc::Quaternion& q0 = torso->pose().orientation();
+  const Eigen::Vector3d p1 = turn * Eigen::Vector3d(p0.x(), p0.y(), p0.z());
+  const Eigen::Quaterniond q =
+      Eigen::Quaterniond(turn) * Eigen::Quaterniond(q0.w(), q0.x(), q0.y(), q0.z());
+  rwbc::PostureGoal torso_goal;
+  torso_goal.goal_id(++id);
+  torso_goal.use_torso_pose(true);
+  torso_goal.torso_pose().position_m().x(p1.x());
+  torso_goal.torso_pose().position_m().y(p1.y());
+  torso_goal.torso_pose().position_m().z(p1.z());
+  torso_goal.torso_pose().orientation().x(q.x());
+  torso_goal.torso_pose().orientation().y(q.y());
+  torso_goal.torso_pose().orientation().z(q.z());
+  torso_goal.torso_pose().orientation().w(q.w());
+  torso_goal.duration_s(1.5);
+  torso_goal.interpolation(rwbc::INTERPOLATION_QUINTIC);
+  const rwbc::GoalStatus torso_done = RunPostureGoal(c, torso_goal);
+  std::printf("torso goal: %s, torso error %.4f m / %.4f rad\n", torso_done.reason().c_str(),
+              torso_done.position_error_m(), torso_done.orientation_error_rad());
+  EXPECT_EQ(torso_done.status(), rwbc::GOAL_STATE_SUCCEEDED) << torso_done.reason();
+
+  const auto base_now = [&c] {
+    return c.With([](Observed& o) {
+      const rwbc::Pose2D& b = o.state.base_pose();
+      return Eigen::Vector3d(b.x_m(), b.y_m(), b.theta_rad());
+    });
+  };
+  const auto tcp_now = [&c](std::size_t i) {
+    return c.With([i](Observed& o) {
+      const rwbc::Vector3& p = o.state.tcps().at(i).actual_pose().position_m();
+      return Eigen::Vector3d(p.x(), p.y(), p.z());
+    });
+  };
+  const Eigen::Vector3d base_start = base_now();
+  const std::array<Eigen::Vector3d, 2> tcp_start{tcp_now(0), tcp_now(1)};
+  Eigen::Vector3d target = base_start;
+  struct Step {
+    double dx, dy, dtheta;
+  };
+  for (const Step& step :
+       {Step{0.05, 0.0, 0.0}, Step{0.1, 0.0, 0.0}, Step{0.0, 0.3, 0.0}, Step{0.0, 0.0, 0.3}}) {
+    target += Eigen::Vector3d(step.dx, step.dy, step.dtheta);
+    rwbc::PostureGoal g;
+    g.goal_id(++id);
+    g.use_base_pose(true);
+    g.base_pose().x_m(target.x());
+    g.base_pose().y_m(target.y());
+    g.base_pose().theta_rad(target.z());
+    g.duration_s(1.5);
+    g.interpolation(rwbc::INTERPOLATION_CUBIC);
+    const rwbc::GoalStatus done = RunPostureGoal(c, g);
+    const Eigen::Vector3d to = base_now();
+    const double error = (to - target).head<2>().norm();
+    std::printf("base goal (%+.2f, %+.2f, %+.2f): %s, base error %.4f m / %.4f rad\n", step.dx,
+                step.dy, step.dtheta, done.reason().c_str(), error, std::abs(to.z() - target.z()));
+    // Within the service's tolerances (service.yaml goals: 1 cm, 0.05 rad), read a little later.
+    EXPECT_EQ(done.status(), rwbc::GOAL_STATE_SUCCEEDED) << done.reason();
+    EXPECT_LT(error, 0.012);
+    EXPECT_LT(std::abs(to.z() - target.z()), 0.052);
+  }
+  // The TCPs went with the base reference: each where the base's motion start -> target takes it
+  // (held there by their springs, within the base's heading tolerance times the arm's reach;
+  // without the carry they would have stayed 0.3 m and more behind).
+  const Eigen::Matrix3d R =
+      Eigen::AngleAxisd(target.z() - base_start.z(), Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  for (std::size_t i = 0; i < 2; ++i) {
+    const Eigen::Vector3d o0(base_start.x(), base_start.y(), 0.0);
+    const Eigen::Vector3d o1(target.x(), target.y(), 0.0);
+    const double off = (tcp_now(i) - (R * (tcp_start[i] - o0) + o1)).norm();
+    std::printf("TCP %zu: %.4f m from where the base's motion takes it\n", i, off);
+    EXPECT_LT(off, 0.03);
+  }
 }
 
 TEST_F(ServiceTest, PreemptingGoalTakesOverWithoutAJump) {

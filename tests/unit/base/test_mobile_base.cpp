@@ -511,5 +511,29 @@ TEST(BaseAdmittance, StictionHoldsThenImplicitStepAndLimits) {
   EXPECT_NEAR(v.head<2>().norm(), 0.01, 1e-12);
 }
 
+// A base goal's feed-forward rate yields to the collision repulsion on the base: what drives
+// against the repulsion's force (translation) or moment (rotation) is taken out, the rest stays.
+TEST(BaseFeedForward, YieldsToTheSafetyForceOnTheBase) {
+  const Eigen::Vector3d rate(0.3, 0.1, 0.2);
+  EXPECT_EQ(YieldToSafety(rate, Eigen::Vector3d::Zero()), rate);
+  // Repelled towards -x (an obstacle ahead): the +x part goes, the sideways part stays.
+  const Eigen::Vector3d ahead = YieldToSafety(rate, Eigen::Vector3d(-50.0, 0.0, 0.0));
+  EXPECT_NEAR(ahead.x(), 0.0, 1e-15);
+  EXPECT_DOUBLE_EQ(ahead.y(), 0.1);
+  EXPECT_DOUBLE_EQ(ahead.z(), 0.2);
+  // Repelled along the motion: nothing to take out.
+  EXPECT_EQ(YieldToSafety(rate, Eigen::Vector3d(50.0, 0.0, 0.0)), rate);
+  // An oblique force: the component along it that drives against it goes; what is left never
+  // drives against it.
+  const Eigen::Vector3d f(-30.0, -40.0, 0.0);
+  const Eigen::Vector3d oblique = YieldToSafety(rate, f);
+  EXPECT_NEAR(oblique.head<2>().dot(f.head<2>()), 0.0, 1e-12);
+  const Eigen::Vector3d removed = rate - oblique;
+  EXPECT_NEAR(removed.x() * f.y() - removed.y() * f.x(), 0.0, 1e-12);  // removed along f
+  // A moment against the turn stops the turn, one with it keeps it.
+  EXPECT_EQ(YieldToSafety(rate, Eigen::Vector3d(0.0, 0.0, -5.0)).z(), 0.0);
+  EXPECT_EQ(YieldToSafety(rate, Eigen::Vector3d(0.0, 0.0, 5.0)).z(), 0.2);
+}
+
 }  // namespace
 }  // namespace rwbc::core

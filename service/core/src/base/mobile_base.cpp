@@ -228,6 +228,20 @@ bool StepBaseAdmittance(const Eigen::Vector2d& f_W, double m_z, double dt, const
   return rest_t && rest_r;
 }
 
+Eigen::Vector3d YieldToSafety(const Eigen::Vector3d& rate_W,
+                              const Eigen::Vector3d& f_safety_W) noexcept {
+  Eigen::Vector3d out = rate_W;
+  const Eigen::Vector2d f = f_safety_W.head<2>();
+  const double f_norm = f.norm();
+  if (f_norm > 0.0) {
+    const Eigen::Vector2d n = f / f_norm;
+    const double against = out.head<2>().dot(n);
+    if (against < 0.0) out.head<2>() -= against * n;
+  }
+  if (out(2) * f_safety_W(2) < 0.0) out(2) = 0.0;
+  return out;
+}
+
 MobileBase MobileBase::Configure(const std::vector<WheelConfig>& wheels) {
   if (wheels.size() > static_cast<std::size_t>(kMaxWheels)) {
     throw std::invalid_argument("mobile base: at most " + std::to_string(kMaxWheels) +

@@ -574,7 +574,8 @@ PlacedHull PlaceObstacle(const ObstacleShape& shape, std::array<Vector3d, 8>& po
 
 ObstacleTask::ObstacleTask(const Model& model, const HullSet& hulls,
                            const std::vector<std::string>& base_hulls,
-                           const std::vector<std::string>& arm_hulls)
+                           const std::vector<std::string>& arm_hulls,
+                           const std::vector<std::string>& torso_hulls)
     : TaskOutput(Eigen::VectorXd::Zero(model.nv())), acc_(model.nv()) {
   auto resolve = [&hulls](const std::vector<std::string>& names, std::vector<int>& out) {
     for (const std::string& name : names) {
@@ -585,10 +586,12 @@ ObstacleTask::ObstacleTask(const Model& model, const HullSet& hulls,
   };
   resolve(base_hulls, base_);
   resolve(arm_hulls, arm_);
+  resolve(torso_hulls, torso_);
 }
 
 void ObstacleTask::Compute(const TaskContext& ctx, const HullSet& hulls, const Obstacles& obstacles,
-                           const CollisionGains& gains, bool arms_enabled) noexcept {
+                           const CollisionGains& gains, bool arms_enabled,
+                           bool torso_enabled) noexcept {
   tau_.setZero();
   energy_ = 0.0;
   Reset(diag_);
@@ -611,6 +614,7 @@ void ObstacleTask::Compute(const TaskContext& ctx, const HullSet& hulls, const O
     const PlacedHull obstacle = PlaceObstacle(obstacles.items[static_cast<std::size_t>(o)], points);
     repel(base_, obstacle, o);
     if (arms_enabled) repel(arm_, obstacle, o);
+    if (torso_enabled) repel(torso_, obstacle, o);
   }
   report_ = TaskReport{tau_.norm(), diag_.active_pairs > 0};
 }

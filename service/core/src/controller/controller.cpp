@@ -328,8 +328,9 @@ void Controller::ConfigureTasks(const Model& model, const Eigen::VectorXd& hand_
   if (!config.collision.hulls.empty()) {
     hulls_ = HullSet(model, config.collision);
     self_collision_ = SelfCollisionTask(model, config.collision);
-    obstacles_ = ObstacleTask(model, hulls_, config.collision.obstacle_base_hulls,
-                              config.collision.obstacle_arm_hulls);
+    obstacles_ =
+        ObstacleTask(model, hulls_, config.collision.obstacle_base_hulls,
+                     config.collision.obstacle_arm_hulls, config.collision.obstacle_torso_hulls);
     structure_.has_collision = true;
   }
 }
@@ -570,6 +571,7 @@ Status Controller::Activate(const Model& model, const RobotState& state,
   if (structure_.has_base) {
     for (int a = 0; a < 3; ++a) references.base_pose_W(a) = state.q(structure_.base[a]);
   }
+  references.base_rate_W.setZero();
   references.q_posture = state.q;
   memory_.base_velocity_W.setZero();
   mobile_base_.Reset(state.leg_length);
@@ -665,7 +667,7 @@ void Controller::ComputeLevel2(const TaskContext& ctx, const RobotState& state,
   diag.tasks[Slot(TaskId::kBasePose)] = TaskReport{};
   if (structure_.has_base) {
     // On the odometry's q̇ (Nᵀ q̇ here changed neither Fig. 16 nor the passivity tests).
-    base_pose_.Compute(ctx, references.base_pose_W);
+    base_pose_.Compute(ctx, references.base_pose_W, references.base_rate_W);
     scratch_.tau_rest += base_pose_.torque();
     diag.tasks[Slot(TaskId::kBasePose)] = base_pose_.report();
   }
@@ -813,7 +815,8 @@ bool Controller::ComputeSafety(const TaskContext& ctx, const References& referen
                                   scratch_.p[ParamId::kObstaclesBarrierForce],
                                   scratch_.p[ParamId::kObstaclesBarrierDistance]};
     obstacles_.Compute(ctx, hulls_, references.obstacles, external,
-                       scratch_.p[ParamId::kObstaclesArms] > 0.5);
+                       scratch_.p[ParamId::kObstaclesArms] > 0.5,
+                       scratch_.p[ParamId::kObstaclesTorso] > 0.5);
     scratch_.tau_task += self_collision_.torque();
     scratch_.tau_task += obstacles_.torque();
     if (!scratch_.tau_task.allFinite()) {
@@ -829,8 +832,8 @@ bool Controller::ComputeSafety(const TaskContext& ctx, const References& referen
   return true;
 }
 
-void Controller::UpdateBaseAdmittance(const RobotState& state, double dt, Command& command,
-                                      Diagnostics& diag) noexcept {
+void Controller::UpdateBaseAdmittance(const RobotState& state, const References& references,
+                                      double dt, Command& command, Diagnostics& diag) noexcept {
   // Base admittance (§7, StepBaseAdmittance in mobile_base.cpp) on the base rows of the task
   // torque plus the ICR force, then the leg admittance.
   diag.base_at_rest = true;
@@ -842,9 +845,10 @@ void Controller::UpdateBaseAdmittance(const RobotState& state, double dt, Comman
   if (structure_.has_base) {
     const double theta = state.q(structure_.base[2]);
     const Eigen::Rotation2Dd R_WP(theta);
-    // ICR repulsion (§7) on the admittance's own velocity: it turns ν without doing work.
-    const Eigen::Vector2d v_P = R_WP.inverse() * memory_.base_velocity_W.head<2>();
-    const Eigen::Vector3d nu_P(v_P.x(), v_P.y(), memory_.base_velocity_W(2));
+    // ICR repulsion (§7) on the commanded velocity: it turns ν without doing work.
+    const Eigen::Vector3d nu_W = memory_.base_velocity_W + references.base_rate_W;
+    const Eigen::Vector2d v_P = R_WP.inverse() * nu_W.head<2>();
+    const Eigen::Vector3d nu_P(v_P.x(), v_P.y(), nu_W(2));
     const Eigen::Vector3d& f_icr_P = mobile_base_.ComputeIcrForce(nu_P, scratch_.p);
     diag.tasks[Slot(TaskId::kIcr)] = TaskReport{f_icr_P.norm(), f_icr_P.squaredNorm() > 0.0};
     const Eigen::Vector2d f_W = Eigen::Vector2d(scratch_.tau_task(structure_.base[0]),
@@ -856,8 +860,21 @@ void Controller::UpdateBaseAdmittance(const RobotState& state, double dt, Comman
         scratch_.tau_task(structure_.base[2]);
 
     diag.base_at_rest = StepBaseAdmittance(f_W, m_z, dt, scratch_.p, memory_.base_velocity_W);
-    command.base_velocity_P << R_WP.inverse() * memory_.base_velocity_W.head<2>(),
-        memory_.base_velocity_W(2);
+    // The base pose reference's own rate beside the admittance (§7), within the same limits;
+    // it yields to the collision tasks' force on the base.
+    Eigen::Vector3d f_safety = Eigen::Vector3d::Zero();
+    if (structure_.has_collision) {
+      for (int a = 0; a < 3; ++a) {
+        const int b = structure_.base[a];
+        f_safety(a) = self_collision_.torque()(b) + obstacles_.torque()(b);
+      }
+    }
+    Eigen::Vector3d v_W = memory_.base_velocity_W + YieldToSafety(references.base_rate_W, f_safety);
+    const double v_max = scratch_.p[ParamId::kBaseMaxVelocityTranslational];
+    if (v_W.head<2>().norm() > v_max) v_W.head<2>() *= v_max / v_W.head<2>().norm();
+    const double w_max = scratch_.p[ParamId::kBaseMaxVelocityRotational];
+    v_W(2) = std::clamp(v_W(2), -w_max, w_max);
+    command.base_velocity_P << R_WP.inverse() * v_W.head<2>(), v_W(2);
 
     // Leg repulsion (§7): the leg admittance moves each wheel away from the new ICR.
     mobile_base_.UpdateLegs(command.base_velocity_P, state.leg_length, scratch_.p, dt,
@@ -978,7 +995,7 @@ Status Controller::Step(const Model& model, const RobotState& state, const Refer
     command.leg_velocity.setZero();
     return Status::kNonFiniteCommand;
   }
-  UpdateBaseAdmittance(state, dt, command, diag);
+  UpdateBaseAdmittance(state, references, dt, command, diag);
   UpdateNeckAdmittance(model, references, dt, command);
   return Saturate(model, command, diag, clock);
 }

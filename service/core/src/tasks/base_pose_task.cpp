@@ -13,7 +13,8 @@ double WrapAngle(double a) noexcept {
 
 }  // namespace
 
-void BasePoseTask::Compute(const TaskContext& ctx, const Eigen::Vector3d& desired) noexcept {
+void BasePoseTask::Compute(const TaskContext& ctx, const Eigen::Vector3d& desired,
+                           const Eigen::Vector3d& desired_rate) noexcept {
   // Control law §11, planar form of §2 on the virtual base joints.
   const ParameterSet& p = ctx.p;
   const double weight = p[ParamId::kBasePoseWeight];
@@ -36,11 +37,11 @@ void BasePoseTask::Compute(const TaskContext& ctx, const Eigen::Vector3d& desire
   tau_.setZero();
   for (int a = 0; a < 2; ++a) {
     const int i = base_[a];
-    tau_(i) = weight * (f(a) - d_t * ctx.v(i));
+    tau_(i) = weight * (f(a) - d_t * (ctx.v(i) - desired_rate(a)));
   }
   const int i = base_[2];
   const double dtheta = WrapAngle(desired(2) - ctx.q(i));
-  tau_(i) = weight * (k_r * std::sin(dtheta) - d_r * ctx.v(i));
+  tau_(i) = weight * (k_r * std::sin(dtheta) - d_r * (ctx.v(i) - desired_rate(2)));
   energy_ = weight * (v_t + k_r * (1.0 - std::cos(dtheta)));
   const auto v = ctx.measured_v();
   spring_power_ =

@@ -34,6 +34,9 @@ struct GoalLimits {
   double orientation_tolerance_rad{0.05};
   double joint_tolerance_rad{0.05};  ///< posture goals, rad (m for prismatic joints)
   double settle_timeout_s{3.0};      ///< after the trajectory ends: ABORTED if not within
+  /// Base goals: the base follows its reference's rate plus the remaining error over this time
+  /// constant (beside the admittance, whose stiction would stop it short), s.
+  double base_correction_s{0.5};
 };
 
 /// Which joints aim the head and which ray of the head looks (gaze goals, service/gaze.hpp).

@@ -82,12 +82,23 @@ class GoalTracker {
     std::vector<double> q_from;
     std::array<double, 2> gaze_from{0.0, 0.0};  ///< pan / tilt references when the goal started
     GazeSolution gaze;                          ///< newest solution for the gaze point
+    /// A goal that moves the base or the torso carries the references that have no goal of
+    /// their own with it (the torso with the base unless the goal sets it; a TCP, while no TCP
+    /// goal runs on it, with the torso if the goal moves it, else with the base): their desired
+    /// poses when the goal started, and which are carried.
+    core::Pose torso_from;
+    bool carry_torso{false};
+    std::array<core::Pose, core::kNumSides> tcp_from{};
+    std::array<bool, core::kNumSides> carry_tcp{};
   };
   using Seen = RecentRequests<rwbc::GoalStatus, kRememberedGoals>;
 
   void StartPosture(const GoalRef& ref, PostureTarget target, const GoalWorld& world);
   /// Aims the gaze of a new posture goal. \return "" or the warning its ACCEPTED status carries.
   std::string AimGaze(std::uint64_t goal_id, const PostureTarget& target, const GoalWorld& world);
+  /// Moves the carried references rigidly with the base or torso reference (see
+  /// PostureGoalSlot); \p base_rate is the base reference's (ẋ, ẏ, θ̇).
+  void CarryReferences(double t, const Eigen::Vector3d& base_rate, const GoalWorld& world);
   void TrackTcpGoals(double t, const GoalWorld& world);
   void TrackPostureGoal(double t, const GoalWorld& world);
   /// Writes a goal status and remembers it as the goal's current status (for repeats).
@@ -110,6 +121,9 @@ class GoalTracker {
 
   std::array<TcpGoalSlot, core::kNumSides> tcp_{};
   PostureGoalSlot posture_;
+  /// The coordinates that move the torso frame, but the base's (a torso goal lets their posture
+  /// references follow them).
+  std::vector<int> torso_coordinates_;
   Seen tcp_seen_;
   Seen posture_seen_;
   std::uint64_t seq_{0};

@@ -167,6 +167,14 @@ struct WheelConfig {
 bool StepBaseAdmittance(const Eigen::Vector2d& f_W, double m_z, double dt, const ParameterSet& p,
                         Eigen::Vector3d& velocity_W) noexcept;
 
+/// The base pose reference's rate as a feed-forward velocity that yields to the safety tasks: the
+/// part of \p rate_W (ẋ, ẏ, θ̇, world) that drives against the collision repulsion on the base
+/// \p f_safety_W (f_x, f_y, m_z) is taken out (translation along the force's direction, rotation
+/// against its moment), so that no goal drives the base into an obstacle or the robot's own
+/// hulls past the forces the admittance sees (control law §6, §7).
+Eigen::Vector3d YieldToSafety(const Eigen::Vector3d& rate_W,
+                              const Eigen::Vector3d& f_safety_W) noexcept;
+
 /// Per-step diagnostics of the base.
 struct MobileBaseDiagnostics {
   Eigen::Vector3d icr_direction_P{Eigen::Vector3d::Zero()};  ///< h (zero at rest)

@@ -240,19 +240,20 @@ struct Obstacles {
   int count{0};  ///< valid entries [0, count); clamped to kCapacity
 };
 
-/// External collision avoidance (§6): the base hulls and, when enabled, the arm hulls are
-/// repelled from obstacles with the same potential and damping as SelfCollisionTask.
+/// External collision avoidance (§6): the base hulls and, when enabled, the arm and the torso hulls
+/// are repelled from obstacles with the same potential and damping as SelfCollisionTask.
 class ObstacleTask : public TaskOutput {
  public:
   ObstacleTask() = default;
-  /// \param base_hulls, arm_hulls hull names of the HullSet; throws std::invalid_argument for
-  /// an unknown name
+  /// \param base_hulls, arm_hulls, torso_hulls hull names of the HullSet; throws
+  /// std::invalid_argument for an unknown name
   ObstacleTask(const Model& model, const HullSet& hulls, const std::vector<std::string>& base_hulls,
-               const std::vector<std::string>& arm_hulls);
+               const std::vector<std::string>& arm_hulls,
+               const std::vector<std::string>& torso_hulls = {});
 
-  /// \param arms_enabled also repel the arm hulls
+  /// \param arms_enabled also repel the arm hulls; \p torso_enabled the torso hulls
   void Compute(const TaskContext& ctx, const HullSet& hulls, const Obstacles& obstacles,
-               const CollisionGains& gains, bool arms_enabled) noexcept;
+               const CollisionGains& gains, bool arms_enabled, bool torso_enabled = false) noexcept;
 
   /// Pairs report (hull index, obstacle index).
   [[nodiscard]] const CollisionDiagnostics& diagnostics() const noexcept { return diag_; }
@@ -262,6 +263,7 @@ class ObstacleTask : public TaskOutput {
  private:
   std::vector<int> base_;
   std::vector<int> arm_;
+  std::vector<int> torso_;
   RepulsionAccumulator acc_;
   CollisionDiagnostics diag_;
 };

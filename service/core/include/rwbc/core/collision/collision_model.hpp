@@ -36,8 +36,10 @@ struct CollisionModel {
   double activation_distance{0.15};  ///< d0 of the repulsive potential, m
   /// Hulls repelled from external obstacles (§6): always these (the base) ...
   std::vector<std::string> obstacle_base_hulls;
-  /// ... and these (the arms) while obstacles.arms > 0.5.
+  /// ... and these (the arms) while obstacles.arms > 0.5 ...
   std::vector<std::string> obstacle_arm_hulls;
+  /// ... and these (the torso) while obstacles.torso > 0.5.
+  std::vector<std::string> obstacle_torso_hulls;
 
   /// True if the pair (a, b) (either order) is excluded, or a == b.
   [[nodiscard]] bool IsExcluded(int a, int b) const;

@@ -151,6 +151,8 @@ namespace rwbc::core {
     "obstacle repulsion damping ratio")                                                           \
   X(kObstaclesArms, "obstacles.arms", "1", 0.0, 1.0, 1.0,                                         \
     "also repel the arm hulls from obstacles (> 0.5), else the base hulls only")                  \
+  X(kObstaclesTorso, "obstacles.torso", "1", 0.0, 1.0, 1.0,                                       \
+    "also repel the torso hulls from obstacles (> 0.5)")                                          \
   X(kObstaclesWeight, "obstacles.weight", "1", 0.0, 1.0, 1.0,                                     \
     "obstacle avoidance on / off, ramped")                                                        \
   X(kSaturationEffortFraction, "saturation.effort_fraction", "1", 0.05, 1.0, 1.0,                 \

@@ -128,6 +128,10 @@ struct References {
   std::array<SE3Trajectory, kNumSides> tcp;              ///< desired TCP frames (world)
   SE3Trajectory torso;                                   ///< desired torso frame (world)
   Eigen::Vector3d base_pose_W{Eigen::Vector3d::Zero()};  ///< desired (x, y, θ), m and rad
+  /// Rate of base_pose_W (ẋ, ẏ, θ̇) while a goal moves it: commanded to the base as a
+  /// feed-forward velocity beside the admittance's (control law §7), so that the base follows
+  /// its own trajectory without the stiction meant for interaction forces holding it back.
+  Eigen::Vector3d base_rate_W{Eigen::Vector3d::Zero()};
   Eigen::VectorXd q_posture;  ///< nv: joint posture; for position-controlled joints q_r (§8)
   Obstacles obstacles;        ///< world obstacles to avoid (§6); count = 0: none
 };
@@ -444,8 +448,8 @@ class Controller {
                         Diagnostics& diag, StageClock& clock) noexcept;
   bool ComputeSafety(const TaskContext& ctx, const References& references, Diagnostics& diag,
                      StageClock& clock) noexcept;
-  void UpdateBaseAdmittance(const RobotState& state, double dt, Command& command,
-                            Diagnostics& diag) noexcept;
+  void UpdateBaseAdmittance(const RobotState& state, const References& references, double dt,
+                            Command& command, Diagnostics& diag) noexcept;
   void UpdateNeckAdmittance(const Model& model, const References& references, double dt,
                             Command& command) noexcept;
   Status Saturate(const Model& model, Command& command, Diagnostics& diag,

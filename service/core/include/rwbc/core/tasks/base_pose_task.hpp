@@ -19,7 +19,9 @@ class BasePoseTask : public TaskOutput {
   BasePoseTask(int nv, std::array<int, 3> base)
       : TaskOutput(Eigen::VectorXd::Zero(nv)), base_(base) {}
   /// \param desired (x, y, θ) desired base pose in world, m and rad
-  void Compute(const TaskContext& ctx, const Eigen::Vector3d& desired) noexcept;
+  /// \param desired_rate its rate (the damping acts on the velocity relative to it)
+  void Compute(const TaskContext& ctx, const Eigen::Vector3d& desired,
+               const Eigen::Vector3d& desired_rate = Eigen::Vector3d::Zero()) noexcept;
   // Energy(): w (½ k_t ‖Δp_xy‖² + k_θ (1 − cos Δθ)) of the last step, J.
 
  private:
