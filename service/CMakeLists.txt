@@ -2,8 +2,22 @@
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json REQUIRED)
 
+find_package(tinyxml2 REQUIRED)
+
+# rwbc-model init: a starter robot package derived from a URDF (library for its unit tests).
+add_library(rwbc_model_init STATIC
+  tools/model_init_arms.cpp
+  tools/model_init_derive.cpp
+  tools/model_init_hulls.cpp
+  tools/model_init_urdf.cpp
+  tools/model_init_write.cpp)
+add_library(rwbc::model_init ALIAS rwbc_model_init)
+target_include_directories(rwbc_model_init PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/tools)
+target_compile_features(rwbc_model_init PUBLIC cxx_std_20)
+target_link_libraries(rwbc_model_init PUBLIC rwbc::core PRIVATE tinyxml2::tinyxml2 rwbc::warnings)
+
 add_executable(rwbc-model tools/rwbc_model.cpp)
-target_link_libraries(rwbc-model PRIVATE rwbc::core rwbc::config CLI11::CLI11 nlohmann_json::nlohmann_json rwbc::warnings)
+target_link_libraries(rwbc-model PRIVATE rwbc::core rwbc::config rwbc::model_init CLI11::CLI11 nlohmann_json::nlohmann_json rwbc::warnings)
 
 # rwbc-service: config loading, msg <-> core converters, the control loop (library for the unit
 # tests), and the process.

@@ -16,6 +16,7 @@ add_subdirectory(unit/dds)
 add_subdirectory(unit/service)
 add_subdirectory(unit/plant)
 add_subdirectory(unit/collision)
+add_subdirectory(unit/tools)
 
 if(RWBC_BUILD_BENCHMARKS)
   add_subdirectory(bench)

@@ -1,5 +1,7 @@
 // rwbc-model: load a URDF with rwbc's model and print what the controller sees; with --json
 // write FK of every frame, M(q) and g(q) at a given q so other tools can cross-check them.
+// `rwbc-model init URDF --out DIR --tcp NAME=FRAME ...` writes a starter robot package
+// (model_init.hpp).
 
 #include <CLI/CLI.hpp>
 #include <cmath>
@@ -7,6 +9,7 @@
 #include <iostream>
 #include <nlohmann/json.hpp>
 
+#include "model_init.hpp"
 #include "rwbc/config/robot_config.hpp"
 #include "rwbc/core/model/algorithms.hpp"
 #include "rwbc/core/model/model.hpp"
@@ -120,10 +123,50 @@ void PrintFrames(const rwbc::core::Model& model, const rwbc::core::Workspace& ws
   }
 }
 
-}  // namespace
+int RunInit(int argc, char** argv) {
+  CLI::App app{
+      "Write a starter robot package for URDF into DIR: service.yaml, model.yaml, "
+      "collision.yaml, controller.yaml, plant.yaml, each derived value with a comment saying "
+      "how it was derived (docs/robots.md). The controller has two TCP slots, named right and "
+      "left: give one or two --tcp, with those names.",
+      "rwbc-model init"};
+  rwbc::tools::InitOptions options;
+  std::string out;
+  std::vector<std::string> tcps;
+  app.add_option("urdf", options.urdf, "URDF file")->required()->check(CLI::ExistingFile);
+  app.add_option("--out", out, "package folder to write (created)")->required();
+  app.add_option("--tcp", tcps,
+                 "NAME=FRAME: a TCP (NAME right or left; at most 2) at URDF link "
+                 "FRAME; its arm reaches up to the first branching body")
+      ->required();
+  app.add_option("--samples", options.samples,
+                 "random configurations for the excluded pairs and m0")
+      ->check(CLI::Range(10, 1000000));
+  CLI11_PARSE(app, argc, argv);
+  for (const std::string& t : tcps) {
+    rwbc::tools::InitTcp tcp;
+    if (const std::string why = rwbc::tools::ParseTcpOption(t, tcp); !why.empty()) {
+      std::cerr << "rwbc-model init: " << why << "\n";
+      return 2;
+    }
+    options.tcps.push_back(tcp);
+  }
+  try {
+    const rwbc::tools::StarterPackage p = rwbc::tools::DeriveStarterPackage(options);
+    rwbc::tools::WriteStarterPackage(p, out);
+    std::cout << rwbc::tools::Summary(p) << "wrote " << out
+              << "/{service,model,collision,controller,plant}.yaml\n";
+  } catch (const std::exception& e) {
+    std::cerr << "rwbc-model init: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}
 
-int main(int argc, char** argv) {
-  CLI::App app{"Inspect a URDF with rwbc's rigid-body model"};
+int RunShow(int argc, char** argv) {
+  CLI::App app{
+      "Inspect a URDF with rwbc's rigid-body model (rwbc-model init --help: write a "
+      "starter robot package)"};
   std::string urdf;
   std::vector<double> q_values;
   std::vector<std::string> locked;
@@ -200,4 +243,17 @@ int main(int argc, char** argv) {
     return 1;
   }
   return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    if (argc > 1 && std::string(argv[1]) == "init") return RunInit(argc - 1, argv + 1);
+    if (argc > 1 && std::string(argv[1]) == "show") return RunShow(argc - 1, argv + 1);
+    return RunShow(argc, argv);
+  } catch (const std::exception& e) {
+    std::cerr << "rwbc-model: " << e.what() << "\n";
+    return 1;
+  }
 }
