@@ -111,9 +111,10 @@ struct StarterPackage {
   double reach_m{0.0};  ///< goals.max_distance_m
 };
 
-/// Derives the package. \throws std::runtime_error naming the option, frame or file at fault
-/// (a TCP frame not in the URDF, a TCP name the controller has no slot for, a URDF the model
-/// cannot load).
+/// Derives the package; `${NAME}` in the URDF path is the environment variable NAME (kept so in
+/// service.yaml). \throws std::runtime_error naming the option, frame or file at fault (a TCP
+/// frame not in the URDF, a TCP name the controller has no slot for, a URDF the model cannot
+/// load, an unset variable).
 StarterPackage DeriveStarterPackage(const InitOptions& options);
 
 /// Writes the five files into \p dir (created if needed). \throws std::runtime_error.

@@ -2,6 +2,7 @@
 // wheel modules) and the order of the steps.
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <set>
 #include <sstream>
@@ -210,6 +211,23 @@ DerivedArm FindArm(const detail::DeriveContext& c, const InitTcp& tcp) {
   return arm;
 }
 
+/// \p path with every `${NAME}` replaced by the environment variable NAME (unset: an error).
+std::string ExpandEnvironment(const std::string& path) {
+  std::string out;
+  std::size_t at = 0;
+  for (std::size_t open = path.find("${"); open != std::string::npos; open = path.find("${", at)) {
+    const std::size_t close = path.find('}', open);
+    if (close == std::string::npos) throw std::runtime_error(path + ": unclosed ${");
+    const std::string name = path.substr(open + 2, close - open - 2);
+    const char* value = std::getenv(name.c_str());
+    if (value == nullptr) throw std::runtime_error(path + ": ${" + name + "} is not set");
+    out += path.substr(at, open - at);
+    out += value;
+    at = close + 1;
+  }
+  return out + path.substr(at);
+}
+
 std::string ServicePath(const std::string& urdf) {
   if (urdf.find("${") != std::string::npos) return urdf;
   return std::filesystem::absolute(urdf).lexically_normal().string();
@@ -284,15 +302,17 @@ void GroupHulls(const detail::DeriveContext& c, StarterPackage& p) {
 
 }  // namespace
 
-StarterPackage DeriveStarterPackage(const InitOptions& options) {
-  CheckTcps(options);
+StarterPackage DeriveStarterPackage(const InitOptions& given) {
+  CheckTcps(given);
+  InitOptions options = given;
+  options.urdf = ExpandEnvironment(given.urdf);
   if (!std::filesystem::is_regular_file(options.urdf)) {
     throw std::runtime_error(options.urdf + ": no such file");
   }
   StarterPackage p;
   p.options = options;
-  p.urdf_as_given = options.urdf;
-  p.urdf_for_service = ServicePath(options.urdf);
+  p.urdf_as_given = given.urdf;
+  p.urdf_for_service = ServicePath(given.urdf);
   const UrdfGeometry urdf = ReadUrdfGeometry(options.urdf);
   p.robot_name = urdf.robot_name;
   LoadPlainModel(options, p, urdf);

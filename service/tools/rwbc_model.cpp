@@ -133,7 +133,9 @@ int RunInit(int argc, char** argv) {
   rwbc::tools::InitOptions options;
   std::string out;
   std::vector<std::string> tcps;
-  app.add_option("urdf", options.urdf, "URDF file")->required()->check(CLI::ExistingFile);
+  app.add_option("urdf", options.urdf,
+                 "URDF file; ${NAME} is the environment variable NAME (kept in service.yaml)")
+      ->required();
   app.add_option("--out", out, "package folder to write (created)")->required();
   app.add_option("--tcp", tcps,
                  "NAME=FRAME: a TCP (NAME right or left; at most 2) at URDF link "

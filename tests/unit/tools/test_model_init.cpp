@@ -6,6 +6,7 @@
 // steer axis) are found and reported as not supported. A bad --tcp fails naming it.
 #include <gtest/gtest.h>
 
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <memory>
@@ -174,10 +175,17 @@ class SharedModelInit : public ::testing::Test {
   void SetUp() override { RWBC_SKIP_WITHOUT_SHARED_MODELS(); }
 };
 
-TEST_F(SharedModelInit, Iiwa14) {
-  CheckPackage(Init(rwbc::test::SharedModel("drake_iiwa14_spheres_collision.urdf"),
-                    {"right=iiwa_link_ee"}, "iiwa14"),
-               "iiwa14");
+// Given as ${RWBC_SHARED_DIR}/models/..., the URDF path stays so in service.yaml (as the shipped
+// packages name it) and the service expands it.
+TEST_F(SharedModelInit, Iiwa14FromAPathWithAVariable) {
+  const std::string shared = fs::path(rwbc::test::SharedModelsDir()).parent_path().string();
+  setenv("RWBC_SHARED_DIR", shared.c_str(), 1);
+  const Generated g = Init("${RWBC_SHARED_DIR}/models/drake_iiwa14_spheres_collision.urdf",
+                           {"right=iiwa_link_ee"}, "iiwa14");
+  CheckPackage(g, "iiwa14");
+  EXPECT_NE(ReadText(g.dir + "/service.yaml")
+                .find("urdf: \"${RWBC_SHARED_DIR}/models/drake_iiwa14_spheres_collision.urdf\""),
+            std::string::npos);
 }
 
 TEST_F(SharedModelInit, PandaWithItsMimicFinger) {
