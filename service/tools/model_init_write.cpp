@@ -195,7 +195,8 @@ std::string CollisionYaml(const StarterPackage& p) {
        "its axis;\n# box: its corners); a mesh, or a link with a mass and no collision "
        "element, gets a capsule\n# from its joint to its children's joints.\n";
   s += "activation_distance: " + Num(p.options.activation_distance) +
-       "  # m, the default d0 (controller.yaml self_collision.activation_distance)\n\n";
+       "  # m, d0 of the sampling below (the controller takes controller.yaml's "
+       "self_collision.activation_distance)\n\n";
   if (p.hulls.empty()) s += "hulls: []\n";
   if (!p.hulls.empty()) s += "hulls:\n";
   for (const DerivedHull& h : p.hulls) s += HullYaml(h);
@@ -237,6 +238,12 @@ std::string ControllerYaml(const StarterPackage& p) {
          "rule); clamped to [50, 5000] N/m, [5, 500] Nm/rad.\n";
     s += "    stiffness_translational: " + Num(a.stiffness_translational) + "\n";
     s += "    stiffness_rotational: " + Num(a.stiffness_rotational) + "\n";
+  }
+  const double d0 = core::ParameterSet::Defaults()[core::ParamId::kSelfCollisionActivationDistance];
+  if (p.options.activation_distance != d0) {
+    s += "\nself_collision:\n  # as given to init (--activation-distance); the excluded pairs "
+         "were sampled against it\n  activation_distance: " +
+         Num(p.options.activation_distance) + "\n";
   }
   s +=
       "\njoint_limits:\n  # " + p.end_stop_how + "\n  max_torque: " + Num(p.end_stop_torque) + "\n";

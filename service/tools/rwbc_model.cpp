@@ -11,6 +11,7 @@
 
 #include "model_init.hpp"
 #include "rwbc/config/robot_config.hpp"
+#include "rwbc/core/collision/collision.hpp"
 #include "rwbc/core/model/algorithms.hpp"
 #include "rwbc/core/model/model.hpp"
 
@@ -123,6 +124,22 @@ void PrintFrames(const rwbc::core::Model& model, const rwbc::core::Workspace& ws
   }
 }
 
+/// The candidate hull pairs closer than the activation distance at the configuration of \p ws.
+void PrintClosePairs(const rwbc::core::Model& model, const rwbc::core::Workspace& ws,
+                     const rwbc::core::CollisionModel& collision) {
+  rwbc::core::HullSet hulls(model, collision);
+  hulls.Update(ws);
+  std::cout << "candidate pairs within " << collision.activation_distance << " m at q:";
+  bool any = false;
+  for (const auto& [a, b] : collision.CandidatePairs()) {
+    const double d = hulls.Distance(a, b).distance;
+    if (d >= collision.activation_distance) continue;
+    std::cout << "\n  " << hulls.name(a) << " - " << hulls.name(b) << ": " << d << " m";
+    any = true;
+  }
+  std::cout << (any ? "\n" : " none\n");
+}
+
 int RunInit(int argc, char** argv) {
   CLI::App app{
       "Write a starter robot package for URDF into DIR: service.yaml, model.yaml, "
@@ -141,6 +158,11 @@ int RunInit(int argc, char** argv) {
                  "NAME=FRAME: a TCP (NAME right or left; at most 2) at URDF link "
                  "FRAME; its arm reaches up to the first branching body")
       ->required();
+  app.add_option("--activation-distance", options.activation_distance,
+                 "m, self-collision d0 the excluded pairs are sampled against (written to "
+                 "controller.yaml when not the default)")
+      ->check(CLI::Range(0.01, 0.5))
+      ->capture_default_str();
   app.add_option("--samples", options.samples,
                  "random configurations for the excluded pairs and m0")
       ->check(CLI::Range(10, 1000000));
@@ -237,6 +259,7 @@ int RunShow(int argc, char** argv) {
       std::cout << "\ncollision model: " << collision.hulls.size() << " sphere-swept hulls, "
                 << collision.CandidatePairs().size() << " candidate pairs, activation distance "
                 << collision.activation_distance << " m\n";
+      PrintClosePairs(model, ws, collision);
     }
     std::cout << "\n|g(q)| = " << g.norm() << " Nm, trace M(q) = " << M.trace() << "\n";
     for (const std::string& w : model.warnings()) std::cout << "warning: " << w << "\n";
