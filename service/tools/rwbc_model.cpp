@@ -124,9 +124,14 @@ void PrintFrames(const rwbc::core::Model& model, const rwbc::core::Workspace& ws
   }
 }
 
-/// The candidate hull pairs closer than the activation distance at the configuration of \p ws.
-void PrintClosePairs(const rwbc::core::Model& model, const rwbc::core::Workspace& ws,
-                     const rwbc::core::CollisionModel& collision) {
+/// A summary of collision.yaml \p path and the candidate hull pairs closer than the activation
+/// distance at the configuration of \p ws.
+void PrintCollision(const rwbc::core::Model& model, const rwbc::core::Workspace& ws,
+                    const std::string& path) {
+  const rwbc::core::CollisionModel collision = rwbc::config::LoadCollisionModel(path, model);
+  std::cout << "\ncollision model: " << collision.hulls.size() << " sphere-swept hulls, "
+            << collision.CandidatePairs().size() << " candidate pairs, activation distance "
+            << collision.activation_distance << " m\n";
   rwbc::core::HullSet hulls(model, collision);
   hulls.Update(ws);
   std::cout << "candidate pairs within " << collision.activation_distance << " m at q:";
@@ -253,14 +258,7 @@ int RunShow(int argc, char** argv) {
     }
     PrintJoints(model, options);
     PrintFrames(model, ws);
-    if (!collision_yaml.empty()) {
-      const rwbc::core::CollisionModel collision =
-          rwbc::config::LoadCollisionModel(collision_yaml, model);
-      std::cout << "\ncollision model: " << collision.hulls.size() << " sphere-swept hulls, "
-                << collision.CandidatePairs().size() << " candidate pairs, activation distance "
-                << collision.activation_distance << " m\n";
-      PrintClosePairs(model, ws, collision);
-    }
+    if (!collision_yaml.empty()) PrintCollision(model, ws, collision_yaml);
     std::cout << "\n|g(q)| = " << g.norm() << " Nm, trace M(q) = " << M.trace() << "\n";
     for (const std::string& w : model.warnings()) std::cout << "warning: " << w << "\n";
   } catch (const std::exception& e) {
