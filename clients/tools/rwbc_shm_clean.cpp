@@ -94,12 +94,16 @@ int main(int argc, char** argv) {
       "   leaves it behind when the port's owner closes it, and `fastdds shm clean` only looks\n"
       "   at ports with a lock file (needs every /proc/<pid>/maps readable: root; or\n"
       "   --idle-domain).\n"
+      "4. then every other Fast DDS file of this user (fastrtps_*, sem.fastrtps_*,\n"
+      "   fast_datasharing_*; not the _el/_sl lock files, held open rather than mapped) that no\n"
+      "   process maps and older than 10 s (needs every /proc/<pid>/maps readable; not with\n"
+      "   --idle-domain).\n"
       "Exit codes: 0 done (also when nothing was stale), 1 error (bad arguments, a file that "
       "could\n"
       "not be removed, fastdds failed or missing), 3 refused to decide (nothing removed).",
       kTool};
   app.add_flag("-n,--dry-run", options.dry_run,
-               "only list the files that steps 1 and 3 would remove (skips fastdds)");
+               "only list the files that steps 1, 3 and 4 would remove (skips fastdds)");
   app.add_option("--dir", shm_dir, "directory of the shared-memory files")
       ->capture_default_str()
       ->check(CLI::ExistingDirectory);
@@ -139,8 +143,11 @@ int main(int argc, char** argv) {
               << report.kept.size() << " kept (owner alive), " << report.not_ours.size()
               << " of dead processes of other users left" << std::endl;
     if (!report.maps_complete) {
-      std::cout << "note: some memory maps were unreadable (not root, or no CAP_SYS_PTRACE): only "
-                   "the pid rule applied, segments of dead container processes may be kept"
+      std::cout << "note: memory maps unreadable (not root, no CAP_SYS_PTRACE, or a process "
+                   "ptrace may not inspect):";
+      for (const std::string& p : report.unreadable_maps) std::cout << " " << p;
+      std::cout << "; only the pid rule applied, segments of dead container processes may be "
+                   "kept, and steps 3 and 4 keep what may be mapped"
                 << std::endl;
     }
   }
@@ -172,6 +179,18 @@ int main(int argc, char** argv) {
               << " ports without a lock file kept (mapped, or younger than "
               << options.unmapped_min_age.count() << " s"
               << (ports.maps_complete ? "" : ", or memory maps unreadable") << ")" << std::endl;
+  }
+  if (options.idle_domain) return code;  // a domain's ports only: no other file is looked at
+  rwbc::dds::ShmCleanupReport rest;
+  if (const auto stop = RunCleanup(rwbc::dds::RemoveUnmappedFastDdsFiles, options,
+                                   "other files left: ", quiet, rest, code)) {
+    return *stop;
+  }
+  if (!quiet) {
+    std::cout << "other Fast DDS files: " << rest.removed.size()
+              << (options.dry_run ? " to remove, " : " removed, ") << rest.kept.size()
+              << " kept (mapped, or younger than " << options.unmapped_min_age.count() << " s"
+              << (rest.maps_complete ? "" : ", or memory maps unreadable") << ")" << std::endl;
   }
   return code;
 }

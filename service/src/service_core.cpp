@@ -32,10 +32,12 @@ double ThreadCpuSeconds() {
 }
 
 /// The controller's configure-time structure from model.yaml and service.yaml's hierarchy
-/// section.
+/// section. model.yaml's frames and joints are checked first, so that a bad one is named with
+/// the file and its key (the controller would name only the frame).
 core::ControllerConfig MakeControllerConfig(const config::RobotDescriptionConfig& description,
                                             const HierarchyConfig& hierarchy,
                                             const std::string& source, const core::Model& model) {
+  config::ValidateRobotDescription(description, model, source);
   core::ControllerConfig c = config::ControllerStructure(description, model, source);
   c.projector = hierarchy.projector;
   c.limits_above_tcp = hierarchy.limits_above_tcp;
@@ -135,7 +137,6 @@ ServiceCore::ServiceCore(const ServiceConfig& config, Outbox& out)
       goal_context_(MakeGoalContext(config_, controller_config_, model_, ws_)),
       goals_(model_, goal_context_, config_, TorsoFrame(controller_config_, model_), out_) {
   for (const std::string& w : model_.warnings()) spdlog::warn("{}: {}", config_.urdf_path, w);
-  config::ValidateRobotDescription(description_config_, model_, config_.model_path);
   for (int s = 0; s < core::kNumSides; ++s) {
     const auto i = static_cast<std::size_t>(s);
     tcp_frame_[i] = controller_config_.tcp_frames[i].empty()

@@ -92,28 +92,34 @@ std::vector<Candidate> ListSegments(const std::filesystem::path& dir) {
   return out;
 }
 
-// Records the data-sharing segments that \p maps (a /proc/<pid>/maps file) lists.
+// "<pid> (<comm>)" of the process whose /proc entry is \p dir.
+std::string ProcessLabel(const std::filesystem::path& dir) {
+  std::string comm;
+  std::getline(std::ifstream(dir / "comm"), comm);
+  return dir.filename().string() + " (" + (comm.empty() ? "?" : comm) + ")";
+}
+
+// Records the Fast DDS files (IsFastDdsFileName) that \p maps (a /proc/<pid>/maps file) lists.
 void ReadMappedSegments(const std::filesystem::path& maps, VisibleProcesses& out) {
   errno = 0;
   std::ifstream in(maps);
   if (!in) {
     // ENOENT/ESRCH: the process has gone since the listing. Anything else (EACCES: another
     // user's process and we are not root): its mappings are unknown.
-    if (errno != ENOENT && errno != ESRCH) out.MarkMapsIncomplete();
+    if (errno != ENOENT && errno != ESRCH) out.MarkMapsIncomplete(ProcessLabel(maps.parent_path()));
     return;
   }
   std::string line;
   while (std::getline(in, line)) {
-    std::size_t at = line.find(kSegmentPrefix);
-    if (at == std::string::npos) at = line.find(kPortPrefix);
-    if (at == std::string::npos) continue;
-    std::string_view name = std::string_view(line).substr(at);
+    const std::size_t slash = line.rfind('/');
+    if (slash == std::string::npos) continue;
+    std::string_view name = std::string_view(line).substr(slash + 1);
     if (const std::size_t sp = name.find(' '); sp != std::string_view::npos) {
       name = name.substr(0, sp);  // " (deleted)"
     }
-    out.AddMappedSegment(name);
+    if (IsFastDdsFileName(name)) out.AddMappedSegment(name);
   }
-  if (in.bad()) out.MarkMapsIncomplete();
+  if (in.bad()) out.MarkMapsIncomplete(ProcessLabel(maps.parent_path()));
 }
 
 bool AllDigits(std::string_view s) {
@@ -121,6 +127,21 @@ bool AllDigits(std::string_view s) {
 }
 
 }  // namespace
+
+bool IsFastDdsFileName(std::string_view file_name) {
+  for (const std::string_view prefix :
+       {kSegmentPrefix, std::string_view("fastrtps_"), std::string_view("sem.fastrtps_")}) {
+    if (file_name.substr(0, prefix.size()) == prefix && file_name.size() > prefix.size()) {
+      return true;
+    }
+  }
+  return false;
+}
+
+void VisibleProcesses::MarkMapsIncomplete(std::string process) {
+  maps_complete_ = false;
+  if (!process.empty()) unreadable_maps_.push_back(std::move(process));
+}
 
 std::optional<DataSharingSegmentName> ParseDataSharingSegmentName(std::string_view file_name) {
   if (file_name.substr(0, kSegmentPrefix.size()) != kSegmentPrefix) return std::nullopt;
@@ -224,6 +245,7 @@ bool ProcessTableUsable(const ShmCleanupOptions& options, const VisibleProcesses
     return false;
   }
   report.maps_complete = processes.maps_complete();
+  report.unreadable_maps = processes.unreadable_maps();
   return true;
 }
 
@@ -352,6 +374,49 @@ ShmCleanupReport RemoveOrphanedTransportPorts(const ShmCleanupOptions& options) 
     if (listed(mutex)) Remove(options, mutex, report);
   }
   std::sort(report.removed.begin(), report.removed.end());
+  return report;
+}
+
+ShmCleanupReport RemoveUnmappedFastDdsFiles(const ShmCleanupOptions& options) {
+  ShmCleanupReport report;
+  if (RefusedOutsideTheHost(options, report)) return report;
+  struct File {
+    std::string name;
+    uid_t owner{0};
+    std::int64_t ctime_s{0};
+  };
+  std::vector<File> files;
+  std::error_code ec;
+  std::filesystem::directory_iterator it(options.shm_dir, ec);
+  if (ec) {
+    throw std::runtime_error("rwbc::dds: cannot list '" + options.shm_dir.string() +
+                             "': " + ec.message());
+  }
+  for (const std::filesystem::directory_entry& entry : it) {
+    std::string name = entry.path().filename().string();
+    // Lock files are held open (flock), not mapped: `fastdds shm clean` decides on those.
+    const bool lock = name.size() > 3 && (name.ends_with("_el") || name.ends_with("_sl"));
+    if (!IsFastDdsFileName(name) || lock) continue;
+    struct stat st {};
+    if (::lstat(entry.path().c_str(), &st) != 0 || !S_ISREG(st.st_mode)) continue;
+    files.push_back({std::move(name), st.st_uid, static_cast<std::int64_t>(st.st_ctime)});
+  }
+  std::sort(files.begin(), files.end(),
+            [](const File& a, const File& b) { return a.name < b.name; });
+  const VisibleProcesses processes = VisibleProcesses::Scan(options.proc_dir);
+  if (!ProcessTableUsable(options, processes, report)) return report;
+  const uid_t euid = ::geteuid();
+  const std::int64_t now_s = static_cast<std::int64_t>(std::time(nullptr));
+  for (const File& f : files) {
+    const bool old_enough = now_s - f.ctime_s >= options.unmapped_min_age.count();
+    if (!processes.maps_complete() || processes.IsMapped(f.name) || !old_enough) {
+      report.kept.push_back(f.name);
+    } else if (euid != 0 && f.owner != euid) {
+      report.not_ours.push_back(f.name);
+    } else {
+      Remove(options, f.name, report);
+    }
+  }
   return report;
 }
 

@@ -250,6 +250,58 @@ TEST_F(FakeHost, RemovesOnlySegmentsOfDeadPids) {
             std::vector<std::string>{alive_self});
 }
 
+// What the other cleanups leave: every Fast DDS file no process maps goes (when every memory map
+// was read and the file is old enough); lock files, mapped files, young files and other files
+// stay, and so does everything when a memory map could not be read.
+TEST_F(FakeHost, RemovesEveryUnmappedFastDdsFileButLocks) {
+  const std::vector<std::string> unmapped{"fastrtps_3f2a9c1b", "fastrtps_port7411",
+                                          "sem.fastrtps_port7411_mutex",
+                                          "sem.fastrtps_3f2a9c1b_mutex"};
+  const std::vector<std::string> mapped{"fastrtps_port7413", "sem.fastrtps_port7413_mutex"};
+  for (const auto& n : unmapped) Touch(n);
+  for (const auto& n : mapped) Touch(n);
+  for (const char* n : {"fastrtps_3f2a9c1b_el", "fastrtps_port7411_sl", "libpod_lock"}) Touch(n);
+  Self();
+  Process(100, "100", mapped);
+  ShmCleanupOptions o = Options();
+  o.unmapped_min_age = std::chrono::seconds(0);
+  const ShmCleanupReport r = RemoveUnmappedFastDdsFiles(o);
+  EXPECT_TRUE(r.refused.empty()) << r.refused;
+  std::vector<std::string> expected = unmapped;
+  std::sort(expected.begin(), expected.end());
+  EXPECT_EQ(r.removed, expected);
+  for (const auto& n : unmapped) EXPECT_FALSE(Exists(n)) << n;
+  for (const auto& n : mapped) EXPECT_TRUE(Exists(n)) << n;
+  for (const char* n : {"fastrtps_3f2a9c1b_el", "fastrtps_port7411_sl", "libpod_lock"}) {
+    EXPECT_TRUE(Exists(n)) << n;
+  }
+  // Young files stay.
+  Touch("fastrtps_port7415");
+  o.unmapped_min_age = std::chrono::seconds(3600);
+  EXPECT_TRUE(RemoveUnmappedFastDdsFiles(o).removed.empty());
+  EXPECT_TRUE(Exists("fastrtps_port7415"));
+}
+
+TEST_F(FakeHost, ScanNamesTheProcessesWhoseMapsAreUnreadable) {
+  Self();
+  Process(100, "100");
+  // A maps file that cannot be read as a file: a directory.
+  fs::create_directories(root_ / "proc" / "200");
+  std::ofstream(root_ / "proc" / "200" / "status") << "Name:\tx\nNSpid:\t200\n";
+  std::ofstream(root_ / "proc" / "200" / "comm") << "init\n";
+  fs::create_directories(root_ / "proc" / "200" / "maps");
+  const VisibleProcesses p = VisibleProcesses::Scan(root_ / "proc");
+  EXPECT_FALSE(p.maps_complete());
+  EXPECT_EQ(p.unreadable_maps(), std::vector<std::string>{"200 (init)"});
+  Touch("fastrtps_port7411");
+  ShmCleanupOptions o = Options();
+  o.unmapped_min_age = std::chrono::seconds(0);
+  const ShmCleanupReport r = RemoveUnmappedFastDdsFiles(o);
+  EXPECT_TRUE(r.removed.empty());
+  EXPECT_EQ(r.kept, std::vector<std::string>{"fastrtps_port7411"});
+  EXPECT_EQ(r.unreadable_maps, std::vector<std::string>{"200 (init)"});
+}
+
 TEST_F(FakeHost, ScanReadsMappedSegments) {
   const std::string a = SegmentNameOfPid(1, 1);
   const std::string b = SegmentNameOfPid(1, 4);

@@ -2,11 +2,15 @@
 // preemption, repeated requests, the watchdog's loss and recovery and a plant restart, on a
 // clock of the test's own (milliseconds of test time, no sleeping).
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <memory>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -543,6 +547,34 @@ TEST_F(CoreTest, DiagnosticsOfActiveCollisionPairsAllocateNothing) {
   }
   std::printf("%zu active pairs, longest name %zu characters\n", pairs.size(), longest);
   EXPECT_GT(longest, 15U);  // beyond std::string's small-string buffer
+}
+
+// A package whose model.yaml names a TCP frame the URDF does not have stops the service at start
+// with the file, the key and the frame (the controller alone named only the frame).
+TEST(ServiceCoreStart, ATcpFrameNotInTheUrdfIsNamedWithItsFileAndKey) {
+  rwbc::service::ServiceConfig config = rwbc::service::LoadServiceConfig(kServiceYaml);
+  std::stringstream text;
+  text << std::ifstream(config.model_path).rdbuf();
+  std::string yaml = text.str();
+  const std::string good = "tcp_frames: {right: right_tcp";
+  ASSERT_NE(yaml.find(good), std::string::npos);
+  yaml.replace(yaml.find(good), good.size(), "tcp_frames: {right: no_such_tcp");
+  const std::string path = (std::filesystem::temp_directory_path() /
+                            ("rwbc_model_" + std::to_string(::getpid()) + ".yaml"))
+                               .string();
+  std::ofstream(path) << yaml;
+  config.model_path = path;
+  Recorder out;
+  std::string error;
+  try {
+    ServiceCore core(config, out);
+  } catch (const std::exception& e) {
+    error = e.what();
+  }
+  std::filesystem::remove(path);
+  EXPECT_NE(error.find(path + ": tcp_frames.right = \"no_such_tcp\": unknown frame"),
+            std::string::npos)
+      << error;
 }
 
 // A robot without a gaze section (no neck named): the service starts, and a gaze goal is

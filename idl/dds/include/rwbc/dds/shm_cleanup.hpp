@@ -61,8 +61,9 @@ class VisibleProcesses {
   /// Records that some visible process maps the segment file \p file_name (a data-sharing
   /// segment or a transport port, TransportPortNumber).
   void AddMappedSegment(std::string_view file_name);
-  /// Records that the memory map of some process could not be read (not root, another user's).
-  void MarkMapsIncomplete() { maps_complete_ = false; }
+  /// Records that the memory map of some process (\p process: "pid (comm)", if known) could not
+  /// be read (not root, another user's, or a process ptrace may not inspect).
+  void MarkMapsIncomplete(std::string process = {});
 
   /// \return false only if no recorded process has a pid whose 16 low bits are \p pid_low16.
   [[nodiscard]] bool MayBeAlive(std::uint16_t pid_low16) const { return live_low16_[pid_low16]; }
@@ -77,10 +78,13 @@ class VisibleProcesses {
   [[nodiscard]] bool namespaces_known() const { return namespaces_known_; }
   /// \return true if the memory map of every recorded process was read.
   [[nodiscard]] bool maps_complete() const { return maps_complete_; }
+  /// \return "pid (comm)" of each process whose memory map could not be read.
+  [[nodiscard]] const std::vector<std::string>& unreadable_maps() const { return unreadable_maps_; }
 
  private:
   std::bitset<65536> live_low16_;
   std::vector<std::string> mapped_segments_;  // sorted, unique
+  std::vector<std::string> unreadable_maps_;
   std::size_t process_count_{0};
   bool namespaces_known_{true};
   bool maps_complete_{true};
@@ -137,6 +141,8 @@ struct ShmCleanupReport {
   std::string refused;
   /// Whether every process's memory map was read (else the kUnmapped rule was off).
   bool maps_complete{false};
+  /// "pid (comm)" of each process whose memory map could not be read.
+  std::vector<std::string> unreadable_maps;
 };
 
 /// Removes the data-sharing segments in \p options.shm_dir whose owning process is dead.
@@ -173,6 +179,18 @@ std::optional<std::uint32_t> TransportPortNumber(std::string_view file_name);
 /// mutexes) and kept (ports still in use or too young). \throws std::runtime_error if shm_dir or
 /// proc_dir cannot be listed.
 ShmCleanupReport RemoveOrphanedTransportPorts(const ShmCleanupOptions& options = {});
+
+/// \return true for the name of a Fast DDS file in /dev/shm: `fast_datasharing_*`, `fastrtps_*`
+///   (transport ports and segments, their lock files), `sem.fastrtps_*` (their mutexes).
+bool IsFastDdsFileName(std::string_view file_name);
+
+/// What is left after the cleanups above: every Fast DDS file (IsFastDdsFileName, but the lock
+/// files `*_el`/`*_sl`, which are held open rather than mapped) of this user (root: any) that no
+/// visible process maps and that is older than unmapped_min_age. Needs every memory map readable,
+/// else keeps everything (report.maps_complete false, report.unreadable_maps says whose); the
+/// same pid-namespace rules as RemoveDeadDataSharingSegments. \throws std::runtime_error if
+/// shm_dir or proc_dir cannot be listed.
+ShmCleanupReport RemoveUnmappedFastDdsFiles(const ShmCleanupOptions& options = {});
 
 /// \return the names of the data-sharing segment files (regular files) in \p shm_dir whose name
 ///   encodes \p pid (its 16 low bits), sorted. For tests: which files a given child left behind.
