@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <limits>
 #include <optional>
+#include <set>
 #include <string>
 #include <utility>
 #include <vector>
@@ -230,6 +231,56 @@ TEST_F(RobotPackageTest, BaxterArmsSentAcrossEachOtherStopShort) {
       std::printf("baxter: contact within one arm (no hulls there): %s\n", pair.c_str());
   }
 }
+
+// One arm folded onto itself: the TCP sent to a point next to the arm's own lower links (its hulls,
+// from rwbc-model init, keep the links apart). The smallest hull distance stays positive and no new
+// plant contact appears between links (the pairs in contact at rest, before the goal, are the
+// plant's coarse geometry touching itself at the joints).
+struct FoldedArm {
+  const char* package;
+  std::array<double, 3> target;  ///< world: next to the arm's lower links, clear of the floor
+};
+
+class SelfCollisionPackageTest : public RobotPackageTest,
+                                 public ::testing::WithParamInterface<FoldedArm> {};
+
+TEST_P(SelfCollisionPackageTest, ATcpSentOntoItsOwnBaseStopsShort) {
+  const FoldedArm& arm = GetParam();
+  RobotClient& c = StartRobot(arm.package);
+  ContactWatch contacts(*participant_);
+  ASSERT_TRUE(c.WaitSteps(500, kLong));
+  const std::set<std::string> at_rest = contacts.Pairs();
+  contacts.Clear();
+  c.With([](Observed& o) {
+    o.min_self_collision_distance = std::numeric_limits<double>::infinity();
+    return 0;
+  });
+  rwbc::Pose goal = Tcp(c, "right").actual_pose();
+  goal.position_m().x(arm.target[0]);
+  goal.position_m().y(arm.target[1]);
+  goal.position_m().z(arm.target[2]);
+  ASSERT_TRUE(c.SendTcpGoal(CubicTcpGoal(1, goal, 2.0, "right")));
+  const rwbc::GoalStatus done = c.WaitForGoal(
+      1, {rwbc::GOAL_STATE_SUCCEEDED, rwbc::GOAL_STATE_ABORTED, rwbc::GOAL_STATE_REJECTED}, kLong);
+  ASSERT_TRUE(c.WaitSteps(1000, kLong));
+  const double min_self = c.With([](Observed& o) { return o.min_self_collision_distance; });
+  std::printf("%s: TCP onto its own base: smallest hull distance %.4f m; goal %s (%s)\n",
+              arm.package, min_self,
+              done.status() == rwbc::GOAL_STATE_SUCCEEDED ? "SUCCEEDED" : "not reached",
+              done.reason().to_string().c_str());
+  EXPECT_GT(min_self, 0.0);
+  EXPECT_LT(min_self, 0.1) << "the hulls never came near each other: the goal tested nothing";
+  for (const std::string& pair : contacts.Pairs()) {
+    EXPECT_TRUE(at_rest.count(pair) > 0) << "links touched: " << pair;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Packages, SelfCollisionPackageTest,
+                         ::testing::Values(FoldedArm{"iiwa14", {-0.12, 0.0, 0.30}},
+                                           FoldedArm{"panda", {0.12, 0.0, 0.15}}),
+                         [](const ::testing::TestParamInfo<FoldedArm>& p) {
+                           return std::string(p.param.package);
+                         });
 
 }  // namespace
 }  // namespace rwbc::test
