@@ -869,7 +869,10 @@ void Controller::UpdateBaseAdmittance(const RobotState& state, const References&
         f_safety(a) = self_collision_.torque()(b) + obstacles_.torque()(b);
       }
     }
-    Eigen::Vector3d v_W = memory_.base_velocity_W + YieldToSafety(references.base_rate_W, f_safety);
+    // The goal's drive is the base pose task's: it goes with that task's weight (DISABLE_TASK).
+    Eigen::Vector3d v_W =
+        memory_.base_velocity_W +
+        scratch_.p[ParamId::kBasePoseWeight] * YieldToSafety(references.base_rate_W, f_safety);
     const double v_max = scratch_.p[ParamId::kBaseMaxVelocityTranslational];
     if (v_W.head<2>().norm() > v_max) v_W.head<2>() *= v_max / v_W.head<2>().norm();
     const double w_max = scratch_.p[ParamId::kBaseMaxVelocityRotational];
