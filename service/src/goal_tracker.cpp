@@ -147,8 +147,9 @@ void GoalTracker::OnTcpGoal(const rwbc::TcpGoal& goal, rwbc::ServiceMode mode,
   // jumps when a moving goal is preempted.
   const core::PoseSample now = world.refs.tcp[side].Sample(t);
   if (target.streamed) {
-    world.refs.tcp[side].SetPoint(target.X_W);
+    StreamSetPoint(side, target.X_W, goal.header().stamp_ns(), t, world);
   } else {
+    streams_[side].active = false;
     world.refs.tcp[side].Start(now.pose, target.X_W, t, target.duration_s, target.law, now.twist_W);
   }
   slot = {true, ref, t, t + target.duration_s};
@@ -251,8 +252,76 @@ std::string GoalTracker::AimGaze(std::uint64_t goal_id, const PostureTarget& tar
   return warning;
 }
 
+namespace {
+
+// Streams: a set-point later than this after the previous one starts the stream again at rest.
+constexpr double kStreamGapS = 0.25;
+// Faster than this between two set-points is a step, not a stream: m/s, rad/s.
+constexpr double kStreamMaxSpeed = 2.0;
+constexpr double kStreamMaxRate = 6.0;
+
+}  // namespace
+
+void GoalTracker::StreamSetPoint(std::size_t side, const core::Pose& pose, std::uint64_t stamp_ns,
+                                 double t, const GoalWorld& world) {
+  TcpStream& s = streams_[side];
+  // The interval from the planner's stamps when they increase (its own clock, free of the
+  // network's jitter), else from the arrival times.
+  double dt = t - s.t_received;
+  if (stamp_ns > s.stamp_ns && s.stamp_ns > 0)
+    dt = 1e-9 * static_cast<double>(stamp_ns - s.stamp_ns);
+  Eigen::Matrix<double, 6, 1> raw = Eigen::Matrix<double, 6, 1>::Zero();
+  const bool continues = s.active && dt > 1e-4 && dt <= kStreamGapS;
+  if (continues) {
+    raw.head<3>() = (pose.p_W - s.pose.p_W) / dt;
+    const Eigen::AngleAxisd turn(pose.q_WF * s.pose.q_WF.conjugate());
+    raw.tail<3>() = turn.angle() * turn.axis() / dt;
+    // Faster than a stream moves: a step (a new target), which the impedance takes at rest.
+    const bool step =
+        raw.head<3>().norm() > kStreamMaxSpeed || raw.tail<3>().norm() > kStreamMaxRate;
+    if (step) raw.setZero();
+    s.twist = raw;  // a filter over two set-points changed nothing on the 100 Hz circle
+    s.period_s = s.period_s > 0.0 ? 0.5 * (dt + s.period_s) : dt;
+  } else {
+    s.twist.setZero();
+    s.period_s = 0.0;
+  }
+  s.active = true;
+  s.t_received = t;
+  s.stamp_ns = stamp_ns;
+  s.pose = pose;
+  world.refs.tcp[side].SetPoint(pose, s.twist);
+}
+
+void GoalTracker::UpdateStreams(double t, const GoalWorld& world) {
+  for (std::size_t side = 0; side < streams_.size(); ++side) {
+    TcpStream& s = streams_[side];
+    if (!s.active) continue;
+    const double since = t - s.t_received;
+    const double silent = s.period_s > 0.0 ? std::max(3.0 * s.period_s, 0.05) : kStreamGapS;
+    if (since > silent) {
+      // The stream stopped: the set-point stays where it was sent, at rest.
+      s.active = false;
+      world.refs.tcp[side].SetPoint(s.pose);
+      continue;
+    }
+    if (s.twist.isZero(0.0)) continue;
+    // Along the twist for at most one of the stream's periods: the next set-point is due then.
+    const double ahead = std::min(since, s.period_s);
+    core::Pose p;
+    p.p_W = s.pose.p_W + ahead * s.twist.head<3>();
+    const double angle = ahead * s.twist.tail<3>().norm();
+    p.q_WF = angle > 0.0
+                 ? Eigen::Quaterniond(Eigen::AngleAxisd(angle, s.twist.tail<3>().normalized())) *
+                       s.pose.q_WF
+                 : s.pose.q_WF;
+    world.refs.tcp[side].SetPoint(p, s.twist);
+  }
+}
+
 void GoalTracker::UpdateReferences(double t, const GoalWorld& world) {
   world.refs.base_rate_W.setZero();  // only a running base trajectory drives the base itself
+  UpdateStreams(t, world);
   if (!posture_.active) return;
   const double tau = posture_.duration > 0.0 ? (t - posture_.t0) / posture_.duration : 1.0;
   const double s = core::EvaluateTimeLaw(posture_.law, tau).s;
@@ -453,6 +522,7 @@ void GoalTracker::TrackPostureGoal(double t, const GoalWorld& world) {
 }
 
 void GoalTracker::AbortAll(const std::string& reason) {
+  for (TcpStream& s : streams_) s.active = false;  // the references are latched again
   for (TcpGoalSlot& slot : tcp_) {
     if (slot.active) {
       slot.active = false;

@@ -191,6 +191,89 @@ TEST_F(ServiceTest, RealTimePlantHoldsStillAndReachesATcpGoal) {
   EXPECT_LT(done.position_error_m(), 0.01);
 }
 
+// A planner streaming TCP set-points (INTERPOLATION_STREAMED) at 100 Hz along a circle of 5 cm
+// radius in 4 s (7.9 cm/s) on the real-time plant: the service estimates the stream's velocity and
+// gives it to the impedance as feed-forward, extrapolating the set-point along it until the next
+// one (before, the zero desired velocity made the damping pull against the motion). The stream then
+// stops mid-motion and the TCP comes to rest near the last set-point without a jump.
+TEST_F(ServiceTest, StreamedSetPointsAreTrackedWithTheStreamsVelocity) {
+  Start(9);
+  processes_->StartPlant("", "plant", /*lockstep=*/false);
+  processes_->StartService("", "service", 500.0);
+  RobotClient& c = Client("");
+  ASSERT_TRUE(c.Activate()) << processes_->Log("service");
+  ASSERT_TRUE(c.WaitSteps(500, kLong));
+  const rwbc::Pose start = TcpPose(c);
+  const auto actual = [&c] {
+    return c.With([](Observed& o) {
+      const rwbc::Vector3& p = o.state.tcps().at(0).actual_pose().position_m();
+      return Eigen::Vector3d(p.x(), p.y(), p.z());
+    });
+  };
+  constexpr double kRadius = 0.05;
+  constexpr double kPeriod = 4.0;
+  constexpr int kSetPoints = 300;  // 3 s of the 4 s circle: the stream stops mid-motion
+  const Eigen::Vector3d p0(start.position_m().x(), start.position_m().y(), start.position_m().z());
+  const auto on_circle = [&](double t) {  // in the y-z plane, starting at the TCP
+    const double a = 2.0 * M_PI * t / kPeriod;
+    return Eigen::Vector3d(p0.x(), p0.y() + kRadius * std::sin(a),
+                           p0.z() + kRadius * (1.0 - std::cos(a)));
+  };
+  double sum_sq = 0.0;
+  int counted = 0;
+  double largest = 0.0;
+  Eigen::Vector3d last_sent = p0;
+  const auto t0 = std::chrono::steady_clock::now();
+  for (int k = 0; k < kSetPoints; ++k) {
+    const Eigen::Vector3d p = on_circle(0.01 * k);
+    rwbc::TcpGoal g =
+        CubicTcpGoal(1000 + static_cast<std::uint64_t>(k),
+                     Offset(start, p.x() - p0.x(), p.y() - p0.y(), p.z() - p0.z()), 0.0);
+    g.interpolation(rwbc::INTERPOLATION_STREAMED);
+    g.header().stamp_ns(
+        static_cast<std::uint64_t>(std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                       std::chrono::steady_clock::now().time_since_epoch())
+                                       .count()));
+    ASSERT_TRUE(c.SendTcpGoal(g));
+    std::this_thread::sleep_until(t0 + std::chrono::milliseconds(10 * (k + 1)));
+    // The TCP against the set-point sent 10 ms ago (after the first half second's transient).
+    const double e = (actual() - p).norm();
+    if (k >= 50) {
+      sum_sq += e * e;
+      ++counted;
+      largest = std::max(largest, e);
+    }
+    last_sent = p;
+  }
+  const double rms = std::sqrt(sum_sq / counted);
+  std::printf("streamed circle: TCP against its set-point %.2f mm rms, %.2f mm at most\n",
+              1e3 * rms, 1e3 * largest);
+  // Without the feed-forward this was 12.96 mm rms (15.9 mm at most) in the same test. What is
+  // left, 3.6 mm, is across the path, not along it (under 1 mm): the centripetal acceleration
+  // (0.12 m/s^2) against the 500 N/m spring; the impedance has no acceleration feed-forward.
+  EXPECT_LT(rms, 0.005);
+  // The stream stops: the TCP comes to rest near the last set-point, every step small.
+  double largest_step = 0.0;
+  Eigen::Vector3d before = actual();
+  std::uint64_t seen = c.With([](Observed& o) { return o.states; });
+  const auto end = std::chrono::steady_clock::now() + 1500ms;
+  while (std::chrono::steady_clock::now() < end) {
+    c.WaitFor([seen](const Observed& o) { return o.states > seen; }, 100ms);
+    seen = c.With([](Observed& o) { return o.states; });
+    const Eigen::Vector3d now = actual();
+    largest_step = std::max(largest_step, (now - before).norm());
+    before = now;
+  }
+  const double rest = (before - last_sent).norm();
+  std::printf(
+      "after the stream stopped: %.2f mm from the last set-point, largest step between "
+      "states %.2f mm\n",
+      1e3 * rest, 1e3 * largest_step);
+  EXPECT_LT(rest, 0.01);
+  EXPECT_LT(largest_step, 0.003);  // 7.9 cm/s is 0.8 mm per 10 ms state period
+  EXPECT_EQ(c.With([](Observed& o) { return o.status.mode(); }), rwbc::SERVICE_MODE_ACTIVE);
+}
+
 // hierarchy.energy_tank from a service.yaml: the tank holds energy_tank.initial_energy
 // (0.5 J) at ACTIVATE, reaches rwbc/diagnostics, and a goal is reached with it on.
 TEST_F(ServiceTest, EnergyTankFromServiceYamlReachesDiagnostics) {

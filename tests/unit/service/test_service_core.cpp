@@ -577,6 +577,46 @@ TEST(ServiceCoreStart, ATcpFrameNotInTheUrdfIsNamedWithItsFileAndKey) {
       << error;
 }
 
+// Streamed set-points: the service estimates the stream's velocity (from the planner's stamps)
+// and moves the set-point along it until the next one; a set-point farther from the last than a
+// stream moves is a step, held at rest; a stream that falls silent stops where it was sent.
+TEST_F(CoreTest, AStreamIsExtrapolatedAlongItsVelocityAndAStepIsNot) {
+  LinkUp();
+  Command(rwbc::COMMAND_KIND_ACTIVATE, 1);
+  const double x0 = out_.state.back().tcps()[0].actual_pose().position_m().x();
+  const auto stream = [&](std::uint64_t id, double x, std::uint64_t stamp_ns) {
+    rwbc::TcpGoal g = TcpGoal(id, 0.0, 0.0);
+    g.target_pose().position_m().x(x);
+    g.interpolation(rwbc::INTERPOLATION_STREAMED);
+    g.header().stamp_ns(stamp_ns);
+    core_->OnTcpGoal(g);
+  };
+  const auto desired_x = [&] {
+    const std::size_t before = out_.state.size();
+    while (out_.state.size() == before) Sample();
+    return out_.state.back().tcps()[0].desired_pose().position_m().x();
+  };
+  // 0.05 m/s: 0.5 mm every 10 ms (the planner's stamps), sent every 10 samples (1 ms each).
+  for (int k = 0; k < 5; ++k) {
+    stream(100 + k, x0 + 0.0005 * k, 1'000'000'000ULL + 10'000'000ULL * k);
+    for (int i = 0; i < 10; ++i) Sample();
+  }
+  // The last set-point (x0 + 2 mm) was sent 10 samples ago; the state after the next sample has
+  // the set-point moved on along the stream's 0.05 m/s, at most one period (0.5 mm) ahead.
+  const double ahead = desired_x() - (x0 + 0.002);
+  std::printf("streamed set-point moved on %.3f mm past the last one sent\n", 1e3 * ahead);
+  EXPECT_GT(ahead, 0.0003);
+  EXPECT_LE(ahead, 0.0005 + 1e-9);
+  // Silent for longer than three periods: the set-point stays where it was sent.
+  for (int i = 0; i < 60; ++i) Sample();
+  EXPECT_NEAR(desired_x(), x0 + 0.002, 1e-9);
+  // A step of 20 cm 10 ms after a set-point (20 m/s): not a stream, held at rest.
+  stream(200, x0 + 0.002, 2'000'000'000ULL);
+  stream(201, x0 + 0.202, 2'010'000'000ULL);
+  for (int i = 0; i < 5; ++i) Sample();
+  EXPECT_NEAR(desired_x(), x0 + 0.202, 1e-9);
+}
+
 // A robot without a gaze section (no neck named): the service starts, and a gaze goal is
 // refused with the reason.
 TEST_F(CoreTest, WithoutGazeJointsGazeGoalsAreRefused) {

@@ -71,6 +71,24 @@ class GoalTracker {
     double t0{0.0};
     double t_end{0.0};
   };
+  /// A TCP's stream of set-points (INTERPOLATION_STREAMED goals): the newest one and the velocity
+  /// estimated from the stream, which the set-point carries as feed-forward and is extrapolated
+  /// with until the next one (control law §12).
+  struct TcpStream {
+    bool active{false};         ///< a streamed set-point is in force and fresh
+    double t_received{0.0};     ///< plant time it arrived, s
+    std::uint64_t stamp_ns{0};  ///< its header stamp (the planner's clock)
+    double period_s{0.0};       ///< filtered interval between set-points, s
+    core::Pose pose;            ///< the newest set-point
+    Eigen::Matrix<double, 6, 1> twist{Eigen::Matrix<double, 6, 1>::Zero()};  ///< estimated [v; ω]
+  };
+  /// Estimates the stream's twist from a new set-point \p pose stamped \p stamp_ns, received at
+  /// \p t. A gap (no set-point for kStreamGapS) restarts it at rest.
+  void StreamSetPoint(std::size_t side, const core::Pose& pose, std::uint64_t stamp_ns, double t,
+                      const GoalWorld& world);
+  /// Moves each fresh stream's set-point along its twist to \p t; a stream silent for longer
+  /// than a few of its periods stops: the set-point stays, its velocity goes to zero.
+  void UpdateStreams(double t, const GoalWorld& world);
   struct PostureGoalSlot {
     bool active{false};
     GoalRef goal;
@@ -120,6 +138,7 @@ class GoalTracker {
   GazeSolver gaze_;
 
   std::array<TcpGoalSlot, core::kNumSides> tcp_{};
+  std::array<TcpStream, core::kNumSides> streams_{};
   PostureGoalSlot posture_;
   /// The coordinates that move the torso frame, but the base's (a torso goal lets their posture
   /// references follow them).
