@@ -71,24 +71,45 @@ struct Candidate {
   std::int64_t ctime_s{0};  // inode change time: creation, for a segment Fast DDS never renames
 };
 
-// The regular files in \p dir whose names decode as data-sharing segments.
-std::vector<Candidate> ListSegments(const std::filesystem::path& dir) {
-  std::vector<Candidate> out;
+// An entry of the shared-memory directory.
+struct ShmFile {
+  std::string name;
+  bool regular{false};  // a regular file (not a link, a directory, gone meanwhile)
+  uid_t owner{0};
+  std::int64_t ctime_s{0};  // inode change time: creation, for a file Fast DDS never renames
+};
+
+// Every entry of \p dir, sorted by name. \throws std::runtime_error if it cannot be listed.
+std::vector<ShmFile> ListShmDir(const std::filesystem::path& dir) {
+  std::vector<ShmFile> out;
   std::error_code ec;
   std::filesystem::directory_iterator it(dir, ec);
   if (ec) {
     throw std::runtime_error("rwbc::dds: cannot list '" + dir.string() + "': " + ec.message());
   }
   for (const std::filesystem::directory_entry& entry : it) {
-    std::string name = entry.path().filename().string();
-    const std::optional<DataSharingSegmentName> decoded = ParseDataSharingSegmentName(name);
-    if (!decoded) continue;
+    ShmFile f;
+    f.name = entry.path().filename().string();
     struct stat st {};
-    if (::lstat(entry.path().c_str(), &st) != 0 || !S_ISREG(st.st_mode)) continue;
-    out.push_back({std::move(name), *decoded, st.st_uid, static_cast<std::int64_t>(st.st_ctime)});
+    if (::lstat(entry.path().c_str(), &st) == 0 && S_ISREG(st.st_mode)) {
+      f.regular = true;
+      f.owner = st.st_uid;
+      f.ctime_s = static_cast<std::int64_t>(st.st_ctime);
+    }
+    out.push_back(std::move(f));
   }
   std::sort(out.begin(), out.end(),
-            [](const Candidate& a, const Candidate& b) { return a.name < b.name; });
+            [](const ShmFile& a, const ShmFile& b) { return a.name < b.name; });
+  return out;
+}
+
+// The regular files in \p dir whose names decode as data-sharing segments.
+std::vector<Candidate> ListSegments(const std::filesystem::path& dir) {
+  std::vector<Candidate> out;
+  for (ShmFile& f : ListShmDir(dir)) {
+    const std::optional<DataSharingSegmentName> decoded = ParseDataSharingSegmentName(f.name);
+    if (decoded && f.regular) out.push_back({std::move(f.name), *decoded, f.owner, f.ctime_s});
+  }
   return out;
 }
 
@@ -326,24 +347,12 @@ ShmCleanupReport RemoveOrphanedTransportPorts(const ShmCleanupOptions& options) 
     std::int64_t ctime_s{0};
   };
   std::vector<Port> ports;
-  std::vector<std::string> names;
-  std::error_code ec;
-  std::filesystem::directory_iterator it(options.shm_dir, ec);
-  if (ec) {
-    throw std::runtime_error("rwbc::dds: cannot list '" + options.shm_dir.string() +
-                             "': " + ec.message());
+  std::vector<std::string> names;  // sorted, as listed
+  for (const ShmFile& f : ListShmDir(options.shm_dir)) {
+    names.push_back(f.name);
+    const std::optional<std::uint32_t> number = TransportPortNumber(f.name);
+    if (number && f.regular) ports.push_back({f.name, *number, f.owner, f.ctime_s});
   }
-  for (const std::filesystem::directory_entry& entry : it) {
-    names.push_back(entry.path().filename().string());
-    const std::optional<std::uint32_t> number = TransportPortNumber(names.back());
-    if (!number) continue;
-    struct stat st {};
-    if (::lstat(entry.path().c_str(), &st) != 0 || !S_ISREG(st.st_mode)) continue;
-    ports.push_back({names.back(), *number, st.st_uid, static_cast<std::int64_t>(st.st_ctime)});
-  }
-  std::sort(names.begin(), names.end());
-  std::sort(ports.begin(), ports.end(),
-            [](const Port& a, const Port& b) { return a.name < b.name; });
   const VisibleProcesses processes = VisibleProcesses::Scan(options.proc_dir);
   if (!ProcessTableUsable(options, processes, report)) return report;
   const auto listed = [&names](const std::string& name) {
@@ -380,34 +389,17 @@ ShmCleanupReport RemoveOrphanedTransportPorts(const ShmCleanupOptions& options) 
 ShmCleanupReport RemoveUnmappedFastDdsFiles(const ShmCleanupOptions& options) {
   ShmCleanupReport report;
   if (RefusedOutsideTheHost(options, report)) return report;
-  struct File {
-    std::string name;
-    uid_t owner{0};
-    std::int64_t ctime_s{0};
-  };
-  std::vector<File> files;
-  std::error_code ec;
-  std::filesystem::directory_iterator it(options.shm_dir, ec);
-  if (ec) {
-    throw std::runtime_error("rwbc::dds: cannot list '" + options.shm_dir.string() +
-                             "': " + ec.message());
-  }
-  for (const std::filesystem::directory_entry& entry : it) {
-    std::string name = entry.path().filename().string();
+  std::vector<ShmFile> files;
+  for (ShmFile& f : ListShmDir(options.shm_dir)) {
     // Lock files are held open (flock), not mapped: `fastdds shm clean` decides on those.
-    const bool lock = name.size() > 3 && (name.ends_with("_el") || name.ends_with("_sl"));
-    if (!IsFastDdsFileName(name) || lock) continue;
-    struct stat st {};
-    if (::lstat(entry.path().c_str(), &st) != 0 || !S_ISREG(st.st_mode)) continue;
-    files.push_back({std::move(name), st.st_uid, static_cast<std::int64_t>(st.st_ctime)});
+    const bool lock = f.name.ends_with("_el") || f.name.ends_with("_sl");
+    if (f.regular && IsFastDdsFileName(f.name) && !lock) files.push_back(std::move(f));
   }
-  std::sort(files.begin(), files.end(),
-            [](const File& a, const File& b) { return a.name < b.name; });
   const VisibleProcesses processes = VisibleProcesses::Scan(options.proc_dir);
   if (!ProcessTableUsable(options, processes, report)) return report;
   const uid_t euid = ::geteuid();
   const std::int64_t now_s = static_cast<std::int64_t>(std::time(nullptr));
-  for (const File& f : files) {
+  for (const ShmFile& f : files) {
     const bool old_enough = now_s - f.ctime_s >= options.unmapped_min_age.count();
     if (!processes.maps_complete() || processes.IsMapped(f.name) || !old_enough) {
       report.kept.push_back(f.name);
