@@ -69,6 +69,78 @@ std::optional<int> RunCleanup(
   for (const std::string& error : report.errors) code = Fail(kTool, "could not remove " + error);
   return std::nullopt;
 }
+
+void PrintSegments(const rwbc::dds::ShmCleanupReport& report, bool dry_run) {
+  std::cout << "data-sharing segments: " << report.removed.size()
+            << (dry_run ? " of dead processes to remove, " : " of dead processes removed, ")
+            << report.kept.size() << " kept (owner alive), " << report.not_ours.size()
+            << " of dead processes of other users left" << std::endl;
+  if (report.maps_complete) return;
+  std::cout << "note: memory maps unreadable (not root, no CAP_SYS_PTRACE, or a process ptrace "
+               "may not inspect):";
+  for (const std::string& p : report.unreadable_maps) std::cout << " " << p;
+  std::cout << "; only the pid rule applied, segments of dead container processes may be kept, "
+               "and steps 3 and 4 keep what may be mapped"
+            << std::endl;
+}
+
+// "N removed, M <kept> kept (mapped, or younger than ...)" of steps 3 and 4.
+void PrintUnmapped(const char* what, const char* kept, const rwbc::dds::ShmCleanupReport& report,
+                   const rwbc::dds::ShmCleanupOptions& options) {
+  std::cout << what << ": " << report.removed.size()
+            << (options.dry_run ? " files to remove, " : " files removed, ") << report.kept.size()
+            << kept << " kept (mapped, or younger than " << options.unmapped_min_age.count() << " s"
+            << (report.maps_complete ? "" : ", or memory maps unreadable") << ")" << std::endl;
+}
+
+// Step 2. \return the exit code to stop with, or nullopt to go on.
+std::optional<int> CleanWithFastdds(const rwbc::dds::ShmCleanupOptions& options, bool quiet) {
+  if (options.shm_dir != rwbc::dds::kShmDirectory) {
+    // fastdds shm clean knows only the default directory.
+    if (!quiet) std::cout << "fastdds shm clean skipped: --dir is not /dev/shm" << std::endl;
+    return std::nullopt;
+  }
+  const int fastdds = RunFastddsShmClean(quiet);
+  if (fastdds < 0) {
+    return Fail(kTool, "could not run `fastdds shm clean` (" +
+                           std::string(std::strerror(-fastdds)) +
+                           "): install fastdds-tools or pass --no-fastdds; the zombie "
+                           "fastrtps_* files of the shared-memory transport are still there");
+  }
+  if (fastdds != 0) {
+    return Fail(kTool, "`fastdds shm clean` exited with " + std::to_string(fastdds));
+  }
+  return std::nullopt;
+}
+
+// Steps 1 to 4 (see the help). \return the exit code.
+int Clean(const rwbc::dds::ShmCleanupOptions& options, bool quiet, bool no_fastdds) {
+  int code = kExitOk;
+  rwbc::dds::ShmCleanupReport report;
+  if (const auto stop = RunCleanup(rwbc::dds::RemoveDeadDataSharingSegments, options,
+                                   "nothing removed: ", quiet, report, code)) {
+    return *stop;
+  }
+  if (!quiet) PrintSegments(report, options.dry_run);
+  if (!options.dry_run && !no_fastdds) {
+    if (const auto stop = CleanWithFastdds(options, quiet)) return *stop;
+  }
+  rwbc::dds::ShmCleanupReport ports;
+  if (const auto stop = RunCleanup(rwbc::dds::RemoveOrphanedTransportPorts, options,
+                                   "orphaned ports left: ", quiet, ports, code)) {
+    return *stop;
+  }
+  if (!quiet)
+    PrintUnmapped("orphaned transport ports", " ports without a lock file", ports, options);
+  if (options.idle_domain) return code;  // a domain's ports only: no other file is looked at
+  rwbc::dds::ShmCleanupReport rest;
+  if (const auto stop = RunCleanup(rwbc::dds::RemoveUnmappedFastDdsFiles, options,
+                                   "other files left: ", quiet, rest, code)) {
+    return *stop;
+  }
+  if (!quiet) PrintUnmapped("other Fast DDS files", "", rest, options);
+  return code;
+}
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -130,67 +202,5 @@ int main(int argc, char** argv) {
   options.unmapped_min_age = std::chrono::seconds(static_cast<std::int64_t>(min_age_s));
   if (domain_option->count() > 0) options.idle_domain = domain;
 
-  int code = kExitOk;
-  rwbc::dds::ShmCleanupReport report;
-  if (const auto stop = RunCleanup(rwbc::dds::RemoveDeadDataSharingSegments, options,
-                                   "nothing removed: ", quiet, report, code)) {
-    return *stop;
-  }
-  if (!quiet) {
-    std::cout << "data-sharing segments: " << report.removed.size()
-              << (options.dry_run ? " of dead processes to remove, "
-                                  : " of dead processes removed, ")
-              << report.kept.size() << " kept (owner alive), " << report.not_ours.size()
-              << " of dead processes of other users left" << std::endl;
-    if (!report.maps_complete) {
-      std::cout << "note: memory maps unreadable (not root, no CAP_SYS_PTRACE, or a process "
-                   "ptrace may not inspect):";
-      for (const std::string& p : report.unreadable_maps) std::cout << " " << p;
-      std::cout << "; only the pid rule applied, segments of dead container processes may be "
-                   "kept, and steps 3 and 4 keep what may be mapped"
-                << std::endl;
-    }
-  }
-  if (!options.dry_run && !no_fastdds) {
-    if (options.shm_dir != rwbc::dds::kShmDirectory) {
-      // fastdds shm clean knows only the default directory.
-      if (!quiet) std::cout << "fastdds shm clean skipped: --dir is not /dev/shm" << std::endl;
-    } else {
-      const int fastdds = RunFastddsShmClean(quiet);
-      if (fastdds < 0) {
-        return Fail(kTool, "could not run `fastdds shm clean` (" +
-                               std::string(std::strerror(-fastdds)) +
-                               "): install fastdds-tools or pass --no-fastdds; the zombie "
-                               "fastrtps_* files of the shared-memory transport are still there");
-      }
-      if (fastdds != 0) {
-        return Fail(kTool, "`fastdds shm clean` exited with " + std::to_string(fastdds));
-      }
-    }
-  }
-  rwbc::dds::ShmCleanupReport ports;
-  if (const auto stop = RunCleanup(rwbc::dds::RemoveOrphanedTransportPorts, options,
-                                   "orphaned ports left: ", quiet, ports, code)) {
-    return *stop;
-  }
-  if (!quiet) {
-    std::cout << "orphaned transport ports: " << ports.removed.size()
-              << (options.dry_run ? " files to remove, " : " files removed, ") << ports.kept.size()
-              << " ports without a lock file kept (mapped, or younger than "
-              << options.unmapped_min_age.count() << " s"
-              << (ports.maps_complete ? "" : ", or memory maps unreadable") << ")" << std::endl;
-  }
-  if (options.idle_domain) return code;  // a domain's ports only: no other file is looked at
-  rwbc::dds::ShmCleanupReport rest;
-  if (const auto stop = RunCleanup(rwbc::dds::RemoveUnmappedFastDdsFiles, options,
-                                   "other files left: ", quiet, rest, code)) {
-    return *stop;
-  }
-  if (!quiet) {
-    std::cout << "other Fast DDS files: " << rest.removed.size()
-              << (options.dry_run ? " to remove, " : " removed, ") << rest.kept.size()
-              << " kept (mapped, or younger than " << options.unmapped_min_age.count() << " s"
-              << (rest.maps_complete ? "" : ", or memory maps unreadable") << ")" << std::endl;
-  }
-  return code;
+  return Clean(options, quiet, no_fastdds);
 }
