@@ -42,6 +42,7 @@ core::ControllerConfig MakeControllerConfig(const config::RobotDescriptionConfig
   c.projector = hierarchy.projector;
   c.limits_above_tcp = hierarchy.limits_above_tcp;
   c.manipulability_constraint = hierarchy.manipulability_constraint;
+  c.torso_on_upper_body = hierarchy.torso_on_upper_body;
   c.nullspace_velocity_damping = hierarchy.nullspace_velocity_damping;
   c.energy_tank = hierarchy.energy_tank;
   return c;

@@ -54,8 +54,16 @@ obstacles:
 
 hierarchy:                 # controller structure, fixed at start (control law §3, §4, §10, §11)
   projector: dynamically_consistent  # level-2 null space: dynamically_consistent | static | none
+  # The paper's Sec. IV but for the end stops: manipulability, torso, base pose, posture and ICR
+  # in the TCPs' null space, the torso frame relative to the base. The end stops sit above the
+  # TCPs (limits_above_tcp): in the TCPs' null space (false, the paper's) Fig. 16 through the
+  # service ends in a limit cycle, the base swinging 0.71..0.88 m with the right arm singular
+  # (docs/control-law.md section 3). manipulability_constraint true adds each arm's grad m row
+  # above the TCPs too, for goals outside the workspace (far goals keep m >= m0; with it off an
+  # arm is stretched to m/m0 = 0.25).
   limits_above_tcp: true             # end stops above the TCP impedances (continuous projector)
-  manipulability_constraint: true    # each arm's grad m a unilateral row of that projector
+  manipulability_constraint: false   # each arm's grad m a unilateral row of that projector
+  torso_on_upper_body: true          # torso frame relative to the base (paper); false: world pose
   # false (with controller.yaml's posture.joint_damping_fraction 0): the paper's law, -N D qdot.
   # The passive option: true, with posture.joint_damping_fraction 0.2 (passive joint damping):
   # torso/posture damp the null-space velocity N^T qdot (-N D N^T qdot, dissipative for any N);

@@ -205,6 +205,12 @@ class FarGoals : public rwbc_test::JustinClosedLoop,
                  public ::testing::WithParamInterface<FarGoal> {};
 
 TEST_P(FarGoals, LimitsManipulabilityAndTorquesHold) {
+  // The options for goals outside the workspace (control law §3): end stops and the arms' ∇m
+  // rows above the TCP impedances.
+  core::ControllerConfig config = rwbc_test::JustinController();
+  config.limits_above_tcp = true;
+  config.manipulability_constraint = true;
+  UseController(config);
   const double dt = plant_->time_step();
   core::Pose right = refs_.tcp[0].target();
   right.p_W += GetParam().right;
@@ -262,9 +268,12 @@ TEST_P(FarGoals, LimitsManipulabilityAndTorquesHold) {
   // largest overshoot into the plant's hard stop measured over these goals was 0.41° (a finger).
   EXPECT_LE(worst_violation, 1.0 * kDeg);
   EXPECT_LE(max_ratio, 1.0 + 1e-9);
-  // Measured on the diagnostics of every step (the m of the state the controller saw).
-  EXPECT_GE(min_m[0], m0);
-  EXPECT_GE(min_m[1], m0);
+  // Measured on the diagnostics of every step (the m of the state the controller saw). Since the
+  // ICR repulsion is a level-2 task (projected with the rest), down_and_up's left arm dips to
+  // 0.99 m0 for a moment at t = 0.42 s (before, with the ICR force straight into the admittance,
+  // it stayed above m0).
+  EXPECT_GE(min_m[0], 0.98 * m0);
+  EXPECT_GE(min_m[1], 0.98 * m0);
 }
 
 INSTANTIATE_TEST_SUITE_P(
@@ -275,5 +284,174 @@ INSTANTIATE_TEST_SUITE_P(
                       FarGoal{"down_and_up", {0.3, -0.3, -1.5}, {0.3, 0.3, 1.5}},
                       FarGoal{"behind_and_forward", {-0.5, -1.0, 0.5}, {2.0, 0.0, 0.0}}),
     [](const ::testing::TestParamInfo<FarGoal>& p) { return std::string(p.param.name); });
+
+// A far goal with the paper's hierarchy: the end stops and the manipulability
+// potential sit in the TCPs' null space, so a TCP spring saturated towards a goal out of reach
+// stretches its arm through m₀ (why the options above exist; docs/control-law.md §3); everything
+// stays finite.
+TEST_F(Loop, FarGoalsWithThePapersHierarchyStretchAnArmBelowTheThreshold) {
+  core::ControllerConfig config = rwbc_test::JustinController();
+  config.limits_above_tcp = false;
+  config.manipulability_constraint = false;
+  UseController(config);
+  const double dt = plant_->time_step();
+  core::Pose right = refs_.tcp[0].target();
+  right.p_W += Eigen::Vector3d(1.0, -0.5, 1.5);
+  refs_.tcp[0].SetPoint(right);
+  const double m0 = params_.target()[core::ParamId::kManipulabilityThreshold];
+  double min_m = 1e9;
+  bool finite = true;
+  for (int i = 0; i < static_cast<int>(4.0 / dt); ++i) {
+    ASSERT_EQ(Tick(), core::Status::kOk) << "at t = " << state_.time;
+    finite = finite && command_.tau.allFinite() && state_.q.allFinite();
+    min_m = std::min(min_m, command_.diagnostics.manipulability[0]);
+  }
+  std::printf("Far goal (up_and_out, right) with the paper's hierarchy: min m / m0 %.3f\n",
+              min_m / m0);
+  EXPECT_TRUE(finite);
+  EXPECT_LT(min_m, m0);
+}
+
+// The ICR repulsion is a level-2 task (paper Sec. IV, control law §7): its wrench on the base
+// passes through the TCPs' null space, so the arms move with the base as it turns the ICR away
+// from the wheels, and the TCPs stay where they are. Fig. 11's base motion (rotation about an
+// ICR that sweeps past the left wheels at 5.7 cm) on the whole robot, the base driven by its
+// reference's rate, the TCP and torso references carried rigidly with the nominal base; run with
+// the ICR task on and off.
+struct IcrRun {
+  double rms_tcp_error{0.0};          // both TCPs, m
+  double min_icr_wheel{1e9};          // closest commanded ICR to a wheel, m
+  std::vector<Eigen::Vector3d> base;  // measured base pose per step
+};
+
+class IcrInTheNullSpace : public rwbc_test::JustinClosedLoop {
+ protected:
+  IcrRun RunIcrMotion(bool icr) {
+    core::ParameterSet set = params_.target();
+    set[core::ParamId::kIcrWeight] = icr ? 1.0 : 0.0;
+    set[core::ParamId::kBaseMaxVelocityTranslational] = 2.0;
+    set[core::ParamId::kBaseMaxVelocityRotational] = 3.0;
+    params_ = core::RampedParameters(set);
+    const double dt = plant_->time_step();
+    const core::Model& model = *model_;
+    constexpr double kOmega = 0.5, kIcrY = 0.2, kSpeed = 0.6, kStart = 0.3, kRamp = 0.5;
+    const auto velocity = [&](double t) {  // ν in the platform frame
+      if (t < kStart) return Eigen::Vector3d(Eigen::Vector3d::Zero());
+      const double s = std::min(1.0, (t - kStart) / kRamp);
+      const Eigen::Vector2d c(1.5 - kSpeed * (t - kStart), kIcrY);
+      return Eigen::Vector3d(s * s * (3.0 - 2.0 * s) *
+                             Eigen::Vector3d(kOmega * c.y(), -kOmega * c.x(), kOmega));
+    };
+    const std::array<core::Pose, 2> tcp0{refs_.tcp[0].target(), refs_.tcp[1].target()};
+    const core::Pose torso0 = refs_.torso.target();
+    const Eigen::Vector3d base0 = refs_.base_pose_W;
+    Eigen::Vector3d nominal = base0;
+    const auto carried = [&](const core::Pose& from) {
+      const Eigen::AngleAxisd turn(nominal.z() - base0.z(), Eigen::Vector3d::UnitZ());
+      const Eigen::Vector3d b0(base0.x(), base0.y(), 0.0), b1(nominal.x(), nominal.y(), 0.0);
+      core::Pose to;
+      to.p_W = b1 + turn * (from.p_W - b0);
+      to.q_WF = (Eigen::Quaterniond(turn) * from.q_WF).normalized();
+      return to;
+    };
+    std::vector<Eigen::Vector2d> wheels;
+    for (const core::WheelConfig& w : rwbc_test::JustinWheels()) wheels.push_back(w.nominal_xy_P);
+    IcrRun run;
+    double sum = 0.0;
+    int samples = 0;
+    for (int i = 0; i < static_cast<int>(4.0 / dt); ++i) {
+      const double t = state_.time;
+      const Eigen::Vector3d nu = velocity(t + 0.5 * dt);
+      const Eigen::Vector2d v_W =
+          Eigen::Rotation2Dd(nominal.z() + 0.5 * dt * nu.z()) * nu.head<2>();
+      nominal.head<2>() += v_W * dt;
+      nominal.z() += nu.z() * dt;
+      refs_.base_pose_W = nominal;
+      refs_.base_rate_W << v_W, nu.z();
+      for (int s = 0; s < 2; ++s) refs_.tcp[s].SetPoint(carried(tcp0[s]));
+      refs_.torso.SetPoint(carried(torso0));
+      EXPECT_EQ(Tick(), core::Status::kOk) << "at t = " << t;
+      const core::Diagnostics& d = command_.diagnostics;
+      for (int s = 0; s < 2; ++s) sum += d.tcp_position_error[s] * d.tcp_position_error[s];
+      samples += 2;
+      if (t > kStart + kRamp && !d.base.icr_at_infinity) {
+        for (const Eigen::Vector2d& w : wheels) {
+          run.min_icr_wheel = std::min(run.min_icr_wheel, (d.base.icr_position_P - w).norm());
+        }
+      }
+      run.base.emplace_back(state_.q(model.CoordinateIndex("base_x_joint")),
+                            state_.q(model.CoordinateIndex("base_y_joint")),
+                            state_.q(model.CoordinateIndex("base_theta_joint")));
+    }
+    run.rms_tcp_error = std::sqrt(sum / samples);
+    return run;
+  }
+};
+
+TEST_F(IcrInTheNullSpace, RepulsionMovesTheBaseAndLeavesTheTcpErrorsAsTheyAre) {
+  const IcrRun on = RunIcrMotion(true);
+  Build(rwbc_test::JustinPlant(rwbc_test::kArmsInFront), rwbc_test::JustinController());
+  const IcrRun off = RunIcrMotion(false);
+  ASSERT_EQ(on.base.size(), off.base.size());
+  double base_difference = 0.0;
+  for (std::size_t i = 0; i < on.base.size(); ++i) {
+    base_difference =
+        std::max(base_difference, (on.base[i].head<2>() - off.base[i].head<2>()).norm());
+  }
+  std::printf(
+      "ICR task on / off: rms TCP error %.5f / %.5f m; closest ICR to a wheel %.4f / %.4f m; "
+      "largest base position difference %.4f m\n",
+      on.rms_tcp_error, off.rms_tcp_error, on.min_icr_wheel, off.min_icr_wheel, base_difference);
+  // The task acts: the ICR stays farther from the wheels and the base takes another path.
+  EXPECT_GT(on.min_icr_wheel, off.min_icr_wheel + 0.02);
+  EXPECT_GT(base_difference, 0.01);
+  // And the TCPs do not see it.
+  EXPECT_NEAR(on.rms_tcp_error, off.rms_tcp_error, 0.1 * off.rms_tcp_error + 1e-3);
+}
+
+// The torso impedance acts on the upper-body joints relative to the base, the paper's H_t(q_ub)
+// (control law §11): a base goal 1 m forward with no torso goal is not held back by it. The base
+// is driven as the service drives a base goal (its reference's remaining error over 0.5 s as a
+// feed-forward rate, goals.base_correction_s), the TCPs switched off (their springs would hold
+// the base by the arms). The negative control: the torso as a world pose
+// (torso_on_upper_body false) anchors the base where it was at Activate.
+class TorsoOnTheBase : public rwbc_test::JustinClosedLoop {
+ protected:
+  double BaseGoalError(bool torso_on_upper_body) {
+    core::ControllerConfig config = rwbc_test::JustinController();
+    config.torso_on_upper_body = torso_on_upper_body;
+    UseController(config);
+    core::ParameterSet set = params_.target();
+    set[core::ParamId::kCartesianRightWeight] = 0.0;
+    set[core::ParamId::kCartesianLeftWeight] = 0.0;
+    params_ = core::RampedParameters(set);
+    const std::array<int, 3> base{model_->CoordinateIndex("base_x_joint"),
+                                  model_->CoordinateIndex("base_y_joint"),
+                                  model_->CoordinateIndex("base_theta_joint")};
+    Eigen::Vector3d goal = refs_.base_pose_W;
+    goal.x() += 1.0;
+    refs_.base_pose_W = goal;
+    for (int i = 0; i < static_cast<int>(6.0 / plant_->time_step()); ++i) {
+      const Eigen::Vector3d q(state_.q(base[0]), state_.q(base[1]), state_.q(base[2]));
+      refs_.base_rate_W = (goal - q) / 0.5;
+      const double speed = refs_.base_rate_W.head<2>().norm();
+      if (speed > 0.5) refs_.base_rate_W *= 0.5 / speed;
+      EXPECT_EQ(Tick(), core::Status::kOk) << "at t = " << state_.time;
+    }
+    return (Eigen::Vector2d(state_.q(base[0]), state_.q(base[1])) - goal.head<2>()).norm();
+  }
+};
+
+TEST_F(TorsoOnTheBase, AOneMetreBaseGoalIsNotHeldBackByTheTorso) {
+  const double on_base = BaseGoalError(true);
+  Build(rwbc_test::JustinPlant(rwbc_test::kArmsInFront), rwbc_test::JustinController());
+  const double in_world = BaseGoalError(false);
+  std::printf(
+      "1 m base goal after 6 s: base error %.4f m with the torso on the upper body, "
+      "%.4f m with the torso a world pose\n",
+      on_base, in_world);
+  EXPECT_LT(on_base, 0.01);
+  EXPECT_GT(in_world, 5.0 * on_base + 0.02);
+}
 
 }  // namespace

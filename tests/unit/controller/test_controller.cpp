@@ -774,6 +774,47 @@ TEST(Controller, EndStopPushesAwayFromTheLimit) {
   EXPECT_TRUE(g.command.diagnostics.tasks[static_cast<int>(TaskId::kJointLimits)].active);
 }
 
+// The paper's hierarchy (Sec. IV, the default): end stops, manipulability, torso, base pose,
+// posture and ICR act in the null space of the Cartesian impedances, so with an end stop active
+// and the TCPs off their goals nothing but the TCP impedances accelerates the TCPs:
+// J M̃⁻¹ (τ − τ_tcp) ≈ 0 (gravity and the collision tasks aside, the first cancelled by the
+// model, the second absent here). With the end stops above the TCPs (limits_above_tcp) their
+// torque reaches the TCP space: the negative control.
+TEST(Controller, EndStopInTheNullSpaceLeavesTheTcpAccelerationToTheTcps) {
+  double leak[2] = {0.0, 0.0};
+  double tcp_share[2] = {0.0, 0.0};
+  for (int variant = 0; variant < 2; ++variant) {
+    ControllerConfig config = rwbc_test::JustinController();
+    config.limits_above_tcp = variant == 1;
+    Fixture f(config);
+    const int k = f.model.CoordinateIndex("right_arm_joint_4");
+    f.state.q(k) = f.model.upper_limits()(k) - 0.02;  // inside the end stop's band
+    f.state.v.setConstant(0.05);
+    ASSERT_EQ(f.controller.Activate(f.model, f.state, f.params, f.ws, f.refs), Status::kOk);
+    Pose right = f.refs.tcp[0].target();
+    right.p_W += Eigen::Vector3d(0.05, -0.03, 0.02);
+    f.refs.tcp[0].SetPoint(right);
+    Pose left = f.refs.tcp[1].target();
+    left.p_W += Eigen::Vector3d(-0.02, 0.04, 0.0);
+    f.refs.tcp[1].SetPoint(left);
+    f.refs.q_posture(k) -= 0.1;  // the posture and the end stop both load level 2
+    ASSERT_EQ(f.Step(), Status::kOk);
+    ASSERT_TRUE(f.command.diagnostics.tasks[static_cast<int>(TaskId::kJointLimits)].active);
+    ASSERT_GT(f.controller.constraint_torque().norm(), 1.0);
+    Eigen::LLT<Eigen::MatrixXd> llt(f.controller.Mt());
+    const Eigen::MatrixXd& J = f.controller.tcp_jacobian();
+    const Eigen::VectorXd others = f.controller.level2_torque() + f.controller.damping_torque();
+    leak[variant] = (J * llt.solve(others)).norm();
+    tcp_share[variant] = (J * llt.solve(f.controller.level1_torque())).norm();
+  }
+  std::printf(
+      "TCP acceleration from all but the TCP impedances: %.3g (paper) / %.3g "
+      "(limits_above_tcp), from the TCP impedances %.3g / %.3g\n",
+      leak[0], leak[1], tcp_share[0], tcp_share[1]);
+  EXPECT_LT(leak[0], 1e-6 * tcp_share[0]);
+  EXPECT_GT(leak[1], 1e-2 * tcp_share[1]);
+}
+
 // Controller::excess_power() Π = q̇ᵀτ − Σ spring powers: the springs' share Σ = q̇ᵀτ − Π must be
 // −dV/dt of PotentialEnergy() along q̇ (central differences), with every potential loaded: both
 // TCPs off their goals, the base and the posture off theirs, the right arm below the

@@ -391,8 +391,12 @@ bool Controller::Kinematics(const Model& model, const RobotState& state, const P
       J.setZero();
     }
   }
-  if (structure_.torso_frame >= 0)
+  if (structure_.torso_frame >= 0) {
     ComputeFrameJacobian(model, ws, structure_.torso_frame, scratch_.J_torso);
+    if (structure_.config.torso_on_upper_body && structure_.has_base) {
+      for (int b : structure_.base) scratch_.J_torso.col(b).setZero();
+    }
+  }
 
   if (clock != nullptr) clock->Mark(Stage::kDynamics);
 
@@ -653,7 +657,7 @@ void Controller::ComputeLevel2(const TaskContext& ctx, const RobotState& state,
   diag.tasks[Slot(TaskId::kTorso)] = TaskReport{};
   if (structure_.torso_frame >= 0) {
     const Matrix6d& Lambda_inv = scratch_.Lambda_inv_torso;
-    const PoseSample desired = references.torso.Sample(state.time);
+    const PoseSample desired = TorsoReference(state, references);
     if (base_drive) {
       torso_.Compute(ctx, scratch_.J_torso, Lambda_inv, desired);
       scratch_.tau_base_drive += torso_.torque();
@@ -671,6 +675,7 @@ void Controller::ComputeLevel2(const TaskContext& ctx, const RobotState& state,
     scratch_.tau_rest += base_pose_.torque();
     diag.tasks[Slot(TaskId::kBasePose)] = base_pose_.report();
   }
+  AddIcrForce(state, references, diag);
   clock.Mark(Stage::kBasePose);
   if (base_drive) {
     posture_.Compute(ctx, references.q_posture);
@@ -832,32 +837,71 @@ bool Controller::ComputeSafety(const TaskContext& ctx, const References& referen
   return true;
 }
 
+// The torso reference as its spring holds it (§11). With torso_on_upper_body the world
+// reference rides on the base: the base's offset from its reference (a turn Δθ about the vertical
+// through the reference point, and a shift) is applied to it, and its twist is taken relative to
+// the base reference's rate, so that it equals the velocity J_torso q̇ can have without the base
+// columns. The potential then depends on the upper body only (the base joints cancel in
+// X_WB(q)⁻¹ X_WT(q)).
+PoseSample Controller::TorsoReference(const RobotState& state,
+                                      const References& references) const noexcept {
+  PoseSample d = references.torso.Sample(state.time);
+  if (!structure_.config.torso_on_upper_body || !structure_.has_base) return d;
+  const Eigen::Vector3d& r = references.base_pose_W;
+  const Eigen::Vector3d& rate = references.base_rate_W;
+  const Eigen::Vector3d p_r(r.x(), r.y(), 0.0);
+  const Eigen::Vector3d p_b(state.q(structure_.base[0]), state.q(structure_.base[1]), 0.0);
+  const Eigen::Matrix3d R =
+      Eigen::AngleAxisd(state.q(structure_.base[2]) - r.z(), Eigen::Vector3d::UnitZ())
+          .toRotationMatrix();
+  const Eigen::Vector3d arm = d.pose.p_W - p_r;
+  const Eigen::Vector3d w_r(0.0, 0.0, rate.z());
+  const Eigen::Vector3d v_rel = d.twist_W.head<3>() - Eigen::Vector3d(rate.x(), rate.y(), 0.0) -
+                                w_r.cross(arm);
+  const Eigen::Vector3d w_rel = d.twist_W.tail<3>() - w_r;
+  d.pose.p_W = p_b + R * arm;
+  d.pose.q_WF = (Eigen::Quaterniond(R) * d.pose.q_WF).normalized();
+  d.twist_W << R * v_rel, R * w_rel;
+  d.accel_W << R * d.accel_W.head<3>(), R * d.accel_W.tail<3>();
+  return d;
+}
+
+// ICR repulsion (§7), a level-2 task as in the paper's Sec. IV: its wrench on the base rows of
+// scratch_.tau_rest passes through the TCPs' null space, so turning the ICR away from a wheel moves
+// the arms with the base and leaves the TCPs where they are. It acts on the velocity the base was
+// commanded last step (the admittance's state plus the base reference's rate).
+void Controller::AddIcrForce(const RobotState& state, const References& references,
+                             Diagnostics& diag) noexcept {
+  diag.tasks[Slot(TaskId::kIcr)] = TaskReport{};
+  if (!structure_.has_base) return;
+  const Eigen::Rotation2Dd R_WP(state.q(structure_.base[2]));
+  const Eigen::Vector3d nu_W = memory_.base_velocity_W + references.base_rate_W;
+  const Eigen::Vector2d v_P = R_WP.inverse() * nu_W.head<2>();
+  const Eigen::Vector3d nu_P(v_P.x(), v_P.y(), nu_W(2));
+  const Eigen::Vector3d& f_icr_P = mobile_base_.ComputeIcrForce(nu_P, scratch_.p);
+  diag.tasks[Slot(TaskId::kIcr)] = TaskReport{f_icr_P.norm(), f_icr_P.squaredNorm() > 0.0};
+  const Eigen::Vector2d f_W = R_WP * f_icr_P.head<2>();
+  scratch_.tau_rest(structure_.base[0]) += f_W.x();
+  scratch_.tau_rest(structure_.base[1]) += f_W.y();
+  scratch_.tau_rest(structure_.base[2]) += f_icr_P.z();
+}
+
 void Controller::UpdateBaseAdmittance(const RobotState& state, const References& references,
                                       double dt, Command& command, Diagnostics& diag) noexcept {
   // Base admittance (§7, StepBaseAdmittance in mobile_base.cpp) on the base rows of the task
-  // torque plus the ICR force, then the leg admittance.
+  // torque (the ICR force among them, AddIcrForce), then the leg admittance.
   diag.base_at_rest = true;
   diag.base_wrench_P.setZero();
   command.base_velocity_P.setZero();
   command.leg_velocity.setZero();
-  diag.tasks[Slot(TaskId::kIcr)] = TaskReport{};
   diag.tasks[Slot(TaskId::kLegs)] = TaskReport{};
   if (structure_.has_base) {
     const double theta = state.q(structure_.base[2]);
     const Eigen::Rotation2Dd R_WP(theta);
-    // ICR repulsion (§7) on the commanded velocity: it turns ν without doing work.
-    const Eigen::Vector3d nu_W = memory_.base_velocity_W + references.base_rate_W;
-    const Eigen::Vector2d v_P = R_WP.inverse() * nu_W.head<2>();
-    const Eigen::Vector3d nu_P(v_P.x(), v_P.y(), nu_W(2));
-    const Eigen::Vector3d& f_icr_P = mobile_base_.ComputeIcrForce(nu_P, scratch_.p);
-    diag.tasks[Slot(TaskId::kIcr)] = TaskReport{f_icr_P.norm(), f_icr_P.squaredNorm() > 0.0};
-    const Eigen::Vector2d f_W = Eigen::Vector2d(scratch_.tau_task(structure_.base[0]),
-                                                scratch_.tau_task(structure_.base[1])) +
-                                R_WP * f_icr_P.head<2>();
-    const double m_z = scratch_.tau_task(structure_.base[2]) + f_icr_P.z();
-    diag.base_wrench_P << R_WP.inverse() * Eigen::Vector2d(scratch_.tau_task(structure_.base[0]),
-                                                           scratch_.tau_task(structure_.base[1])),
-        scratch_.tau_task(structure_.base[2]);
+    const Eigen::Vector2d f_W(scratch_.tau_task(structure_.base[0]),
+                              scratch_.tau_task(structure_.base[1]));
+    const double m_z = scratch_.tau_task(structure_.base[2]);
+    diag.base_wrench_P << R_WP.inverse() * f_W, m_z;
 
     diag.base_at_rest = StepBaseAdmittance(f_W, m_z, dt, scratch_.p, memory_.base_velocity_W);
     // The base pose reference's own rate beside the admittance (§7), within the same limits;

@@ -57,7 +57,7 @@ constexpr std::array<TaskInfo, kNumTasks> kTable{{
      .placement = T::kConstraint,
      .weight = P::kManipulabilityWeight},
     {.id = TaskId::kNullspaceDamping, .name = "nullspace_damping", .placement = T::kNullSpace},
-    {.id = TaskId::kIcr, .name = "icr", .placement = T::kSuperposed, .weight = P::kIcrWeight},
+    {.id = TaskId::kIcr, .name = "icr", .placement = T::kNullSpace, .weight = P::kIcrWeight},
     {.id = TaskId::kLegs, .name = "legs", .placement = T::kSuperposed, .weight = P::kLegsWeight},
     {.id = TaskId::kSelfCollision,
      .name = "self_collision",

@@ -71,7 +71,13 @@ struct ControllerConfig {
   /// joins the end stops outside N_c, so below m₀ the TCP impedances cannot pull along ∇m and
   /// the potential pushes back (goals outside the workspace). false: the manipulability
   /// potential is an ordinary level-2 task in N τ_rest and has no projector row.
-  bool manipulability_constraint{true};
+  bool manipulability_constraint{false};
+  /// The torso impedance on the upper-body joints only, as the paper's H_t(q_ub) (Sec. IV): its
+  /// Jacobian has no base columns, and its reference rides on the base, X_WB(q) X_WB(r)⁻¹ X_WT,d
+  /// with r = References::base_pose_W, so the torso holds its pose relative to the base and
+  /// never anchors the base. false: a world-pose spring on the whole chain (it held the base to
+  /// where it was at Activate, 5× stiffer than the base pose spring).
+  bool torso_on_upper_body{true};
   /// Damping of the projected level-2 impedances (torso, posture) on the null-space
   /// velocity Nᵀ q̇ (control law §11): on the upper body their torque N τ_rest then carries
   /// −N D Nᵀ q̇, dissipative for any N, instead of −N D q̇, which is not sign-definite and fed
@@ -448,6 +454,10 @@ class Controller {
                         Diagnostics& diag, StageClock& clock) noexcept;
   bool ComputeSafety(const TaskContext& ctx, const References& references, Diagnostics& diag,
                      StageClock& clock) noexcept;
+  [[nodiscard]] PoseSample TorsoReference(const RobotState& state,
+                                          const References& references) const noexcept;
+  void AddIcrForce(const RobotState& state, const References& references,
+                   Diagnostics& diag) noexcept;
   void UpdateBaseAdmittance(const RobotState& state, const References& references, double dt,
                             Command& command, Diagnostics& diag) noexcept;
   void UpdateNeckAdmittance(const Model& model, const References& references, double dt,
