@@ -3,12 +3,15 @@
 // torque as the gradient of the potential, allocation-free cyclic path.
 #include <gtest/gtest.h>
 
+#include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <complex>
 #include <cstdio>
 #include <limits>
 #include <random>
+#include <utility>
 #include <vector>
 
 #include "alloc_guard.hpp"
@@ -656,6 +659,215 @@ TEST(RepulsionPotential, IsTheIntegralOfTheRepulsiveForce) {
   const core::CollisionGains full{100.0, 0.15, 0.7, 1.0};
   EXPECT_NEAR(core::RepulsionPotential(full, 0.05), 2.0 * core::RepulsionPotential(gains, 0.05),
               1e-12);
+}
+
+// --- joint damping of the active pairs (control law §5, the paper's (3)) ---------------------
+
+// Damping ratios of the closed loop along m distance rows x = J q: with τ = Jᵀ (−K x − D ẋ),
+// ẍ = −Λ⁻¹ (K x + D ẋ), Λ⁻¹ = J M̃⁻¹ Jᵀ. One ratio −Re λ / |λ| per oscillating mode, ascending.
+std::vector<double> ModalRatios(const Eigen::MatrixXd& Lambda_inv, const Eigen::VectorXd& k,
+                                const Eigen::MatrixXd& D) {
+  const auto m = k.size();
+  Eigen::MatrixXd A = Eigen::MatrixXd::Zero(2 * m, 2 * m);
+  A.topRightCorner(m, m).setIdentity();
+  A.bottomLeftCorner(m, m) = -Lambda_inv * k.asDiagonal();
+  A.bottomRightCorner(m, m) = -Lambda_inv * D;
+  const Eigen::EigenSolver<Eigen::MatrixXd> es(A, false);
+  const double scale = es.eigenvalues().cwiseAbs().maxCoeff();
+  std::vector<double> ratios;
+  for (Eigen::Index i = 0; i < es.eigenvalues().size(); ++i) {
+    const std::complex<double> l = es.eigenvalues()(i);
+    // The motion across two parallel rows is a double eigenvalue 0, which rounding splits
+    // into a pair ~1e-8 scale.
+    if (l.imag() > 1e-6 * scale) ratios.push_back(-l.real() / std::abs(l));
+  }
+  std::sort(ratios.begin(), ratios.end());
+  return ratios;
+}
+
+// Two pairs between the left wrist and the chest, the wrist witness `offset` apart across n.
+struct TwoPairs {
+  explicit TwoPairs(rwbc::test::JustinCollision& jc)
+      : j(jc), ws(j.model), n(j.model.nv()), factor(j.model) {
+    q = Eigen::VectorXd::Zero(n);
+    core::ForwardKinematics(j.model, ws, q);
+    core::ComputeMassMatrix(j.model, ws);
+    M = ws.M + Eigen::MatrixXd::Identity(n, n);
+    factor.Set(j.model, M);
+    j.hulls.Update(ws);
+    const int wrist = j.hulls.Find("left_wrist");
+    const int chest = j.hulls.Find("torso_chest");
+    body_a = j.hulls.hull(wrist).body;
+    body_b = j.hulls.hull(chest).body;
+    p_A = j.hulls.hull(wrist).centre_W;
+    normal = (p_A - j.hulls.hull(chest).centre_W).normalized();
+    v = Eigen::VectorXd::LinSpaced(n, -1.0, 1.0);
+  }
+  [[nodiscard]] core::HullDistance Pair(double distance, const Vector3d& offset) const {
+    core::HullDistance d;
+    d.distance = distance;
+    d.normal_W = normal;
+    d.p_A_W = p_A + offset;
+    d.p_B_W = d.p_A_W - distance * normal;
+    return d;
+  }
+  [[nodiscard]] Eigen::VectorXd Row(const core::HullDistance& d) const {
+    Eigen::VectorXd row(n);
+    core::DistanceJacobian(j.model, ws, body_a, body_b, d, row);
+    return row;
+  }
+  [[nodiscard]] static double Stiffness(const core::CollisionGains& g, double d) {
+    return 2.0 * g.max_force / g.activation_distance * (1.0 - d / g.activation_distance);
+  }
+  rwbc::test::JustinCollision& j;
+  core::Workspace ws;
+  int n;
+  Factor factor;
+  Eigen::VectorXd q;
+  Eigen::VectorXd v;
+  Eigen::MatrixXd M;
+  int body_a{0};
+  int body_b{0};
+  Vector3d p_A;
+  Vector3d normal;
+};
+
+TEST(JointCollisionDamping, ModalDampingRatioOfTwoParallelPairsIsZeta) {
+  rwbc::test::JustinCollision jc;
+  const TwoPairs t(jc);
+  const core::ParameterSet p = core::ParameterSet::Defaults();
+  const core::TaskContext ctx{t.j.model, t.ws, t.M, t.factor.f, t.q, t.v, p, 1e-3};
+  const double zeta = 0.5;  // √2 ζ stays below 1, so the per-pair loop still oscillates
+  const core::CollisionGains gains{100.0, 0.15, zeta, 1.0};
+  const Eigen::MatrixXd M_inv = t.M.inverse();
+
+  // Two pairs with the same distance Jacobian row: one mode, of ratio ζ.
+  const core::HullDistance d = t.Pair(0.05, Vector3d::Zero());
+  core::RepulsionAccumulator acc(t.n);
+  Eigen::VectorXd tau = Eigen::VectorXd::Zero(t.n);
+  core::CollisionDiagnostics diag;
+  acc.Begin();
+  acc.Collect(ctx, gains, t.body_a, t.body_b, d, tau);
+  acc.Collect(ctx, gains, t.body_a, t.body_b, d, tau);
+  acc.Finish(ctx, gains, tau, diag);
+  ASSERT_EQ(acc.damping().rows(), 2);
+  Eigen::MatrixXd J(2, t.n);
+  J.row(0) = t.Row(d).transpose();
+  J.row(1) = J.row(0);
+  const Eigen::MatrixXd Lambda_inv = J * M_inv * J.transpose();
+  const Eigen::Vector2d k = Eigen::Vector2d::Constant(TwoPairs::Stiffness(gains, 0.05));
+  const std::vector<double> joint = ModalRatios(Lambda_inv, k, Eigen::MatrixXd(acc.damping()));
+  ASSERT_EQ(joint.size(), 1u);
+  EXPECT_NEAR(joint[0], zeta, 1e-6);
+  std::printf("two parallel pairs: joint design ratio %.9f (zeta %.2f)\n", joint[0], zeta);
+  // Negative control: each pair damped on its own adds up to √2 ζ.
+  Eigen::Matrix2d D_per_pair = Eigen::Matrix2d::Zero();
+  for (int i = 0; i < 2; ++i) D_per_pair(i, i) = 2.0 * zeta * std::sqrt(k(i) / Lambda_inv(i, i));
+  const std::vector<double> per_pair = ModalRatios(Lambda_inv, k, D_per_pair);
+  ASSERT_EQ(per_pair.size(), 1u);
+  EXPECT_NEAR(per_pair[0], std::sqrt(2.0) * zeta, 1e-6);
+  std::printf("two parallel pairs: per-pair design ratio %.9f (sqrt(2) zeta %.9f)\n", per_pair[0],
+              std::sqrt(2.0) * zeta);
+
+  // Two hull pairs of the same links side by side (witnesses 5, 1 and 0.2 cm apart across n,
+  // unequal distances): two coupled modes, each of ratio ζ.
+  const Vector3d across = t.normal.unitOrthogonal();
+  for (double offset : {0.05, 0.01, 0.002}) {
+    const core::HullDistance d1 = t.Pair(0.04, Vector3d::Zero());
+    const core::HullDistance d2 = t.Pair(0.07, offset * across);
+    acc.Begin();
+    acc.Collect(ctx, gains, t.body_a, t.body_b, d1, tau);
+    acc.Collect(ctx, gains, t.body_a, t.body_b, d2, tau);
+    acc.Finish(ctx, gains, tau, diag);
+    J.row(0) = t.Row(d1).transpose();
+    J.row(1) = t.Row(d2).transpose();
+    const Eigen::MatrixXd Lambda_inv2 = J * M_inv * J.transpose();
+    const Eigen::Vector2d k2(TwoPairs::Stiffness(gains, 0.04), TwoPairs::Stiffness(gains, 0.07));
+    const std::vector<double> side = ModalRatios(Lambda_inv2, k2, Eigen::MatrixXd(acc.damping()));
+    ASSERT_EQ(side.size(), 2u) << offset;
+    for (double r : side) EXPECT_NEAR(r, zeta, 1e-6) << offset;
+    std::printf("two pairs %.3f m apart: ratios %.9f %.9f (row cosine %.6f)\n", offset, side[0],
+                side[1], Lambda_inv2(0, 1) / std::sqrt(Lambda_inv2(0, 0) * Lambda_inv2(1, 1)));
+  }
+}
+
+TEST(JointCollisionDamping, OnePairIsDampedAsOnItsOwn) {
+  rwbc::test::JustinCollision jc;
+  const TwoPairs t(jc);
+  const core::ParameterSet p = core::ParameterSet::Defaults();
+  const core::TaskContext ctx{t.j.model, t.ws, t.M, t.factor.f, t.q, t.v, p, 1e-3};
+  const core::CollisionGains gains{100.0, 0.15, 0.7, 0.8, 1500.0, 0.05};
+  for (double distance : {0.01, 0.06, 0.12}) {
+    const core::HullDistance d = t.Pair(distance, Vector3d::Zero());
+    core::RepulsionAccumulator joint(t.n);
+    core::RepulsionAccumulator single(t.n);
+    Eigen::VectorXd tau_joint = Eigen::VectorXd::Zero(t.n);
+    Eigen::VectorXd tau_single = Eigen::VectorXd::Zero(t.n);
+    core::CollisionDiagnostics diag;
+    joint.Begin();
+    joint.Collect(ctx, gains, t.body_a, t.body_b, d, tau_joint);
+    joint.Finish(ctx, gains, tau_joint, diag);
+    const double f = single.Add(ctx, gains, t.body_a, t.body_b, d, tau_single);
+    const Eigen::VectorXd j = t.Row(d);
+    const double g = j.dot(t.M.inverse() * j);
+    double force = 0.0;
+    double k = 0.0;
+    for (const auto& [F, r] : {std::pair{100.0, 0.15}, std::pair{1500.0, 0.05}}) {
+      if (distance < r) {
+        force += F * (1.0 - distance / r) * (1.0 - distance / r);
+        k += 2.0 * F / r * (1.0 - distance / r);
+      }
+    }
+    const double damping = 2.0 * 0.7 * std::sqrt(k / g);
+    ASSERT_EQ(joint.damping().rows(), 1);
+    EXPECT_NEAR(joint.damping()(0, 0), damping, 1e-6 * damping) << distance;
+    EXPECT_NEAR(f, force - damping * j.dot(t.v), 1e-6 * std::abs(f)) << distance;
+    EXPECT_NEAR(diag.pairs[0].force, f, 1e-6 * std::abs(f)) << distance;
+    EXPECT_LE((tau_joint - tau_single).norm(), 1e-6 * tau_single.norm()) << distance;
+    EXPECT_EQ(diag.per_pair_damped, 0);
+  }
+}
+
+// More active pairs than the joint design holds: the closest kMaxJointPairs are designed jointly,
+// the rest per pair and counted; nothing allocates.
+TEST(JointCollisionDamping, PairsBeyondTheCapFallBackToThePerPairDesignWithoutAllocating) {
+  rwbc::test::JustinCollision jc;
+  const TwoPairs t(jc);
+  const core::ParameterSet p = core::ParameterSet::Defaults();
+  const core::TaskContext ctx{t.j.model, t.ws, t.M, t.factor.f, t.q, t.v, p, 1e-3};
+  const core::CollisionGains gains{100.0, 0.15, 0.7, 1.0};
+  constexpr int kCap = core::RepulsionAccumulator::kMaxJointPairs;
+  constexpr int kPairs = kCap + 8;
+  std::vector<core::HullDistance> pairs;
+  const Vector3d across = t.normal.unitOrthogonal();
+  for (int i = 0; i < kPairs; ++i) {
+    // Distances 0.01 … 0.14 m, collected in a scrambled order (17 is prime to 40).
+    const int rank = (17 * i) % kPairs;
+    pairs.push_back(t.Pair(0.01 + 0.13 * rank / (kPairs - 1), 0.002 * rank * across));
+  }
+  core::RepulsionAccumulator acc(t.n);
+  Eigen::VectorXd tau = Eigen::VectorXd::Zero(t.n);
+  core::CollisionDiagnostics diag;
+  {
+    rwbc::test::CountAllocations guard;
+    acc.Begin();
+    for (const core::HullDistance& d : pairs) acc.Collect(ctx, gains, t.body_a, t.body_b, d, tau);
+    acc.Finish(ctx, gains, tau, diag);
+    EXPECT_EQ(guard.count(), 0u);
+  }
+  EXPECT_EQ(diag.per_pair_damped, kPairs - kCap);
+  EXPECT_EQ(acc.damping().rows(), kCap);
+  EXPECT_TRUE(tau.allFinite());
+  // The farthest pairs (rank ≥ kCap) carry the per-pair force.
+  for (int i = 0; i < core::kMaxReportedPairs; ++i) {
+    const int rank = (17 * i) % kPairs;
+    if (rank < kCap) continue;
+    core::RepulsionAccumulator single(t.n);
+    Eigen::VectorXd tau_single = Eigen::VectorXd::Zero(t.n);
+    const double f =
+        single.Add(ctx, gains, t.body_a, t.body_b, pairs[static_cast<std::size_t>(i)], tau_single);
+    EXPECT_NEAR(diag.pairs[static_cast<std::size_t>(i)].force, f, 1e-9 * std::abs(f)) << i;
+  }
 }
 
 }  // namespace

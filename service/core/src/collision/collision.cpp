@@ -413,9 +413,22 @@ void DistanceJacobian(const Model& model, const Workspace& ws, int body_a, int b
 }
 
 RepulsionAccumulator::RepulsionAccumulator(int nv)
-    : j_(Eigen::VectorXd::Zero(nv)), scratch_(Eigen::VectorXd::Zero(nv)) {}
+    : j_(Eigen::VectorXd::Zero(nv)),
+      scratch_(Eigen::VectorXd::Zero(nv)),
+      Jt_(Eigen::MatrixXd::Zero(nv, kMaxJointPairs)),
+      MinvJt_(Eigen::MatrixXd::Zero(nv, kMaxJointPairs)) {}
 
 namespace {
+
+// A pair whose distance no coordinate moves (j M̃⁻¹ jᵀ below this, 1/kg) gets no damping; its
+// torque is ≈ 0 anyway.
+constexpr double kMinInverseMass = 1e-12;
+// ε² of the joint design relative to the largest j M̃⁻¹ jᵀ of the step: only a numerical floor
+// (nearly parallel pairs make Λ_d⁻¹ nearly singular), bounding a mode's inertia by 1e9 times the
+// lightest pair's. Relative, because j M̃⁻¹ jᵀ spans decades (a pair the base must move: ~1e-3
+// 1/kg); not cartesian.inverse_inertia_regularisation (1e-4 1/kg), which would move one pair's
+// damping by up to ~5 % away from the per-pair design. This moves it by 5e-10 relative.
+constexpr double kJointDampingRelativeRegularisation = 1e-9;
 
 /// V of one quadratic layer F (1 − d/r)² below r, linear (force F) in penetration.
 double LayerPotential(double force, double range, double distance) noexcept {
@@ -451,24 +464,123 @@ double RepulsionAccumulator::Add(const TaskContext& ctx, const CollisionGains& g
   double stiffness = 0.0;
   AddLayer(gains.max_force, gains.activation_distance, d.distance, force, stiffness);
   AddLayer(gains.barrier_force, gains.barrier_distance, d.distance, force, stiffness);
-  const double inverse_mass = ctx.Mt_llt.InverseQuadraticForm(j_, scratch_);
-  // A pair whose distance no coordinate moves (j ≈ 0) gets no damping; its torque is ≈ 0 anyway.
-  const double damping =
-      inverse_mass > 1e-12 ? 2.0 * gains.damping_ratio * std::sqrt(stiffness / inverse_mass) : 0.0;
-  const double f = force - damping * j_.dot(ctx.v);
-  tau += (gains.weight * f) * j_;
+  return AddPerPair(ctx, gains, j_, force, stiffness, tau);
+}
+
+double RepulsionAccumulator::AddPerPair(const TaskContext& ctx, const CollisionGains& gains,
+                                        const Eigen::Ref<const Eigen::VectorXd>& j, double force,
+                                        double stiffness,
+                                        Eigen::Ref<Eigen::VectorXd> tau) noexcept {
+  const double inverse_mass = ctx.Mt_llt.InverseQuadraticForm(j, scratch_);
+  const double damping = inverse_mass > kMinInverseMass
+                             ? 2.0 * gains.damping_ratio * std::sqrt(stiffness / inverse_mass)
+                             : 0.0;
+  const double f = force - damping * j.dot(ctx.v);
+  tau += (gains.weight * f) * j;
   return f;
+}
+
+void RepulsionAccumulator::Begin() noexcept {
+  rows_ = 0;
+  collected_ = 0;
+  per_pair_ = 0;
+  max_abs_force_ = 0.0;
+  force_by_ordinal_.fill(0.0);
+}
+
+void RepulsionAccumulator::SetForce(int ordinal, double force) noexcept {
+  if (ordinal >= 0 && ordinal < kMaxReportedPairs) {
+    force_by_ordinal_[static_cast<std::size_t>(ordinal)] = force;
+  }
+  max_abs_force_ = std::max(max_abs_force_, std::abs(force));
+}
+
+void RepulsionAccumulator::Collect(const TaskContext& ctx, const CollisionGains& gains, int body_a,
+                                   int body_b, const HullDistance& d,
+                                   Eigen::Ref<Eigen::VectorXd> tau) noexcept {
+  const int ordinal = collected_++;
+  const double d0 = std::max(gains.activation_distance, gains.barrier_distance);
+  if (!(d.distance < d0) || !(d0 > 0.0)) return;
+  double force = 0.0;
+  double stiffness = 0.0;
+  AddLayer(gains.max_force, gains.activation_distance, d.distance, force, stiffness);
+  AddLayer(gains.barrier_force, gains.barrier_distance, d.distance, force, stiffness);
+  int slot = rows_;
+  if (rows_ < kMaxJointPairs) {
+    ++rows_;
+  } else {
+    // Full: the farthest of the collected pairs and the new one, whichever is farther, leaves
+    // the joint design and is damped on its own (the closest pairs, with the largest stiffness,
+    // keep the joint design).
+    const auto far =
+        static_cast<int>(std::max_element(distance_.begin(), distance_.end()) - distance_.begin());
+    ++per_pair_;
+    if (!(d.distance < distance_[static_cast<std::size_t>(far)])) {
+      DistanceJacobian(ctx.model, ctx.ws, body_a, body_b, d, j_);
+      SetForce(ordinal, AddPerPair(ctx, gains, j_, force, stiffness, tau));
+      return;
+    }
+    const auto f = static_cast<std::size_t>(far);
+    SetForce(ordinal_[f], AddPerPair(ctx, gains, Jt_.col(far), force_[f], stiffness_[f], tau));
+    slot = far;
+  }
+  const auto s = static_cast<std::size_t>(slot);
+  DistanceJacobian(ctx.model, ctx.ws, body_a, body_b, d, Jt_.col(slot));
+  force_[s] = force;
+  stiffness_[s] = stiffness;
+  distance_[s] = d.distance;
+  ordinal_[s] = ordinal;
+}
+
+void RepulsionAccumulator::Finish(const TaskContext& ctx, const CollisionGains& gains,
+                                  Eigen::Ref<Eigen::VectorXd> tau,
+                                  CollisionDiagnostics& diag) noexcept {
+  const int m = rows_;
+  D_.resize(m, m);
+  if (m > 0) {
+    // Λ_d⁻¹ = J_d M̃⁻¹ J_dᵀ on the preallocated columns.
+    MinvJt_.leftCols(m) = Jt_.leftCols(m);
+    ctx.Mt_llt.solveInPlace(MinvJt_.leftCols(m));
+    Lambda_inv_.resize(m, m);
+    k_.resize(m);
+    for (int a = 0; a < m; ++a) {
+      for (int b = 0; b <= a; ++b) {
+        const double g = 0.5 * (Jt_.col(a).dot(MinvJt_.col(b)) + Jt_.col(b).dot(MinvJt_.col(a)));
+        Lambda_inv_(a, b) = g;
+        Lambda_inv_(b, a) = g;
+      }
+      // A row no coordinate moves gets no damping, as in the per-pair design.
+      k_(a) = Lambda_inv_(a, a) > kMinInverseMass ? stiffness_[static_cast<std::size_t>(a)] : 0.0;
+    }
+    const double eps2 = kJointDampingRelativeRegularisation * Lambda_inv_.diagonal().maxCoeff();
+    design_.Compute(k_, Lambda_inv_, eps2, gains.damping_ratio, D_);
+    // f = F − D_d J_d q̇, τ += w J_dᵀ f.
+    x_dot_.resize(m);
+    for (int a = 0; a < m; ++a) x_dot_(a) = Jt_.col(a).dot(ctx.v);
+    for (int a = 0; a < m; ++a) {
+      const auto s = static_cast<std::size_t>(a);
+      const double f = force_[s] - D_.row(a).dot(x_dot_);
+      tau += (gains.weight * f) * Jt_.col(a);
+      SetForce(ordinal_[s], f);
+    }
+  }
+  const int reported = std::min(collected_, kMaxReportedPairs);
+  for (int i = 0; i < reported; ++i) {
+    diag.pairs[static_cast<std::size_t>(i)].force = force_by_ordinal_[static_cast<std::size_t>(i)];
+  }
+  diag.max_force = max_abs_force_;
+  diag.per_pair_damped = per_pair_;
 }
 
 namespace {
 
-void Record(CollisionDiagnostics& diag, int a, int b, double distance, double force) {
+// The pair's force follows in RepulsionAccumulator::Finish.
+void Record(CollisionDiagnostics& diag, int a, int b, double distance) {
   if (diag.active_pairs < kMaxReportedPairs) {
     diag.pairs[static_cast<std::size_t>(diag.active_pairs)] =
-        ActivePair{static_cast<std::int16_t>(a), static_cast<std::int16_t>(b), distance, force};
+        ActivePair{static_cast<std::int16_t>(a), static_cast<std::int16_t>(b), distance, 0.0};
   }
   ++diag.active_pairs;
-  diag.max_force = std::max(diag.max_force, std::abs(force));
   if (distance <= 0.0) diag.penetration = true;
 }
 
@@ -480,6 +592,7 @@ void Reset(CollisionDiagnostics& diag) {
   diag.active_pairs = 0;
   diag.penetration = false;
   diag.max_force = 0.0;
+  diag.per_pair_damped = 0;
 }
 
 void TrackMin(CollisionDiagnostics& diag, int a, int b, double distance) {
@@ -503,6 +616,7 @@ void SelfCollisionTask::Compute(const TaskContext& ctx, const HullSet& hulls,
   tau_.setZero();
   energy_ = 0.0;
   Reset(diag_);
+  acc_.Begin();
   const double d0 = std::max(gains.activation_distance, gains.barrier_distance);
   for (const auto& [a, b] : pairs_) {
     const PlacedHull& ha = hulls.hull(a);
@@ -512,18 +626,18 @@ void SelfCollisionTask::Compute(const TaskContext& ctx, const HullSet& hulls,
     TrackMin(diag_, a, b, d.distance);
     if (!(d.distance < d0)) continue;
     // Put the world-fixed hull (floor) second so that its Jacobian is skipped.
-    double f = 0.0;
     if (ha.body == 0) {
       HullDistance flipped = d;
       flipped.normal_W = -d.normal_W;
       std::swap(flipped.p_A_W, flipped.p_B_W);
-      f = acc_.Add(ctx, gains, hb.body, ha.body, flipped, tau_);
+      acc_.Collect(ctx, gains, hb.body, ha.body, flipped, tau_);
     } else {
-      f = acc_.Add(ctx, gains, ha.body, hb.body, d, tau_);
+      acc_.Collect(ctx, gains, ha.body, hb.body, d, tau_);
     }
     energy_ += RepulsionPotential(gains, d.distance);
-    Record(diag_, a, b, d.distance, f);
+    Record(diag_, a, b, d.distance);
   }
+  acc_.Finish(ctx, gains, tau_, diag_);
   report_ = TaskReport{tau_.norm(), diag_.active_pairs > 0};
 }
 
@@ -595,6 +709,7 @@ void ObstacleTask::Compute(const TaskContext& ctx, const HullSet& hulls, const O
   tau_.setZero();
   energy_ = 0.0;
   Reset(diag_);
+  acc_.Begin();
   const double d0 = std::max(gains.activation_distance, gains.barrier_distance);
   const int count = std::clamp(obstacles.count, 0, Obstacles::kCapacity);
   std::array<Vector3d, 8> points{};
@@ -605,9 +720,9 @@ void ObstacleTask::Compute(const TaskContext& ctx, const HullSet& hulls, const O
       const HullDistance d = PlacedHullDistance(h, hulls.points(i), obstacle, points.data());
       TrackMin(diag_, i, o, d.distance);
       if (!(d.distance < d0)) continue;
-      const double f = acc_.Add(ctx, gains, h.body, 0, d, tau_);
+      acc_.Collect(ctx, gains, h.body, 0, d, tau_);
       energy_ += RepulsionPotential(gains, d.distance);
-      Record(diag_, i, o, d.distance, f);
+      Record(diag_, i, o, d.distance);
     }
   };
   for (int o = 0; o < count; ++o) {
@@ -616,6 +731,7 @@ void ObstacleTask::Compute(const TaskContext& ctx, const HullSet& hulls, const O
     if (arms_enabled) repel(arm_, obstacle, o);
     if (torso_enabled) repel(torso_, obstacle, o);
   }
+  acc_.Finish(ctx, gains, tau_, diag_);
   report_ = TaskReport{tau_.norm(), diag_.active_pairs > 0};
 }
 

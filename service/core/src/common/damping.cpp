@@ -114,6 +114,42 @@ bool DampingDesign6::ComputeDiagonalStiffness(const Eigen::Matrix<double, 6, 1>&
   return true;
 }
 
+bool DampingDesignN::Compute(const VectorMax& k, const MatrixMax& Lambda_inv, double eps2,
+                             double zeta, MatrixMax& D) noexcept {
+  const auto m = k.size();
+  if (m < 1 || m > kMaxRows || Lambda_inv.rows() != m || Lambda_inv.cols() != m) {
+    D.setZero(std::clamp<Eigen::Index>(m, 0, kMaxRows), std::clamp<Eigen::Index>(m, 0, kMaxRows));
+    return false;
+  }
+  // S = K^{1/2} (Λ⁻¹ + ε² I) K^{1/2}: with K diagonal a scaling of rows and columns.
+  k_half_ = k.cwiseMax(0.0).cwiseSqrt();
+  W_ = 0.5 * (Lambda_inv + Lambda_inv.transpose());
+  W_.diagonal().array() += eps2;
+  S_.noalias() = k_half_.asDiagonal() * W_ * k_half_.asDiagonal();
+  eig_.compute(S_);
+  D.setZero(m, m);
+  if (eig_.info() != Eigen::Success) {
+    for (Eigen::Index i = 0; i < m; ++i) {
+      const double g = Lambda_inv(i, i) + eps2;
+      D(i, i) = g > 0.0 ? 2.0 * zeta * k_half_(i) / std::sqrt(g) : 0.0;
+    }
+    return false;
+  }
+  // Eigenvalues ascend; those below a relative threshold belong to modes without stiffness (or
+  // without motion), which get no damping, as in DampingDesign6::ComputeDiagonalStiffness.
+  const double s_max = eig_.eigenvalues()(m - 1);
+  const double tiny = 1e-12 * s_max;
+  s_inv_sqrt_.resize(m);
+  for (Eigen::Index i = 0; i < m; ++i) {
+    const double s = eig_.eigenvalues()(i);
+    s_inv_sqrt_(i) = s > tiny && s > 0.0 ? 2.0 * zeta / std::sqrt(s) : 0.0;
+  }
+  // D = K^{1/2} V diag(2ζ / √s) Vᵀ K^{1/2} = Wᵀ diag(2ζ / √s) W with W = Vᵀ K^{1/2}.
+  W_.noalias() = eig_.eigenvectors().transpose() * k_half_.asDiagonal();
+  D.noalias() = W_.transpose() * s_inv_sqrt_.asDiagonal() * W_;
+  return true;
+}
+
 double DampingDesign1(double k, double j_Minv_jT, double zeta, double floor) noexcept {
   // Control law §1, one-dimensional case.
   const double lambda = 1.0 / std::max(j_Minv_jT, floor);

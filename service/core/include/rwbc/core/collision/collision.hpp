@@ -26,6 +26,7 @@
 #include <vector>
 
 #include "rwbc/core/collision/collision_model.hpp"
+#include "rwbc/core/common/damping.hpp"
 #include "rwbc/core/model/algorithms.hpp"
 #include "rwbc/core/model/model.hpp"
 #include "rwbc/core/tasks/task.hpp"
@@ -134,8 +135,9 @@ class HullSet {
 };
 
 /// Gains of a repulsive potential (control law §5): F = F_max (1 − d/d₀)²,
-/// k = 2 F_max/d₀ (1 − d/d₀), D = 2 ζ √(k / (j M̃⁻¹ jᵀ)), plus a safety barrier of the same shape
-/// in a thin layer near contact, F_b (1 − d/d_b)² for d < d_b (stiffness and damping likewise):
+/// k = 2 F_max/d₀ (1 − d/d₀), damping of ratio ζ designed jointly over the active pairs
+/// (RepulsionAccumulator), plus a safety barrier of the same shape in a thin layer near contact,
+/// F_b (1 − d/d_b)² for d < d_b (its stiffness adds to k):
 /// F_b is chosen above every force a goal can push with (core::Validate), so no goal outplays the
 /// repulsion, while the paper's F_max keeps its behaviour outside the layer.
 struct CollisionGains {
@@ -152,7 +154,7 @@ struct ActivePair {
   std::int16_t hull_a{-1};  ///< HullSet index (or obstacle index for obstacle pairs: hull_b)
   std::int16_t hull_b{-1};
   double distance{0.0};  ///< m
-  double force{0.0};     ///< repulsive force F(d) − D ḋ along n, N
+  double force{0.0};     ///< repulsive force F(d) − (D_d J_d q̇)_i along n, N
 };
 
 /// Capacity of the active-pair list in the diagnostics.
@@ -170,6 +172,8 @@ struct CollisionDiagnostics {
   std::array<ActivePair, kMaxReportedPairs> pairs{};  ///< the first active_pairs (capped)
   bool penetration{false};  ///< some pair had d ≤ 0 (force saturated at F_max)
   double max_force{0.0};    ///< largest |force| among active pairs, N
+  /// Active pairs beyond RepulsionAccumulator::kMaxJointPairs, damped each on its own.
+  int per_pair_damped{0};
 };
 
 /// The potential of one pair whose repulsion is F(d) = F_max s², s = 1 − max(d, 0)/d₀ (§5),
@@ -178,21 +182,77 @@ struct CollisionDiagnostics {
 /// RepulsionAccumulator::Add applies before damping. J.
 [[nodiscard]] double RepulsionPotential(const CollisionGains& gains, double distance) noexcept;
 
-/// Accumulates τ += j_dᵀ (F(d) − D_d j_d q̇) for one pair; shared by both tasks.
+/// The repulsion of the active pairs, τ += w J_dᵀ (F − D_d J_d q̇) (control law §5, the paper's
+/// (3)); shared by both tasks. J_d stacks the pairs' distance Jacobians (m × nv), F their forces
+/// F(d), and D_d (m × m) is designed jointly by DampingDesignN from K_d = diag(k(d)) and
+/// Λ_d⁻¹ = J_d M̃⁻¹ J_dᵀ, so every mode of the pairs has the ratio ζ (parallel pairs on one link
+/// do not add up to √n ζ). One step: Begin, Collect for each active pair, Finish.
+///
+/// At most kMaxJointPairs pairs are designed jointly, the closest ones: once that many are
+/// collected, a closer pair displaces the farthest collected one; the displaced pair, or the new
+/// one if it is the farthest, is damped on its own at once (Add's per-pair design) and counted
+/// in CollisionDiagnostics::per_pair_damped. Preallocated at construction; nothing allocates.
 class RepulsionAccumulator {
  public:
+  /// Capacity of the joint design (DampingDesignN::kMaxRows: the paper's experiment has 14 pairs
+  /// active at once, and the m × m eigen-solve costs O(m³)).
+  static constexpr int kMaxJointPairs = DampingDesignN::kMaxRows;
+
   RepulsionAccumulator() = default;
   explicit RepulsionAccumulator(int nv);
-  /// Adds the pair's torque to tau. \param body_b 0 for a world-fixed B (obstacle, floor)
+
+  /// Starts a step: no pair collected.
+  void Begin() noexcept;
+  /// Adds one pair with d < d₀ to the step (its torque follows in Finish, or at once if it falls
+  /// back to the per-pair design). Call in the order the pairs are recorded in the diagnostics.
+  /// \param body_b 0 for a world-fixed B (obstacle, floor)
+  void Collect(const TaskContext& ctx, const CollisionGains& gains, int body_a, int body_b,
+               const HullDistance& d, Eigen::Ref<Eigen::VectorXd> tau) noexcept;
+  /// Designs D_d for the collected pairs, adds their torque to tau, and writes the force along n
+  /// of every pair (F − (D_d J_d q̇)_i, N) into diag.pairs[i].force (i the Collect order, capped
+  /// at kMaxReportedPairs), diag.max_force and diag.per_pair_damped. \warning after Begin and the
+  /// Collects of the same step and context.
+  void Finish(const TaskContext& ctx, const CollisionGains& gains, Eigen::Ref<Eigen::VectorXd> tau,
+              CollisionDiagnostics& diag) noexcept;
+
+  /// One pair on its own, D_d = 2ζ √(k / (j_d M̃⁻¹ j_dᵀ)) (control law §1, one-dimensional case):
+  /// adds its torque to tau. The fallback beyond kMaxJointPairs, and the reference the joint
+  /// design reduces to for one pair. \param body_b 0 for a world-fixed B (obstacle, floor)
   /// \return the force along n applied (N)
   double Add(const TaskContext& ctx, const CollisionGains& gains, int body_a, int body_b,
              const HullDistance& d, Eigen::Ref<Eigen::VectorXd> tau) noexcept;
   /// Distance Jacobian j_d (1 × nv) of the last Add.
   [[nodiscard]] const Eigen::VectorXd& distance_jacobian() const noexcept { return j_; }
+  /// D_d of the last Finish (m × m, m the jointly designed pairs, in Collect order of the pairs
+  /// that stayed). N s/m.
+  [[nodiscard]] const DampingDesignN::MatrixMax& damping() const noexcept { return D_; }
 
  private:
+  // The per-pair design of one row j with its force and stiffness: torque into tau, force back.
+  double AddPerPair(const TaskContext& ctx, const CollisionGains& gains,
+                    const Eigen::Ref<const Eigen::VectorXd>& j, double force, double stiffness,
+                    Eigen::Ref<Eigen::VectorXd> tau) noexcept;
+  void SetForce(int ordinal, double force) noexcept;
+
   Eigen::VectorXd j_;
   Eigen::VectorXd scratch_;
+  // The collected pairs, one column (or entry) per row of the joint design.
+  Eigen::MatrixXd Jt_;                              ///< J_dᵀ, nv × kMaxJointPairs
+  Eigen::MatrixXd MinvJt_;                          ///< M̃⁻¹ J_dᵀ, nv × kMaxJointPairs
+  std::array<double, kMaxJointPairs> force_{};      ///< F(d), N
+  std::array<double, kMaxJointPairs> stiffness_{};  ///< k(d), N/m
+  std::array<double, kMaxJointPairs> distance_{};   ///< d, m
+  std::array<int, kMaxJointPairs> ordinal_{};       ///< Collect order since Begin
+  int rows_{0};
+  int collected_{0};
+  int per_pair_{0};
+  double max_abs_force_{0.0};
+  std::array<double, kMaxReportedPairs> force_by_ordinal_{};
+  DampingDesignN design_;
+  DampingDesignN::MatrixMax Lambda_inv_;
+  DampingDesignN::MatrixMax D_;
+  DampingDesignN::VectorMax k_;
+  DampingDesignN::VectorMax x_dot_;  ///< J_d q̇, m/s
 };
 
 /// Computes the distance Jacobian j_d = nᵀ (J_{p_A} − J_{p_B}) into j (nv).
@@ -201,8 +261,10 @@ void DistanceJacobian(const Model& model, const Workspace& ws, int body_a, int b
                       const HullDistance& d, Eigen::Ref<Eigen::VectorXd> j) noexcept;
 
 /// Self-collision avoidance (control law §5): every candidate pair of the collision model, culled
-/// by CullingLowerBound against d₀, repelled with the C² potential and per-pair damping from the
-/// pair's effective mass (j M̃⁻¹ jᵀ)⁻¹. All hull pairs of two links are summed.
+/// by CullingLowerBound against d₀, repelled with the C² potential; the damping of the active
+/// pairs is designed jointly over their stacked distance Jacobians (the paper's (3),
+/// RepulsionAccumulator: up to kMaxJointPairs closest pairs, the rest per pair). All hull pairs
+/// of two links are summed.
 class SelfCollisionTask : public TaskOutput {
  public:
   SelfCollisionTask() = default;
@@ -241,7 +303,8 @@ struct Obstacles {
 };
 
 /// External collision avoidance (§6): the base hulls and, when enabled, the arm and the torso hulls
-/// are repelled from obstacles with the same potential and damping as SelfCollisionTask.
+/// are repelled from obstacles with the same potential and damping as SelfCollisionTask (the
+/// (hull, obstacle) pairs of one step designed jointly among themselves).
 class ObstacleTask : public TaskOutput {
  public:
   ObstacleTask() = default;

@@ -72,6 +72,53 @@ class DampingDesign6 {
   bool last_ok_{false};
 };
 
+/// Damping of m one-dimensional springs designed jointly (control law §1, §5; the paper's (3)):
+/// for m coordinates x = J q (J m × nv, one row per spring) with stiffnesses K = diag(k) and
+/// inverse inertia Λ⁻¹ = J M̃⁻¹ Jᵀ (m × m), D = 2ζ K^{1/2} S^{+1/2} K^{1/2} with
+/// S = K^{1/2} (Λ⁻¹ + ε² I) K^{1/2} and S^{+1/2} the pseudo-inverse square root of S, as in
+/// DampingDesign6::ComputeDiagonalStiffness, so every mode of Λ ẍ + D ẋ + K x = 0 has the
+/// damping ratio ζ however strongly the rows are coupled (two parallel rows do not get √2 ζ).
+/// Rows with k = 0 get no damping. For m = 1 this is 2ζ √(k / (Λ⁻¹ + ε²)), DampingDesign1.
+/// Works on fixed-capacity matrices (at most kMaxRows rows), so Compute allocates nothing.
+class DampingDesignN {
+ public:
+  /// Largest m designed jointly. Sized for the self-collision pairs: the paper's experiment has
+  /// 14 pairs active at once, so 32 leaves room while one solve stays a few tens of µs (O(m³)).
+  static constexpr int kMaxRows = 32;
+  using MatrixMax =
+      Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::ColMajor, kMaxRows, kMaxRows>;
+  using VectorMax = Eigen::Matrix<double, Eigen::Dynamic, 1, Eigen::ColMajor, kMaxRows, 1>;
+
+  // The solver is scratch space: a copy starts with a fresh one (see DampingDesign6).
+  DampingDesignN() noexcept { InitialiseSolver(); }
+  DampingDesignN(const DampingDesignN& /*other*/) noexcept { InitialiseSolver(); }
+  DampingDesignN& operator=(const DampingDesignN& /*other*/) noexcept { return *this; }
+  DampingDesignN(DampingDesignN&& /*other*/) noexcept { InitialiseSolver(); }
+  DampingDesignN& operator=(DampingDesignN&& /*other*/) noexcept { return *this; }
+  ~DampingDesignN() = default;
+
+  /// \param k m stiffnesses (negative ones count as 0), 1 ≤ m ≤ kMaxRows
+  /// \param Lambda_inv m × m inverse inertia J M̃⁻¹ Jᵀ, symmetric positive semi-definite
+  /// \param eps2 ε² ≥ 0 (units of Λ⁻¹), bounds every mode's inertia by 1/ε²
+  /// \param zeta damping ratio for every mode
+  /// \param D output, resized to m × m, symmetric
+  /// \return false if m is out of range (D = 0) or the eigen-solver failed (then the rows are
+  /// damped one by one, D = 2ζ diag(√(k_i / (Λ⁻¹_ii + ε²))))
+  bool Compute(const VectorMax& k, const MatrixMax& Lambda_inv, double eps2, double zeta,
+               MatrixMax& D) noexcept;
+
+ private:
+  void InitialiseSolver() noexcept {
+    const MatrixMax I = MatrixMax::Identity(1, 1);
+    eig_.compute(I);
+  }
+  Eigen::SelfAdjointEigenSolver<MatrixMax> eig_{kMaxRows};
+  VectorMax k_half_;
+  VectorMax s_inv_sqrt_;
+  MatrixMax S_;
+  MatrixMax W_;
+};
+
 /// One-dimensional damping (control law §1): λ = 1 / (j M⁻¹ jᵀ), D = 2 ζ √(λ k).
 /// \param k local stiffness V'' (≥ 0)
 /// \param j_Minv_jT the scalar j M⁻¹ jᵀ (guarded below by `floor`)

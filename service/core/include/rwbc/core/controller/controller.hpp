@@ -351,7 +351,7 @@ class Controller {
   [[nodiscard]] double PotentialEnergy() const noexcept;
   /// The potentials of self-collision and obstacle avoidance in the last Step that reached the
   /// collision tasks (§5, §6), J; 0 without a collision model. The tasks sit above the
-  /// hierarchy, unprojected, and their torque is −∂/∂q of this plus a damping per pair (while
+  /// hierarchy, unprojected, and their torque is −∂/∂q of this plus the pairs' damping (while
   /// the hulls' cores are apart). So on the torque-controlled joints, with the gains constant
   /// and the obstacles still, adding it to the E of excess_power() adds only that damping's
   /// power (≤ 0) to dE/dt. Its base and neck components go to the admittances, whose storage
