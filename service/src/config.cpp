@@ -192,7 +192,8 @@ void ReadObstacles(const Node& o, ServiceConfig& config) {
 
 void ReadHierarchy(const Node& h, ServiceConfig& config) {
   RejectUnknownKeys(h, {"projector", "limits_above_tcp", "manipulability_constraint",
-                        "torso_on_upper_body", "nullspace_velocity_damping", "energy_tank"});
+                        "torso_on_upper_body", "hold_posture", "nullspace_velocity_damping",
+                        "energy_tank"});
   HierarchyConfig& c = config.hierarchy;
   if (h.Has("projector")) {
     const Node n = h.Key("projector");
@@ -210,6 +211,7 @@ void ReadHierarchy(const Node& h, ServiceConfig& config) {
   ReadBool(h, "limits_above_tcp", c.limits_above_tcp);
   ReadBool(h, "manipulability_constraint", c.manipulability_constraint);
   ReadBool(h, "torso_on_upper_body", c.torso_on_upper_body);
+  ReadBool(h, "hold_posture", c.hold_posture);
   ReadBool(h, "nullspace_velocity_damping", c.nullspace_velocity_damping);
   ReadBool(h, "energy_tank", c.energy_tank);
   if (c.energy_tank && c.nullspace_velocity_damping) {

@@ -206,7 +206,14 @@ void GoalTracker::StartPosture(const GoalRef& ref, PostureTarget target, const G
     if (posture_.carry_tcp[s]) posture_.tcp_from[s] = world.refs.tcp[s].Sample(t).pose;
   }
   posture_.q_from.clear();
-  for (int k : target.coordinates) posture_.q_from.push_back(world.refs.q_posture(k));
+  for (int k : target.coordinates) {
+    // A joint whose posture spring was off (the paper's free null space) starts it where it is.
+    if (world.refs.posture_active(k) == 0.0) {
+      world.refs.q_posture(k) = world.state.q(k);
+      world.refs.posture_active(k) = 1.0;
+    }
+    posture_.q_from.push_back(world.refs.q_posture(k));
+  }
   const std::string accepted_reason = AimGaze(ref.id, target, world);
   if (target.use_torso) {
     const core::PoseSample now = world.refs.torso.Sample(t);

@@ -43,6 +43,7 @@ core::ControllerConfig MakeControllerConfig(const config::RobotDescriptionConfig
   c.limits_above_tcp = hierarchy.limits_above_tcp;
   c.manipulability_constraint = hierarchy.manipulability_constraint;
   c.torso_on_upper_body = hierarchy.torso_on_upper_body;
+  c.hold_posture = hierarchy.hold_posture;
   c.nullspace_velocity_damping = hierarchy.nullspace_velocity_damping;
   c.energy_tank = hierarchy.energy_tank;
   return c;

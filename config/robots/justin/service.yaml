@@ -64,6 +64,12 @@ hierarchy:                 # controller structure, fixed at start (control law Â
   limits_above_tcp: true             # end stops above the TCP impedances (continuous projector)
   manipulability_constraint: false   # each arm's grad m a unilateral row of that projector
   torso_on_upper_body: true          # torso frame relative to the base (paper); false: world pose
+  # The joint posture spring (not among the paper's tasks) on every joint from ACTIVATE. false, the
+  # paper's free null space: only on the fingers, on joints a posture goal named and on the arm of
+  # a TCP switched off; Fig. 16 then keeps its new configuration, but its tracking error grows
+  # from 0.13 to 0.24 m, Fig. 14 misses its settling bound and the joints drift at rest
+  # (docs/control-law.md section 11).
+  hold_posture: true
   # false (with controller.yaml's posture.joint_damping_fraction 0): the paper's law, -N D qdot.
   # The passive option: true, with posture.joint_damping_fraction 0.2 (passive joint damping):
   # torso/posture damp the null-space velocity N^T qdot (-N D N^T qdot, dissipative for any N);

@@ -46,12 +46,17 @@ std::filesystem::path OutputDir() {
   return dir;
 }
 
-// Fig. 16: the right TCP 1 m forward and back on cubic trajectories (2 s each way). The largest
-// tracking error was 0.146 m while the manipulability potential and row started at m₀; from
-// 1.2 m₀ (manipulability.onset_factor, which keeps far goals above m₀) it is 0.151 m, from 2 m₀
-// it was 0.178 m: the arm stretches less, and the hand waits for the base.
+// Fig. 16: the right TCP 1 m forward and back on cubic trajectories (2 s each way), in the paper's
+// null space (no joint posture spring on the arms and torso). Measured with the joint posture held
+// (before the paper's null space was an option): the largest tracking error was 0.146 m while the
+// manipulability potential and row started at m₀; from 1.2 m₀ (manipulability.onset_factor, which
+// keeps far goals above m₀) it is 0.151 m, from 2 m₀ it was 0.178 m: the arm stretches less, and
+// the hand waits for the base.
 TEST_F(Loop, Fig16OneMetreForwardAndBack) {
-  const double dt = plant_->time_step();
+  // The paper's null space: no joint posture spring on the arms and torso (hold_posture false).
+  core::ControllerConfig config = rwbc_test::JustinController();
+  config.hold_posture = false;
+  UseController(config);
   const int tcp = model_->FrameIndex("right_tcp");
   const Eigen::VectorXd q_initial = state_.q;
   const std::filesystem::path csv_path = OutputDir() / "fig16_task_torques.csv";
@@ -73,7 +78,17 @@ TEST_F(Loop, Fig16OneMetreForwardAndBack) {
   int worst_joint = -1;
   double max_limit_torque_out = 0.0;
   double max_limit_torque_back = 0.0;
-  for (int i = 0; i < static_cast<int>(5.5 / dt); ++i) {
+  // The return ends at t0 + 4.5 s; 20 s more show whether the configuration stays changed.
+  const double t_end = t0 + 2.0 * duration + 0.5 + 20.0;
+  double reconfiguration_at_return = -1.0;
+  const auto reconfigured = [&] {
+    double sum = 0.0;
+    for (int k = 0; k < model_->nv(); ++k) {
+      if (!IsBase(*model_, k)) sum += std::pow(state_.q(k) - q_initial(k), 2);
+    }
+    return std::sqrt(sum);
+  };
+  while (state_.time < t_end) {
     if (!started_out && state_.time >= t0) {
       refs_.tcp[0].Start(start, far, state_.time, duration, core::TimeLaw::kCubic);
       started_out = true;
@@ -83,6 +98,9 @@ TEST_F(Loop, Fig16OneMetreForwardAndBack) {
       started_back = true;
     }
     ASSERT_EQ(Tick(), core::Status::kOk) << "at t = " << state_.time;
+    if (reconfiguration_at_return < 0.0 && state_.time >= t0 + 2.0 * duration + 0.5) {
+      reconfiguration_at_return = reconfigured();
+    }
     core::ForwardKinematics(*model_, *ws_, state_.q);
     const double error =
         (ws_->X_WF[tcp].translation() - refs_.tcp[0].Sample(state_.time).pose.p_W).norm();
@@ -104,24 +122,29 @@ TEST_F(Loop, Fig16OneMetreForwardAndBack) {
     csv << ',' << d.limit_rows_in_projector << ',' << d.saturated_joints << '\n';
   }
   csv.close();
-  double reconfiguration = 0.0;
-  for (int k = 0; k < model_->nv(); ++k) {
-    if (!IsBase(*model_, k)) reconfiguration += std::pow(state_.q(k) - q_initial(k), 2);
-  }
-  reconfiguration = std::sqrt(reconfiguration);
+  const double reconfiguration = reconfigured();
   core::ForwardKinematics(*model_, *ws_, state_.q);
   const double final_error = (ws_->X_WF[tcp].translation() - start.p_W).norm();
   std::printf(
       "Fig. 16: max tracking error %.4f m, final error %.4f m, base travelled to x = %.3f m, "
-      "worst limit violation %.5f rad (%s), |q_final - q_initial| (upper body) %.3f rad, "
+      "worst limit violation %.5f rad (%s), |q - q_initial| (upper body) %.3f rad at the return's "
+      "end, %.3f rad 20 s later, "
       "end-stop torque max out %.2f / back %.2f Nm\n  per-task torque norms: %s\n",
       max_error, final_error, state_.q(model_->CoordinateIndex("base_x_joint")), worst_violation,
-      worst_joint >= 0 ? model_->coordinate_names()[worst_joint].c_str() : "-", reconfiguration,
-      max_limit_torque_out, max_limit_torque_back, csv_path.c_str());
-  EXPECT_LT(max_error, 0.16);
+      worst_joint >= 0 ? model_->coordinate_names()[worst_joint].c_str() : "-",
+      reconfiguration_at_return, reconfiguration, max_limit_torque_out, max_limit_torque_back,
+      csv_path.c_str());
+  // 0.240 m in the paper's free null space; 0.133 m with the joint posture held (the default):
+  // nothing of level 2 then holds the arm's self-motion, which the reach excites.
+  EXPECT_LT(max_error, 0.3);
   EXPECT_LT(final_error, 0.02);
   EXPECT_LE(worst_violation, 0.5 * kDeg);
-  EXPECT_GT(reconfiguration, 0.05);
+  // The paper: "a totally different configuration when approaching the initial frame again":
+  // 3.57 rad at the return's end, 3.59 rad 20 s later. With the joint posture spring on every
+  // joint (hierarchy.hold_posture, the default) 1.30 rad fell to 0.20 rad: it pulls the null
+  // space back.
+  EXPECT_GT(reconfiguration_at_return, 0.5);
+  EXPECT_GT(reconfiguration, 0.8 * reconfiguration_at_return) << "20 s after the return";
 }
 
 // Fig. 17: 40 N pushes on the right TCP for 1 s at t = 1 s (world x) and t = 5 s (world y).

@@ -145,6 +145,7 @@ TEST(Controller, EveryTaskOfTheTableHasItsOutputAndTheEnergyIsTheirSum) {
   goal.p_W.x() += 0.05;
   f.refs.tcp[0].SetPoint(goal);
   f.refs.q_posture(*f.model.FindCoordinate("right_arm_joint_1")) += 0.1;
+  f.refs.posture_active.setOnes();  // every joint's posture spring loaded
   f.state.v.setConstant(0.02);
   ASSERT_EQ(f.Step(), Status::kOk);
   const bool collision = !rwbc_test::JustinController().collision.hulls.empty();
@@ -203,6 +204,7 @@ TEST(Controller, ActivatedAgainItStepsLikeANewController) {
   goal.p_W += Eigen::Vector3d(0.2, -0.1, 0.1);
   used.refs.tcp[0].Start(used.refs.tcp[0].target(), goal, 0.0, 0.5, TimeLaw::kCubic);
   used.refs.q_posture.array() += 0.2;
+  used.refs.posture_active.setOnes();
   used.refs.base_pose_W.x() += 0.3;
   for (int i = 0; i < 300; ++i) {
     used.state.time += 1e-3;
@@ -272,6 +274,7 @@ TEST(Controller, EmptyEnergyTankBlendsEveryInjectingStepAndAllocatesNothing) {
   goal.p_W += Eigen::Vector3d(0.05, 0.0, -0.03);
   f.refs.tcp[0].SetPoint(goal);
   f.refs.q_posture.array() += 0.2;
+  f.refs.posture_active.setOnes();
   const int n = f.model.nv();
   const Eigen::VectorXd pattern = Eigen::VectorXd::LinSpaced(n, -0.3, 0.3);
   ASSERT_EQ(f.Step(), Status::kOk);
@@ -573,7 +576,9 @@ TEST(Controller, ManipulabilityRowAnticipatesAFallingMAndItsDamperBrakesIt) {
   defaults[ParamId::kManipulabilityGain] = 10.0;
   ASSERT_LT(m, defaults[ParamId::kManipulabilityThreshold]) << "pose not below m0";
 
-  Controller controller = Controller::Configure(model, rwbc_test::JustinController());
+  ControllerConfig config = rwbc_test::JustinController();
+  config.manipulability_constraint = true;  // the row under test (off by default)
+  Controller controller = Controller::Configure(model, config);
   struct Result {
     Eigen::VectorXd tau;
     double activation{-1.0};  // the right arm's row, after the Step
@@ -798,6 +803,7 @@ TEST(Controller, EndStopInTheNullSpaceLeavesTheTcpAccelerationToTheTcps) {
     left.p_W += Eigen::Vector3d(-0.02, 0.04, 0.0);
     f.refs.tcp[1].SetPoint(left);
     f.refs.q_posture(k) -= 0.1;  // the posture and the end stop both load level 2
+    f.refs.posture_active(k) = 1.0;
     ASSERT_EQ(f.Step(), Status::kOk);
     ASSERT_TRUE(f.command.diagnostics.tasks[static_cast<int>(TaskId::kJointLimits)].active);
     ASSERT_GT(f.controller.constraint_torque().norm(), 1.0);
@@ -846,6 +852,7 @@ TEST(Controller, ExcessPowerSpringShareIsTheRateOfThePotentials) {
     }
     refs.base_pose_W += Eigen::Vector3d(0.1, -0.05, 0.1);
     for (Eigen::Index i = 0; i < refs.q_posture.size(); ++i) refs.q_posture(i) += 0.05;
+    refs.posture_active.setOnes();
     Eigen::VectorXd v(model.nv());
     for (Eigen::Index i = 0; i < v.size(); ++i)
       v(i) = 0.3 * std::sin(1.7 * static_cast<double>(i) + 0.4);

@@ -300,6 +300,9 @@ void Controller::ConfigureTasks(const Model& model, const Eigen::VectorXd& hand_
       throw std::invalid_argument("controller config: arm_joints[" + std::to_string(s) +
                                   "] is given but the side has no TCP frame");
     }
+    for (const std::string& name : names) {
+      structure_.arm_coordinates[s].push_back(model.CoordinateIndex(name));
+    }
     // An arm of fewer than six joints is singular everywhere: no manipulability task.
     if (names.size() < static_cast<std::size_t>(ManipulabilityTask::kMinArmJoints)) continue;
     if (names.size() > static_cast<std::size_t>(ManipulabilityTask::kMaxArmJoints)) {
@@ -354,7 +357,8 @@ void Controller::AllocateScratch(const Model& model, int num_limit_rows) {
   for (Eigen::VectorXd* v :
        {&scratch_.tau_level1, &scratch_.tau_level2, &scratch_.tau_rest, &scratch_.tau_rest_raw,
         &scratch_.v_null, &scratch_.tau_base_drive, &scratch_.tau_constraint, &scratch_.tau_damping,
-        &scratch_.tau_task, &scratch_.tau_unprojected, &scratch_.tau_cmd}) {
+        &scratch_.tau_task, &scratch_.tau_unprojected, &scratch_.tau_cmd,
+        &scratch_.posture_activation}) {
     *v = Eigen::VectorXd::Zero(n);
   }
   memory_.neck_q = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(structure_.pc.size()));
@@ -366,6 +370,7 @@ void Controller::AllocateScratch(const Model& model, int num_limit_rows) {
 References Controller::MakeReferences() const {
   References refs;
   refs.q_posture = Eigen::VectorXd::Zero(structure_.nv);
+  refs.posture_active = Eigen::VectorXd::Zero(structure_.nv);
   return refs;
 }
 
@@ -564,7 +569,9 @@ const TaskOutput* Controller::Output(TaskId id) const noexcept {
 Status Controller::Activate(const Model& model, const RobotState& state,
                             const RampedParameters& params, Workspace& ws,
                             References& references) noexcept {
-  if (!StateValid(state)) return Status::kInvalidState;
+  if (!StateValid(state) || references.posture_active.size() != structure_.nv) {
+    return Status::kInvalidState;
+  }
   params.Evaluate(state.time, scratch_.p);
   if (!Kinematics(model, state, scratch_.p, ws)) return Status::kNumericalFailure;
   for (int s = 0; s < kNumSides; ++s) {
@@ -577,6 +584,7 @@ Status Controller::Activate(const Model& model, const RobotState& state,
   }
   references.base_rate_W.setZero();
   references.q_posture = state.q;
+  references.posture_active.setConstant(structure_.config.hold_posture ? 1.0 : 0.0);
   memory_.base_velocity_W.setZero();
   mobile_base_.Reset(state.leg_length);
   for (std::size_t i = 0; i < structure_.pc.size(); ++i) {
@@ -677,11 +685,21 @@ void Controller::ComputeLevel2(const TaskContext& ctx, const RobotState& state,
   }
   AddIcrForce(state, references, diag);
   clock.Mark(Stage::kBasePose);
+  // The posture's activation: where it is on (References::posture_active) and, as a TCP's weight
+  // w falls, 1 − w on that TCP's arm, which the TCP then hands to level 2.
+  scratch_.posture_activation = references.posture_active;
+  for (int s = 0; s < kNumSides; ++s) {
+    const double free =
+        1.0 - scratch_.p[s == 0 ? ParamId::kCartesianRightWeight : ParamId::kCartesianLeftWeight];
+    for (int k : structure_.arm_coordinates[s]) {
+      scratch_.posture_activation(k) = std::max(scratch_.posture_activation(k), free);
+    }
+  }
   if (base_drive) {
-    posture_.Compute(ctx, references.q_posture);
+    posture_.Compute(ctx, references.q_posture, scratch_.posture_activation);
     scratch_.tau_base_drive += posture_.torque();
   }
-  posture_.Compute(ctx_null, references.q_posture);
+  posture_.Compute(ctx_null, references.q_posture, scratch_.posture_activation);
   scratch_.tau_rest += posture_.torque();
   // A share of the posture damping also acts unprojected, −γ D q̇ (dissipative for any q̇):
   // with the damping on Nᵀ q̇ alone nothing of level 2 damps the task-driven motion, and the
@@ -856,8 +874,8 @@ PoseSample Controller::TorsoReference(const RobotState& state,
           .toRotationMatrix();
   const Eigen::Vector3d arm = d.pose.p_W - p_r;
   const Eigen::Vector3d w_r(0.0, 0.0, rate.z());
-  const Eigen::Vector3d v_rel = d.twist_W.head<3>() - Eigen::Vector3d(rate.x(), rate.y(), 0.0) -
-                                w_r.cross(arm);
+  const Eigen::Vector3d v_rel =
+      d.twist_W.head<3>() - Eigen::Vector3d(rate.x(), rate.y(), 0.0) - w_r.cross(arm);
   const Eigen::Vector3d w_rel = d.twist_W.tail<3>() - w_r;
   d.pose.p_W = p_b + R * arm;
   d.pose.q_WF = (Eigen::Quaterniond(R) * d.pose.q_WF).normalized();
@@ -1011,7 +1029,7 @@ Status Controller::Step(const Model& model, const RobotState& state, const Refer
                         const RampedParameters& params, Workspace& ws, Command& command) noexcept {
   if (!memory_.active) return Status::kNotActive;
   if (!StateValid(state) || references.q_posture.size() != structure_.nv ||
-      command.tau.size() != structure_.nv ||
+      references.posture_active.size() != structure_.nv || command.tau.size() != structure_.nv ||
       command.position.size() != static_cast<Eigen::Index>(structure_.pc.size())) {
     command.base_velocity_P.setZero();
     return Status::kInvalidState;

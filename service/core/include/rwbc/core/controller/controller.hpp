@@ -78,6 +78,13 @@ struct ControllerConfig {
   /// never anchors the base. false: a world-pose spring on the whole chain (it held the base to
   /// where it was at Activate, 5× stiffer than the base pose spring).
   bool torso_on_upper_body{true};
+  /// The joint posture spring (§11, not among the paper's tasks) on every torque-controlled
+  /// joint from Activate, holding the pose it latched (default). false, the paper's free null
+  /// space: only on the finger joints, on the joints a posture goal has named
+  /// (References::posture_active) and, as a TCP's weight w falls, on its arm (activation 1 − w);
+  /// Fig. 16 then keeps its new configuration, but the figures' tracking loses (control law
+  /// §11).
+  bool hold_posture{true};
   /// Damping of the projected level-2 impedances (torso, posture) on the null-space
   /// velocity Nᵀ q̇ (control law §11): on the upper body their torque N τ_rest then carries
   /// −N D Nᵀ q̇, dissipative for any N, instead of −N D q̇, which is not sign-definite and fed
@@ -139,6 +146,9 @@ struct References {
   /// its own trajectory without the stiction meant for interaction forces holding it back.
   Eigen::Vector3d base_rate_W{Eigen::Vector3d::Zero()};
   Eigen::VectorXd q_posture;  ///< nv: joint posture; for position-controlled joints q_r (§8)
+  /// nv: 1 where the joint posture spring acts on q_posture (§11; Activate sets it per
+  /// ControllerConfig::hold_posture, a posture goal sets its joints), 0 where it does not.
+  Eigen::VectorXd posture_active;
   Obstacles obstacles;        ///< world obstacles to avoid (§6); count = 0: none
 };
 
@@ -262,6 +272,7 @@ class Controller {
     std::array<std::vector<int>, kNumSides> tcp_support;
     std::array<bool, kNumSides> has_tcp{false, false};
     std::array<bool, kNumSides> has_arm{false, false};  ///< manipulability of that arm
+    std::array<std::vector<int>, kNumSides> arm_coordinates;  ///< ControllerConfig::arm_joints
     bool has_collision{false};
     bool has_base{false};
     std::array<int, 3> base{-1, -1, -1};  ///< coordinates of base x, y, θ
@@ -297,6 +308,7 @@ class Controller {
     Eigen::VectorXd tau_unprojected;  ///< the level-1/2 task torques without N, N_c (tank)
     Eigen::VectorXd tau_task;
     Eigen::VectorXd tau_cmd;
+    Eigen::VectorXd posture_activation;  ///< the joint posture's a_i of this step (nv)
     double excess_power{0.0};
     double spring_power{0.0};        ///< Σ q̇ᵀ τ_spring of the last step
     Eigen::VectorXd neck_q_before;   ///< memory's neck_q at the start of the step (for a failure)

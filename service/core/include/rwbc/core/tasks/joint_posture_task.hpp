@@ -9,8 +9,9 @@
 
 namespace rwbc::core {
 
-/// Joint posture spring τ_i = −k_i (q_i − q_d,i) − D_i q̇_i with D_i = 2ζ√(k_i M̃_ii)
-/// ([chosen]: the diagonal of M̃ as effective inertia), on a mask of joints (control law §11).
+/// Joint posture spring τ_i = −a_i k_i (q_i − q_d,i) − D_i q̇_i with D_i = 2ζ√(a_i k_i M̃_ii)
+/// ([chosen]: the diagonal of M̃ as effective inertia), on a mask of joints, each with its
+/// activation a_i ∈ [0, 1] (control law §11; the finger joints always at 1).
 class JointPostureTask : public TaskOutput {
  public:
   JointPostureTask() = default;
@@ -20,8 +21,11 @@ class JointPostureTask : public TaskOutput {
       : TaskOutput(Eigen::VectorXd::Zero(mask.size())),
         mask_(mask),
         hand_mask_(hand_mask),
-        tau_joint_(Eigen::VectorXd::Zero(mask.size())) {}
-  void Compute(const TaskContext& ctx, const Eigen::Ref<const Eigen::VectorXd>& q_desired) noexcept;
+        tau_joint_(Eigen::VectorXd::Zero(mask.size())),
+        activation_(Eigen::VectorXd::Ones(mask.size())) {}
+  /// \param activation nv, a_i (kept for ComputeJointDamping)
+  void Compute(const TaskContext& ctx, const Eigen::Ref<const Eigen::VectorXd>& q_desired,
+               const Eigen::Ref<const Eigen::VectorXd>& activation) noexcept;
   /// The joint damping −γ w D q̇ (γ = posture.joint_damping_fraction, D the posture damping) on
   /// ctx.v, into joint_damping(): dissipative for any q̇, applied unprojected (control law §11).
   void ComputeJointDamping(const TaskContext& ctx) noexcept;
@@ -32,6 +36,7 @@ class JointPostureTask : public TaskOutput {
   Eigen::VectorXd mask_;
   Eigen::VectorXd hand_mask_;
   Eigen::VectorXd tau_joint_;
+  Eigen::VectorXd activation_;
 };
 
 }  // namespace rwbc::core
