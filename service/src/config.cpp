@@ -191,9 +191,9 @@ void ReadObstacles(const Node& o, ServiceConfig& config) {
 }
 
 void ReadHierarchy(const Node& h, ServiceConfig& config) {
-  RejectUnknownKeys(h, {"projector", "limits_above_tcp", "manipulability_constraint",
-                        "torso_on_upper_body", "hold_posture", "nullspace_velocity_damping",
-                        "energy_tank"});
+  RejectUnknownKeys(
+      h, {"projector", "limits_above_tcp", "manipulability_constraint", "torso_on_upper_body",
+          "hold_posture", "nullspace_velocity_damping", "energy_tank"});
   HierarchyConfig& c = config.hierarchy;
   if (h.Has("projector")) {
     const Node n = h.Key("projector");

@@ -149,7 +149,7 @@ struct References {
   /// nv: 1 where the joint posture spring acts on q_posture (§11; Activate sets it per
   /// ControllerConfig::hold_posture, a posture goal sets its joints), 0 where it does not.
   Eigen::VectorXd posture_active;
-  Obstacles obstacles;        ///< world obstacles to avoid (§6); count = 0: none
+  Obstacles obstacles;  ///< world obstacles to avoid (§6); count = 0: none
 };
 
 /// Per-step diagnostics.
@@ -271,7 +271,7 @@ class Controller {
     /// The coordinates where each TCP Jacobian can be nonzero (its frame's ancestors).
     std::array<std::vector<int>, kNumSides> tcp_support;
     std::array<bool, kNumSides> has_tcp{false, false};
-    std::array<bool, kNumSides> has_arm{false, false};  ///< manipulability of that arm
+    std::array<bool, kNumSides> has_arm{false, false};        ///< manipulability of that arm
     std::array<std::vector<int>, kNumSides> arm_coordinates;  ///< ControllerConfig::arm_joints
     bool has_collision{false};
     bool has_base{false};
