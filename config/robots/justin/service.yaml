@@ -54,20 +54,20 @@ obstacles:
 
 hierarchy:                 # controller structure, fixed at start (control law §3, §4, §10, §11)
   projector: dynamically_consistent  # level-2 null space: dynamically_consistent | static | none
-  # The paper's Sec. IV but for the end stops: manipulability, torso, base pose, posture and ICR
-  # in the TCPs' null space, the torso frame relative to the base. The end stops sit above the
-  # TCPs (limits_above_tcp): in the TCPs' null space (false, the paper's) Fig. 16 through the
-  # service ends in a limit cycle, the base swinging 0.71..0.88 m with the right arm singular
-  # (docs/control-law.md section 3). manipulability_constraint true adds each arm's grad m row
-  # above the TCPs too, for goals outside the workspace (far goals keep m >= m0; with it off an
-  # arm is stretched to m/m0 = 0.25).
+  # The paper's Sec. IV but for two measured exceptions: torso, base pose, posture and ICR in the
+  # TCPs' null space, the torso frame relative to the base; the end stops and each arm's grad m
+  # row above the TCPs. End stops in the TCPs' null space (the paper's): Fig. 16 through the
+  # service ends in a limit cycle (base 0.71..0.88 m, right arm singular). Manipulability as the
+  # paper's level-2 potential: a TCP sent into the table drives the arm's hulls 2.1 cm into the
+  # body, a base goal into the table 7.1 cm (tests/integration/service/test_safety.cpp), and far
+  # goals stretch an arm to m/m0 = 0.25. docs/control-law.md section 3.
   limits_above_tcp: true             # end stops above the TCP impedances (continuous projector)
-  manipulability_constraint: false   # each arm's grad m a unilateral row of that projector
+  manipulability_constraint: true    # each arm's grad m a unilateral row of that projector
   torso_on_upper_body: true          # torso frame relative to the base (paper); false: world pose
   # The joint posture spring (not among the paper's tasks) on every joint from ACTIVATE. false, the
   # paper's free null space: only on the fingers, on joints a posture goal named and on the arm of
   # a TCP switched off; Fig. 16 then keeps its new configuration, but its tracking error grows
-  # from 0.13 to 0.24 m, Fig. 14 misses its settling bound and the joints drift at rest
+  # from 0.13 to 0.31 m, Fig. 14 misses its settling bound and the joints drift at rest
   # (docs/control-law.md section 11).
   hold_posture: true
   # false (with controller.yaml's posture.joint_damping_fraction 0): the paper's law, -N D qdot.

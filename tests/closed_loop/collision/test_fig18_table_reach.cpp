@@ -273,7 +273,7 @@ TEST(Fig18, ReachOverATableTheBaseIsRepelledAndNothingTouches) {
     Print("table", height, with);
     ASSERT_TRUE(with.ok);
     // A PD without an integral: "a steady-state error may remain" (the paper, Fig. 14). With the
-    // torso spring relative to the base (the paper's) 11.3 / 8.9 / 8.5 mm; as a world pose it
+    // torso spring relative to the base (the paper's) 11.2 / 9.0 / 8.9 mm; as a world pose it
     // was 8.4 / 6.2 / 7.7 mm.
     EXPECT_LE(with.final_error, 0.015) << "object " << height << " m above the table top";
     EXPECT_LE(with.final_rotation_error, 0.01) << "object " << height << " m above the top";

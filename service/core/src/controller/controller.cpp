@@ -685,27 +685,7 @@ void Controller::ComputeLevel2(const TaskContext& ctx, const RobotState& state,
   }
   AddIcrForce(state, references, diag);
   clock.Mark(Stage::kBasePose);
-  // The posture's activation: where it is on (References::posture_active) and, as a TCP's weight
-  // w falls, 1 − w on that TCP's arm, which the TCP then hands to level 2.
-  scratch_.posture_activation = references.posture_active;
-  for (int s = 0; s < kNumSides; ++s) {
-    const double free =
-        1.0 - scratch_.p[s == 0 ? ParamId::kCartesianRightWeight : ParamId::kCartesianLeftWeight];
-    for (int k : structure_.arm_coordinates[s]) {
-      scratch_.posture_activation(k) = std::max(scratch_.posture_activation(k), free);
-    }
-  }
-  if (base_drive) {
-    posture_.Compute(ctx, references.q_posture, scratch_.posture_activation);
-    scratch_.tau_base_drive += posture_.torque();
-  }
-  posture_.Compute(ctx_null, references.q_posture, scratch_.posture_activation);
-  scratch_.tau_rest += posture_.torque();
-  // A share of the posture damping also acts unprojected, −γ D q̇ (dissipative for any q̇):
-  // with the damping on Nᵀ q̇ alone nothing of level 2 damps the task-driven motion, and the
-  // Fig. 14 step overshot 12.9 mm (16 mm at 0.5 s); γ = 0.2 gives 5.8 mm (7.1 mm after 0.5 s).
-  posture_.ComputeJointDamping(ctx);
-  if (base_drive) scratch_.tau_base_drive -= posture_.torque();
+  ComputePosture(ctx, ctx_null, references, base_drive);
   diag.tasks[Slot(TaskId::kPosture)] = posture_.report();
   for (PluginTask& plugin : plugins_) {  // timed with the posture
     plugin.task->Compute(ctx_null);
@@ -731,6 +711,32 @@ void Controller::ComputeLevel2(const TaskContext& ctx, const RobotState& state,
     diag.manipulability[s] = manipulability_[s].manipulability();
   }
   clock.Mark(Stage::kManipulability);
+}
+
+// The joint posture (§11) into scratch_.tau_rest (and its share of scratch_.tau_base_drive).
+void Controller::ComputePosture(const TaskContext& ctx, const TaskContext& ctx_null,
+                                const References& references, bool base_drive) noexcept {
+  // The posture's activation: where it is on (References::posture_active) and, as a TCP's weight
+  // w falls, 1 − w on that TCP's arm, which the TCP then hands to level 2.
+  scratch_.posture_activation = references.posture_active;
+  for (int s = 0; s < kNumSides; ++s) {
+    const double free =
+        1.0 - scratch_.p[s == 0 ? ParamId::kCartesianRightWeight : ParamId::kCartesianLeftWeight];
+    for (int k : structure_.arm_coordinates[s]) {
+      scratch_.posture_activation(k) = std::max(scratch_.posture_activation(k), free);
+    }
+  }
+  if (base_drive) {
+    posture_.Compute(ctx, references.q_posture, scratch_.posture_activation);
+    scratch_.tau_base_drive += posture_.torque();
+  }
+  posture_.Compute(ctx_null, references.q_posture, scratch_.posture_activation);
+  scratch_.tau_rest += posture_.torque();
+  // A share of the posture damping also acts unprojected, −γ D q̇ (dissipative for any q̇):
+  // with the damping on Nᵀ q̇ alone nothing of level 2 damps the task-driven motion, and the
+  // Fig. 14 step overshot 12.9 mm (16 mm at 0.5 s); γ = 0.2 gives 5.8 mm (7.1 mm after 0.5 s).
+  posture_.ComputeJointDamping(ctx);
+  if (base_drive) scratch_.tau_base_drive -= posture_.torque();
 }
 
 // The hierarchy (§3, §4): projects the level-2 torques and the null-space damping, sums

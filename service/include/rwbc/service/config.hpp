@@ -54,7 +54,7 @@ struct GazeConfig {
 struct HierarchyConfig {
   core::ProjectorType projector{core::ProjectorType::kDynamicallyConsistent};
   bool limits_above_tcp{true};            ///< end stops above the TCP impedances (N_c)
-  bool manipulability_constraint{false};  ///< ∇m rows in the continuous projector
+  bool manipulability_constraint{true};  ///< ∇m rows in the continuous projector
   bool torso_on_upper_body{true};  ///< ControllerConfig::torso_on_upper_body (paper's H_t(q_ub))
   bool hold_posture{true};         ///< ControllerConfig::hold_posture (joint posture from ACTIVATE)
   /// Level-2 damping on Nᵀ q̇ (passive; ControllerConfig::nullspace_velocity_damping).

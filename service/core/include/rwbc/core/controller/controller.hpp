@@ -71,7 +71,7 @@ struct ControllerConfig {
   /// joins the end stops outside N_c, so below m₀ the TCP impedances cannot pull along ∇m and
   /// the potential pushes back (goals outside the workspace). false: the manipulability
   /// potential is an ordinary level-2 task in N τ_rest and has no projector row.
-  bool manipulability_constraint{false};
+  bool manipulability_constraint{true};
   /// The torso impedance on the upper-body joints only, as the paper's H_t(q_ub) (Sec. IV): its
   /// Jacobian has no base columns, and its reference rides on the base, X_WB(q) X_WB(r)⁻¹ X_WT,d
   /// with r = References::base_pose_W, so the torso holds its pose relative to the base and
@@ -462,6 +462,8 @@ class Controller {
                      Diagnostics& diag, StageClock& clock) noexcept;
   void ComputeLevel2(const TaskContext& ctx, const RobotState& state, const References& references,
                      double dt, Diagnostics& diag, StageClock& clock) noexcept;
+  void ComputePosture(const TaskContext& ctx, const TaskContext& ctx_null,
+                      const References& references, bool base_drive) noexcept;
   bool ComposeHierarchy(const RobotState& state, const References& references, double dt,
                         Diagnostics& diag, StageClock& clock) noexcept;
   bool ComputeSafety(const TaskContext& ctx, const References& references, Diagnostics& diag,
