@@ -53,7 +53,7 @@ struct GazeConfig {
 /// are combined (control law §3, §4, §10, §11). The defaults are the ControllerConfig defaults.
 struct HierarchyConfig {
   core::ProjectorType projector{core::ProjectorType::kDynamicallyConsistent};
-  bool limits_above_tcp{true};            ///< end stops above the TCP impedances (N_c)
+  bool limits_above_tcp{true};           ///< end stops above the TCP impedances (N_c)
   bool manipulability_constraint{true};  ///< ∇m rows in the continuous projector
   bool torso_on_upper_body{true};  ///< ControllerConfig::torso_on_upper_body (paper's H_t(q_ub))
   bool hold_posture{true};         ///< ControllerConfig::hold_posture (joint posture from ACTIVATE)
