@@ -383,11 +383,9 @@ bool Controller::StateValid(const RobotState& state) const noexcept {
          std::isfinite(state.time) && state.q.allFinite() && state.v.allFinite();
 }
 
-bool Controller::Kinematics(const Model& model, const RobotState& state, const ParameterSet& p,
-                            Workspace& ws, StageClock* clock) noexcept {
-  ForwardKinematics(model, ws, state.q);
-  ComputeMassMatrix(model, ws);
-  ComputeGravity(model, ws);
+// The TCP and torso Jacobians of the current kinematics (the torso's without its base columns
+// when it acts on the upper body, §11).
+void Controller::TaskJacobians(const Model& model, const Workspace& ws) noexcept {
   for (int s = 0; s < kNumSides; ++s) {
     auto J = scratch_.J_tcp.middleRows<6>(6 * s);
     if (structure_.has_tcp[s]) {
@@ -402,7 +400,14 @@ bool Controller::Kinematics(const Model& model, const RobotState& state, const P
       for (int b : structure_.base) scratch_.J_torso.col(b).setZero();
     }
   }
+}
 
+bool Controller::Kinematics(const Model& model, const RobotState& state, const ParameterSet& p,
+                            Workspace& ws, StageClock* clock) noexcept {
+  ForwardKinematics(model, ws, state.q);
+  ComputeMassMatrix(model, ws);
+  ComputeGravity(model, ws);
+  TaskJacobians(model, ws);
   if (clock != nullptr) clock->Mark(Stage::kDynamics);
 
   // M̃ = blkdiag(M_b, M_ub) (control law §3): the base moves through its admittance. Its base rows

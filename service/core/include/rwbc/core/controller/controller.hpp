@@ -455,6 +455,7 @@ class Controller {
   /// The energy tank's step (ControllerConfig::energy_tank): blends tau_task_ and returns β.
   double UpdateEnergyTank(const RobotState& state, const References& references,
                           double dt) noexcept;
+  void TaskJacobians(const Model& model, const Workspace& ws) noexcept;
   bool Kinematics(const Model& model, const RobotState& state, const ParameterSet& p, Workspace& ws,
                   StageClock* clock = nullptr) noexcept;
   // The stages of Step, in order.
