@@ -310,9 +310,7 @@ void Controller::ConfigureTasks(const Model& model, const Eigen::VectorXd& hand_
                                   "] lists " + std::to_string(names.size()) + " joints, at most " +
                                   std::to_string(ManipulabilityTask::kMaxArmJoints));
     }
-    std::vector<int> arm;
-    for (const std::string& name : names) arm.push_back(model.CoordinateIndex(name));
-    manipulability_[s] = ManipulabilityTask(n, arm);
+    manipulability_[s] = ManipulabilityTask(n, structure_.arm_coordinates[s]);
     structure_.has_arm[s] = true;
   }
   cartesian_[0] = SpatialImpedanceTask(n, structure_.tcp_frame[0], kRightGains);
